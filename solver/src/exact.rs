@@ -1,0 +1,280 @@
+//! The fast exact planner: shortest plans in closed form, without search.
+//!
+//! # Why it is exact
+//!
+//! Every move adds ±1 (mod K, K = 360/granularity) to the absolute angles of a
+//! fixed set of links: forward link J adds to links J..n, backward link J to
+//! links 1..J. These additions **commute**: the end configuration depends only
+//! on how often each move is used with each sign, not on the order. So with
+//! angles alone (no geometry) the shortest plan length is the optimum of an
+//! integer program — choose a net count `c_m ∈ ℤ` per move so that the goals
+//! hold mod K, minimising `Σ|c_m|` — and any ordering of the chosen moves is a
+//! shortest plan. Let `Δ_j = goal_j − θ_j (mod K)` for the goal links
+//! `s_1 < s_2 < … < s_m`, and `circ(x) = min(x mod K, K − x mod K)`.
+//!
+//! **Forward.** The change of link j is the prefix sum `Σ_{J≤j} c_J`. Only the
+//! differences between consecutive goal links are constrained: the moves of
+//! links in `(s_{k−1}, s_k]` must add up to `D_k = Δ_{s_k} − Δ_{s_{k−1}}`
+//! (`Δ_{s_0} = 0`), and one move changes one such sum by one. So the optimum is
+//! `Σ_k circ(D_k)`, reached by turning link `s_k` by the shorter way round.
+//! Links after the last goal never need to move.
+//!
+//! **Backward.** Mirror image with suffix sums over `J ∈ [j, n−1]`: link n can
+//! never turn (no link n+1 holds it), so a goal on link n that does not hold
+//! already makes the problem infeasible; otherwise the optimum is `Σ circ(D_k)`
+//! over the goals taken from the top down, turning link `s_k` holding `s_k+1`.
+//!
+//! **Both.** Forward link J and backward link J−1 both change the angle at the
+//! joint between links J−1 and J; they differ by a rotation of the whole object.
+//! Write `X_k` for the net change of the joint angles inside segment k
+//! (`(s_{k−1}, s_k]`, k ≥ 2) and `β_k` for the part of it done by backward
+//! moves, which also rotates the goal links below the segment by `−β_k`. A joint
+//! moved both ways, two joints of one segment, or a joint outside the segments
+//! can always be replaced by moves of one joint per segment plus whole-object
+//! rotations (forward link `s_1`) of no greater cost. What remains is: choose
+//! `X_k ≡ D_k (mod K)` with `|X_k| < K` (a full turn costs K and saves at most
+//! K/2), any `β_k` between 0 and `X_k` at no extra cost, and pay
+//! `circ(Δ_{s_1} + Σβ_k)` whole-object steps. The total
+//! `Σ|X_k| + circ(Δ_{s_1} + Σβ_k)` is minimised exactly by a dynamic programme
+//! over the residue `Σβ_k mod K` (m·K states, O(m·K²) time), which also
+//! recovers the plan. Both representatives of `X_k` are tried: the longer way
+//! round can pay for itself through β (e.g. K = 10, D = 4, X = −6).
+//!
+//! Every plan this module returns is checked in the tests by replay, and every
+//! length against breadth-first search on random instances.
+//!
+//! This module must stay pure arithmetic: no search, no allocation per move.
+
+use crate::model::{Mode, Move, Side};
+
+/// A run of identical moves: turn `link` on `side` by `amount` steps (sign = direction).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Turn {
+    pub link: u16,
+    pub side: Side,
+    pub amount: i32,
+}
+
+/// Why the exact planner found no plan: the argument is the whole proof.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum Infeasible {
+    #[error(
+        "link {link} (the last link) must turn by {steps} step(s) to reach its goal, but in backward mode \
+         nothing turns the last link: every backward move holds the next link, and there is none"
+    )]
+    LastLinkBackward { link: u16, steps: i32 },
+}
+
+fn residue(k: u16, x: i32) -> i32 {
+    x.rem_euclid(i32::from(k))
+}
+
+/// The shorter way round for a change of `r` (mod `k`) steps: in `(-k/2, k/2]`.
+fn shortest(k: u16, r: i32) -> i32 {
+    let k = i32::from(k);
+    let r = r.rem_euclid(k);
+    if 2 * r <= k {
+        r
+    } else {
+        r - k
+    }
+}
+
+/// The goal links (0-based) with `Δ_j = goal − current (mod k)`.
+fn deltas<'a>(k: u16, cfg: &'a [u16], goals: &'a [Option<u16>]) -> impl Iterator<Item = (usize, i32)> + 'a {
+    goals
+        .iter()
+        .enumerate()
+        .filter_map(move |(i, g)| g.map(|g| (i, residue(k, i32::from(g) - i32::from(cfg[i])))))
+}
+
+/// The optimal turns from `cfg` to `goals` in `mode`.
+pub fn turns(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode) -> Result<Vec<Turn>, Infeasible> {
+    match mode {
+        Mode::Forward => Ok(forward(k, cfg, goals)),
+        Mode::Backward => backward(k, cfg, goals),
+        Mode::Both => Ok(both(k, cfg, goals)),
+    }
+}
+
+/// The optimal plan length, or why there is none.
+pub fn distance(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode) -> Result<u32, Infeasible> {
+    Ok(turns(k, cfg, goals, mode)?.iter().map(|t| t.amount.unsigned_abs()).sum())
+}
+
+/// An optimal plan as single-step moves, turns in link order.
+pub fn plan(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode) -> Result<Vec<Move>, Infeasible> {
+    Ok(expand(&turns(k, cfg, goals, mode)?))
+}
+
+/// Expands turns into single-step moves.
+pub fn expand(turns: &[Turn]) -> Vec<Move> {
+    let mut out = Vec::with_capacity(turns.iter().map(|t| t.amount.unsigned_abs() as usize).sum());
+    for t in turns {
+        let delta = if t.amount > 0 { 1 } else { -1 };
+        for _ in 0..t.amount.unsigned_abs() {
+            out.push(Move::new(t.link, t.side, delta));
+        }
+    }
+    out
+}
+
+fn push(out: &mut Vec<Turn>, link: usize, side: Side, amount: i32) {
+    if amount != 0 {
+        out.push(Turn { link: link as u16, side, amount });
+    }
+}
+
+fn forward(k: u16, cfg: &[u16], goals: &[Option<u16>]) -> Vec<Turn> {
+    let mut out = Vec::new();
+    let mut prev = 0;
+    for (i, d) in deltas(k, cfg, goals) {
+        push(&mut out, i + 1, Side::Forward, shortest(k, d - prev));
+        prev = d;
+    }
+    out
+}
+
+fn backward(k: u16, cfg: &[u16], goals: &[Option<u16>]) -> Result<Vec<Turn>, Infeasible> {
+    let n = cfg.len();
+    let mut out = Vec::new();
+    let mut prev = 0;
+    let all: Vec<(usize, i32)> = deltas(k, cfg, goals).collect();
+    for &(i, d) in all.iter().rev() {
+        let amount = shortest(k, d - prev);
+        if i + 1 == n && amount != 0 {
+            return Err(Infeasible::LastLinkBackward { link: n as u16, steps: amount });
+        }
+        push(&mut out, i + 1, Side::Backward, amount);
+        prev = d;
+    }
+    out.reverse();
+    Ok(out)
+}
+
+/// One DP choice: which residue it came from, the segment's net change X and its backward part β.
+#[derive(Clone, Copy)]
+struct Choice {
+    from: u16,
+    x: i16,
+    beta: i16,
+}
+
+fn both(k: u16, cfg: &[u16], goals: &[Option<u16>]) -> Vec<Turn> {
+    let goal: Vec<(usize, i32)> = deltas(k, cfg, goals).collect();
+    let Some(&(s1, c)) = goal.first() else { return Vec::new() };
+    let ku = usize::from(k);
+    let ki = i32::from(k);
+    const INF: u32 = u32::MAX;
+    let mut best = vec![INF; ku];
+    best[0] = 0;
+    let mut next = vec![INF; ku];
+    let segments = goal.len() - 1;
+    let mut choices = vec![Choice { from: 0, x: 0, beta: 0 }; segments * ku];
+    for seg in 0..segments {
+        let r = residue(k, goal[seg + 1].1 - goal[seg].1);
+        next.fill(INF);
+        let row = &mut choices[seg * ku..(seg + 1) * ku];
+        let options: &[i32] = if r == 0 { &[0] } else { &[r, r - ki] };
+        for (g, &cost) in best.iter().enumerate() {
+            if cost == INF {
+                continue;
+            }
+            for &x in options {
+                let c2 = cost + x.unsigned_abs();
+                let (lo, hi) = (x.min(0), x.max(0));
+                for beta in lo..=hi {
+                    let t = (g as i32 + beta).rem_euclid(ki) as usize;
+                    if c2 < next[t] {
+                        next[t] = c2;
+                        row[t] = Choice { from: g as u16, x: x as i16, beta: beta as i16 };
+                    }
+                }
+            }
+        }
+        std::mem::swap(&mut best, &mut next);
+    }
+    let mut g = 0;
+    let mut total = INF;
+    for (res, &cost) in best.iter().enumerate() {
+        if cost != INF {
+            let t = cost + shortest(k, c + res as i32).unsigned_abs();
+            if t < total {
+                total = t;
+                g = res;
+            }
+        }
+    }
+    let whole = shortest(k, c + g as i32);
+    let mut out = Vec::new();
+    let mut per_segment = Vec::with_capacity(segments);
+    for seg in (0..segments).rev() {
+        let ch = choices[seg * ku + g];
+        per_segment.push((seg, ch));
+        g = usize::from(ch.from);
+    }
+    debug_assert_eq!(g, 0);
+    push(&mut out, s1 + 1, Side::Forward, whole);
+    for (seg, ch) in per_segment.into_iter().rev() {
+        let link = goal[seg + 1].0 + 1;
+        let (x, beta) = (i32::from(ch.x), i32::from(ch.beta));
+        push(&mut out, link - 1, Side::Backward, -beta);
+        push(&mut out, link, Side::Forward, x - beta);
+    }
+    out.sort_by_key(|t| (t.link, t.side));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn replay(k: u16, cfg: &[u16], moves: &[Move]) -> Vec<u16> {
+        let mut c = cfg.to_vec();
+        for m in moves {
+            m.apply(&mut c, k);
+        }
+        c
+    }
+
+    #[test]
+    fn figure4_forward_is_4_and_both_is_2() {
+        // Paper Figure 4, in 90° steps.
+        let cfg = [1, 2, 2, 3, 3];
+        let goals = [Some(3), Some(3), Some(2), Some(3), Some(3)];
+        assert_eq!(distance(4, &cfg, &goals, Mode::Forward), Ok(4));
+        assert_eq!(distance(4, &cfg, &goals, Mode::Both), Ok(2));
+        for mode in [Mode::Forward, Mode::Both] {
+            let p = plan(4, &cfg, &goals, mode).unwrap();
+            assert_eq!(replay(4, &cfg, &p), [3, 3, 2, 3, 3]);
+        }
+        // Link 5 already has its goal, so backward works too.
+        assert_eq!(distance(4, &cfg, &goals, Mode::Backward), Ok(2));
+        let goals = [None, None, None, None, Some(0)];
+        assert_eq!(
+            distance(4, &cfg, &goals, Mode::Backward),
+            Err(Infeasible::LastLinkBackward { link: 5, steps: 1 })
+        );
+    }
+
+    #[test]
+    fn longer_way_round_pays_off_in_both_mode() {
+        // K = 10: link 1 must turn by 3 and the joint by 4. The short way (+4, any
+        // backward share 0..4) leaves link 1 three steps off; the long way (-6)
+        // done with 3 backward steps turns link 1 by the 3 it needs: 6 < 7.
+        let cfg = [0, 0];
+        let goals = [Some(3), Some(7)];
+        let d = distance(10, &cfg, &goals, Mode::Both).unwrap();
+        assert_eq!(d, 6);
+        let p = plan(10, &cfg, &goals, Mode::Both).unwrap();
+        assert_eq!(p.len(), 6);
+        assert_eq!(replay(10, &cfg, &p), [3, 7]);
+    }
+
+    #[test]
+    fn no_goals_means_empty_plan() {
+        for mode in Mode::ALL {
+            assert_eq!(distance(8, &[1, 2, 3], &[None, None, None], mode), Ok(0));
+        }
+    }
+}

@@ -1,0 +1,28 @@
+//! artic-solver: the "green" modules of the paper's Figure 3 as a pure library.
+//!
+//! - [`kb`] and [`parse`]: the Knowledge Base (paper §4.1), read and written in the
+//!   paper's ASP fact format, the CAP benchmark variant, JSON and TOML;
+//! - [`consistency`]: the Consistency Checking module (§4.2), rules c1a…c14 plus k1…k6;
+//! - [`model`]: configurations, manipulation modes (forward, backward, both) and moves;
+//! - [`exact`]: shortest plans in closed form (the Action Planner, §4.3, without search);
+//! - [`search`]: A* with admissible heuristics and pluggable constraints (for geometry);
+//! - [`goal`]: the Goal Checker (§4.4);
+//! - [`plan`] and [`validate`]: plans in JSON/ASP/PDDL and an independent validator.
+//!
+//! No async, no IPC, no clocks: everything here is testable with plain unit and
+//! property tests.
+
+pub mod consistency;
+pub mod exact;
+pub mod goal;
+pub mod kb;
+pub mod model;
+pub mod parse;
+pub mod plan;
+pub mod search;
+pub mod validate;
+
+pub use consistency::{Report, Violation};
+pub use kb::KnowledgeBase;
+pub use model::{Mode, Move, Problem, Side};
+pub use plan::{Plan, PlanFormat};

@@ -1,0 +1,280 @@
+//! Plans and their three written forms.
+//!
+//! - JSON: `{"mode","granularity","length","optimal","actions":[{"step","link","hold","from","to"}],"states"}`
+//!   with angles in degrees and `states` the `length + 1` configurations.
+//! - ASP: `changeAngle(J1,J2,A,Ai,T).` as in the paper's Figure 6 — link `J1`
+//!   turns from `Ai` to `A` holding `J2`, at step `T` (from 1).
+//! - PDDL: one action a line in the names of the CAP domain `joint_bar`
+//!   (`increase_angle` / `decrease_angle`), for external validators such as VAL.
+//!   That domain has forward moves only, so plans with backward moves have no
+//!   PDDL form.
+//!
+//! Reading accepts all three (for `artic validate`); nothing here checks that a
+//! plan is valid — that is [`crate::validate`].
+
+use std::fmt::Write as _;
+
+use serde::{Deserialize, Serialize};
+
+use crate::model::{Mode, Move, Problem, Side};
+
+/// One action as written in a plan (angles in degrees).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Action {
+    pub step: usize,
+    pub link: u16,
+    pub hold: u16,
+    pub from: u16,
+    pub to: u16,
+}
+
+/// A plan with the configurations it passes through.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Plan {
+    pub mode: Mode,
+    pub granularity: u16,
+    pub length: usize,
+    pub optimal: bool,
+    pub actions: Vec<Action>,
+    /// `length + 1` rows of absolute angles (degrees) of links 1..n.
+    pub states: Vec<Vec<u16>>,
+}
+
+/// A plan read from a file: what each format can carry.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PlanFile {
+    pub mode: Option<Mode>,
+    pub granularity: Option<u16>,
+    pub length: Option<usize>,
+    pub actions: Vec<Action>,
+    pub states: Option<Vec<Vec<u16>>>,
+}
+
+/// The written form of a plan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlanFormat {
+    Json,
+    Asp,
+    Pddl,
+}
+
+impl PlanFormat {
+    pub fn parse_name(s: &str) -> Option<Self> {
+        match s {
+            "json" => Some(Self::Json),
+            "asp" => Some(Self::Asp),
+            "pddl" => Some(Self::Pddl),
+            _ => None,
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum PlanError {
+    #[error("step {step} is a backward move (link {link} holding {hold}); the PDDL domain joint_bar has forward moves only: use --format json or asp")]
+    NoPddlBackward { step: usize, link: u16, hold: u16 },
+    #[error("line {line}: {message}")]
+    Syntax { line: usize, message: String },
+    #[error("{0}")]
+    Json(String),
+}
+
+impl Plan {
+    /// The plan of `moves` from the problem's initial configuration.
+    pub fn from_moves(problem: &Problem, mode: Mode, moves: &[Move], optimal: bool) -> Self {
+        let k = problem.steps();
+        let mut cfg = problem.initial.clone();
+        let mut states = vec![problem.degrees(&cfg)];
+        let mut actions = Vec::with_capacity(moves.len());
+        for (i, &mv) in moves.iter().enumerate() {
+            let from = cfg[mv.link as usize - 1] * problem.granularity;
+            mv.apply(&mut cfg, k);
+            let to = cfg[mv.link as usize - 1] * problem.granularity;
+            actions.push(Action { step: i + 1, link: mv.link, hold: mv.hold(), from, to });
+            states.push(problem.degrees(&cfg));
+        }
+        Plan { mode, granularity: problem.granularity, length: moves.len(), optimal, actions, states }
+    }
+
+    pub fn write(&self, format: PlanFormat) -> Result<String, PlanError> {
+        match format {
+            PlanFormat::Json => Ok(self.to_json()),
+            PlanFormat::Asp => Ok(self.to_asp()),
+            PlanFormat::Pddl => self.to_pddl(),
+        }
+    }
+
+    pub fn to_json(&self) -> String {
+        let mut s = serde_json::to_string_pretty(self).expect("plan serializes");
+        s.push('\n');
+        s
+    }
+
+    pub fn to_asp(&self) -> String {
+        let mut out = String::new();
+        for a in &self.actions {
+            let _ = writeln!(out, "changeAngle({},{},{},{},{}).", a.link, a.hold, a.to, a.from, a.step);
+        }
+        out
+    }
+
+    pub fn to_pddl(&self) -> Result<String, PlanError> {
+        let mut out = String::new();
+        for a in &self.actions {
+            if a.hold != a.link.wrapping_sub(1) {
+                return Err(PlanError::NoPddlBackward { step: a.step, link: a.link, hold: a.hold });
+            }
+            let increase = (a.from + self.granularity) % 360 == a.to;
+            let name = if increase { "increase_angle" } else { "decrease_angle" };
+            let _ = writeln!(out, "({name} link{} angle{} angle{})", a.link, a.from, a.to);
+        }
+        Ok(out)
+    }
+
+    /// The plan's moves (link, side, direction), as the supervisor replays them.
+    pub fn moves(&self) -> Vec<Move> {
+        self.actions
+            .iter()
+            .map(|a| {
+                let side = if a.hold + 1 == a.link { Side::Forward } else { Side::Backward };
+                let delta = if (a.from + self.granularity) % 360 == a.to { 1 } else { -1 };
+                Move::new(a.link, side, delta)
+            })
+            .collect()
+    }
+}
+
+/// Reads a plan in any of the three forms, told apart by content.
+pub fn read_plan(text: &str) -> Result<PlanFile, PlanError> {
+    let trimmed = text.trim_start();
+    if trimmed.starts_with('{') {
+        let plan: Plan = serde_json::from_str(text).map_err(|e| PlanError::Json(format!("not a plan in JSON form: {e}")))?;
+        return Ok(PlanFile {
+            mode: Some(plan.mode),
+            granularity: Some(plan.granularity),
+            length: Some(plan.length),
+            actions: plan.actions,
+            states: Some(plan.states),
+        });
+    }
+    if text.contains("changeAngle") {
+        return read_asp(text);
+    }
+    read_pddl(text)
+}
+
+fn read_asp(text: &str) -> Result<PlanFile, PlanError> {
+    let mut actions: Vec<Action> = Vec::new();
+    for (lineno, line) in text.lines().enumerate() {
+        let line = line.split('%').next().unwrap_or("");
+        let mut rest = line;
+        while let Some(at) = rest.find("changeAngle(") {
+            let args_start = at + "changeAngle(".len();
+            let Some(close) = rest[args_start..].find(')') else {
+                return Err(PlanError::Syntax { line: lineno + 1, message: "unclosed `changeAngle(`".into() });
+            };
+            let args: Result<Vec<i64>, _> = rest[args_start..args_start + close].split(',').map(|s| s.trim().parse::<i64>()).collect();
+            let args = match args {
+                Ok(a) if a.len() == 5 && a.iter().all(|&v| (0..=u16::MAX as i64).contains(&v)) => a,
+                _ => {
+                    return Err(PlanError::Syntax {
+                        line: lineno + 1,
+                        message: "expected `changeAngle(J1,J2,A,Ai,T)` with five non-negative integers".into(),
+                    })
+                }
+            };
+            actions.push(Action {
+                step: args[4] as usize,
+                link: args[0] as u16,
+                hold: args[1] as u16,
+                to: args[2] as u16,
+                from: args[3] as u16,
+            });
+            rest = &rest[args_start + close..];
+        }
+    }
+    actions.sort_by_key(|a| a.step);
+    for (i, a) in actions.iter().enumerate() {
+        if a.step != i + 1 {
+            return Err(PlanError::Syntax {
+                line: 0,
+                message: format!("changeAngle time steps must be 1..{} once each; step {} is missing or repeated", actions.len(), i + 1),
+            });
+        }
+    }
+    Ok(PlanFile { mode: None, granularity: None, length: None, actions, states: None })
+}
+
+fn read_pddl(text: &str) -> Result<PlanFile, PlanError> {
+    let mut actions = Vec::new();
+    for (lineno, raw) in text.lines().enumerate() {
+        let line = raw.split(';').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let err = |message: String| PlanError::Syntax { line: lineno + 1, message };
+        let open = line.find('(').ok_or_else(|| err(format!("expected `(action link angle angle)`, found `{line}`")))?;
+        let close = line.rfind(')').ok_or_else(|| err("missing `)`".into()))?;
+        let words: Vec<String> = line[open + 1..close].split_whitespace().map(str::to_lowercase).collect();
+        let num = |w: &str, prefix: &str| -> Result<u16, PlanError> {
+            w.strip_prefix(prefix)
+                .and_then(|v| v.parse().ok())
+                .ok_or_else(|| err(format!("expected `{prefix}<number>`, found `{w}`")))
+        };
+        if words.len() != 4 {
+            return Err(err(format!("expected `(increase_angle|decrease_angle linkN angleA angleB)`, found `{line}`")));
+        }
+        if words[0] != "increase_angle" && words[0] != "decrease_angle" {
+            return Err(err(format!("unknown action `{}`: the joint_bar domain has increase_angle and decrease_angle", words[0])));
+        }
+        let link = num(&words[1], "link")?;
+        let (from, to) = (num(&words[2], "angle")?, num(&words[3], "angle")?);
+        actions.push(Action { step: actions.len() + 1, link, hold: link.wrapping_sub(1), from, to });
+    }
+    Ok(PlanFile { mode: Some(Mode::Forward), granularity: None, length: None, actions, states: None })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Plan {
+        let p = Problem::from_degrees(90, &[90, 180, 180], &[Some(180), None, Some(90)]).unwrap();
+        Plan::from_moves(&p, Mode::Forward, &[Move::new(1, Side::Forward, 1), Move::new(3, Side::Forward, -1)], true)
+    }
+
+    #[test]
+    fn formats_read_back_to_the_same_actions() {
+        let plan = sample();
+        assert_eq!(plan.states, vec![vec![90, 180, 180], vec![180, 270, 270], vec![180, 270, 180]]);
+        for f in [PlanFormat::Json, PlanFormat::Asp, PlanFormat::Pddl] {
+            let text = plan.write(f).unwrap();
+            let back = read_plan(&text).unwrap();
+            assert_eq!(back.actions, plan.actions, "{f:?}: {text}");
+        }
+        assert_eq!(plan.to_asp(), "changeAngle(1,0,180,90,1).\nchangeAngle(3,2,180,270,2).\n");
+        assert_eq!(plan.to_pddl().unwrap(), "(increase_angle link1 angle90 angle180)\n(decrease_angle link3 angle270 angle180)\n");
+        assert_eq!(plan.moves(), [Move::new(1, Side::Forward, 1), Move::new(3, Side::Forward, -1)]);
+    }
+
+    #[test]
+    fn backward_plans_have_no_pddl_form() {
+        let p = Problem::from_degrees(90, &[0, 0], &[Some(90), None]).unwrap();
+        let plan = Plan::from_moves(&p, Mode::Both, &[Move::new(1, Side::Backward, 1)], true);
+        assert!(matches!(plan.to_pddl(), Err(PlanError::NoPddlBackward { step: 1, .. })));
+    }
+
+    #[test]
+    fn reading_rejects_broken_plans() {
+        assert!(read_plan("changeAngle(1,0,90,0,2).").is_err());
+        assert!(read_plan("changeAngle(1,0,90,0,1). changeAngle(2,1,90,0,1).").is_err());
+        assert!(read_plan("changeAngle(1,0,x,0,1).").is_err());
+        assert!(read_plan("(rotate link1 angle0 angle90)").is_err());
+        assert!(read_plan("(increase_angle link1 angle0)").is_err());
+        assert!(read_plan("{\"mode\":\"sideways\"}").is_err());
+        let ok = read_plan("; VAL style\n0: (INCREASE_ANGLE LINK2 ANGLE0 ANGLE90) [1]\n").unwrap();
+        assert_eq!(ok.actions, [Action { step: 1, link: 2, hold: 1, from: 0, to: 90 }]);
+    }
+}

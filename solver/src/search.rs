@@ -1,0 +1,284 @@
+//! The exact search planner: A* over configurations.
+//!
+//! [`astar`] works on any [`SearchSpace`]; [`AngleSpace`] is the paper's model
+//! (angles only) with optional extra [`Constraints`] on states and moves — the
+//! hook the geometry layer uses for collision and reach. Plans are shortest as
+//! long as the heuristic is admissible and consistent; the heuristics offered
+//! here are:
+//! - [`Heuristic::Exact`]: the closed-form optimum of [`crate::exact`], i.e. the
+//!   true distance when there are no extra constraints. Constraints only remove
+//!   states and moves, so it stays a lower bound, and as an exact distance of the
+//!   relaxed graph it satisfies `h(s) ≤ 1 + h(s')` (consistent).
+//! - [`Heuristic::MaxLink`]: the largest circular distance of one goal link to
+//!   its goal — one move changes each link angle by at most one step.
+//! - [`Heuristic::Zero`]: plain uniform-cost search (breadth-first in effect).
+//!
+//! Pitfall: without constraints the exact heuristic makes A* walk straight down
+//! an optimal path; with tight constraints the search may grow, so
+//! [`SearchLimits::max_expansions`] bounds memory and time.
+
+use std::cmp::Reverse;
+use std::collections::hash_map::Entry;
+use std::collections::{BinaryHeap, HashMap};
+use std::hash::Hash;
+
+use crate::exact;
+use crate::model::{Config, Mode, Move, Problem};
+
+/// A state space for A*: successors with unit cost, a heuristic and a goal test.
+pub trait SearchSpace {
+    type State: Clone + Eq + Hash;
+    /// Appends `(move, successor)` for every allowed move from `s`.
+    fn successors(&self, s: &Self::State, out: &mut Vec<(Move, Self::State)>);
+    /// A lower bound on the remaining moves; `None` when no plan exists from `s`.
+    fn heuristic(&self, s: &Self::State) -> Option<u32>;
+    fn is_goal(&self, s: &Self::State) -> bool;
+}
+
+/// Extra restrictions on the angle-only model (geometry adds collision and reach).
+pub trait Constraints {
+    /// May the object be in this configuration?
+    fn state_ok(&self, _cfg: &[u16]) -> bool {
+        true
+    }
+    /// May this move be made (the whole motion from `from` to `to`)?
+    fn move_ok(&self, _from: &[u16], _mv: Move, _to: &[u16]) -> bool {
+        true
+    }
+}
+
+/// No restriction: the paper's model.
+pub struct Unconstrained;
+impl Constraints for Unconstrained {}
+
+/// Lower bounds offered for [`AngleSpace`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Heuristic {
+    Exact,
+    MaxLink,
+    Zero,
+}
+
+/// The angle-only model of a [`Problem`] in a [`Mode`], with constraints.
+pub struct AngleSpace<'a> {
+    pub problem: &'a Problem,
+    pub mode: Mode,
+    pub heuristic: Heuristic,
+    pub constraints: &'a dyn Constraints,
+    moves: Vec<Move>,
+}
+
+impl<'a> AngleSpace<'a> {
+    pub fn new(problem: &'a Problem, mode: Mode, heuristic: Heuristic, constraints: &'a dyn Constraints) -> Self {
+        Self { problem, mode, heuristic, constraints, moves: Move::all(mode, problem.links()) }
+    }
+}
+
+impl SearchSpace for AngleSpace<'_> {
+    type State = Config;
+
+    fn successors(&self, s: &Config, out: &mut Vec<(Move, Config)>) {
+        let k = self.problem.steps();
+        for &mv in &self.moves {
+            let mut next = s.clone();
+            mv.apply(&mut next, k);
+            if self.constraints.state_ok(&next) && self.constraints.move_ok(s, mv, &next) {
+                out.push((mv, next));
+            }
+        }
+    }
+
+    fn heuristic(&self, s: &Config) -> Option<u32> {
+        let k = self.problem.steps();
+        match self.heuristic {
+            Heuristic::Exact => exact::distance(k, s, &self.problem.goals, self.mode).ok(),
+            Heuristic::MaxLink => Some(
+                self.problem
+                    .goals
+                    .iter()
+                    .zip(s)
+                    .filter_map(|(g, &a)| g.map(|g| circular(k, a, g)))
+                    .max()
+                    .unwrap_or(0),
+            ),
+            Heuristic::Zero => Some(0),
+        }
+    }
+
+    fn is_goal(&self, s: &Config) -> bool {
+        crate::goal::goals_met(&self.problem.goals, s)
+    }
+}
+
+fn circular(k: u16, a: u16, b: u16) -> u32 {
+    let d = (i32::from(b) - i32::from(a)).rem_euclid(i32::from(k));
+    d.min(i32::from(k) - d) as u32
+}
+
+/// Bounds on a search.
+#[derive(Clone, Copy, Debug)]
+pub struct SearchLimits {
+    /// States expanded before giving up.
+    pub max_expansions: usize,
+}
+
+impl Default for SearchLimits {
+    fn default() -> Self {
+        Self { max_expansions: 2_000_000 }
+    }
+}
+
+/// A found plan with search statistics.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Found {
+    pub moves: Vec<Move>,
+    pub expanded: usize,
+    pub generated: usize,
+}
+
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum SearchError {
+    #[error("the initial configuration violates a constraint")]
+    StartRejected,
+    #[error("no plan exists: the search exhausted every reachable configuration ({expanded} expanded)")]
+    Exhausted { expanded: usize },
+    #[error("search stopped after {expanded} expansions without a plan (limit reached; a plan may still exist)")]
+    LimitReached { expanded: usize },
+}
+
+struct Node<S> {
+    state: S,
+    parent: u32,
+    mv: Option<Move>,
+    g: u32,
+    closed: bool,
+}
+
+/// A* from `start`; returns a shortest plan when the heuristic is admissible and consistent.
+pub fn astar<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -> Result<Found, SearchError> {
+    let mut nodes: Vec<Node<S::State>> = Vec::new();
+    let mut index: HashMap<S::State, u32> = HashMap::new();
+    // (f, h, node): lowest f first, then lowest h (deepest), then oldest.
+    let mut open: BinaryHeap<Reverse<(u32, u32, u32)>> = BinaryHeap::new();
+    let Some(h0) = space.heuristic(&start) else {
+        return Err(SearchError::Exhausted { expanded: 0 });
+    };
+    nodes.push(Node { state: start.clone(), parent: u32::MAX, mv: None, g: 0, closed: false });
+    index.insert(start, 0);
+    open.push(Reverse((h0, h0, 0)));
+    let mut expanded = 0usize;
+    let mut generated = 1usize;
+    let mut succ = Vec::new();
+    while let Some(Reverse((_, _, id))) = open.pop() {
+        let id = id as usize;
+        if nodes[id].closed {
+            continue;
+        }
+        if space.is_goal(&nodes[id].state) {
+            let mut moves = Vec::new();
+            let mut cur = id;
+            while let Some(mv) = nodes[cur].mv {
+                moves.push(mv);
+                cur = nodes[cur].parent as usize;
+            }
+            moves.reverse();
+            return Ok(Found { moves, expanded, generated });
+        }
+        if expanded >= limits.max_expansions {
+            return Err(SearchError::LimitReached { expanded });
+        }
+        nodes[id].closed = true;
+        expanded += 1;
+        let g = nodes[id].g + 1;
+        succ.clear();
+        space.successors(&nodes[id].state, &mut succ);
+        for (mv, next) in succ.drain(..) {
+            let Some(h) = space.heuristic(&next) else { continue };
+            let next_id = match index.entry(next) {
+                Entry::Occupied(e) => {
+                    let nid = *e.get() as usize;
+                    if nodes[nid].closed || nodes[nid].g <= g {
+                        continue;
+                    }
+                    nodes[nid].g = g;
+                    nodes[nid].parent = id as u32;
+                    nodes[nid].mv = Some(mv);
+                    nid
+                }
+                Entry::Vacant(e) => {
+                    let nid = nodes.len();
+                    nodes.push(Node { state: e.key().clone(), parent: id as u32, mv: Some(mv), g, closed: false });
+                    e.insert(nid as u32);
+                    generated += 1;
+                    nid
+                }
+            };
+            open.push(Reverse((g + h, h, next_id as u32)));
+        }
+    }
+    Err(SearchError::Exhausted { expanded })
+}
+
+/// A* on the angle model of `problem` from its initial configuration.
+pub fn plan(
+    problem: &Problem,
+    mode: Mode,
+    heuristic: Heuristic,
+    constraints: &dyn Constraints,
+    limits: SearchLimits,
+) -> Result<Found, SearchError> {
+    if !constraints.state_ok(&problem.initial) {
+        return Err(SearchError::StartRejected);
+    }
+    let space = AngleSpace::new(problem, mode, heuristic, constraints);
+    astar(&space, problem.initial.clone(), limits)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct NoLink1Moves;
+    impl Constraints for NoLink1Moves {
+        fn move_ok(&self, _from: &[u16], mv: Move, _to: &[u16]) -> bool {
+            mv.link != 1
+        }
+    }
+
+    #[test]
+    fn figure4_by_search() {
+        let p = Problem::from_degrees(90, &[90, 180, 180, 270, 270], &[270, 270, 180, 270, 270].map(Some)).unwrap();
+        for h in [Heuristic::Exact, Heuristic::MaxLink, Heuristic::Zero] {
+            assert_eq!(plan(&p, Mode::Forward, h, &Unconstrained, SearchLimits::default()).unwrap().moves.len(), 4);
+            assert_eq!(plan(&p, Mode::Both, h, &Unconstrained, SearchLimits::default()).unwrap().moves.len(), 2);
+        }
+    }
+
+    #[test]
+    fn constraints_lengthen_or_forbid_plans() {
+        // Forward without moving link 1, link 1 can never change: no plan.
+        let p = Problem::from_degrees(90, &[0, 0], &[Some(90), None]).unwrap();
+        let r = plan(&p, Mode::Forward, Heuristic::Exact, &NoLink1Moves, SearchLimits::default());
+        assert!(matches!(r, Err(SearchError::Exhausted { .. })), "{r:?}");
+        // Both mode forbids backward link 1 too, and with 2 links nothing else turns link 1.
+        let found = plan(&p, Mode::Both, Heuristic::Exact, &NoLink1Moves, SearchLimits::default());
+        assert!(matches!(found, Err(SearchError::Exhausted { .. })), "{found:?}");
+        let p = Problem::from_degrees(90, &[0, 0, 0], &[Some(90), Some(0), None]).unwrap();
+        assert_eq!(plan(&p, Mode::Both, Heuristic::Zero, &Unconstrained, SearchLimits::default()).unwrap().moves.len(), 1);
+        struct NoBackward1;
+        impl Constraints for NoBackward1 {
+            fn move_ok(&self, _f: &[u16], mv: Move, _t: &[u16]) -> bool {
+                !(mv.link == 1 && mv.side == crate::model::Side::Backward)
+            }
+        }
+        // Without backward link 1: forward link 1 then forward link 2 back: 2 moves.
+        assert_eq!(plan(&p, Mode::Both, Heuristic::Exact, &NoBackward1, SearchLimits::default()).unwrap().moves.len(), 2);
+    }
+
+    #[test]
+    fn limit_is_reported() {
+        let p = Problem::from_degrees(10, &[0; 6], &[Some(180); 6]).unwrap();
+        let r = plan(&p, Mode::Forward, Heuristic::Zero, &Unconstrained, SearchLimits { max_expansions: 10 });
+        assert_eq!(r, Err(SearchError::LimitReached { expanded: 10 }));
+    }
+}

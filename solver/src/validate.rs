@@ -1,0 +1,155 @@
+//! The plan validator (the paper used VAL): replays a plan on the KB's initial
+//! configuration and reports the first error by step.
+//!
+//! It is written against the plan's *written* form — link, held link, from and
+//! to angles in degrees — and re-implements the turning rule on its own (it does
+//! not call [`crate::model::Move::apply`]), so that a bug in the planners' move
+//! code cannot hide itself here.
+
+use crate::model::{Mode, Problem};
+use crate::plan::{Action, PlanFile};
+
+/// Where and why a plan is invalid; `step` is `None` for whole-plan errors.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{}{message}", step.map(|s| format!("step {s}: ")).unwrap_or_default())]
+pub struct ValidationError {
+    pub step: Option<usize>,
+    pub message: String,
+}
+
+fn at(step: usize, message: String) -> ValidationError {
+    ValidationError { step: Some(step), message }
+}
+
+fn whole(message: String) -> ValidationError {
+    ValidationError { step: None, message }
+}
+
+/// Replays `plan` in `mode` from the initial configuration of `problem`.
+/// Returns the visited configurations (degrees) when every action is legal and
+/// the goals hold at the end.
+pub fn validate(problem: &Problem, mode: Mode, plan: &PlanFile) -> Result<Vec<Vec<u16>>, ValidationError> {
+    let g = i32::from(problem.granularity);
+    if let Some(pg) = plan.granularity {
+        if pg != problem.granularity {
+            return Err(whole(format!("the plan is for granularity {pg}° but the KB has {g}°")));
+        }
+    }
+    if let Some(len) = plan.length {
+        if len != plan.actions.len() {
+            return Err(whole(format!("the plan says length {len} but has {} actions", plan.actions.len())));
+        }
+    }
+    let n = problem.links();
+    let mut cfg: Vec<i32> = problem.initial.iter().map(|&a| i32::from(a) * g).collect();
+    let mut visited = vec![cfg.iter().map(|&a| a as u16).collect::<Vec<u16>>()];
+    for (i, a) in plan.actions.iter().enumerate() {
+        let step = i + 1;
+        check_action(step, a, n, mode, g, &cfg)?;
+        let delta = if (i32::from(a.from) + g) % 360 == i32::from(a.to) { g } else { -g };
+        let link = usize::from(a.link);
+        let turned = if usize::from(a.hold) + 1 == link { link - 1..n } else { 0..link };
+        for angle in &mut cfg[turned] {
+            *angle = (*angle + delta).rem_euclid(360);
+        }
+        visited.push(cfg.iter().map(|&a| a as u16).collect());
+    }
+    if let Some(states) = &plan.states {
+        if states.len() != visited.len() {
+            return Err(whole(format!(
+                "the plan lists {} states but {} actions pass through {}",
+                states.len(),
+                plan.actions.len(),
+                visited.len()
+            )));
+        }
+        if let Some((i, _)) = states.iter().zip(&visited).enumerate().find(|(_, (s, v))| s != v) {
+            return Err(whole(format!("state {i} of the plan is {:?} but replaying the actions gives {:?}", states[i], visited[i])));
+        }
+    }
+    let unmet: Vec<String> = problem
+        .goals
+        .iter()
+        .enumerate()
+        .filter_map(|(i, goal)| {
+            goal.and_then(|goal| {
+                let want = i32::from(goal) * g;
+                (cfg[i] != want).then(|| format!("link {} is at {}° (goal {want}°)", i + 1, cfg[i]))
+            })
+        })
+        .collect();
+    if !unmet.is_empty() {
+        return Err(whole(format!("after the last action the goals do not hold: {}", unmet.join(", "))));
+    }
+    Ok(visited)
+}
+
+fn check_action(step: usize, a: &Action, n: usize, mode: Mode, g: i32, cfg: &[i32]) -> Result<(), ValidationError> {
+    if a.step != step {
+        return Err(at(step, format!("the action is numbered {} (expected {step})", a.step)));
+    }
+    let link = usize::from(a.link);
+    if link == 0 || link > n {
+        return Err(at(step, format!("link {link} does not exist (the object has links 1..{n})")));
+    }
+    let hold = usize::from(a.hold);
+    let forward = hold + 1 == link;
+    let backward = hold == link + 1 && hold <= n;
+    if !forward && !backward {
+        return Err(at(step, format!("link {link} turns holding {hold}, which is not an adjacent link (expected {} or {})", link - 1, link + 1)));
+    }
+    let allowed = match mode {
+        Mode::Forward => forward,
+        Mode::Backward => backward,
+        Mode::Both => true,
+    };
+    if !allowed {
+        let kind = if forward { "forward" } else { "backward" };
+        return Err(at(step, format!("a {kind} move (link {link} holding {hold}) is not allowed in {mode} mode")));
+    }
+    let current = cfg[link - 1];
+    if i32::from(a.from) != current {
+        return Err(at(step, format!("link {link} is at {current}°, not at {}° as the action says", a.from)));
+    }
+    let (from, to) = (i32::from(a.from), i32::from(a.to));
+    if (from + g) % 360 != to && (from - g).rem_euclid(360) != to {
+        return Err(at(step, format!("link {link} turns from {from}° to {to}°, which is not one step of {g}°")));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::read_plan;
+
+    fn fig4() -> Problem {
+        Problem::from_degrees(90, &[90, 180, 180, 270, 270], &[270, 270, 180, 270, 270].map(Some)).unwrap()
+    }
+
+    /// Paper Figure 6's plan validates in forward mode.
+    #[test]
+    fn figure6_plan_is_valid() {
+        let plan = read_plan("changeAngle(2,1,90,180,1). changeAngle(1,0,180,90,2). changeAngle(3,2,90,180,3). changeAngle(1,0,270,180,4).").unwrap();
+        let states = validate(&fig4(), Mode::Forward, &plan).unwrap();
+        assert_eq!(states.last().unwrap(), &vec![270, 270, 180, 270, 270]);
+    }
+
+    #[test]
+    fn errors_are_located_by_step() {
+        let p = fig4();
+        let bad = |text: &str, mode: Mode| validate(&p, mode, &read_plan(text).unwrap()).unwrap_err();
+        let e = bad("changeAngle(2,1,90,180,1). changeAngle(1,0,180,0,2).", Mode::Forward);
+        assert_eq!(e.step, Some(2));
+        assert!(e.message.contains("at 90°"), "{e}");
+        assert_eq!(bad("changeAngle(2,3,90,180,1).", Mode::Forward).step, Some(1));
+        assert!(bad("changeAngle(2,3,90,180,1).", Mode::Forward).message.contains("backward"));
+        assert!(bad("changeAngle(2,4,90,180,1).", Mode::Both).message.contains("not an adjacent"));
+        assert!(bad("changeAngle(5,6,180,270,1).", Mode::Both).message.contains("not an adjacent"));
+        assert!(bad("changeAngle(2,1,0,180,1).", Mode::Forward).message.contains("not one step"));
+        assert!(bad("changeAngle(9,8,0,90,1).", Mode::Forward).message.contains("does not exist"));
+        let e = bad("changeAngle(2,1,90,180,1).", Mode::Forward);
+        assert_eq!(e.step, None);
+        assert!(e.message.contains("link 1 is at 90°"), "{e}");
+    }
+}
