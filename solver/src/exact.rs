@@ -152,75 +152,98 @@ fn backward(k: u16, cfg: &[u16], goals: &[Option<u16>]) -> Result<Vec<Turn>, Inf
     Ok(out)
 }
 
-/// One DP choice: which residue it came from, the segment's net change X and its backward part β.
-#[derive(Clone, Copy)]
-struct Choice {
-    from: u16,
-    x: i16,
-    beta: i16,
+/// Unreachable residue in the DP (kept far from overflow when costs are added).
+const INF: u32 = u32::MAX / 4;
+
+/// The segment options: `X ≡ r (mod k)` the short or the long way round.
+fn options(k: u16, r: i32) -> ([i32; 2], usize) {
+    if r == 0 {
+        ([0, 0], 1)
+    } else {
+        ([r, r - i32::from(k)], 2)
+    }
 }
 
+/// `out[t] = min_{0 ≤ i < w} src[(t + a + i) mod k]`, by a monotone deque in O(k + w).
+fn window_min(src: &[u32], a: i32, w: usize, out: &mut [u32], deque: &mut std::collections::VecDeque<(usize, u32)>) {
+    let k = src.len();
+    if w >= k {
+        let m = src.iter().copied().min().unwrap_or(INF);
+        out.fill(m);
+        return;
+    }
+    deque.clear();
+    let base = a.rem_euclid(k as i32) as usize;
+    for j in 0..k + w - 1 {
+        let v = src[(base + j) % k];
+        while deque.back().is_some_and(|&(_, bv)| bv >= v) {
+            deque.pop_back();
+        }
+        deque.push_back((j, v));
+        if j + 1 >= w {
+            let t = j + 1 - w;
+            while deque.front().is_some_and(|&(i, _)| i < t) {
+                deque.pop_front();
+            }
+            out[t] = deque.front().map_or(INF, |&(_, v)| v);
+        }
+    }
+}
+
+/// Both mode: the dynamic programme over `Σβ mod K` described in the module docs.
+/// `layers[s][g]` is the least `Σ|X|` over the first `s` segments with `Σβ ≡ g`.
 fn both(k: u16, cfg: &[u16], goals: &[Option<u16>]) -> Vec<Turn> {
     let goal: Vec<(usize, i32)> = deltas(k, cfg, goals).collect();
     let Some(&(s1, c)) = goal.first() else { return Vec::new() };
     let ku = usize::from(k);
-    let ki = i32::from(k);
-    const INF: u32 = u32::MAX;
-    let mut best = vec![INF; ku];
-    best[0] = 0;
-    let mut next = vec![INF; ku];
     let segments = goal.len() - 1;
-    let mut choices = vec![Choice { from: 0, x: 0, beta: 0 }; segments * ku];
+    let r_of = |seg: usize| residue(k, goal[seg + 1].1 - goal[seg].1);
+    let mut layers: Vec<Vec<u32>> = Vec::with_capacity(segments + 1);
+    let mut first = vec![INF; ku];
+    first[0] = 0;
+    layers.push(first);
+    let mut deque = std::collections::VecDeque::with_capacity(2 * ku);
+    let mut window = vec![INF; ku];
     for seg in 0..segments {
-        let r = residue(k, goal[seg + 1].1 - goal[seg].1);
-        next.fill(INF);
-        let row = &mut choices[seg * ku..(seg + 1) * ku];
-        let options: &[i32] = if r == 0 { &[0] } else { &[r, r - ki] };
-        for (g, &cost) in best.iter().enumerate() {
-            if cost == INF {
-                continue;
-            }
-            for &x in options {
-                let c2 = cost + x.unsigned_abs();
-                let (lo, hi) = (x.min(0), x.max(0));
-                for beta in lo..=hi {
-                    let t = (g as i32 + beta).rem_euclid(ki) as usize;
-                    if c2 < next[t] {
-                        next[t] = c2;
-                        row[t] = Choice { from: g as u16, x: x as i16, beta: beta as i16 };
-                    }
-                }
+        let (opts, count) = options(k, r_of(seg));
+        let mut next = vec![INF; ku];
+        for &x in &opts[..count] {
+            // β ∈ [min(0,x), max(0,x)]: residue t comes from g = t - β.
+            let w = x.unsigned_abs() as usize + 1;
+            let a = -x.max(0);
+            window_min(&layers[seg], a, w, &mut window, &mut deque);
+            for (n, &m) in next.iter_mut().zip(&window) {
+                *n = (*n).min(m.saturating_add(x.unsigned_abs()));
             }
         }
-        std::mem::swap(&mut best, &mut next);
+        layers.push(next);
     }
-    let mut g = 0;
-    let mut total = INF;
-    for (res, &cost) in best.iter().enumerate() {
-        if cost != INF {
-            let t = cost + shortest(k, c + res as i32).unsigned_abs();
-            if t < total {
-                total = t;
-                g = res;
-            }
-        }
-    }
-    let whole = shortest(k, c + g as i32);
+    let last = &layers[segments];
+    let (mut g, _) = (0..ku)
+        .map(|res| (res, last[res].saturating_add(shortest(k, c + res as i32).unsigned_abs())))
+        .min_by_key(|&(_, total)| total)
+        .expect("k >= 1");
     let mut out = Vec::new();
-    let mut per_segment = Vec::with_capacity(segments);
+    push(&mut out, s1 + 1, Side::Forward, shortest(k, c + g as i32));
+    // Walk back: find a predecessor residue, X and β that realise each layer's cost.
     for seg in (0..segments).rev() {
-        let ch = choices[seg * ku + g];
-        per_segment.push((seg, ch));
-        g = usize::from(ch.from);
-    }
-    debug_assert_eq!(g, 0);
-    push(&mut out, s1 + 1, Side::Forward, whole);
-    for (seg, ch) in per_segment.into_iter().rev() {
+        let want = layers[seg + 1][g];
+        let (opts, count) = options(k, r_of(seg));
+        let (x, beta) = opts[..count]
+            .iter()
+            .find_map(|&x| {
+                (x.min(0)..=x.max(0)).find_map(|beta| {
+                    let from = (g as i32 - beta).rem_euclid(i32::from(k)) as usize;
+                    (layers[seg][from].saturating_add(x.unsigned_abs()) == want).then_some((x, beta))
+                })
+            })
+            .expect("every finite DP value has a predecessor");
         let link = goal[seg + 1].0 + 1;
-        let (x, beta) = (i32::from(ch.x), i32::from(ch.beta));
         push(&mut out, link - 1, Side::Backward, -beta);
         push(&mut out, link, Side::Forward, x - beta);
+        g = (g as i32 - beta).rem_euclid(i32::from(k)) as usize;
     }
+    debug_assert_eq!(g, 0);
     out.sort_by_key(|t| (t.link, t.side));
     out
 }
