@@ -106,10 +106,21 @@ impl Plan {
         }
     }
 
+    /// JSON with one action and one state per line (still plain JSON).
     pub fn to_json(&self) -> String {
-        let mut s = serde_json::to_string_pretty(self).expect("plan serializes");
-        s.push('\n');
-        s
+        let rows = |items: Vec<String>| {
+            if items.is_empty() {
+                "[]".to_string()
+            } else {
+                format!("[\n    {}\n  ]", items.join(",\n    "))
+            }
+        };
+        let actions = rows(self.actions.iter().map(|a| serde_json::to_string(a).expect("action serializes")).collect());
+        let states = rows(self.states.iter().map(|s| serde_json::to_string(s).expect("state serializes")).collect());
+        format!(
+            "{{\n  \"mode\": \"{}\",\n  \"granularity\": {},\n  \"length\": {},\n  \"optimal\": {},\n  \"actions\": {actions},\n  \"states\": {states}\n}}\n",
+            self.mode, self.granularity, self.length, self.optimal
+        )
     }
 
     pub fn to_asp(&self) -> String {
@@ -249,6 +260,8 @@ mod tests {
     fn formats_read_back_to_the_same_actions() {
         let plan = sample();
         assert_eq!(plan.states, vec![vec![90, 180, 180], vec![180, 270, 270], vec![180, 270, 180]]);
+        let json: Plan = serde_json::from_str(&plan.to_json()).unwrap();
+        assert_eq!(json, plan);
         for f in [PlanFormat::Json, PlanFormat::Asp, PlanFormat::Pddl] {
             let text = plan.write(f).unwrap();
             let back = read_plan(&text).unwrap();

@@ -1,0 +1,210 @@
+//! `artic bench DIR`: plan every instance under DIR, validate every plan, and
+//! print a table per size class (links × orientations).
+//!
+//! Timing method: planning alone is timed per instance as the best of
+//! `--repeat` runs (parsing and checking excluded); the "whole set" line times
+//! one pass of parse → check → plan → validate over every instance and mode.
+//! This is a benchmark, never a test: nothing here asserts on time.
+
+use std::collections::BTreeMap;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context, Result};
+use artic_solver::kb::KnowledgeBase;
+use artic_solver::model::{Mode, Move, Problem};
+use artic_solver::plan::{Plan, PlanFile};
+use artic_solver::search::{self, Heuristic, SearchLimits, Unconstrained};
+use artic_solver::{exact, validate};
+use clap::Args;
+
+use crate::cli::{exit, ModeArg, PlannerArg};
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Directory searched recursively for `.asp` / `.lp` instances.
+    pub dir: PathBuf,
+    /// Mode(s) to plan in; repeat the flag for several (default: all three).
+    #[arg(long, value_enum)]
+    pub mode: Vec<ModeArg>,
+    #[arg(long, value_enum, default_value_t = PlannerArg::Exact)]
+    pub planner: PlannerArg,
+    /// Planning runs per instance; the fastest is reported.
+    #[arg(long, default_value_t = 5)]
+    pub repeat: u32,
+}
+
+struct Sample {
+    class: (usize, u16),
+    mode: Mode,
+    time: Duration,
+    length: Option<usize>,
+}
+
+fn instances(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).with_context(|| format!("{}: cannot list", d.display()))? {
+            let path = entry?.path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if matches!(path.extension().and_then(|e| e.to_str()), Some("asp" | "lp")) {
+                out.push(path);
+            }
+        }
+    }
+    out.sort();
+    Ok(out)
+}
+
+fn plan_once(problem: &Problem, mode: Mode, planner: PlannerArg) -> Option<Vec<Move>> {
+    match planner {
+        PlannerArg::Exact => exact::plan(problem.steps(), &problem.initial, &problem.goals, mode).ok(),
+        PlannerArg::Astar => search::plan(problem, mode, Heuristic::Exact, &Unconstrained, SearchLimits::default()).ok().map(|f| f.moves),
+    }
+}
+
+/// Validates a plan by the independent validator; `Err` names the instance.
+fn check_plan(path: &Path, problem: &Problem, mode: Mode, moves: &[Move]) -> Result<()> {
+    let plan = Plan::from_moves(problem, mode, moves, true);
+    let file = PlanFile { mode: Some(mode), granularity: Some(plan.granularity), length: Some(plan.length), actions: plan.actions, states: Some(plan.states) };
+    validate::validate(problem, mode, &file).map_err(|e| anyhow::anyhow!("{}: {mode} plan is invalid: {e}", path.display()))?;
+    Ok(())
+}
+
+fn percentile(sorted: &[Duration], p: f64) -> Duration {
+    let idx = ((p * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1;
+    sorted[idx]
+}
+
+fn micros(d: Duration) -> String {
+    format!("{:.2}", d.as_secs_f64() * 1e6)
+}
+
+struct Progress {
+    on: bool,
+    total: usize,
+}
+
+impl Progress {
+    fn tick(&self, done: usize, what: &str) {
+        if self.on && (done == self.total || done % (self.total / 100).max(1) == 0) {
+            let width = 30;
+            let filled = done * width / self.total.max(1);
+            eprint!("\r{what} [{}{}] {done}/{}", "#".repeat(filled), ".".repeat(width - filled), self.total);
+            if done == self.total {
+                eprintln!();
+            }
+        }
+    }
+}
+
+pub fn run(args: &BenchArgs) -> Result<u8> {
+    let modes: Vec<Mode> = if args.mode.is_empty() { Mode::ALL.to_vec() } else { args.mode.iter().map(|&m| m.into()).collect() };
+    if args.repeat == 0 {
+        bail!("--repeat must be at least 1");
+    }
+    let files = instances(&args.dir)?;
+    if files.is_empty() {
+        bail!("{}: no .asp or .lp instances found", args.dir.display());
+    }
+    let progress = Progress { on: std::io::stderr().is_terminal(), total: files.len() };
+
+    // Pass 1: the whole pipeline, timed as a whole; `repeat` passes, first and best kept.
+    let mut texts = Vec::with_capacity(files.len());
+    for f in &files {
+        texts.push(std::fs::read_to_string(f).with_context(|| format!("{}: cannot read", f.display()))?);
+    }
+    let mut problems = Vec::with_capacity(files.len());
+    let mut passes = Vec::new();
+    for pass in 0..args.repeat {
+        problems.clear();
+        let started = Instant::now();
+        for (i, (f, text)) in files.iter().zip(&texts).enumerate() {
+            let kb = KnowledgeBase::from_asp(&f.display().to_string(), text)?;
+            let problem = Problem::from_kb(&kb).map_err(|r| anyhow::anyhow!("{}: inconsistent KB:\n{r}", f.display()))?;
+            for &mode in &modes {
+                if let Some(moves) = plan_once(&problem, mode, args.planner) {
+                    check_plan(f, &problem, mode, &moves)?;
+                }
+            }
+            problems.push(problem);
+            if pass == 0 {
+                progress.tick(i + 1, "pipeline");
+            }
+        }
+        passes.push(started.elapsed());
+    }
+
+    // Pass 2: planning alone, best of `repeat`.
+    let mut samples = Vec::new();
+    for (i, problem) in problems.iter().enumerate() {
+        for &mode in &modes {
+            let mut best = Duration::MAX;
+            let mut length = None;
+            for _ in 0..args.repeat {
+                let t = Instant::now();
+                let moves = plan_once(problem, mode, args.planner);
+                best = best.min(t.elapsed());
+                length = moves.map(|m| m.len());
+            }
+            samples.push(Sample { class: (problem.links(), problem.steps()), mode, time: best, length });
+        }
+        progress.tick(i + 1, "timing");
+    }
+    print_table(&samples, &modes);
+    let best = passes.iter().min().copied().unwrap_or_default();
+    println!(
+        "\nwhole set: {} instances × {} mode(s), {:?} planner: parse + check + plan + validate in {:.1} ms \
+         (first pass; best of {}: {:.1} ms)",
+        files.len(),
+        modes.len(),
+        args.planner,
+        passes[0].as_secs_f64() * 1e3,
+        passes.len(),
+        best.as_secs_f64() * 1e3,
+    );
+    Ok(exit::OK)
+}
+
+/// One row per size class, one column group per mode: time median / p99 / max
+/// (µs), plan length mean / max, and how many instances have no plan.
+fn print_table(samples: &[Sample], modes: &[Mode]) {
+    let mut header = String::from("| links | orientations | instances |");
+    let mut rule = String::from("|---:|---:|---:|");
+    for m in modes {
+        header.push_str(&format!(" {m} µs median / p99 / max | {m} length mean / max | {m} no plan |"));
+        rule.push_str("---:|---:|---:|");
+    }
+    println!("{header}\n{rule}");
+    let mut by_class: BTreeMap<(usize, u16), Vec<&Sample>> = BTreeMap::new();
+    for s in samples {
+        by_class.entry(s.class).or_default().push(s);
+    }
+    let row = |label: (String, String), group: &[&Sample]| {
+        let mut line = format!("| {} | {} | {} |", label.0, label.1, group.len() / modes.len());
+        for &mode in modes {
+            let mut times: Vec<Duration> = group.iter().filter(|s| s.mode == mode).map(|s| s.time).collect();
+            times.sort();
+            let lengths: Vec<usize> = group.iter().filter(|s| s.mode == mode).filter_map(|s| s.length).collect();
+            let mean = if lengths.is_empty() { 0.0 } else { lengths.iter().sum::<usize>() as f64 / lengths.len() as f64 };
+            let max_len = lengths.iter().max().map_or("-".to_string(), |m| m.to_string());
+            line.push_str(&format!(
+                " {} / {} / {} | {} / {max_len} | {} |",
+                micros(percentile(&times, 0.5)),
+                micros(percentile(&times, 0.99)),
+                micros(*times.last().expect("non-empty")),
+                if lengths.is_empty() { "-".to_string() } else { format!("{mean:.1}") },
+                times.len() - lengths.len(),
+            ));
+        }
+        println!("{line}");
+    };
+    for ((links, k), group) in &by_class {
+        row((links.to_string(), k.to_string()), group);
+    }
+    let all: Vec<&Sample> = samples.iter().collect();
+    row(("all".into(), "all".into()), &all);
+}

@@ -1,0 +1,312 @@
+//! The `artic` operator CLI: check, plan, validate, convert, bench and demo.
+//!
+//! Exit codes, the same for every subcommand:
+//! - 0: success (consistent, plan found, plan valid);
+//! - 1: the KB is inconsistent, or the plan is invalid;
+//! - 2: a file cannot be read or parsed, or the command line is wrong;
+//! - 3: no plan exists (the reason is printed).
+//!
+//! The CLI only wires the solver library to files and the terminal; all logic
+//! lives in `artic-solver`.
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use artic_solver::consistency::{self, Report};
+use artic_solver::kb::{KbFormat, KnowledgeBase};
+use artic_solver::model::{Mode, Problem};
+use artic_solver::plan::{read_plan, Plan, PlanFormat};
+use artic_solver::search::{self, Heuristic, SearchLimits, Unconstrained};
+use artic_solver::{exact, goal, validate};
+use clap::{Parser, Subcommand, ValueEnum};
+
+use crate::bench;
+
+/// Exit codes of the `artic` CLI.
+pub mod exit {
+    pub const OK: u8 = 0;
+    pub const REJECTED: u8 = 1;
+    pub const UNREADABLE: u8 = 2;
+    pub const NO_PLAN: u8 = 3;
+}
+
+#[derive(Parser, Debug)]
+#[command(name = "artic", version, about = "Plan, check and validate the manipulation of articulated objects")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Check a knowledge base for consistency (paper §4.2); exit 0 consistent, 1 not, 2 unreadable.
+    Check {
+        /// KB file: ASP facts (paper or CAP form), or .json / .toml.
+        kb: PathBuf,
+        #[arg(long, value_enum, default_value_t = ReportFormat::Text)]
+        format: ReportFormat,
+    },
+    /// Plan a shortest sequence of actions from the KB's initial state to its goals.
+    Plan {
+        kb: PathBuf,
+        #[arg(long, value_enum, default_value_t = ModeArg::Forward)]
+        mode: ModeArg,
+        #[arg(long, value_enum, default_value_t = PlanFormatArg::Json)]
+        format: PlanFormatArg,
+        /// Which exact planner: the closed form, or A* with the closed form as heuristic.
+        #[arg(long, value_enum, default_value_t = PlannerArg::Exact)]
+        planner: PlannerArg,
+        /// Write the plan here instead of standard output.
+        #[arg(short = 'o', long = "output")]
+        output: Option<PathBuf>,
+    },
+    /// Replay a plan (JSON, ASP or PDDL) on the KB and check every action and the goals.
+    Validate {
+        kb: PathBuf,
+        plan: PathBuf,
+        /// Mode the actions must belong to (default: the plan's own, else forward).
+        #[arg(long, value_enum)]
+        mode: Option<ModeArg>,
+    },
+    /// Write a KB out in another form (round trip of the parser).
+    Convert {
+        kb: PathBuf,
+        #[arg(long, value_enum)]
+        to: KbFormatArg,
+    },
+    /// Plan, validate and time every instance under DIR; a table per size class.
+    Bench(bench::BenchArgs),
+    /// The main job: the paper's §5 validation scenario end to end, in process.
+    Demo,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum ReportFormat {
+    Text,
+    Json,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum ModeArg {
+    Forward,
+    Backward,
+    Both,
+}
+
+impl From<ModeArg> for Mode {
+    fn from(m: ModeArg) -> Self {
+        match m {
+            ModeArg::Forward => Mode::Forward,
+            ModeArg::Backward => Mode::Backward,
+            ModeArg::Both => Mode::Both,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum PlanFormatArg {
+    Json,
+    Asp,
+    Pddl,
+}
+
+impl From<PlanFormatArg> for PlanFormat {
+    fn from(f: PlanFormatArg) -> Self {
+        match f {
+            PlanFormatArg::Json => PlanFormat::Json,
+            PlanFormatArg::Asp => PlanFormat::Asp,
+            PlanFormatArg::Pddl => PlanFormat::Pddl,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum PlannerArg {
+    /// The closed-form optimum (`artic_solver::exact`).
+    Exact,
+    /// A* over configurations with the closed form as heuristic.
+    Astar,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum KbFormatArg {
+    Paper,
+    Cap,
+    Json,
+    Toml,
+}
+
+impl From<KbFormatArg> for KbFormat {
+    fn from(f: KbFormatArg) -> Self {
+        match f {
+            KbFormatArg::Paper => KbFormat::Paper,
+            KbFormatArg::Cap => KbFormat::Cap,
+            KbFormatArg::Json => KbFormat::Json,
+            KbFormatArg::Toml => KbFormat::Toml,
+        }
+    }
+}
+
+/// Runs the CLI on parsed arguments.
+pub fn run(cli: Cli) -> ExitCode {
+    let result = match cli.command {
+        Command::Check { kb, format } => check(&kb, format),
+        Command::Plan { kb, mode, format, planner, output } => plan(&kb, mode.into(), format.into(), planner, output.as_deref()),
+        Command::Validate { kb, plan, mode } => validate_cmd(&kb, &plan, mode.map(Mode::from)),
+        Command::Convert { kb, to } => convert(&kb, to.into()),
+        Command::Bench(args) => bench::run(&args),
+        Command::Demo => demo(),
+    };
+    match result {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            eprintln!("artic: {e:#}");
+            ExitCode::from(exit::UNREADABLE)
+        }
+    }
+}
+
+/// Loads a KB; any read or parse failure is the caller's exit code 2.
+fn load(path: &Path) -> Result<KnowledgeBase> {
+    Ok(KnowledgeBase::load(path)?)
+}
+
+fn print_report(report: &Report, format: ReportFormat, to_stderr: bool) {
+    let text = match format {
+        ReportFormat::Text => report.to_string(),
+        ReportFormat::Json => serde_json::to_string(report).expect("report serializes") + "\n",
+    };
+    if to_stderr {
+        eprint!("{text}");
+    } else {
+        print!("{text}");
+    }
+}
+
+fn check(path: &Path, format: ReportFormat) -> Result<u8> {
+    let kb = load(path)?;
+    let report = consistency::check(&kb);
+    print_report(&report, format, false);
+    Ok(if report.consistent { exit::OK } else { exit::REJECTED })
+}
+
+/// A consistent KB's problem, or the report printed on stderr and exit code 1.
+fn problem_of(kb: &KnowledgeBase) -> std::result::Result<Problem, u8> {
+    Problem::from_kb(kb).map_err(|report| {
+        eprintln!("artic: the knowledge base is inconsistent; not planning.");
+        print_report(&report, ReportFormat::Text, true);
+        exit::REJECTED
+    })
+}
+
+fn plan(path: &Path, mode: Mode, format: PlanFormat, planner: PlannerArg, output: Option<&Path>) -> Result<u8> {
+    let kb = load(path)?;
+    let problem = match problem_of(&kb) {
+        Ok(p) => p,
+        Err(code) => return Ok(code),
+    };
+    let moves = match planner {
+        PlannerArg::Exact => match exact::plan(problem.steps(), &problem.initial, &problem.goals, mode) {
+            Ok(m) => m,
+            Err(why) => {
+                eprintln!("artic: no plan in {mode} mode: {why}");
+                return Ok(exit::NO_PLAN);
+            }
+        },
+        PlannerArg::Astar => match search::plan(&problem, mode, Heuristic::Exact, &Unconstrained, SearchLimits::default()) {
+            Ok(found) => found.moves,
+            Err(why) => {
+                let reason = exact::distance(problem.steps(), &problem.initial, &problem.goals, mode)
+                    .err()
+                    .map(|e| e.to_string())
+                    .unwrap_or_else(|| why.to_string());
+                eprintln!("artic: no plan in {mode} mode: {reason}");
+                return Ok(exit::NO_PLAN);
+            }
+        },
+    };
+    let plan = Plan::from_moves(&problem, mode, &moves, true);
+    let text = match plan.write(format) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("artic: {e}");
+            return Ok(exit::UNREADABLE);
+        }
+    };
+    match output {
+        Some(file) => std::fs::write(file, text).with_context(|| format!("cannot write {}", file.display()))?,
+        None => {
+            std::io::stdout().write_all(text.as_bytes()).context("cannot write the plan to standard output")?;
+        }
+    }
+    eprintln!("artic: {mode} plan of {} action(s), shortest", plan.length);
+    Ok(exit::OK)
+}
+
+fn validate_cmd(kb_path: &Path, plan_path: &Path, mode: Option<Mode>) -> Result<u8> {
+    let kb = load(kb_path)?;
+    let text = std::fs::read_to_string(plan_path).with_context(|| format!("{}: cannot read", plan_path.display()))?;
+    let plan = read_plan(&text).with_context(|| format!("{}: not a plan", plan_path.display()))?;
+    let problem = match problem_of(&kb) {
+        Ok(p) => p,
+        Err(code) => return Ok(code),
+    };
+    let mode = mode.or(plan.mode).unwrap_or(Mode::Forward);
+    match validate::validate(&problem, mode, &plan) {
+        Ok(_) => {
+            println!("valid: {} action(s) in {mode} mode reach the goals", plan.actions.len());
+            Ok(exit::OK)
+        }
+        Err(e) => {
+            println!("invalid: {e}");
+            Ok(exit::REJECTED)
+        }
+    }
+}
+
+fn convert(path: &Path, to: KbFormat) -> Result<u8> {
+    let kb = load(path)?;
+    print!("{}", kb.write(to));
+    Ok(exit::OK)
+}
+
+/// The paper's Figure 4 KB, shipped as `config/kb/figure4.lp`.
+pub const FIGURE4: &str = include_str!("../../config/kb/figure4.lp");
+
+/// The main job, in process: perceive (the Figure 4 KB) → check → goal check →
+/// plan → validate → execute → goal check, for the forward and the mixed mode.
+fn demo() -> Result<u8> {
+    println!("artic demo: the paper's §5 validation scenario (5 links, Figure 4, granularity 90°)\n");
+    let kb = KnowledgeBase::from_asp("config/kb/figure4.lp", FIGURE4)?;
+    let report = consistency::check(&kb);
+    println!("1. knowledge base: {} links, {} goals — consistency check: {}", kb.joints.len(), kb.goals.len(), if report.consistent { "consistent" } else { "INCONSISTENT" });
+    let problem = match problem_of(&kb) {
+        Ok(p) => p,
+        Err(code) => return Ok(code),
+    };
+    let unmet = goal::unmet(&problem.goals, &problem.initial);
+    println!("2. goal checker: links {unmet:?} are not at their goal; planning\n");
+    for mode in [Mode::Forward, Mode::Both] {
+        let started = std::time::Instant::now();
+        let moves = exact::plan(problem.steps(), &problem.initial, &problem.goals, mode).map_err(anyhow::Error::msg)?;
+        let took = started.elapsed();
+        let plan = Plan::from_moves(&problem, mode, &moves, true);
+        println!("3. {mode} plan: {} action(s), shortest, found in {:.1} µs", plan.length, took.as_secs_f64() * 1e6);
+        println!("   state 0: {:?}", plan.states[0]);
+        for (a, s) in plan.actions.iter().zip(&plan.states[1..]) {
+            let kind = if a.hold + 1 == a.link { "holding" } else { "backward, holding" };
+            println!("   step {}: turn link {} ({kind} {}) {}° → {}°   state {:?}", a.step, a.link, a.hold, a.from, a.to, s);
+        }
+        let file = read_plan(&plan.to_json()).map_err(anyhow::Error::msg)?;
+        validate::validate(&problem, mode, &file).map_err(anyhow::Error::msg)?;
+        let reached = goal::remainder_reaches(&problem.goals, problem.steps(), &problem.initial, &plan.moves());
+        println!("   validator: valid; goal checker after execution: {}\n", if reached { "goals hold" } else { "GOALS DO NOT HOLD" });
+        if !reached {
+            return Ok(exit::REJECTED);
+        }
+    }
+    println!("The multi-process demo (camera, arm, solver workers and articd over iceoryx2) comes with the supervisor.");
+    Ok(exit::OK)
+}

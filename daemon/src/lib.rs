@@ -1,0 +1,7 @@
+//! artic-daemon: the operator CLI `artic` (and, with the supervisor issue, `articd`).
+//!
+//! `main` only parses the command line and calls [`cli::run`]; tests drive the
+//! same code through the built binary.
+
+pub mod bench;
+pub mod cli;

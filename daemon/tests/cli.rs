@@ -1,0 +1,268 @@
+//! The `artic` binary as an operator runs it: every exit code and every format.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn artic(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_artic")).args(args).output().expect("artic runs")
+}
+
+fn code(o: &Output) -> i32 {
+    o.status.code().expect("exited normally")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("workspace root").to_path_buf()
+}
+
+fn figure4() -> String {
+    repo().join("config/kb/figure4.lp").display().to_string()
+}
+
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(name: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("artic-cli-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        Self(dir)
+    }
+    fn file(&self, name: &str, text: &str) -> String {
+        let p = self.0.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.display().to_string()
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+const BASE: &str = "angle(0). angle(180). #const granularity = 180. time(0..timemax). joint(1..2). isLinked(1,2). hasAngle(1,0,0). hasAngle(2,180,0). goal(2,0).";
+
+#[test]
+fn check_exit_codes_and_json() {
+    let t = TempDir::new("check");
+    let ok = artic(&["check", &figure4()]);
+    assert_eq!(code(&ok), 0, "{}", stderr(&ok));
+    assert_eq!(stdout(&ok).trim(), "consistent");
+
+    let json = artic(&["check", &figure4(), "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&json)).unwrap();
+    assert_eq!(v["consistent"], true);
+    assert_eq!(v["violations"].as_array().unwrap().len(), 0);
+
+    let bad = t.file("bad.lp", &format!("{BASE} isLinked(2,2)."));
+    let out = artic(&["check", &bad, "--format", "json"]);
+    assert_eq!(code(&out), 1);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    assert_eq!(v["consistent"], false);
+    assert_eq!(v["violations"][0]["rule"], "c2");
+    assert_eq!(v["violations"][0]["atoms"][0], "isLinked(2,2)");
+    assert!(v["violations"][0]["message"].as_str().unwrap().ends_with('.'));
+
+    let unparsable = t.file("broken.lp", "joint(1).\nfoo(1).");
+    let out = artic(&["check", &unparsable]);
+    assert_eq!(code(&out), 2);
+    assert!(stderr(&out).contains("broken.lp:2:1: unknown predicate `foo/1`"), "{}", stderr(&out));
+    assert_eq!(code(&artic(&["check", "/nonexistent/kb.lp"])), 2);
+    assert_eq!(code(&artic(&["check"])), 2, "usage error");
+}
+
+/// A KB violating each rule is reported with that rule id by the CLI.
+#[test]
+fn check_reports_every_rule() {
+    let t = TempDir::new("rules");
+    let cases: &[(&str, String)] = &[
+        ("c1a", format!("{BASE} isLinked(0,1).")),
+        ("c1b", format!("{BASE} isLinked(2,3).")),
+        ("c2", format!("{BASE} isLinked(1,1).")),
+        ("c3a", format!("{BASE} hasAngle(5,0,0).")),
+        ("c3b", format!("{BASE} hasAngle(1,90,0).")),
+        ("c3c", format!("{BASE} #const timemax = 1. hasAngle(1,0,4).")),
+        ("c4a", format!("{BASE} goal(8,0).")),
+        ("c4b", format!("{BASE} goal(1,90).")),
+        ("c6", format!("{BASE} goal(2,180).")),
+        ("c8", format!("{BASE} hasAngle(2,0,0).")),
+        ("c9", BASE.replace("time(0..timemax).", "")),
+        ("c10", BASE.replace("angle(0).", "")),
+        ("c13", BASE.replace("angle(180).", "")),
+        ("c14", format!("{BASE} angle(45).")),
+        ("k1", format!("{BASE} joint(4).")),
+        ("k2", format!("{BASE} joint(3). isLinked(2,3). hasAngle(3,0,0). isLinked(1,3).")),
+        ("k3", BASE.replace("isLinked(1,2).", "")),
+        ("k4", BASE.replace("#const granularity = 180.", "")),
+        ("k5", format!("{BASE} angle(90). hasAngle(1,90,0).")),
+        ("k6", format!("{BASE} hasAngle(1,180,1).")),
+    ];
+    for (rule, text) in cases {
+        let f = t.file(&format!("{rule}.lp"), text);
+        let out = artic(&["check", &f, "--format", "json"]);
+        assert_eq!(code(&out), 1, "{rule}: {}", stdout(&out));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+        let rules: Vec<&str> = v["violations"].as_array().unwrap().iter().map(|x| x["rule"].as_str().unwrap()).collect();
+        assert!(rules.contains(rule), "{rule} not reported: {rules:?}");
+    }
+}
+
+#[test]
+fn plan_formats_and_exit_codes() {
+    let t = TempDir::new("plan");
+    let out = artic(&["plan", &figure4()]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    assert_eq!(v["mode"], "forward");
+    assert_eq!(v["granularity"], 90);
+    assert_eq!(v["length"], 4);
+    assert_eq!(v["optimal"], true);
+    assert_eq!(v["actions"].as_array().unwrap().len(), 4);
+    assert_eq!(v["states"].as_array().unwrap().len(), 5);
+    assert_eq!(v["states"][4], serde_json::json!([270, 270, 180, 270, 270]));
+    for key in ["step", "link", "hold", "from", "to"] {
+        assert!(v["actions"][0].get(key).is_some(), "{key}");
+    }
+
+    let both = artic(&["plan", &figure4(), "--mode", "both"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&both)).unwrap();
+    assert_eq!(v["length"], 2);
+
+    let asp = artic(&["plan", &figure4(), "--format", "asp"]);
+    let text = stdout(&asp);
+    assert_eq!(text.lines().count(), 4);
+    assert!(text.lines().all(|l| l.starts_with("changeAngle(") && l.ends_with(").")), "{text}");
+    assert!(text.contains(",1).") && text.contains(",4)."));
+
+    let pddl = artic(&["plan", &figure4(), "--format", "pddl"]);
+    let text = stdout(&pddl);
+    assert!(text.lines().all(|l| l.starts_with("(increase_angle link") || l.starts_with("(decrease_angle link")), "{text}");
+
+    // A backward plan has no PDDL form: refused, not mangled.
+    let out = artic(&["plan", &figure4(), "--mode", "both", "--format", "pddl"]);
+    assert_eq!(code(&out), 2);
+    assert!(stderr(&out).contains("forward moves only"));
+
+    // -o writes the file and nothing to stdout.
+    let target = t.0.join("plan.json");
+    let out = artic(&["plan", &figure4(), "-o", &target.display().to_string()]);
+    assert_eq!(code(&out), 0);
+    assert!(stdout(&out).is_empty());
+    assert!(std::fs::read_to_string(&target).unwrap().contains("\"length\": 4"));
+
+    // The A* planner finds the same length.
+    let out = artic(&["plan", &figure4(), "--mode", "both", "--planner", "astar"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    assert_eq!(v["length"], 2);
+
+    // No plan: exit 3 with the reason.
+    let kb = t.file("last.lp", &BASE.replace("goal(2,0).", "goal(2,0). goal(1,0)."));
+    let out = artic(&["plan", &kb, "--mode", "backward"]);
+    assert_eq!(code(&out), 3);
+    assert!(stderr(&out).contains("last link"), "{}", stderr(&out));
+    assert!(stdout(&out).is_empty(), "never prints a plan that does not reach the goals");
+
+    // Inconsistent KB: the check report, exit 1, no plan.
+    let kb = t.file("bad.lp", &format!("{BASE} goal(2,180)."));
+    let out = artic(&["plan", &kb]);
+    assert_eq!(code(&out), 1);
+    assert!(stderr(&out).contains("c6"), "{}", stderr(&out));
+    assert!(stdout(&out).is_empty());
+
+    assert_eq!(code(&artic(&["plan", "/nonexistent.lp"])), 2);
+    assert_eq!(code(&artic(&["plan", &figure4(), "--mode", "sideways"])), 2);
+}
+
+#[test]
+fn validate_accepts_all_formats_and_locates_errors() {
+    let t = TempDir::new("validate");
+    for (mode, format) in [("forward", "json"), ("forward", "asp"), ("forward", "pddl"), ("both", "json"), ("both", "asp")] {
+        let plan = t.0.join(format!("{mode}.{format}"));
+        let p = plan.display().to_string();
+        assert_eq!(code(&artic(&["plan", &figure4(), "--mode", mode, "--format", format, "-o", &p])), 0);
+        let extra: &[&str] = if format == "asp" { &["--mode", mode] } else { &[] };
+        let out = artic(&[&["validate", &figure4(), &p][..], extra].concat());
+        assert_eq!(code(&out), 0, "{mode} {format}: {}", stdout(&out));
+        assert!(stdout(&out).starts_with("valid"));
+    }
+    // The paper's Figure 6 plan, as printed there.
+    let fig6 = t.file("fig6.asp", "changeAngle(2,1,90,180,1) changeAngle(1,0,180,90,2)\nchangeAngle(3,2,90,180,3) changeAngle(1,0,270,180,4)\n");
+    assert_eq!(code(&artic(&["validate", &figure4(), &fig6])), 0);
+    // A wrong second step is located.
+    let bad = t.file("bad.asp", "changeAngle(2,1,90,180,1). changeAngle(1,0,0,270,2).");
+    let out = artic(&["validate", &figure4(), &bad]);
+    assert_eq!(code(&out), 1);
+    assert!(stdout(&out).contains("step 2:"), "{}", stdout(&out));
+    // A backward plan validated as forward is refused at its first backward step.
+    let both = t.0.join("both.asp").display().to_string();
+    let out = artic(&["validate", &figure4(), &both, "--mode", "forward"]);
+    assert_eq!(code(&out), 1);
+    assert!(stdout(&out).contains("step 1:") && stdout(&out).contains("not allowed in forward mode"), "{}", stdout(&out));
+    // A plan that stops short of the goals.
+    let short = t.file("short.asp", "changeAngle(2,1,90,180,1).");
+    let out = artic(&["validate", &figure4(), &short]);
+    assert_eq!(code(&out), 1);
+    assert!(stdout(&out).contains("goals do not hold"));
+    // A tampered JSON state is caught.
+    let json = std::fs::read_to_string(t.0.join("forward.json")).unwrap();
+    let tampered = t.file("tampered.json", &json.replacen("[270,270,180,270,270]", "[270,270,180,270,0]", 1));
+    assert_eq!(code(&artic(&["validate", &figure4(), &tampered])), 1);
+    let garbage = t.file("garbage.json", "{\"not\": \"a plan\"}");
+    assert_eq!(code(&artic(&["validate", &figure4(), &garbage])), 2);
+}
+
+#[test]
+fn convert_round_trips() {
+    let t = TempDir::new("convert");
+    for (to, ext) in [("paper", "lp"), ("cap", "asp"), ("json", "json"), ("toml", "toml")] {
+        let out = artic(&["convert", &figure4(), "--to", to]);
+        assert_eq!(code(&out), 0);
+        let f = t.file(&format!("fig4.{ext}"), &stdout(&out));
+        let back = artic(&["plan", &f, "--mode", "both"]);
+        assert_eq!(code(&back), 0, "{to}: {}", stderr(&back));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&back)).unwrap();
+        assert_eq!(v["length"], 2, "{to}");
+    }
+    let bad = t.file("bad.json", "{\"joints\": [1], \"colour\": 3}");
+    let out = artic(&["check", &bad]);
+    assert_eq!(code(&out), 2);
+    assert!(stderr(&out).contains("colour"), "{}", stderr(&out));
+}
+
+#[test]
+fn demo_runs_the_scenario() {
+    let out = artic(&["demo"]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let text = stdout(&out);
+    assert!(text.contains("forward plan: 4 action(s)"), "{text}");
+    assert!(text.contains("both plan: 2 action(s)"), "{text}");
+    assert_eq!(text.matches("goals hold").count(), 2);
+}
+
+#[test]
+fn bench_plans_and_validates_a_directory() {
+    let t = TempDir::new("bench");
+    std::fs::create_dir_all(t.0.join("sub")).unwrap();
+    std::fs::copy(repo().join("config/kb/figure4.lp"), t.0.join("sub/fig4.lp")).unwrap();
+    std::fs::copy(repo().join("config/kb/partial-goals.lp"), t.0.join("partial.lp")).unwrap();
+    let dir = t.0.display().to_string();
+    let out = artic(&["bench", &dir, "--repeat", "1"]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let text = stdout(&out);
+    assert!(text.contains("| 5 | 4 | 1 |"), "{text}");
+    assert!(text.contains("| 5 | 8 | 1 |"), "{text}");
+    assert!(text.contains("whole set: 2 instances × 3 mode(s)"), "{text}");
+    // partial-goals has no backward plan (link 5 must turn): counted, not an error.
+    let row = text.lines().find(|l| l.starts_with("| 5 | 8 |")).unwrap();
+    assert!(row.ends_with("| 0 |"), "{row}");
+    let empty = TempDir::new("bench-empty");
+    assert_eq!(code(&artic(&["bench", &empty.0.display().to_string()])), 2);
+}
