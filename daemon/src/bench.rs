@@ -62,15 +62,24 @@ fn instances(dir: &Path) -> Result<Vec<PathBuf>> {
 fn plan_once(problem: &Problem, mode: Mode, planner: PlannerArg) -> Option<Vec<Move>> {
     match planner {
         PlannerArg::Exact => exact::plan(problem.steps(), &problem.initial, &problem.goals, mode).ok(),
-        PlannerArg::Astar => search::plan(problem, mode, Heuristic::Exact, &Unconstrained, SearchLimits::default()).ok().map(|f| f.moves),
+        PlannerArg::Astar => search::plan(problem, mode, Heuristic::Exact, &Unconstrained, SearchLimits::default())
+            .ok()
+            .map(|f| f.moves),
     }
 }
 
 /// Validates a plan by the independent validator; `Err` names the instance.
 fn check_plan(path: &Path, problem: &Problem, mode: Mode, moves: &[Move]) -> Result<()> {
     let plan = Plan::from_moves(problem, mode, moves, true);
-    let file = PlanFile { mode: Some(mode), granularity: Some(plan.granularity), length: Some(plan.length), actions: plan.actions, states: Some(plan.states) };
-    validate::validate(problem, mode, &file).map_err(|e| anyhow::anyhow!("{}: {mode} plan is invalid: {e}", path.display()))?;
+    let file = PlanFile {
+        mode: Some(mode),
+        granularity: Some(plan.granularity),
+        length: Some(plan.length),
+        actions: plan.actions,
+        states: Some(plan.states),
+    };
+    validate::validate(problem, mode, &file)
+        .map_err(|e| anyhow::anyhow!("{}: {mode} plan is invalid: {e}", path.display()))?;
     Ok(())
 }
 
@@ -90,10 +99,15 @@ struct Progress {
 
 impl Progress {
     fn tick(&self, done: usize, what: &str) {
-        if self.on && (done == self.total || done % (self.total / 100).max(1) == 0) {
+        if self.on && (done == self.total || done.is_multiple_of((self.total / 100).max(1))) {
             let width = 30;
             let filled = done * width / self.total.max(1);
-            eprint!("\r{what} [{}{}] {done}/{}", "#".repeat(filled), ".".repeat(width - filled), self.total);
+            eprint!(
+                "\r{what} [{}{}] {done}/{}",
+                "#".repeat(filled),
+                ".".repeat(width - filled),
+                self.total
+            );
             if done == self.total {
                 eprintln!();
             }
@@ -102,7 +116,11 @@ impl Progress {
 }
 
 pub fn run(args: &BenchArgs) -> Result<u8> {
-    let modes: Vec<Mode> = if args.mode.is_empty() { Mode::ALL.to_vec() } else { args.mode.iter().map(|&m| m.into()).collect() };
+    let modes: Vec<Mode> = if args.mode.is_empty() {
+        Mode::ALL.to_vec()
+    } else {
+        args.mode.iter().map(|&m| m.into()).collect()
+    };
     if args.repeat == 0 {
         bail!("--repeat must be at least 1");
     }
@@ -110,7 +128,10 @@ pub fn run(args: &BenchArgs) -> Result<u8> {
     if files.is_empty() {
         bail!("{}: no .asp or .lp instances found", args.dir.display());
     }
-    let progress = Progress { on: std::io::stderr().is_terminal(), total: files.len() };
+    let progress = Progress {
+        on: std::io::stderr().is_terminal(),
+        total: files.len(),
+    };
 
     // Pass 1: the whole pipeline, timed as a whole; `repeat` passes, first and best kept.
     let mut texts = Vec::with_capacity(files.len());
@@ -124,7 +145,8 @@ pub fn run(args: &BenchArgs) -> Result<u8> {
         let started = Instant::now();
         for (i, (f, text)) in files.iter().zip(&texts).enumerate() {
             let kb = KnowledgeBase::from_asp(&f.display().to_string(), text)?;
-            let problem = Problem::from_kb(&kb).map_err(|r| anyhow::anyhow!("{}: inconsistent KB:\n{r}", f.display()))?;
+            let problem =
+                Problem::from_kb(&kb).map_err(|r| anyhow::anyhow!("{}: inconsistent KB:\n{r}", f.display()))?;
             for &mode in &modes {
                 if let Some(moves) = plan_once(&problem, mode, args.planner) {
                     check_plan(f, &problem, mode, &moves)?;
@@ -150,7 +172,12 @@ pub fn run(args: &BenchArgs) -> Result<u8> {
                 best = best.min(t.elapsed());
                 length = moves.map(|m| m.len());
             }
-            samples.push(Sample { class: (problem.links(), problem.steps()), mode, time: best, length });
+            samples.push(Sample {
+                class: (problem.links(), problem.steps()),
+                mode,
+                time: best,
+                length,
+            });
         }
         progress.tick(i + 1, "timing");
     }
@@ -175,7 +202,9 @@ fn print_table(samples: &[Sample], modes: &[Mode]) {
     let mut header = String::from("| links | orientations | instances |");
     let mut rule = String::from("|---:|---:|---:|");
     for m in modes {
-        header.push_str(&format!(" {m} µs median / p99 / max | {m} length mean / max | {m} no plan |"));
+        header.push_str(&format!(
+            " {m} µs median / p99 / max | {m} length mean / max | {m} no plan |"
+        ));
         rule.push_str("---:|---:|---:|");
     }
     println!("{header}\n{rule}");
@@ -188,15 +217,27 @@ fn print_table(samples: &[Sample], modes: &[Mode]) {
         for &mode in modes {
             let mut times: Vec<Duration> = group.iter().filter(|s| s.mode == mode).map(|s| s.time).collect();
             times.sort();
-            let lengths: Vec<usize> = group.iter().filter(|s| s.mode == mode).filter_map(|s| s.length).collect();
-            let mean = if lengths.is_empty() { 0.0 } else { lengths.iter().sum::<usize>() as f64 / lengths.len() as f64 };
+            let lengths: Vec<usize> = group
+                .iter()
+                .filter(|s| s.mode == mode)
+                .filter_map(|s| s.length)
+                .collect();
+            let mean = if lengths.is_empty() {
+                0.0
+            } else {
+                lengths.iter().sum::<usize>() as f64 / lengths.len() as f64
+            };
             let max_len = lengths.iter().max().map_or("-".to_string(), |m| m.to_string());
             line.push_str(&format!(
                 " {} / {} / {} | {} / {max_len} | {} |",
                 micros(percentile(&times, 0.5)),
                 micros(percentile(&times, 0.99)),
                 micros(*times.last().expect("non-empty")),
-                if lengths.is_empty() { "-".to_string() } else { format!("{mean:.1}") },
+                if lengths.is_empty() {
+                    "-".to_string()
+                } else {
+                    format!("{mean:.1}")
+                },
                 times.len() - lengths.len(),
             ));
         }

@@ -33,7 +33,11 @@ pub mod exit {
 }
 
 #[derive(Parser, Debug)]
-#[command(name = "artic", version, about = "Plan, check and validate the manipulation of articulated objects")]
+#[command(
+    name = "artic",
+    version,
+    about = "Plan, check and validate the manipulation of articulated objects"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -153,7 +157,13 @@ impl From<KbFormatArg> for KbFormat {
 pub fn run(cli: Cli) -> ExitCode {
     let result = match cli.command {
         Command::Check { kb, format } => check(&kb, format),
-        Command::Plan { kb, mode, format, planner, output } => plan(&kb, mode.into(), format.into(), planner, output.as_deref()),
+        Command::Plan {
+            kb,
+            mode,
+            format,
+            planner,
+            output,
+        } => plan(&kb, mode.into(), format.into(), planner, output.as_deref()),
         Command::Validate { kb, plan, mode } => validate_cmd(&kb, &plan, mode.map(Mode::from)),
         Command::Convert { kb, to } => convert(&kb, to.into()),
         Command::Bench(args) => bench::run(&args),
@@ -215,7 +225,13 @@ fn plan(path: &Path, mode: Mode, format: PlanFormat, planner: PlannerArg, output
                 return Ok(exit::NO_PLAN);
             }
         },
-        PlannerArg::Astar => match search::plan(&problem, mode, Heuristic::Exact, &Unconstrained, SearchLimits::default()) {
+        PlannerArg::Astar => match search::plan(
+            &problem,
+            mode,
+            Heuristic::Exact,
+            &Unconstrained,
+            SearchLimits::default(),
+        ) {
             Ok(found) => found.moves,
             Err(why) => {
                 let reason = exact::distance(problem.steps(), &problem.initial, &problem.goals, mode)
@@ -238,7 +254,9 @@ fn plan(path: &Path, mode: Mode, format: PlanFormat, planner: PlannerArg, output
     match output {
         Some(file) => std::fs::write(file, text).with_context(|| format!("cannot write {}", file.display()))?,
         None => {
-            std::io::stdout().write_all(text.as_bytes()).context("cannot write the plan to standard output")?;
+            std::io::stdout()
+                .write_all(text.as_bytes())
+                .context("cannot write the plan to standard output")?;
         }
     }
     eprintln!("artic: {mode} plan of {} action(s), shortest", plan.length);
@@ -281,7 +299,16 @@ fn demo() -> Result<u8> {
     println!("artic demo: the paper's §5 validation scenario (5 links, Figure 4, granularity 90°)\n");
     let kb = KnowledgeBase::from_asp("config/kb/figure4.lp", FIGURE4)?;
     let report = consistency::check(&kb);
-    println!("1. knowledge base: {} links, {} goals — consistency check: {}", kb.joints.len(), kb.goals.len(), if report.consistent { "consistent" } else { "INCONSISTENT" });
+    println!(
+        "1. knowledge base: {} links, {} goals — consistency check: {}",
+        kb.joints.len(),
+        kb.goals.len(),
+        if report.consistent {
+            "consistent"
+        } else {
+            "INCONSISTENT"
+        }
+    );
     let problem = match problem_of(&kb) {
         Ok(p) => p,
         Err(code) => return Ok(code),
@@ -293,20 +320,36 @@ fn demo() -> Result<u8> {
         let moves = exact::plan(problem.steps(), &problem.initial, &problem.goals, mode).map_err(anyhow::Error::msg)?;
         let took = started.elapsed();
         let plan = Plan::from_moves(&problem, mode, &moves, true);
-        println!("3. {mode} plan: {} action(s), shortest, found in {:.1} µs", plan.length, took.as_secs_f64() * 1e6);
+        println!(
+            "3. {mode} plan: {} action(s), shortest, found in {:.1} µs",
+            plan.length,
+            took.as_secs_f64() * 1e6
+        );
         println!("   state 0: {:?}", plan.states[0]);
         for (a, s) in plan.actions.iter().zip(&plan.states[1..]) {
-            let kind = if a.hold + 1 == a.link { "holding" } else { "backward, holding" };
-            println!("   step {}: turn link {} ({kind} {}) {}° → {}°   state {:?}", a.step, a.link, a.hold, a.from, a.to, s);
+            let kind = if a.hold + 1 == a.link {
+                "holding"
+            } else {
+                "backward, holding"
+            };
+            println!(
+                "   step {}: turn link {} ({kind} {}) {}° → {}°   state {:?}",
+                a.step, a.link, a.hold, a.from, a.to, s
+            );
         }
         let file = read_plan(&plan.to_json()).map_err(anyhow::Error::msg)?;
         validate::validate(&problem, mode, &file).map_err(anyhow::Error::msg)?;
         let reached = goal::remainder_reaches(&problem.goals, problem.steps(), &problem.initial, &plan.moves());
-        println!("   validator: valid; goal checker after execution: {}\n", if reached { "goals hold" } else { "GOALS DO NOT HOLD" });
+        println!(
+            "   validator: valid; goal checker after execution: {}\n",
+            if reached { "goals hold" } else { "GOALS DO NOT HOLD" }
+        );
         if !reached {
             return Ok(exit::REJECTED);
         }
     }
-    println!("The multi-process demo (camera, arm, solver workers and articd over iceoryx2) comes with the supervisor.");
+    println!(
+        "The multi-process demo (camera, arm, solver workers and articd over iceoryx2) comes with the supervisor."
+    );
     Ok(exit::OK)
 }

@@ -4,7 +4,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn artic(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_artic")).args(args).output().expect("artic runs")
+    Command::new(env!("CARGO_BIN_EXE_artic"))
+        .args(args)
+        .output()
+        .expect("artic runs")
 }
 
 fn code(o: &Output) -> i32 {
@@ -20,7 +23,10 @@ fn stderr(o: &Output) -> String {
 }
 
 fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("workspace root").to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("workspace root")
+        .to_path_buf()
 }
 
 fn figure4() -> String {
@@ -74,7 +80,11 @@ fn check_exit_codes_and_json() {
     let unparsable = t.file("broken.lp", "joint(1).\nfoo(1).");
     let out = artic(&["check", &unparsable]);
     assert_eq!(code(&out), 2);
-    assert!(stderr(&out).contains("broken.lp:2:1: unknown predicate `foo/1`"), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("broken.lp:2:1: unknown predicate `foo/1`"),
+        "{}",
+        stderr(&out)
+    );
     assert_eq!(code(&artic(&["check", "/nonexistent/kb.lp"])), 2);
     assert_eq!(code(&artic(&["check"])), 2, "usage error");
 }
@@ -99,7 +109,10 @@ fn check_reports_every_rule() {
         ("c13", BASE.replace("angle(180).", "")),
         ("c14", format!("{BASE} angle(45).")),
         ("k1", format!("{BASE} joint(4).")),
-        ("k2", format!("{BASE} joint(3). isLinked(2,3). hasAngle(3,0,0). isLinked(1,3).")),
+        (
+            "k2",
+            format!("{BASE} joint(3). isLinked(2,3). hasAngle(3,0,0). isLinked(1,3)."),
+        ),
         ("k3", BASE.replace("isLinked(1,2).", "")),
         ("k4", BASE.replace("#const granularity = 180.", "")),
         ("k5", format!("{BASE} angle(90). hasAngle(1,90,0).")),
@@ -110,7 +123,12 @@ fn check_reports_every_rule() {
         let out = artic(&["check", &f, "--format", "json"]);
         assert_eq!(code(&out), 1, "{rule}: {}", stdout(&out));
         let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
-        let rules: Vec<&str> = v["violations"].as_array().unwrap().iter().map(|x| x["rule"].as_str().unwrap()).collect();
+        let rules: Vec<&str> = v["violations"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x["rule"].as_str().unwrap())
+            .collect();
         assert!(rules.contains(rule), "{rule} not reported: {rules:?}");
     }
 }
@@ -139,12 +157,19 @@ fn plan_formats_and_exit_codes() {
     let asp = artic(&["plan", &figure4(), "--format", "asp"]);
     let text = stdout(&asp);
     assert_eq!(text.lines().count(), 4);
-    assert!(text.lines().all(|l| l.starts_with("changeAngle(") && l.ends_with(").")), "{text}");
+    assert!(
+        text.lines().all(|l| l.starts_with("changeAngle(") && l.ends_with(").")),
+        "{text}"
+    );
     assert!(text.contains(",1).") && text.contains(",4)."));
 
     let pddl = artic(&["plan", &figure4(), "--format", "pddl"]);
     let text = stdout(&pddl);
-    assert!(text.lines().all(|l| l.starts_with("(increase_angle link") || l.starts_with("(decrease_angle link")), "{text}");
+    assert!(
+        text.lines()
+            .all(|l| l.starts_with("(increase_angle link") || l.starts_with("(decrease_angle link")),
+        "{text}"
+    );
 
     // A backward plan has no PDDL form: refused, not mangled.
     let out = artic(&["plan", &figure4(), "--mode", "both", "--format", "pddl"]);
@@ -168,7 +193,10 @@ fn plan_formats_and_exit_codes() {
     let out = artic(&["plan", &kb, "--mode", "backward"]);
     assert_eq!(code(&out), 3);
     assert!(stderr(&out).contains("last link"), "{}", stderr(&out));
-    assert!(stdout(&out).is_empty(), "never prints a plan that does not reach the goals");
+    assert!(
+        stdout(&out).is_empty(),
+        "never prints a plan that does not reach the goals"
+    );
 
     // Inconsistent KB: the check report, exit 1, no plan.
     let kb = t.file("bad.lp", &format!("{BASE} goal(2,180)."));
@@ -184,17 +212,38 @@ fn plan_formats_and_exit_codes() {
 #[test]
 fn validate_accepts_all_formats_and_locates_errors() {
     let t = TempDir::new("validate");
-    for (mode, format) in [("forward", "json"), ("forward", "asp"), ("forward", "pddl"), ("both", "json"), ("both", "asp")] {
+    for (mode, format) in [
+        ("forward", "json"),
+        ("forward", "asp"),
+        ("forward", "pddl"),
+        ("both", "json"),
+        ("both", "asp"),
+    ] {
         let plan = t.0.join(format!("{mode}.{format}"));
         let p = plan.display().to_string();
-        assert_eq!(code(&artic(&["plan", &figure4(), "--mode", mode, "--format", format, "-o", &p])), 0);
+        assert_eq!(
+            code(&artic(&[
+                "plan",
+                &figure4(),
+                "--mode",
+                mode,
+                "--format",
+                format,
+                "-o",
+                &p
+            ])),
+            0
+        );
         let extra: &[&str] = if format == "asp" { &["--mode", mode] } else { &[] };
         let out = artic(&[&["validate", &figure4(), &p][..], extra].concat());
         assert_eq!(code(&out), 0, "{mode} {format}: {}", stdout(&out));
         assert!(stdout(&out).starts_with("valid"));
     }
     // The paper's Figure 6 plan, as printed there.
-    let fig6 = t.file("fig6.asp", "changeAngle(2,1,90,180,1) changeAngle(1,0,180,90,2)\nchangeAngle(3,2,90,180,3) changeAngle(1,0,270,180,4)\n");
+    let fig6 = t.file(
+        "fig6.asp",
+        "changeAngle(2,1,90,180,1) changeAngle(1,0,180,90,2)\nchangeAngle(3,2,90,180,3) changeAngle(1,0,270,180,4)\n",
+    );
     assert_eq!(code(&artic(&["validate", &figure4(), &fig6])), 0);
     // A wrong second step is located.
     let bad = t.file("bad.asp", "changeAngle(2,1,90,180,1). changeAngle(1,0,0,270,2).");
@@ -205,7 +254,11 @@ fn validate_accepts_all_formats_and_locates_errors() {
     let both = t.0.join("both.asp").display().to_string();
     let out = artic(&["validate", &figure4(), &both, "--mode", "forward"]);
     assert_eq!(code(&out), 1);
-    assert!(stdout(&out).contains("step 1:") && stdout(&out).contains("not allowed in forward mode"), "{}", stdout(&out));
+    assert!(
+        stdout(&out).contains("step 1:") && stdout(&out).contains("not allowed in forward mode"),
+        "{}",
+        stdout(&out)
+    );
     // A plan that stops short of the goals.
     let short = t.file("short.asp", "changeAngle(2,1,90,180,1).");
     let out = artic(&["validate", &figure4(), &short]);
@@ -213,7 +266,10 @@ fn validate_accepts_all_formats_and_locates_errors() {
     assert!(stdout(&out).contains("goals do not hold"));
     // A tampered JSON state is caught.
     let json = std::fs::read_to_string(t.0.join("forward.json")).unwrap();
-    let tampered = t.file("tampered.json", &json.replacen("[270,270,180,270,270]", "[270,270,180,270,0]", 1));
+    let tampered = t.file(
+        "tampered.json",
+        &json.replacen("[270,270,180,270,270]", "[270,270,180,270,0]", 1),
+    );
     assert_eq!(code(&artic(&["validate", &figure4(), &tampered])), 1);
     let garbage = t.file("garbage.json", "{\"not\": \"a plan\"}");
     assert_eq!(code(&artic(&["validate", &figure4(), &garbage])), 2);

@@ -22,7 +22,11 @@ mod tests {
 
     #[test]
     fn executes_moves_in_order() {
-        let out = execute(vec![0, 0], 4, &[Move::new(2, Side::Forward, 1), Move::new(1, Side::Backward, -1)]);
+        let out = execute(
+            vec![0, 0],
+            4,
+            &[Move::new(2, Side::Forward, 1), Move::new(1, Side::Backward, -1)],
+        );
         assert_eq!(out, [3, 1]);
     }
 }

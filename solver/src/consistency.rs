@@ -66,8 +66,8 @@ impl std::fmt::Display for Report {
 
 /// Every rule id this checker can report, in report order.
 pub const RULES: &[&str] = &[
-    "c1a", "c1b", "c2", "c3a", "c3b", "c3c", "c4a", "c4b", "c6", "c8", "c9", "c10", "c13", "c14", "k1", "k2",
-    "k3", "k4", "k5", "k6",
+    "c1a", "c1b", "c2", "c3a", "c3b", "c3c", "c4a", "c4b", "c6", "c8", "c9", "c10", "c13", "c14", "k1", "k2", "k3",
+    "k4", "k5", "k6",
 ];
 
 /// The angles the paper's rules c11/c12 derive: 0, g, 2g, … below 360.
@@ -95,12 +95,20 @@ pub fn check(kb: &KnowledgeBase) -> Report {
 
     for &(a, b) in &kb.links {
         if !kb.joints.contains(&a) {
-            add("c1a", vec![linked(a, b)], format!("isLinked({a},{b}) names {a}, which is not a joint."));
+            add(
+                "c1a",
+                vec![linked(a, b)],
+                format!("isLinked({a},{b}) names {a}, which is not a joint."),
+            );
         }
     }
     for &(a, b) in &kb.links {
         if !kb.joints.contains(&b) {
-            add("c1b", vec![linked(a, b)], format!("isLinked({a},{b}) names {b}, which is not a joint."));
+            add(
+                "c1b",
+                vec![linked(a, b)],
+                format!("isLinked({a},{b}) names {b}, which is not a joint."),
+            );
         }
     }
     for &(a, b) in &kb.links {
@@ -110,27 +118,47 @@ pub fn check(kb: &KnowledgeBase) -> Report {
     }
     for &(j, a, t) in &kb.has_angle {
         if !kb.joints.contains(&j) {
-            add("c3a", vec![has(j, a, t)], format!("hasAngle gives an angle to {j}, which is not a joint."));
+            add(
+                "c3a",
+                vec![has(j, a, t)],
+                format!("hasAngle gives an angle to {j}, which is not a joint."),
+            );
         }
     }
     for &(j, a, t) in &kb.has_angle {
         if !kb.angles.contains(&a) {
-            add("c3b", vec![has(j, a, t)], format!("Joint {j} has angle {a}, which is not an angle/1 fact."));
+            add(
+                "c3b",
+                vec![has(j, a, t)],
+                format!("Joint {j} has angle {a}, which is not an angle/1 fact."),
+            );
         }
     }
     for &(j, a, t) in &kb.has_angle {
         if !kb.has_time(t) {
-            add("c3c", vec![has(j, a, t)], format!("hasAngle({j},{a},{t}) is at time {t}, which is not a time step."));
+            add(
+                "c3c",
+                vec![has(j, a, t)],
+                format!("hasAngle({j},{a},{t}) is at time {t}, which is not a time step."),
+            );
         }
     }
     for &(j, a) in &kb.goals {
         if !kb.joints.contains(&j) {
-            add("c4a", vec![goal(j, a)], format!("A goal is set for {j}, which is not a joint."));
+            add(
+                "c4a",
+                vec![goal(j, a)],
+                format!("A goal is set for {j}, which is not a joint."),
+            );
         }
     }
     for &(j, a) in &kb.goals {
         if !kb.angles.contains(&a) {
-            add("c4b", vec![goal(j, a)], format!("The goal of joint {j} is angle {a}, which is not an angle/1 fact."));
+            add(
+                "c4b",
+                vec![goal(j, a)],
+                format!("The goal of joint {j} is angle {a}, which is not an angle/1 fact."),
+            );
         }
     }
     let mut goals_by_joint: BTreeMap<i64, Vec<i64>> = BTreeMap::new();
@@ -157,14 +185,25 @@ pub fn check(kb: &KnowledgeBase) -> Report {
             let message = if starts.is_empty() {
                 format!("Joint {j} has no angle at time 0.")
             } else {
-                format!("Joint {j} has {} angles at time 0; exactly one is required.", starts.len())
+                format!(
+                    "Joint {j} has {} angles at time 0; exactly one is required.",
+                    starts.len()
+                )
             };
-            let atoms = if starts.is_empty() { vec![format!("joint({j})")] } else { starts };
+            let atoms = if starts.is_empty() {
+                vec![format!("joint({j})")]
+            } else {
+                starts
+            };
             add("c8", atoms, message);
         }
     }
     if !kb.has_time(0) {
-        add("c9", vec!["time(0)".into()], "There is no time step 0 (time(0) is missing).".into());
+        add(
+            "c9",
+            vec!["time(0)".into()],
+            "There is no time step 0 (time(0) is missing).".into(),
+        );
     }
     if !kb.angles.contains(&0) {
         add("c10", vec!["angle(0)".into()], "angle(0) is missing.".into());
@@ -172,31 +211,55 @@ pub fn check(kb: &KnowledgeBase) -> Report {
     let possible = possible_angles(kb.granularity);
     for &x in &possible {
         if !kb.angles.contains(&x) {
-            add("c13", vec![format!("angle({x})")], format!("Angle {x} is reachable with the granularity but angle({x}) is missing."));
+            add(
+                "c13",
+                vec![format!("angle({x})")],
+                format!("Angle {x} is reachable with the granularity but angle({x}) is missing."),
+            );
         }
     }
     for &x in &kb.angles {
         if !possible.contains(&x) {
-            add("c14", vec![format!("angle({x})")], format!("angle({x}) is not reachable from 0 in steps of the granularity below 360."));
+            add(
+                "c14",
+                vec![format!("angle({x})")],
+                format!("angle({x}) is not reachable from 0 in steps of the granularity below 360."),
+            );
         }
     }
 
     // k1: links numbered 1..n.
     match (kb.joints.first(), kb.joints.last()) {
-        (None, _) | (_, None) => add("k1", vec![], "There are no joint/1 facts: the object has no links.".into()),
+        (None, _) | (_, None) => add(
+            "k1",
+            vec![],
+            "There are no joint/1 facts: the object has no links.".into(),
+        ),
         (Some(&lo), Some(&hi)) => {
             for &j in kb.joints.range(..1) {
-                add("k1", vec![format!("joint({j})")], format!("Joint {j} is not allowed: links are numbered from 1 (0 is the fixed reference)."));
+                add(
+                    "k1",
+                    vec![format!("joint({j})")],
+                    format!("Joint {j} is not allowed: links are numbered from 1 (0 is the fixed reference)."),
+                );
             }
             if lo <= hi && hi.saturating_sub(lo) < 1_000_000 {
                 for j in 1.max(lo)..hi {
                     if !kb.joints.contains(&j) {
-                        add("k1", vec![format!("joint({j})")], format!("Joint {j} is missing: links must be numbered 1..{hi} without gaps."));
+                        add(
+                            "k1",
+                            vec![format!("joint({j})")],
+                            format!("Joint {j} is missing: links must be numbered 1..{hi} without gaps."),
+                        );
                     }
                 }
             }
             if lo > 1 {
-                add("k1", vec![format!("joint({lo})")], format!("Links start at {lo}: they must be numbered from 1."));
+                add(
+                    "k1",
+                    vec![format!("joint({lo})")],
+                    format!("Links start at {lo}: they must be numbered from 1."),
+                );
             }
         }
     }
@@ -208,16 +271,28 @@ pub fn check(kb: &KnowledgeBase) -> Report {
     for &j in &kb.joints {
         let next = j + 1;
         if kb.joints.contains(&next) && !kb.links.contains(&(j, next)) && !kb.links.contains(&(next, j)) {
-            add("k3", vec![format!("joint({j})"), format!("joint({next})")], format!("Links {j} and {next} are not linked: the chain has a gap."));
+            add(
+                "k3",
+                vec![format!("joint({j})"), format!("joint({next})")],
+                format!("Links {j} and {next} are not linked: the chain has a gap."),
+            );
         }
     }
     let usable_g = match kb.granularity {
         None => {
-            add("k4", vec!["granularity".into()], "The constant granularity is not defined (#const granularity = G.).".into());
+            add(
+                "k4",
+                vec!["granularity".into()],
+                "The constant granularity is not defined (#const granularity = G.).".into(),
+            );
             None
         }
         Some(g) if g <= 0 || 360 % g != 0 => {
-            add("k4", vec![format!("granularity = {g}")], format!("Granularity {g} does not divide 360 into whole steps."));
+            add(
+                "k4",
+                vec![format!("granularity = {g}")],
+                format!("Granularity {g} does not divide 360 into whole steps."),
+            );
             None
         }
         Some(g) => Some(g),
@@ -226,18 +301,30 @@ pub fn check(kb: &KnowledgeBase) -> Report {
         let bad = |a: i64| !(0..360).contains(&a) || a % g != 0;
         for &(j, a, t) in &kb.has_angle {
             if bad(a) {
-                add("k5", vec![has(j, a, t)], format!("Angle {a} of joint {j} is not a multiple of the granularity {g} in 0..359."));
+                add(
+                    "k5",
+                    vec![has(j, a, t)],
+                    format!("Angle {a} of joint {j} is not a multiple of the granularity {g} in 0..359."),
+                );
             }
         }
         for &(j, a) in &kb.goals {
             if bad(a) {
-                add("k5", vec![goal(j, a)], format!("Goal angle {a} of joint {j} is not a multiple of the granularity {g} in 0..359."));
+                add(
+                    "k5",
+                    vec![goal(j, a)],
+                    format!("Goal angle {a} of joint {j} is not a multiple of the granularity {g} in 0..359."),
+                );
             }
         }
     }
     for &(j, a, t) in &kb.has_angle {
         if t != 0 {
-            add("k6", vec![has(j, a, t)], format!("hasAngle({j},{a},{t}) is not at time 0: a knowledge base holds the initial state only."));
+            add(
+                "k6",
+                vec![has(j, a, t)],
+                format!("hasAngle({j},{a},{t}) is not at time 0: a knowledge base holds the initial state only."),
+            );
         }
     }
     Report::from_violations(v)
@@ -288,7 +375,11 @@ goal(5,270). #const granularity = 90.";
             ("joint(3). isLinked(2,3).", &["c8"]),
             ("angle(90).", &["c14"]),
         ];
-        assert!(rules_of(base).is_empty(), "base must be consistent: {:?}", rules_of(base));
+        assert!(
+            rules_of(base).is_empty(),
+            "base must be consistent: {:?}",
+            rules_of(base)
+        );
         for (extra, want) in cases {
             let got = rules_of(&format!("{base} {extra}"));
             assert_eq!(got, *want, "adding `{extra}`");
@@ -300,8 +391,18 @@ goal(5,270). #const granularity = 90.";
         assert_eq!(rules_of(&without("angle(180).")), ["c3b", "c13"]);
         assert_eq!(rules_of(&without("isLinked(1,2).")), ["k3"]);
         assert_eq!(rules_of(&without("#const granularity = 180.")), ["c14", "k4"]);
-        assert_eq!(rules_of(&base.replace("granularity = 180", "granularity = 7")), ["c13", "c14", "k4"]);
-        assert_eq!(rules_of(&base.replace("joint(1..2).", "joint(2..3).").replace("isLinked(1,2).", "isLinked(2,3).")), ["c3a", "c8", "k1"]);
+        assert_eq!(
+            rules_of(&base.replace("granularity = 180", "granularity = 7")),
+            ["c13", "c14", "k4"]
+        );
+        assert_eq!(
+            rules_of(
+                &base
+                    .replace("joint(1..2).", "joint(2..3).")
+                    .replace("isLinked(1,2).", "isLinked(2,3).")
+            ),
+            ["c3a", "c8", "k1"]
+        );
         assert_eq!(rules_of("angle(0). #const granularity = 360. time(0)."), ["k1"]);
         assert_eq!(rules_of(&format!("{base} joint(4). hasAngle(4,0,0).")), ["k1"]);
     }

@@ -99,7 +99,10 @@ pub fn turns(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode) -> Result<V
 
 /// The optimal plan length, or why there is none.
 pub fn distance(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode) -> Result<u32, Infeasible> {
-    Ok(turns(k, cfg, goals, mode)?.iter().map(|t| t.amount.unsigned_abs()).sum())
+    Ok(turns(k, cfg, goals, mode)?
+        .iter()
+        .map(|t| t.amount.unsigned_abs())
+        .sum())
 }
 
 /// An optimal plan as single-step moves, turns in link order.
@@ -121,7 +124,11 @@ pub fn expand(turns: &[Turn]) -> Vec<Move> {
 
 fn push(out: &mut Vec<Turn>, link: usize, side: Side, amount: i32) {
     if amount != 0 {
-        out.push(Turn { link: link as u16, side, amount });
+        out.push(Turn {
+            link: link as u16,
+            side,
+            amount,
+        });
     }
 }
 
@@ -143,7 +150,10 @@ fn backward(k: u16, cfg: &[u16], goals: &[Option<u16>]) -> Result<Vec<Turn>, Inf
     for &(i, d) in all.iter().rev() {
         let amount = shortest(k, d - prev);
         if i + 1 == n && amount != 0 {
-            return Err(Infeasible::LastLinkBackward { link: n as u16, steps: amount });
+            return Err(Infeasible::LastLinkBackward {
+                link: n as u16,
+                steps: amount,
+            });
         }
         push(&mut out, i + 1, Side::Backward, amount);
         prev = d;
@@ -194,7 +204,9 @@ fn window_min(src: &[u32], a: i32, w: usize, out: &mut [u32], deque: &mut std::c
 /// `layers[s][g]` is the least `Σ|X|` over the first `s` segments with `Σβ ≡ g`.
 fn both(k: u16, cfg: &[u16], goals: &[Option<u16>]) -> Vec<Turn> {
     let goal: Vec<(usize, i32)> = deltas(k, cfg, goals).collect();
-    let Some(&(s1, c)) = goal.first() else { return Vec::new() };
+    let Some(&(s1, c)) = goal.first() else {
+        return Vec::new();
+    };
     let ku = usize::from(k);
     let segments = goal.len() - 1;
     let r_of = |seg: usize| residue(k, goal[seg + 1].1 - goal[seg].1);
@@ -220,7 +232,12 @@ fn both(k: u16, cfg: &[u16], goals: &[Option<u16>]) -> Vec<Turn> {
     }
     let last = &layers[segments];
     let (mut g, _) = (0..ku)
-        .map(|res| (res, last[res].saturating_add(shortest(k, c + res as i32).unsigned_abs())))
+        .map(|res| {
+            (
+                res,
+                last[res].saturating_add(shortest(k, c + res as i32).unsigned_abs()),
+            )
+        })
         .min_by_key(|&(_, total)| total)
         .expect("k >= 1");
     let mut out = Vec::new();

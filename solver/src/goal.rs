@@ -52,6 +52,11 @@ mod tests {
         let rest = [Move::new(3, Side::Forward, 1)];
         assert!(remainder_reaches(&goals, 4, &[1, 0, 2], &rest));
         assert!(!remainder_reaches(&goals, 4, &[2, 0, 2], &rest));
-        assert!(!remainder_reaches(&goals, 4, &[1, 0, 3], &[Move::new(3, Side::Backward, 1)]));
+        assert!(!remainder_reaches(
+            &goals,
+            4,
+            &[1, 0, 3],
+            &[Move::new(3, Side::Backward, 1)]
+        ));
     }
 }

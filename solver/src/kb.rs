@@ -97,10 +97,7 @@ impl KbFormat {
 #[derive(Debug, thiserror::Error)]
 pub enum LoadError {
     #[error("{path}: cannot read: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
+    Io { path: String, source: std::io::Error },
     #[error(transparent)]
     Parse(#[from] ParseError),
     #[error("{path}: {message}")]

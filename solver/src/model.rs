@@ -50,7 +50,10 @@ impl Mode {
     }
 
     pub fn allows(self, side: Side) -> bool {
-        matches!((self, side), (Mode::Both, _) | (Mode::Forward, Side::Forward) | (Mode::Backward, Side::Backward))
+        matches!(
+            (self, side),
+            (Mode::Both, _) | (Mode::Forward, Side::Forward) | (Mode::Backward, Side::Backward)
+        )
     }
 }
 
@@ -160,7 +163,12 @@ pub enum ModelError {
     #[error("{what} has {got} entries but the object has {n} links")]
     Length { what: &'static str, got: usize, n: usize },
     #[error("{what} of link {link} is {angle}°, not a multiple of {granularity}° in 0..359")]
-    Angle { what: &'static str, link: usize, angle: u16, granularity: u16 },
+    Angle {
+        what: &'static str,
+        link: usize,
+        angle: u16,
+        granularity: u16,
+    },
 }
 
 impl Problem {
@@ -175,18 +183,27 @@ impl Problem {
 
     /// Builds a problem from angles in degrees.
     pub fn from_degrees(granularity: u16, initial: &[u16], goals: &[Option<u16>]) -> Result<Self, ModelError> {
-        if granularity == 0 || 360 % granularity != 0 {
+        if granularity == 0 || !360u16.is_multiple_of(granularity) {
             return Err(ModelError::Granularity(granularity));
         }
         if initial.is_empty() {
             return Err(ModelError::NoLinks);
         }
         if goals.len() != initial.len() {
-            return Err(ModelError::Length { what: "goals", got: goals.len(), n: initial.len() });
+            return Err(ModelError::Length {
+                what: "goals",
+                got: goals.len(),
+                n: initial.len(),
+            });
         }
         let to_steps = |what, link, a: u16| {
-            if a >= 360 || a % granularity != 0 {
-                Err(ModelError::Angle { what, link, angle: a, granularity })
+            if a >= 360 || !a.is_multiple_of(granularity) {
+                Err(ModelError::Angle {
+                    what,
+                    link,
+                    angle: a,
+                    granularity,
+                })
             } else {
                 Ok(a / granularity)
             }
@@ -201,7 +218,11 @@ impl Problem {
             .enumerate()
             .map(|(i, g)| g.map(|a| to_steps("goal", i + 1, a)).transpose())
             .collect::<Result<_, _>>()?;
-        Ok(Self { granularity, initial, goals })
+        Ok(Self {
+            granularity,
+            initial,
+            goals,
+        })
     }
 
     /// Checks the KB (paper §4.2) and, when consistent, reads the problem from it.
@@ -224,7 +245,11 @@ impl Problem {
         for &(j, a) in &kb.goals {
             goals[(j - 1) as usize] = Some((a as u16) / g);
         }
-        Ok(Self { granularity: g, initial, goals })
+        Ok(Self {
+            granularity: g,
+            initial,
+            goals,
+        })
     }
 
     /// The KB of this problem in the paper's form (with `time(0..timemax)`).
@@ -237,8 +262,18 @@ impl Problem {
             joints: (1..=n).collect(),
             angles: (0..i64::from(self.steps())).map(|s| s * g).collect(),
             links: (1..n).map(|j| (j, j + 1)).collect(),
-            times: [TimeRange { from: 0, to: TimeBound::Timemax }].into_iter().collect(),
-            has_angle: self.initial.iter().enumerate().map(|(i, &a)| (i as i64 + 1, i64::from(a) * g, 0)).collect(),
+            times: [TimeRange {
+                from: 0,
+                to: TimeBound::Timemax,
+            }]
+            .into_iter()
+            .collect(),
+            has_angle: self
+                .initial
+                .iter()
+                .enumerate()
+                .map(|(i, &a)| (i as i64 + 1, i64::from(a) * g, 0))
+                .collect(),
             goals: self
                 .goals
                 .iter()
@@ -277,8 +312,14 @@ mod tests {
     fn from_degrees_rejects_nonsense() {
         assert_eq!(Problem::from_degrees(7, &[0], &[None]), Err(ModelError::Granularity(7)));
         assert_eq!(Problem::from_degrees(90, &[], &[]), Err(ModelError::NoLinks));
-        assert!(matches!(Problem::from_degrees(90, &[45], &[None]), Err(ModelError::Angle { .. })));
-        assert!(matches!(Problem::from_degrees(90, &[0], &[]), Err(ModelError::Length { .. })));
+        assert!(matches!(
+            Problem::from_degrees(90, &[45], &[None]),
+            Err(ModelError::Angle { .. })
+        ));
+        assert!(matches!(
+            Problem::from_degrees(90, &[0], &[]),
+            Err(ModelError::Length { .. })
+        ));
         let p = Problem::from_degrees(90, &[0, 270], &[None, Some(90)]).unwrap();
         assert_eq!(p.initial, [0, 3]);
         assert_eq!(Problem::from_kb(&p.to_kb()).unwrap(), p);

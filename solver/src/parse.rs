@@ -326,7 +326,10 @@ impl Parser<'_> {
                 other => {
                     return self.err(
                         pos,
-                        format!("expected a fact, `#const` or a goal constraint, found {}", other.describe()),
+                        format!(
+                            "expected a fact, `#const` or a goal constraint, found {}",
+                            other.describe()
+                        ),
                     )
                 }
             }
@@ -356,7 +359,13 @@ impl Parser<'_> {
                         break;
                     }
                     Some((t, p)) => {
-                        return self.err(*p, format!("expected `,` or `)` in the arguments of `{name}`, found {}", t.describe()))
+                        return self.err(
+                            *p,
+                            format!(
+                                "expected `,` or `)` in the arguments of `{name}`, found {}",
+                                t.describe()
+                            ),
+                        )
                     }
                     None => return self.err(self.end, format!("unclosed `(` in `{name}`")),
                 }
@@ -421,7 +430,10 @@ impl Evaluator<'_> {
             Term::Int(v) => Ok(*v),
             Term::Const(name, p) => match self.consts.get(name) {
                 Some(v) => Ok(*v),
-                None => self.err(*p, format!("undefined constant `{name}`: expected a number or a constant defined with `#const`")),
+                None => self.err(
+                    *p,
+                    format!("undefined constant `{name}`: expected a number or a constant defined with `#const`"),
+                ),
             },
             Term::Range(..) => self.err(pos, "expected a single value, found a range"),
         }
@@ -446,7 +458,11 @@ impl Evaluator<'_> {
         if atom.args.len() != want {
             return self.err(
                 atom.pos,
-                format!("`{}` takes {want} argument(s) (`{shape}`), found {}", atom.name, atom.args.len()),
+                format!(
+                    "`{}` takes {want} argument(s) (`{shape}`), found {}",
+                    atom.name,
+                    atom.args.len()
+                ),
             );
         }
         Ok(())
@@ -491,7 +507,10 @@ impl Evaluator<'_> {
                 self.arity(atom, 1, "time(T)")?;
                 let (term, pos) = &atom.args[0];
                 let range = match self.value(term, *pos)? {
-                    Value::Int(v) => TimeRange { from: v, to: TimeBound::At(v) },
+                    Value::Int(v) => TimeRange {
+                        from: v,
+                        to: TimeBound::At(v),
+                    },
                     Value::Range(from, to) => TimeRange { from, to },
                 };
                 kb.times.insert(range);
@@ -527,7 +546,11 @@ impl Evaluator<'_> {
         if atom.name != "hasAngle" || atom.args.len() != 3 {
             return self.err(
                 atom.pos,
-                format!("expected `hasAngle(J,A,timemax)` in a goal constraint, found `{}/{}`", atom.name, atom.args.len()),
+                format!(
+                    "expected `hasAngle(J,A,timemax)` in a goal constraint, found `{}/{}`",
+                    atom.name,
+                    atom.args.len()
+                ),
             );
         }
         let (last, lpos) = &atom.args[2];
@@ -555,17 +578,28 @@ pub fn parse_kb(origin: &str, text: &str) -> Result<KnowledgeBase, ParseError> {
         column: pos.column,
         message,
     })?;
-    let mut parser = Parser { toks, i: 0, origin, end };
+    let mut parser = Parser {
+        toks,
+        i: 0,
+        origin,
+        end,
+    };
     let statements = parser.statements()?;
 
-    let mut eval = Evaluator { origin, consts: HashMap::new() };
+    let mut eval = Evaluator {
+        origin,
+        consts: HashMap::new(),
+    };
     let mut kb = KnowledgeBase::default();
     for st in &statements {
         if let Statement::Const(name, value, pos) = st {
             match name.as_str() {
                 "granularity" | "timemax" => {}
                 other => {
-                    return eval.err(*pos, format!("unknown constant `{other}`: expected `granularity` or `timemax`"))
+                    return eval.err(
+                        *pos,
+                        format!("unknown constant `{other}`: expected `granularity` or `timemax`"),
+                    )
                 }
             }
             if eval.consts.insert(name.clone(), *value).is_some() {
@@ -632,12 +666,16 @@ mod tests {
         assert!(err("hasAngle(1,2).").message.contains("takes 3 argument"));
         assert!(err("#show a/1.").message.contains("#show"));
         assert!(err("#const foo = 3.").message.contains("unknown constant"));
-        assert!(err("hasAngle(1,0,timemax).").message.contains("undefined constant `timemax`"));
+        assert!(err("hasAngle(1,0,timemax).")
+            .message
+            .contains("undefined constant `timemax`"));
         assert!(err(":- not hasAngle(1,0,3).").message.contains("timemax"));
         assert!(err(":- hasAngle(1,0,timemax).").message.contains("not hasAngle"));
         assert!(err("joint(1..timemax).").message.contains("only `time/1`"));
         assert!(err("joint(99999999999999999999).").message.contains("out of range"));
         assert!(err("%* open").message.contains("unterminated"));
-        assert!(err("#const granularity = 90. #const granularity = 45.").message.contains("twice"));
+        assert!(err("#const granularity = 90. #const granularity = 45.")
+            .message
+            .contains("twice"));
     }
 }

@@ -92,10 +92,23 @@ impl Plan {
             let from = cfg[mv.link as usize - 1] * problem.granularity;
             mv.apply(&mut cfg, k);
             let to = cfg[mv.link as usize - 1] * problem.granularity;
-            actions.push(Action { step: i + 1, link: mv.link, hold: mv.hold(), from, to });
+            actions.push(Action {
+                step: i + 1,
+                link: mv.link,
+                hold: mv.hold(),
+                from,
+                to,
+            });
             states.push(problem.degrees(&cfg));
         }
-        Plan { mode, granularity: problem.granularity, length: moves.len(), optimal, actions, states }
+        Plan {
+            mode,
+            granularity: problem.granularity,
+            length: moves.len(),
+            optimal,
+            actions,
+            states,
+        }
     }
 
     pub fn write(&self, format: PlanFormat) -> Result<String, PlanError> {
@@ -115,8 +128,18 @@ impl Plan {
                 format!("[\n    {}\n  ]", items.join(",\n    "))
             }
         };
-        let actions = rows(self.actions.iter().map(|a| serde_json::to_string(a).expect("action serializes")).collect());
-        let states = rows(self.states.iter().map(|s| serde_json::to_string(s).expect("state serializes")).collect());
+        let actions = rows(
+            self.actions
+                .iter()
+                .map(|a| serde_json::to_string(a).expect("action serializes"))
+                .collect(),
+        );
+        let states = rows(
+            self.states
+                .iter()
+                .map(|s| serde_json::to_string(s).expect("state serializes"))
+                .collect(),
+        );
         format!(
             "{{\n  \"mode\": \"{}\",\n  \"granularity\": {},\n  \"length\": {},\n  \"optimal\": {},\n  \"actions\": {actions},\n  \"states\": {states}\n}}\n",
             self.mode, self.granularity, self.length, self.optimal
@@ -126,7 +149,11 @@ impl Plan {
     pub fn to_asp(&self) -> String {
         let mut out = String::new();
         for a in &self.actions {
-            let _ = writeln!(out, "changeAngle({},{},{},{},{}).", a.link, a.hold, a.to, a.from, a.step);
+            let _ = writeln!(
+                out,
+                "changeAngle({},{},{},{},{}).",
+                a.link, a.hold, a.to, a.from, a.step
+            );
         }
         out
     }
@@ -135,7 +162,11 @@ impl Plan {
         let mut out = String::new();
         for a in &self.actions {
             if a.hold != a.link.wrapping_sub(1) {
-                return Err(PlanError::NoPddlBackward { step: a.step, link: a.link, hold: a.hold });
+                return Err(PlanError::NoPddlBackward {
+                    step: a.step,
+                    link: a.link,
+                    hold: a.hold,
+                });
             }
             let increase = (a.from + self.granularity) % 360 == a.to;
             let name = if increase { "increase_angle" } else { "decrease_angle" };
@@ -149,8 +180,16 @@ impl Plan {
         self.actions
             .iter()
             .map(|a| {
-                let side = if a.hold + 1 == a.link { Side::Forward } else { Side::Backward };
-                let delta = if (a.from + self.granularity) % 360 == a.to { 1 } else { -1 };
+                let side = if a.hold + 1 == a.link {
+                    Side::Forward
+                } else {
+                    Side::Backward
+                };
+                let delta = if (a.from + self.granularity) % 360 == a.to {
+                    1
+                } else {
+                    -1
+                };
                 Move::new(a.link, side, delta)
             })
             .collect()
@@ -161,7 +200,8 @@ impl Plan {
 pub fn read_plan(text: &str) -> Result<PlanFile, PlanError> {
     let trimmed = text.trim_start();
     if trimmed.starts_with('{') {
-        let plan: Plan = serde_json::from_str(text).map_err(|e| PlanError::Json(format!("not a plan in JSON form: {e}")))?;
+        let plan: Plan =
+            serde_json::from_str(text).map_err(|e| PlanError::Json(format!("not a plan in JSON form: {e}")))?;
         return Ok(PlanFile {
             mode: Some(plan.mode),
             granularity: Some(plan.granularity),
@@ -184,9 +224,15 @@ fn read_asp(text: &str) -> Result<PlanFile, PlanError> {
         while let Some(at) = rest.find("changeAngle(") {
             let args_start = at + "changeAngle(".len();
             let Some(close) = rest[args_start..].find(')') else {
-                return Err(PlanError::Syntax { line: lineno + 1, message: "unclosed `changeAngle(`".into() });
+                return Err(PlanError::Syntax {
+                    line: lineno + 1,
+                    message: "unclosed `changeAngle(`".into(),
+                });
             };
-            let args: Result<Vec<i64>, _> = rest[args_start..args_start + close].split(',').map(|s| s.trim().parse::<i64>()).collect();
+            let args: Result<Vec<i64>, _> = rest[args_start..args_start + close]
+                .split(',')
+                .map(|s| s.trim().parse::<i64>())
+                .collect();
             let args = match args {
                 Ok(a) if a.len() == 5 && a.iter().all(|&v| (0..=u16::MAX as i64).contains(&v)) => a,
                 _ => {
@@ -211,11 +257,21 @@ fn read_asp(text: &str) -> Result<PlanFile, PlanError> {
         if a.step != i + 1 {
             return Err(PlanError::Syntax {
                 line: 0,
-                message: format!("changeAngle time steps must be 1..{} once each; step {} is missing or repeated", actions.len(), i + 1),
+                message: format!(
+                    "changeAngle time steps must be 1..{} once each; step {} is missing or repeated",
+                    actions.len(),
+                    i + 1
+                ),
             });
         }
     }
-    Ok(PlanFile { mode: None, granularity: None, length: None, actions, states: None })
+    Ok(PlanFile {
+        mode: None,
+        granularity: None,
+        length: None,
+        actions,
+        states: None,
+    })
 }
 
 fn read_pddl(text: &str) -> Result<PlanFile, PlanError> {
@@ -225,26 +281,51 @@ fn read_pddl(text: &str) -> Result<PlanFile, PlanError> {
         if line.is_empty() {
             continue;
         }
-        let err = |message: String| PlanError::Syntax { line: lineno + 1, message };
-        let open = line.find('(').ok_or_else(|| err(format!("expected `(action link angle angle)`, found `{line}`")))?;
+        let err = |message: String| PlanError::Syntax {
+            line: lineno + 1,
+            message,
+        };
+        let open = line
+            .find('(')
+            .ok_or_else(|| err(format!("expected `(action link angle angle)`, found `{line}`")))?;
         let close = line.rfind(')').ok_or_else(|| err("missing `)`".into()))?;
-        let words: Vec<String> = line[open + 1..close].split_whitespace().map(str::to_lowercase).collect();
+        let words: Vec<String> = line[open + 1..close]
+            .split_whitespace()
+            .map(str::to_lowercase)
+            .collect();
         let num = |w: &str, prefix: &str| -> Result<u16, PlanError> {
             w.strip_prefix(prefix)
                 .and_then(|v| v.parse().ok())
                 .ok_or_else(|| err(format!("expected `{prefix}<number>`, found `{w}`")))
         };
         if words.len() != 4 {
-            return Err(err(format!("expected `(increase_angle|decrease_angle linkN angleA angleB)`, found `{line}`")));
+            return Err(err(format!(
+                "expected `(increase_angle|decrease_angle linkN angleA angleB)`, found `{line}`"
+            )));
         }
         if words[0] != "increase_angle" && words[0] != "decrease_angle" {
-            return Err(err(format!("unknown action `{}`: the joint_bar domain has increase_angle and decrease_angle", words[0])));
+            return Err(err(format!(
+                "unknown action `{}`: the joint_bar domain has increase_angle and decrease_angle",
+                words[0]
+            )));
         }
         let link = num(&words[1], "link")?;
         let (from, to) = (num(&words[2], "angle")?, num(&words[3], "angle")?);
-        actions.push(Action { step: actions.len() + 1, link, hold: link.wrapping_sub(1), from, to });
+        actions.push(Action {
+            step: actions.len() + 1,
+            link,
+            hold: link.wrapping_sub(1),
+            from,
+            to,
+        });
     }
-    Ok(PlanFile { mode: Some(Mode::Forward), granularity: None, length: None, actions, states: None })
+    Ok(PlanFile {
+        mode: Some(Mode::Forward),
+        granularity: None,
+        length: None,
+        actions,
+        states: None,
+    })
 }
 
 #[cfg(test)]
@@ -253,13 +334,21 @@ mod tests {
 
     fn sample() -> Plan {
         let p = Problem::from_degrees(90, &[90, 180, 180], &[Some(180), None, Some(90)]).unwrap();
-        Plan::from_moves(&p, Mode::Forward, &[Move::new(1, Side::Forward, 1), Move::new(3, Side::Forward, -1)], true)
+        Plan::from_moves(
+            &p,
+            Mode::Forward,
+            &[Move::new(1, Side::Forward, 1), Move::new(3, Side::Forward, -1)],
+            true,
+        )
     }
 
     #[test]
     fn formats_read_back_to_the_same_actions() {
         let plan = sample();
-        assert_eq!(plan.states, vec![vec![90, 180, 180], vec![180, 270, 270], vec![180, 270, 180]]);
+        assert_eq!(
+            plan.states,
+            vec![vec![90, 180, 180], vec![180, 270, 270], vec![180, 270, 180]]
+        );
         let json: Plan = serde_json::from_str(&plan.to_json()).unwrap();
         assert_eq!(json, plan);
         for f in [PlanFormat::Json, PlanFormat::Asp, PlanFormat::Pddl] {
@@ -267,9 +356,18 @@ mod tests {
             let back = read_plan(&text).unwrap();
             assert_eq!(back.actions, plan.actions, "{f:?}: {text}");
         }
-        assert_eq!(plan.to_asp(), "changeAngle(1,0,180,90,1).\nchangeAngle(3,2,180,270,2).\n");
-        assert_eq!(plan.to_pddl().unwrap(), "(increase_angle link1 angle90 angle180)\n(decrease_angle link3 angle270 angle180)\n");
-        assert_eq!(plan.moves(), [Move::new(1, Side::Forward, 1), Move::new(3, Side::Forward, -1)]);
+        assert_eq!(
+            plan.to_asp(),
+            "changeAngle(1,0,180,90,1).\nchangeAngle(3,2,180,270,2).\n"
+        );
+        assert_eq!(
+            plan.to_pddl().unwrap(),
+            "(increase_angle link1 angle90 angle180)\n(decrease_angle link3 angle270 angle180)\n"
+        );
+        assert_eq!(
+            plan.moves(),
+            [Move::new(1, Side::Forward, 1), Move::new(3, Side::Forward, -1)]
+        );
     }
 
     #[test]
@@ -288,6 +386,15 @@ mod tests {
         assert!(read_plan("(increase_angle link1 angle0)").is_err());
         assert!(read_plan("{\"mode\":\"sideways\"}").is_err());
         let ok = read_plan("; VAL style\n0: (INCREASE_ANGLE LINK2 ANGLE0 ANGLE90) [1]\n").unwrap();
-        assert_eq!(ok.actions, [Action { step: 1, link: 2, hold: 1, from: 0, to: 90 }]);
+        assert_eq!(
+            ok.actions,
+            [Action {
+                step: 1,
+                link: 2,
+                hold: 1,
+                from: 0,
+                to: 90
+            }]
+        );
     }
 }

@@ -70,7 +70,13 @@ pub struct AngleSpace<'a> {
 
 impl<'a> AngleSpace<'a> {
     pub fn new(problem: &'a Problem, mode: Mode, heuristic: Heuristic, constraints: &'a dyn Constraints) -> Self {
-        Self { problem, mode, heuristic, constraints, moves: Move::all(mode, problem.links()) }
+        Self {
+            problem,
+            mode,
+            heuristic,
+            constraints,
+            moves: Move::all(mode, problem.links()),
+        }
     }
 }
 
@@ -124,7 +130,9 @@ pub struct SearchLimits {
 
 impl Default for SearchLimits {
     fn default() -> Self {
-        Self { max_expansions: 2_000_000 }
+        Self {
+            max_expansions: 2_000_000,
+        }
     }
 }
 
@@ -163,7 +171,13 @@ pub fn astar<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -
     let Some(h0) = space.heuristic(&start) else {
         return Err(SearchError::Exhausted { expanded: 0 });
     };
-    nodes.push(Node { state: start.clone(), parent: u32::MAX, mv: None, g: 0, closed: false });
+    nodes.push(Node {
+        state: start.clone(),
+        parent: u32::MAX,
+        mv: None,
+        g: 0,
+        closed: false,
+    });
     index.insert(start, 0);
     open.push(Reverse((h0, h0, 0)));
     let mut expanded = 0usize;
@@ -182,7 +196,11 @@ pub fn astar<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -
                 cur = nodes[cur].parent as usize;
             }
             moves.reverse();
-            return Ok(Found { moves, expanded, generated });
+            return Ok(Found {
+                moves,
+                expanded,
+                generated,
+            });
         }
         if expanded >= limits.max_expansions {
             return Err(SearchError::LimitReached { expanded });
@@ -207,7 +225,13 @@ pub fn astar<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -
                 }
                 Entry::Vacant(e) => {
                     let nid = nodes.len();
-                    nodes.push(Node { state: e.key().clone(), parent: id as u32, mv: Some(mv), g, closed: false });
+                    nodes.push(Node {
+                        state: e.key().clone(),
+                        parent: id as u32,
+                        mv: Some(mv),
+                        g,
+                        closed: false,
+                    });
                     e.insert(nid as u32);
                     generated += 1;
                     nid
@@ -249,8 +273,20 @@ mod tests {
     fn figure4_by_search() {
         let p = Problem::from_degrees(90, &[90, 180, 180, 270, 270], &[270, 270, 180, 270, 270].map(Some)).unwrap();
         for h in [Heuristic::Exact, Heuristic::MaxLink, Heuristic::Zero] {
-            assert_eq!(plan(&p, Mode::Forward, h, &Unconstrained, SearchLimits::default()).unwrap().moves.len(), 4);
-            assert_eq!(plan(&p, Mode::Both, h, &Unconstrained, SearchLimits::default()).unwrap().moves.len(), 2);
+            assert_eq!(
+                plan(&p, Mode::Forward, h, &Unconstrained, SearchLimits::default())
+                    .unwrap()
+                    .moves
+                    .len(),
+                4
+            );
+            assert_eq!(
+                plan(&p, Mode::Both, h, &Unconstrained, SearchLimits::default())
+                    .unwrap()
+                    .moves
+                    .len(),
+                2
+            );
         }
     }
 
@@ -258,13 +294,25 @@ mod tests {
     fn constraints_lengthen_or_forbid_plans() {
         // Forward without moving link 1, link 1 can never change: no plan.
         let p = Problem::from_degrees(90, &[0, 0], &[Some(90), None]).unwrap();
-        let r = plan(&p, Mode::Forward, Heuristic::Exact, &NoLink1Moves, SearchLimits::default());
+        let r = plan(
+            &p,
+            Mode::Forward,
+            Heuristic::Exact,
+            &NoLink1Moves,
+            SearchLimits::default(),
+        );
         assert!(matches!(r, Err(SearchError::Exhausted { .. })), "{r:?}");
         // Both mode forbids backward link 1 too, and with 2 links nothing else turns link 1.
         let found = plan(&p, Mode::Both, Heuristic::Exact, &NoLink1Moves, SearchLimits::default());
         assert!(matches!(found, Err(SearchError::Exhausted { .. })), "{found:?}");
         let p = Problem::from_degrees(90, &[0, 0, 0], &[Some(90), Some(0), None]).unwrap();
-        assert_eq!(plan(&p, Mode::Both, Heuristic::Zero, &Unconstrained, SearchLimits::default()).unwrap().moves.len(), 1);
+        assert_eq!(
+            plan(&p, Mode::Both, Heuristic::Zero, &Unconstrained, SearchLimits::default())
+                .unwrap()
+                .moves
+                .len(),
+            1
+        );
         struct NoBackward1;
         impl Constraints for NoBackward1 {
             fn move_ok(&self, _f: &[u16], mv: Move, _t: &[u16]) -> bool {
@@ -272,13 +320,25 @@ mod tests {
             }
         }
         // Without backward link 1: forward link 1 then forward link 2 back: 2 moves.
-        assert_eq!(plan(&p, Mode::Both, Heuristic::Exact, &NoBackward1, SearchLimits::default()).unwrap().moves.len(), 2);
+        assert_eq!(
+            plan(&p, Mode::Both, Heuristic::Exact, &NoBackward1, SearchLimits::default())
+                .unwrap()
+                .moves
+                .len(),
+            2
+        );
     }
 
     #[test]
     fn limit_is_reported() {
         let p = Problem::from_degrees(10, &[0; 6], &[Some(180); 6]).unwrap();
-        let r = plan(&p, Mode::Forward, Heuristic::Zero, &Unconstrained, SearchLimits { max_expansions: 10 });
+        let r = plan(
+            &p,
+            Mode::Forward,
+            Heuristic::Zero,
+            &Unconstrained,
+            SearchLimits { max_expansions: 10 },
+        );
         assert_eq!(r, Err(SearchError::LimitReached { expanded: 10 }));
     }
 }

@@ -18,7 +18,10 @@ pub struct ValidationError {
 }
 
 fn at(step: usize, message: String) -> ValidationError {
-    ValidationError { step: Some(step), message }
+    ValidationError {
+        step: Some(step),
+        message,
+    }
 }
 
 fn whole(message: String) -> ValidationError {
@@ -37,7 +40,10 @@ pub fn validate(problem: &Problem, mode: Mode, plan: &PlanFile) -> Result<Vec<Ve
     }
     if let Some(len) = plan.length {
         if len != plan.actions.len() {
-            return Err(whole(format!("the plan says length {len} but has {} actions", plan.actions.len())));
+            return Err(whole(format!(
+                "the plan says length {len} but has {} actions",
+                plan.actions.len()
+            )));
         }
     }
     let n = problem.links();
@@ -46,9 +52,17 @@ pub fn validate(problem: &Problem, mode: Mode, plan: &PlanFile) -> Result<Vec<Ve
     for (i, a) in plan.actions.iter().enumerate() {
         let step = i + 1;
         check_action(step, a, n, mode, g, &cfg)?;
-        let delta = if (i32::from(a.from) + g) % 360 == i32::from(a.to) { g } else { -g };
+        let delta = if (i32::from(a.from) + g) % 360 == i32::from(a.to) {
+            g
+        } else {
+            -g
+        };
         let link = usize::from(a.link);
-        let turned = if usize::from(a.hold) + 1 == link { link - 1..n } else { 0..link };
+        let turned = if usize::from(a.hold) + 1 == link {
+            link - 1..n
+        } else {
+            0..link
+        };
         for angle in &mut cfg[turned] {
             *angle = (*angle + delta).rem_euclid(360);
         }
@@ -64,7 +78,10 @@ pub fn validate(problem: &Problem, mode: Mode, plan: &PlanFile) -> Result<Vec<Ve
             )));
         }
         if let Some((i, _)) = states.iter().zip(&visited).enumerate().find(|(_, (s, v))| s != v) {
-            return Err(whole(format!("state {i} of the plan is {:?} but replaying the actions gives {:?}", states[i], visited[i])));
+            return Err(whole(format!(
+                "state {i} of the plan is {:?} but replaying the actions gives {:?}",
+                states[i], visited[i]
+            )));
         }
     }
     let unmet: Vec<String> = problem
@@ -79,7 +96,10 @@ pub fn validate(problem: &Problem, mode: Mode, plan: &PlanFile) -> Result<Vec<Ve
         })
         .collect();
     if !unmet.is_empty() {
-        return Err(whole(format!("after the last action the goals do not hold: {}", unmet.join(", "))));
+        return Err(whole(format!(
+            "after the last action the goals do not hold: {}",
+            unmet.join(", ")
+        )));
     }
     Ok(visited)
 }
@@ -90,13 +110,23 @@ fn check_action(step: usize, a: &Action, n: usize, mode: Mode, g: i32, cfg: &[i3
     }
     let link = usize::from(a.link);
     if link == 0 || link > n {
-        return Err(at(step, format!("link {link} does not exist (the object has links 1..{n})")));
+        return Err(at(
+            step,
+            format!("link {link} does not exist (the object has links 1..{n})"),
+        ));
     }
     let hold = usize::from(a.hold);
     let forward = hold + 1 == link;
     let backward = hold == link + 1 && hold <= n;
     if !forward && !backward {
-        return Err(at(step, format!("link {link} turns holding {hold}, which is not an adjacent link (expected {} or {})", link - 1, link + 1)));
+        return Err(at(
+            step,
+            format!(
+                "link {link} turns holding {hold}, which is not an adjacent link (expected {} or {})",
+                link - 1,
+                link + 1
+            ),
+        ));
     }
     let allowed = match mode {
         Mode::Forward => forward,
@@ -105,15 +135,24 @@ fn check_action(step: usize, a: &Action, n: usize, mode: Mode, g: i32, cfg: &[i3
     };
     if !allowed {
         let kind = if forward { "forward" } else { "backward" };
-        return Err(at(step, format!("a {kind} move (link {link} holding {hold}) is not allowed in {mode} mode")));
+        return Err(at(
+            step,
+            format!("a {kind} move (link {link} holding {hold}) is not allowed in {mode} mode"),
+        ));
     }
     let current = cfg[link - 1];
     if i32::from(a.from) != current {
-        return Err(at(step, format!("link {link} is at {current}°, not at {}° as the action says", a.from)));
+        return Err(at(
+            step,
+            format!("link {link} is at {current}°, not at {}° as the action says", a.from),
+        ));
     }
     let (from, to) = (i32::from(a.from), i32::from(a.to));
     if (from + g) % 360 != to && (from - g).rem_euclid(360) != to {
-        return Err(at(step, format!("link {link} turns from {from}° to {to}°, which is not one step of {g}°")));
+        return Err(at(
+            step,
+            format!("link {link} turns from {from}° to {to}°, which is not one step of {g}°"),
+        ));
     }
     Ok(())
 }
@@ -143,11 +182,21 @@ mod tests {
         assert_eq!(e.step, Some(2));
         assert!(e.message.contains("at 90°"), "{e}");
         assert_eq!(bad("changeAngle(2,3,90,180,1).", Mode::Forward).step, Some(1));
-        assert!(bad("changeAngle(2,3,90,180,1).", Mode::Forward).message.contains("backward"));
-        assert!(bad("changeAngle(2,4,90,180,1).", Mode::Both).message.contains("not an adjacent"));
-        assert!(bad("changeAngle(5,6,180,270,1).", Mode::Both).message.contains("not an adjacent"));
-        assert!(bad("changeAngle(2,1,0,180,1).", Mode::Forward).message.contains("not one step"));
-        assert!(bad("changeAngle(9,8,0,90,1).", Mode::Forward).message.contains("does not exist"));
+        assert!(bad("changeAngle(2,3,90,180,1).", Mode::Forward)
+            .message
+            .contains("backward"));
+        assert!(bad("changeAngle(2,4,90,180,1).", Mode::Both)
+            .message
+            .contains("not an adjacent"));
+        assert!(bad("changeAngle(5,6,180,270,1).", Mode::Both)
+            .message
+            .contains("not an adjacent"));
+        assert!(bad("changeAngle(2,1,0,180,1).", Mode::Forward)
+            .message
+            .contains("not one step"));
+        assert!(bad("changeAngle(9,8,0,90,1).", Mode::Forward)
+            .message
+            .contains("does not exist"));
         let e = bad("changeAngle(2,1,90,180,1).", Mode::Forward);
         assert_eq!(e.step, None);
         assert!(e.message.contains("link 1 is at 90°"), "{e}");

@@ -143,7 +143,10 @@ fn partial_goals_on_links_2_and_5() {
     let p = Problem::from_degrees(45, &[0, 90, 180, 270, 315], &[None, Some(225), None, None, Some(0)]).unwrap();
     for mode in [Mode::Forward, Mode::Both] {
         let oracle = bfs(p.steps(), &p.initial, &p.goals, mode).unwrap();
-        assert_eq!(exact::distance(p.steps(), &p.initial, &p.goals, mode).unwrap() as usize, oracle);
+        assert_eq!(
+            exact::distance(p.steps(), &p.initial, &p.goals, mode).unwrap() as usize,
+            oracle
+        );
     }
     // Backward: link 5 must turn, which backward moves never do.
     assert_eq!(bfs(p.steps(), &p.initial, &p.goals, Mode::Backward), None);
@@ -164,6 +167,13 @@ fn sixty_four_links_at_one_degree() {
     // The search planner scales too when its heuristic is exact (here: a shorter plan, 16 links).
     let p = Problem::from_degrees(1, &init[..16], &goals[..16]).unwrap();
     let moves = exact::plan(p.steps(), &p.initial, &p.goals, Mode::Forward).unwrap();
-    let found = search::plan(&p, Mode::Forward, Heuristic::Exact, &Unconstrained, SearchLimits::default()).unwrap();
+    let found = search::plan(
+        &p,
+        Mode::Forward,
+        Heuristic::Exact,
+        &Unconstrained,
+        SearchLimits::default(),
+    )
+    .unwrap();
     assert_eq!(found.moves.len(), moves.len());
 }
