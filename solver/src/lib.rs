@@ -12,6 +12,8 @@
 //! No async, no IPC, no clocks: everything here is testable with plain unit and
 //! property tests.
 
+#[cfg(feature = "clingo")]
+pub mod asp;
 pub mod consistency;
 pub mod exact;
 pub mod goal;
