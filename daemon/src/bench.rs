@@ -17,9 +17,9 @@ use artic_solver::model::{Mode, Move, Problem};
 use artic_solver::plan::{Plan, PlanFile};
 use artic_solver::search::{self, Heuristic, SearchLimits, Unconstrained};
 use artic_solver::{exact, validate};
-use clap::Args;
+use clap::{Args, ValueEnum as _};
 
-use crate::cli::{exit, ModeArg, PlannerArg};
+use crate::cli::{exit, BackendArg, ModeArg, PlannerArg, StrategyArg};
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
@@ -33,6 +33,18 @@ pub struct BenchArgs {
     /// Planning runs per instance; the fastest is reported.
     #[arg(long, default_value_t = 5)]
     pub repeat: u32,
+    /// Backends to run side by side, comma-separated: `native`, `clingo`.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "native")]
+    pub backend: Vec<BackendArg>,
+    /// Clingo: per-instance time limit in seconds (the child process is killed 5 s after it).
+    #[arg(long, default_value_t = 60.0)]
+    pub timeout: f64,
+    /// Clingo: strategy.
+    #[arg(long, value_enum, default_value_t = StrategyArg::Incremental)]
+    pub strategy: StrategyArg,
+    /// Only the first N instances (by file name) of each directory.
+    #[arg(long)]
+    pub per_class: Option<usize>,
 }
 
 struct Sample {
@@ -124,7 +136,20 @@ pub fn run(args: &BenchArgs) -> Result<u8> {
     if args.repeat == 0 {
         bail!("--repeat must be at least 1");
     }
-    let files = instances(&args.dir)?;
+    let mut files = instances(&args.dir)?;
+    if let Some(n) = args.per_class {
+        let mut taken: BTreeMap<PathBuf, usize> = BTreeMap::new();
+        files.retain(|f| {
+            let c = taken
+                .entry(f.parent().map(Path::to_path_buf).unwrap_or_default())
+                .or_default();
+            *c += 1;
+            *c <= n
+        });
+    }
+    if !(args.timeout.is_finite() && args.timeout > 0.0) {
+        bail!("--timeout must be a positive number of seconds");
+    }
     if files.is_empty() {
         bail!("{}: no .asp or .lp instances found", args.dir.display());
     }
@@ -181,7 +206,13 @@ pub fn run(args: &BenchArgs) -> Result<u8> {
         }
         progress.tick(i + 1, "timing");
     }
-    print_table(&samples, &modes);
+    if args.backend.contains(&BackendArg::Native) {
+        print_table(&samples, &modes);
+    }
+    if args.backend.contains(&BackendArg::Clingo) {
+        let runs = clingo_runs(args, &files, &problems, &modes, &samples)?;
+        print_side_by_side(&samples, &runs, &modes, args);
+    }
     let best = passes.iter().min().copied().unwrap_or_default();
     println!(
         "\nwhole set: {} instances × {} mode(s), {:?} planner: parse + check + plan + validate in {:.1} ms \
@@ -248,4 +279,169 @@ fn print_table(samples: &[Sample], modes: &[Mode]) {
     }
     let all: Vec<&Sample> = samples.iter().collect();
     row(("all".into(), "all".into()), &all);
+}
+
+/// One clingo run of one instance in one mode, in a child `artic plan` process.
+struct ClingoRun {
+    class: (usize, u16),
+    mode: Mode,
+    /// Wall time of the child when it returned a plan.
+    solved: Option<Duration>,
+    length: Option<usize>,
+    /// Native optimum (None when the mode has no plan).
+    native: Option<usize>,
+}
+
+/// Runs `artic plan --backend clingo` per instance and mode as a child process,
+/// killed 5 s after the time limit, so that an uninterruptible grounding cannot
+/// stall the benchmark. The child validates its plan before printing it.
+fn clingo_runs(
+    args: &BenchArgs,
+    files: &[PathBuf],
+    problems: &[Problem],
+    modes: &[Mode],
+    samples: &[Sample],
+) -> Result<Vec<ClingoRun>> {
+    let exe = std::env::current_exe().context("cannot find the artic executable")?;
+    let strategy = args
+        .strategy
+        .to_possible_value()
+        .map(|v| v.get_name().to_string())
+        .unwrap_or_default();
+    let progress = Progress {
+        on: std::io::stderr().is_terminal(),
+        total: files.len(),
+    };
+    let mut runs = Vec::new();
+    let mut native = samples.iter();
+    for (i, (f, problem)) in files.iter().zip(problems).enumerate() {
+        for &mode in modes {
+            let native_len = native.next().and_then(|s| s.length);
+            let started = Instant::now();
+            let mut child = std::process::Command::new(&exe)
+                .args([
+                    "plan",
+                    &f.display().to_string(),
+                    "--backend",
+                    "clingo",
+                    "--mode",
+                    mode.name(),
+                ])
+                .args([
+                    "--strategy",
+                    &strategy,
+                    "--timeout",
+                    &args.timeout.to_string(),
+                    "--format",
+                    "json",
+                ])
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::null())
+                .spawn()
+                .context("cannot start artic plan --backend clingo")?;
+            let hard = Duration::from_secs_f64(args.timeout + 5.0);
+            let status = loop {
+                if let Some(st) = child.try_wait()? {
+                    break Some(st);
+                }
+                if started.elapsed() > hard {
+                    let _ = child.kill();
+                    let _ = child.wait();
+                    break None;
+                }
+                std::thread::sleep(Duration::from_millis(5));
+            };
+            let elapsed = started.elapsed();
+            let mut out = String::new();
+            if let Some(mut stdout) = child.stdout.take() {
+                use std::io::Read as _;
+                let _ = stdout.read_to_string(&mut out);
+            }
+            let length = match status {
+                Some(st) if st.success() => {
+                    let v: serde_json::Value = serde_json::from_str(&out)
+                        .with_context(|| format!("{}: clingo plan is not JSON", f.display()))?;
+                    v["length"].as_u64().map(|l| l as usize)
+                }
+                Some(st) if st.code() == Some(i32::from(exit::REJECTED)) => {
+                    bail!("{}: clingo produced an invalid {mode} plan", f.display())
+                }
+                _ => None,
+            };
+            runs.push(ClingoRun {
+                class: (problem.links(), problem.steps()),
+                mode,
+                solved: length.map(|_| elapsed),
+                length,
+                native: native_len,
+            });
+        }
+        progress.tick(i + 1, "clingo");
+    }
+    Ok(runs)
+}
+
+fn seconds(d: Duration) -> String {
+    format!("{:.3}", d.as_secs_f64())
+}
+
+/// Native and clingo per size class and mode: solved counts, times and ratio.
+fn print_side_by_side(samples: &[Sample], runs: &[ClingoRun], modes: &[Mode], args: &BenchArgs) {
+    println!(
+        "\nnative vs clingo ({:?} strategy, {} s limit per instance; clingo times are wall times of a child process)\n",
+        args.strategy, args.timeout
+    );
+    println!("| links | orientations | mode | instances | native solved | native median µs | clingo solved | clingo median s | clingo max s | median clingo / native | length differs |");
+    println!("|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let mut classes: Vec<(usize, u16)> = runs.iter().map(|r| r.class).collect();
+    classes.sort();
+    classes.dedup();
+    let mut total = (0, 0, 0, 0);
+    for class in classes {
+        for &mode in modes {
+            let mut nat: Vec<Duration> = samples
+                .iter()
+                .filter(|s| s.class == class && s.mode == mode)
+                .map(|s| s.time)
+                .collect();
+            nat.sort();
+            let nat_solved = samples
+                .iter()
+                .filter(|s| s.class == class && s.mode == mode && s.length.is_some())
+                .count();
+            let rs: Vec<&ClingoRun> = runs.iter().filter(|r| r.class == class && r.mode == mode).collect();
+            let mut cl: Vec<Duration> = rs.iter().filter_map(|r| r.solved).collect();
+            cl.sort();
+            let differs = rs.iter().filter(|r| r.length.is_some() && r.length != r.native).count();
+            total = (
+                total.0 + rs.len(),
+                total.1 + nat_solved,
+                total.2 + cl.len(),
+                total.3 + differs,
+            );
+            let (median, max, ratio) = if cl.is_empty() {
+                ("-".to_string(), "-".to_string(), "-".to_string())
+            } else {
+                let m = percentile(&cl, 0.5);
+                let ratio = m.as_secs_f64() / percentile(&nat, 0.5).as_secs_f64().max(1e-9);
+                (
+                    seconds(m),
+                    seconds(*cl.last().expect("non-empty")),
+                    format!("{ratio:.0}×"),
+                )
+            };
+            println!(
+                "| {} | {} | {mode} | {} | {nat_solved} | {} | {} | {median} | {max} | {ratio} | {differs} |",
+                class.0,
+                class.1,
+                rs.len(),
+                micros(percentile(&nat, 0.5)),
+                cl.len(),
+            );
+        }
+    }
+    println!(
+        "| all | all | all | {} | {} | | {} | | | | {} |",
+        total.0, total.1, total.2, total.3
+    );
 }

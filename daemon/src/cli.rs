@@ -18,7 +18,6 @@ use artic_solver::consistency::{self, Report};
 use artic_solver::kb::{KbFormat, KnowledgeBase};
 use artic_solver::model::{Mode, Problem};
 use artic_solver::plan::{read_plan, Plan, PlanFormat};
-use artic_solver::search::{self, Heuristic, SearchLimits, Unconstrained};
 use artic_solver::{exact, goal, validate};
 use clap::{Parser, Subcommand, ValueEnum};
 
@@ -51,6 +50,13 @@ pub enum Command {
         kb: PathBuf,
         #[arg(long, value_enum, default_value_t = ReportFormat::Text)]
         format: ReportFormat,
+        /// `clingo`: the paper's rules run as ASP (config/encodings/consistency.lp);
+        /// the k-rules are always checked natively.
+        #[arg(long, value_enum, default_value_t = BackendArg::Native)]
+        backend: BackendArg,
+        /// Consistency encoding to use instead of config/encodings/consistency.lp.
+        #[arg(long)]
+        encoding: Option<PathBuf>,
     },
     /// Plan a shortest sequence of actions from the KB's initial state to its goals.
     Plan {
@@ -59,9 +65,8 @@ pub enum Command {
         mode: ModeArg,
         #[arg(long, value_enum, default_value_t = PlanFormatArg::Json)]
         format: PlanFormatArg,
-        /// Which exact planner: the closed form, or A* with the closed form as heuristic.
-        #[arg(long, value_enum, default_value_t = PlannerArg::Exact)]
-        planner: PlannerArg,
+        #[command(flatten)]
+        solve: SolveArgs,
         /// Write the plan here instead of standard output.
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
@@ -134,6 +139,49 @@ pub enum PlannerArg {
     Astar,
 }
 
+/// How to solve: which backend, and its knobs.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SolveArgs {
+    #[arg(long, value_enum, default_value_t = BackendArg::Native)]
+    pub backend: BackendArg,
+    /// Native backend: the closed form, or A* with the closed form as heuristic.
+    #[arg(long, value_enum, default_value_t = PlannerArg::Exact)]
+    pub planner: PlannerArg,
+    /// Clingo backend: how to search (see docs/encodings.md).
+    #[arg(long, value_enum, default_value_t = StrategyArg::Incremental)]
+    pub strategy: StrategyArg,
+    /// Clingo backend: the mode encoding to use instead of config/encodings/<mode>.lp.
+    #[arg(long)]
+    pub encoding: Option<PathBuf>,
+    /// Clingo backend: give up after this many seconds (exit 3, "no plan within").
+    #[arg(long)]
+    pub timeout: Option<f64>,
+    /// Clingo backend: largest horizon tried (default: goal links × ⌊K/2⌋, a bound
+    /// on every shortest plan).
+    #[arg(long)]
+    pub horizon: Option<u32>,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum BackendArg {
+    /// The solver core (closed form or A*).
+    Native,
+    /// The paper's encodings on clingo (needs a build with `--features clingo`).
+    Clingo,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
+pub enum StrategyArg {
+    /// Iterative deepening, multi-shot: shortest plans.
+    Incremental,
+    /// Iterative deepening, re-grounded from scratch per horizon (the paper's loop): shortest plans.
+    Restart,
+    /// Fixed horizon, heuristic + optimisation: shortest when proven in time.
+    Optsat,
+    /// Fixed horizon, a choice rule selects the goal step: any plan.
+    Choice,
+}
+
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
 pub enum KbFormatArg {
     Paper,
@@ -156,14 +204,19 @@ impl From<KbFormatArg> for KbFormat {
 /// Runs the CLI on parsed arguments.
 pub fn run(cli: Cli) -> ExitCode {
     let result = match cli.command {
-        Command::Check { kb, format } => check(&kb, format),
+        Command::Check {
+            kb,
+            format,
+            backend,
+            encoding,
+        } => check(&kb, format, backend, encoding),
         Command::Plan {
             kb,
             mode,
             format,
-            planner,
+            solve,
             output,
-        } => plan(&kb, mode.into(), format.into(), planner, output.as_deref()),
+        } => plan(&kb, mode.into(), format.into(), &solve, output.as_deref()),
         Command::Validate { kb, plan, mode } => validate_cmd(&kb, &plan, mode.map(Mode::from)),
         Command::Convert { kb, to } => convert(&kb, to.into()),
         Command::Bench(args) => bench::run(&args),
@@ -195,9 +248,12 @@ fn print_report(report: &Report, format: ReportFormat, to_stderr: bool) {
     }
 }
 
-fn check(path: &Path, format: ReportFormat) -> Result<u8> {
+fn check(path: &Path, format: ReportFormat, backend: BackendArg, encoding: Option<PathBuf>) -> Result<u8> {
     let kb = load(path)?;
-    let report = consistency::check(&kb);
+    let report = match backend {
+        BackendArg::Native => consistency::check(&kb),
+        BackendArg::Clingo => crate::backend::clingo_check(&kb, encoding)?,
+    };
     print_report(&report, format, false);
     Ok(if report.consistent { exit::OK } else { exit::REJECTED })
 }
@@ -211,39 +267,29 @@ fn problem_of(kb: &KnowledgeBase) -> std::result::Result<Problem, u8> {
     })
 }
 
-fn plan(path: &Path, mode: Mode, format: PlanFormat, planner: PlannerArg, output: Option<&Path>) -> Result<u8> {
+fn plan(path: &Path, mode: Mode, format: PlanFormat, solve: &SolveArgs, output: Option<&Path>) -> Result<u8> {
     let kb = load(path)?;
     let problem = match problem_of(&kb) {
         Ok(p) => p,
         Err(code) => return Ok(code),
     };
-    let moves = match planner {
-        PlannerArg::Exact => match exact::plan(problem.steps(), &problem.initial, &problem.goals, mode) {
-            Ok(m) => m,
-            Err(why) => {
-                eprintln!("artic: no plan in {mode} mode: {why}");
-                return Ok(exit::NO_PLAN);
-            }
-        },
-        PlannerArg::Astar => match search::plan(
-            &problem,
-            mode,
-            Heuristic::Exact,
-            &Unconstrained,
-            SearchLimits::default(),
-        ) {
-            Ok(found) => found.moves,
-            Err(why) => {
-                let reason = exact::distance(problem.steps(), &problem.initial, &problem.goals, mode)
-                    .err()
-                    .map(|e| e.to_string())
-                    .unwrap_or_else(|| why.to_string());
-                eprintln!("artic: no plan in {mode} mode: {reason}");
-                return Ok(exit::NO_PLAN);
-            }
-        },
+    let (moves, optimal) = match crate::backend::solve(&problem, mode, solve)? {
+        Ok(found) => found,
+        Err(why) => {
+            eprintln!("artic: no plan in {mode} mode: {why}");
+            return Ok(exit::NO_PLAN);
+        }
     };
-    let plan = Plan::from_moves(&problem, mode, &moves, true);
+    let plan = Plan::from_moves(&problem, mode, &moves, optimal);
+    // Plans from any backend go through the independent validator before they leave.
+    let file = read_plan(&plan.to_json()).map_err(anyhow::Error::msg)?;
+    if let Err(e) = validate::validate(&problem, mode, &file) {
+        eprintln!(
+            "artic: the {:?} backend produced an invalid plan, not printed: {e}",
+            solve.backend
+        );
+        return Ok(exit::REJECTED);
+    }
     let text = match plan.write(format) {
         Ok(t) => t,
         Err(e) => {
@@ -259,7 +305,12 @@ fn plan(path: &Path, mode: Mode, format: PlanFormat, planner: PlannerArg, output
                 .context("cannot write the plan to standard output")?;
         }
     }
-    eprintln!("artic: {mode} plan of {} action(s), shortest", plan.length);
+    let quality = if plan.optimal {
+        "shortest"
+    } else {
+        "not proven shortest"
+    };
+    eprintln!("artic: {mode} plan of {} action(s), {quality}", plan.length);
     Ok(exit::OK)
 }
 

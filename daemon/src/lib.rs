@@ -3,5 +3,6 @@
 //! `main` only parses the command line and calls [`cli::run`]; tests drive the
 //! same code through the built binary.
 
+pub mod backend;
 pub mod bench;
 pub mod cli;

@@ -322,3 +322,106 @@ fn bench_plans_and_validates_a_directory() {
     let empty = TempDir::new("bench-empty");
     assert_eq!(code(&artic(&["bench", &empty.0.display().to_string()])), 2);
 }
+
+/// In a default build the clingo backend is refused with the way to get it.
+#[cfg(not(feature = "clingo"))]
+#[test]
+fn clingo_backend_needs_the_feature() {
+    for args in [
+        &["plan", &figure4(), "--backend", "clingo"][..],
+        &["check", &figure4(), "--backend", "clingo"][..],
+    ] {
+        let out = artic(args);
+        assert_eq!(code(&out), 2);
+        assert!(stderr(&out).contains("--features clingo"), "{}", stderr(&out));
+    }
+}
+
+/// The same formats and exit codes with the clingo backend.
+#[cfg(feature = "clingo")]
+#[test]
+fn clingo_backend_formats_and_exit_codes() {
+    let t = TempDir::new("clingo");
+    for strategy in ["incremental", "restart", "optsat", "choice"] {
+        let out = artic(&["plan", &figure4(), "--backend", "clingo", "--strategy", strategy]);
+        assert_eq!(code(&out), 0, "{strategy}: {}", stderr(&out));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+        if strategy == "choice" {
+            assert_eq!(v["optimal"], false);
+        } else {
+            assert_eq!(v["length"], 4, "{strategy}");
+            assert_eq!(v["optimal"], true, "{strategy}");
+        }
+        assert!(stderr(&out).contains("clingo ("), "progress line: {}", stderr(&out));
+    }
+    let out = artic(&[
+        "plan",
+        &figure4(),
+        "--backend",
+        "clingo",
+        "--mode",
+        "both",
+        "--format",
+        "asp",
+    ]);
+    assert_eq!(code(&out), 0);
+    assert_eq!(stdout(&out).lines().count(), 2);
+    let plan = t.file("both.asp", &stdout(&out));
+    assert_eq!(code(&artic(&["validate", &figure4(), &plan, "--mode", "both"])), 0);
+    let out = artic(&["plan", &figure4(), "--backend", "clingo", "--format", "pddl"]);
+    assert_eq!(code(&out), 0);
+    assert_eq!(stdout(&out).lines().count(), 4);
+
+    // No plan (backward cannot turn link 2 of 2): exit 3 with the reason.
+    let kb = t.file("last.lp", &BASE.replace("goal(2,0).", "goal(2,0). goal(1,0)."));
+    let out = artic(&["plan", &kb, "--backend", "clingo", "--mode", "backward"]);
+    assert_eq!(code(&out), 3, "{}", stderr(&out));
+    assert!(stderr(&out).contains("no plan up to horizon"));
+    // Time limit: exit 3, "no plan within".
+    let hard = repo()
+        .join("../shared/benchmarks/cap/asp/6_12/6_12_n1.asp")
+        .display()
+        .to_string();
+    let out = artic(&["plan", &hard, "--backend", "clingo", "--timeout", "0.5"]);
+    assert_eq!(code(&out), 3, "{}", stderr(&out));
+    assert!(stderr(&out).contains("no plan within"), "{}", stderr(&out));
+    assert_eq!(
+        code(&artic(&["plan", &figure4(), "--backend", "clingo", "--timeout", "-1"])),
+        2
+    );
+    // An unreadable encoding is an error naming it.
+    let out = artic(&[
+        "plan",
+        &figure4(),
+        "--backend",
+        "clingo",
+        "--encoding",
+        "/nonexistent.lp",
+    ]);
+    assert_eq!(code(&out), 2);
+    assert!(stderr(&out).contains("/nonexistent.lp"));
+    // An edited encoding whose plans are wrong is caught by the validator, not printed:
+    // here r6/r7 let a link jump by any angle.
+    let fixed = std::fs::read_to_string(repo().join("config/encodings/forward.lp")).unwrap();
+    let jumpy = fixed.replace(":- changeAngle(J1,J2,A,Ai,t), not ok(J1,J2,A,Ai,t).", "");
+    assert_ne!(jumpy, fixed);
+    let enc = t.file("jumpy.lp", &jumpy);
+    let out = artic(&["plan", &figure4(), "--backend", "clingo", "--encoding", &enc]);
+    assert_eq!(code(&out), 1, "{}", stderr(&out));
+    assert!(stderr(&out).contains("invalid plan"), "{}", stderr(&out));
+    assert!(stdout(&out).is_empty());
+
+    // check --backend clingo: same exit codes, paper rule ids from ASP.
+    assert_eq!(code(&artic(&["check", &figure4(), "--backend", "clingo"])), 0);
+    let bad = t.file("bad.lp", &format!("{BASE} isLinked(2,2). goal(2,180)."));
+    let out = artic(&["check", &bad, "--backend", "clingo", "--format", "json"]);
+    assert_eq!(code(&out), 1);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    let rules: Vec<&str> = v["violations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x["rule"].as_str().unwrap())
+        .collect();
+    assert!(rules.contains(&"c2") && rules.contains(&"c6"), "{rules:?}");
+}

@@ -267,3 +267,30 @@ proptest! {
         prop_assert_eq!(asp::violations(&kb, &opts()).unwrap(), native_pairs(&kb));
     }
 }
+
+/// The printed Figure 5's r14 (`not changeAngle(J1,_,_,T)`, arity 4) lets a
+/// moved link keep its old angle as well as the new one. The guard u1 (one
+/// angle per link and step) turns that into "no plan" instead of a wrong plan;
+/// the corrected r14 (arity 5) plans. Also exercises `--encoding FILE`.
+#[test]
+fn printed_r14_arity_bug_is_caught_by_the_guard() {
+    let fixed = std::fs::read_to_string(opts().encodings.mode_file(Mode::Forward)).unwrap();
+    let printed = fixed.replace("not changeAngle(J1,_,_,_,t),", "not changeAngle(J1,_,_,t),");
+    assert_ne!(printed, fixed);
+    let dir = std::env::temp_dir().join(format!("artic-r14-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("forward-printed.lp");
+    std::fs::write(&path, printed).unwrap();
+    let o = AspOptions {
+        encoding: Some(path),
+        max_horizon: Some(6),
+        ..opts()
+    };
+    let out = asp::plan(&fig4(), Mode::Forward, Asp::Incremental, &o, None, &mut |_| {}).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(out, AspOutcome::NoPlanUpTo { horizon: 6 });
+    assert!(matches!(
+        run(&fig4(), Mode::Forward, Asp::Incremental),
+        AspOutcome::Plan { .. }
+    ));
+}
