@@ -14,7 +14,6 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context, Result};
 use artic_solver::kb::KnowledgeBase;
 use artic_solver::model::{Mode, Move, Problem};
-use artic_solver::plan::{Plan, PlanFile};
 use artic_solver::search::{self, Heuristic, SearchLimits, Unconstrained};
 use artic_solver::{exact, validate};
 use clap::{Args, ValueEnum as _};
@@ -82,15 +81,7 @@ fn plan_once(problem: &Problem, mode: Mode, planner: PlannerArg) -> Option<Vec<M
 
 /// Validates a plan by the independent validator; `Err` names the instance.
 fn check_plan(path: &Path, problem: &Problem, mode: Mode, moves: &[Move]) -> Result<()> {
-    let plan = Plan::from_moves(problem, mode, moves, true);
-    let file = PlanFile {
-        mode: Some(mode),
-        granularity: Some(plan.granularity),
-        length: Some(plan.length),
-        actions: plan.actions,
-        states: Some(plan.states),
-    };
-    validate::validate(problem, mode, &file)
+    validate::validate_moves(problem, mode, moves)
         .map_err(|e| anyhow::anyhow!("{}: {mode} plan is invalid: {e}", path.display()))?;
     Ok(())
 }

@@ -22,6 +22,17 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// The rule ids of `artic check --format json` output.
+fn rules_in(out: &Output) -> Vec<String> {
+    let v: serde_json::Value = serde_json::from_str(&stdout(out)).expect("check prints JSON");
+    v["violations"]
+        .as_array()
+        .expect("violations")
+        .iter()
+        .map(|x| x["rule"].as_str().unwrap().to_string())
+        .collect()
+}
+
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .parent()
@@ -122,14 +133,8 @@ fn check_reports_every_rule() {
         let f = t.file(&format!("{rule}.lp"), text);
         let out = artic(&["check", &f, "--format", "json"]);
         assert_eq!(code(&out), 1, "{rule}: {}", stdout(&out));
-        let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
-        let rules: Vec<&str> = v["violations"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x["rule"].as_str().unwrap())
-            .collect();
-        assert!(rules.contains(rule), "{rule} not reported: {rules:?}");
+        let rules = rules_in(&out);
+        assert!(rules.iter().any(|r| r == rule), "{rule} not reported: {rules:?}");
     }
 }
 
@@ -416,12 +421,9 @@ fn clingo_backend_formats_and_exit_codes() {
     let bad = t.file("bad.lp", &format!("{BASE} isLinked(2,2). goal(2,180)."));
     let out = artic(&["check", &bad, "--backend", "clingo", "--format", "json"]);
     assert_eq!(code(&out), 1);
-    let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
-    let rules: Vec<&str> = v["violations"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x["rule"].as_str().unwrap())
-        .collect();
-    assert!(rules.contains(&"c2") && rules.contains(&"c6"), "{rules:?}");
+    let rules = rules_in(&out);
+    assert!(
+        rules.contains(&"c2".to_string()) && rules.contains(&"c6".to_string()),
+        "{rules:?}"
+    );
 }

@@ -24,6 +24,7 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 use clingo::{Control, Part, ShowType, SolveMode, Symbol, TruthValue};
@@ -31,6 +32,16 @@ use clingo::{Control, Part, ShowType, SolveMode, Symbol, TruthValue};
 use crate::consistency::{Report, Violation};
 use crate::kb::{KbFormat, KnowledgeBase};
 use crate::model::{Mode, Move, Problem, Side};
+
+/// One clingo session at a time per process. Independent controls on separate
+/// threads crashed the test binary once (SIGSEGV with two test threads, not
+/// reproduced single-threaded); the solver workers are one process each anyway,
+/// so serialising costs nothing there and removes the doubt.
+static CLINGO: Mutex<()> = Mutex::new(());
+
+fn exclusive() -> MutexGuard<'static, ()> {
+    CLINGO.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
 
 /// How the ASP backend searches for a plan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -309,6 +320,7 @@ pub fn plan(
     cancel: Option<&AtomicBool>,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<AspOutcome, AspError> {
+    let _one_at_a_time = exclusive();
     let started = Instant::now();
     let deadline = opts.timeout.map(|t| started + t);
     let encoding_path = opts.encoding.clone().unwrap_or_else(|| opts.encodings.mode_file(mode));
@@ -415,7 +427,7 @@ pub fn plan(
             });
             let strategies = Encodings::read(&opts.encodings.path("strategies.lp"))?;
             let extra: &[&str] = if strategy == Strategy::Optsat {
-                &["--heuristic=Domain", "--opt-mode=opt"]
+                &["--heuristic=Domain", "--opt-mode=opt", "--models=0"]
             } else {
                 &[]
             };
@@ -455,23 +467,28 @@ fn sentence(rule: &str) -> &'static str {
     }
 }
 
+/// Grounds `facts` and `encoding` in `base` and returns the shown atoms of the
+/// (single) answer set; a check encoding without one is an error naming it.
+fn shown_atoms(facts: &str, encoding: &str, what: &str) -> Result<Vec<Symbol>, AspError> {
+    let _one_at_a_time = exclusive();
+    let mut ctl = new_control(&[])?;
+    ctl.add("base", &[], facts)?;
+    ctl.add("base", &[], encoding)?;
+    ctl.ground(&[Part::new("base", vec![])?])?;
+    match solve(ctl, None, None)?.0 {
+        Solved::Model { atoms, .. } => Ok(atoms),
+        _ => Err(AspError::Clingo(format!("the {what} encoding has no answer set"))),
+    }
+}
+
 /// The `(rule, atom)` pairs of the consistency encoding on `kb`, sorted.
 pub fn violations(kb: &KnowledgeBase, opts: &AspOptions) -> Result<Vec<(String, String)>, AspError> {
     let path = opts
         .encoding
         .clone()
         .unwrap_or_else(|| opts.encodings.path("consistency.lp"));
-    let encoding = Encodings::read(&path)?;
-    let mut ctl = new_control(&[])?;
-    ctl.add("base", &[], &facts(kb))?;
-    ctl.add("base", &[], &encoding)?;
-    ctl.ground(&[Part::new("base", vec![])?])?;
-    let (solved, _) = solve(ctl, None, None)?;
-    let Solved::Model { atoms, .. } = solved else {
-        return Err(AspError::Clingo("the consistency encoding has no answer set".into()));
-    };
     let mut out = Vec::new();
-    for s in atoms {
+    for s in shown_atoms(&facts(kb), &Encodings::read(&path)?, "consistency")? {
         if s.name().ok() == Some("violation") {
             let args = s.arguments()?;
             if args.len() != 2 {
@@ -518,16 +535,8 @@ pub fn unmet_goals(problem: &Problem, observed: &[u16], opts: &AspOptions) -> Re
         initial: observed.to_vec(),
         ..problem.clone()
     };
-    let mut ctl = new_control(&[])?;
-    ctl.add("base", &[], &problem_facts(&observed_problem))?;
-    ctl.add("base", &[], &encoding)?;
-    ctl.ground(&[Part::new("base", vec![])?])?;
-    let (solved, _) = solve(ctl, None, None)?;
-    let Solved::Model { atoms, .. } = solved else {
-        return Err(AspError::Clingo("the goal encoding has no answer set".into()));
-    };
     let mut out = Vec::new();
-    for s in atoms {
+    for s in shown_atoms(&problem_facts(&observed_problem), &encoding, "goal")? {
         if s.name().ok() == Some("unmet") {
             let args = s.arguments()?;
             out.push((number(&args[0])? as u16, number(&args[1])? as u16));

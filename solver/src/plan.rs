@@ -52,6 +52,19 @@ pub struct PlanFile {
     pub states: Option<Vec<Vec<u16>>>,
 }
 
+impl From<&Plan> for PlanFile {
+    /// Everything a written plan carries, for the validator.
+    fn from(plan: &Plan) -> Self {
+        PlanFile {
+            mode: Some(plan.mode),
+            granularity: Some(plan.granularity),
+            length: Some(plan.length),
+            actions: plan.actions.clone(),
+            states: Some(plan.states.clone()),
+        }
+    }
+}
+
 /// The written form of a plan.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PlanFormat {

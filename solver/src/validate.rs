@@ -6,8 +6,8 @@
 //! not call [`crate::model::Move::apply`]), so that a bug in the planners' move
 //! code cannot hide itself here.
 
-use crate::model::{Mode, Problem};
-use crate::plan::{Action, PlanFile};
+use crate::model::{Mode, Move, Problem};
+use crate::plan::{Action, Plan, PlanFile};
 
 /// Where and why a plan is invalid; `step` is `None` for whole-plan errors.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -102,6 +102,16 @@ pub fn validate(problem: &Problem, mode: Mode, plan: &PlanFile) -> Result<Vec<Ve
         )));
     }
     Ok(visited)
+}
+
+/// Validates a planner's moves as the plan they are written as (actions and
+/// states in degrees), in the plan's own mode.
+pub fn validate_moves(problem: &Problem, mode: Mode, moves: &[Move]) -> Result<Vec<Vec<u16>>, ValidationError> {
+    validate(
+        problem,
+        mode,
+        &PlanFile::from(&Plan::from_moves(problem, mode, moves, true)),
+    )
 }
 
 fn check_action(step: usize, a: &Action, n: usize, mode: Mode, g: i32, cfg: &[i32]) -> Result<(), ValidationError> {

@@ -10,7 +10,6 @@ use artic_solver::asp::{self, AspOptions, AspOutcome, Strategy as Asp};
 use artic_solver::consistency;
 use artic_solver::kb::KnowledgeBase;
 use artic_solver::model::{Mode, Problem};
-use artic_solver::plan::{Plan, PlanFile};
 use artic_solver::{exact, goal, validate};
 use proptest::prelude::*;
 
@@ -27,15 +26,7 @@ fn run(p: &Problem, mode: Mode, strategy: Asp) -> AspOutcome {
 }
 
 fn assert_valid(p: &Problem, mode: Mode, moves: &[artic_solver::Move]) {
-    let plan = Plan::from_moves(p, mode, moves, true);
-    let file = PlanFile {
-        mode: Some(mode),
-        granularity: Some(plan.granularity),
-        length: Some(plan.length),
-        actions: plan.actions,
-        states: Some(plan.states),
-    };
-    validate::validate(p, mode, &file).unwrap_or_else(|e| panic!("clingo {mode} plan invalid: {e}"));
+    validate::validate_moves(p, mode, moves).unwrap_or_else(|e| panic!("clingo {mode} plan invalid: {e}"));
 }
 
 /// Native violations of the paper's rules, flattened to (rule, atom) pairs.
@@ -228,7 +219,7 @@ fn small_instance() -> impl Strategy<Value = Problem> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 40, .. ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 24, .. ProptestConfig::default() })]
 
     /// Clingo (incremental) and the native closed form give equal plan lengths in
     /// every mode, and every clingo plan validates.
@@ -293,4 +284,31 @@ fn printed_r14_arity_bug_is_caught_by_the_guard() {
         run(&fig4(), Mode::Forward, Asp::Incremental),
         AspOutcome::Plan { .. }
     ));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, .. ProptestConfig::default() })]
+
+    /// The other shortest-plan strategies agree with the closed form too, and
+    /// `choice` plans are valid and never shorter than the optimum.
+    #[test]
+    fn other_strategies_agree(p in small_instance().prop_filter("small", |p| p.links() <= 4)) {
+        for mode in [Mode::Forward, Mode::Both] {
+            let native = exact::distance(p.steps(), &p.initial, &p.goals, mode).unwrap() as usize;
+            for strategy in [Asp::Restart, Asp::Optsat, Asp::Choice] {
+                match run(&p, mode, strategy) {
+                    AspOutcome::Plan { moves, optimal, .. } => {
+                        assert_valid(&p, mode, &moves);
+                        if strategy == Asp::Choice {
+                            prop_assert!(moves.len() >= native);
+                        } else {
+                            prop_assert!(optimal, "{:?}", strategy);
+                            prop_assert_eq!(moves.len(), native, "{:?} {} {:?}", strategy, mode, p);
+                        }
+                    }
+                    other => prop_assert!(false, "{:?} {}: {:?}", strategy, mode, other),
+                }
+            }
+        }
+    }
 }

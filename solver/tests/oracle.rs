@@ -7,9 +7,8 @@ use std::collections::{HashSet, VecDeque};
 
 use artic_solver::exact;
 use artic_solver::model::{Mode, Problem};
-use artic_solver::plan::{Plan, PlanFile};
 use artic_solver::search::{self, Heuristic, SearchLimits, Unconstrained};
-use artic_solver::validate::validate;
+use artic_solver::validate::validate_moves;
 use proptest::prelude::*;
 
 /// The links (0-based ranges) each move turns, by the paper: forward link J turns
@@ -83,15 +82,7 @@ fn instance() -> impl Strategy<Value = Problem> {
 }
 
 fn check_plan(p: &Problem, mode: Mode, moves: &[artic_solver::Move]) -> Result<(), TestCaseError> {
-    let plan = Plan::from_moves(p, mode, moves, true);
-    let file = PlanFile {
-        mode: Some(mode),
-        granularity: Some(plan.granularity),
-        length: Some(plan.length),
-        actions: plan.actions.clone(),
-        states: Some(plan.states.clone()),
-    };
-    validate(p, mode, &file).map_err(|e| TestCaseError::fail(format!("{mode} plan invalid: {e}\n{p:?}")))?;
+    validate_moves(p, mode, moves).map_err(|e| TestCaseError::fail(format!("{mode} plan invalid: {e}\n{p:?}")))?;
     Ok(())
 }
 

@@ -9,7 +9,6 @@ use std::path::{Path, PathBuf};
 
 use artic_solver::kb::{KbFormat, KnowledgeBase};
 use artic_solver::model::{Mode, Problem};
-use artic_solver::plan::{Plan, PlanFile};
 use artic_solver::search::{self, Heuristic, SearchLimits, Unconstrained};
 use artic_solver::{exact, validate};
 
@@ -43,15 +42,7 @@ fn load(path: &Path) -> (KnowledgeBase, Problem) {
 }
 
 fn valid(problem: &Problem, mode: Mode, moves: &[artic_solver::Move]) -> Result<(), String> {
-    let plan = Plan::from_moves(problem, mode, moves, true);
-    let file = PlanFile {
-        mode: Some(mode),
-        granularity: Some(plan.granularity),
-        length: Some(plan.length),
-        actions: plan.actions,
-        states: Some(plan.states),
-    };
-    validate::validate(problem, mode, &file)
+    validate::validate_moves(problem, mode, moves)
         .map(|_| ())
         .map_err(|e| e.to_string())
 }
