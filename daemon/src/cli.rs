@@ -48,6 +48,7 @@ pub enum Command {
     Check {
         /// KB file: ASP facts (paper or CAP form), or .json / .toml.
         kb: PathBuf,
+        /// Report form: text, or JSON `{"consistent","violations":[{"rule","atoms","message"}]}`.
         #[arg(long, value_enum, default_value_t = ReportFormat::Text)]
         format: ReportFormat,
         /// `clingo`: the paper's rules run as ASP (config/encodings/consistency.lp);
@@ -60,9 +61,12 @@ pub enum Command {
     },
     /// Plan a shortest sequence of actions from the KB's initial state to its goals.
     Plan {
+        /// KB file: ASP facts (paper or CAP form), or .json / .toml.
         kb: PathBuf,
+        /// Manipulation mode: forward (turn link J holding J-1), backward (holding J+1), or both.
         #[arg(long, value_enum, default_value_t = ModeArg::Forward)]
         mode: ModeArg,
+        /// Plan form: JSON (with states), ASP changeAngle atoms (Figure 6), or PDDL actions of the CAP domain.
         #[arg(long, value_enum, default_value_t = PlanFormatArg::Json)]
         format: PlanFormatArg,
         #[command(flatten)]
@@ -73,7 +77,9 @@ pub enum Command {
     },
     /// Replay a plan (JSON, ASP or PDDL) on the KB and check every action and the goals.
     Validate {
+        /// KB file the plan is for.
         kb: PathBuf,
+        /// Plan file: JSON, ASP (changeAngle atoms) or PDDL, told apart by content.
         plan: PathBuf,
         /// Mode the actions must belong to (default: the plan's own, else forward).
         #[arg(long, value_enum)]
@@ -81,6 +87,7 @@ pub enum Command {
     },
     /// Write a KB out in another form (round trip of the parser).
     Convert {
+        /// KB file to read.
         kb: PathBuf,
         #[arg(long, value_enum)]
         to: KbFormatArg,
