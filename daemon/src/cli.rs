@@ -14,7 +14,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use artic_solver::consistency::{self, Report};
+use artic_solver::consistency::{self, Report, Violation};
+use artic_solver::geometry::{self, Cell, ObjectModel};
 use artic_solver::kb::{KbFormat, KnowledgeBase};
 use artic_solver::model::{Mode, Problem};
 use artic_solver::plan::{read_plan, Plan, PlanFormat};
@@ -58,6 +59,8 @@ pub enum Command {
         /// Consistency encoding to use instead of config/encodings/consistency.lp.
         #[arg(long)]
         encoding: Option<PathBuf>,
+        #[command(flatten)]
+        geometry: GeometryArgs,
     },
     /// Plan a shortest sequence of actions from the KB's initial state to its goals.
     Plan {
@@ -146,6 +149,21 @@ pub enum PlannerArg {
     Astar,
 }
 
+/// The physical object and cell, for the geometric checks (rules g1–g4).
+#[derive(clap::Args, Debug, Clone)]
+pub struct GeometryArgs {
+    /// Object model (e.g. config/objects/5-link.toml): also check the initial and
+    /// the goal configuration for self-collision (g1), table (g2), reach (g3), fold (g4).
+    #[arg(long)]
+    pub object: Option<PathBuf>,
+    /// Robot cell (table, arms); default config/cells/baxter.toml.
+    #[arg(long, requires = "object")]
+    pub cell: Option<PathBuf>,
+    /// Base point p(0) of the object, `X,Y` in metres (default: the cell's object_base).
+    #[arg(long, requires = "object", value_delimiter = ',', allow_hyphen_values = true)]
+    pub base: Option<Vec<f64>>,
+}
+
 /// How to solve: which backend, and its knobs.
 #[derive(clap::Args, Debug, Clone)]
 pub struct SolveArgs {
@@ -216,7 +234,8 @@ pub fn run(cli: Cli) -> ExitCode {
             format,
             backend,
             encoding,
-        } => check(&kb, format, backend, encoding),
+            geometry,
+        } => check(&kb, format, backend, encoding, &geometry),
         Command::Plan {
             kb,
             mode,
@@ -255,14 +274,68 @@ fn print_report(report: &Report, format: ReportFormat, to_stderr: bool) {
     }
 }
 
-fn check(path: &Path, format: ReportFormat, backend: BackendArg, encoding: Option<PathBuf>) -> Result<u8> {
+fn check(
+    path: &Path,
+    format: ReportFormat,
+    backend: BackendArg,
+    encoding: Option<PathBuf>,
+    geometry: &GeometryArgs,
+) -> Result<u8> {
     let kb = load(path)?;
-    let report = match backend {
+    let mut report = match backend {
         BackendArg::Native => consistency::check(&kb),
         BackendArg::Clingo => crate::backend::clingo_check(&kb, encoding)?,
     };
+    if let (Some(object), true) = (&geometry.object, report.consistent) {
+        let problem = Problem::from_kb(&kb).map_err(|r| anyhow::anyhow!("inconsistent KB:\n{r}"))?;
+        report = Report::from_violations(geometric_violations(&problem, object, geometry)?);
+    }
     print_report(&report, format, false);
     Ok(if report.consistent { exit::OK } else { exit::REJECTED })
+}
+
+/// Rules g1–g4 on the KB's initial configuration and, when every link has a
+/// goal, on the goal configuration (with the same base point, as forward moves
+/// keep it).
+fn geometric_violations(problem: &Problem, object: &Path, args: &GeometryArgs) -> Result<Vec<Violation>> {
+    let object = ObjectModel::load(object)?;
+    let cell_path = args
+        .cell
+        .clone()
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/cells/baxter.toml"));
+    let cell = Cell::load(&cell_path)?;
+    if object.links() != problem.links() {
+        anyhow::bail!(
+            "the object {} has {} links but the KB has {}",
+            object.name,
+            object.links(),
+            problem.links()
+        );
+    }
+    let base = match &args.base {
+        Some(b) if b.len() == 2 && b.iter().all(|x| x.is_finite()) => [b[0], b[1]],
+        Some(b) => anyhow::bail!("--base needs two finite numbers X,Y, got {b:?}"),
+        None => cell.object_base,
+    };
+    let mut configurations = vec![("initial", problem.degrees(&problem.initial))];
+    if let Some(goal) = problem.goals.iter().copied().collect::<Option<Vec<u16>>>() {
+        configurations.push(("goal", problem.degrees(&goal)));
+    }
+    let mut out = Vec::new();
+    for (which, angles) in configurations {
+        for v in geometry::check_configuration(&object, &cell, base, &angles) {
+            out.push(Violation {
+                rule: v.rule,
+                atoms: v.links.iter().map(|l| format!("{which}:link({l})")).collect(),
+                message: format!(
+                    "{} configuration: {}",
+                    if which == "initial" { "Initial" } else { "Goal" },
+                    v.message
+                ),
+            });
+        }
+    }
+    Ok(out)
 }
 
 /// A consistent KB's problem, or the report printed on stderr and exit code 1.

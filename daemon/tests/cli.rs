@@ -427,3 +427,64 @@ fn clingo_backend_formats_and_exit_codes() {
         "{rules:?}"
     );
 }
+
+/// `artic check --object`: the initial and goal configurations are checked
+/// geometrically (g1–g4), naming the links.
+#[test]
+fn check_with_an_object_reports_geometric_rules() {
+    let t = TempDir::new("geometry");
+    let object = repo().join("config/objects/5-link.toml").display().to_string();
+    let ok = artic(&["check", &figure4(), "--object", &object]);
+    assert_eq!(code(&ok), 0, "{}{}", stdout(&ok), stderr(&ok));
+    // Moved to the far corner, the initial configuration hangs off the table.
+    let out = artic(&[
+        "check",
+        &figure4(),
+        "--object",
+        &object,
+        "--base",
+        "0.9,0.7",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code(&out), 1);
+    assert!(rules_in(&out).iter().all(|r| r == "g2"), "{}", stdout(&out));
+    assert!(stdout(&out).contains("initial:link(1)"));
+    // A square spiral start puts link 5 onto link 1, and the ends of links 4 and 5 on
+    // the joints of links 1 and 2 (thick links collide at a shared joint point too).
+    let kb = t.file(
+        "spiral.lp",
+        &std::fs::read_to_string(figure4()).unwrap().replace(
+            "hasAngle(1,90,0). hasAngle(2,180,0). hasAngle(3,180,0).\nhasAngle(4,270,0). hasAngle(5,270,0).",
+            "hasAngle(1,0,0). hasAngle(2,90,0). hasAngle(3,180,0).\nhasAngle(4,270,0). hasAngle(5,0,0).",
+        ),
+    );
+    let out = artic(&["check", &kb, "--object", &object, "--format", "json"]);
+    assert_eq!(code(&out), 1, "{}", stdout(&out));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    let g1: Vec<&serde_json::Value> = v["violations"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|x| x["rule"] == "g1")
+        .map(|x| &x["atoms"])
+        .collect();
+    let pair = |a: u8, b: u8| serde_json::json!([format!("initial:link({a})"), format!("initial:link({b})")]);
+    assert_eq!(g1, [&pair(1, 4), &pair(1, 5), &pair(2, 5)]);
+    // Wrong object for the KB, bad model files: exit 2 naming the problem.
+    let three = repo().join("config/objects/3x40.toml").display().to_string();
+    let out = artic(&["check", &figure4(), "--object", &three]);
+    assert_eq!(code(&out), 2);
+    assert!(stderr(&out).contains("3 links but the KB has 5"));
+    let bad = t.file(
+        "bad.toml",
+        "name = \"x\"\nlengths = [0.2, -0.2, 0.2, 0.2, 0.2]\nthickness = 0.03\n",
+    );
+    let out = artic(&["check", &figure4(), "--object", &bad]);
+    assert_eq!(code(&out), 2);
+    assert!(stderr(&out).contains("lengths[1]"), "{}", stderr(&out));
+    let typo = t.file("typo.toml", "name = \"x\"\nlengths = [0.2]\nthicknes = 0.03\n");
+    let out = artic(&["check", &figure4(), "--object", &typo]);
+    assert_eq!(code(&out), 2);
+    assert!(stderr(&out).contains("thicknes"), "{}", stderr(&out));
+}

@@ -16,6 +16,7 @@
 pub mod asp;
 pub mod consistency;
 pub mod exact;
+pub mod geometry;
 pub mod goal;
 pub mod kb;
 pub mod model;
