@@ -20,6 +20,7 @@ pub mod geometry;
 pub mod goal;
 pub mod kb;
 pub mod model;
+pub mod motion;
 pub mod parse;
 pub mod plan;
 pub mod search;

@@ -95,24 +95,29 @@ impl SearchSpace for AngleSpace<'_> {
     }
 
     fn heuristic(&self, s: &Config) -> Option<u32> {
-        let k = self.problem.steps();
-        match self.heuristic {
-            Heuristic::Exact => exact::distance(k, s, &self.problem.goals, self.mode).ok(),
-            Heuristic::MaxLink => Some(
-                self.problem
-                    .goals
-                    .iter()
-                    .zip(s)
-                    .filter_map(|(g, &a)| g.map(|g| circular(k, a, g)))
-                    .max()
-                    .unwrap_or(0),
-            ),
-            Heuristic::Zero => Some(0),
-        }
+        lower_bound(self.problem, self.mode, self.heuristic, s)
     }
 
     fn is_goal(&self, s: &Config) -> bool {
         crate::goal::goals_met(&self.problem.goals, s)
+    }
+}
+
+/// The lower bound `heuristic` on the moves left from the angles `s` (`None`: no plan at all).
+pub fn lower_bound(problem: &Problem, mode: Mode, heuristic: Heuristic, s: &[u16]) -> Option<u32> {
+    let k = problem.steps();
+    match heuristic {
+        Heuristic::Exact => exact::distance(k, s, &problem.goals, mode).ok(),
+        Heuristic::MaxLink => Some(
+            problem
+                .goals
+                .iter()
+                .zip(s)
+                .filter_map(|(g, &a)| g.map(|g| circular(k, a, g)))
+                .max()
+                .unwrap_or(0),
+        ),
+        Heuristic::Zero => Some(0),
     }
 }
 
