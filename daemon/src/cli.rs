@@ -74,6 +74,11 @@ pub enum Command {
         format: PlanFormatArg,
         #[command(flatten)]
         solve: SolveArgs,
+        #[command(flatten)]
+        geometry: GeometryArgs,
+        /// Ignore --object: the paper's angle-only model.
+        #[arg(long)]
+        no_geometry: bool,
         /// Write the plan here instead of standard output.
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
@@ -87,6 +92,10 @@ pub enum Command {
         /// Mode the actions must belong to (default: the plan's own, else forward).
         #[arg(long, value_enum)]
         mode: Option<ModeArg>,
+        /// With --object: also re-check collisions, table, folds, sweeps and grasps,
+        /// independently of the planner's geometry code.
+        #[command(flatten)]
+        geometry: GeometryArgs,
     },
     /// Write a KB out in another form (round trip of the parser).
     Convert {
@@ -241,9 +250,23 @@ pub fn run(cli: Cli) -> ExitCode {
             mode,
             format,
             solve,
+            geometry,
+            no_geometry,
             output,
-        } => plan(&kb, mode.into(), format.into(), &solve, output.as_deref()),
-        Command::Validate { kb, plan, mode } => validate_cmd(&kb, &plan, mode.map(Mode::from)),
+        } => {
+            let geometry = if no_geometry {
+                None
+            } else {
+                geometry.object.is_some().then_some(&geometry)
+            };
+            plan(&kb, mode.into(), format.into(), &solve, geometry, output.as_deref())
+        }
+        Command::Validate {
+            kb,
+            plan,
+            mode,
+            geometry,
+        } => validate_cmd(&kb, &plan, mode.map(Mode::from), &geometry),
         Command::Convert { kb, to } => convert(&kb, to.into()),
         Command::Bench(args) => bench::run(&args),
         Command::Demo => demo(),
@@ -286,24 +309,95 @@ fn check(
         BackendArg::Native => consistency::check(&kb),
         BackendArg::Clingo => crate::backend::clingo_check(&kb, encoding)?,
     };
-    if let (Some(object), true) = (&geometry.object, report.consistent) {
+    if geometry.object.is_some() && report.consistent {
         let problem = Problem::from_kb(&kb).map_err(|r| anyhow::anyhow!("inconsistent KB:\n{r}"))?;
-        report = Report::from_violations(geometric_violations(&problem, object, geometry)?);
+        report = Report::from_violations(geometric_violations(&problem, geometry)?);
     }
     print_report(&report, format, false);
     Ok(if report.consistent { exit::OK } else { exit::REJECTED })
 }
 
-/// Rules g1–g4 on the KB's initial configuration and, when every link has a
-/// goal, on the goal configuration (with the same base point, as forward moves
-/// keep it).
-fn geometric_violations(problem: &Problem, object: &Path, args: &GeometryArgs) -> Result<Vec<Violation>> {
-    let object = ObjectModel::load(object)?;
+/// The object, the cell and the base point named by the geometry options.
+fn load_geometry(args: &GeometryArgs) -> Result<(ObjectModel, Cell, [f64; 2])> {
+    let object = ObjectModel::load(args.object.as_deref().context("--object is required for geometry")?)?;
     let cell_path = args
         .cell
         .clone()
         .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/cells/baxter.toml"));
     let cell = Cell::load(&cell_path)?;
+    let base = match &args.base {
+        Some(b) if b.len() == 2 && b.iter().all(|x| x.is_finite()) => [b[0], b[1]],
+        Some(b) => anyhow::bail!("--base needs two finite numbers X,Y, got {b:?}"),
+        None => cell.object_base,
+    };
+    Ok((object, cell, base))
+}
+
+/// A shortest executable plan (A* over angles and base point), with how each
+/// action is executed; or the exit code and reason.
+fn geometric_plan(
+    problem: &Problem,
+    mode: Mode,
+    object: &ObjectModel,
+    cell: &Cell,
+    base: [f64; 2],
+) -> std::result::Result<Plan, (u8, String)> {
+    use artic_solver::motion::{self, GeoSpace};
+    use artic_solver::search::{SearchError, SearchLimits};
+    if object.links() != problem.links() {
+        return Err((
+            exit::UNREADABLE,
+            format!(
+                "the object {} has {} links but the KB has {}",
+                object.name,
+                object.links(),
+                problem.links()
+            ),
+        ));
+    }
+    let space = GeoSpace::new(problem, mode, object, cell);
+    let steps = motion::plan(&space, base, SearchLimits::default()).map_err(|e| match e {
+        SearchError::StartRejected => {
+            let why: Vec<String> = geometry::check_configuration(object, cell, base, &problem.degrees(&problem.initial))
+                .into_iter()
+                .map(|v| format!("{} {}", v.rule, v.message))
+                .collect();
+            (exit::REJECTED, format!("the initial configuration cannot be manipulated: {}", why.join(" ")))
+        }
+        SearchError::Exhausted { expanded } => (
+            exit::NO_PLAN,
+            format!("no executable plan in {mode} mode: all {expanded} reachable collision-free configurations were searched"),
+        ),
+        SearchError::LimitReached { expanded } => {
+            (exit::NO_PLAN, format!("no executable plan found in {mode} mode within {expanded} expansions"))
+        }
+    })?;
+    let moves: Vec<artic_solver::Move> = steps.iter().map(|(m, _, _)| *m).collect();
+    let mut plan = Plan::from_moves(problem, mode, &moves, true);
+    let mut bases = vec![base];
+    for (action, (_, ex, state)) in plan.actions.iter_mut().zip(&steps) {
+        action.arm_hold = ex.arm_hold;
+        action.arm_turn = Some(ex.arm_turn);
+        action.grasp_hold = ex.grasp_hold.map(micrometres);
+        action.grasp_turn = Some(micrometres(ex.grasp_turn));
+        action.pivot = Some(micrometres(ex.pivot));
+        bases.push(micrometres(state.base()));
+    }
+    plan.bases = Some(bases);
+    plan.motions = Some(plan.arm_motions());
+    Ok(plan)
+}
+
+/// A point rounded to the micrometre, for plans people read.
+fn micrometres(p: [f64; 2]) -> [f64; 2] {
+    p.map(|x| (x * 1e6).round() / 1e6 + 0.0)
+}
+
+/// Rules g1–g4 on the KB's initial configuration and, when every link has a
+/// goal, on the goal configuration (with the same base point, as forward moves
+/// keep it).
+fn geometric_violations(problem: &Problem, args: &GeometryArgs) -> Result<Vec<Violation>> {
+    let (object, cell, base) = load_geometry(args)?;
     if object.links() != problem.links() {
         anyhow::bail!(
             "the object {} has {} links but the KB has {}",
@@ -312,11 +406,6 @@ fn geometric_violations(problem: &Problem, object: &Path, args: &GeometryArgs) -
             problem.links()
         );
     }
-    let base = match &args.base {
-        Some(b) if b.len() == 2 && b.iter().all(|x| x.is_finite()) => [b[0], b[1]],
-        Some(b) => anyhow::bail!("--base needs two finite numbers X,Y, got {b:?}"),
-        None => cell.object_base,
-    };
     let mut configurations = vec![("initial", problem.degrees(&problem.initial))];
     if let Some(goal) = problem.goals.iter().copied().collect::<Option<Vec<u16>>>() {
         configurations.push(("goal", problem.degrees(&goal)));
@@ -347,23 +436,51 @@ fn problem_of(kb: &KnowledgeBase) -> std::result::Result<Problem, u8> {
     })
 }
 
-fn plan(path: &Path, mode: Mode, format: PlanFormat, solve: &SolveArgs, output: Option<&Path>) -> Result<u8> {
+fn plan(
+    path: &Path,
+    mode: Mode,
+    format: PlanFormat,
+    solve: &SolveArgs,
+    geometry: Option<&GeometryArgs>,
+    output: Option<&Path>,
+) -> Result<u8> {
     let kb = load(path)?;
     let problem = match problem_of(&kb) {
         Ok(p) => p,
         Err(code) => return Ok(code),
     };
-    let (moves, optimal) = match crate::backend::solve(&problem, mode, solve)? {
-        Ok(found) => found,
-        Err(why) => {
-            eprintln!("artic: no plan in {mode} mode: {why}");
-            return Ok(exit::NO_PLAN);
+    let cell_model = geometry.map(load_geometry).transpose()?;
+    let plan = match &cell_model {
+        None => {
+            let (moves, optimal) = match crate::backend::solve(&problem, mode, solve)? {
+                Ok(found) => found,
+                Err(why) => {
+                    eprintln!("artic: no plan in {mode} mode: {why}");
+                    return Ok(exit::NO_PLAN);
+                }
+            };
+            Plan::from_moves(&problem, mode, &moves, optimal)
+        }
+        Some((object, cell, base)) => {
+            if solve.backend != BackendArg::Native {
+                anyhow::bail!("geometric planning runs on the native planner; add --no-geometry to plan with clingo");
+            }
+            match geometric_plan(&problem, mode, object, cell, *base) {
+                Ok(plan) => plan,
+                Err((code, why)) => {
+                    eprintln!("artic: {why}");
+                    return Ok(code);
+                }
+            }
         }
     };
-    let plan = Plan::from_moves(&problem, mode, &moves, optimal);
     // Plans from any backend go through the independent validator before they leave.
     let file = read_plan(&plan.to_json()).map_err(anyhow::Error::msg)?;
-    if let Err(e) = validate::validate(&problem, mode, &file) {
+    let checked = validate::validate(&problem, mode, &file).and_then(|_| match &cell_model {
+        Some((object, cell, base)) => validate::validate_geometry(&problem, &file, object, cell, *base),
+        None => Ok(()),
+    });
+    if let Err(e) = checked {
         eprintln!(
             "artic: the {:?} backend produced an invalid plan, not printed: {e}",
             solve.backend
@@ -394,7 +511,7 @@ fn plan(path: &Path, mode: Mode, format: PlanFormat, solve: &SolveArgs, output: 
     Ok(exit::OK)
 }
 
-fn validate_cmd(kb_path: &Path, plan_path: &Path, mode: Option<Mode>) -> Result<u8> {
+fn validate_cmd(kb_path: &Path, plan_path: &Path, mode: Option<Mode>, geometry: &GeometryArgs) -> Result<u8> {
     let kb = load(kb_path)?;
     let text = std::fs::read_to_string(plan_path).with_context(|| format!("{}: cannot read", plan_path.display()))?;
     let plan = read_plan(&text).with_context(|| format!("{}: not a plan", plan_path.display()))?;
@@ -403,7 +520,12 @@ fn validate_cmd(kb_path: &Path, plan_path: &Path, mode: Option<Mode>) -> Result<
         Err(code) => return Ok(code),
     };
     let mode = mode.or(plan.mode).unwrap_or(Mode::Forward);
-    match validate::validate(&problem, mode, &plan) {
+    let cell_model = geometry.object.is_some().then(|| load_geometry(geometry)).transpose()?;
+    let checked = validate::validate(&problem, mode, &plan).and_then(|_| match &cell_model {
+        Some((object, cell, base)) => validate::validate_geometry(&problem, &plan, object, cell, *base),
+        None => Ok(()),
+    });
+    match checked {
         Ok(_) => {
             println!("valid: {} action(s) in {mode} mode reach the goals", plan.actions.len());
             Ok(exit::OK)

@@ -488,3 +488,53 @@ fn check_with_an_object_reports_geometric_rules() {
     assert_eq!(code(&out), 2);
     assert!(stderr(&out).contains("thicknes"), "{}", stderr(&out));
 }
+
+/// `artic plan --object`: a shortest executable plan with arms, grasps, pivots and
+/// base points, re-checked by `artic validate --object`; tampering is caught.
+#[test]
+fn plan_with_geometry_and_validate_it_independently() {
+    let t = TempDir::new("geoplan");
+    let object = repo().join("config/objects/5-link.toml").display().to_string();
+    let kb = repo().join("config/kb/self-collision.lp").display().to_string();
+    let angle_only = artic(&["plan", &kb]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&angle_only)).unwrap();
+    let optimum = v["length"].as_u64().unwrap();
+    let out = artic(&["plan", &kb, "--object", &object]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    assert!(
+        v["length"].as_u64().unwrap() > optimum,
+        "the angle-only optimum collides here"
+    );
+    let a = &v["actions"][1];
+    for key in ["arm_hold", "arm_turn", "grasp_hold", "grasp_turn", "pivot"] {
+        assert!(a.get(key).is_some(), "{key} missing: {a}");
+    }
+    assert_eq!(
+        v["bases"].as_array().unwrap().len(),
+        v["states"].as_array().unwrap().len()
+    );
+    assert!(v["motions"].as_u64().unwrap() <= v["length"].as_u64().unwrap());
+    let plan = t.file("plan.json", &stdout(&out));
+    let ok = artic(&["validate", &kb, &plan, "--object", &object]);
+    assert_eq!(code(&ok), 0, "{}", stdout(&ok));
+    // The angle-only plan is valid as angles but not physically.
+    let flat = t.file("flat.json", &stdout(&angle_only));
+    assert_eq!(code(&artic(&["validate", &kb, &flat])), 0);
+    let out = artic(&["validate", &kb, &flat, "--object", &object]);
+    assert_eq!(code(&out), 1, "{}", stdout(&out));
+    assert!(stdout(&out).contains("step "), "{}", stdout(&out));
+    // A moved grasp point is caught.
+    let text = std::fs::read_to_string(&plan).unwrap();
+    let grasp = v["actions"][0]["grasp_turn"].to_string();
+    let tampered = t.file("tampered.json", &text.replacen(&grasp, "[9.0,9.0]", 1));
+    assert_eq!(code(&artic(&["validate", &kb, &tampered, "--object", &object])), 1);
+    // --no-geometry gives the paper's model back.
+    let out = artic(&["plan", &kb, "--object", &object, "--no-geometry"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    assert_eq!(v["length"].as_u64().unwrap(), optimum);
+    // A start off the table: refused with the rule, exit 1.
+    let out = artic(&["plan", &figure4(), "--object", &object, "--base", "1.0,0.7"]);
+    assert_eq!(code(&out), 1);
+    assert!(stderr(&out).contains("g2"), "{}", stderr(&out));
+}

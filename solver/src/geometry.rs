@@ -307,6 +307,80 @@ pub fn check_configuration(object: &ObjectModel, cell: &Cell, base: P2, angles_d
     out
 }
 
+/// Margin of the validator's swept check, metres: the moving links are inflated
+/// by this much and sampled densely enough that every intermediate pose lies
+/// within it (a point at radius r moves at most r·Δ/2 from the nearest of
+/// samples Δ apart).
+pub const VALIDATOR_SWEEP_MARGIN: f64 = 0.002;
+
+/// `p` rotated by `phi` radians about `pivot`.
+pub fn rotate_point(p: P2, pivot: P2, phi: f64) -> P2 {
+    let (s, c) = phi.sin_cos();
+    let d = [p[0] - pivot[0], p[1] - pivot[1]];
+    [pivot[0] + c * d[0] - s * d[1], pivot[1] + s * d[0] + c * d[1]]
+}
+
+/// The rectangle of the segment `a`–`b` grown by `m` on every side.
+fn grown(a: P2, b: P2, w: f64, m: f64) -> [P2; 4] {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let len = (d[0] * d[0] + d[1] * d[1]).sqrt().max(f64::MIN_POSITIVE);
+    let u = [d[0] / len * m, d[1] / len * m];
+    link_corners([a[0] - u[0], a[1] - u[1]], [b[0] + u[0], b[1] + u[1]], w + 2.0 * m)
+}
+
+/// The validator's check of one rotation: links `turned` (0-based) of the
+/// configuration with joint points `pts` rotate by `delta` radians about
+/// `pivot`. Every sampled pose of the grown moving links must stay on the
+/// table and clear of the non-adjacent static links. Returns the first problem.
+pub fn swept_problem(
+    object: &ObjectModel,
+    cell: &Cell,
+    pts: &[P2],
+    turned: std::ops::Range<usize>,
+    pivot: P2,
+    delta: f64,
+) -> Option<String> {
+    let n = pts.len() - 1;
+    let dist = |p: P2| ((p[0] - pivot[0]).powi(2) + (p[1] - pivot[1]).powi(2)).sqrt();
+    let r = turned
+        .clone()
+        .flat_map(|i| [pts[i], pts[i + 1]])
+        .map(dist)
+        .fold(0.0, f64::max)
+        + object.thickness;
+    let samples = ((r * delta.abs()) / (2.0 * VALIDATOR_SWEEP_MARGIN)).ceil().max(1.0) as usize;
+    let statics: Vec<(usize, [P2; 4])> = (0..n)
+        .filter(|i| !turned.contains(i))
+        .map(|i| (i, link_corners(pts[i], pts[i + 1], object.thickness)))
+        .collect();
+    for k in 1..=samples {
+        let phi = delta * k as f64 / samples as f64;
+        for m in turned.clone() {
+            let rect = grown(
+                rotate_point(pts[m], pivot, phi),
+                rotate_point(pts[m + 1], pivot, phi),
+                object.thickness,
+                VALIDATOR_SWEEP_MARGIN,
+            );
+            let inside = rect.iter().all(|c| {
+                c[0] >= cell.table_min[0] - EPS
+                    && c[0] <= cell.table_max[0] + EPS
+                    && c[1] >= cell.table_min[1] - EPS
+                    && c[1] <= cell.table_max[1] + EPS
+            });
+            if !inside {
+                return Some(format!("link {} leaves the table during the turn", m + 1));
+            }
+            for (s, srect) in &statics {
+                if s.abs_diff(m) >= 2 && overlap(&rect, srect, EPS) {
+                    return Some(format!("link {} sweeps through link {} during the turn", m + 1, s + 1));
+                }
+            }
+        }
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

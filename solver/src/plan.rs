@@ -17,9 +17,11 @@ use std::fmt::Write as _;
 use serde::{Deserialize, Serialize};
 
 use crate::model::{Mode, Move, Problem, Side};
+use crate::motion::ArmSide;
 
-/// One action as written in a plan (angles in degrees).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+/// One action as written in a plan (angles in degrees; points in metres, robot frame).
+/// The execution fields are present when the plan was made with geometry.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Action {
     pub step: usize,
@@ -27,10 +29,23 @@ pub struct Action {
     pub hold: u16,
     pub from: u16,
     pub to: u16,
+    /// The arm holding the held link (absent when link 1 turns about the fixed reference).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub arm_hold: Option<ArmSide>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub arm_turn: Option<ArmSide>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grasp_hold: Option<[f64; 2]>,
+    /// Where the turning arm grasps the turned link at the start of the action.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grasp_turn: Option<[f64; 2]>,
+    /// The joint point the turned links rotate about.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pivot: Option<[f64; 2]>,
 }
 
 /// A plan with the configurations it passes through.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Plan {
     pub mode: Mode,
@@ -40,11 +55,18 @@ pub struct Plan {
     pub actions: Vec<Action>,
     /// `length + 1` rows of absolute angles (degrees) of links 1..n.
     pub states: Vec<Vec<u16>>,
+    /// With geometry: the base point p(0) of each state (metres).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bases: Option<Vec<[f64; 2]>>,
+    /// Arm motions after merging consecutive turns of one link in one direction with the same holds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motions: Option<usize>,
 }
 
 /// A plan read from a file: what each format can carry.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct PlanFile {
+    pub bases: Option<Vec<[f64; 2]>>,
     pub mode: Option<Mode>,
     pub granularity: Option<u16>,
     pub length: Option<usize>,
@@ -61,6 +83,7 @@ impl From<&Plan> for PlanFile {
             length: Some(plan.length),
             actions: plan.actions.clone(),
             states: Some(plan.states.clone()),
+            bases: plan.bases.clone(),
         }
     }
 }
@@ -111,6 +134,7 @@ impl Plan {
                 hold: mv.hold(),
                 from,
                 to,
+                ..Action::default()
             });
             states.push(problem.degrees(&cfg));
         }
@@ -121,6 +145,8 @@ impl Plan {
             optimal,
             actions,
             states,
+            bases: None,
+            motions: None,
         }
     }
 
@@ -153,8 +179,20 @@ impl Plan {
                 .map(|s| serde_json::to_string(s).expect("state serializes"))
                 .collect(),
         );
+        let mut extra = String::new();
+        if let Some(m) = self.motions {
+            extra.push_str(&format!(",\n  \"motions\": {m}"));
+        }
+        if let Some(b) = &self.bases {
+            let rows = rows(
+                b.iter()
+                    .map(|p| serde_json::to_string(p).expect("point serializes"))
+                    .collect(),
+            );
+            extra.push_str(&format!(",\n  \"bases\": {rows}"));
+        }
         format!(
-            "{{\n  \"mode\": \"{}\",\n  \"granularity\": {},\n  \"length\": {},\n  \"optimal\": {},\n  \"actions\": {actions},\n  \"states\": {states}\n}}\n",
+            "{{\n  \"mode\": \"{}\",\n  \"granularity\": {},\n  \"length\": {},\n  \"optimal\": {},\n  \"actions\": {actions},\n  \"states\": {states}{extra}\n}}\n",
             self.mode, self.granularity, self.length, self.optimal
         )
     }
@@ -188,6 +226,22 @@ impl Plan {
         Ok(out)
     }
 
+    /// Arm motions after execution-level merging: consecutive actions turning the
+    /// same link in the same direction with the same held link (and, with
+    /// geometry, the same arms) are one grasp and one longer arc.
+    pub fn arm_motions(&self) -> usize {
+        let key = |a: &Action| {
+            (
+                a.link,
+                a.hold,
+                (a.from + self.granularity) % 360 == a.to,
+                a.arm_hold,
+                a.arm_turn,
+            )
+        };
+        self.actions.windows(2).filter(|w| key(&w[0]) != key(&w[1])).count() + usize::from(!self.actions.is_empty())
+    }
+
     /// The plan's moves (link, side, direction), as the supervisor replays them.
     pub fn moves(&self) -> Vec<Move> {
         self.actions
@@ -215,13 +269,7 @@ pub fn read_plan(text: &str) -> Result<PlanFile, PlanError> {
     if trimmed.starts_with('{') {
         let plan: Plan =
             serde_json::from_str(text).map_err(|e| PlanError::Json(format!("not a plan in JSON form: {e}")))?;
-        return Ok(PlanFile {
-            mode: Some(plan.mode),
-            granularity: Some(plan.granularity),
-            length: Some(plan.length),
-            actions: plan.actions,
-            states: Some(plan.states),
-        });
+        return Ok(PlanFile::from(&plan));
     }
     if text.contains("changeAngle") {
         return read_asp(text);
@@ -261,6 +309,7 @@ fn read_asp(text: &str) -> Result<PlanFile, PlanError> {
                 hold: args[1] as u16,
                 to: args[2] as u16,
                 from: args[3] as u16,
+                ..Action::default()
             });
             rest = &rest[args_start + close..];
         }
@@ -284,6 +333,7 @@ fn read_asp(text: &str) -> Result<PlanFile, PlanError> {
         length: None,
         actions,
         states: None,
+        bases: None,
     })
 }
 
@@ -330,6 +380,7 @@ fn read_pddl(text: &str) -> Result<PlanFile, PlanError> {
             hold: link.wrapping_sub(1),
             from,
             to,
+            ..Action::default()
         });
     }
     Ok(PlanFile {
@@ -338,6 +389,7 @@ fn read_pddl(text: &str) -> Result<PlanFile, PlanError> {
         length: None,
         actions,
         states: None,
+        bases: None,
     })
 }
 
@@ -406,7 +458,8 @@ mod tests {
                 link: 2,
                 hold: 1,
                 from: 0,
-                to: 90
+                to: 90,
+                ..Action::default()
             }]
         );
     }

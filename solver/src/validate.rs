@@ -114,6 +114,142 @@ pub fn validate_moves(problem: &Problem, mode: Mode, moves: &[Move]) -> Result<V
     )
 }
 
+/// Re-checks a plan physically, with the closed-form geometry of
+/// [`crate::geometry`] (not the planner's parry code): every state free of
+/// self-collision, on the table, within the fold limit; every turn's sweep clear;
+/// the recorded base points, pivots and grasp points consistent with the
+/// replay, and each arm reaching its grasp along the arc. `base` is p(0) at the
+/// start. Call after [`validate`] (which checks the angles).
+pub fn validate_geometry(
+    problem: &Problem,
+    plan: &PlanFile,
+    object: &crate::geometry::ObjectModel,
+    cell: &crate::geometry::Cell,
+    base: [f64; 2],
+) -> Result<(), ValidationError> {
+    use crate::geometry::{check_configuration, joint_points, swept_problem};
+    if object.links() != problem.links() {
+        return Err(whole(format!(
+            "the object {} has {} links but the KB has {}",
+            object.name,
+            object.links(),
+            problem.links()
+        )));
+    }
+    let close = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6;
+    let g = f64::from(problem.granularity);
+    let mut angles: Vec<u16> = problem.degrees(&problem.initial);
+    let mut base = base;
+    let first = check_configuration(object, cell, base, &angles);
+    if let Some(v) = first.first() {
+        return Err(whole(format!(
+            "the initial configuration violates {}: {}",
+            v.rule, v.message
+        )));
+    }
+    for (i, a) in plan.actions.iter().enumerate() {
+        let step = i + 1;
+        let pts = joint_points(object, base, &angles);
+        let n = angles.len();
+        let link = usize::from(a.link);
+        let forward = usize::from(a.hold) + 1 == link;
+        let (pivot, turned) = if forward {
+            (pts[link - 1], link - 1..n)
+        } else {
+            (pts[link], 0..link)
+        };
+        let sign = if (a.from + problem.granularity) % 360 == a.to {
+            1.0
+        } else {
+            -1.0
+        };
+        let delta = (sign * g).to_radians();
+        if let Some(p) = a.pivot {
+            if !close(p, pivot) {
+                return Err(at(
+                    step,
+                    format!("the plan's pivot {p:?} is not the joint point {pivot:?}"),
+                ));
+            }
+        }
+        // The fold at the turned joint must not pass beyond the limit during the turn.
+        let (lo, hi) = if forward { (link - 1, link) } else { (link, link + 1) };
+        if lo >= 1 && hi <= n {
+            let rel = (f64::from(angles[hi - 1]) - f64::from(angles[lo - 1])).rem_euclid(360.0);
+            let rel = if rel > 180.0 { rel - 360.0 } else { rel };
+            let end = rel + if forward { sign * g } else { -sign * g };
+            if rel.min(end) < -cell.max_fold_deg - 1e-9 || rel.max(end) > cell.max_fold_deg + 1e-9 {
+                return Err(at(
+                    step,
+                    format!("links {lo} and {hi} fold beyond {}° during the turn", cell.max_fold_deg),
+                ));
+            }
+        }
+        if let Some(problem) = swept_problem(object, cell, &pts, turned.clone(), pivot, delta) {
+            return Err(at(step, problem));
+        }
+        // Grasps: on the right links, reachable by the named arms along the arc.
+        let arm = |side: Option<crate::motion::ArmSide>| match side {
+            Some(crate::motion::ArmSide::Left) => Some(cell.left),
+            Some(crate::motion::ArmSide::Right) => Some(cell.right),
+            None => None,
+        };
+        let mid = |j: usize| [(pts[j - 1][0] + pts[j][0]) / 2.0, (pts[j - 1][1] + pts[j][1]) / 2.0];
+        if let (Some(grasp), Some(turn_arm)) = (a.grasp_turn, arm(a.arm_turn)) {
+            if !close(grasp, mid(link)) {
+                return Err(at(step, format!("the turning grasp {grasp:?} is not on link {link}")));
+            }
+            for k in 0..=16 {
+                let p = crate::geometry::rotate_point(grasp, pivot, delta * f64::from(k) / 16.0);
+                if ((p[0] - turn_arm.base[0]).powi(2) + (p[1] - turn_arm.base[1]).powi(2)).sqrt()
+                    > turn_arm.reach + 1e-9
+                {
+                    return Err(at(step, format!("the turning arm cannot follow link {link}'s arc")));
+                }
+            }
+        }
+        if let (Some(grasp), Some(hold_arm)) = (a.grasp_hold, arm(a.arm_hold)) {
+            let held = usize::from(a.hold);
+            if held == 0 || held > n || !close(grasp, mid(held)) {
+                return Err(at(step, format!("the holding grasp {grasp:?} is not on link {held}")));
+            }
+            if ((grasp[0] - hold_arm.base[0]).powi(2) + (grasp[1] - hold_arm.base[1]).powi(2)).sqrt()
+                > hold_arm.reach + 1e-9
+            {
+                return Err(at(step, "the holding arm cannot reach its grasp".into()));
+            }
+            if a.arm_hold == a.arm_turn {
+                return Err(at(step, "one arm cannot both hold and turn".into()));
+            }
+        }
+        // Replay.
+        for j in turned.clone() {
+            angles[j] = ((f64::from(angles[j]) + sign * g).rem_euclid(360.0)) as u16;
+        }
+        if !forward {
+            base = crate::geometry::rotate_point(base, pivot, delta);
+        }
+        if let Some(bases) = &plan.bases {
+            match bases.get(step) {
+                Some(&b) if close(b, base) => {}
+                other => {
+                    return Err(at(
+                        step,
+                        format!("the plan's base point {other:?} is not the replayed {base:?}"),
+                    ))
+                }
+            }
+        }
+        if let Some(v) = check_configuration(object, cell, base, &angles).first() {
+            return Err(at(
+                step,
+                format!("the configuration after the action violates {}: {}", v.rule, v.message),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn check_action(step: usize, a: &Action, n: usize, mode: Mode, g: i32, cfg: &[i32]) -> Result<(), ValidationError> {
     if a.step != step {
         return Err(at(step, format!("the action is numbered {} (expected {step})", a.step)));
