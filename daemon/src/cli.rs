@@ -372,25 +372,7 @@ fn geometric_plan(
             (exit::NO_PLAN, format!("no executable plan found in {mode} mode within {expanded} expansions"))
         }
     })?;
-    let moves: Vec<artic_solver::Move> = steps.iter().map(|(m, _, _)| *m).collect();
-    let mut plan = Plan::from_moves(problem, mode, &moves, true);
-    let mut bases = vec![base];
-    for (action, (_, ex, state)) in plan.actions.iter_mut().zip(&steps) {
-        action.arm_hold = ex.arm_hold;
-        action.arm_turn = Some(ex.arm_turn);
-        action.grasp_hold = ex.grasp_hold.map(micrometres);
-        action.grasp_turn = Some(micrometres(ex.grasp_turn));
-        action.pivot = Some(micrometres(ex.pivot));
-        bases.push(micrometres(state.base()));
-    }
-    plan.bases = Some(bases);
-    plan.motions = Some(plan.arm_motions());
-    Ok(plan)
-}
-
-/// A point rounded to the micrometre, for plans people read.
-fn micrometres(p: [f64; 2]) -> [f64; 2] {
-    p.map(|x| (x * 1e6).round() / 1e6 + 0.0)
+    Ok(motion::to_plan(problem, mode, base, &steps))
 }
 
 /// Rules g1–g4 on the KB's initial configuration and, when every link has a

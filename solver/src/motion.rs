@@ -360,6 +360,27 @@ pub fn plan(space: &GeoSpace, base: P2, limits: SearchLimits) -> Result<Vec<(Mov
         .collect())
 }
 
+/// The written plan of a geometric plan: angles and states as usual, plus per
+/// action the arms, grasp points and pivot, per state the base point (all
+/// rounded to the micrometre), and the number of arm motions after merging.
+pub fn to_plan(problem: &Problem, mode: Mode, base: P2, steps: &[(Move, Execution, GeoState)]) -> crate::plan::Plan {
+    let um = |p: P2| p.map(|x| (x * 1e6).round() / 1e6 + 0.0);
+    let moves: Vec<Move> = steps.iter().map(|(m, _, _)| *m).collect();
+    let mut plan = crate::plan::Plan::from_moves(problem, mode, &moves, true);
+    let mut bases = vec![um(base)];
+    for (action, (_, ex, state)) in plan.actions.iter_mut().zip(steps) {
+        action.arm_hold = ex.arm_hold;
+        action.arm_turn = Some(ex.arm_turn);
+        action.grasp_hold = ex.grasp_hold.map(um);
+        action.grasp_turn = Some(um(ex.grasp_turn));
+        action.pivot = Some(um(ex.pivot));
+        bases.push(um(state.base()));
+    }
+    plan.bases = Some(bases);
+    plan.motions = Some(plan.arm_motions());
+    plan
+}
+
 fn hits(p1: &Pose, s1: &Cuboid, p2: &Pose, s2: &Cuboid) -> bool {
     // Cuboid–cuboid is always supported; treat an unsupported pair as a hit (conservative).
     intersection_test(p1, s1, p2, s2).map_or(true, |r| r.intersecting)

@@ -10,8 +10,9 @@ use artic_solver::exact;
 use artic_solver::geometry::{check_configuration, Cell, ObjectModel};
 use artic_solver::model::{Mode, Move, Problem};
 use artic_solver::motion::{self, GeoSpace};
+use artic_solver::plan::PlanFile;
 use artic_solver::search::{Heuristic, SearchError, SearchLimits};
-use artic_solver::validate::validate_moves;
+use artic_solver::validate::{validate_geometry, validate_moves};
 use proptest::prelude::*;
 
 fn preset(name: &str) -> ObjectModel {
@@ -49,6 +50,10 @@ fn check(o: &ObjectModel, c: &Cell, g: u16, start: Vec<u16>, goal: Vec<u16>, mod
                 let v = check_configuration(o, c, s.base(), &p.degrees(&s.angles));
                 prop_assert!(v.is_empty(), "state {} of the plan violates {:?}", i + 1, v);
             }
+            // The whole plan — sweeps, grasps, arms, base points — by the independent validator.
+            let plan = motion::to_plan(&p, mode, c.object_base, &steps);
+            validate_geometry(&p, &PlanFile::from(&plan), o, c, c.object_base)
+                .map_err(|e| TestCaseError::fail(e.to_string()))?;
             // Breadth-first search over the same executable moves finds no shorter plan.
             let mut bfs = GeoSpace::new(&p, mode, o, c);
             bfs.heuristic = Heuristic::Zero;
@@ -76,7 +81,8 @@ proptest! {
         start in free_configuration(&preset("5-link"), &baxter(), 90),
         goal in free_configuration(&preset("5-link"), &baxter(), 90),
     ) {
-        check(&preset("5-link"), &baxter(), 90, start, goal, Mode::Forward)?;
+        check(&preset("5-link"), &baxter(), 90, start.clone(), goal.clone(), Mode::Forward)?;
+        check(&preset("5-link"), &baxter(), 90, start, goal, Mode::Both)?;
     }
 
     #[test]
