@@ -79,6 +79,9 @@ pub enum Command {
         /// Ignore --object: the paper's angle-only model.
         #[arg(long)]
         no_geometry: bool,
+        /// Also draw the plan's storyboard (one panel per state) as SVG here.
+        #[arg(long)]
+        svg: Option<PathBuf>,
         /// Write the plan here instead of standard output.
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
@@ -252,6 +255,7 @@ pub fn run(cli: Cli) -> ExitCode {
             solve,
             geometry,
             no_geometry,
+            svg,
             output,
         } => {
             let geometry = if no_geometry {
@@ -259,7 +263,15 @@ pub fn run(cli: Cli) -> ExitCode {
             } else {
                 geometry.object.is_some().then_some(&geometry)
             };
-            plan(&kb, mode.into(), format.into(), &solve, geometry, output.as_deref())
+            plan(
+                &kb,
+                mode.into(),
+                format.into(),
+                &solve,
+                geometry,
+                output.as_deref(),
+                svg.as_deref(),
+            )
         }
         Command::Validate {
             kb,
@@ -425,6 +437,7 @@ fn plan(
     solve: &SolveArgs,
     geometry: Option<&GeometryArgs>,
     output: Option<&Path>,
+    svg: Option<&Path>,
 ) -> Result<u8> {
     let kb = load(path)?;
     let problem = match problem_of(&kb) {
@@ -468,6 +481,14 @@ fn plan(
             solve.backend
         );
         return Ok(exit::REJECTED);
+    }
+    if let Some(file) = svg {
+        let drawing = crate::storyboard::render(
+            &plan,
+            cell_model.as_ref().map(|m| &m.0),
+            cell_model.as_ref().map(|m| &m.1),
+        );
+        std::fs::write(file, drawing).with_context(|| format!("cannot write {}", file.display()))?;
     }
     let text = match plan.write(format) {
         Ok(t) => t,

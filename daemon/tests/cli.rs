@@ -538,3 +538,31 @@ fn plan_with_geometry_and_validate_it_independently() {
     assert_eq!(code(&out), 1);
     assert!(stderr(&out).contains("g2"), "{}", stderr(&out));
 }
+
+#[test]
+fn plan_draws_a_storyboard() {
+    let t = TempDir::new("svg");
+    let svg = t.0.join("story.svg");
+    let object = repo().join("config/objects/5-link.toml").display().to_string();
+    let out = artic(&[
+        "plan",
+        &figure4(),
+        "--object",
+        &object,
+        "--svg",
+        &svg.display().to_string(),
+    ]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.starts_with("<svg"));
+    assert_eq!(
+        text.matches("<g>").count(),
+        v["states"].as_array().unwrap().len(),
+        "one panel per state"
+    );
+    assert_eq!(
+        text.matches("data-link=").count(),
+        5 * v["states"].as_array().unwrap().len()
+    );
+}
