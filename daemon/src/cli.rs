@@ -109,6 +109,8 @@ pub enum Command {
     },
     /// Plan, validate and time every instance under DIR; a table per size class.
     Bench(bench::BenchArgs),
+    /// Time the geometric planner on generated collision-free start/goal pairs.
+    Geobench(crate::geobench::GeoBenchArgs),
     /// The main job: the paper's §5 validation scenario end to end, in process.
     Demo,
 }
@@ -281,6 +283,7 @@ pub fn run(cli: Cli) -> ExitCode {
         } => validate_cmd(&kb, &plan, mode.map(Mode::from), &geometry),
         Command::Convert { kb, to } => convert(&kb, to.into()),
         Command::Bench(args) => bench::run(&args),
+        Command::Geobench(args) => crate::geobench::run(&args),
         Command::Demo => demo(),
     };
     match result {

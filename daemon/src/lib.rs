@@ -6,4 +6,5 @@
 pub mod backend;
 pub mod bench;
 pub mod cli;
+pub mod geobench;
 pub mod storyboard;

@@ -1,0 +1,147 @@
+//! `artic geobench`: planning time with geometry on, per size class, on
+//! generated start/goal pairs.
+//!
+//! Generator: the object (n links of `--length / n` metres, 3 cm thick) starts
+//! straight, pointing along −y from 10 cm inside the table's left edge (x at the
+//! table's middle); the start is reached from there
+//! and the goal from the start by random walks of executable moves (each step a
+//! move the geometric planner itself would allow), so every pair is
+//! collision-free, on the table and solvable. Seeded, so a run is repeatable.
+//! A benchmark, never a test: nothing here asserts on time.
+
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Result};
+use artic_solver::geometry::{Cell, ObjectModel};
+use artic_solver::model::{Mode, Move, Problem};
+use artic_solver::motion::{self, GeoSpace, GeoState};
+use artic_solver::search::{SearchLimits, SearchSpace};
+use clap::Args;
+
+use crate::cli::{exit, ModeArg};
+
+#[derive(Args, Debug)]
+pub struct GeoBenchArgs {
+    /// Link counts, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "3,5,7,10,14")]
+    pub links: Vec<usize>,
+    /// Granularities in degrees, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "90,45,30,10")]
+    pub granularity: Vec<u16>,
+    /// Start/goal pairs per size class.
+    #[arg(long, default_value_t = 10)]
+    pub pairs: usize,
+    /// Random-walk length from straight to start, and from start to goal.
+    #[arg(long, default_value_t = 12)]
+    pub walk: usize,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Total object length, metres.
+    #[arg(long, default_value_t = 1.0)]
+    pub length: f64,
+    #[arg(long, value_enum, default_value_t = ModeArg::Forward)]
+    pub mode: ModeArg,
+    /// Search limit per pair (expansions); a pair hitting it counts as unsolved.
+    #[arg(long, default_value_t = 200_000)]
+    pub max_expansions: usize,
+}
+
+/// xorshift64*: a small, seeded generator (reproducible across platforms).
+struct Rng(u64);
+
+impl Rng {
+    fn below(&mut self, n: usize) -> usize {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 33) as usize % n.max(1)
+    }
+}
+
+fn walk(space: &GeoSpace, from: &GeoState, steps: usize, rng: &mut Rng) -> GeoState {
+    let mut s = from.clone();
+    let mut succ: Vec<(Move, GeoState)> = Vec::new();
+    for _ in 0..steps {
+        succ.clear();
+        space.successors(&s, &mut succ);
+        if succ.is_empty() {
+            break;
+        }
+        s = succ.swap_remove(rng.below(succ.len())).1;
+    }
+    s
+}
+
+pub fn run(args: &GeoBenchArgs) -> Result<u8> {
+    let cell = Cell::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/cells/baxter.toml"))?;
+    if !(args.length.is_finite() && args.length > 0.0) || args.pairs == 0 {
+        bail!("--length must be positive and --pairs at least 1");
+    }
+    if let Some(g) = args.granularity.iter().find(|&&g| g == 0 || 270 % g != 0) {
+        bail!("--granularity {g}: the generator starts at 270°, so the granularity must divide 270 (and 360)");
+    }
+    let mode: Mode = args.mode.into();
+    let mut rng = Rng(args.seed.max(1).wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+    println!("| links | granularity | pairs | solved | median ms | p90 ms | max ms | mean length | mean angle-only optimum |");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for &n in &args.links {
+        for &g in &args.granularity {
+            let object = ObjectModel {
+                name: format!("{n}-link"),
+                lengths: vec![args.length / n as f64; n],
+                thickness: 0.03,
+            };
+            object.validate("generated object")?;
+            let mut times: Vec<Duration> = Vec::new();
+            let (mut lengths, mut optima, mut solved) = (0usize, 0u32, 0usize);
+            for _ in 0..args.pairs {
+                let down = 270 / g;
+                let straight = Problem::from_degrees(g, &vec![down * g; n], &vec![None; n])?;
+                let walker = GeoSpace::new(&straight, mode, &object, &cell);
+                let origin = [(cell.table_min[0] + cell.table_max[0]) / 2.0, cell.table_max[1] - 0.1];
+                let start = walk(&walker, &GeoState::new(vec![down; n], origin), args.walk, &mut rng);
+                let goal = walk(&walker, &start, args.walk, &mut rng);
+                let degrees = |a: &[u16]| a.iter().map(|x| x * g).collect::<Vec<u16>>();
+                let problem = Problem::from_degrees(
+                    g,
+                    &degrees(&start.angles),
+                    &degrees(&goal.angles).into_iter().map(Some).collect::<Vec<_>>(),
+                )?;
+                let space = GeoSpace::new(&problem, mode, &object, &cell);
+                let t = Instant::now();
+                let result = motion::plan(
+                    &space,
+                    start.base(),
+                    SearchLimits {
+                        max_expansions: args.max_expansions,
+                    },
+                );
+                let took = t.elapsed();
+                optima +=
+                    artic_solver::exact::distance(problem.steps(), &problem.initial, &problem.goals, mode).unwrap_or(0);
+                if let Ok(steps) = result {
+                    solved += 1;
+                    lengths += steps.len();
+                    times.push(took);
+                }
+            }
+            times.sort();
+            let ms = |d: Duration| format!("{:.2}", d.as_secs_f64() * 1e3);
+            let pick = |q: f64| {
+                times
+                    .get(((q * times.len() as f64).ceil() as usize).clamp(1, times.len().max(1)) - 1)
+                    .copied()
+            };
+            println!(
+                "| {n} | {g} | {} | {solved} | {} | {} | {} | {:.1} | {:.1} |",
+                args.pairs,
+                pick(0.5).map_or("-".into(), ms),
+                pick(0.9).map_or("-".into(), ms),
+                times.last().copied().map_or("-".into(), ms),
+                lengths as f64 / solved.max(1) as f64,
+                f64::from(optima) / args.pairs as f64,
+            );
+        }
+    }
+    Ok(exit::OK)
+}
