@@ -1,12 +1,17 @@
 //! `artic geobench`: planning time with geometry on, per size class, on
 //! generated start/goal pairs.
 //!
-//! Generator: the object (n links of `--length / n` metres, 3 cm thick) starts
+//! Generator: the object (n links of `--link-length` metres, 3 cm thick) starts
 //! straight, pointing along −y from 10 cm inside the table's left edge (x at the
 //! table's middle); the start is reached from there
 //! and the goal from the start by random walks of executable moves (each step a
 //! move the geometric planner itself would allow), so every pair is
 //! collision-free, on the table and solvable. Seeded, so a run is repeatable.
+//!
+//! Cell: long objects do not fit the Baxter table, so by default the cell is
+//! synthetic and scaled to the object of length L: a table of 2L × (L + 0.4 m),
+//! two arms 0.3 m apart at its near edge reaching 2L, the Baxter cell's gripper
+//! spacing and fold limit. It measures how the search scales, not one robot.
 //! A benchmark, never a test: nothing here asserts on time.
 
 use std::time::{Duration, Instant};
@@ -36,9 +41,12 @@ pub struct GeoBenchArgs {
     pub walk: usize,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Total object length, metres.
-    #[arg(long, default_value_t = 1.0)]
-    pub length: f64,
+    /// Link length, metres (the paper's objects: 0.2 and 0.4).
+    #[arg(long, default_value_t = 0.2)]
+    pub link_length: f64,
+    /// Robot cell; default: a synthetic cell scaled to the object (see below).
+    #[arg(long)]
+    pub cell: Option<std::path::PathBuf>,
     #[arg(long, value_enum, default_value_t = ModeArg::Forward)]
     pub mode: ModeArg,
     /// Search limit per pair (expansions); a pair hitting it counts as unsolved.
@@ -73,9 +81,10 @@ fn walk(space: &GeoSpace, from: &GeoState, steps: usize, rng: &mut Rng) -> GeoSt
 }
 
 pub fn run(args: &GeoBenchArgs) -> Result<u8> {
-    let cell = Cell::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/cells/baxter.toml"))?;
-    if !(args.length.is_finite() && args.length > 0.0) || args.pairs == 0 {
-        bail!("--length must be positive and --pairs at least 1");
+    let baxter = Cell::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/cells/baxter.toml"))?;
+    let given = args.cell.as_deref().map(Cell::load).transpose()?;
+    if !(args.link_length.is_finite() && args.link_length > 0.0) || args.pairs == 0 {
+        bail!("--link-length must be positive and --pairs at least 1");
     }
     if let Some(g) = args.granularity.iter().find(|&&g| g == 0 || 270 % g != 0) {
         bail!("--granularity {g}: the generator starts at 270°, so the granularity must divide 270 (and 360)");
@@ -88,10 +97,25 @@ pub fn run(args: &GeoBenchArgs) -> Result<u8> {
         for &g in &args.granularity {
             let object = ObjectModel {
                 name: format!("{n}-link"),
-                lengths: vec![args.length / n as f64; n],
+                lengths: vec![args.link_length; n],
                 thickness: 0.03,
             };
             object.validate("generated object")?;
+            let total = args.link_length * n as f64;
+            let cell = given.clone().unwrap_or_else(|| Cell {
+                table_min: [0.1, -total / 2.0 - 0.2],
+                table_max: [0.1 + 2.0 * total, total / 2.0 + 0.2],
+                left: artic_solver::geometry::Arm {
+                    base: [0.0, 0.15],
+                    reach: 2.0 * total + 0.2,
+                },
+                right: artic_solver::geometry::Arm {
+                    base: [0.0, -0.15],
+                    reach: 2.0 * total + 0.2,
+                },
+                object_base: [0.1 + total, total / 2.0 + 0.1],
+                ..baxter.clone()
+            });
             let mut times: Vec<Duration> = Vec::new();
             let (mut lengths, mut optima, mut solved) = (0usize, 0u32, 0usize);
             for _ in 0..args.pairs {

@@ -569,9 +569,26 @@ fn plan_draws_a_storyboard() {
 
 #[test]
 fn geobench_plans_generated_pairs() {
-    let out = artic(&["geobench", "--links", "3", "--granularity", "90", "--pairs", "2", "--walk", "4"]);
+    let out = artic(&[
+        "geobench",
+        "--links",
+        "3",
+        "--granularity",
+        "90",
+        "--pairs",
+        "2",
+        "--walk",
+        "4",
+    ]);
     assert_eq!(code(&out), 0, "{}", stderr(&out));
-    let row = stdout(&out).lines().find(|l| l.starts_with("| 3 | 90 |")).map(str::to_string).expect("a row");
-    assert!(row.starts_with("| 3 | 90 | 2 | 2 |"), "both generated pairs are solvable: {row}");
+    let row = stdout(&out)
+        .lines()
+        .find(|l| l.starts_with("| 3 | 90 |"))
+        .map(str::to_string)
+        .expect("a row");
+    assert!(
+        row.starts_with("| 3 | 90 | 2 | 2 |"),
+        "both generated pairs are solvable: {row}"
+    );
     assert_eq!(code(&artic(&["geobench", "--granularity", "7"])), 2);
 }

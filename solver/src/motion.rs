@@ -6,8 +6,9 @@
 //! - the end state has no self-collision between non-adjacent links, every link
 //!   is on the table and no two adjacent links fold beyond `max_fold_deg`;
 //! - the whole rotation is collision-free and on the table ("swept" check);
-//! - an arm assignment exists: one arm holds the held link at its middle, the
-//!   other grasps the turned link at its middle and follows the arc, both within
+//! - an arm assignment exists: one arm holds the held link next to the joint
+//!   (`HOLD_OFFSET` from it), the other grasps the turned link at its middle and
+//!   follows the arc, both within
 //!   reach, grippers at least `min_gripper_spacing` apart and not crossed (the
 //!   left gripper stays on the left).
 //!
@@ -37,6 +38,8 @@ use crate::search::{self, Heuristic, SearchError, SearchLimits, SearchSpace};
 pub const SWEEP_MARGIN: f64 = 0.002;
 /// Shrink of static shapes so that touching is not a collision (positive area only), metres.
 const TOUCH: f64 = 1e-4;
+/// How far from the joint the holding arm grips the held link, metres.
+pub const HOLD_OFFSET: f64 = 0.05;
 /// Base points are hashed on a 10 nm grid.
 const GRID: f64 = 1e-8;
 
@@ -250,7 +253,21 @@ impl<'a> GeoSpace<'a> {
         };
         let turn0 = mid(mv.link as usize - 1);
         let held = mv.hold() as usize;
-        let hold = (held >= 1 && held <= pl.theta.len()).then(|| mid(held - 1));
+        // The holding arm grips the held link next to the joint: at most HOLD_OFFSET
+        // from the pivot (half the link when it is shorter).
+        let hold = (held >= 1 && held <= pl.theta.len()).then(|| {
+            let other = if held < mv.link as usize {
+                pl.pts[held - 1]
+            } else {
+                pl.pts[held]
+            };
+            let len = dist(other, pivot).max(f64::MIN_POSITIVE);
+            let t = (HOLD_OFFSET.min(len / 2.0)) / len;
+            [
+                pivot[0] + (other[0] - pivot[0]) * t,
+                pivot[1] + (other[1] - pivot[1]) * t,
+            ]
+        });
         let arcs: Vec<P2> = (0..=samples)
             .map(|k| rotate(turn0, pivot, delta * k as f64 / samples as f64))
             .collect();

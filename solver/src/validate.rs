@@ -194,9 +194,17 @@ pub fn validate_geometry(
             Some(crate::motion::ArmSide::Right) => Some(cell.right),
             None => None,
         };
-        let mid = |j: usize| [(pts[j - 1][0] + pts[j][0]) / 2.0, (pts[j - 1][1] + pts[j][1]) / 2.0];
+        // Is `q` on the segment of link j (within 1 µm)?
+        let on_link = |q: [f64; 2], j: usize| {
+            let (a, b) = (pts[j - 1], pts[j]);
+            let d = [b[0] - a[0], b[1] - a[1]];
+            let l2 = d[0] * d[0] + d[1] * d[1];
+            let t = (((q[0] - a[0]) * d[0] + (q[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0);
+            let c = [a[0] + t * d[0], a[1] + t * d[1]];
+            close(q, c)
+        };
         if let (Some(grasp), Some(turn_arm)) = (a.grasp_turn, arm(a.arm_turn)) {
-            if !close(grasp, mid(link)) {
+            if !on_link(grasp, link) {
                 return Err(at(step, format!("the turning grasp {grasp:?} is not on link {link}")));
             }
             for k in 0..=16 {
@@ -210,7 +218,7 @@ pub fn validate_geometry(
         }
         if let (Some(grasp), Some(hold_arm)) = (a.grasp_hold, arm(a.arm_hold)) {
             let held = usize::from(a.hold);
-            if held == 0 || held > n || !close(grasp, mid(held)) {
+            if held == 0 || held > n || !on_link(grasp, held) {
                 return Err(at(step, format!("the holding grasp {grasp:?} is not on link {held}")));
             }
             if ((grasp[0] - hold_arm.base[0]).powi(2) + (grasp[1] - hold_arm.base[1]).powi(2)).sqrt()
