@@ -368,17 +368,21 @@ pub fn plan(
             Solved::Stopped { timed_out: false } => Some(AspOutcome::Cancelled { horizon: h }),
         })
     };
+    // Each horizon: report progress, then stop if cancelled or out of time.
+    let mut begin = |h: u32| {
+        progress(Progress {
+            horizon: h,
+            elapsed: started.elapsed(),
+        });
+        stop(h)
+    };
     match strategy {
         Strategy::Incremental => {
             let mut ctl = new_control(&[])?;
             load(&mut ctl)?;
             ctl.ground(&[Part::new("base", vec![])?, part("check", 0)?])?;
             for h in 0..=max_h {
-                progress(Progress {
-                    horizon: h,
-                    elapsed: started.elapsed(),
-                });
-                if let Some(out) = stop(h) {
+                if let Some(out) = begin(h) {
                     return Ok(out);
                 }
                 if h > 0 {
@@ -396,11 +400,7 @@ pub fn plan(
         }
         Strategy::Restart => {
             for h in 0..=max_h {
-                progress(Progress {
-                    horizon: h,
-                    elapsed: started.elapsed(),
-                });
-                if let Some(out) = stop(h) {
+                if let Some(out) = begin(h) {
                     return Ok(out);
                 }
                 let mut ctl = new_control(&[])?;
@@ -421,10 +421,9 @@ pub fn plan(
         }
         Strategy::Optsat | Strategy::Choice => {
             let h = max_h;
-            progress(Progress {
-                horizon: h,
-                elapsed: started.elapsed(),
-            });
+            if let Some(out) = begin(h) {
+                return Ok(out);
+            }
             let strategies = Encodings::read(&opts.encodings.path("strategies.lp"))?;
             let extra: &[&str] = if strategy == Strategy::Optsat {
                 &["--heuristic=Domain", "--opt-mode=opt", "--models=0"]
