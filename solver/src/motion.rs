@@ -337,15 +337,21 @@ impl<'a> GeoSpace<'a> {
 impl SearchSpace for GeoSpace<'_> {
     type State = GeoState;
 
+    /// Candidates only: every move's end state, unchecked ([`Self::edge_ok`] checks).
     fn successors(&self, s: &GeoState, out: &mut Vec<(Move, GeoState)>) {
         let pl = self.place(&s.angles, s.base());
         for &mv in &self.moves {
-            let next = self.apply(s, &pl, mv);
-            if self.state_ok(&next.angles, &self.place(&next.angles, next.base())) && self.motion_ok(&pl, mv).is_some()
-            {
-                out.push((mv, next));
-            }
+            out.push((mv, self.apply(s, &pl, mv)));
         }
+    }
+
+    fn lazy(&self) -> bool {
+        true
+    }
+
+    fn edge_ok(&self, from: &GeoState, mv: Move, to: &GeoState) -> bool {
+        self.state_ok(&to.angles, &self.place(&to.angles, to.base()))
+            && self.motion_ok(&self.place(&from.angles, from.base()), mv).is_some()
     }
 
     fn heuristic(&self, s: &GeoState) -> Option<u32> {

@@ -33,6 +33,17 @@ pub trait SearchSpace {
     /// A lower bound on the remaining moves; `None` when no plan exists from `s`.
     fn heuristic(&self, s: &Self::State) -> Option<u32>;
     fn is_goal(&self, s: &Self::State) -> bool;
+    /// A lazy space returns cheap candidate successors and has each edge checked
+    /// by [`SearchSpace::edge_ok`] only when the search is about to expand its end
+    /// state. Plans stay shortest: a rejected edge is just dropped, and every other
+    /// way into the same state stays in the queue.
+    fn lazy(&self) -> bool {
+        false
+    }
+    /// For lazy spaces: may `mv` be made from `from` (arriving at `to`)?
+    fn edge_ok(&self, _from: &Self::State, _mv: Move, _to: &Self::State) -> bool {
+        true
+    }
 }
 
 /// Extra restrictions on the angle-only model (geometry adds collision and reach).
@@ -188,10 +199,27 @@ pub fn astar<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -
     let mut expanded = 0usize;
     let mut generated = 1usize;
     let mut succ = Vec::new();
+    let lazy = space.lazy();
     while let Some(Reverse((_, _, id))) = open.pop() {
         let id = id as usize;
         if nodes[id].closed {
             continue;
+        }
+        if lazy {
+            // Open nodes are not merged per state in lazy mode: skip closed states,
+            // then check the edge that led here.
+            if index
+                .get(&nodes[id].state)
+                .is_some_and(|&c| c as usize != id && nodes[c as usize].closed)
+            {
+                continue;
+            }
+            if let Some(mv) = nodes[id].mv {
+                let parent = nodes[id].parent as usize;
+                if !space.edge_ok(&nodes[parent].state, mv, &nodes[id].state) {
+                    continue;
+                }
+            }
         }
         if space.is_goal(&nodes[id].state) {
             let mut moves = Vec::new();
@@ -211,12 +239,31 @@ pub fn astar<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -
             return Err(SearchError::LimitReached { expanded });
         }
         nodes[id].closed = true;
+        if lazy {
+            index.insert(nodes[id].state.clone(), id as u32);
+        }
         expanded += 1;
         let g = nodes[id].g + 1;
         succ.clear();
         space.successors(&nodes[id].state, &mut succ);
         for (mv, next) in succ.drain(..) {
             let Some(h) = space.heuristic(&next) else { continue };
+            if lazy {
+                if index.get(&next).is_some_and(|&c| nodes[c as usize].closed) {
+                    continue;
+                }
+                let nid = nodes.len();
+                nodes.push(Node {
+                    state: next,
+                    parent: id as u32,
+                    mv: Some(mv),
+                    g,
+                    closed: false,
+                });
+                generated += 1;
+                open.push(Reverse((g + h, h, nid as u32)));
+                continue;
+            }
             let next_id = match index.entry(next) {
                 Entry::Occupied(e) => {
                     let nid = *e.get() as usize;
@@ -332,6 +379,56 @@ mod tests {
                 .len(),
             2
         );
+    }
+
+    /// The same constraint checked lazily (on expansion) gives plans of the same length.
+    #[test]
+    fn lazy_edge_checks_keep_plans_shortest() {
+        struct Forbid;
+        impl Constraints for Forbid {
+            fn move_ok(&self, from: &[u16], mv: Move, _to: &[u16]) -> bool {
+                // An arbitrary, state-dependent restriction.
+                !(mv.link == 2 && from[0] % 2 == 0) && !(mv.link == 1 && mv.delta < 0)
+            }
+        }
+        struct Lazy<'a>(AngleSpace<'a>);
+        impl SearchSpace for Lazy<'_> {
+            type State = Config;
+            fn successors(&self, s: &Config, out: &mut Vec<(Move, Config)>) {
+                for &mv in &self.0.moves {
+                    let mut next = s.clone();
+                    mv.apply(&mut next, self.0.problem.steps());
+                    out.push((mv, next));
+                }
+            }
+            fn heuristic(&self, s: &Config) -> Option<u32> {
+                self.0.heuristic(s)
+            }
+            fn is_goal(&self, s: &Config) -> bool {
+                self.0.is_goal(s)
+            }
+            fn lazy(&self) -> bool {
+                true
+            }
+            fn edge_ok(&self, from: &Config, mv: Move, to: &Config) -> bool {
+                Forbid.move_ok(from, mv, to)
+            }
+        }
+        for (init, goal) in [([0, 0, 0], [3, 1, 2]), ([1, 2, 3], [0, 0, 0]), ([2, 0, 1], [2, 3, 3])] {
+            let p = Problem::from_degrees(90, &init.map(|a| a * 90), &goal.map(|a| Some(a * 90))).unwrap();
+            for mode in Mode::ALL {
+                let eager = plan(&p, mode, Heuristic::Exact, &Forbid, SearchLimits::default()).map(|f| f.moves.len());
+                let lazy = astar(
+                    &Lazy(AngleSpace::new(&p, mode, Heuristic::Exact, &Unconstrained)),
+                    p.initial.clone(),
+                    SearchLimits::default(),
+                )
+                .map(|f| f.moves.len());
+                let bfs = plan(&p, mode, Heuristic::Zero, &Forbid, SearchLimits::default()).map(|f| f.moves.len());
+                assert_eq!(eager.clone().ok(), bfs.clone().ok(), "{mode} {init:?}");
+                assert_eq!(lazy.ok(), bfs.ok(), "{mode} {init:?}");
+            }
+        }
     }
 
     #[test]
