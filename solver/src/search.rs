@@ -388,7 +388,7 @@ mod tests {
         impl Constraints for Forbid {
             fn move_ok(&self, from: &[u16], mv: Move, _to: &[u16]) -> bool {
                 // An arbitrary, state-dependent restriction.
-                !(mv.link == 2 && from[0] % 2 == 0) && !(mv.link == 1 && mv.delta < 0)
+                !((mv.link == 2 && from[0].is_multiple_of(2)) || (mv.link == 1 && mv.delta < 0))
             }
         }
         struct Lazy<'a>(AngleSpace<'a>);
