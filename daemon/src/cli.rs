@@ -370,6 +370,25 @@ fn geometric_plan(
             ),
         ));
     }
+    // A cheap argument first: a goal configuration that folds the object through
+    // itself or beyond the limit (wherever its base ends up), or, in forward mode
+    // where the base stays put, hangs off the table, can never be reached.
+    if let Some(goal) = problem.goals.iter().copied().collect::<Option<Vec<u16>>>() {
+        let blocking: Vec<String> = geometry::check_configuration(object, cell, base, &problem.degrees(&goal))
+            .into_iter()
+            .filter(|v| v.rule == "g1" || v.rule == "g4" || (mode == Mode::Forward && v.rule == "g2"))
+            .map(|v| format!("{} {}", v.rule, v.message))
+            .collect();
+        if !blocking.is_empty() {
+            return Err((
+                exit::NO_PLAN,
+                format!(
+                    "no executable plan: the goal configuration itself is not allowed: {}",
+                    blocking.join(" ")
+                ),
+            ));
+        }
+    }
     let space = GeoSpace::new(problem, mode, object, cell);
     let steps = motion::plan(&space, base, SearchLimits::default()).map_err(|e| match e {
         SearchError::StartRejected => {
@@ -513,7 +532,13 @@ fn plan(
     } else {
         "not proven shortest"
     };
-    eprintln!("artic: {mode} plan of {} action(s), {quality}", plan.length);
+    match plan.motions {
+        Some(m) => eprintln!(
+            "artic: {mode} plan of {} action(s) in {m} arm motion(s), {quality}",
+            plan.length
+        ),
+        None => eprintln!("artic: {mode} plan of {} action(s), {quality}", plan.length),
+    }
     Ok(exit::OK)
 }
 

@@ -592,3 +592,26 @@ fn geobench_plans_generated_pairs() {
     );
     assert_eq!(code(&artic(&["geobench", "--granularity", "7"])), 2);
 }
+
+/// A goal that folds the object onto itself is refused up front with the reason.
+#[test]
+fn an_impossible_goal_is_refused_with_the_reason() {
+    let t = TempDir::new("badgoal");
+    let object = repo().join("config/objects/5-link.toml").display().to_string();
+    let kb = t.file(
+        "fold.lp",
+        &std::fs::read_to_string(figure4()).unwrap().replace(
+            "goal(1,270). goal(2,270). goal(3,180). goal(4,270).\ngoal(5,270).",
+            "goal(1,0). goal(2,180). goal(3,0). goal(4,0).\ngoal(5,0).",
+        ),
+    );
+    let out = artic(&["plan", &kb, "--object", &object]);
+    assert_eq!(code(&out), 3, "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("goal configuration itself") && stderr(&out).contains("g4"),
+        "{}",
+        stderr(&out)
+    );
+    let ok = artic(&["plan", &figure4(), "--object", &object]);
+    assert!(stderr(&ok).contains("arm motion(s)"), "{}", stderr(&ok));
+}
