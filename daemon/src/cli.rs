@@ -359,17 +359,7 @@ fn geometric_plan(
 ) -> std::result::Result<Plan, (u8, String)> {
     use artic_solver::motion::{self, GeoSpace};
     use artic_solver::search::{SearchError, SearchLimits};
-    if object.links() != problem.links() {
-        return Err((
-            exit::UNREADABLE,
-            format!(
-                "the object {} has {} links but the KB has {}",
-                object.name,
-                object.links(),
-                problem.links()
-            ),
-        ));
-    }
+    object.fits(problem.links()).map_err(|why| (exit::UNREADABLE, why))?;
     // A cheap argument first: a goal configuration that folds the object through
     // itself or beyond the limit (wherever its base ends up), or, in forward mode
     // where the base stays put, hangs off the table, can never be reached.
@@ -414,14 +404,7 @@ fn geometric_plan(
 /// keep it).
 fn geometric_violations(problem: &Problem, args: &GeometryArgs) -> Result<Vec<Violation>> {
     let (object, cell, base) = load_geometry(args)?;
-    if object.links() != problem.links() {
-        anyhow::bail!(
-            "the object {} has {} links but the KB has {}",
-            object.name,
-            object.links(),
-            problem.links()
-        );
-    }
+    object.fits(problem.links()).map_err(anyhow::Error::msg)?;
     let mut configurations = vec![("initial", problem.degrees(&problem.initial))];
     if let Some(goal) = problem.goals.iter().copied().collect::<Option<Vec<u16>>>() {
         configurations.push(("goal", problem.degrees(&goal)));

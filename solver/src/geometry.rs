@@ -109,6 +109,19 @@ impl ObjectModel {
     pub fn links(&self) -> usize {
         self.lengths.len()
     }
+
+    /// Does this object fit a KB of `links` links? The error says which differ.
+    pub fn fits(&self, links: usize) -> Result<(), String> {
+        if self.links() == links {
+            Ok(())
+        } else {
+            Err(format!(
+                "the object {} has {} links but the KB has {links}",
+                self.name,
+                self.links()
+            ))
+        }
+    }
 }
 
 impl Cell {

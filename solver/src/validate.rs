@@ -128,14 +128,7 @@ pub fn validate_geometry(
     base: [f64; 2],
 ) -> Result<(), ValidationError> {
     use crate::geometry::{check_configuration, joint_points, swept_problem};
-    if object.links() != problem.links() {
-        return Err(whole(format!(
-            "the object {} has {} links but the KB has {}",
-            object.name,
-            object.links(),
-            problem.links()
-        )));
-    }
+    object.fits(problem.links()).map_err(whole)?;
     let close = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6;
     let g = f64::from(problem.granularity);
     let mut angles: Vec<u16> = problem.degrees(&problem.initial);
