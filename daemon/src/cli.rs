@@ -395,6 +395,9 @@ fn geometric_plan(
         SearchError::LimitReached { expanded } => {
             (exit::NO_PLAN, format!("no executable plan found in {mode} mode within {expanded} expansions"))
         }
+        SearchError::Cancelled { expanded } => {
+            (exit::NO_PLAN, format!("planning in {mode} mode cancelled after {expanded} expansions"))
+        }
     })?;
     Ok(motion::to_plan(problem, mode, base, &steps))
 }

@@ -7,7 +7,8 @@
 //! - [`exact`]: shortest plans in closed form (the Action Planner, §4.3, without search);
 //! - [`search`]: A* with admissible heuristics and pluggable constraints (for geometry);
 //! - [`goal`]: the Goal Checker (§4.4);
-//! - [`plan`] and [`validate`]: plans in JSON/ASP/PDDL and an independent validator.
+//! - [`plan`] and [`validate`]: plans in JSON/ASP/PDDL and an independent validator;
+//! - [`perception`]: a frame of tag poses → a discrete configuration (assumption A4).
 //!
 //! No async, no IPC, no clocks: everything here is testable with plain unit and
 //! property tests.
@@ -22,6 +23,7 @@ pub mod kb;
 pub mod model;
 pub mod motion;
 pub mod parse;
+pub mod perception;
 pub mod plan;
 pub mod search;
 pub mod validate;

@@ -21,6 +21,7 @@ use std::cmp::Reverse;
 use std::collections::hash_map::Entry;
 use std::collections::{BinaryHeap, HashMap};
 use std::hash::Hash;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::exact;
 use crate::model::{Config, Mode, Move, Problem};
@@ -142,12 +143,16 @@ fn circular(k: u16, a: u16, b: u16) -> u32 {
 pub struct SearchLimits {
     /// States expanded before giving up.
     pub max_expansions: usize,
+    /// Set by another thread to stop the search (checked every 256 expansions), for
+    /// callers with a deadline: the solver itself reads no clock.
+    pub cancel: Option<&'static AtomicBool>,
 }
 
 impl Default for SearchLimits {
     fn default() -> Self {
         Self {
             max_expansions: 2_000_000,
+            cancel: None,
         }
     }
 }
@@ -168,6 +173,8 @@ pub enum SearchError {
     Exhausted { expanded: usize },
     #[error("search stopped after {expanded} expansions without a plan (limit reached; a plan may still exist)")]
     LimitReached { expanded: usize },
+    #[error("search cancelled after {expanded} expansions (deadline)")]
+    Cancelled { expanded: usize },
 }
 
 struct Node<S> {
@@ -237,6 +244,9 @@ pub fn astar<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -
         }
         if expanded >= limits.max_expansions {
             return Err(SearchError::LimitReached { expanded });
+        }
+        if expanded % 256 == 0 && limits.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            return Err(SearchError::Cancelled { expanded });
         }
         nodes[id].closed = true;
         if lazy {
@@ -439,7 +449,7 @@ mod tests {
             Mode::Forward,
             Heuristic::Zero,
             &Unconstrained,
-            SearchLimits { max_expansions: 10 },
+            SearchLimits { max_expansions: 10, cancel: None },
         );
         assert_eq!(r, Err(SearchError::LimitReached { expanded: 10 }));
     }

@@ -1,0 +1,350 @@
+//! Opening the protocol's services over iceoryx2 with the protocol's QoS.
+//!
+//! Every process opens services only through this module, so names, types and
+//! QoS cannot drift apart. Each data service has an event service of the same
+//! name: a sender notifies it after sending, so a receiver blocks in the kernel
+//! instead of polling (a peer that does not notify is still read on the next
+//! timeout of the receiver's wait).
+//!
+//! iceoryx2 ports are not `Send`: a [`Bus`] and everything opened from it stay
+//! on the thread that made them.
+
+use core::fmt::Debug;
+use core::time::Duration;
+
+use iceoryx2::node::NodeState;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::server::Server;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
+
+use crate::protocol::{self, qos, PubSubQos};
+
+/// The environment variable naming the iceoryx2 resource prefix (default `iox2_`):
+/// processes with different prefixes never see each other (tests use one each).
+pub const PREFIX_ENV: &str = "ARTIC_IPC_PREFIX";
+
+/// An iceoryx2 call that failed, with what we were doing.
+#[derive(Debug, thiserror::Error)]
+#[error("{what}: {detail}")]
+pub struct BusError {
+    pub what: String,
+    pub detail: String,
+}
+
+fn err<E: Debug>(what: impl Into<String>) -> impl FnOnce(E) -> BusError {
+    move |e| BusError { what: what.into(), detail: format!("{e:?}") }
+}
+
+/// A process's iceoryx2 node.
+pub struct Bus {
+    node: Node<ipc::Service>,
+    prefix: String,
+}
+
+impl Bus {
+    /// Creates the node `name` with the prefix from [`PREFIX_ENV`] (or iceoryx2's default).
+    /// iceoryx2's own signal handling is off: each process handles its signals (see
+    /// [`crate::shutdown`]). Stale resources of dead nodes are removed on creation.
+    pub fn new(name: &str) -> Result<Self, BusError> {
+        let prefix = std::env::var(PREFIX_ENV).ok();
+        Self::with_prefix(name, prefix.as_deref())
+    }
+
+    pub fn with_prefix(name: &str, prefix: Option<&str>) -> Result<Self, BusError> {
+        let mut config = Config::global_config().clone();
+        if let Some(p) = prefix {
+            config.global.prefix = FileName::new(p.as_bytes()).map_err(err(format!("iceoryx2 prefix {p:?}")))?;
+        }
+        let node_name = NodeName::new(name).map_err(err(format!("node name {name:?}")))?;
+        let node = NodeBuilder::new()
+            .name(&node_name)
+            .config(&config)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(err("creating the iceoryx2 node"))?;
+        let prefix = config.global.prefix.to_string();
+        let bus = Self { node, prefix };
+        let cleaned = bus.cleanup_dead_nodes();
+        if cleaned > 0 {
+            tracing::info!(cleaned, "removed the resources of dead iceoryx2 nodes");
+        }
+        Ok(bus)
+    }
+
+    pub fn node(&self) -> &Node<ipc::Service> {
+        &self.node
+    }
+
+    pub fn prefix(&self) -> &str {
+        &self.prefix
+    }
+
+    /// Removes the stale resources of dead nodes (a killed process); returns how many.
+    pub fn cleanup_dead_nodes(&self) -> usize {
+        self.node.try_cleanup_dead_nodes().cleanups as usize
+    }
+
+    /// Nodes (alive or dead) on this prefix, by state.
+    pub fn nodes(&self) -> Result<(usize, usize), BusError> {
+        let (mut alive, mut dead) = (0, 0);
+        Node::<ipc::Service>::list(self.node.config(), |n| {
+            match n {
+                NodeState::Alive(_) => alive += 1,
+                NodeState::Dead(_) => dead += 1,
+                _ => {}
+            }
+            CallbackProgression::Continue
+        })
+        .map_err(err("listing nodes"))?;
+        Ok((alive, dead))
+    }
+
+    fn service_name(name: &str) -> Result<ServiceName, BusError> {
+        ServiceName::new(name).map_err(err(format!("service name {name:?}")))
+    }
+
+    fn notifier(&self, name: &str) -> Result<Notifier<ipc::Service>, BusError> {
+        self.node
+            .service_builder(&Self::service_name(name)?)
+            .event()
+            .open_or_create()
+            .map_err(err(format!("event service {name}")))?
+            .notifier_builder()
+            .create()
+            .map_err(err(format!("notifier on {name}")))
+    }
+
+    fn listener(&self, name: &str) -> Result<Listener<ipc::Service>, BusError> {
+        self.node
+            .service_builder(&Self::service_name(name)?)
+            .event()
+            .open_or_create()
+            .map_err(err(format!("event service {name}")))?
+            .listener_builder()
+            .create()
+            .map_err(err(format!("listener on {name}")))
+    }
+
+    fn topic<T: Debug + ZeroCopySend + 'static>(
+        &self,
+        name: &str,
+        q: PubSubQos,
+    ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>, BusError> {
+        self.node
+            .service_builder(&Self::service_name(name)?)
+            .publish_subscribe::<T>()
+            .history_size(q.history)
+            .subscriber_max_buffer_size(q.buffer)
+            .max_publishers(q.max_publishers)
+            .max_subscribers(q.max_subscribers)
+            .open_or_create()
+            .map_err(err(format!("service {name} ({})", core::any::type_name::<T>())))
+    }
+
+    /// A sender on topic `name`.
+    pub fn sender<T: Debug + ZeroCopySend + Default + 'static>(&self, name: &str, q: PubSubQos) -> Result<Sender<T>, BusError> {
+        let publisher = self
+            .topic::<T>(name, q)?
+            .publisher_builder()
+            .create()
+            .map_err(err(format!("publisher on {name}")))?;
+        Ok(Sender { publisher, notifier: self.notifier(name)?, name: name.to_owned() })
+    }
+
+    /// A receiver on topic `name`.
+    pub fn receiver<T: Debug + ZeroCopySend + 'static>(&self, name: &str, q: PubSubQos) -> Result<Receiver<T>, BusError> {
+        let subscriber = self
+            .topic::<T>(name, q)?
+            .subscriber_builder()
+            .buffer_size(q.buffer)
+            .create()
+            .map_err(err(format!("subscriber on {name}")))?;
+        Ok(Receiver { subscriber, listener: self.listener(name)?, name: name.to_owned() })
+    }
+
+    fn plan_service(
+        &self,
+        worker: u32,
+    ) -> Result<
+        iceoryx2::service::port_factory::request_response::PortFactory<
+            ipc::Service,
+            protocol::PlanRequest,
+            (),
+            protocol::PlanReply,
+            (),
+        >,
+        BusError,
+    > {
+        let name = protocol::service::plan(worker);
+        self.node
+            .service_builder(&Self::service_name(&name)?)
+            .request_response::<protocol::PlanRequest, protocol::PlanReply>()
+            .max_clients(qos::PLAN_MAX_CLIENTS)
+            .max_servers(qos::PLAN_MAX_SERVERS)
+            .max_active_requests_per_client(qos::PLAN_MAX_ACTIVE_REQUESTS_PER_CLIENT)
+            .max_response_buffer_size(qos::PLAN_MAX_RESPONSE_BUFFER)
+            .open_or_create()
+            .map_err(err(format!("service {name}")))
+    }
+
+    /// The server side of worker `worker`'s plan service.
+    pub fn plan_server(&self, worker: u32) -> Result<PlanServer, BusError> {
+        let name = protocol::service::plan(worker);
+        let server = self.plan_service(worker)?.server_builder().create().map_err(err(format!(
+            "server on {name} (is another worker with id {worker} running?)"
+        )))?;
+        Ok(PlanServer {
+            server,
+            requests: self.listener(&name)?,
+            replies: self.notifier(&replies_event(worker))?,
+        })
+    }
+
+    /// A client of worker `worker`'s plan service.
+    pub fn plan_client(&self, worker: u32) -> Result<PlanClient, BusError> {
+        let name = protocol::service::plan(worker);
+        let client = self.plan_service(worker)?.client_builder().create().map_err(err(format!("client on {name}")))?;
+        Ok(PlanClient {
+            client,
+            requests: self.notifier(&name)?,
+            replies: self.listener(&replies_event(worker))?,
+            worker,
+        })
+    }
+}
+
+fn replies_event(worker: u32) -> String {
+    format!("{}/replies", protocol::service::plan(worker))
+}
+
+/// Publishes on one topic: loan a sample, write it in place, send, notify.
+pub struct Sender<T: Debug + ZeroCopySend + 'static> {
+    publisher: Publisher<ipc::Service, T, ()>,
+    notifier: Notifier<ipc::Service>,
+    name: String,
+}
+
+impl<T: Debug + ZeroCopySend + Default + 'static> Sender<T> {
+    /// Loans a default-initialised sample in shared memory, lets `fill` write it in
+    /// place, sends it and wakes the receivers. Returns the receivers reached.
+    pub fn send_with(&self, fill: impl FnOnce(&mut T)) -> Result<usize, BusError> {
+        let mut sample = self.publisher.loan().map_err(err(format!("loaning a sample on {}", self.name)))?;
+        fill(sample.payload_mut());
+        let n = sample.send().map_err(err(format!("sending on {}", self.name)))?;
+        self.notifier.notify().map_err(err(format!("notifying {}", self.name)))?;
+        Ok(n)
+    }
+
+    /// Delivers to receivers that connected since the last send (for history).
+    pub fn update_connections(&self) -> Result<(), BusError> {
+        use iceoryx2::port::update_connections::UpdateConnections;
+        self.publisher.update_connections().map_err(err(format!("connections on {}", self.name)))
+    }
+}
+
+/// Receives on one topic.
+pub struct Receiver<T: Debug + ZeroCopySend + 'static> {
+    subscriber: Subscriber<ipc::Service, T, ()>,
+    listener: Listener<ipc::Service>,
+    name: String,
+}
+
+impl<T: Debug + ZeroCopySend + 'static> Receiver<T> {
+    /// The next sample, if any (zero-copy: it points into shared memory).
+    pub fn receive(&self) -> Result<Option<Sample<ipc::Service, T, ()>>, BusError> {
+        self.subscriber.receive().map_err(err(format!("receiving on {}", self.name)))
+    }
+
+    /// Blocks until a sender notifies or `timeout` passes (then the caller drains
+    /// [`Receiver::receive`]; a spurious or missed wake-up only costs one timeout).
+    pub fn wait(&self, timeout: Duration) -> Result<(), BusError> {
+        self.listener.timed_wait(|_| {}, timeout).map(|_| ()).map_err(err(format!("waiting on {}", self.name)))
+    }
+}
+
+type PlanPending = iceoryx2::pending_response::PendingResponse<
+    ipc::Service,
+    protocol::PlanRequest,
+    (),
+    protocol::PlanReply,
+    (),
+>;
+
+/// A pending plan request.
+pub struct PendingPlan {
+    pending: PlanPending,
+    pub request_id: u64,
+}
+
+impl PendingPlan {
+    /// The reply, if it has arrived (copied out: 16 KiB, once per plan).
+    pub fn receive(&self) -> Result<Option<protocol::PlanReply>, BusError> {
+        Ok(self.pending.receive().map_err(err("receiving a plan reply"))?.map(|r| *r))
+    }
+
+    /// Whether a worker is still connected to this request.
+    pub fn is_connected(&self) -> bool {
+        self.pending.is_connected()
+    }
+}
+
+/// Client side of one worker's plan service.
+pub struct PlanClient {
+    client: iceoryx2::port::client::Client<ipc::Service, protocol::PlanRequest, (), protocol::PlanReply, ()>,
+    requests: Notifier<ipc::Service>,
+    replies: Listener<ipc::Service>,
+    pub worker: u32,
+}
+
+impl PlanClient {
+    /// Sends a request written in place by `fill`; fails when no worker is connected.
+    pub fn send_with(&self, fill: impl FnOnce(&mut protocol::PlanRequest)) -> Result<PendingPlan, BusError> {
+        let mut req = self.client.loan().map_err(err(format!("loaning a request to worker {}", self.worker)))?;
+        fill(req.payload_mut());
+        let request_id = req.payload().request_id;
+        let pending = req.send().map_err(err(format!("sending a request to worker {}", self.worker)))?;
+        if pending.number_of_server_connections() == 0 {
+            return Err(BusError { what: format!("worker {}", self.worker), detail: "no worker is serving".into() });
+        }
+        self.requests.notify().map_err(err("notifying the worker"))?;
+        Ok(PendingPlan { pending, request_id })
+    }
+
+    /// Blocks until the worker signals a reply or `timeout` passes.
+    pub fn wait(&self, timeout: Duration) -> Result<(), BusError> {
+        self.replies.timed_wait(|_| {}, timeout).map(|_| ()).map_err(err("waiting for a plan reply"))
+    }
+}
+
+/// Server side of one worker's plan service.
+pub struct PlanServer {
+    server: Server<ipc::Service, protocol::PlanRequest, (), protocol::PlanReply, ()>,
+    requests: Listener<ipc::Service>,
+    replies: Notifier<ipc::Service>,
+}
+
+/// A received plan request with the means to answer it.
+pub type ActivePlan =
+    iceoryx2::active_request::ActiveRequest<ipc::Service, protocol::PlanRequest, (), protocol::PlanReply, ()>;
+
+impl PlanServer {
+    pub fn receive(&self) -> Result<Option<ActivePlan>, BusError> {
+        self.server.receive().map_err(err("receiving a plan request"))
+    }
+
+    pub fn wait(&self, timeout: Duration) -> Result<(), BusError> {
+        self.requests.timed_wait(|_| {}, timeout).map(|_| ()).map_err(err("waiting for plan requests"))
+    }
+
+    /// Answers `request` with a reply written in place by `fill`, and wakes the client.
+    pub fn reply_with(&self, request: &ActivePlan, fill: impl FnOnce(&mut protocol::PlanReply)) -> Result<(), BusError> {
+        let mut reply = request.loan().map_err(err("loaning a plan reply"))?;
+        fill(reply.payload_mut());
+        reply.send().map_err(err("sending a plan reply"))?;
+        self.replies.notify().map_err(err("notifying the client")).map(|_| ())
+    }
+}

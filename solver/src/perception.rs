@@ -1,0 +1,373 @@
+//! Perception to knowledge base: one frame of tag poses → a discrete configuration.
+//!
+//! This is the paper's assumption A4 ("the perceived configuration is one of the
+//! discrete states") made concrete and checkable. A frame is a *valid discrete
+//! state* when every link's tag is present, lies flat on the table, the links
+//! join up at their joints, and each link's yaw is within a tolerance of a
+//! multiple of the granularity. Otherwise the frame is rejected with the reason
+//! (an operator reads it in the log), and the planner never sees it.
+//!
+//! Tag convention (docs/ipc.md): one tag per link, at the link's centre (the
+//! midpoint of its two joints, at the height of the link's axis, `thickness / 2`
+//! above the table top), its x axis along the link from its first joint to its
+//! second. The absolute link angle of the knowledge base is the tag's yaw.
+//!
+//! Pure functions on plain numbers: messages are validated (finite numbers, unit
+//! quaternions, known and distinct links) by the IPC layer before they get here.
+
+use std::fmt;
+
+use crate::geometry::{ObjectModel, P2};
+
+/// One observed tag: link id (1-based), centre (m) and unit quaternion x, y, z, w.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tag {
+    pub link: u16,
+    pub position: [f64; 3],
+    pub orientation: [f64; 4],
+}
+
+/// How far a frame may be from the ideal discrete state and still count as it.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Tolerances {
+    /// Largest |yaw − nearest multiple of the granularity|, degrees.
+    pub angle_deg: f64,
+    /// Largest tilt of a tag's z axis from the table normal, degrees.
+    pub tilt_deg: f64,
+    /// Largest |z − thickness/2| of a tag centre, metres.
+    pub height_m: f64,
+    /// Largest distance between the end of link i and the start of link i+1, metres.
+    pub joint_gap_m: f64,
+}
+
+impl Default for Tolerances {
+    fn default() -> Self {
+        Self {
+            angle_deg: 10.0,
+            tilt_deg: 10.0,
+            height_m: 0.03,
+            joint_gap_m: 0.03,
+        }
+    }
+}
+
+impl Tolerances {
+    /// Every tolerance positive and finite, the angle one below half a step.
+    pub fn check(&self, granularity: u16) -> Result<(), String> {
+        for (name, v) in [
+            ("angle_deg", self.angle_deg),
+            ("tilt_deg", self.tilt_deg),
+            ("height_m", self.height_m),
+            ("joint_gap_m", self.joint_gap_m),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} must be a positive number, got {v}"));
+            }
+        }
+        if self.angle_deg * 2.0 >= f64::from(granularity) {
+            return Err(format!(
+                "angle_deg {} must be below half the granularity ({granularity}°), or a yaw could snap to two angles",
+                self.angle_deg
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A frame read as a discrete state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Perceived {
+    /// Absolute link angles, degrees, multiples of the granularity.
+    pub angles_deg: Vec<u16>,
+    /// Joint 0 on the table, metres (from link 1's tag).
+    pub base: P2,
+    /// Largest yaw error over the links, degrees.
+    pub max_angle_error_deg: f64,
+}
+
+/// Why a frame is not a valid discrete state.
+#[derive(Clone, Debug, PartialEq)]
+pub enum NotDiscrete {
+    /// No tag for this link in the frame.
+    Missing { link: u16 },
+    /// A tag for a link the object does not have.
+    UnknownLink { link: u16 },
+    /// The link is tilted out of the table plane.
+    OutOfPlane { link: u16, tilt_deg: f64 },
+    /// The link is above (lifted) or below the table plane.
+    OffTable { link: u16, height_m: f64 },
+    /// The yaw is not within tolerance of a multiple of the granularity.
+    BetweenAngles { link: u16, yaw_deg: f64, nearest_deg: u16 },
+    /// Link `link` and link `link + 1` do not meet at their joint.
+    Disconnected { link: u16, gap_m: f64 },
+}
+
+impl fmt::Display for NotDiscrete {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            NotDiscrete::Missing { link } => write!(f, "link {link}: no tag in this frame"),
+            NotDiscrete::UnknownLink { link } => write!(f, "tag for link {link}, which the object does not have"),
+            NotDiscrete::OutOfPlane { link, tilt_deg } => {
+                write!(f, "link {link}: tilted {tilt_deg:.1}° out of the table plane")
+            }
+            NotDiscrete::OffTable { link, height_m } => {
+                write!(f, "link {link}: {:.1} cm off the table plane", height_m * 100.0)
+            }
+            NotDiscrete::BetweenAngles { link, yaw_deg, nearest_deg } => write!(
+                f,
+                "link {link}: yaw {yaw_deg:.1}° is between discrete angles (nearest {nearest_deg}°)"
+            ),
+            NotDiscrete::Disconnected { link, gap_m } => write!(
+                f,
+                "links {link} and {}: joint gap {:.1} cm",
+                link + 1,
+                gap_m * 100.0
+            ),
+        }
+    }
+}
+
+/// Yaw of a unit quaternion (x, y, z, w), degrees in [0, 360).
+pub fn yaw_deg(q: [f64; 4]) -> f64 {
+    let [x, y, z, w] = q;
+    let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
+    yaw.to_degrees().rem_euclid(360.0)
+}
+
+/// Angle between a unit quaternion's z axis and the world z axis, degrees.
+pub fn tilt_deg(q: [f64; 4]) -> f64 {
+    let [x, y, _, _] = q;
+    let zz = 1.0 - 2.0 * (x * x + y * y);
+    zz.clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+/// The quaternion of a tag lying flat with the given yaw (degrees).
+pub fn flat_quaternion(yaw_deg: f64) -> [f64; 4] {
+    let h = yaw_deg.to_radians() / 2.0;
+    [0.0, 0.0, h.sin(), h.cos()]
+}
+
+/// Reads one frame as a discrete state of `object` at `granularity` degrees.
+pub fn perceive(
+    tags: &[Tag],
+    object: &ObjectModel,
+    granularity: u16,
+    tol: &Tolerances,
+) -> Result<Perceived, NotDiscrete> {
+    let n = object.links();
+    let mut by_link: Vec<Option<&Tag>> = vec![None; n];
+    for t in tags {
+        match by_link.get_mut(usize::from(t.link).wrapping_sub(1)) {
+            Some(slot) => *slot = Some(t),
+            None => return Err(NotDiscrete::UnknownLink { link: t.link }),
+        }
+    }
+    let g = f64::from(granularity);
+    let mut angles = Vec::with_capacity(n);
+    let mut yaws = Vec::with_capacity(n);
+    let mut max_err: f64 = 0.0;
+    for (i, slot) in by_link.iter().enumerate() {
+        let link = i as u16 + 1;
+        let t = slot.ok_or(NotDiscrete::Missing { link })?;
+        let tilt = tilt_deg(t.orientation);
+        if tilt > tol.tilt_deg {
+            return Err(NotDiscrete::OutOfPlane { link, tilt_deg: tilt });
+        }
+        let height = t.position[2] - object.thickness / 2.0;
+        if height.abs() > tol.height_m {
+            return Err(NotDiscrete::OffTable { link, height_m: height });
+        }
+        let yaw = yaw_deg(t.orientation);
+        let steps = (yaw / g).round();
+        let nearest = ((steps * g) as u32 % 360) as u16;
+        let err = (yaw - steps * g).abs();
+        if err > tol.angle_deg {
+            return Err(NotDiscrete::BetweenAngles { link, yaw_deg: yaw, nearest_deg: nearest });
+        }
+        max_err = max_err.max(err);
+        angles.push(nearest);
+        yaws.push(yaw.to_radians());
+    }
+    // Joint points from the measured poses: each link's two ends.
+    let ends: Vec<(P2, P2)> = by_link
+        .iter()
+        .zip(&yaws)
+        .zip(&object.lengths)
+        .map(|((t, &yaw), &len)| {
+            let p = t.expect("every link checked above").position;
+            let d = [yaw.cos() * len / 2.0, yaw.sin() * len / 2.0];
+            ([p[0] - d[0], p[1] - d[1]], [p[0] + d[0], p[1] + d[1]])
+        })
+        .collect();
+    for (i, w) in ends.windows(2).enumerate() {
+        let gap = (w[0].1[0] - w[1].0[0]).hypot(w[0].1[1] - w[1].0[1]);
+        if gap > tol.joint_gap_m {
+            return Err(NotDiscrete::Disconnected { link: i as u16 + 1, gap_m: gap });
+        }
+    }
+    Ok(Perceived {
+        angles_deg: angles,
+        base: ends[0].0,
+        max_angle_error_deg: max_err,
+    })
+}
+
+/// Accepts a configuration only after `frames` consecutive frames agree on it.
+///
+/// Counts frames, not time, so it stays pure; the supervisor reports the
+/// debounce window in time (frames / pose rate).
+#[derive(Clone, Debug)]
+pub struct Debouncer {
+    frames: usize,
+    candidate: Option<Vec<u16>>,
+    seen: usize,
+}
+
+impl Debouncer {
+    /// `frames` ≥ 1; 1 accepts every valid frame at once.
+    pub fn new(frames: usize) -> Self {
+        Self {
+            frames: frames.max(1),
+            candidate: None,
+            seen: 0,
+        }
+    }
+
+    /// Feeds one frame's result; returns the configuration on the frame that makes it stable.
+    /// An invalid frame resets the count (a moving link is not a state).
+    pub fn push(&mut self, frame: Option<&[u16]>) -> Option<Vec<u16>> {
+        let Some(cfg) = frame else {
+            self.candidate = None;
+            self.seen = 0;
+            return None;
+        };
+        if self.candidate.as_deref() == Some(cfg) {
+            self.seen += 1;
+        } else {
+            self.candidate = Some(cfg.to_vec());
+            self.seen = 1;
+        }
+        (self.seen == self.frames).then(|| cfg.to_vec())
+    }
+
+    /// Frames the debounce needs.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn object(n: usize) -> ObjectModel {
+        ObjectModel {
+            name: "t".into(),
+            lengths: vec![0.2; n],
+            thickness: 0.03,
+        }
+    }
+
+    /// Tags of a chain with the given real-valued yaws (independent of `perceive`).
+    fn tags(obj: &ObjectModel, base: P2, yaws: &[f64]) -> Vec<Tag> {
+        let mut p = base;
+        let mut out = Vec::new();
+        for (i, (&y, &len)) in yaws.iter().zip(&obj.lengths).enumerate() {
+            let (s, c) = y.to_radians().sin_cos();
+            let q = p;
+            p = [p[0] + len * c, p[1] + len * s];
+            out.push(Tag {
+                link: i as u16 + 1,
+                position: [(q[0] + p[0]) / 2.0, (q[1] + p[1]) / 2.0, obj.thickness / 2.0],
+                orientation: flat_quaternion(y),
+            });
+        }
+        out
+    }
+
+    #[test]
+    fn figure4_start_is_read_back() {
+        let obj = object(5);
+        let t = tags(&obj, [0.7, 0.3], &[90.0, 180.0, 180.0, 270.0, 270.0]);
+        let p = perceive(&t, &obj, 90, &Tolerances::default()).unwrap();
+        assert_eq!(p.angles_deg, [90, 180, 180, 270, 270]);
+        assert!((p.base[0] - 0.7).abs() < 1e-9 && (p.base[1] - 0.3).abs() < 1e-9);
+    }
+
+    #[test]
+    fn each_rejection_names_its_link() {
+        let obj = object(3);
+        let tol = Tolerances::default();
+        let good = tags(&obj, [0.5, 0.0], &[0.0, 90.0, 90.0]);
+        assert!(perceive(&good, &obj, 90, &tol).is_ok());
+
+        let missing: Vec<Tag> = good.iter().copied().filter(|t| t.link != 2).collect();
+        assert_eq!(perceive(&missing, &obj, 90, &tol), Err(NotDiscrete::Missing { link: 2 }));
+
+        let mut unknown = good.clone();
+        unknown[0].link = 9;
+        assert_eq!(perceive(&unknown, &obj, 90, &tol), Err(NotDiscrete::UnknownLink { link: 9 }));
+
+        let mut tilted = good.clone();
+        let h = 20f64.to_radians() / 2.0;
+        tilted[2].orientation = [h.sin(), 0.0, 0.0, h.cos()];
+        assert!(matches!(perceive(&tilted, &obj, 90, &tol), Err(NotDiscrete::OutOfPlane { link: 3, .. })));
+
+        let mut lifted = good.clone();
+        lifted[1].position[2] += 0.1;
+        assert!(matches!(perceive(&lifted, &obj, 90, &tol), Err(NotDiscrete::OffTable { link: 2, .. })));
+
+        let between = tags(&obj, [0.5, 0.0], &[0.0, 45.0, 90.0]);
+        assert!(matches!(
+            perceive(&between, &obj, 90, &tol),
+            Err(NotDiscrete::BetweenAngles { link: 2, .. })
+        ));
+
+        let mut apart = good.clone();
+        apart[2].position[0] += 0.1;
+        assert!(matches!(perceive(&apart, &obj, 90, &tol), Err(NotDiscrete::Disconnected { link: 2, .. })));
+    }
+
+    #[test]
+    fn tolerances_are_checked_against_the_granularity() {
+        assert!(Tolerances::default().check(90).is_ok());
+        assert!(Tolerances::default().check(20).unwrap_err().contains("angle_deg"));
+        let bad = Tolerances { height_m: f64::NAN, ..Tolerances::default() };
+        assert!(bad.check(90).unwrap_err().contains("height_m"));
+    }
+
+    #[test]
+    fn debounce_needs_consecutive_equal_frames() {
+        let mut d = Debouncer::new(3);
+        assert_eq!(d.push(Some(&[1, 2])), None);
+        assert_eq!(d.push(Some(&[1, 2])), None);
+        assert_eq!(d.push(None), None);
+        assert_eq!(d.push(Some(&[1, 2])), None);
+        assert_eq!(d.push(Some(&[1, 3])), None);
+        assert_eq!(d.push(Some(&[1, 3])), None);
+        assert_eq!(d.push(Some(&[1, 3])), Some(vec![1, 3]));
+        // Stable already: no second report until it changes.
+        assert_eq!(d.push(Some(&[1, 3])), None);
+    }
+
+    proptest! {
+        /// Any discrete configuration, rendered with noise below the tolerances, reads back exactly.
+        #[test]
+        fn noisy_discrete_frames_read_back(
+            g in prop::sample::select(vec![10u16, 30, 45, 90]),
+            raw in prop::collection::vec(0u16..360, 1..12),
+            noise in prop::collection::vec(-1.0f64..1.0, 12),
+            bx in -1.0f64..1.0, by in -1.0f64..1.0,
+        ) {
+            let obj = object(raw.len());
+            let tol = Tolerances { angle_deg: f64::from(g) * 0.4, ..Tolerances::default() };
+            let angles: Vec<u16> = raw.iter().map(|a| a / g * g).collect();
+            let yaws: Vec<f64> = angles.iter().zip(&noise).map(|(&a, &e)| f64::from(a) + e * tol.angle_deg * 0.9).collect();
+            let p = perceive(&tags(&obj, [bx, by], &yaws), &obj, g, &tol).unwrap();
+            prop_assert_eq!(p.angles_deg, angles);
+            prop_assert!(p.max_angle_error_deg <= tol.angle_deg);
+        }
+    }
+}
