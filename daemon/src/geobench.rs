@@ -139,6 +139,7 @@ pub fn run(args: &GeoBenchArgs) -> Result<u8> {
                     start.base(),
                     SearchLimits {
                         max_expansions: args.max_expansions,
+                        cancel: None,
                     },
                 );
                 let took = t.elapsed();
