@@ -13,7 +13,10 @@ use artic_solver::kb::KnowledgeBase;
 use artic_solver::model::{Mode, Move, Problem};
 use artic_solver::search::{self, Heuristic, SearchLimits, Unconstrained};
 
-use crate::cli::{BackendArg, PlannerArg, SolveArgs};
+use artic_solver::geometry::{self, Cell, ObjectModel};
+use artic_solver::plan::Plan;
+
+use crate::cli::{exit, BackendArg, PlannerArg, SolveArgs};
 
 /// A plan and whether it is proven shortest, or why there is none.
 pub type Outcome = std::result::Result<(Vec<Move>, bool), String>;
@@ -25,7 +28,7 @@ pub fn solve(problem: &Problem, mode: Mode, args: &SolveArgs) -> Result<Outcome>
     }
 }
 
-fn native(problem: &Problem, mode: Mode, planner: PlannerArg) -> Outcome {
+pub fn native(problem: &Problem, mode: Mode, planner: PlannerArg) -> Outcome {
     let k = problem.steps();
     match planner {
         PlannerArg::Exact => exact::plan(k, &problem.initial, &problem.goals, mode)
@@ -40,6 +43,61 @@ fn native(problem: &Problem, mode: Mode, planner: PlannerArg) -> Outcome {
                     .map_or_else(|| e.to_string(), |x| x.to_string())
             }),
     }
+}
+
+/// A shortest executable plan (A* over angles and base point), with how each
+/// action is executed; or the exit code ([`crate::cli::exit`]) and reason.
+pub fn geometric_plan(
+    problem: &Problem,
+    mode: Mode,
+    object: &ObjectModel,
+    cell: &Cell,
+    base: [f64; 2],
+    limits: SearchLimits,
+) -> std::result::Result<Plan, (u8, String)> {
+    use artic_solver::motion::{self, GeoSpace};
+    use artic_solver::search::SearchError;
+    object.fits(problem.links()).map_err(|why| (exit::UNREADABLE, why))?;
+    // A cheap argument first: a goal configuration that folds the object through
+    // itself or beyond the limit (wherever its base ends up), or, in forward mode
+    // where the base stays put, hangs off the table, can never be reached.
+    if let Some(goal) = problem.goals.iter().copied().collect::<Option<Vec<u16>>>() {
+        let blocking: Vec<String> = geometry::check_configuration(object, cell, base, &problem.degrees(&goal))
+            .into_iter()
+            .filter(|v| v.rule == "g1" || v.rule == "g4" || (mode == Mode::Forward && v.rule == "g2"))
+            .map(|v| format!("{} {}", v.rule, v.message))
+            .collect();
+        if !blocking.is_empty() {
+            return Err((
+                exit::NO_PLAN,
+                format!(
+                    "no executable plan: the goal configuration itself is not allowed: {}",
+                    blocking.join(" ")
+                ),
+            ));
+        }
+    }
+    let space = GeoSpace::new(problem, mode, object, cell);
+    let steps = motion::plan(&space, base, limits).map_err(|e| match e {
+        SearchError::StartRejected => {
+            let why: Vec<String> = geometry::check_configuration(object, cell, base, &problem.degrees(&problem.initial))
+                .into_iter()
+                .map(|v| format!("{} {}", v.rule, v.message))
+                .collect();
+            (exit::REJECTED, format!("the initial configuration cannot be manipulated: {}", why.join(" ")))
+        }
+        SearchError::Exhausted { expanded } => (
+            exit::NO_PLAN,
+            format!("no executable plan in {mode} mode: all {expanded} reachable collision-free configurations were searched"),
+        ),
+        SearchError::LimitReached { expanded } => {
+            (exit::NO_PLAN, format!("no executable plan found in {mode} mode within {expanded} expansions"))
+        }
+        SearchError::Cancelled { expanded } => {
+            (exit::NO_PLAN, format!("planning in {mode} mode cancelled after {expanded} expansions"))
+        }
+    })?;
+    Ok(motion::to_plan(problem, mode, base, &steps))
 }
 
 #[cfg(not(feature = "clingo"))]

@@ -348,60 +348,6 @@ fn load_geometry(args: &GeometryArgs) -> Result<(ObjectModel, Cell, [f64; 2])> {
     Ok((object, cell, base))
 }
 
-/// A shortest executable plan (A* over angles and base point), with how each
-/// action is executed; or the exit code and reason.
-fn geometric_plan(
-    problem: &Problem,
-    mode: Mode,
-    object: &ObjectModel,
-    cell: &Cell,
-    base: [f64; 2],
-) -> std::result::Result<Plan, (u8, String)> {
-    use artic_solver::motion::{self, GeoSpace};
-    use artic_solver::search::{SearchError, SearchLimits};
-    object.fits(problem.links()).map_err(|why| (exit::UNREADABLE, why))?;
-    // A cheap argument first: a goal configuration that folds the object through
-    // itself or beyond the limit (wherever its base ends up), or, in forward mode
-    // where the base stays put, hangs off the table, can never be reached.
-    if let Some(goal) = problem.goals.iter().copied().collect::<Option<Vec<u16>>>() {
-        let blocking: Vec<String> = geometry::check_configuration(object, cell, base, &problem.degrees(&goal))
-            .into_iter()
-            .filter(|v| v.rule == "g1" || v.rule == "g4" || (mode == Mode::Forward && v.rule == "g2"))
-            .map(|v| format!("{} {}", v.rule, v.message))
-            .collect();
-        if !blocking.is_empty() {
-            return Err((
-                exit::NO_PLAN,
-                format!(
-                    "no executable plan: the goal configuration itself is not allowed: {}",
-                    blocking.join(" ")
-                ),
-            ));
-        }
-    }
-    let space = GeoSpace::new(problem, mode, object, cell);
-    let steps = motion::plan(&space, base, SearchLimits::default()).map_err(|e| match e {
-        SearchError::StartRejected => {
-            let why: Vec<String> = geometry::check_configuration(object, cell, base, &problem.degrees(&problem.initial))
-                .into_iter()
-                .map(|v| format!("{} {}", v.rule, v.message))
-                .collect();
-            (exit::REJECTED, format!("the initial configuration cannot be manipulated: {}", why.join(" ")))
-        }
-        SearchError::Exhausted { expanded } => (
-            exit::NO_PLAN,
-            format!("no executable plan in {mode} mode: all {expanded} reachable collision-free configurations were searched"),
-        ),
-        SearchError::LimitReached { expanded } => {
-            (exit::NO_PLAN, format!("no executable plan found in {mode} mode within {expanded} expansions"))
-        }
-        SearchError::Cancelled { expanded } => {
-            (exit::NO_PLAN, format!("planning in {mode} mode cancelled after {expanded} expansions"))
-        }
-    })?;
-    Ok(motion::to_plan(problem, mode, base, &steps))
-}
-
 /// Rules g1–g4 on the KB's initial configuration and, when every link has a
 /// goal, on the goal configuration (with the same base point, as forward moves
 /// keep it).
@@ -468,7 +414,7 @@ fn plan(
             if solve.backend != BackendArg::Native {
                 anyhow::bail!("geometric planning runs on the native planner; add --no-geometry to plan with clingo");
             }
-            match geometric_plan(&problem, mode, object, cell, *base) {
+            match crate::backend::geometric_plan(&problem, mode, object, cell, *base, artic_solver::search::SearchLimits::default()) {
                 Ok(plan) => plan,
                 Err((code, why)) => {
                     eprintln!("artic: {why}");

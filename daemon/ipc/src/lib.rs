@@ -5,6 +5,7 @@
 //! - [`check`]: validation of every received message (dropped and counted when invalid);
 //! - [`convert`]: payloads ↔ the solver core's types;
 //! - [`bus`]: opening the services with the protocol's QoS, zero-copy send/receive;
+//! - [`settings`]: `config/artic.toml`, shared by every process;
 //! - [`shutdown`]: the signal ladder shared by the processes.
 //!
 //! No planning and no policy here: the processes (sim/, the solver workers, the
@@ -14,6 +15,7 @@ pub mod bus;
 pub mod check;
 pub mod convert;
 pub mod protocol;
+pub mod settings;
 pub mod shutdown;
 
 pub use bus::{Bus, BusError};
