@@ -14,6 +14,7 @@
 //! spacing and fold limit. It measures how the search scales, not one robot.
 //! A benchmark, never a test: nothing here asserts on time.
 
+use artic_solver::rng::Rng;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Result};
@@ -54,18 +55,6 @@ pub struct GeoBenchArgs {
     pub max_expansions: usize,
 }
 
-/// xorshift64*: a small, seeded generator (reproducible across platforms).
-struct Rng(u64);
-
-impl Rng {
-    fn below(&mut self, n: usize) -> usize {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 33) as usize % n.max(1)
-    }
-}
-
 fn walk(space: &GeoSpace, from: &GeoState, steps: usize, rng: &mut Rng) -> GeoState {
     let mut s = from.clone();
     let mut succ: Vec<(Move, GeoState)> = Vec::new();
@@ -91,7 +80,7 @@ pub fn run(args: &GeoBenchArgs) -> Result<u8> {
         bail!("--granularity {g}: the generator starts at 270°, so the granularity must divide 270 (and 360)");
     }
     let mode: Mode = args.mode.into();
-    let mut rng = Rng(args.seed.max(1).wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+    let mut rng = Rng::new(args.seed.max(1).wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
     println!("| links | granularity | pairs | solved | median ms | p90 ms | max ms | mean length | mean angle-only optimum |");
     println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for &n in &args.links {

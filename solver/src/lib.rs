@@ -25,6 +25,7 @@ pub mod motion;
 pub mod parse;
 pub mod perception;
 pub mod plan;
+pub mod rng;
 pub mod search;
 pub mod validate;
 

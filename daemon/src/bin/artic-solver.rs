@@ -1,0 +1,14 @@
+//! `artic-solver serve --id N`: one solver worker process. See `artic_daemon::worker`.
+
+use clap::Parser;
+
+fn main() -> std::process::ExitCode {
+    match artic_daemon::worker::main(artic_daemon::worker::Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            tracing::error!("{e:#}");
+            eprintln!("artic-solver: {e:#}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,275 @@
+//! `artic-solver serve`: one solver worker of the pool.
+//!
+//! Serves plan requests on its own iceoryx2 request-response service
+//! (`artic/v1/solver/<id>/plan`) with the solver core — the closed form for
+//! angle-only plans, geometric A* with the object and cell models, or clingo in
+//! builds with the `clingo` feature — and publishes its state (idle/busy) on
+//! `artic/v1/worker_status`. One process per worker, so a crash or a runaway
+//! search never takes the supervisor down.
+//!
+//! Deadlines: the search runs on a second thread; when the request's deadline
+//! passes first, the worker replies `TIMEOUT` at once and cancels the search
+//! (A* checks its cancel flag every 256 expansions; clingo polls every 10 ms).
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use artic_ipc::bus::{ActivePlan, Bus, PlanServer, Sender};
+use artic_ipc::check::{self, Counters};
+use artic_ipc::protocol::{self as proto, qos, service, status, worker, PlanRequest, WorkerStatus};
+use artic_ipc::settings::{Loaded, Settings};
+use artic_ipc::{convert, shutdown};
+use artic_solver::model::{Mode, Problem};
+use artic_solver::plan::Plan;
+use artic_solver::search::SearchLimits;
+use clap::{Parser, Subcommand, ValueEnum};
+
+use crate::cli::{exit, PlannerArg};
+use crate::logging::{self, LogFormat};
+
+#[derive(Parser, Debug)]
+#[command(name = "artic-solver", version, about = "An artic solver worker process")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Serve plan requests until SIGINT/SIGTERM.
+    Serve(ServeArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ServeArgs {
+    /// This worker's id: it serves `artic/v1/solver/<id>/plan`.
+    #[arg(long)]
+    pub id: u32,
+    /// Settings file (object, cell, KB).
+    #[arg(long, default_value_os_t = artic_ipc::settings::default_path())]
+    pub config: PathBuf,
+    #[arg(long, value_enum, default_value_t = LogFormat::Human)]
+    pub log_format: LogFormat,
+    /// Fault injection for tests: hang (never answer) or garbage (answer with an invalid reply).
+    #[arg(long, value_enum, default_value_t = Fault::None)]
+    pub fault: Fault,
+    /// Fault injection for tests: wait this long before each answer.
+    #[arg(long, default_value_t = 0)]
+    pub delay_ms: u64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Fault {
+    None,
+    Hang,
+    Garbage,
+}
+
+/// Set to stop the running search when a deadline passes.
+static CANCEL: AtomicBool = AtomicBool::new(false);
+
+pub fn main(cli: Cli) -> Result<()> {
+    let Command::Serve(args) = cli.command;
+    logging::init(args.log_format);
+    shutdown::install();
+    let loaded = Settings::load(&args.config)?;
+    let bus = Bus::new(&format!("artic-solver-{}", args.id)).context("starting the worker's iceoryx2 node")?;
+    let server = bus.plan_server(args.id)?;
+    let status_tx = bus.sender::<WorkerStatus>(service::WORKER_STATUS, qos::WORKER_STATUS)?;
+    let mut w = Worker { id: args.id, served: 0, last: 0, status: status_tx, counters: Counters::default() };
+    w.publish(worker::IDLE)?;
+    tracing::info!(worker = args.id, service = %service::plan(args.id), clingo = cfg!(feature = "clingo"), "worker ready");
+    let mut beat = Instant::now();
+    while !shutdown::requested() {
+        server.wait(Duration::from_millis(100))?;
+        while let Some(active) = server.receive()? {
+            w.handle(&server, &active, &loaded, &args)?;
+        }
+        if beat.elapsed() >= Duration::from_secs(1) {
+            w.publish(worker::IDLE)?;
+            beat = Instant::now();
+        }
+    }
+    w.publish(worker::STOPPING)?;
+    tracing::info!(worker = args.id, served = w.served, requests = %w.counters, "worker stopped");
+    Ok(())
+}
+
+struct Worker {
+    id: u32,
+    served: u64,
+    last: u64,
+    status: Sender<WorkerStatus>,
+    counters: Counters,
+}
+
+impl Worker {
+    fn publish(&self, state: u8) -> Result<()> {
+        self.status.send_with(|s| {
+            s.worker_id = self.id;
+            s.state = state;
+            s.clingo = u8::from(cfg!(feature = "clingo"));
+            s.pid = std::process::id();
+            s.request_id = self.last;
+            s.served = self.served;
+            s.time_ns = proto::monotonic_ns();
+        })?;
+        Ok(())
+    }
+
+    fn handle(&mut self, server: &PlanServer, active: &ActivePlan, loaded: &Loaded, args: &ServeArgs) -> Result<()> {
+        let req: PlanRequest = **active;
+        self.last = req.request_id;
+        self.publish(worker::BUSY)?;
+        let started = Instant::now();
+        let answer = match self.counters.record(check::plan_request(&req)) {
+            Err(e) => {
+                tracing::warn!(worker = self.id, request = req.request_id, reason = %e, "invalid plan request dropped");
+                Answer::Fail(status::INVALID, e.to_string())
+            }
+            Ok(()) => solve(&req, loaded),
+        };
+        if args.delay_ms > 0 {
+            std::thread::sleep(Duration::from_millis(args.delay_ms));
+        }
+        match args.fault {
+            Fault::Hang => {
+                tracing::warn!(worker = self.id, request = req.request_id, "fault injection: not answering");
+                return Ok(());
+            }
+            Fault::Garbage => {
+                server.reply_with(active, |r| {
+                    r.version = 77;
+                    r.status = 200;
+                    r.request_id = req.request_id;
+                    r.length = 9999;
+                })?;
+                return Ok(());
+            }
+            Fault::None => {}
+        }
+        let solve_ns = started.elapsed().as_nanos() as u64;
+        let (code, length) = match &answer {
+            Answer::Plan(p) => (status::PLAN, p.actions.len()),
+            Answer::Fail(c, _) => (*c, 0),
+        };
+        server.reply_with(active, |r| {
+            r.request_id = req.request_id;
+            r.worker_id = self.id;
+            r.solve_time_ns = solve_ns;
+            r.mode = req.mode;
+            let filled = match &answer {
+                Answer::Plan(p) => convert::fill_reply(r, p),
+                Answer::Fail(..) => Ok(()),
+            };
+            match (filled, &answer) {
+                (Ok(()), Answer::Plan(_)) => {}
+                (Ok(()), Answer::Fail(c, why)) => {
+                    r.status = *c;
+                    r.reason_len = proto::write_reason(&mut r.reason, why);
+                }
+                (Err(why), _) => {
+                    r.status = status::ERROR;
+                    r.length = 0;
+                    r.reason_len = proto::write_reason(&mut r.reason, &why);
+                }
+            }
+        })?;
+        self.served += 1;
+        tracing::info!(
+            worker = self.id,
+            request = req.request_id,
+            status = code,
+            actions = length,
+            micros = solve_ns / 1000,
+            "answered"
+        );
+        self.publish(worker::IDLE)
+    }
+}
+
+enum Answer {
+    Plan(Plan),
+    Fail(u8, String),
+}
+
+/// Solves a checked request within its deadline.
+fn solve(req: &PlanRequest, loaded: &Loaded) -> Answer {
+    let now = proto::monotonic_ns();
+    if req.deadline_ns <= now {
+        return Answer::Fail(status::TIMEOUT, "the deadline had passed when the request arrived".into());
+    }
+    let remaining = Duration::from_nanos(req.deadline_ns - now);
+    let (problem, mode) = match convert::request_problem(req) {
+        Ok(pm) => pm,
+        Err(why) => return Answer::Fail(status::INVALID, why),
+    };
+    if req.geometry == 1 && problem.links() != loaded.object.links() {
+        return Answer::Fail(
+            status::INVALID,
+            format!("{} links, but this worker's object has {}", problem.links(), loaded.object.links()),
+        );
+    }
+    CANCEL.store(false, Ordering::SeqCst);
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::scope(|s| {
+        s.spawn(|| {
+            let _ = tx.send(run(req, &problem, mode, loaded, remaining));
+        });
+        match rx.recv_timeout(remaining) {
+            Ok(a) => a,
+            Err(_) => {
+                CANCEL.store(true, Ordering::SeqCst);
+                Answer::Fail(status::TIMEOUT, format!("no plan within {} ms", remaining.as_millis()))
+            }
+        }
+    })
+}
+
+fn run(req: &PlanRequest, problem: &Problem, mode: Mode, loaded: &Loaded, remaining: Duration) -> Answer {
+    if req.backend == proto::backend::CLINGO {
+        if req.geometry == 1 {
+            return Answer::Fail(status::INVALID, "clingo plans angles only: send geometry 0".into());
+        }
+        return clingo(req, problem, mode, remaining);
+    }
+    if req.geometry == 1 {
+        let limits = SearchLimits { cancel: Some(&CANCEL), ..SearchLimits::default() };
+        return match crate::backend::geometric_plan(problem, mode, &loaded.object, &loaded.cell, req.base, limits) {
+            Ok(plan) => Answer::Plan(plan),
+            Err((exit::UNREADABLE, why)) => Answer::Fail(status::INVALID, why),
+            Err((_, why)) => Answer::Fail(status::NO_PLAN, why),
+        };
+    }
+    match crate::backend::native(problem, mode, PlannerArg::Exact) {
+        Ok((moves, optimal)) => Answer::Plan(Plan::from_moves(problem, mode, &moves, optimal)),
+        Err(why) => Answer::Fail(status::NO_PLAN, why),
+    }
+}
+
+#[cfg(not(feature = "clingo"))]
+fn clingo(_: &PlanRequest, _: &Problem, _: Mode, _: Duration) -> Answer {
+    Answer::Fail(status::ERROR, "this worker was built without clingo (--features clingo)".into())
+}
+
+#[cfg(feature = "clingo")]
+fn clingo(req: &PlanRequest, problem: &Problem, mode: Mode, remaining: Duration) -> Answer {
+    use artic_solver::asp::{self, AspOptions, AspOutcome, Strategy};
+    let strategy = match req.strategy {
+        0 => Strategy::Incremental,
+        1 => Strategy::Restart,
+        2 => Strategy::Optsat,
+        _ => Strategy::Choice,
+    };
+    let opts = AspOptions { timeout: Some(remaining), ..AspOptions::default() };
+    match asp::plan(problem, mode, strategy, &opts, Some(&CANCEL), &mut |_| {}) {
+        Ok(AspOutcome::Plan { moves, optimal, .. }) => Answer::Plan(Plan::from_moves(problem, mode, &moves, optimal)),
+        Ok(AspOutcome::NoPlanUpTo { horizon }) => Answer::Fail(status::NO_PLAN, format!("no plan up to horizon {horizon}")),
+        Ok(AspOutcome::TimedOut { horizon, .. }) | Ok(AspOutcome::Cancelled { horizon }) => {
+            Answer::Fail(status::TIMEOUT, format!("clingo stopped at horizon {horizon}"))
+        }
+        Err(e) => Answer::Fail(status::ERROR, e.to_string()),
+    }
+}
