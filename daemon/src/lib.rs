@@ -7,6 +7,5 @@ pub mod backend;
 pub mod bench;
 pub mod cli;
 pub mod geobench;
-pub mod logging;
 pub mod storyboard;
 pub mod worker;

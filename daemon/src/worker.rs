@@ -27,7 +27,7 @@ use artic_solver::search::SearchLimits;
 use clap::{Parser, Subcommand, ValueEnum};
 
 use crate::cli::{exit, PlannerArg};
-use crate::logging::{self, LogFormat};
+use artic_ipc::logging::{self, LogFormat};
 
 #[derive(Parser, Debug)]
 #[command(name = "artic-solver", version, about = "An artic solver worker process")]

@@ -5,6 +5,7 @@
 //! - [`check`]: validation of every received message (dropped and counted when invalid);
 //! - [`convert`]: payloads ↔ the solver core's types;
 //! - [`bus`]: opening the services with the protocol's QoS, zero-copy send/receive;
+//! - [`logging`]: the processes' log output (human or JSON lines);
 //! - [`settings`]: `config/artic.toml`, shared by every process;
 //! - [`shutdown`]: the signal ladder shared by the processes.
 //!
@@ -14,6 +15,7 @@
 pub mod bus;
 pub mod check;
 pub mod convert;
+pub mod logging;
 pub mod protocol;
 pub mod settings;
 pub mod shutdown;

@@ -1,0 +1,152 @@
+//! `artic-sim arm`: the arm command process.
+//!
+//! Receives [`ArmCommand`]s, runs one at a time on an [`ArmDriver`], reports
+//! ACCEPTED, PROGRESS (at `feedback_hz`), then SUCCEEDED or FAILED with a code and
+//! reason. A command that runs past its `timeout_ms` is stopped and reported as
+//! FAILED/TIMEOUT. A second EXECUTE while busy is refused; STOP ends the motion.
+//! The simulated driver's rotations are published on `artic/v1/sim/object_motion`
+//! for the camera simulator.
+
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use artic_ipc::bus::{Bus, Sender};
+use artic_ipc::check::{self, Counters};
+use artic_ipc::protocol::{self as proto, command, failure, feedback, qos, service, ArmCommand, ArmFeedback, SimObjectMotion};
+use artic_ipc::settings::Loaded;
+use artic_ipc::shutdown;
+
+use crate::arm::{ArmDriver, Step};
+
+struct Running {
+    command_id: u64,
+    /// The action's signed rotation (what the driver claims on success).
+    total: f64,
+    started: Instant,
+    timeout: Duration,
+    achieved: f64,
+    last_feedback: Instant,
+}
+
+fn send(tx: &Sender<ArmFeedback>, id: u64, state: u8, code: u8, progress: f64, achieved: f64, reason: &str) -> Result<()> {
+    tx.send_with(|f| {
+        f.command_id = id;
+        f.state = state;
+        f.code = code;
+        f.time_ns = proto::monotonic_ns();
+        f.progress = progress;
+        f.achieved_deg = achieved;
+        f.reason_len = proto::write_reason(&mut f.reason, reason);
+    })?;
+    Ok(())
+}
+
+pub fn run(loaded: &Loaded, driver: &mut dyn ArmDriver) -> Result<()> {
+    let links = loaded.problem.links();
+    let feedback_period = Duration::from_secs_f64(1.0 / loaded.settings.arm.feedback_hz);
+    let bus = Bus::new("artic-arm-sim").context("starting the arm's iceoryx2 node")?;
+    let commands = bus.receiver::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)?;
+    let fb = bus.sender::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK)?;
+    let motion = bus.sender::<SimObjectMotion>(service::SIM_OBJECT_MOTION, qos::SIM_OBJECT_MOTION)?;
+    let mut counters = Counters::default();
+    let mut running: Option<Running> = None;
+    let mut last_step = Instant::now();
+    tracing::info!(links, "arm simulator ready");
+
+    while !shutdown::requested() {
+        let wait = if running.is_some() { Duration::from_millis(5) } else { Duration::from_millis(100) };
+        commands.wait(wait)?;
+        while let Some(sample) = commands.receive()? {
+            let cmd: ArmCommand = *sample;
+            drop(sample);
+            if let Err(e) = counters.record(check::arm_command(&cmd, links)) {
+                tracing::warn!(reason = %e, "invalid arm command dropped");
+                continue;
+            }
+            match cmd.kind {
+                command::STOP => {
+                    if let Some(r) = running.take() {
+                        let achieved = driver.stop();
+                        tracing::info!(command = r.command_id, achieved_deg = achieved, "stopped");
+                        send(&fb, r.command_id, feedback::FAILED, failure::STOPPED, 0.0, achieved, "stopped by a STOP command")?;
+                    }
+                }
+                _ if running.is_some() => {
+                    send(&fb, cmd.command_id, feedback::FAILED, failure::REFUSED, 0.0, 0.0, "busy with another command")?;
+                }
+                _ => match driver.start(&cmd.action) {
+                    Err(why) => {
+                        tracing::warn!(command = cmd.command_id, reason = %why, "refused");
+                        send(&fb, cmd.command_id, feedback::FAILED, failure::REFUSED, 0.0, 0.0, &why)?;
+                    }
+                    Ok(()) => {
+                        tracing::info!(command = cmd.command_id, step = cmd.action.step, link = cmd.action.link, from = cmd.action.from_deg, to = cmd.action.to_deg, "executing");
+                        send(&fb, cmd.command_id, feedback::ACCEPTED, failure::NONE, 0.0, 0.0, "")?;
+                        let now = Instant::now();
+                        running = Some(Running {
+                            command_id: cmd.command_id,
+                            total: crate::arm::signed_delta(&cmd.action),
+                            started: now,
+                            timeout: Duration::from_millis(u64::from(cmd.timeout_ms)),
+                            achieved: 0.0,
+                            last_feedback: now,
+                        });
+                        last_step = now;
+                    }
+                },
+            }
+        }
+        let Some(r) = running.as_mut() else { continue };
+        let now = Instant::now();
+        let dt = (now - last_step).as_secs_f64();
+        last_step = now;
+        let id = r.command_id;
+        let mut publish_err = None;
+        let mut applied = 0.0;
+        let step = driver.step(dt, &mut |link, side, deg| {
+            applied += deg;
+            if let Err(e) = motion.send_with(|m| {
+                m.command_id = id;
+                m.link = link;
+                m.side = side;
+                m.delta_deg = deg;
+            }) {
+                publish_err = Some(e);
+            }
+        });
+        if let Some(e) = publish_err {
+            return Err(e.into());
+        }
+        r.achieved += applied;
+        match step {
+            Step::Moving { progress } => {
+                if now - r.started > r.timeout {
+                    driver.stop();
+                    let reason = format!("not finished within {} ms", r.timeout.as_millis());
+                    tracing::warn!(command = id, %reason, "timeout");
+                    send(&fb, id, feedback::FAILED, failure::TIMEOUT, progress, r.achieved, &reason)?;
+                    running = None;
+                } else if now - r.last_feedback >= feedback_period {
+                    send(&fb, id, feedback::PROGRESS, failure::NONE, progress, r.achieved, "")?;
+                    r.last_feedback = now;
+                }
+            }
+            Step::Done => {
+                tracing::info!(command = id, "succeeded");
+                send(&fb, id, feedback::SUCCEEDED, failure::NONE, 1.0, r.total, "")?;
+                running = None;
+            }
+            Step::Failed { code, reason, achieved_deg } => {
+                tracing::warn!(command = id, code, %reason, "failed");
+                send(&fb, id, feedback::FAILED, code, 0.0, achieved_deg, &reason)?;
+                running = None;
+            }
+        }
+    }
+    if let Some(r) = running {
+        let achieved = driver.stop();
+        send(&fb, r.command_id, feedback::FAILED, failure::STOPPED, 0.0, achieved, "arm process shutting down")?;
+    }
+    tracing::info!(commands = %counters, "arm simulator stopped");
+    Ok(())
+}

@@ -1,0 +1,83 @@
+//! `artic-sim camera|arm`: the simulated camera and arm processes.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use artic_ipc::logging::{self, LogFormat};
+use artic_ipc::settings::Settings;
+use artic_ipc::shutdown;
+use artic_sim::arm::{Fault, SimArm};
+use artic_sim::camera::{self, CameraOptions};
+use clap::{Parser, Subcommand};
+
+#[derive(Parser, Debug)]
+#[command(name = "artic-sim", version, about = "artic's simulated camera and arm processes")]
+struct Cli {
+    /// Settings file (object, cell, KB, [camera] and [arm] sections).
+    #[arg(long, global = true, default_value_os_t = artic_ipc::settings::default_path())]
+    config: PathBuf,
+    #[arg(long, global = true, value_enum, default_value_t = LogFormat::Human)]
+    log_format: LogFormat,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Publish the simulated object's tag poses until SIGINT/SIGTERM.
+    Camera {
+        /// Frames per second (default: [camera] rate_hz).
+        #[arg(long)]
+        rate_hz: Option<f64>,
+        /// Noise seed (default: [camera] seed).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Source id written into every frame.
+        #[arg(long, default_value_t = 1)]
+        source_id: u64,
+        /// Stop after this many frames.
+        #[arg(long)]
+        frames: Option<u64>,
+        /// No noise, no missing tags.
+        #[arg(long)]
+        ideal: bool,
+        /// Scripted human interventions (default: [camera] scenario).
+        #[arg(long)]
+        scenario: Option<PathBuf>,
+    },
+    /// Execute arm commands on the simulated object until SIGINT/SIGTERM.
+    Arm {
+        /// Inject a fault: KIND@N with KIND slip, refuse, stall or ghost, N the command number.
+        #[arg(long = "fault")]
+        faults: Vec<Fault>,
+    },
+}
+
+fn run(cli: Cli) -> Result<()> {
+    logging::init(cli.log_format);
+    shutdown::install();
+    let mut loaded = Settings::load(&cli.config)?;
+    match cli.command {
+        Command::Camera { rate_hz, seed, source_id, frames, ideal, scenario } => {
+            if scenario.is_some() {
+                loaded.settings.camera.scenario = scenario;
+            }
+            camera::run(&loaded, &CameraOptions { rate_hz, seed, source_id, frames, ideal })
+        }
+        Command::Arm { faults } => {
+            let a = &loaded.settings.arm;
+            let mut arm = SimArm::new(a.speed_deg_s, a.grasp_s, faults);
+            artic_sim::arm_process::run(&loaded, &mut arm)
+        }
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("artic-sim: {e:#}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,121 @@
+//! `artic-sim camera`: publishes the simulated object's tag poses.
+//!
+//! Each cycle (default 30 Hz) it applies the rotations the arm simulator reports
+//! (`artic/v1/sim/object_motion`) and the scripted human interventions to the
+//! [`World`], then publishes one [`TagPoseFrame`] written in place in shared
+//! memory, with Gaussian position and yaw noise, occasionally missing tags, and
+//! the capture time set `latency_ms` before publication.
+
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use artic_ipc::bus::Bus;
+use artic_ipc::check::{self, Counters};
+use artic_ipc::convert::side_of;
+use artic_ipc::protocol::{self as proto, qos, service, SimObjectMotion, TagPoseFrame, TAG_MISSING, TAG_VALID};
+use artic_ipc::settings::Loaded;
+use artic_ipc::shutdown;
+use artic_solver::perception::{flat_quaternion, yaw_deg};
+use artic_solver::rng::Rng;
+
+use crate::scenario::{Intervention, Scenario};
+use crate::world::World;
+
+/// Camera options beyond the settings file (command-line overrides).
+#[derive(Clone, Debug, Default)]
+pub struct CameraOptions {
+    pub rate_hz: Option<f64>,
+    pub seed: Option<u64>,
+    pub source_id: u64,
+    /// Stop after this many frames (benchmarks, tests); run until a signal otherwise.
+    pub frames: Option<u64>,
+    /// Publish without noise or missing tags.
+    pub ideal: bool,
+}
+
+pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
+    let cam = &loaded.settings.camera;
+    let rate = opts.rate_hz.unwrap_or(cam.rate_hz);
+    anyhow::ensure!(rate.is_finite() && rate > 0.0, "--rate-hz must be positive, got {rate}");
+    let g = loaded.problem.granularity;
+    let start: Vec<u16> = loaded.problem.initial.iter().map(|s| s * g).collect();
+    let mut world = World::new(loaded.object.clone(), loaded.cell.object_base, &start);
+    let scenario = match &cam.scenario {
+        Some(p) => Scenario::load(p, world.angles.len()).map_err(anyhow::Error::msg)?,
+        None => Scenario::default(),
+    };
+    let mut pending: Vec<Intervention> = scenario.intervention;
+    let mut rng = Rng::new(opts.seed.unwrap_or(cam.seed));
+    let (pos_sigma, yaw_sigma, p_missing) = if opts.ideal {
+        (0.0, 0.0, 0.0)
+    } else {
+        (cam.position_noise_m, cam.yaw_noise_deg, cam.missing_probability)
+    };
+    let latency_ns = (cam.latency_ms * 1e6) as u64;
+
+    let bus = Bus::new(&format!("artic-camera-sim-{}", opts.source_id)).context("starting the camera's iceoryx2 node")?;
+    let tx = bus.sender::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)?;
+    let motions = bus.receiver::<SimObjectMotion>(service::SIM_OBJECT_MOTION, qos::SIM_OBJECT_MOTION)?;
+    let mut counters = Counters::default();
+    let period = Duration::from_secs_f64(1.0 / rate);
+    let started = Instant::now();
+    let mut next = started;
+    let mut sequence = 0u64;
+    let mut commands_seen: Vec<u64> = Vec::new();
+    tracing::info!(rate_hz = rate, links = world.angles.len(), start = ?world.degrees(), interventions = pending.len(), "camera simulator publishing");
+
+    while !shutdown::requested() && opts.frames.is_none_or(|n| sequence < n) {
+        // What the arm did since the last frame.
+        while let Some(m) = motions.receive()? {
+            if let Ok(()) = counters.record(check::sim_object_motion(&m, world.angles.len())) {
+                if !commands_seen.contains(&m.command_id) {
+                    commands_seen.push(m.command_id);
+                }
+                world.rotate(m.link, side_of(m.side), m.delta_deg);
+            }
+        }
+        // What the human does.
+        let t = started.elapsed().as_secs_f64();
+        let actions = commands_seen.len() as u64;
+        pending.retain(|iv| {
+            let due = iv.at_s.is_some_and(|at| t >= at) || iv.during_action.is_some_and(|n| actions >= n);
+            if due {
+                world.rotate(iv.link, iv.side, iv.delta_deg);
+                tracing::info!(link = iv.link, side = ?iv.side, delta_deg = iv.delta_deg, now = ?world.degrees(), "human intervention");
+            }
+            !due
+        });
+        let tags = world.tags();
+        let now = proto::monotonic_ns();
+        tx.send_with(|f| {
+            f.sequence = sequence;
+            f.capture_time_ns = now.saturating_sub(latency_ns);
+            f.source_id = opts.source_id;
+            f.count = tags.len() as u32;
+            for (i, (slot, (pos, q))) in f.tags.iter_mut().zip(&tags).enumerate() {
+                slot.link = i as u16 + 1;
+                if rng.uniform() < p_missing {
+                    slot.valid = TAG_MISSING;
+                    continue;
+                }
+                slot.valid = TAG_VALID;
+                slot.position = [pos[0] + rng.gaussian(pos_sigma), pos[1] + rng.gaussian(pos_sigma), pos[2]];
+                slot.orientation = flat_quaternion(yaw_deg(*q) + rng.gaussian(yaw_sigma));
+            }
+        })?;
+        sequence += 1;
+        next += period;
+        let now = Instant::now();
+        if next > now {
+            // Sleep on the motion topic, so arm motions are applied as they arrive.
+            motions.wait(next - now)?;
+            while Instant::now() < next {
+                std::thread::sleep(next - Instant::now());
+            }
+        } else {
+            next = now;
+        }
+    }
+    tracing::info!(frames = sequence, motions = %counters, final_config = ?world.degrees(), "camera simulator stopped");
+    Ok(())
+}

@@ -1,0 +1,89 @@
+//! Scripted human interventions for the camera simulator.
+//!
+//! ```toml
+//! [[intervention]]
+//! at_s = 2.5            # seconds after the camera starts, or:
+//! # during_action = 2   # when the arm starts moving for its 2nd command
+//! link = 3
+//! side = "forward"      # forward (links 3..=n turn about joint 2) or backward
+//! delta_deg = 90
+//! ```
+
+use std::path::Path;
+
+use artic_solver::model::Side;
+use serde::Deserialize;
+
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Intervention {
+    #[serde(default)]
+    pub at_s: Option<f64>,
+    #[serde(default)]
+    pub during_action: Option<u64>,
+    pub link: u16,
+    #[serde(default = "forward")]
+    pub side: Side,
+    pub delta_deg: f64,
+}
+
+fn forward() -> Side {
+    Side::Forward
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    #[serde(default)]
+    pub intervention: Vec<Intervention>,
+}
+
+impl Scenario {
+    /// Reads and checks a scenario for an object of `links` links.
+    pub fn load(path: &Path, links: usize) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let s: Scenario = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        for (i, iv) in s.intervention.iter().enumerate() {
+            let at = format!("{}: intervention {}", path.display(), i + 1);
+            match (iv.at_s, iv.during_action) {
+                (Some(t), None) if t.is_finite() && t >= 0.0 => {}
+                (None, Some(n)) if n >= 1 => {}
+                _ => return Err(format!("{at}: give exactly one of at_s (seconds ≥ 0) or during_action (≥ 1)")),
+            }
+            if iv.link == 0 || usize::from(iv.link) > links {
+                return Err(format!("{at}: link {} not in 1..={links}", iv.link));
+            }
+            if iv.side == Side::Backward && usize::from(iv.link) == links {
+                return Err(format!("{at}: the last link has no backward rotation"));
+            }
+            if !(iv.delta_deg.is_finite() && iv.delta_deg.abs() <= 360.0) {
+                return Err(format!("{at}: delta_deg must be a number in -360..=360"));
+            }
+        }
+        Ok(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scenarios_are_checked() {
+        let dir = std::env::temp_dir().join(format!("artic-scenario-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("s.toml");
+        let load = |body: &str| {
+            std::fs::write(&p, body).unwrap();
+            Scenario::load(&p, 5)
+        };
+        let ok = load("[[intervention]]\nat_s = 1.0\nlink = 3\ndelta_deg = 90\n").unwrap();
+        assert_eq!(ok.intervention[0].side, Side::Forward);
+        assert!(load("[[intervention]]\nlink = 3\ndelta_deg = 90\n").unwrap_err().contains("exactly one"));
+        assert!(load("[[intervention]]\nat_s = 1\nduring_action = 1\nlink = 3\ndelta_deg = 90\n").is_err());
+        assert!(load("[[intervention]]\nat_s = 1\nlink = 6\ndelta_deg = 90\n").unwrap_err().contains("link 6"));
+        assert!(load("[[intervention]]\nat_s = 1\nlink = 5\nside = \"backward\"\ndelta_deg = 90\n").is_err());
+        assert!(load("[[intervention]]\nat_s = 1\nlink = 2\ndelta = 90\n").is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

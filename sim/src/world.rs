@@ -1,0 +1,124 @@
+//! The simulated object on the table: continuous link angles and a base point.
+//!
+//! Rotations follow the planning model (`artic_solver::model`): a forward
+//! rotation of link J turns links J..=n about joint J−1 (the base stays); a
+//! backward rotation turns links 1..=J about joint J (the base moves). Angles are
+//! real numbers here, so a slipped grasp leaves the object between discrete states.
+
+use artic_solver::geometry::{ObjectModel, P2};
+use artic_solver::model::Side;
+use artic_solver::perception::flat_quaternion;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct World {
+    pub object: ObjectModel,
+    /// Joint 0 on the table, metres.
+    pub base: P2,
+    /// Absolute link angles, degrees (any real value).
+    pub angles: Vec<f64>,
+}
+
+impl World {
+    pub fn new(object: ObjectModel, base: P2, angles_deg: &[u16]) -> Self {
+        Self { object, base, angles: angles_deg.iter().map(|&a| f64::from(a)).collect() }
+    }
+
+    /// The joint points p(0..=n).
+    pub fn joints(&self) -> Vec<P2> {
+        let mut p = self.base;
+        let mut out = vec![p];
+        for (&len, &a) in self.object.lengths.iter().zip(&self.angles) {
+            let (s, c) = a.to_radians().sin_cos();
+            p = [p[0] + len * c, p[1] + len * s];
+            out.push(p);
+        }
+        out
+    }
+
+    /// Rotates as the arm turning `link` on `side` by `delta_deg` would.
+    pub fn rotate(&mut self, link: u16, side: Side, delta_deg: f64) {
+        let j = usize::from(link);
+        match side {
+            Side::Forward => {
+                for a in &mut self.angles[j - 1..] {
+                    *a += delta_deg;
+                }
+            }
+            Side::Backward => {
+                let pivot = self.joints()[j];
+                self.base = artic_solver::geometry::rotate_point(self.base, pivot, delta_deg.to_radians());
+                for a in &mut self.angles[..j] {
+                    *a += delta_deg;
+                }
+            }
+        }
+    }
+
+    /// The ideal tag pose of each link: (centre at axis height, flat quaternion).
+    pub fn tags(&self) -> Vec<([f64; 3], [f64; 4])> {
+        let j = self.joints();
+        let z = self.object.thickness / 2.0;
+        self.angles
+            .iter()
+            .enumerate()
+            .map(|(i, &a)| ([(j[i][0] + j[i + 1][0]) / 2.0, (j[i][1] + j[i + 1][1]) / 2.0, z], flat_quaternion(a)))
+            .collect()
+    }
+
+    /// Angles in [0, 360) rounded to whole degrees (for logs and storyboards).
+    pub fn degrees(&self) -> Vec<u16> {
+        self.angles.iter().map(|a| (a.rem_euclid(360.0).round() as u16) % 360).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use artic_solver::model::Move;
+    use artic_solver::perception::{perceive, Tag, Tolerances};
+    use proptest::prelude::*;
+
+    fn object(n: usize) -> ObjectModel {
+        ObjectModel { name: "t".into(), lengths: vec![0.2; n], thickness: 0.03 }
+    }
+
+    fn read(w: &World, g: u16) -> Vec<u16> {
+        let tags: Vec<Tag> = w
+            .tags()
+            .into_iter()
+            .enumerate()
+            .map(|(i, (position, orientation))| Tag { link: i as u16 + 1, position, orientation })
+            .collect();
+        perceive(&tags, &w.object, g, &Tolerances::default()).unwrap().angles_deg
+    }
+
+    proptest! {
+        /// Rotating the world by whole steps matches the planning model's move, as perception reads it.
+        #[test]
+        fn rotations_match_the_model(n in 2usize..7, moves in prop::collection::vec((1u16..7, any::<bool>(), any::<bool>()), 0..12)) {
+            let g = 90u16;
+            let mut w = World::new(object(n), [0.5, 0.1], &vec![0; n]);
+            let mut cfg = vec![0u16; n];
+            for (l, fwd, up) in moves {
+                let link = (l - 1) % n as u16 + 1;
+                let side = if fwd || usize::from(link) == n { Side::Forward } else { Side::Backward };
+                let mv = Move::new(link, side, if up { 1 } else { -1 });
+                mv.apply(&mut cfg, 4);
+                w.rotate(link, side, f64::from(mv.delta) * f64::from(g));
+            }
+            let want: Vec<u16> = cfg.iter().map(|s| s * g).collect();
+            prop_assert_eq!(read(&w, g), want);
+        }
+    }
+
+    #[test]
+    fn a_backward_rotation_keeps_the_pivot_and_moves_the_base() {
+        let mut w = World::new(object(3), [0.5, 0.0], &[0, 0, 0]);
+        let pivot = w.joints()[2];
+        w.rotate(2, Side::Backward, 90.0);
+        let after = w.joints();
+        assert!((after[2][0] - pivot[0]).abs() < 1e-12 && (after[2][1] - pivot[1]).abs() < 1e-12);
+        assert!((w.base[0] - 0.9).abs() < 1e-12 && (w.base[1] + 0.4).abs() < 1e-12, "{:?}", w.base);
+        assert_eq!(w.degrees(), [90, 90, 0]);
+    }
+}
