@@ -1,2 +1,155 @@
 //! End-to-end tests across the artic binaries live in `tests/tests/`.
-//! Until the IPC and supervisor issues they exercise the `artic` CLI.
+//!
+//! This library is their harness: it finds the built binaries, gives each test
+//! its own iceoryx2 domain (resource prefix) so parallel tests never meet, and
+//! owns the child processes — SIGTERM, a grace period, then SIGKILL when a test
+//! ends, so no process outlives its test.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+/// A built workspace binary (`cargo test --workspace` builds them all).
+pub fn bin(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    let dir = exe.parent().and_then(Path::parent).expect("target/<profile>/deps");
+    let p = dir.join(name);
+    assert!(p.exists(), "{} is not built: run `cargo test --workspace` (it builds every binary)", p.display());
+    p
+}
+
+/// The repository's `config/` directory.
+pub fn config_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../config")
+}
+
+static DOMAINS: AtomicUsize = AtomicUsize::new(0);
+
+/// One iceoryx2 domain (resource prefix) and a scratch directory for one test.
+pub struct Domain {
+    pub prefix: String,
+    pub dir: PathBuf,
+}
+
+impl Domain {
+    pub fn new(test: &str) -> Self {
+        let n = DOMAINS.fetch_add(1, Ordering::SeqCst);
+        let prefix = format!("artic_e{}_{n}_", std::process::id());
+        let dir = std::env::temp_dir().join(format!("artic-e2e-{}-{n}-{test}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("scratch dir");
+        Self { prefix, dir }
+    }
+
+    /// A command for `bin` in this domain; stdout and stderr go to `<dir>/<log>.log`.
+    pub fn command(&self, bin_name: &str, log: &str) -> Command {
+        let mut c = Command::new(bin(bin_name));
+        let out = std::fs::File::create(self.dir.join(format!("{log}.log"))).expect("log file");
+        let err = out.try_clone().expect("log file");
+        c.env(artic_ipc::bus::PREFIX_ENV, &self.prefix).stdin(Stdio::null()).stdout(out).stderr(err);
+        c
+    }
+
+    /// Starts `bin` with `args`; the process is stopped when the returned handle drops.
+    pub fn spawn(&self, bin_name: &str, log: &str, args: &[&str]) -> Proc {
+        let child = self.command(bin_name, log).args(args).spawn().expect("spawn");
+        Proc { child: Some(child), name: log.to_owned() }
+    }
+
+    /// What a process wrote so far.
+    pub fn log(&self, log: &str) -> String {
+        std::fs::read_to_string(self.dir.join(format!("{log}.log"))).unwrap_or_default()
+    }
+
+    /// Shared-memory files of this domain left in /dev/shm.
+    pub fn shm_files(&self) -> Vec<String> {
+        std::fs::read_dir("/dev/shm")
+            .map(|d| {
+                d.filter_map(|e| e.ok())
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .filter(|n| n.starts_with(&self.prefix))
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+}
+
+impl Drop for Domain {
+    fn drop(&mut self) {
+        // iceoryx2 keeps one persistent management segment per domain; remove ours.
+        for f in self.shm_files() {
+            let _ = std::fs::remove_file(Path::new("/dev/shm").join(f));
+        }
+        if !std::thread::panicking() {
+            let _ = std::fs::remove_dir_all(&self.dir);
+        } else {
+            eprintln!("logs kept in {}", self.dir.display());
+        }
+    }
+}
+
+/// A child process owned by a test.
+pub struct Proc {
+    child: Option<Child>,
+    pub name: String,
+}
+
+impl Proc {
+    pub fn pid(&self) -> u32 {
+        self.child.as_ref().map_or(0, Child::id)
+    }
+
+    pub fn signal(&self, sig: i32) {
+        if let Some(c) = &self.child {
+            // SAFETY: kill(2) on the pid of a child we spawned and have not reaped.
+            unsafe { libc::kill(c.id() as i32, sig) };
+        }
+    }
+
+    /// Waits up to `timeout` for the process to exit; its status code (signal → 128 + n).
+    pub fn wait_for(&mut self, timeout: Duration) -> Option<i32> {
+        use std::os::unix::process::ExitStatusExt;
+        let c = self.child.as_mut()?;
+        let until = Instant::now() + timeout;
+        while Instant::now() < until {
+            if let Some(s) = c.try_wait().expect("try_wait") {
+                self.child = None;
+                return Some(s.code().unwrap_or_else(|| 128 + s.signal().unwrap_or(0)));
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        None
+    }
+
+    /// SIGTERM, then SIGKILL after `grace`; returns the exit code.
+    pub fn stop(&mut self, grace: Duration) -> Option<i32> {
+        self.signal(libc::SIGTERM);
+        if let Some(code) = self.wait_for(grace) {
+            return Some(code);
+        }
+        self.signal(libc::SIGKILL);
+        self.wait_for(Duration::from_secs(5))
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if self.child.is_some() {
+            self.stop(Duration::from_secs(2));
+        }
+    }
+}
+
+/// Polls `f` every 5 ms until it returns `Some` or `timeout` passes.
+pub fn eventually<T>(timeout: Duration, mut f: impl FnMut() -> Option<T>) -> Option<T> {
+    let until = Instant::now() + timeout;
+    loop {
+        if let Some(v) = f() {
+            return Some(v);
+        }
+        if Instant::now() >= until {
+            return None;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}

@@ -88,6 +88,7 @@ pub fn main(cli: Cli) -> Result<()> {
             w.handle(&server, &active, &loaded, &args)?;
         }
         if beat.elapsed() >= Duration::from_secs(1) {
+            tracing::debug!(worker = w.id, "heartbeat");
             w.publish(worker::IDLE)?;
             beat = Instant::now();
         }
@@ -159,7 +160,6 @@ impl Worker {
             r.request_id = req.request_id;
             r.worker_id = self.id;
             r.solve_time_ns = solve_ns;
-            r.mode = req.mode;
             let filled = match &answer {
                 Answer::Plan(p) => convert::fill_reply(r, p),
                 Answer::Fail(..) => Ok(()),

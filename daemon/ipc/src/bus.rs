@@ -13,7 +13,7 @@ use core::fmt::Debug;
 use core::time::Duration;
 
 use iceoryx2::node::NodeState;
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::server::Server;
@@ -217,6 +217,15 @@ impl Bus {
     }
 }
 
+/// A wait that a signal interrupted is a normal wake-up: the caller checks
+/// [`crate::shutdown::requested`] and goes on or stops.
+fn woke(r: Result<u64, ListenerWaitError>, what: impl FnOnce() -> String) -> Result<(), BusError> {
+    match r {
+        Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
+        Err(e) => Err(BusError { what: what(), detail: format!("{e:?}") }),
+    }
+}
+
 fn replies_event(worker: u32) -> String {
     format!("{}/replies", protocol::service::plan(worker))
 }
@@ -262,7 +271,7 @@ impl<T: Debug + ZeroCopySend + 'static> Receiver<T> {
     /// Blocks until a sender notifies or `timeout` passes (then the caller drains
     /// [`Receiver::receive`]; a spurious or missed wake-up only costs one timeout).
     pub fn wait(&self, timeout: Duration) -> Result<(), BusError> {
-        self.listener.timed_wait(|_| {}, timeout).map(|_| ()).map_err(err(format!("waiting on {}", self.name)))
+        woke(self.listener.timed_wait(|_| {}, timeout), || format!("waiting on {}", self.name))
     }
 }
 
@@ -316,7 +325,7 @@ impl PlanClient {
 
     /// Blocks until the worker signals a reply or `timeout` passes.
     pub fn wait(&self, timeout: Duration) -> Result<(), BusError> {
-        self.replies.timed_wait(|_| {}, timeout).map(|_| ()).map_err(err("waiting for a plan reply"))
+        woke(self.replies.timed_wait(|_| {}, timeout), || "waiting for a plan reply".into())
     }
 }
 
@@ -337,7 +346,7 @@ impl PlanServer {
     }
 
     pub fn wait(&self, timeout: Duration) -> Result<(), BusError> {
-        self.requests.timed_wait(|_| {}, timeout).map(|_| ()).map_err(err("waiting for plan requests"))
+        woke(self.requests.timed_wait(|_| {}, timeout), || "waiting for plan requests".into())
     }
 
     /// Answers `request` with a reply written in place by `fill`, and wakes the client.

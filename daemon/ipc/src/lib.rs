@@ -6,6 +6,7 @@
 //! - [`convert`]: payloads ↔ the solver core's types;
 //! - [`bus`]: opening the services with the protocol's QoS, zero-copy send/receive;
 //! - [`logging`]: the processes' log output (human or JSON lines);
+//! - [`pool`]: plan requests to the worker pool, with retry on another worker;
 //! - [`settings`]: `config/artic.toml`, shared by every process;
 //! - [`shutdown`]: the signal ladder shared by the processes.
 //!
@@ -16,6 +17,7 @@ pub mod bus;
 pub mod check;
 pub mod convert;
 pub mod logging;
+pub mod pool;
 pub mod protocol;
 pub mod settings;
 pub mod shutdown;

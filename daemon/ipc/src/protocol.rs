@@ -315,7 +315,7 @@ pub mod command {
 }
 
 /// One command to the arm process.
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
 #[type_name("artic.ArmCommand.v1")]
 #[repr(C)]
 pub struct ArmCommand {
@@ -405,7 +405,7 @@ pub mod worker {
 }
 
 /// A solver worker's state, published on every change and once a second.
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
 #[type_name("artic.WorkerStatus.v1")]
 #[repr(C)]
 pub struct WorkerStatus {
@@ -426,7 +426,7 @@ pub struct WorkerStatus {
 }
 
 /// A rotation the simulated arm applied to the simulated object (simulation only).
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
 #[type_name("artic.SimObjectMotion.v1")]
 #[repr(C)]
 pub struct SimObjectMotion {
@@ -493,6 +493,23 @@ impl Default for SupervisorStatus {
         }
     }
 }
+
+/// Payloads whose fields are all zero except `version`.
+macro_rules! versioned_default {
+    ($($t:ty),*) => {$(
+        impl Default for $t {
+            fn default() -> Self {
+                // SAFETY: the payload is plain old data (integers, floats, arrays of them,
+                // and ActionRecord, likewise): all-zero bytes are a valid value.
+                let mut v: Self = unsafe { core::mem::zeroed() };
+                v.version = PROTOCOL_VERSION;
+                v
+            }
+        }
+    )*};
+}
+
+versioned_default!(ArmCommand, WorkerStatus, SimObjectMotion);
 
 /// Writes `text` into a reason field, cut at a character boundary; returns the length used.
 pub fn write_reason(buf: &mut [u8; REASON_BYTES], text: &str) -> u32 {
@@ -573,6 +590,18 @@ mod layout {
         assert_eq!(size_of::<SimObjectMotion>(), 24);
         assert_eq!(offset_of!(SupervisorStatus, config_deg), 72);
         assert_eq!(offset_of!(SupervisorStatus, last_replan_cause), 72 + 2 * MAX_LINKS + 8);
+    }
+
+    #[test]
+    fn every_default_payload_carries_the_version() {
+        assert_eq!(TagPoseFrame::default().version, PROTOCOL_VERSION);
+        assert_eq!(PlanRequest::default().version, PROTOCOL_VERSION);
+        assert_eq!(PlanReply::default().version, PROTOCOL_VERSION);
+        assert_eq!(ArmCommand::default().version, PROTOCOL_VERSION);
+        assert_eq!(ArmFeedback::default().version, PROTOCOL_VERSION);
+        assert_eq!(WorkerStatus::default().version, PROTOCOL_VERSION);
+        assert_eq!(SimObjectMotion::default().version, PROTOCOL_VERSION);
+        assert_eq!(SupervisorStatus::default().version, PROTOCOL_VERSION);
     }
 
     #[test]

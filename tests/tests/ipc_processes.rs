@@ -1,0 +1,286 @@
+//! The real processes over iceoryx2 (issue 5): camera simulator, arm simulator and
+//! two solver workers, each a separate process in its own test domain.
+
+use std::time::{Duration, Instant};
+
+use artic_ipc::bus::Bus;
+use artic_ipc::check::{self, FrameLimits, RejectKind};
+use artic_ipc::convert;
+use artic_ipc::pool::{Pool, PoolOutcome};
+use artic_ipc::protocol::*;
+use artic_ipc::settings::Settings;
+use artic_solver::model::Mode;
+use artic_solver::perception::{perceive, Tolerances};
+use artic_solver::plan::Plan;
+use artic_tests::{eventually, Domain};
+
+const FIG4_START: [u16; 5] = [90, 180, 180, 270, 270];
+
+fn client(d: &Domain) -> Bus {
+    Bus::with_prefix("test-client", Some(&d.prefix)).unwrap()
+}
+
+fn wait_idle(pool: &mut Pool, n: usize) {
+    eventually(Duration::from_secs(20), || {
+        pool.poll_status().unwrap();
+        (pool.idle().len() >= n).then_some(())
+    })
+    .unwrap_or_else(|| panic!("{n} workers never reported idle: {:?}", pool.workers.keys()));
+}
+
+fn figure4() -> artic_solver::model::Problem {
+    Settings::load(&artic_ipc::settings::default_path()).unwrap().problem
+}
+
+#[test]
+fn a_pose_stream_reaches_a_subscriber_and_reads_as_figure4() {
+    let d = Domain::new("poses");
+    let _cam = d.spawn("artic-sim", "camera", &["camera", "--rate-hz", "100"]);
+    let bus = client(&d);
+    let rx = bus.receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES).unwrap();
+    let loaded = Settings::load(&artic_ipc::settings::default_path()).unwrap();
+    let mut frames = 0;
+    let mut last_seq = None;
+    let read = eventually(Duration::from_secs(20), || {
+        rx.wait(Duration::from_millis(50)).unwrap();
+        while let Some(f) = rx.receive().unwrap() {
+            frames += 1;
+            assert!(last_seq.is_none_or(|s| f.sequence > s), "sequence numbers increase");
+            last_seq = Some(f.sequence);
+            let tags = check::frame(&f, &FrameLimits::new(5), monotonic_ns()).expect("the simulator's frames are valid");
+            if let Ok(p) = perceive(&tags, &loaded.object, 90, &Tolerances::default()) {
+                if frames >= 10 {
+                    return Some(p.angles_deg);
+                }
+            }
+        }
+        None
+    });
+    assert_eq!(read.expect("ten frames, the last readable").as_slice(), FIG4_START);
+}
+
+#[test]
+fn a_plan_request_is_answered_by_one_of_two_workers() {
+    let d = Domain::new("pool");
+    let _w0 = d.spawn("artic-solver", "worker0", &["serve", "--id", "0"]);
+    let _w1 = d.spawn("artic-solver", "worker1", &["serve", "--id", "1"]);
+    let bus = client(&d);
+    let mut pool = Pool::new(&bus, 2).unwrap();
+    wait_idle(&mut pool, 2);
+    let problem = figure4();
+    let loaded = Settings::load(&artic_ipc::settings::default_path()).unwrap();
+    let mut answered_by = Vec::new();
+    for (id, mode, geometry) in [(1, Mode::Forward, 0), (2, Mode::Both, 0), (3, Mode::Both, 1), (4, Mode::Forward, 1)] {
+        let out = pool
+            .request(
+                id,
+                |r| {
+                    convert::fill_request(r, &problem, mode);
+                    r.geometry = geometry;
+                    r.base = loaded.cell.object_base;
+                },
+                5,
+                Duration::from_secs(5),
+                Instant::now() + Duration::from_secs(10),
+            )
+            .unwrap();
+        let PoolOutcome::Reply { reply, worker, .. } = out else { panic!("{out:?}") };
+        assert_eq!(reply.status, status::PLAN, "{}", read_reason(&reply.reason, reply.reason_len));
+        answered_by.push(worker);
+        // The reply is a plan the independent validator accepts, of the optimal length.
+        let plan = Plan { actions: convert::reply_actions(&reply), ..Plan::from_moves(&problem, mode, &[], true) };
+        let moves = plan.moves();
+        artic_solver::validate::validate_moves(&problem, mode, &moves).expect("a valid plan");
+        let optimum = artic_solver::exact::distance(problem.steps(), &problem.initial, &problem.goals, mode).unwrap();
+        // Angle-only plans are shortest; executable plans can need detours, never fewer moves.
+        if geometry == 0 {
+            assert_eq!(moves.len(), optimum as usize, "{mode}");
+        } else {
+            assert!(moves.len() >= optimum as usize, "{mode}: {} < {optimum}", moves.len());
+        }
+        if geometry == 1 {
+            assert!(convert::reply_actions(&reply).iter().all(|a| a.arm_turn.is_some() && a.pivot.is_some()));
+        }
+    }
+    assert!(answered_by.iter().all(|&w| w < 2));
+}
+
+#[test]
+fn a_worker_killed_mid_request_yields_the_other_workers_reply() {
+    let d = Domain::new("kill");
+    let mut slow = d.spawn("artic-solver", "worker0", &["serve", "--id", "0", "--delay-ms", "5000"]);
+    let _ok = d.spawn("artic-solver", "worker1", &["serve", "--id", "1"]);
+    let bus = client(&d);
+    let mut pool = Pool::new(&bus, 2).unwrap();
+    wait_idle(&mut pool, 2);
+    // Make worker 0 the first choice: it looks idle and is first in order.
+    let problem = figure4();
+    let killer = std::thread::spawn({
+        let pid = slow.pid();
+        move || {
+            std::thread::sleep(Duration::from_millis(300));
+            // SAFETY: kill(2) on the pid of our own child process.
+            unsafe { libc::kill(pid as i32, libc::SIGKILL) };
+        }
+    });
+    let started = Instant::now();
+    let out = pool
+        .request(7, |r| convert::fill_request(r, &problem, Mode::Forward), 5, Duration::from_secs(1), Instant::now() + Duration::from_secs(5))
+        .unwrap();
+    killer.join().unwrap();
+    let took = started.elapsed();
+    assert_eq!(slow.wait_for(Duration::from_secs(2)), Some(128 + libc::SIGKILL));
+    let PoolOutcome::Reply { reply, worker, attempts } = out else { panic!("{out:?}") };
+    assert_eq!((worker, attempts, reply.status), (1, 2, status::PLAN));
+    assert!(took < Duration::from_secs(3), "took {took:?}");
+}
+
+#[test]
+fn hung_and_garbage_workers_end_in_a_timeout_not_a_hang() {
+    let d = Domain::new("faulty");
+    let _w0 = d.spawn("artic-solver", "worker0", &["serve", "--id", "0", "--fault", "hang"]);
+    let _w1 = d.spawn("artic-solver", "worker1", &["serve", "--id", "1", "--fault", "garbage"]);
+    let bus = client(&d);
+    let mut pool = Pool::new(&bus, 2).unwrap();
+    wait_idle(&mut pool, 2);
+    let problem = figure4();
+    let started = Instant::now();
+    let out = pool
+        .request(9, |r| convert::fill_request(r, &problem, Mode::Forward), 5, Duration::from_millis(500), Instant::now() + Duration::from_secs(3))
+        .unwrap();
+    assert!(started.elapsed() < Duration::from_secs(2), "{:?}", started.elapsed());
+    let PoolOutcome::NoAnswer { tried } = out else { panic!("{out:?}") };
+    let why: Vec<&str> = tried.iter().map(|(_, w)| w.as_str()).collect();
+    assert!(why.iter().any(|w| w.contains("no reply")) && why.iter().any(|w| w.contains("invalid reply")), "{why:?}");
+    assert_eq!(pool.replies.dropped(RejectKind::Version), 1);
+}
+
+#[test]
+fn malformed_plan_requests_are_answered_invalid_and_counted() {
+    let d = Domain::new("badreq");
+    let mut w = d.spawn("artic-solver", "worker0", &["serve", "--id", "0"]);
+    let bus = client(&d);
+    let mut pool = Pool::new(&bus, 1).unwrap();
+    wait_idle(&mut pool, 1);
+    let problem = figure4();
+    let cases: Vec<(&str, Box<dyn Fn(&mut PlanRequest)>)> = vec![
+        ("version", Box::new(|r| r.version = 2)),
+        ("mode", Box::new(|r| r.mode = 9)),
+        ("granularity", Box::new(|r| r.granularity = 7)),
+        ("capacity", Box::new(|r| r.links = 65)),
+        ("start_deg", Box::new(|r| r.start_deg[0] = 45)),
+        ("base", Box::new(|r| r.base[0] = f64::NAN)),
+    ];
+    for (i, (what, edit)) in cases.iter().enumerate() {
+        let out = pool
+            .request(100 + i as u64, |r| {
+                convert::fill_request(r, &problem, Mode::Forward);
+                edit(r);
+            }, 5, Duration::from_secs(2), Instant::now() + Duration::from_secs(4))
+            .unwrap();
+        let PoolOutcome::Reply { reply, .. } = out else { panic!("{what}: {out:?}") };
+        let reason = read_reason(&reply.reason, reply.reason_len);
+        assert_eq!(reply.status, status::INVALID, "{what}: {reason}");
+        assert!(reason.contains(what), "{what}: {reason}");
+    }
+    // Still serving after all of them.
+    let out = pool
+        .request(200, |r| convert::fill_request(r, &problem, Mode::Forward), 5, Duration::from_secs(2), Instant::now() + Duration::from_secs(4))
+        .unwrap();
+    assert!(matches!(out, PoolOutcome::Reply { ref reply, .. } if reply.status == status::PLAN), "{out:?}");
+    assert_eq!(w.stop(Duration::from_secs(2)), Some(0));
+    let log = d.log("worker0");
+    assert_eq!(log.matches("invalid plan request dropped").count(), cases.len(), "{log}");
+    assert!(log.contains("worker stopped"), "{log}");
+}
+
+fn command(id: u64, from: u16, to: u16) -> impl Fn(&mut ArmCommand) {
+    move |c| {
+        c.kind = command::EXECUTE;
+        c.command_id = id;
+        c.timeout_ms = 5000;
+        c.action = ActionRecord { step: 1, link: 4, hold: 3, from_deg: from, to_deg: to, ..Default::default() };
+    }
+}
+
+/// Waits for the final feedback (SUCCEEDED or FAILED) of `id`.
+fn outcome(rx: &artic_ipc::bus::Receiver<ArmFeedback>, id: u64) -> ArmFeedback {
+    eventually(Duration::from_secs(10), || {
+        rx.wait(Duration::from_millis(20)).unwrap();
+        while let Some(f) = rx.receive().unwrap() {
+            check::arm_feedback(&f).expect("valid feedback");
+            if f.command_id == id && (f.state == feedback::SUCCEEDED || f.state == feedback::FAILED) {
+                return Some(*f);
+            }
+        }
+        None
+    })
+    .unwrap_or_else(|| panic!("no final feedback for command {id}"))
+}
+
+#[test]
+fn the_arm_moves_the_simulated_object_and_malformed_commands_are_dropped() {
+    let d = Domain::new("arm");
+    let _cam = d.spawn("artic-sim", "camera", &["camera", "--rate-hz", "100", "--ideal"]);
+    let _arm = d.spawn("artic-sim", "arm", &["arm", "--fault", "slip@2"]);
+    let bus = client(&d);
+    let tx = bus.sender::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND).unwrap();
+    let fb = bus.receiver::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK).unwrap();
+    let poses = bus.receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES).unwrap();
+    let loaded = Settings::load(&artic_ipc::settings::default_path()).unwrap();
+    let seen = |want: [u16; 5]| {
+        eventually(Duration::from_secs(10), || {
+            poses.wait(Duration::from_millis(20)).unwrap();
+            let mut hit = None;
+            while let Some(f) = poses.receive().unwrap() {
+                let tags = check::frame(&f, &FrameLimits::new(5), monotonic_ns()).unwrap();
+                if let Ok(p) = perceive(&tags, &loaded.object, 90, &Tolerances::default()) {
+                    if p.angles_deg == want {
+                        hit = Some(());
+                    }
+                }
+            }
+            hit
+        })
+    };
+    seen(FIG4_START).expect("the start configuration");
+    // Wait until the arm is connected, then send malformed commands of each kind.
+    eventually(Duration::from_secs(20), || (tx.send_with(|c| c.command_id = 0).unwrap() > 0).then_some(()))
+        .expect("the arm subscribes");
+    let malformed: Vec<Box<dyn Fn(&mut ArmCommand)>> = vec![
+        Box::new(|c| command(50, 270, 0)(c)),
+        Box::new(|c| {
+            command(51, 270, 0)(c);
+            c.version = 3;
+        }),
+        Box::new(|c| {
+            command(52, 270, 0)(c);
+            c.action.link = 6;
+        }),
+        Box::new(|c| {
+            command(53, 270, 0)(c);
+            c.action.pivot = [f64::INFINITY, 0.0];
+        }),
+        Box::new(|c| {
+            command(54, 270, 0)(c);
+            c.kind = 7;
+        }),
+    ];
+    for (i, m) in malformed.iter().enumerate().skip(1) {
+        tx.send_with(|c| m(c)).unwrap();
+        let _ = i;
+    }
+    // Command 1 (valid): link 4 from 270° to 0°, forward: links 4 and 5 turn.
+    tx.send_with(command(1, 270, 0)).unwrap();
+    let done = outcome(&fb, 1);
+    assert_eq!((done.state, done.achieved_deg), (feedback::SUCCEEDED, 90.0));
+    seen([90, 180, 180, 0, 0]).expect("the camera shows the arm's rotation");
+    // Command 2 slips halfway: the object is left between discrete states.
+    tx.send_with(command(2, 0, 90)).unwrap();
+    let slip = outcome(&fb, 2);
+    assert_eq!((slip.state, slip.code), (feedback::FAILED, failure::SLIP));
+    assert!((slip.achieved_deg - 45.0).abs() < 1e-6, "{}", slip.achieved_deg);
+    let log = d.log("arm");
+    // The zero-id probe plus four malformed commands.
+    assert_eq!(log.matches("invalid arm command dropped").count(), 5, "{log}");
+}
