@@ -113,6 +113,8 @@ pub enum Command {
     Geobench(crate::geobench::GeoBenchArgs),
     /// The main job: the paper's §5 validation scenario end to end, in process.
     Demo,
+    /// Watch the tag-pose stream (iceoryx2) and validate every frame as the supervisor does.
+    Poses(crate::poses::PosesArgs),
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
@@ -285,6 +287,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Bench(args) => bench::run(&args),
         Command::Geobench(args) => crate::geobench::run(&args),
         Command::Demo => demo(),
+        Command::Poses(args) => crate::poses::run(&args),
     };
     match result {
         Ok(code) => ExitCode::from(code),

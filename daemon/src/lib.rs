@@ -7,5 +7,6 @@ pub mod backend;
 pub mod bench;
 pub mod cli;
 pub mod geobench;
+pub mod poses;
 pub mod storyboard;
 pub mod worker;

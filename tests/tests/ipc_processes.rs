@@ -99,7 +99,16 @@ fn a_plan_request_is_answered_by_one_of_two_workers() {
             assert!(moves.len() >= optimum as usize, "{mode}: {} < {optimum}", moves.len());
         }
         if geometry == 1 {
-            assert!(convert::reply_actions(&reply).iter().all(|a| a.arm_turn.is_some() && a.pivot.is_some()));
+            assert!(plan.actions.iter().all(|a| a.arm_turn.is_some() && a.pivot.is_some()));
+            // Collision-free and reachable, by the independent geometric validator.
+            artic_solver::validate::validate_geometry(
+                &problem,
+                &artic_solver::plan::PlanFile::from(&plan),
+                &loaded.object,
+                &loaded.cell,
+                loaded.cell.object_base,
+            )
+            .expect("an executable plan");
         }
     }
     assert!(answered_by.iter().all(|&w| w < 2));

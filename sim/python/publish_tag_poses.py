@@ -1,0 +1,153 @@
+#!/usr/bin/env python3
+"""Publish tag poses into artic from Python, with the official iceoryx2 package.
+
+A camera node written in Python does what this example does: open the
+`artic/v1/tag_poses` service with artic's payload type (a ctypes mirror of
+`artic.TagPoseFrame.v1`, layout in docs/ipc.md), loan a sample in shared memory,
+write the frame in place, send it, and notify the service's event so the
+supervisor wakes at once.
+
+    pip install iceoryx2==0.10.0
+    python3 publish_tag_poses.py --frames 30            # Figure 4's start, 30 Hz
+    python3 publish_tag_poses.py --malformed             # one frame of each invalid kind
+
+The iceoryx2 resource prefix comes from ARTIC_IPC_PREFIX (default "iox2_"), as
+for the artic processes.
+"""
+
+import argparse
+import ctypes
+import math
+import os
+import time
+
+import iceoryx2 as iox2
+
+PROTOCOL_VERSION = 1
+MAX_LINKS = 64
+SERVICE = "artic/v1/tag_poses"
+
+
+class TagPose(ctypes.Structure):
+    _fields_ = [
+        ("link", ctypes.c_uint16),
+        ("valid", ctypes.c_uint8),
+        ("_pad", ctypes.c_uint8 * 5),
+        ("position", ctypes.c_double * 3),
+        ("orientation", ctypes.c_double * 4),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "artic.TagPose.v1"
+
+
+class TagPoseFrame(ctypes.Structure):
+    _fields_ = [
+        ("version", ctypes.c_uint32),
+        ("count", ctypes.c_uint32),
+        ("sequence", ctypes.c_uint64),
+        ("capture_time_ns", ctypes.c_uint64),
+        ("source_id", ctypes.c_uint64),
+        ("tags", TagPose * MAX_LINKS),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "artic.TagPoseFrame.v1"
+
+
+assert ctypes.sizeof(TagPose) == 64 and ctypes.alignment(TagPose) == 8
+assert ctypes.sizeof(TagPoseFrame) == 32 + 64 * MAX_LINKS
+
+
+def chain(base, yaws_deg, length=0.20, thickness=0.03):
+    """Tag poses (centre, quaternion) of a chain of links lying flat on the table."""
+    x, y = base
+    out = []
+    for yaw in yaws_deg:
+        t = math.radians(yaw)
+        nx, ny = x + length * math.cos(t), y + length * math.sin(t)
+        q = (0.0, 0.0, math.sin(t / 2), math.cos(t / 2))
+        out.append(((x + nx) / 2, (y + ny) / 2, thickness / 2, q))
+        x, y = nx, ny
+    return out
+
+
+# Each malformed kind artic must drop (and count), as an edit of a valid frame.
+MALFORMED = {
+    "version": lambda f: setattr(f, "version", 2),
+    "count": lambda f: setattr(f, "count", MAX_LINKS + 1),
+    "non_finite": lambda f: f.tags[1].position.__setitem__(0, float("nan")),
+    "quaternion": lambda f: f.tags[0].orientation.__setitem__(3, 2.0),
+    "unknown_link": lambda f: setattr(f.tags[4], "link", 9),
+    "duplicate_link": lambda f: setattr(f.tags[4], "link", 1),
+    "stale": lambda f: setattr(f, "capture_time_ns", f.capture_time_ns - 5_000_000_000),
+    "future": lambda f: setattr(f, "capture_time_ns", f.capture_time_ns + 5_000_000_000),
+}
+
+
+def fill(frame, seq, poses, source_id):
+    frame.version = PROTOCOL_VERSION
+    frame.count = len(poses)
+    frame.sequence = seq
+    frame.capture_time_ns = time.monotonic_ns()  # CLOCK_MONOTONIC, as artic's clock
+    frame.source_id = source_id
+    for i, (px, py, pz, q) in enumerate(poses):
+        tag = frame.tags[i]
+        tag.link = i + 1
+        tag.valid = 1
+        tag.position[0], tag.position[1], tag.position[2] = px, py, pz
+        for j in range(4):
+            tag.orientation[j] = q[j]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--frames", type=int, default=30)
+    ap.add_argument("--rate-hz", type=float, default=30.0)
+    ap.add_argument("--malformed", action="store_true", help="after the valid frames, one frame of each invalid kind")
+    ap.add_argument("--source-id", type=int, default=42)
+    ap.add_argument("--wait-subscribers", type=int, default=0, help="first wait (up to 20 s) until this many subscribers are connected")
+    args = ap.parse_args()
+
+    config = iox2.config.default()
+    config.global_cfg.prefix = iox2.FileName.new(os.environ.get("ARTIC_IPC_PREFIX", "iox2_"))
+    node = iox2.NodeBuilder.new().config(config).create(iox2.ServiceType.Ipc)
+    name = iox2.ServiceName.new(SERVICE)
+    service = (
+        node.service_builder(name)
+        .publish_subscribe(TagPoseFrame)
+        .history_size(1)
+        .subscriber_max_buffer_size(8)
+        .max_publishers(4)
+        .max_subscribers(8)
+        .open_or_create()
+    )
+    publisher = service.publisher_builder().create()
+    notifier = node.service_builder(name).event().open_or_create().notifier_builder().create()
+
+    deadline = time.monotonic() + 20
+    while service.dynamic_config.number_of_subscribers < args.wait_subscribers:
+        if time.monotonic() > deadline:
+            raise SystemExit(f"no {args.wait_subscribers} subscribers on {SERVICE} within 20 s")
+        time.sleep(0.01)
+
+    # The paper's Figure 4 start configuration, on the Baxter cell's object base.
+    poses = chain((0.70, 0.30), [90, 180, 180, 270, 270])
+    edits = [None] * args.frames + (list(MALFORMED.items()) if args.malformed else [])
+    for seq, edit in enumerate(edits):
+        sample = publisher.loan_uninit()
+        frame = sample.payload().contents  # in shared memory: written in place
+        ctypes.memset(ctypes.addressof(frame), 0, ctypes.sizeof(TagPoseFrame))
+        fill(frame, seq, poses, args.source_id)
+        if edit is not None:
+            edit[1](frame)
+        sample.assume_init().send()
+        notifier.notify()
+        time.sleep(1.0 / args.rate_hz)
+    print(f"published {args.frames} frames" + (f" and {len(MALFORMED)} malformed" if args.malformed else ""))
+
+
+if __name__ == "__main__":
+    main()
