@@ -115,6 +115,8 @@ pub enum Command {
     Demo,
     /// Watch the tag-pose stream (iceoryx2) and validate every frame as the supervisor does.
     Poses(crate::poses::PosesArgs),
+    /// Measure latencies between real processes over iceoryx2 (tag poses, plan round trips).
+    Ipcbench(crate::ipcbench::IpcBenchArgs),
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
@@ -288,6 +290,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Geobench(args) => crate::geobench::run(&args),
         Command::Demo => demo(),
         Command::Poses(args) => crate::poses::run(&args),
+        Command::Ipcbench(args) => crate::ipcbench::run(&args),
     };
     match result {
         Ok(code) => ExitCode::from(code),

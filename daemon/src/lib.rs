@@ -7,6 +7,7 @@ pub mod backend;
 pub mod bench;
 pub mod cli;
 pub mod geobench;
+pub mod ipcbench;
 pub mod poses;
 pub mod storyboard;
 pub mod worker;

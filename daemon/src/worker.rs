@@ -212,6 +212,10 @@ fn solve(req: &PlanRequest, loaded: &Loaded) -> Answer {
             format!("{} links, but this worker's object has {}", problem.links(), loaded.object.links()),
         );
     }
+    if req.backend == proto::backend::NATIVE && req.geometry == 0 {
+        // The closed form takes microseconds: no second thread, no deadline risk.
+        return run(req, &problem, mode, loaded, remaining);
+    }
     CANCEL.store(false, Ordering::SeqCst);
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::scope(|s| {

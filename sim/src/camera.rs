@@ -31,6 +31,8 @@ pub struct CameraOptions {
     pub frames: Option<u64>,
     /// Publish without noise or missing tags.
     pub ideal: bool,
+    /// Capture-to-publish latency, ms (default: [camera] latency_ms).
+    pub latency_ms: Option<f64>,
 }
 
 pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
@@ -51,7 +53,9 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
     } else {
         (cam.position_noise_m, cam.yaw_noise_deg, cam.missing_probability)
     };
-    let latency_ns = (cam.latency_ms * 1e6) as u64;
+    let latency_ms = opts.latency_ms.unwrap_or(cam.latency_ms);
+    anyhow::ensure!(latency_ms.is_finite() && latency_ms >= 0.0, "--latency-ms must be ≥ 0, got {latency_ms}");
+    let latency_ns = (latency_ms * 1e6) as u64;
 
     let bus = Bus::new(&format!("artic-camera-sim-{}", opts.source_id)).context("starting the camera's iceoryx2 node")?;
     let tx = bus.sender::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)?;

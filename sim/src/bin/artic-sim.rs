@@ -41,6 +41,9 @@ enum Command {
         /// No noise, no missing tags.
         #[arg(long)]
         ideal: bool,
+        /// Capture-to-publish latency, ms (default: [camera] latency_ms).
+        #[arg(long)]
+        latency_ms: Option<f64>,
         /// Scripted human interventions (default: [camera] scenario).
         #[arg(long)]
         scenario: Option<PathBuf>,
@@ -58,11 +61,11 @@ fn run(cli: Cli) -> Result<()> {
     shutdown::install();
     let mut loaded = Settings::load(&cli.config)?;
     match cli.command {
-        Command::Camera { rate_hz, seed, source_id, frames, ideal, scenario } => {
+        Command::Camera { rate_hz, seed, source_id, frames, ideal, latency_ms, scenario } => {
             if scenario.is_some() {
                 loaded.settings.camera.scenario = scenario;
             }
-            camera::run(&loaded, &CameraOptions { rate_hz, seed, source_id, frames, ideal })
+            camera::run(&loaded, &CameraOptions { rate_hz, seed, source_id, frames, ideal, latency_ms })
         }
         Command::Arm { faults } => {
             let a = &loaded.settings.arm;
