@@ -15,7 +15,11 @@ pub fn bin(name: &str) -> PathBuf {
     let exe = std::env::current_exe().expect("test executable path");
     let dir = exe.parent().and_then(Path::parent).expect("target/<profile>/deps");
     let p = dir.join(name);
-    assert!(p.exists(), "{} is not built: run `cargo test --workspace` (it builds every binary)", p.display());
+    assert!(
+        p.exists(),
+        "{} is not built: run `cargo test --workspace` (it builds every binary)",
+        p.display()
+    );
     p
 }
 
@@ -46,14 +50,20 @@ impl Domain {
         let mut c = Command::new(bin(bin_name));
         let out = std::fs::File::create(self.dir.join(format!("{log}.log"))).expect("log file");
         let err = out.try_clone().expect("log file");
-        c.env(artic_ipc::bus::PREFIX_ENV, &self.prefix).stdin(Stdio::null()).stdout(out).stderr(err);
+        c.env(artic_ipc::bus::PREFIX_ENV, &self.prefix)
+            .stdin(Stdio::null())
+            .stdout(out)
+            .stderr(err);
         c
     }
 
     /// Starts `bin` with `args`; the process is stopped when the returned handle drops.
     pub fn spawn(&self, bin_name: &str, log: &str, args: &[&str]) -> Proc {
         let child = self.command(bin_name, log).args(args).spawn().expect("spawn");
-        Proc { child: Some(child), name: log.to_owned() }
+        Proc {
+            child: Some(child),
+            name: log.to_owned(),
+        }
     }
 
     /// What a process wrote so far.

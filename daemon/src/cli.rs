@@ -420,7 +420,14 @@ fn plan(
             if solve.backend != BackendArg::Native {
                 anyhow::bail!("geometric planning runs on the native planner; add --no-geometry to plan with clingo");
             }
-            match crate::backend::geometric_plan(&problem, mode, object, cell, *base, artic_solver::search::SearchLimits::default()) {
+            match crate::backend::geometric_plan(
+                &problem,
+                mode,
+                object,
+                cell,
+                *base,
+                artic_solver::search::SearchLimits::default(),
+            ) {
                 Ok(plan) => plan,
                 Err((code, why)) => {
                     eprintln!("artic: {why}");

@@ -51,7 +51,12 @@ impl Drop for Kill {
 fn sibling(name: &str) -> Result<PathBuf> {
     let exe = std::env::current_exe()?;
     let p = exe.with_file_name(name);
-    anyhow::ensure!(p.exists(), "{} not found next to {} (cargo build --release --workspace)", p.display(), exe.display());
+    anyhow::ensure!(
+        p.exists(),
+        "{} not found next to {} (cargo build --release --workspace)",
+        p.display(),
+        exe.display()
+    );
     Ok(p)
 }
 
@@ -73,7 +78,13 @@ fn percentiles(mut xs: Vec<f64>) -> String {
     }
     xs.sort_by(f64::total_cmp);
     let q = |p: f64| xs[((xs.len() - 1) as f64 * p).round() as usize];
-    format!("n {:>5}  p50 {:>8.1} µs  p99 {:>8.1} µs  max {:>8.1} µs", xs.len(), q(0.5), q(0.99), q(1.0))
+    format!(
+        "n {:>5}  p50 {:>8.1} µs  p99 {:>8.1} µs  max {:>8.1} µs",
+        xs.len(),
+        q(0.5),
+        q(0.99),
+        q(1.0)
+    )
 }
 
 pub fn run(args: &IpcBenchArgs) -> Result<u8> {
@@ -88,7 +99,18 @@ pub fn run(args: &IpcBenchArgs) -> Result<u8> {
     let frames = (args.frames + 50).to_string();
     let _cam = spawn(
         "artic-sim",
-        &["--config", &config, "camera", "--ideal", "--latency-ms", "0", "--rate-hz", &rate, "--frames", &frames],
+        &[
+            "--config",
+            &config,
+            "camera",
+            "--ideal",
+            "--latency-ms",
+            "0",
+            "--rate-hz",
+            &rate,
+            "--frames",
+            &frames,
+        ],
         &prefix,
     )?;
     let mut lat = Vec::new();
@@ -106,7 +128,11 @@ pub fn run(args: &IpcBenchArgs) -> Result<u8> {
             lat.push(now.saturating_sub(f.capture_time_ns) as f64 / 1e3);
         }
     }
-    println!("tag poses at {} Hz, publish → receive (other process): {}", args.rate_hz, percentiles(lat));
+    println!(
+        "tag poses at {} Hz, publish → receive (other process): {}",
+        args.rate_hz,
+        percentiles(lat)
+    );
 
     // 2. Plan round trips.
     let _w = spawn("artic-solver", &["serve", "--id", "0", "--config", &config], &prefix)?;
@@ -145,8 +171,14 @@ pub fn run(args: &IpcBenchArgs) -> Result<u8> {
                 other => anyhow::bail!("request {id}: {other:?}"),
             }
         }
-        println!("plan request → reply, 5-link Figure 4, both modes, {label}: {}", percentiles(rtt));
-        println!("  of which the worker's solve time:                       {}", percentiles(solve));
+        println!(
+            "plan request → reply, 5-link Figure 4, both modes, {label}: {}",
+            percentiles(rtt)
+        );
+        println!(
+            "  of which the worker's solve time:                       {}",
+            percentiles(solve)
+        );
     }
     drop(rx);
     drop(pool);

@@ -35,7 +35,10 @@ pub struct PosesArgs {
 
 /// Exit 0 when at least one frame arrived, 3 when none did.
 pub fn run(args: &PosesArgs) -> Result<u8> {
-    anyhow::ensure!(args.seconds.is_finite() && args.seconds > 0.0, "--seconds must be positive");
+    anyhow::ensure!(
+        args.seconds.is_finite() && args.seconds > 0.0,
+        "--seconds must be positive"
+    );
     let loaded = Settings::load(&args.config)?;
     let per = &loaded.settings.perception;
     let limits = FrameLimits {

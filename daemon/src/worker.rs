@@ -78,7 +78,13 @@ pub fn main(cli: Cli) -> Result<()> {
     let bus = Bus::new(&format!("artic-solver-{}", args.id)).context("starting the worker's iceoryx2 node")?;
     let server = bus.plan_server(args.id)?;
     let status_tx = bus.sender::<WorkerStatus>(service::WORKER_STATUS, qos::WORKER_STATUS)?;
-    let mut w = Worker { id: args.id, served: 0, last: 0, status: status_tx, counters: Counters::default() };
+    let mut w = Worker {
+        id: args.id,
+        served: 0,
+        last: 0,
+        status: status_tx,
+        counters: Counters::default(),
+    };
     w.publish(worker::IDLE)?;
     tracing::info!(worker = args.id, service = %service::plan(args.id), clingo = cfg!(feature = "clingo"), "worker ready");
     let mut beat = Instant::now();
@@ -137,7 +143,11 @@ impl Worker {
         }
         match args.fault {
             Fault::Hang => {
-                tracing::warn!(worker = self.id, request = req.request_id, "fault injection: not answering");
+                tracing::warn!(
+                    worker = self.id,
+                    request = req.request_id,
+                    "fault injection: not answering"
+                );
                 return Ok(());
             }
             Fault::Garbage => {
@@ -199,7 +209,10 @@ enum Answer {
 fn solve(req: &PlanRequest, loaded: &Loaded) -> Answer {
     let now = proto::monotonic_ns();
     if req.deadline_ns <= now {
-        return Answer::Fail(status::TIMEOUT, "the deadline had passed when the request arrived".into());
+        return Answer::Fail(
+            status::TIMEOUT,
+            "the deadline had passed when the request arrived".into(),
+        );
     }
     let remaining = Duration::from_nanos(req.deadline_ns - now);
     let (problem, mode) = match convert::request_problem(req) {
@@ -209,7 +222,11 @@ fn solve(req: &PlanRequest, loaded: &Loaded) -> Answer {
     if req.geometry == 1 && problem.links() != loaded.object.links() {
         return Answer::Fail(
             status::INVALID,
-            format!("{} links, but this worker's object has {}", problem.links(), loaded.object.links()),
+            format!(
+                "{} links, but this worker's object has {}",
+                problem.links(),
+                loaded.object.links()
+            ),
         );
     }
     if req.backend == proto::backend::NATIVE && req.geometry == 0 {
@@ -240,7 +257,10 @@ fn run(req: &PlanRequest, problem: &Problem, mode: Mode, loaded: &Loaded, remain
         return clingo(req, problem, mode, remaining);
     }
     if req.geometry == 1 {
-        let limits = SearchLimits { cancel: Some(&CANCEL), ..SearchLimits::default() };
+        let limits = SearchLimits {
+            cancel: Some(&CANCEL),
+            ..SearchLimits::default()
+        };
         return match crate::backend::geometric_plan(problem, mode, &loaded.object, &loaded.cell, req.base, limits) {
             Ok(plan) => Answer::Plan(plan),
             Err((exit::UNREADABLE, why)) => Answer::Fail(status::INVALID, why),
@@ -255,7 +275,10 @@ fn run(req: &PlanRequest, problem: &Problem, mode: Mode, loaded: &Loaded, remain
 
 #[cfg(not(feature = "clingo"))]
 fn clingo(_: &PlanRequest, _: &Problem, _: Mode, _: Duration) -> Answer {
-    Answer::Fail(status::ERROR, "this worker was built without clingo (--features clingo)".into())
+    Answer::Fail(
+        status::ERROR,
+        "this worker was built without clingo (--features clingo)".into(),
+    )
 }
 
 #[cfg(feature = "clingo")]
@@ -267,10 +290,15 @@ fn clingo(req: &PlanRequest, problem: &Problem, mode: Mode, remaining: Duration)
         2 => Strategy::Optsat,
         _ => Strategy::Choice,
     };
-    let opts = AspOptions { timeout: Some(remaining), ..AspOptions::default() };
+    let opts = AspOptions {
+        timeout: Some(remaining),
+        ..AspOptions::default()
+    };
     match asp::plan(problem, mode, strategy, &opts, Some(&CANCEL), &mut |_| {}) {
         Ok(AspOutcome::Plan { moves, optimal, .. }) => Answer::Plan(Plan::from_moves(problem, mode, &moves, optimal)),
-        Ok(AspOutcome::NoPlanUpTo { horizon }) => Answer::Fail(status::NO_PLAN, format!("no plan up to horizon {horizon}")),
+        Ok(AspOutcome::NoPlanUpTo { horizon }) => {
+            Answer::Fail(status::NO_PLAN, format!("no plan up to horizon {horizon}"))
+        }
         Ok(AspOutcome::TimedOut { horizon, .. }) | Ok(AspOutcome::Cancelled { horizon }) => {
             Answer::Fail(status::TIMEOUT, format!("clingo stopped at horizon {horizon}"))
         }

@@ -16,7 +16,11 @@ pub enum Step {
     /// Finished; the whole rotation was applied (as far as the driver knows).
     Done,
     /// Stopped with a [`failure`] code and reason, after `achieved_deg` of rotation.
-    Failed { code: u8, reason: String, achieved_deg: f64 },
+    Failed {
+        code: u8,
+        reason: String,
+        achieved_deg: f64,
+    },
 }
 
 /// One arm (or pair of arms) executing one action at a time.
@@ -48,8 +52,12 @@ pub enum Fault {
 impl std::str::FromStr for Fault {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let (kind, n) = s.split_once('@').ok_or_else(|| format!("fault {s:?}: expected KIND@N, e.g. slip@2"))?;
-        let n: u64 = n.parse().map_err(|_| format!("fault {s:?}: N must be a command number ≥ 1"))?;
+        let (kind, n) = s
+            .split_once('@')
+            .ok_or_else(|| format!("fault {s:?}: expected KIND@N, e.g. slip@2"))?;
+        let n: u64 = n
+            .parse()
+            .map_err(|_| format!("fault {s:?}: N must be a command number ≥ 1"))?;
         if n == 0 {
             return Err(format!("fault {s:?}: commands are counted from 1"));
         }
@@ -88,7 +96,13 @@ struct Motion {
 
 impl SimArm {
     pub fn new(speed_deg_s: f64, grasp_s: f64, faults: Vec<Fault>) -> Self {
-        Self { speed_deg_s, grasp_s, faults, commands: 0, active: None }
+        Self {
+            speed_deg_s,
+            grasp_s,
+            faults,
+            commands: 0,
+            active: None,
+        }
     }
 
     fn has(&self, f: Fault) -> bool {
@@ -141,7 +155,11 @@ impl ArmDriver for SimArm {
         };
         m.elapsed += dt;
         let rotating = (m.elapsed - grasp).max(0.0);
-        let limit = if m.slip { m.total_deg.abs() / 2.0 } else { m.total_deg.abs() };
+        let limit = if m.slip {
+            m.total_deg.abs() / 2.0
+        } else {
+            m.total_deg.abs()
+        };
         let mut target = (rotating * speed).min(limit);
         if m.stall {
             target = target.min(m.total_deg.abs() / 4.0);
@@ -168,7 +186,9 @@ impl ArmDriver for SimArm {
             self.active = None;
             return Step::Done;
         }
-        Step::Moving { progress: (m.elapsed / total).min(1.0) }
+        Step::Moving {
+            progress: (m.elapsed / total).min(1.0),
+        }
     }
 
     fn stop(&mut self) -> f64 {
@@ -185,7 +205,14 @@ mod tests {
     use super::*;
 
     fn action(from: u16, to: u16) -> ActionRecord {
-        ActionRecord { step: 1, link: 2, hold: 1, from_deg: from, to_deg: to, ..Default::default() }
+        ActionRecord {
+            step: 1,
+            link: 2,
+            hold: 1,
+            from_deg: from,
+            to_deg: to,
+            ..Default::default()
+        }
     }
 
     fn run(arm: &mut SimArm, a: &ActionRecord) -> (Step, f64) {
@@ -211,14 +238,34 @@ mod tests {
 
     #[test]
     fn faults_hit_the_numbered_command() {
-        let mut arm = SimArm::new(180.0, 0.0, "slip@2 refuse@3 ghost@4".split(' ').map(|f| f.parse().unwrap()).collect());
+        let mut arm = SimArm::new(
+            180.0,
+            0.0,
+            "slip@2 refuse@3 ghost@4"
+                .split(' ')
+                .map(|f| f.parse().unwrap())
+                .collect(),
+        );
         assert_eq!(run(&mut arm, &action(0, 90)).0, Step::Done);
         let (s, applied) = run(&mut arm, &action(0, 90));
-        assert!(matches!(s, Step::Failed { code: failure::SLIP, .. }), "{s:?}");
+        assert!(
+            matches!(
+                s,
+                Step::Failed {
+                    code: failure::SLIP,
+                    ..
+                }
+            ),
+            "{s:?}"
+        );
         assert!((applied - 45.0).abs() < 1e-9);
         assert!(arm.start(&action(0, 90)).unwrap_err().contains("refused"));
         assert_eq!(run(&mut arm, &action(0, 90)), (Step::Done, 0.0));
-        assert!("slip".parse::<Fault>().is_err() && "slip@0".parse::<Fault>().is_err() && "melt@1".parse::<Fault>().is_err());
+        assert!(
+            "slip".parse::<Fault>().is_err()
+                && "slip@0".parse::<Fault>().is_err()
+                && "melt@1".parse::<Fault>().is_err()
+        );
     }
 
     #[test]
@@ -227,7 +274,10 @@ mod tests {
         arm.start(&action(0, 90)).unwrap();
         let mut applied = 0.0;
         for _ in 0..1000 {
-            assert!(matches!(arm.step(0.01, &mut |_, _, d| applied += d), Step::Moving { .. }));
+            assert!(matches!(
+                arm.step(0.01, &mut |_, _, d| applied += d),
+                Step::Moving { .. }
+            ));
         }
         assert!((arm.stop() - 22.5).abs() < 1e-9 && (applied - 22.5).abs() < 1e-9);
         assert!(!arm.busy());

@@ -12,7 +12,9 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result};
 use artic_ipc::bus::{Bus, Sender};
 use artic_ipc::check::{self, Counters};
-use artic_ipc::protocol::{self as proto, command, failure, feedback, qos, service, ArmCommand, ArmFeedback, SimObjectMotion};
+use artic_ipc::protocol::{
+    self as proto, command, failure, feedback, qos, service, ArmCommand, ArmFeedback, SimObjectMotion,
+};
 use artic_ipc::settings::Loaded;
 use artic_ipc::shutdown;
 
@@ -28,7 +30,15 @@ struct Running {
     last_feedback: Instant,
 }
 
-fn send(tx: &Sender<ArmFeedback>, id: u64, state: u8, code: u8, progress: f64, achieved: f64, reason: &str) -> Result<()> {
+fn send(
+    tx: &Sender<ArmFeedback>,
+    id: u64,
+    state: u8,
+    code: u8,
+    progress: f64,
+    achieved: f64,
+    reason: &str,
+) -> Result<()> {
     tx.send_with(|f| {
         f.command_id = id;
         f.state = state;
@@ -54,7 +64,11 @@ pub fn run(loaded: &Loaded, driver: &mut dyn ArmDriver) -> Result<()> {
     tracing::info!(links, "arm simulator ready");
 
     while !shutdown::requested() {
-        let wait = if running.is_some() { Duration::from_millis(5) } else { Duration::from_millis(100) };
+        let wait = if running.is_some() {
+            Duration::from_millis(5)
+        } else {
+            Duration::from_millis(100)
+        };
         commands.wait(wait)?;
         while let Some(sample) = commands.receive()? {
             let cmd: ArmCommand = *sample;
@@ -68,11 +82,27 @@ pub fn run(loaded: &Loaded, driver: &mut dyn ArmDriver) -> Result<()> {
                     if let Some(r) = running.take() {
                         let achieved = driver.stop();
                         tracing::info!(command = r.command_id, achieved_deg = achieved, "stopped");
-                        send(&fb, r.command_id, feedback::FAILED, failure::STOPPED, 0.0, achieved, "stopped by a STOP command")?;
+                        send(
+                            &fb,
+                            r.command_id,
+                            feedback::FAILED,
+                            failure::STOPPED,
+                            0.0,
+                            achieved,
+                            "stopped by a STOP command",
+                        )?;
                     }
                 }
                 _ if running.is_some() => {
-                    send(&fb, cmd.command_id, feedback::FAILED, failure::REFUSED, 0.0, 0.0, "busy with another command")?;
+                    send(
+                        &fb,
+                        cmd.command_id,
+                        feedback::FAILED,
+                        failure::REFUSED,
+                        0.0,
+                        0.0,
+                        "busy with another command",
+                    )?;
                 }
                 _ => match driver.start(&cmd.action) {
                     Err(why) => {
@@ -80,7 +110,14 @@ pub fn run(loaded: &Loaded, driver: &mut dyn ArmDriver) -> Result<()> {
                         send(&fb, cmd.command_id, feedback::FAILED, failure::REFUSED, 0.0, 0.0, &why)?;
                     }
                     Ok(()) => {
-                        tracing::info!(command = cmd.command_id, step = cmd.action.step, link = cmd.action.link, from = cmd.action.from_deg, to = cmd.action.to_deg, "executing");
+                        tracing::info!(
+                            command = cmd.command_id,
+                            step = cmd.action.step,
+                            link = cmd.action.link,
+                            from = cmd.action.from_deg,
+                            to = cmd.action.to_deg,
+                            "executing"
+                        );
                         send(&fb, cmd.command_id, feedback::ACCEPTED, failure::NONE, 0.0, 0.0, "")?;
                         let now = Instant::now();
                         running = Some(Running {
@@ -124,7 +161,15 @@ pub fn run(loaded: &Loaded, driver: &mut dyn ArmDriver) -> Result<()> {
                     driver.stop();
                     let reason = format!("not finished within {} ms", r.timeout.as_millis());
                     tracing::warn!(command = id, %reason, "timeout");
-                    send(&fb, id, feedback::FAILED, failure::TIMEOUT, progress, r.achieved, &reason)?;
+                    send(
+                        &fb,
+                        id,
+                        feedback::FAILED,
+                        failure::TIMEOUT,
+                        progress,
+                        r.achieved,
+                        &reason,
+                    )?;
                     running = None;
                 } else if now - r.last_feedback >= feedback_period {
                     send(&fb, id, feedback::PROGRESS, failure::NONE, progress, r.achieved, "")?;
@@ -136,7 +181,11 @@ pub fn run(loaded: &Loaded, driver: &mut dyn ArmDriver) -> Result<()> {
                 send(&fb, id, feedback::SUCCEEDED, failure::NONE, 1.0, r.total, "")?;
                 running = None;
             }
-            Step::Failed { code, reason, achieved_deg } => {
+            Step::Failed {
+                code,
+                reason,
+                achieved_deg,
+            } => {
                 tracing::warn!(command = id, code, %reason, "failed");
                 send(&fb, id, feedback::FAILED, code, 0.0, achieved_deg, &reason)?;
                 running = None;
@@ -145,7 +194,15 @@ pub fn run(loaded: &Loaded, driver: &mut dyn ArmDriver) -> Result<()> {
     }
     if let Some(r) = running {
         let achieved = driver.stop();
-        send(&fb, r.command_id, feedback::FAILED, failure::STOPPED, 0.0, achieved, "arm process shutting down")?;
+        send(
+            &fb,
+            r.command_id,
+            feedback::FAILED,
+            failure::STOPPED,
+            0.0,
+            achieved,
+            "arm process shutting down",
+        )?;
     }
     tracing::info!(commands = %counters, "arm simulator stopped");
     Ok(())

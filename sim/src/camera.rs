@@ -54,10 +54,14 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
         (cam.position_noise_m, cam.yaw_noise_deg, cam.missing_probability)
     };
     let latency_ms = opts.latency_ms.unwrap_or(cam.latency_ms);
-    anyhow::ensure!(latency_ms.is_finite() && latency_ms >= 0.0, "--latency-ms must be ≥ 0, got {latency_ms}");
+    anyhow::ensure!(
+        latency_ms.is_finite() && latency_ms >= 0.0,
+        "--latency-ms must be ≥ 0, got {latency_ms}"
+    );
     let latency_ns = (latency_ms * 1e6) as u64;
 
-    let bus = Bus::new(&format!("artic-camera-sim-{}", opts.source_id)).context("starting the camera's iceoryx2 node")?;
+    let bus =
+        Bus::new(&format!("artic-camera-sim-{}", opts.source_id)).context("starting the camera's iceoryx2 node")?;
     let tx = bus.sender::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)?;
     let motions = bus.receiver::<SimObjectMotion>(service::SIM_OBJECT_MOTION, qos::SIM_OBJECT_MOTION)?;
     let mut counters = Counters::default();
@@ -103,7 +107,11 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                     continue;
                 }
                 slot.valid = TAG_VALID;
-                slot.position = [pos[0] + rng.gaussian(pos_sigma), pos[1] + rng.gaussian(pos_sigma), pos[2]];
+                slot.position = [
+                    pos[0] + rng.gaussian(pos_sigma),
+                    pos[1] + rng.gaussian(pos_sigma),
+                    pos[2],
+                ];
                 slot.orientation = flat_quaternion(yaw_deg(*q) + rng.gaussian(yaw_sigma));
             }
         })?;

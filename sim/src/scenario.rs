@@ -48,7 +48,11 @@ impl Scenario {
             match (iv.at_s, iv.during_action) {
                 (Some(t), None) if t.is_finite() && t >= 0.0 => {}
                 (None, Some(n)) if n >= 1 => {}
-                _ => return Err(format!("{at}: give exactly one of at_s (seconds ≥ 0) or during_action (≥ 1)")),
+                _ => {
+                    return Err(format!(
+                        "{at}: give exactly one of at_s (seconds ≥ 0) or during_action (≥ 1)"
+                    ))
+                }
             }
             if iv.link == 0 || usize::from(iv.link) > links {
                 return Err(format!("{at}: link {} not in 1..={links}", iv.link));
@@ -79,9 +83,13 @@ mod tests {
         };
         let ok = load("[[intervention]]\nat_s = 1.0\nlink = 3\ndelta_deg = 90\n").unwrap();
         assert_eq!(ok.intervention[0].side, Side::Forward);
-        assert!(load("[[intervention]]\nlink = 3\ndelta_deg = 90\n").unwrap_err().contains("exactly one"));
+        assert!(load("[[intervention]]\nlink = 3\ndelta_deg = 90\n")
+            .unwrap_err()
+            .contains("exactly one"));
         assert!(load("[[intervention]]\nat_s = 1\nduring_action = 1\nlink = 3\ndelta_deg = 90\n").is_err());
-        assert!(load("[[intervention]]\nat_s = 1\nlink = 6\ndelta_deg = 90\n").unwrap_err().contains("link 6"));
+        assert!(load("[[intervention]]\nat_s = 1\nlink = 6\ndelta_deg = 90\n")
+            .unwrap_err()
+            .contains("link 6"));
         assert!(load("[[intervention]]\nat_s = 1\nlink = 5\nside = \"backward\"\ndelta_deg = 90\n").is_err());
         assert!(load("[[intervention]]\nat_s = 1\nlink = 2\ndelta = 90\n").is_err());
         std::fs::remove_dir_all(&dir).unwrap();

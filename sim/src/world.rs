@@ -20,7 +20,11 @@ pub struct World {
 
 impl World {
     pub fn new(object: ObjectModel, base: P2, angles_deg: &[u16]) -> Self {
-        Self { object, base, angles: angles_deg.iter().map(|&a| f64::from(a)).collect() }
+        Self {
+            object,
+            base,
+            angles: angles_deg.iter().map(|&a| f64::from(a)).collect(),
+        }
     }
 
     /// The joint points p(0..=n).
@@ -61,13 +65,21 @@ impl World {
         self.angles
             .iter()
             .enumerate()
-            .map(|(i, &a)| ([(j[i][0] + j[i + 1][0]) / 2.0, (j[i][1] + j[i + 1][1]) / 2.0, z], flat_quaternion(a)))
+            .map(|(i, &a)| {
+                (
+                    [(j[i][0] + j[i + 1][0]) / 2.0, (j[i][1] + j[i + 1][1]) / 2.0, z],
+                    flat_quaternion(a),
+                )
+            })
             .collect()
     }
 
     /// Angles in [0, 360) rounded to whole degrees (for logs and storyboards).
     pub fn degrees(&self) -> Vec<u16> {
-        self.angles.iter().map(|a| (a.rem_euclid(360.0).round() as u16) % 360).collect()
+        self.angles
+            .iter()
+            .map(|a| (a.rem_euclid(360.0).round() as u16) % 360)
+            .collect()
     }
 }
 
@@ -79,7 +91,11 @@ mod tests {
     use proptest::prelude::*;
 
     fn object(n: usize) -> ObjectModel {
-        ObjectModel { name: "t".into(), lengths: vec![0.2; n], thickness: 0.03 }
+        ObjectModel {
+            name: "t".into(),
+            lengths: vec![0.2; n],
+            thickness: 0.03,
+        }
     }
 
     fn read(w: &World, g: u16) -> Vec<u16> {
@@ -87,9 +103,15 @@ mod tests {
             .tags()
             .into_iter()
             .enumerate()
-            .map(|(i, (position, orientation))| Tag { link: i as u16 + 1, position, orientation })
+            .map(|(i, (position, orientation))| Tag {
+                link: i as u16 + 1,
+                position,
+                orientation,
+            })
             .collect();
-        perceive(&tags, &w.object, g, &Tolerances::default()).unwrap().angles_deg
+        perceive(&tags, &w.object, g, &Tolerances::default())
+            .unwrap()
+            .angles_deg
     }
 
     proptest! {
@@ -118,7 +140,11 @@ mod tests {
         w.rotate(2, Side::Backward, 90.0);
         let after = w.joints();
         assert!((after[2][0] - pivot[0]).abs() < 1e-12 && (after[2][1] - pivot[1]).abs() < 1e-12);
-        assert!((w.base[0] - 0.9).abs() < 1e-12 && (w.base[1] + 0.4).abs() < 1e-12, "{:?}", w.base);
+        assert!(
+            (w.base[0] - 0.9).abs() < 1e-12 && (w.base[1] + 0.4).abs() < 1e-12,
+            "{:?}",
+            w.base
+        );
         assert_eq!(w.degrees(), [90, 90, 0]);
     }
 }

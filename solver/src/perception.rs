@@ -114,16 +114,17 @@ impl fmt::Display for NotDiscrete {
             NotDiscrete::OffTable { link, height_m } => {
                 write!(f, "link {link}: {:.1} cm off the table plane", height_m * 100.0)
             }
-            NotDiscrete::BetweenAngles { link, yaw_deg, nearest_deg } => write!(
+            NotDiscrete::BetweenAngles {
+                link,
+                yaw_deg,
+                nearest_deg,
+            } => write!(
                 f,
                 "link {link}: yaw {yaw_deg:.1}° is between discrete angles (nearest {nearest_deg}°)"
             ),
-            NotDiscrete::Disconnected { link, gap_m } => write!(
-                f,
-                "links {link} and {}: joint gap {:.1} cm",
-                link + 1,
-                gap_m * 100.0
-            ),
+            NotDiscrete::Disconnected { link, gap_m } => {
+                write!(f, "links {link} and {}: joint gap {:.1} cm", link + 1, gap_m * 100.0)
+            }
         }
     }
 }
@@ -183,7 +184,11 @@ pub fn perceive(
         let nearest = ((steps * g) as u32 % 360) as u16;
         let err = (yaw - steps * g).abs();
         if err > tol.angle_deg {
-            return Err(NotDiscrete::BetweenAngles { link, yaw_deg: yaw, nearest_deg: nearest });
+            return Err(NotDiscrete::BetweenAngles {
+                link,
+                yaw_deg: yaw,
+                nearest_deg: nearest,
+            });
         }
         max_err = max_err.max(err);
         angles.push(nearest);
@@ -203,7 +208,10 @@ pub fn perceive(
     for (i, w) in ends.windows(2).enumerate() {
         let gap = (w[0].1[0] - w[1].0[0]).hypot(w[0].1[1] - w[1].0[1]);
         if gap > tol.joint_gap_m {
-            return Err(NotDiscrete::Disconnected { link: i as u16 + 1, gap_m: gap });
+            return Err(NotDiscrete::Disconnected {
+                link: i as u16 + 1,
+                gap_m: gap,
+            });
         }
     }
     Ok(Perceived {
@@ -304,20 +312,32 @@ mod tests {
         assert!(perceive(&good, &obj, 90, &tol).is_ok());
 
         let missing: Vec<Tag> = good.iter().copied().filter(|t| t.link != 2).collect();
-        assert_eq!(perceive(&missing, &obj, 90, &tol), Err(NotDiscrete::Missing { link: 2 }));
+        assert_eq!(
+            perceive(&missing, &obj, 90, &tol),
+            Err(NotDiscrete::Missing { link: 2 })
+        );
 
         let mut unknown = good.clone();
         unknown[0].link = 9;
-        assert_eq!(perceive(&unknown, &obj, 90, &tol), Err(NotDiscrete::UnknownLink { link: 9 }));
+        assert_eq!(
+            perceive(&unknown, &obj, 90, &tol),
+            Err(NotDiscrete::UnknownLink { link: 9 })
+        );
 
         let mut tilted = good.clone();
         let h = 20f64.to_radians() / 2.0;
         tilted[2].orientation = [h.sin(), 0.0, 0.0, h.cos()];
-        assert!(matches!(perceive(&tilted, &obj, 90, &tol), Err(NotDiscrete::OutOfPlane { link: 3, .. })));
+        assert!(matches!(
+            perceive(&tilted, &obj, 90, &tol),
+            Err(NotDiscrete::OutOfPlane { link: 3, .. })
+        ));
 
         let mut lifted = good.clone();
         lifted[1].position[2] += 0.1;
-        assert!(matches!(perceive(&lifted, &obj, 90, &tol), Err(NotDiscrete::OffTable { link: 2, .. })));
+        assert!(matches!(
+            perceive(&lifted, &obj, 90, &tol),
+            Err(NotDiscrete::OffTable { link: 2, .. })
+        ));
 
         let between = tags(&obj, [0.5, 0.0], &[0.0, 45.0, 90.0]);
         assert!(matches!(
@@ -327,14 +347,20 @@ mod tests {
 
         let mut apart = good.clone();
         apart[2].position[0] += 0.1;
-        assert!(matches!(perceive(&apart, &obj, 90, &tol), Err(NotDiscrete::Disconnected { link: 2, .. })));
+        assert!(matches!(
+            perceive(&apart, &obj, 90, &tol),
+            Err(NotDiscrete::Disconnected { link: 2, .. })
+        ));
     }
 
     #[test]
     fn tolerances_are_checked_against_the_granularity() {
         assert!(Tolerances::default().check(90).is_ok());
         assert!(Tolerances::default().check(20).unwrap_err().contains("angle_deg"));
-        let bad = Tolerances { height_m: f64::NAN, ..Tolerances::default() };
+        let bad = Tolerances {
+            height_m: f64::NAN,
+            ..Tolerances::default()
+        };
         assert!(bad.check(90).unwrap_err().contains("height_m"));
     }
 

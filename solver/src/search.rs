@@ -245,7 +245,7 @@ pub fn astar<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -
         if expanded >= limits.max_expansions {
             return Err(SearchError::LimitReached { expanded });
         }
-        if expanded % 256 == 0 && limits.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+        if expanded.is_multiple_of(256) && limits.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
             return Err(SearchError::Cancelled { expanded });
         }
         nodes[id].closed = true;
@@ -449,7 +449,10 @@ mod tests {
             Mode::Forward,
             Heuristic::Zero,
             &Unconstrained,
-            SearchLimits { max_expansions: 10, cancel: None },
+            SearchLimits {
+                max_expansions: 10,
+                cancel: None,
+            },
         );
         assert_eq!(r, Err(SearchError::LimitReached { expanded: 10 }));
     }

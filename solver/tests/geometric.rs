@@ -37,7 +37,10 @@ fn check(o: &ObjectModel, c: &Cell, g: u16, start: Vec<u16>, goal: Vec<u16>, mod
     let p = Problem::from_degrees(g, &start, &goal.iter().copied().map(Some).collect::<Vec<_>>()).unwrap();
     let optimum = exact::distance(p.steps(), &p.initial, &p.goals, mode).unwrap() as usize;
     let space = GeoSpace::new(&p, mode, o, c);
-    let limits = SearchLimits { max_expansions: 20_000, cancel: None };
+    let limits = SearchLimits {
+        max_expansions: 20_000,
+        cancel: None,
+    };
     match motion::plan(&space, c.object_base, limits) {
         Ok(steps) => {
             let moves: Vec<Move> = steps.iter().map(|(m, _, _)| *m).collect();

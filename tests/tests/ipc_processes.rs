@@ -16,6 +16,8 @@ use artic_tests::{eventually, Domain};
 
 const FIG4_START: [u16; 5] = [90, 180, 180, 270, 270];
 
+type Edit<T> = Box<dyn Fn(&mut T)>;
+
 fn client(d: &Domain) -> Bus {
     Bus::with_prefix("test-client", Some(&d.prefix)).unwrap()
 }
@@ -37,7 +39,9 @@ fn a_pose_stream_reaches_a_subscriber_and_reads_as_figure4() {
     let d = Domain::new("poses");
     let _cam = d.spawn("artic-sim", "camera", &["camera", "--rate-hz", "100"]);
     let bus = client(&d);
-    let rx = bus.receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES).unwrap();
+    let rx = bus
+        .receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)
+        .unwrap();
     let loaded = Settings::load(&artic_ipc::settings::default_path()).unwrap();
     let mut frames = 0;
     let mut last_seq = None;
@@ -47,7 +51,8 @@ fn a_pose_stream_reaches_a_subscriber_and_reads_as_figure4() {
             frames += 1;
             assert!(last_seq.is_none_or(|s| f.sequence > s), "sequence numbers increase");
             last_seq = Some(f.sequence);
-            let tags = check::frame(&f, &FrameLimits::new(5), monotonic_ns()).expect("the simulator's frames are valid");
+            let tags =
+                check::frame(&f, &FrameLimits::new(5), monotonic_ns()).expect("the simulator's frames are valid");
             if let Ok(p) = perceive(&tags, &loaded.object, 90, &Tolerances::default()) {
                 if frames >= 10 {
                     return Some(p.angles_deg);
@@ -70,7 +75,12 @@ fn a_plan_request_is_answered_by_one_of_two_workers() {
     let problem = figure4();
     let loaded = Settings::load(&artic_ipc::settings::default_path()).unwrap();
     let mut answered_by = Vec::new();
-    for (id, mode, geometry) in [(1, Mode::Forward, 0), (2, Mode::Both, 0), (3, Mode::Both, 1), (4, Mode::Forward, 1)] {
+    for (id, mode, geometry) in [
+        (1, Mode::Forward, 0),
+        (2, Mode::Both, 0),
+        (3, Mode::Both, 1),
+        (4, Mode::Forward, 1),
+    ] {
         let out = pool
             .request(
                 id,
@@ -84,11 +94,21 @@ fn a_plan_request_is_answered_by_one_of_two_workers() {
                 Instant::now() + Duration::from_secs(10),
             )
             .unwrap();
-        let PoolOutcome::Reply { reply, worker, .. } = out else { panic!("{out:?}") };
-        assert_eq!(reply.status, status::PLAN, "{}", read_reason(&reply.reason, reply.reason_len));
+        let PoolOutcome::Reply { reply, worker, .. } = out else {
+            panic!("{out:?}")
+        };
+        assert_eq!(
+            reply.status,
+            status::PLAN,
+            "{}",
+            read_reason(&reply.reason, reply.reason_len)
+        );
         answered_by.push(worker);
         // The reply is a plan the independent validator accepts, of the optimal length.
-        let plan = Plan { actions: convert::reply_actions(&reply), ..Plan::from_moves(&problem, mode, &[], true) };
+        let plan = Plan {
+            actions: convert::reply_actions(&reply),
+            ..Plan::from_moves(&problem, mode, &[], true)
+        };
         let moves = plan.moves();
         artic_solver::validate::validate_moves(&problem, mode, &moves).expect("a valid plan");
         let optimum = artic_solver::exact::distance(problem.steps(), &problem.initial, &problem.goals, mode).unwrap();
@@ -134,12 +154,25 @@ fn a_worker_killed_mid_request_yields_the_other_workers_reply() {
     });
     let started = Instant::now();
     let out = pool
-        .request(7, |r| convert::fill_request(r, &problem, Mode::Forward), 5, Duration::from_secs(1), Instant::now() + Duration::from_secs(5))
+        .request(
+            7,
+            |r| convert::fill_request(r, &problem, Mode::Forward),
+            5,
+            Duration::from_secs(1),
+            Instant::now() + Duration::from_secs(5),
+        )
         .unwrap();
     killer.join().unwrap();
     let took = started.elapsed();
     assert_eq!(slow.wait_for(Duration::from_secs(2)), Some(128 + libc::SIGKILL));
-    let PoolOutcome::Reply { reply, worker, attempts } = out else { panic!("{out:?}") };
+    let PoolOutcome::Reply {
+        reply,
+        worker,
+        attempts,
+    } = out
+    else {
+        panic!("{out:?}")
+    };
     assert_eq!((worker, attempts, reply.status), (1, 2, status::PLAN));
     assert!(took < Duration::from_secs(3), "took {took:?}");
 }
@@ -155,12 +188,23 @@ fn hung_and_garbage_workers_end_in_a_timeout_not_a_hang() {
     let problem = figure4();
     let started = Instant::now();
     let out = pool
-        .request(9, |r| convert::fill_request(r, &problem, Mode::Forward), 5, Duration::from_millis(500), Instant::now() + Duration::from_secs(3))
+        .request(
+            9,
+            |r| convert::fill_request(r, &problem, Mode::Forward),
+            5,
+            Duration::from_millis(500),
+            Instant::now() + Duration::from_secs(3),
+        )
         .unwrap();
     assert!(started.elapsed() < Duration::from_secs(2), "{:?}", started.elapsed());
-    let PoolOutcome::NoAnswer { tried } = out else { panic!("{out:?}") };
+    let PoolOutcome::NoAnswer { tried } = out else {
+        panic!("{out:?}")
+    };
     let why: Vec<&str> = tried.iter().map(|(_, w)| w.as_str()).collect();
-    assert!(why.iter().any(|w| w.contains("no reply")) && why.iter().any(|w| w.contains("invalid reply")), "{why:?}");
+    assert!(
+        why.iter().any(|w| w.contains("no reply")) && why.iter().any(|w| w.contains("invalid reply")),
+        "{why:?}"
+    );
     assert_eq!(pool.replies.dropped(RejectKind::Version), 1);
 }
 
@@ -172,7 +216,7 @@ fn malformed_plan_requests_are_answered_invalid_and_counted() {
     let mut pool = Pool::new(&bus, 1).unwrap();
     wait_idle(&mut pool, 1);
     let problem = figure4();
-    let cases: Vec<(&str, Box<dyn Fn(&mut PlanRequest)>)> = vec![
+    let cases: Vec<(&str, Edit<PlanRequest>)> = vec![
         ("version", Box::new(|r| r.version = 2)),
         ("mode", Box::new(|r| r.mode = 9)),
         ("granularity", Box::new(|r| r.granularity = 7)),
@@ -182,24 +226,45 @@ fn malformed_plan_requests_are_answered_invalid_and_counted() {
     ];
     for (i, (what, edit)) in cases.iter().enumerate() {
         let out = pool
-            .request(100 + i as u64, |r| {
-                convert::fill_request(r, &problem, Mode::Forward);
-                edit(r);
-            }, 5, Duration::from_secs(2), Instant::now() + Duration::from_secs(4))
+            .request(
+                100 + i as u64,
+                |r| {
+                    convert::fill_request(r, &problem, Mode::Forward);
+                    edit(r);
+                },
+                5,
+                Duration::from_secs(2),
+                Instant::now() + Duration::from_secs(4),
+            )
             .unwrap();
-        let PoolOutcome::Reply { reply, .. } = out else { panic!("{what}: {out:?}") };
+        let PoolOutcome::Reply { reply, .. } = out else {
+            panic!("{what}: {out:?}")
+        };
         let reason = read_reason(&reply.reason, reply.reason_len);
         assert_eq!(reply.status, status::INVALID, "{what}: {reason}");
         assert!(reason.contains(what), "{what}: {reason}");
     }
     // Still serving after all of them.
     let out = pool
-        .request(200, |r| convert::fill_request(r, &problem, Mode::Forward), 5, Duration::from_secs(2), Instant::now() + Duration::from_secs(4))
+        .request(
+            200,
+            |r| convert::fill_request(r, &problem, Mode::Forward),
+            5,
+            Duration::from_secs(2),
+            Instant::now() + Duration::from_secs(4),
+        )
         .unwrap();
-    assert!(matches!(out, PoolOutcome::Reply { ref reply, .. } if reply.status == status::PLAN), "{out:?}");
+    assert!(
+        matches!(out, PoolOutcome::Reply { ref reply, .. } if reply.status == status::PLAN),
+        "{out:?}"
+    );
     assert_eq!(w.stop(Duration::from_secs(2)), Some(0));
     let log = d.log("worker0");
-    assert_eq!(log.matches("invalid plan request dropped").count(), cases.len(), "{log}");
+    assert_eq!(
+        log.matches("invalid plan request dropped").count(),
+        cases.len(),
+        "{log}"
+    );
     assert!(log.contains("worker stopped"), "{log}");
 }
 
@@ -208,7 +273,14 @@ fn command(id: u64, from: u16, to: u16) -> impl Fn(&mut ArmCommand) {
         c.kind = command::EXECUTE;
         c.command_id = id;
         c.timeout_ms = 5000;
-        c.action = ActionRecord { step: 1, link: 4, hold: 3, from_deg: from, to_deg: to, ..Default::default() };
+        c.action = ActionRecord {
+            step: 1,
+            link: 4,
+            hold: 3,
+            from_deg: from,
+            to_deg: to,
+            ..Default::default()
+        };
     }
 }
 
@@ -233,9 +305,15 @@ fn the_arm_moves_the_simulated_object_and_malformed_commands_are_dropped() {
     let _cam = d.spawn("artic-sim", "camera", &["camera", "--rate-hz", "100", "--ideal"]);
     let _arm = d.spawn("artic-sim", "arm", &["arm", "--fault", "slip@2"]);
     let bus = client(&d);
-    let tx = bus.sender::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND).unwrap();
-    let fb = bus.receiver::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK).unwrap();
-    let poses = bus.receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES).unwrap();
+    let tx = bus
+        .sender::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)
+        .unwrap();
+    let fb = bus
+        .receiver::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK)
+        .unwrap();
+    let poses = bus
+        .receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)
+        .unwrap();
     let loaded = Settings::load(&artic_ipc::settings::default_path()).unwrap();
     let seen = |want: [u16; 5]| {
         eventually(Duration::from_secs(10), || {
@@ -254,10 +332,11 @@ fn the_arm_moves_the_simulated_object_and_malformed_commands_are_dropped() {
     };
     seen(FIG4_START).expect("the start configuration");
     // Wait until the arm is connected, then send malformed commands of each kind.
-    eventually(Duration::from_secs(20), || (tx.send_with(|c| c.command_id = 0).unwrap() > 0).then_some(()))
-        .expect("the arm subscribes");
-    let malformed: Vec<Box<dyn Fn(&mut ArmCommand)>> = vec![
-        Box::new(|c| command(50, 270, 0)(c)),
+    eventually(Duration::from_secs(20), || {
+        (tx.send_with(|c| c.command_id = 0).unwrap() > 0).then_some(())
+    })
+    .expect("the arm subscribes");
+    let malformed: Vec<Edit<ArmCommand>> = vec![
         Box::new(|c| {
             command(51, 270, 0)(c);
             c.version = 3;
@@ -275,9 +354,8 @@ fn the_arm_moves_the_simulated_object_and_malformed_commands_are_dropped() {
             c.kind = 7;
         }),
     ];
-    for (i, m) in malformed.iter().enumerate().skip(1) {
+    for m in &malformed {
         tx.send_with(|c| m(c)).unwrap();
-        let _ = i;
     }
     // Command 1 (valid): link 4 from 270° to 0°, forward: links 4 and 5 turn.
     tx.send_with(command(1, 270, 0)).unwrap();

@@ -16,17 +16,35 @@ fn python() -> PathBuf {
     if let Ok(p) = std::env::var("ARTIC_PYTHON") {
         return p.into();
     }
-    let target = bin("artic").parent().and_then(|p| p.parent()).expect("target dir").to_path_buf();
+    let target = bin("artic")
+        .parent()
+        .and_then(|p| p.parent())
+        .expect("target dir")
+        .to_path_buf();
     let venv = target.join("py");
     let py = venv.join("bin/python");
-    let has = |py: &PathBuf| Command::new(py).args(["-c", "import iceoryx2"]).status().is_ok_and(|s| s.success());
+    let has = |py: &PathBuf| {
+        Command::new(py)
+            .args(["-c", "import iceoryx2"])
+            .status()
+            .is_ok_and(|s| s.success())
+    };
     if !has(&py) {
-        let ok = Command::new("python3").arg("-m").arg("venv").arg(&venv).status().is_ok_and(|s| s.success())
+        let ok = Command::new("python3")
+            .arg("-m")
+            .arg("venv")
+            .arg(&venv)
+            .status()
+            .is_ok_and(|s| s.success())
             && Command::new(&py)
                 .args(["-m", "pip", "install", "--quiet", "iceoryx2==0.10.0"])
                 .status()
                 .is_ok_and(|s| s.success());
-        assert!(ok && has(&py), "could not install the iceoryx2 Python package into {}", venv.display());
+        assert!(
+            ok && has(&py),
+            "could not install the iceoryx2 Python package into {}",
+            venv.display()
+        );
     }
     py
 }
@@ -35,26 +53,54 @@ fn python() -> PathBuf {
 fn python_frames_reach_artic_and_malformed_ones_are_counted() {
     let py = python();
     let d = Domain::new("python");
-    let mut watcher = d.spawn("artic", "poses", &["poses", "--frames", "18", "--seconds", "60", "--json"]);
+    let mut watcher = d.spawn(
+        "artic",
+        "poses",
+        &["poses", "--frames", "18", "--seconds", "60", "--json"],
+    );
     let script = artic_tests::config_dir().join("../sim/python/publish_tag_poses.py");
     let out = Command::new(py)
         .arg(script)
-        .args(["--frames", "10", "--rate-hz", "100", "--malformed", "--wait-subscribers", "1"])
+        .args([
+            "--frames",
+            "10",
+            "--rate-hz",
+            "100",
+            "--malformed",
+            "--wait-subscribers",
+            "1",
+        ])
         .env(artic_ipc::bus::PREFIX_ENV, &d.prefix)
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(watcher.wait_for(Duration::from_secs(30)), Some(0), "{}", d.log("poses"));
     let log = d.log("poses");
-    let lines: Vec<serde_json::Value> =
-        log.lines().filter(|l| l.starts_with('{')).map(|l| serde_json::from_str(l).unwrap()).collect();
+    let lines: Vec<serde_json::Value> = log
+        .lines()
+        .filter(|l| l.starts_with('{'))
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
     let summary = lines.last().expect("a summary line");
     assert_eq!(summary["frames"], 18, "{log}");
     assert_eq!(summary["accepted"], 10, "{log}");
-    for kind in ["version", "count", "non_finite", "quaternion", "unknown_link", "duplicate_link", "stale", "future"] {
+    for kind in [
+        "version",
+        "count",
+        "non_finite",
+        "quaternion",
+        "unknown_link",
+        "duplicate_link",
+        "stale",
+        "future",
+    ] {
         assert_eq!(summary["dropped"][kind], 1, "{kind}: {log}");
     }
     let ok: Vec<&serde_json::Value> = lines.iter().filter(|l| l["verdict"] == "ok").collect();
     assert_eq!(ok.len(), 10, "{log}");
-    assert!(ok.iter().all(|l| l["detail"] == "[90, 180, 180, 270, 270]" && l["source"] == 42), "{log}");
+    assert!(
+        ok.iter()
+            .all(|l| l["detail"] == "[90, 180, 180, 270, 270]" && l["source"] == 42),
+        "{log}"
+    );
 }

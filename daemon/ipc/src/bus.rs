@@ -36,7 +36,10 @@ pub struct BusError {
 }
 
 fn err<E: Debug>(what: impl Into<String>) -> impl FnOnce(E) -> BusError {
-    move |e| BusError { what: what.into(), detail: format!("{e:?}") }
+    move |e| BusError {
+        what: what.into(),
+        detail: format!("{e:?}"),
+    }
 }
 
 /// A process's iceoryx2 node.
@@ -146,24 +149,40 @@ impl Bus {
     }
 
     /// A sender on topic `name`.
-    pub fn sender<T: Debug + ZeroCopySend + Default + 'static>(&self, name: &str, q: PubSubQos) -> Result<Sender<T>, BusError> {
+    pub fn sender<T: Debug + ZeroCopySend + Default + 'static>(
+        &self,
+        name: &str,
+        q: PubSubQos,
+    ) -> Result<Sender<T>, BusError> {
         let publisher = self
             .topic::<T>(name, q)?
             .publisher_builder()
             .create()
             .map_err(err(format!("publisher on {name}")))?;
-        Ok(Sender { publisher, notifier: self.notifier(name)?, name: name.to_owned() })
+        Ok(Sender {
+            publisher,
+            notifier: self.notifier(name)?,
+            name: name.to_owned(),
+        })
     }
 
     /// A receiver on topic `name`.
-    pub fn receiver<T: Debug + ZeroCopySend + 'static>(&self, name: &str, q: PubSubQos) -> Result<Receiver<T>, BusError> {
+    pub fn receiver<T: Debug + ZeroCopySend + 'static>(
+        &self,
+        name: &str,
+        q: PubSubQos,
+    ) -> Result<Receiver<T>, BusError> {
         let subscriber = self
             .topic::<T>(name, q)?
             .subscriber_builder()
             .buffer_size(q.buffer)
             .create()
             .map_err(err(format!("subscriber on {name}")))?;
-        Ok(Receiver { subscriber, listener: self.listener(name)?, name: name.to_owned() })
+        Ok(Receiver {
+            subscriber,
+            listener: self.listener(name)?,
+            name: name.to_owned(),
+        })
     }
 
     fn plan_service(
@@ -194,9 +213,13 @@ impl Bus {
     /// The server side of worker `worker`'s plan service.
     pub fn plan_server(&self, worker: u32) -> Result<PlanServer, BusError> {
         let name = protocol::service::plan(worker);
-        let server = self.plan_service(worker)?.server_builder().create().map_err(err(format!(
-            "server on {name} (is another worker with id {worker} running?)"
-        )))?;
+        let server = self
+            .plan_service(worker)?
+            .server_builder()
+            .create()
+            .map_err(err(format!(
+                "server on {name} (is another worker with id {worker} running?)"
+            )))?;
         Ok(PlanServer {
             server,
             requests: self.listener(&name)?,
@@ -207,7 +230,11 @@ impl Bus {
     /// A client of worker `worker`'s plan service.
     pub fn plan_client(&self, worker: u32) -> Result<PlanClient, BusError> {
         let name = protocol::service::plan(worker);
-        let client = self.plan_service(worker)?.client_builder().create().map_err(err(format!("client on {name}")))?;
+        let client = self
+            .plan_service(worker)?
+            .client_builder()
+            .create()
+            .map_err(err(format!("client on {name}")))?;
         Ok(PlanClient {
             client,
             requests: self.notifier(&name)?,
@@ -222,7 +249,10 @@ impl Bus {
 fn woke(r: Result<u64, ListenerWaitError>, what: impl FnOnce() -> String) -> Result<(), BusError> {
     match r {
         Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
-        Err(e) => Err(BusError { what: what(), detail: format!("{e:?}") }),
+        Err(e) => Err(BusError {
+            what: what(),
+            detail: format!("{e:?}"),
+        }),
     }
 }
 
@@ -241,17 +271,24 @@ impl<T: Debug + ZeroCopySend + Default + 'static> Sender<T> {
     /// Loans a default-initialised sample in shared memory, lets `fill` write it in
     /// place, sends it and wakes the receivers. Returns the receivers reached.
     pub fn send_with(&self, fill: impl FnOnce(&mut T)) -> Result<usize, BusError> {
-        let mut sample = self.publisher.loan().map_err(err(format!("loaning a sample on {}", self.name)))?;
+        let mut sample = self
+            .publisher
+            .loan()
+            .map_err(err(format!("loaning a sample on {}", self.name)))?;
         fill(sample.payload_mut());
         let n = sample.send().map_err(err(format!("sending on {}", self.name)))?;
-        self.notifier.notify().map_err(err(format!("notifying {}", self.name)))?;
+        self.notifier
+            .notify()
+            .map_err(err(format!("notifying {}", self.name)))?;
         Ok(n)
     }
 
     /// Delivers to receivers that connected since the last send (for history).
     pub fn update_connections(&self) -> Result<(), BusError> {
         use iceoryx2::port::update_connections::UpdateConnections;
-        self.publisher.update_connections().map_err(err(format!("connections on {}", self.name)))
+        self.publisher
+            .update_connections()
+            .map_err(err(format!("connections on {}", self.name)))
     }
 }
 
@@ -265,23 +302,22 @@ pub struct Receiver<T: Debug + ZeroCopySend + 'static> {
 impl<T: Debug + ZeroCopySend + 'static> Receiver<T> {
     /// The next sample, if any (zero-copy: it points into shared memory).
     pub fn receive(&self) -> Result<Option<Sample<ipc::Service, T, ()>>, BusError> {
-        self.subscriber.receive().map_err(err(format!("receiving on {}", self.name)))
+        self.subscriber
+            .receive()
+            .map_err(err(format!("receiving on {}", self.name)))
     }
 
     /// Blocks until a sender notifies or `timeout` passes (then the caller drains
     /// [`Receiver::receive`]; a spurious or missed wake-up only costs one timeout).
     pub fn wait(&self, timeout: Duration) -> Result<(), BusError> {
-        woke(self.listener.timed_wait(|_| {}, timeout), || format!("waiting on {}", self.name))
+        woke(self.listener.timed_wait(|_| {}, timeout), || {
+            format!("waiting on {}", self.name)
+        })
     }
 }
 
-type PlanPending = iceoryx2::pending_response::PendingResponse<
-    ipc::Service,
-    protocol::PlanRequest,
-    (),
-    protocol::PlanReply,
-    (),
->;
+type PlanPending =
+    iceoryx2::pending_response::PendingResponse<ipc::Service, protocol::PlanRequest, (), protocol::PlanReply, ()>;
 
 /// A pending plan request.
 pub struct PendingPlan {
@@ -292,7 +328,11 @@ pub struct PendingPlan {
 impl PendingPlan {
     /// The reply, if it has arrived (copied out: 16 KiB, once per plan).
     pub fn receive(&self) -> Result<Option<protocol::PlanReply>, BusError> {
-        Ok(self.pending.receive().map_err(err("receiving a plan reply"))?.map(|r| *r))
+        Ok(self
+            .pending
+            .receive()
+            .map_err(err("receiving a plan reply"))?
+            .map(|r| *r))
     }
 
     /// Whether a worker is still connected to this request.
@@ -312,12 +352,20 @@ pub struct PlanClient {
 impl PlanClient {
     /// Sends a request written in place by `fill`; fails when no worker is connected.
     pub fn send_with(&self, fill: impl FnOnce(&mut protocol::PlanRequest)) -> Result<PendingPlan, BusError> {
-        let mut req = self.client.loan().map_err(err(format!("loaning a request to worker {}", self.worker)))?;
+        let mut req = self
+            .client
+            .loan()
+            .map_err(err(format!("loaning a request to worker {}", self.worker)))?;
         fill(req.payload_mut());
         let request_id = req.payload().request_id;
-        let pending = req.send().map_err(err(format!("sending a request to worker {}", self.worker)))?;
+        let pending = req
+            .send()
+            .map_err(err(format!("sending a request to worker {}", self.worker)))?;
         if pending.number_of_server_connections() == 0 {
-            return Err(BusError { what: format!("worker {}", self.worker), detail: "no worker is serving".into() });
+            return Err(BusError {
+                what: format!("worker {}", self.worker),
+                detail: "no worker is serving".into(),
+            });
         }
         self.requests.notify().map_err(err("notifying the worker"))?;
         Ok(PendingPlan { pending, request_id })
@@ -325,7 +373,9 @@ impl PlanClient {
 
     /// Blocks until the worker signals a reply or `timeout` passes.
     pub fn wait(&self, timeout: Duration) -> Result<(), BusError> {
-        woke(self.replies.timed_wait(|_| {}, timeout), || "waiting for a plan reply".into())
+        woke(self.replies.timed_wait(|_| {}, timeout), || {
+            "waiting for a plan reply".into()
+        })
     }
 }
 
@@ -346,11 +396,17 @@ impl PlanServer {
     }
 
     pub fn wait(&self, timeout: Duration) -> Result<(), BusError> {
-        woke(self.requests.timed_wait(|_| {}, timeout), || "waiting for plan requests".into())
+        woke(self.requests.timed_wait(|_| {}, timeout), || {
+            "waiting for plan requests".into()
+        })
     }
 
     /// Answers `request` with a reply written in place by `fill`, and wakes the client.
-    pub fn reply_with(&self, request: &ActivePlan, fill: impl FnOnce(&mut protocol::PlanReply)) -> Result<(), BusError> {
+    pub fn reply_with(
+        &self,
+        request: &ActivePlan,
+        fill: impl FnOnce(&mut protocol::PlanReply),
+    ) -> Result<(), BusError> {
         let mut reply = request.loan().map_err(err("loaning a plan reply"))?;
         fill(reply.payload_mut());
         reply.send().map_err(err("sending a plan reply"))?;

@@ -173,35 +173,56 @@ fn field(ok: bool, field: &'static str, problem: impl FnOnce() -> String) -> Res
     if ok {
         Ok(())
     } else {
-        Err(Reject::Field { field, problem: problem() })
+        Err(Reject::Field {
+            field,
+            problem: problem(),
+        })
     }
 }
 
 /// Checks a tag-pose frame at time `now_ns`; returns the valid tags (missing ones left out).
-pub fn frame(f: &TagPoseFrame, limits: &FrameLimits, now_ns: u64) -> Result<Vec<artic_solver::perception::Tag>, Reject> {
+pub fn frame(
+    f: &TagPoseFrame,
+    limits: &FrameLimits,
+    now_ns: u64,
+) -> Result<Vec<artic_solver::perception::Tag>, Reject> {
     version(f.version)?;
     if f.count as usize > MAX_LINKS {
-        return Err(Reject::Count { count: u64::from(f.count), capacity: MAX_LINKS });
+        return Err(Reject::Count {
+            count: u64::from(f.count),
+            capacity: MAX_LINKS,
+        });
     }
     if f.capture_time_ns > now_ns.saturating_add(limits.max_future_ns) {
-        return Err(Reject::Future { ahead_ms: (f.capture_time_ns - now_ns) as f64 / 1e6 });
+        return Err(Reject::Future {
+            ahead_ms: (f.capture_time_ns - now_ns) as f64 / 1e6,
+        });
     }
     let age = now_ns.saturating_sub(f.capture_time_ns);
     if age > limits.max_age_ns {
-        return Err(Reject::Stale { age_ms: age as f64 / 1e6, limit_ms: limits.max_age_ns as f64 / 1e6 });
+        return Err(Reject::Stale {
+            age_ms: age as f64 / 1e6,
+            limit_ms: limits.max_age_ns as f64 / 1e6,
+        });
     }
     let mut seen = [false; MAX_LINKS + 1];
     let mut out = Vec::with_capacity(f.count as usize);
     for (index, t) in f.tags[..f.count as usize].iter().enumerate() {
         if t.link == 0 || usize::from(t.link) > limits.links {
-            return Err(Reject::UnknownLink { index, link: t.link, links: limits.links });
+            return Err(Reject::UnknownLink {
+                index,
+                link: t.link,
+                links: limits.links,
+            });
         }
         let slot = &mut seen[usize::from(t.link)];
         if *slot {
             return Err(Reject::DuplicateLink { link: t.link });
         }
         *slot = true;
-        field(t.valid <= TAG_VALID, "tags.valid", || format!("tag {index}: flag {} is not 0 or 1", t.valid))?;
+        field(t.valid <= TAG_VALID, "tags.valid", || {
+            format!("tag {index}: flag {} is not 0 or 1", t.valid)
+        })?;
         if t.valid == TAG_MISSING {
             continue;
         }
@@ -221,7 +242,7 @@ pub fn frame(f: &TagPoseFrame, limits: &FrameLimits, now_ns: u64) -> Result<Vec<
 }
 
 fn angle(field_name: &'static str, i: usize, deg: u16, g: u16) -> Result<(), Reject> {
-    field(deg < 360 && deg % g == 0, field_name, || {
+    field(deg < 360 && deg.is_multiple_of(g), field_name, || {
         format!("link {}: {deg}° is not a multiple of {g}° below 360", i + 1)
     })
 }
@@ -230,17 +251,30 @@ fn angle(field_name: &'static str, i: usize, deg: u16, g: u16) -> Result<(), Rej
 pub fn plan_request(r: &PlanRequest) -> Result<(), Reject> {
     version(r.version)?;
     field(r.request_id != 0, "request_id", || "0 is reserved".into())?;
-    field(r.deadline_ns != 0, "deadline_ns", || "0: every request needs a deadline".into())?;
+    field(r.deadline_ns != 0, "deadline_ns", || {
+        "0: every request needs a deadline".into()
+    })?;
     field(r.mode <= mode::BOTH, "mode", || format!("unknown mode code {}", r.mode))?;
-    field(r.backend <= backend::CLINGO, "backend", || format!("unknown backend code {}", r.backend))?;
-    field(r.strategy <= 3, "strategy", || format!("unknown strategy code {}", r.strategy))?;
-    field(r.geometry <= 1, "geometry", || format!("flag {} is not 0 or 1", r.geometry))?;
+    field(r.backend <= backend::CLINGO, "backend", || {
+        format!("unknown backend code {}", r.backend)
+    })?;
+    field(r.strategy <= 3, "strategy", || {
+        format!("unknown strategy code {}", r.strategy)
+    })?;
+    field(r.geometry <= 1, "geometry", || {
+        format!("flag {} is not 0 or 1", r.geometry)
+    })?;
     let n = usize::from(r.links);
     if n == 0 || n > MAX_LINKS {
-        return Err(Reject::Count { count: n as u64, capacity: MAX_LINKS });
+        return Err(Reject::Count {
+            count: n as u64,
+            capacity: MAX_LINKS,
+        });
     }
     let g = r.granularity;
-    field(g > 0 && g <= 360 && 360 % g == 0, "granularity", || format!("{g} does not divide 360"))?;
+    field(g > 0 && g <= 360 && 360 % g == 0, "granularity", || {
+        format!("{g} does not divide 360")
+    })?;
     for i in 0..n {
         angle("start_deg", i, r.start_deg[i], g)?;
         if r.goal_deg[i] != NO_GOAL {
@@ -252,13 +286,23 @@ pub fn plan_request(r: &PlanRequest) -> Result<(), Reject> {
 
 fn action(a: &ActionRecord, index: usize, links: usize) -> Result<(), Reject> {
     let l = usize::from(a.link);
-    field(l >= 1 && l <= links, "action.link", || format!("action {index}: link {l} not in 1..={links}"))?;
-    field(a.side <= 1, "action.side", || format!("action {index}: side code {}", a.side))?;
-    field(a.from_deg < 360 && a.to_deg < 360, "action.angle", || format!("action {index}: angle ≥ 360"))?;
-    field(a.has_execution <= 1, "action.has_execution", || format!("action {index}: flag {}", a.has_execution))?;
-    field(a.arm_hold <= arm::RIGHT && a.arm_turn <= arm::RIGHT, "action.arm", || {
-        format!("action {index}: unknown arm code")
+    field(l >= 1 && l <= links, "action.link", || {
+        format!("action {index}: link {l} not in 1..={links}")
     })?;
+    field(a.side <= 1, "action.side", || {
+        format!("action {index}: side code {}", a.side)
+    })?;
+    field(a.from_deg < 360 && a.to_deg < 360, "action.angle", || {
+        format!("action {index}: angle ≥ 360")
+    })?;
+    field(a.has_execution <= 1, "action.has_execution", || {
+        format!("action {index}: flag {}", a.has_execution)
+    })?;
+    field(
+        a.arm_hold <= arm::RIGHT && a.arm_turn <= arm::RIGHT,
+        "action.arm",
+        || format!("action {index}: unknown arm code"),
+    )?;
     finite(
         || format!("actions[{index}] points"),
         &[a.grasp_hold, a.grasp_turn, a.pivot].concat(),
@@ -268,15 +312,26 @@ fn action(a: &ActionRecord, index: usize, links: usize) -> Result<(), Reject> {
 /// Checks a plan reply (client side) for a request over `links` links.
 pub fn plan_reply(r: &PlanReply, links: usize) -> Result<(), Reject> {
     version(r.version)?;
-    field(r.status <= status::ERROR, "status", || format!("unknown status code {}", r.status))?;
+    field(r.status <= status::ERROR, "status", || {
+        format!("unknown status code {}", r.status)
+    })?;
     field(r.mode <= mode::BOTH, "mode", || format!("unknown mode code {}", r.mode))?;
-    field(r.reason_len as usize <= REASON_BYTES, "reason_len", || format!("{} > {REASON_BYTES}", r.reason_len))?;
+    field(r.reason_len as usize <= REASON_BYTES, "reason_len", || {
+        format!("{} > {REASON_BYTES}", r.reason_len)
+    })?;
     if r.length as usize > MAX_ACTIONS {
-        return Err(Reject::Count { count: u64::from(r.length), capacity: MAX_ACTIONS });
+        return Err(Reject::Count {
+            count: u64::from(r.length),
+            capacity: MAX_ACTIONS,
+        });
     }
-    field(r.status == status::PLAN || r.length == 0, "length", || "actions in a reply without a plan".into())?;
+    field(r.status == status::PLAN || r.length == 0, "length", || {
+        "actions in a reply without a plan".into()
+    })?;
     for (i, a) in r.actions[..r.length as usize].iter().enumerate() {
-        field(usize::from(a.step) == i + 1, "action.step", || format!("action {i}: step {}", a.step))?;
+        field(usize::from(a.step) == i + 1, "action.step", || {
+            format!("action {i}: step {}", a.step)
+        })?;
         action(a, i, links)?;
     }
     Ok(())
@@ -289,10 +344,15 @@ pub fn arm_command(c: &ArmCommand, links: usize) -> Result<(), Reject> {
     match c.kind {
         command::STOP => Ok(()),
         command::EXECUTE => {
-            field(c.timeout_ms > 0, "timeout_ms", || "0: every motion needs a timeout".into())?;
+            field(c.timeout_ms > 0, "timeout_ms", || {
+                "0: every motion needs a timeout".into()
+            })?;
             action(&c.action, 0, links)
         }
-        k => Err(Reject::Field { field: "kind", problem: format!("unknown command kind {k}") }),
+        k => Err(Reject::Field {
+            field: "kind",
+            problem: format!("unknown command kind {k}"),
+        }),
     }
 }
 
@@ -300,14 +360,24 @@ pub fn arm_command(c: &ArmCommand, links: usize) -> Result<(), Reject> {
 pub fn arm_feedback(f: &ArmFeedback) -> Result<(), Reject> {
     version(f.version)?;
     field(f.command_id != 0, "command_id", || "0 is reserved".into())?;
-    field((feedback::ACCEPTED..=feedback::FAILED).contains(&f.state), "state", || {
-        format!("unknown feedback state {}", f.state)
+    field(
+        (feedback::ACCEPTED..=feedback::FAILED).contains(&f.state),
+        "state",
+        || format!("unknown feedback state {}", f.state),
+    )?;
+    field(f.code <= failure::STOPPED, "code", || {
+        format!("unknown failure code {}", f.code)
     })?;
-    field(f.code <= failure::STOPPED, "code", || format!("unknown failure code {}", f.code))?;
     finite(|| "progress/achieved_deg".into(), &[f.progress, f.achieved_deg])?;
-    field((0.0..=1.0).contains(&f.progress), "progress", || format!("{} not in 0..=1", f.progress))?;
-    field(f.achieved_deg.abs() <= 360.0, "achieved_deg", || format!("{}", f.achieved_deg))?;
-    field(f.reason_len as usize <= REASON_BYTES, "reason_len", || format!("{} > {REASON_BYTES}", f.reason_len))
+    field((0.0..=1.0).contains(&f.progress), "progress", || {
+        format!("{} not in 0..=1", f.progress)
+    })?;
+    field(f.achieved_deg.abs() <= 360.0, "achieved_deg", || {
+        format!("{}", f.achieved_deg)
+    })?;
+    field(f.reason_len as usize <= REASON_BYTES, "reason_len", || {
+        format!("{} > {REASON_BYTES}", f.reason_len)
+    })
 }
 
 /// Checks a worker status.
@@ -333,9 +403,14 @@ pub fn sim_object_motion(m: &SimObjectMotion, links: usize) -> Result<(), Reject
 pub fn supervisor_status(s: &SupervisorStatus) -> Result<(), Reject> {
     version(s.version)?;
     if usize::from(s.links) > MAX_LINKS {
-        return Err(Reject::Count { count: u64::from(s.links), capacity: MAX_LINKS });
+        return Err(Reject::Count {
+            count: u64::from(s.links),
+            capacity: MAX_LINKS,
+        });
     }
-    field(s.cause_len as usize <= REASON_BYTES, "cause_len", || format!("{} > {REASON_BYTES}", s.cause_len))
+    field(s.cause_len as usize <= REASON_BYTES, "cause_len", || {
+        format!("{} > {REASON_BYTES}", s.cause_len)
+    })
 }
 
 #[cfg(test)]
@@ -346,8 +421,14 @@ mod tests {
 
     const NOW: u64 = 10_000_000_000;
 
+    type Edit<T> = Box<dyn Fn(&mut T)>;
+
     fn good_frame(n: usize) -> TagPoseFrame {
-        let mut f = TagPoseFrame { count: n as u32, capture_time_ns: NOW - 1_000_000, ..Default::default() };
+        let mut f = TagPoseFrame {
+            count: n as u32,
+            capture_time_ns: NOW - 1_000_000,
+            ..Default::default()
+        };
         for i in 0..n {
             f.tags[i] = TagPose {
                 link: i as u16 + 1,
@@ -367,12 +448,18 @@ mod tests {
     #[test]
     fn each_malformed_frame_is_named() {
         assert_eq!(frame(&good_frame(5), &FrameLimits::new(5), NOW).unwrap().len(), 5);
-        let cases: Vec<(RejectKind, Box<dyn Fn(&mut TagPoseFrame)>)> = vec![
+        let cases: Vec<(RejectKind, Edit<TagPoseFrame>)> = vec![
             (RejectKind::Version, Box::new(|f| f.version = 2)),
             (RejectKind::Count, Box::new(|f| f.count = 65)),
             (RejectKind::NonFinite, Box::new(|f| f.tags[1].position[0] = f64::NAN)),
-            (RejectKind::NonFinite, Box::new(|f| f.tags[2].orientation[3] = f64::INFINITY)),
-            (RejectKind::Quaternion, Box::new(|f| f.tags[0].orientation = [0.0, 0.0, 0.0, 1.1])),
+            (
+                RejectKind::NonFinite,
+                Box::new(|f| f.tags[2].orientation[3] = f64::INFINITY),
+            ),
+            (
+                RejectKind::Quaternion,
+                Box::new(|f| f.tags[0].orientation = [0.0, 0.0, 0.0, 1.1]),
+            ),
             (RejectKind::UnknownLink, Box::new(|f| f.tags[4].link = 6)),
             (RejectKind::UnknownLink, Box::new(|f| f.tags[4].link = 0)),
             (RejectKind::DuplicateLink, Box::new(|f| f.tags[4].link = 1)),
@@ -399,12 +486,21 @@ mod tests {
         bad.version = 0;
         let _ = c.record(frame(&good_frame(5), &FrameLimits::new(5), NOW));
         let _ = c.record(frame(&bad, &FrameLimits::new(5), NOW));
-        assert_eq!((c.accepted, c.dropped(RejectKind::Version), c.dropped_total()), (1, 1, 1));
+        assert_eq!(
+            (c.accepted, c.dropped(RejectKind::Version), c.dropped_total()),
+            (1, 1, 1)
+        );
         assert_eq!(c.to_string(), "accepted 1, version 1");
     }
 
     fn good_request() -> PlanRequest {
-        let mut r = PlanRequest { request_id: 1, deadline_ns: NOW, granularity: 90, links: 2, ..Default::default() };
+        let mut r = PlanRequest {
+            request_id: 1,
+            deadline_ns: NOW,
+            granularity: 90,
+            links: 2,
+            ..Default::default()
+        };
         r.start_deg[..2].copy_from_slice(&[90, 180]);
         r
     }
@@ -412,7 +508,7 @@ mod tests {
     #[test]
     fn malformed_requests_name_the_field() {
         assert_eq!(plan_request(&good_request()), Ok(()));
-        let cases: Vec<(&str, Box<dyn Fn(&mut PlanRequest)>)> = vec![
+        let cases: Vec<(&str, Edit<PlanRequest>)> = vec![
             ("version", Box::new(|r| r.version = 9)),
             ("request_id", Box::new(|r| r.request_id = 0)),
             ("deadline_ns", Box::new(|r| r.deadline_ns = 0)),
@@ -438,8 +534,18 @@ mod tests {
 
     #[test]
     fn malformed_replies_commands_and_feedback() {
-        let mut reply = PlanReply { status: status::PLAN, length: 1, ..Default::default() };
-        reply.actions[0] = ActionRecord { step: 1, link: 2, hold: 1, to_deg: 90, ..Default::default() };
+        let mut reply = PlanReply {
+            status: status::PLAN,
+            length: 1,
+            ..Default::default()
+        };
+        reply.actions[0] = ActionRecord {
+            step: 1,
+            link: 2,
+            hold: 1,
+            to_deg: 90,
+            ..Default::default()
+        };
         assert_eq!(plan_reply(&reply, 2), Ok(()));
         assert_eq!(plan_reply(&reply, 1).unwrap_err().kind(), RejectKind::Field);
         reply.length = 300;
@@ -457,17 +563,49 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(arm_command(&cmd, 2).unwrap_err().kind(), RejectKind::NonFinite);
-        let ok = ArmCommand { action: ActionRecord { pivot: [0.0; 2], ..cmd.action }, ..cmd };
+        let ok = ArmCommand {
+            action: ActionRecord {
+                pivot: [0.0; 2],
+                ..cmd.action
+            },
+            ..cmd
+        };
         assert_eq!(arm_command(&ok, 2), Ok(()));
-        assert_eq!(arm_command(&ArmCommand { kind: 9, ..ok }, 2).unwrap_err().kind(), RejectKind::Field);
-        assert_eq!(arm_command(&ArmCommand { timeout_ms: 0, ..ok }, 2).unwrap_err().kind(), RejectKind::Field);
+        assert_eq!(
+            arm_command(&ArmCommand { kind: 9, ..ok }, 2).unwrap_err().kind(),
+            RejectKind::Field
+        );
+        assert_eq!(
+            arm_command(&ArmCommand { timeout_ms: 0, ..ok }, 2).unwrap_err().kind(),
+            RejectKind::Field
+        );
 
-        let fb = ArmFeedback { command_id: 5, ..Default::default() };
+        let fb = ArmFeedback {
+            command_id: 5,
+            ..Default::default()
+        };
         assert_eq!(arm_feedback(&fb), Ok(()));
-        assert_eq!(arm_feedback(&ArmFeedback { progress: 2.0, ..fb }).unwrap_err().kind(), RejectKind::Field);
-        assert_eq!(arm_feedback(&ArmFeedback { achieved_deg: f64::NAN, ..fb }).unwrap_err().kind(), RejectKind::NonFinite);
-        assert_eq!(arm_feedback(&ArmFeedback { state: 0, ..fb }).unwrap_err().kind(), RejectKind::Field);
-        assert_eq!(arm_feedback(&ArmFeedback { version: 0, ..fb }).unwrap_err().kind(), RejectKind::Version);
+        assert_eq!(
+            arm_feedback(&ArmFeedback { progress: 2.0, ..fb }).unwrap_err().kind(),
+            RejectKind::Field
+        );
+        assert_eq!(
+            arm_feedback(&ArmFeedback {
+                achieved_deg: f64::NAN,
+                ..fb
+            })
+            .unwrap_err()
+            .kind(),
+            RejectKind::NonFinite
+        );
+        assert_eq!(
+            arm_feedback(&ArmFeedback { state: 0, ..fb }).unwrap_err().kind(),
+            RejectKind::Field
+        );
+        assert_eq!(
+            arm_feedback(&ArmFeedback { version: 0, ..fb }).unwrap_err().kind(),
+            RejectKind::Version
+        );
     }
 
     fn bytes_of<T: Copy>(bytes: &[u8]) -> T {

@@ -120,7 +120,10 @@ pub fn request_problem(r: &PlanRequest) -> Result<(Problem, Mode), String> {
 /// Writes a plan into a reply (status PLAN). Errors when it does not fit.
 pub fn fill_reply(reply: &mut PlanReply, plan: &Plan) -> Result<(), String> {
     if plan.actions.len() > MAX_ACTIONS {
-        return Err(format!("a plan of {} actions exceeds the protocol's {MAX_ACTIONS}", plan.actions.len()));
+        return Err(format!(
+            "a plan of {} actions exceeds the protocol's {MAX_ACTIONS}",
+            plan.actions.len()
+        ));
     }
     reply.status = status::PLAN;
     reply.mode = mode_code(plan.mode);
@@ -145,9 +148,18 @@ mod tests {
 
     #[test]
     fn requests_and_plans_round_trip() {
-        let problem = Problem::from_degrees(90, &[90, 180, 180, 270, 270], &[Some(270), Some(270), Some(180), Some(270), Some(270)]).unwrap();
+        let problem = Problem::from_degrees(
+            90,
+            &[90, 180, 180, 270, 270],
+            &[Some(270), Some(270), Some(180), Some(270), Some(270)],
+        )
+        .unwrap();
         for mode in Mode::ALL {
-            let mut r = PlanRequest { request_id: 1, deadline_ns: 1, ..Default::default() };
+            let mut r = PlanRequest {
+                request_id: 1,
+                deadline_ns: 1,
+                ..Default::default()
+            };
             fill_request(&mut r, &problem, mode);
             assert_eq!(crate::check::plan_request(&r), Ok(()));
             assert_eq!(request_problem(&r).unwrap(), (problem.clone(), mode));
@@ -158,7 +170,10 @@ mod tests {
             assert_eq!(crate::check::plan_reply(&reply, 5), Ok(()));
             let back = reply_actions(&reply);
             assert_eq!(back, plan.actions);
-            let replayed = Plan { actions: back, ..plan.clone() };
+            let replayed = Plan {
+                actions: back,
+                ..plan.clone()
+            };
             assert_eq!(replayed.moves(), moves);
         }
     }
@@ -178,7 +193,13 @@ mod tests {
             pivot: Some([0.5, 0.6]),
         };
         assert_eq!(action(&record(&a)), a);
-        let link1 = Action { hold: 0, link: 1, arm_hold: None, grasp_hold: None, ..a };
+        let link1 = Action {
+            hold: 0,
+            link: 1,
+            arm_hold: None,
+            grasp_hold: None,
+            ..a
+        };
         assert_eq!(action(&record(&link1)), link1);
     }
 }

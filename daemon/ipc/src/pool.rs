@@ -15,7 +15,11 @@ use crate::protocol::{self as proto, qos, service, worker, PlanReply, PlanReques
 #[derive(Debug)]
 pub enum PoolOutcome {
     /// A valid reply (any status: PLAN, NO_PLAN, TIMEOUT, INVALID, ERROR).
-    Reply { reply: Box<PlanReply>, worker: u32, attempts: u32 },
+    Reply {
+        reply: Box<PlanReply>,
+        worker: u32,
+        attempts: u32,
+    },
     /// No worker gave a valid reply before the deadline; `tried` says what happened with each.
     NoAnswer { tried: Vec<(u32, String)> },
 }
@@ -55,7 +59,11 @@ impl Pool {
 
     /// Workers whose last status is IDLE.
     pub fn idle(&self) -> Vec<u32> {
-        self.workers.values().filter(|s| s.state == worker::IDLE).map(|s| s.worker_id).collect()
+        self.workers
+            .values()
+            .filter(|s| s.state == worker::IDLE)
+            .map(|s| s.worker_id)
+            .collect()
     }
 
     /// Worker order for the next request: idle ones first, then round-robin.
@@ -64,7 +72,7 @@ impl Pool {
         let start = self.next;
         self.next = (self.next + 1) % n.max(1);
         let mut ids: Vec<usize> = (0..n).map(|i| (start + i) % n).collect();
-        ids.sort_by_key(|&i| !self.workers.get(&(i as u32)).is_some_and(|s| s.state == worker::IDLE));
+        ids.sort_by_key(|&i| self.workers.get(&(i as u32)).is_none_or(|s| s.state != worker::IDLE));
         ids
     }
 
@@ -81,8 +89,8 @@ impl Pool {
     ) -> Result<PoolOutcome, BusError> {
         self.poll_status()?;
         let mut tried = Vec::new();
-        let mut attempts = 0;
-        for i in self.order() {
+        for (n, i) in self.order().into_iter().enumerate() {
+            let attempts = n as u32 + 1;
             let now = Instant::now();
             if now >= deadline {
                 break;
@@ -91,7 +99,6 @@ impl Pool {
             let deadline_ns = proto::monotonic_ns() + (until - now).as_nanos() as u64;
             let client = &self.clients[i];
             let w = client.worker;
-            attempts += 1;
             let pending = match client.send_with(|r| {
                 fill(r);
                 r.request_id = request_id;
@@ -119,7 +126,11 @@ impl Pool {
                 None => tried.push((w, format!("no reply within {} ms", attempt.as_millis()))),
                 Some(r) => match self.replies.record(check::plan_reply(&r, links)) {
                     Ok(()) if r.request_id == request_id => {
-                        return Ok(PoolOutcome::Reply { reply: Box::new(r), worker: w, attempts });
+                        return Ok(PoolOutcome::Reply {
+                            reply: Box::new(r),
+                            worker: w,
+                            attempts,
+                        });
                     }
                     Ok(()) => tried.push((w, format!("reply for request {} instead of {request_id}", r.request_id))),
                     Err(e) => tried.push((w, format!("invalid reply: {e}"))),

@@ -69,17 +69,47 @@ pub mod qos {
     use super::PubSubQos;
 
     /// Tag poses: the newest frames win; a late subscriber gets the last frame.
-    pub const TAG_POSES: PubSubQos = PubSubQos { history: 1, buffer: 8, max_publishers: 4, max_subscribers: 8 };
+    pub const TAG_POSES: PubSubQos = PubSubQos {
+        history: 1,
+        buffer: 8,
+        max_publishers: 4,
+        max_subscribers: 8,
+    };
     /// Worker status: each worker's last status is delivered to a late subscriber.
-    pub const WORKER_STATUS: PubSubQos = PubSubQos { history: 1, buffer: 64, max_publishers: 32, max_subscribers: 8 };
+    pub const WORKER_STATUS: PubSubQos = PubSubQos {
+        history: 1,
+        buffer: 64,
+        max_publishers: 32,
+        max_subscribers: 8,
+    };
     /// Arm commands: no history (a restarted arm never re-executes an old command).
-    pub const ARM_COMMAND: PubSubQos = PubSubQos { history: 0, buffer: 16, max_publishers: 2, max_subscribers: 4 };
+    pub const ARM_COMMAND: PubSubQos = PubSubQos {
+        history: 0,
+        buffer: 16,
+        max_publishers: 2,
+        max_subscribers: 4,
+    };
     /// Arm feedback: no history (a restarted supervisor re-perceives instead).
-    pub const ARM_FEEDBACK: PubSubQos = PubSubQos { history: 0, buffer: 64, max_publishers: 2, max_subscribers: 4 };
+    pub const ARM_FEEDBACK: PubSubQos = PubSubQos {
+        history: 0,
+        buffer: 64,
+        max_publishers: 2,
+        max_subscribers: 4,
+    };
     /// Supervisor status: the last one, for `artic status` started at any time.
-    pub const SUPERVISOR_STATUS: PubSubQos = PubSubQos { history: 1, buffer: 4, max_publishers: 1, max_subscribers: 16 };
+    pub const SUPERVISOR_STATUS: PubSubQos = PubSubQos {
+        history: 1,
+        buffer: 4,
+        max_publishers: 1,
+        max_subscribers: 16,
+    };
     /// Simulated object motion: arm sim → camera sim.
-    pub const SIM_OBJECT_MOTION: PubSubQos = PubSubQos { history: 0, buffer: 256, max_publishers: 2, max_subscribers: 4 };
+    pub const SIM_OBJECT_MOTION: PubSubQos = PubSubQos {
+        history: 0,
+        buffer: 256,
+        max_publishers: 2,
+        max_subscribers: 4,
+    };
 
     /// Plan request-response, per worker service.
     pub const PLAN_MAX_CLIENTS: usize = 8;
@@ -563,6 +593,22 @@ mod layout {
         assert_eq!(offset_of!(PlanRequest, start_deg), 48);
         assert_eq!(offset_of!(PlanRequest, goal_deg), 48 + 2 * MAX_LINKS);
         assert_eq!(size_of::<PlanRequest>(), 304);
+        assert_eq!(
+            (
+                offset_of!(PlanRequest, mode),
+                offset_of!(PlanRequest, geometry),
+                offset_of!(PlanRequest, links)
+            ),
+            (4, 7, 26)
+        );
+        assert_eq!(
+            (
+                offset_of!(PlanReply, length),
+                offset_of!(PlanReply, motions),
+                offset_of!(PlanReply, reason_len)
+            ),
+            (20, 32, 36)
+        );
         assert_eq!((size_of::<ActionRecord>(), align_of::<ActionRecord>()), (64, 8));
         assert_eq!(offset_of!(ActionRecord, side), 10);
         assert_eq!(offset_of!(ActionRecord, grasp_hold), 16);
@@ -590,6 +636,23 @@ mod layout {
         assert_eq!(size_of::<SimObjectMotion>(), 24);
         assert_eq!(offset_of!(SupervisorStatus, config_deg), 72);
         assert_eq!(offset_of!(SupervisorStatus, last_replan_cause), 72 + 2 * MAX_LINKS + 8);
+        assert_eq!(size_of::<SupervisorStatus>(), 328);
+        assert_eq!(offset_of!(ArmCommand, issued_ns), 24);
+        assert_eq!(offset_of!(ArmFeedback, achieved_deg), 32);
+        assert_eq!(offset_of!(WorkerStatus, request_id), 16);
+        assert_eq!(offset_of!(SimObjectMotion, delta_deg), 16);
+        for a in [
+            align_of::<TagPoseFrame>(),
+            align_of::<PlanRequest>(),
+            align_of::<PlanReply>(),
+            align_of::<ArmCommand>(),
+            align_of::<ArmFeedback>(),
+            align_of::<WorkerStatus>(),
+            align_of::<SimObjectMotion>(),
+            align_of::<SupervisorStatus>(),
+        ] {
+            assert_eq!(a, 8);
+        }
     }
 
     #[test]
@@ -607,9 +670,18 @@ mod layout {
     #[test]
     fn type_names_carry_the_version() {
         // SAFETY: type_name() is an associated fn without preconditions in practice.
-        let names = unsafe { [TagPoseFrame::type_name(), PlanRequest::type_name(), PlanReply::type_name()] };
+        let names = unsafe {
+            [
+                TagPoseFrame::type_name(),
+                PlanRequest::type_name(),
+                PlanReply::type_name(),
+            ]
+        };
         for n in names {
-            assert!(n.starts_with("artic.") && n.ends_with(&format!(".v{PROTOCOL_VERSION}")), "{n}");
+            assert!(
+                n.starts_with("artic.") && n.ends_with(&format!(".v{PROTOCOL_VERSION}")),
+                "{n}"
+            );
         }
     }
 
@@ -618,8 +690,11 @@ mod layout {
         let mut buf = [0u8; REASON_BYTES];
         let text = "é".repeat(100);
         let n = write_reason(&mut buf, &text);
-        assert!(n as usize <= REASON_BYTES && n % 2 == 0);
+        assert!(n as usize <= REASON_BYTES && n.is_multiple_of(2));
         assert_eq!(read_reason(&buf, n), "é".repeat(n as usize / 2));
-        assert_eq!(read_reason(&buf, 9999).len(), REASON_BYTES.min(n as usize) + (REASON_BYTES - n as usize));
+        assert_eq!(
+            read_reason(&buf, 9999).len(),
+            REASON_BYTES.min(n as usize) + (REASON_BYTES - n as usize)
+        );
     }
 }

@@ -18,7 +18,11 @@ pub enum SettingsError {
     #[error("{path}: {message}")]
     Read { path: String, message: String },
     #[error("{path}: {key}: {message}")]
-    Value { path: String, key: &'static str, message: String },
+    Value {
+        path: String,
+        key: &'static str,
+        message: String,
+    },
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -185,7 +189,11 @@ fn positive(path: &str, key: &'static str, v: f64) -> Result<(), SettingsError> 
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
-        Err(SettingsError::Value { path: path.into(), key, message: format!("must be a positive number, got {v}") })
+        Err(SettingsError::Value {
+            path: path.into(),
+            key,
+            message: format!("must be a positive number, got {v}"),
+        })
     }
 }
 
@@ -193,7 +201,11 @@ fn non_negative(path: &str, key: &'static str, v: f64) -> Result<(), SettingsErr
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(SettingsError::Value { path: path.into(), key, message: format!("must be a number ≥ 0, got {v}") })
+        Err(SettingsError::Value {
+            path: path.into(),
+            key,
+            message: format!("must be a number ≥ 0, got {v}"),
+        })
     }
 }
 
@@ -201,26 +213,52 @@ impl Settings {
     /// Reads, parses, loads the referenced models and checks every value.
     pub fn load(path: &Path) -> Result<Loaded, SettingsError> {
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SettingsError::Read { path: p.clone(), message: e.to_string() })?;
-        let settings: Settings =
-            toml::from_str(&text).map_err(|e| SettingsError::Read { path: p.clone(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| SettingsError::Read {
+            path: p.clone(),
+            message: e.to_string(),
+        })?;
+        let settings: Settings = toml::from_str(&text).map_err(|e| SettingsError::Read {
+            path: p.clone(),
+            message: e.to_string(),
+        })?;
         let dir = path.parent().unwrap_or(Path::new("."));
-        let value = |key, message: String| SettingsError::Value { path: p.clone(), key, message };
-        let object = ObjectModel::load(&dir.join(&settings.object.model)).map_err(|e| value("object.model", e.to_string()))?;
+        let value = |key, message: String| SettingsError::Value {
+            path: p.clone(),
+            key,
+            message,
+        };
+        let object =
+            ObjectModel::load(&dir.join(&settings.object.model)).map_err(|e| value("object.model", e.to_string()))?;
         let cell = Cell::load(&dir.join(&settings.object.cell)).map_err(|e| value("object.cell", e.to_string()))?;
         let kb_path = dir.join(&settings.object.kb);
-        let kb = KnowledgeBase::load(&kb_path).map_err(|e| value("object.kb", format!("{}: {e}", kb_path.display())))?;
+        let kb =
+            KnowledgeBase::load(&kb_path).map_err(|e| value("object.kb", format!("{}: {e}", kb_path.display())))?;
         let problem = Problem::from_kb(&kb).map_err(|r| {
-            let why: Vec<String> = r.violations.iter().map(|v| format!("{} {}", v.rule, v.message)).collect();
-            value("object.kb", format!("{}: inconsistent: {}", kb_path.display(), why.join("; ")))
+            let why: Vec<String> = r
+                .violations
+                .iter()
+                .map(|v| format!("{} {}", v.rule, v.message))
+                .collect();
+            value(
+                "object.kb",
+                format!("{}: inconsistent: {}", kb_path.display(), why.join("; ")),
+            )
         })?;
         object.fits(problem.links()).map_err(|e| value("object.model", e))?;
         if problem.links() > crate::protocol::MAX_LINKS {
-            return Err(value("object.kb", format!("{} links exceed the protocol's {}", problem.links(), crate::protocol::MAX_LINKS)));
+            return Err(value(
+                "object.kb",
+                format!(
+                    "{} links exceed the protocol's {}",
+                    problem.links(),
+                    crate::protocol::MAX_LINKS
+                ),
+            ));
         }
         let per = &settings.perception;
-        per.tolerances().check(problem.granularity).map_err(|e| value("perception", e))?;
+        per.tolerances()
+            .check(problem.granularity)
+            .map_err(|e| value("perception", e))?;
         if per.debounce_frames == 0 {
             return Err(value("perception.debounce_frames", "must be at least 1".into()));
         }
@@ -240,7 +278,10 @@ impl Settings {
         non_negative(&p, "camera.yaw_noise_deg", cam.yaw_noise_deg)?;
         non_negative(&p, "camera.latency_ms", cam.latency_ms)?;
         if !(0.0..1.0).contains(&cam.missing_probability) {
-            return Err(value("camera.missing_probability", format!("must be in [0, 1), got {}", cam.missing_probability)));
+            return Err(value(
+                "camera.missing_probability",
+                format!("must be in [0, 1), got {}", cam.missing_probability),
+            ));
         }
         let arm = &settings.arm;
         positive(&p, "arm.speed_deg_s", arm.speed_deg_s)?;
@@ -250,7 +291,13 @@ impl Settings {
         if let Some(s) = &settings.camera.scenario {
             settings.camera.scenario = Some(dir.join(s));
         }
-        Ok(Loaded { path: path.to_owned(), settings, object, cell, problem })
+        Ok(Loaded {
+            path: path.to_owned(),
+            settings,
+            object,
+            cell,
+            problem,
+        })
     }
 }
 
@@ -269,7 +316,8 @@ mod tests {
         p
     }
 
-    const OBJECT: &str = "[object]\nmodel = \"objects/5-link.toml\"\ncell = \"cells/baxter.toml\"\nkb = \"kb/figure4.lp\"\n";
+    const OBJECT: &str =
+        "[object]\nmodel = \"objects/5-link.toml\"\ncell = \"cells/baxter.toml\"\nkb = \"kb/figure4.lp\"\n";
 
     fn config_dir() -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config")
@@ -287,7 +335,8 @@ mod tests {
         let tmp = std::env::temp_dir().join(format!("artic-settings-{}", std::process::id()));
         std::fs::create_dir_all(&tmp).unwrap();
         // Relative paths resolve against the file's directory: point into config/.
-        let obj = OBJECT.replace("\"objects", &format!("\"{}/objects", config_dir().display()))
+        let obj = OBJECT
+            .replace("\"objects", &format!("\"{}/objects", config_dir().display()))
             .replace("\"cells", &format!("\"{}/cells", config_dir().display()))
             .replace("\"kb", &format!("\"{}/kb", config_dir().display()));
         assert!(Settings::load(&write(&tmp, &obj)).is_ok());
@@ -302,12 +351,18 @@ mod tests {
             ("[arm]\nspeed_deg_s = -1\n", "arm.speed_deg_s"),
             ("[camera]\nmissing_probability = 1.5\n", "camera.missing_probability"),
         ] {
-            let e = Settings::load(&write(&tmp, &format!("{obj}{extra}"))).unwrap_err().to_string();
+            let e = Settings::load(&write(&tmp, &format!("{obj}{extra}")))
+                .unwrap_err()
+                .to_string();
             assert!(e.contains(key), "{extra}: {e}");
         }
-        let e = Settings::load(&write(&tmp, "[planning]\nworkers = 1\n")).unwrap_err().to_string();
+        let e = Settings::load(&write(&tmp, "[planning]\nworkers = 1\n"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("object"), "{e}");
-        let e = Settings::load(&write(&tmp, &obj.replace("figure4.lp", "nope.lp"))).unwrap_err().to_string();
+        let e = Settings::load(&write(&tmp, &obj.replace("figure4.lp", "nope.lp")))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("object.kb"), "{e}");
         std::fs::remove_dir_all(&tmp).unwrap();
     }

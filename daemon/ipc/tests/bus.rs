@@ -5,17 +5,35 @@ use std::time::Duration;
 
 use artic_ipc::bus::Bus;
 use artic_ipc::protocol::*;
+use iceoryx2::prelude::ZeroCopySend;
 
 fn prefix(test: &str) -> String {
     format!("artic_t{}_{test}_", std::process::id())
 }
 
+/// Removes the domain's persistent iceoryx2 management segment when the test ends
+/// (declared first, so it drops after every port and node).
+struct Cleanup(String);
+
+impl Drop for Cleanup {
+    fn drop(&mut self) {
+        for e in std::fs::read_dir("/dev/shm").into_iter().flatten().flatten() {
+            if e.file_name().to_string_lossy().starts_with(&self.0) {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
 #[test]
 fn a_frame_arrives_zero_copy_and_history_reaches_late_subscribers() {
     let p = prefix("frame");
+    let _c = Cleanup(p.clone());
     let bus = Bus::with_prefix("cam", Some(&p)).unwrap();
     let tx = bus.sender::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES).unwrap();
-    let rx = bus.receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES).unwrap();
+    let rx = bus
+        .receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)
+        .unwrap();
     tx.send_with(|f| {
         f.sequence = 7;
         f.count = 1;
@@ -24,12 +42,17 @@ fn a_frame_arrives_zero_copy_and_history_reaches_late_subscribers() {
     .unwrap();
     rx.wait(Duration::from_millis(100)).unwrap();
     let s = rx.receive().unwrap().expect("a sample");
-    assert_eq!((s.sequence, s.count, s.tags[0].link, s.version), (7, 1, 3, PROTOCOL_VERSION));
+    assert_eq!(
+        (s.sequence, s.count, s.tags[0].link, s.version),
+        (7, 1, 3, PROTOCOL_VERSION)
+    );
     drop(s);
     assert!(rx.receive().unwrap().is_none());
 
     // A subscriber that connects later gets the last frame (history 1).
-    let late = bus.receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES).unwrap();
+    let late = bus
+        .receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)
+        .unwrap();
     tx.update_connections().unwrap();
     assert_eq!(late.receive().unwrap().map(|s| s.sequence), Some(7));
 }
@@ -37,6 +60,7 @@ fn a_frame_arrives_zero_copy_and_history_reaches_late_subscribers() {
 #[test]
 fn a_plan_request_is_answered_across_threads() {
     let p = prefix("plan");
+    let _c = Cleanup(p.clone());
     let p2 = p.clone();
     let (ready_tx, ready_rx) = std::sync::mpsc::channel();
     let server = std::thread::spawn(move || {
@@ -77,8 +101,53 @@ fn a_plan_request_is_answered_across_threads() {
 
 #[test]
 fn requests_without_a_worker_fail_at_once() {
+    let _c = Cleanup(prefix("none"));
     let bus = Bus::with_prefix("lonely", Some(&prefix("none"))).unwrap();
     let client = bus.plan_client(3).unwrap();
     let e = client.send_with(|r| r.request_id = 1).err().expect("no worker");
     assert!(e.to_string().contains("no worker"), "{e}");
+}
+
+/// A payload that claims our type name with another layout.
+#[derive(Debug, Default, ZeroCopySend)]
+#[type_name("artic.TagPoseFrame.v1")]
+#[repr(C)]
+struct Impostor {
+    version: u32,
+    count: u32,
+}
+
+#[test]
+fn a_foreign_type_on_our_service_name_is_refused_by_iceoryx2() {
+    use iceoryx2::prelude::*;
+    use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
+    let p = prefix("foreign");
+    let _c = Cleanup(p.clone());
+    let bus = Bus::with_prefix("ours", Some(&p)).unwrap();
+    let _rx = bus
+        .receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)
+        .unwrap();
+    let name = ServiceName::new(service::TAG_POSES).unwrap();
+    let open = |r: Result<(), PublishSubscribeOpenOrCreateError>| format!("{:?}", r.expect_err("refused"));
+    let wrong_type = bus
+        .node()
+        .service_builder(&name)
+        .publish_subscribe::<u64>()
+        .open_or_create();
+    assert!(open(wrong_type.map(|_| ())).contains("IncompatibleTypes"));
+    let wrong_layout = bus
+        .node()
+        .service_builder(&name)
+        .publish_subscribe::<Impostor>()
+        .open_or_create();
+    assert!(open(wrong_layout.map(|_| ())).contains("IncompatibleTypes"));
+    // Our type under the right name, but a peer writing version 2: the version check drops it.
+    let tx = bus.sender::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES).unwrap();
+    let rx = bus
+        .receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)
+        .unwrap();
+    tx.send_with(|f| f.version = 2).unwrap();
+    let f = rx.receive().unwrap().unwrap();
+    let e = artic_ipc::check::frame(&f, &artic_ipc::check::FrameLimits::new(5), f.capture_time_ns).unwrap_err();
+    assert_eq!(e.kind(), artic_ipc::check::RejectKind::Version);
 }

@@ -61,11 +61,29 @@ fn run(cli: Cli) -> Result<()> {
     shutdown::install();
     let mut loaded = Settings::load(&cli.config)?;
     match cli.command {
-        Command::Camera { rate_hz, seed, source_id, frames, ideal, latency_ms, scenario } => {
+        Command::Camera {
+            rate_hz,
+            seed,
+            source_id,
+            frames,
+            ideal,
+            latency_ms,
+            scenario,
+        } => {
             if scenario.is_some() {
                 loaded.settings.camera.scenario = scenario;
             }
-            camera::run(&loaded, &CameraOptions { rate_hz, seed, source_id, frames, ideal, latency_ms })
+            camera::run(
+                &loaded,
+                &CameraOptions {
+                    rate_hz,
+                    seed,
+                    source_id,
+                    frames,
+                    ideal,
+                    latency_ms,
+                },
+            )
         }
         Command::Arm { faults } => {
             let a = &loaded.settings.arm;
