@@ -303,7 +303,11 @@ fn outcome(rx: &artic_ipc::bus::Receiver<ArmFeedback>, id: u64) -> ArmFeedback {
 fn the_arm_moves_the_simulated_object_and_malformed_commands_are_dropped() {
     let d = Domain::new("arm");
     let _cam = d.spawn("artic-sim", "camera", &["camera", "--rate-hz", "100", "--ideal"]);
-    let _arm = d.spawn("artic-sim", "arm", &["arm", "--fault", "slip@2"]);
+    let _arm = d.spawn(
+        "artic-sim",
+        "arm",
+        &["arm", "--fault", "slip@2", "--fault", "refuse@3", "--fault", "stall@4"],
+    );
     let bus = client(&d);
     let tx = bus
         .sender::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)
@@ -367,7 +371,102 @@ fn the_arm_moves_the_simulated_object_and_malformed_commands_are_dropped() {
     let slip = outcome(&fb, 2);
     assert_eq!((slip.state, slip.code), (feedback::FAILED, failure::SLIP));
     assert!((slip.achieved_deg - 45.0).abs() < 1e-6, "{}", slip.achieved_deg);
+    // Command 3 is refused; command 4 stalls and runs into its timeout.
+    tx.send_with(command(3, 45, 90)).unwrap();
+    let refused = outcome(&fb, 3);
+    assert_eq!(
+        (refused.state, refused.code, refused.achieved_deg),
+        (feedback::FAILED, failure::REFUSED, 0.0)
+    );
+    tx.send_with(|c| {
+        command(4, 45, 90)(c);
+        c.timeout_ms = 400;
+    })
+    .unwrap();
+    let stalled = outcome(&fb, 4);
+    assert_eq!((stalled.state, stalled.code), (feedback::FAILED, failure::TIMEOUT));
+    assert!(read_reason(&stalled.reason, stalled.reason_len).contains("400 ms"));
     let log = d.log("arm");
     // The zero-id probe plus four malformed commands.
     assert_eq!(log.matches("invalid arm command dropped").count(), 5, "{log}");
+}
+
+#[test]
+fn a_past_deadline_is_answered_timeout_and_busy_is_reported() {
+    let d = Domain::new("deadline");
+    let _w = d.spawn("artic-solver", "worker0", &["serve", "--id", "0", "--delay-ms", "300"]);
+    let bus = client(&d);
+    let mut pool = Pool::new(&bus, 1).unwrap();
+    wait_idle(&mut pool, 1);
+    let c = bus.plan_client(0).unwrap();
+    let problem = figure4();
+    let pending = c
+        .send_with(|r| {
+            convert::fill_request(r, &problem, Mode::Forward);
+            r.request_id = 5;
+            r.deadline_ns = monotonic_ns() - 1;
+        })
+        .unwrap();
+    // While it works (the injected delay), the worker says BUSY with this request.
+    eventually(Duration::from_secs(5), || {
+        pool.poll_status().unwrap();
+        pool.workers
+            .get(&0)
+            .filter(|s| s.state == worker::BUSY && s.request_id == 5)
+            .map(|_| ())
+    })
+    .expect("a BUSY status for request 5");
+    let reply = eventually(Duration::from_secs(5), || pending.receive().unwrap()).expect("a reply");
+    assert_eq!(
+        reply.status,
+        status::TIMEOUT,
+        "{}",
+        read_reason(&reply.reason, reply.reason_len)
+    );
+}
+
+#[test]
+fn sigterm_stops_every_process_cleanly_and_a_killed_ones_resources_are_reclaimed() {
+    let d = Domain::new("shutdown");
+    let bus = client(&d);
+    let mut procs = vec![
+        d.spawn("artic-sim", "camera", &["camera"]),
+        d.spawn("artic-sim", "arm", &["arm"]),
+        d.spawn("artic-solver", "worker0", &["serve", "--id", "0"]),
+    ];
+    eventually(Duration::from_secs(20), || (bus.nodes().unwrap().0 == 4).then_some(())).expect("three nodes and ours");
+    for p in &mut procs {
+        assert_eq!(
+            p.stop(Duration::from_secs(2)),
+            Some(0),
+            "{}: {}",
+            p.name,
+            d.log(&p.name)
+        );
+    }
+    assert_eq!(bus.nodes().unwrap(), (1, 0), "only our node is left");
+
+    // SIGKILL leaves a dead node behind; the next process to start removes it.
+    let rx = bus
+        .receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)
+        .unwrap();
+    let frame_from = |source: &str| {
+        eventually(Duration::from_secs(20), || {
+            rx.wait(Duration::from_millis(50)).unwrap();
+            rx.receive().unwrap().map(|_| ())
+        })
+        .unwrap_or_else(|| panic!("no frames from {source}"))
+    };
+    let mut cam = d.spawn("artic-sim", "camera", &["camera"]);
+    frame_from("the camera");
+    cam.signal(libc::SIGKILL);
+    assert_eq!(cam.wait_for(Duration::from_secs(2)), Some(128 + libc::SIGKILL));
+    assert_eq!(bus.nodes().unwrap(), (1, 1), "a dead node");
+    let _cam2 = d.spawn("artic-sim", "camera2", &["camera"]);
+    frame_from("the restarted camera");
+    assert_eq!(bus.nodes().unwrap(), (2, 0), "the new camera removed the dead node");
+    assert!(d
+        .log("camera2")
+        .contains("removed the resources of dead iceoryx2 nodes"));
+    drop(rx);
 }

@@ -63,6 +63,8 @@ impl Bus {
             config.global.prefix = FileName::new(p.as_bytes()).map_err(err(format!("iceoryx2 prefix {p:?}")))?;
         }
         let node_name = NodeName::new(name).map_err(err(format!("node name {name:?}")))?;
+        // iceoryx2 removes dead nodes while creating ours: count them before, to report it.
+        let dead_before = count_nodes(&config)?.1;
         let node = NodeBuilder::new()
             .name(&node_name)
             .config(&config)
@@ -71,7 +73,8 @@ impl Bus {
             .map_err(err("creating the iceoryx2 node"))?;
         let prefix = config.global.prefix.to_string();
         let bus = Self { node, prefix };
-        let cleaned = bus.cleanup_dead_nodes();
+        bus.cleanup_dead_nodes();
+        let cleaned = dead_before.saturating_sub(count_nodes(bus.node.config())?.1);
         if cleaned > 0 {
             tracing::info!(cleaned, "removed the resources of dead iceoryx2 nodes");
         }
@@ -91,19 +94,9 @@ impl Bus {
         self.node.try_cleanup_dead_nodes().cleanups as usize
     }
 
-    /// Nodes (alive or dead) on this prefix, by state.
+    /// Nodes (alive, dead) on this prefix.
     pub fn nodes(&self) -> Result<(usize, usize), BusError> {
-        let (mut alive, mut dead) = (0, 0);
-        Node::<ipc::Service>::list(self.node.config(), |n| {
-            match n {
-                NodeState::Alive(_) => alive += 1,
-                NodeState::Dead(_) => dead += 1,
-                _ => {}
-            }
-            CallbackProgression::Continue
-        })
-        .map_err(err("listing nodes"))?;
-        Ok((alive, dead))
+        count_nodes(self.node.config())
     }
 
     fn service_name(name: &str) -> Result<ServiceName, BusError> {
@@ -242,6 +235,20 @@ impl Bus {
             worker,
         })
     }
+}
+
+fn count_nodes(config: &Config) -> Result<(usize, usize), BusError> {
+    let (mut alive, mut dead) = (0, 0);
+    Node::<ipc::Service>::list(config, |n| {
+        match n {
+            NodeState::Alive(_) => alive += 1,
+            NodeState::Dead(_) => dead += 1,
+            _ => {}
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(err("listing nodes"))?;
+    Ok((alive, dead))
 }
 
 /// A wait that a signal interrupted is a normal wake-up: the caller checks

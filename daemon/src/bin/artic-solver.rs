@@ -5,6 +5,11 @@ use clap::Parser;
 fn main() -> std::process::ExitCode {
     match artic_daemon::worker::main(artic_daemon::worker::Cli::parse()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
+        // A stop requested while starting interrupts iceoryx2 calls: that is a stop, not a failure.
+        Err(e) if artic_ipc::shutdown::requested() => {
+            tracing::info!(interrupted = %format!("{e:#}"), "stopped during start-up");
+            std::process::ExitCode::SUCCESS
+        }
         Err(e) => {
             tracing::error!("{e:#}");
             eprintln!("artic-solver: {e:#}");

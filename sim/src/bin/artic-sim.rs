@@ -96,6 +96,11 @@ fn run(cli: Cli) -> Result<()> {
 fn main() -> std::process::ExitCode {
     match run(Cli::parse()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
+        // A stop requested while starting interrupts iceoryx2 calls: that is a stop, not a failure.
+        Err(e) if shutdown::requested() => {
+            tracing::info!(interrupted = %format!("{e:#}"), "stopped during start-up");
+            std::process::ExitCode::SUCCESS
+        }
         Err(e) => {
             eprintln!("artic-sim: {e:#}");
             std::process::ExitCode::from(2)
