@@ -470,3 +470,37 @@ fn sigterm_stops_every_process_cleanly_and_a_killed_ones_resources_are_reclaimed
         .contains("removed the resources of dead iceoryx2 nodes"));
     drop(rx);
 }
+
+/// A clingo request is planned by clingo in a clingo build, and refused with the
+/// reason otherwise — never silently answered by another backend.
+#[test]
+fn clingo_requests_use_clingo_or_say_why_not() {
+    let d = Domain::new("clingo");
+    let _w = d.spawn("artic-solver", "worker0", &["serve", "--id", "0"]);
+    let bus = client(&d);
+    let mut pool = Pool::new(&bus, 1).unwrap();
+    wait_idle(&mut pool, 1);
+    assert_eq!(pool.workers[&0].clingo, u8::from(cfg!(feature = "clingo")));
+    let problem = figure4();
+    let out = pool
+        .request(
+            1,
+            |r| {
+                convert::fill_request(r, &problem, Mode::Forward);
+                r.backend = backend::CLINGO;
+            },
+            5,
+            Duration::from_secs(20),
+            Instant::now() + Duration::from_secs(25),
+        )
+        .unwrap();
+    let PoolOutcome::Reply { reply, .. } = out else { panic!("{out:?}") };
+    let reason = read_reason(&reply.reason, reply.reason_len);
+    if cfg!(feature = "clingo") {
+        assert_eq!(reply.status, status::PLAN, "{reason}");
+        assert_eq!(reply.length, 4, "Figure 4's forward optimum");
+    } else {
+        assert_eq!(reply.status, status::ERROR);
+        assert!(reason.contains("without clingo"), "{reason}");
+    }
+}
