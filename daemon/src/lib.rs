@@ -10,4 +10,5 @@ pub mod geobench;
 pub mod ipcbench;
 pub mod poses;
 pub mod storyboard;
+pub mod supervisor;
 pub mod worker;

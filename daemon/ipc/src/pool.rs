@@ -7,7 +7,7 @@
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
-use crate::bus::{Bus, BusError, PlanClient, Receiver};
+use crate::bus::{Bus, BusError, PendingPlan, PlanClient, Receiver};
 use crate::check::{self, Counters};
 use crate::protocol::{self as proto, qos, service, worker, PlanReply, PlanRequest, WorkerStatus};
 
@@ -76,9 +76,90 @@ impl Pool {
         ids
     }
 
-    /// Sends the request written by `fill` (links and all; ids and deadlines are set
-    /// here) to one worker after another, each given `attempt` to answer, until a
-    /// valid reply arrives or `deadline` passes.
+    /// Starts a request (non-blocking): `fill` writes the problem (ids and deadlines are
+    /// set here); each worker in turn gets `attempt` to answer, all within `deadline`.
+    /// Drive it with [`Pool::poll`].
+    pub fn start(
+        &mut self,
+        request_id: u64,
+        fill: impl Fn(&mut PlanRequest),
+        links: usize,
+        attempt: Duration,
+        deadline: Instant,
+    ) -> Result<InFlight, BusError> {
+        self.poll_status()?;
+        let mut request = PlanRequest::default();
+        fill(&mut request);
+        request.request_id = request_id;
+        let mut f = InFlight {
+            request,
+            links,
+            attempt,
+            deadline,
+            order: self.order(),
+            next: 0,
+            current: None,
+            tried: Vec::new(),
+        };
+        self.next_attempt(&mut f)?;
+        Ok(f)
+    }
+
+    /// Sends `f` to its next worker; leaves `current` empty when none is left.
+    fn next_attempt(&mut self, f: &mut InFlight) -> Result<(), BusError> {
+        f.current = None;
+        while f.next < f.order.len() {
+            let i = f.order[f.next];
+            f.next += 1;
+            let now = Instant::now();
+            if now >= f.deadline {
+                return Ok(());
+            }
+            let until = (now + f.attempt).min(f.deadline);
+            let deadline_ns = proto::monotonic_ns() + (until - now).as_nanos() as u64;
+            let client = &self.clients[i];
+            match client.send_with(|r| {
+                *r = f.request;
+                r.deadline_ns = deadline_ns;
+            }) {
+                // A little grace past the worker's deadline for its TIMEOUT reply to arrive.
+                Ok(p) => {
+                    f.current = Some((p, i, until + Duration::from_millis(20)));
+                    return Ok(());
+                }
+                Err(e) => f.tried.push((client.worker, e.detail)),
+            }
+        }
+        Ok(())
+    }
+
+    /// Advances a request: `Some` when it has an outcome.
+    pub fn poll(&mut self, f: &mut InFlight) -> Result<Option<PoolOutcome>, BusError> {
+        loop {
+            let Some((pending, i, wait_until)) = &f.current else {
+                let tried = std::mem::take(&mut f.tried);
+                return Ok(Some(PoolOutcome::NoAnswer { tried }));
+            };
+            let (i, wait_until) = (*i, *wait_until);
+            let w = self.clients[i].worker;
+            match pending.receive()? {
+                Some(r) => match self.replies.record(check::plan_reply(&r, f.links)) {
+                    Ok(()) if r.request_id == f.request.request_id => {
+                        return Ok(Some(PoolOutcome::Reply { reply: Box::new(r), worker: w, attempts: f.next as u32 }));
+                    }
+                    Ok(()) => f.tried.push((w, format!("reply for request {} instead of {}", r.request_id, f.request.request_id))),
+                    Err(e) => f.tried.push((w, format!("invalid reply: {e}"))),
+                },
+                None if Instant::now() >= wait_until => {
+                    f.tried.push((w, format!("no reply within {} ms", f.attempt.as_millis())))
+                }
+                None => return Ok(None),
+            }
+            self.next_attempt(f)?;
+        }
+    }
+
+    /// Blocks until the request written by `fill` has an outcome (see [`Pool::start`]).
     pub fn request(
         &mut self,
         request_id: u64,
@@ -87,56 +168,38 @@ impl Pool {
         attempt: Duration,
         deadline: Instant,
     ) -> Result<PoolOutcome, BusError> {
-        self.poll_status()?;
-        let mut tried = Vec::new();
-        for (n, i) in self.order().into_iter().enumerate() {
-            let attempts = n as u32 + 1;
-            let now = Instant::now();
-            if now >= deadline {
-                break;
+        let mut f = self.start(request_id, fill, links, attempt, deadline)?;
+        loop {
+            if let Some(out) = self.poll(&mut f)? {
+                return Ok(out);
             }
-            let until = (now + attempt).min(deadline);
-            let deadline_ns = proto::monotonic_ns() + (until - now).as_nanos() as u64;
-            let client = &self.clients[i];
-            let w = client.worker;
-            let pending = match client.send_with(|r| {
-                fill(r);
-                r.request_id = request_id;
-                r.deadline_ns = deadline_ns;
-            }) {
-                Ok(p) => p,
-                Err(e) => {
-                    tried.push((w, e.detail));
-                    continue;
-                }
-            };
-            // A little grace past the worker's deadline for its TIMEOUT reply to arrive.
-            let wait_until = until + Duration::from_millis(20);
-            let outcome = loop {
-                if let Some(r) = pending.receive()? {
-                    break Some(r);
-                }
-                let now = Instant::now();
-                if now >= wait_until {
-                    break None;
-                }
-                client.wait((wait_until - now).min(Duration::from_millis(50)))?;
-            };
-            match outcome {
-                None => tried.push((w, format!("no reply within {} ms", attempt.as_millis()))),
-                Some(r) => match self.replies.record(check::plan_reply(&r, links)) {
-                    Ok(()) if r.request_id == request_id => {
-                        return Ok(PoolOutcome::Reply {
-                            reply: Box::new(r),
-                            worker: w,
-                            attempts,
-                        });
-                    }
-                    Ok(()) => tried.push((w, format!("reply for request {} instead of {request_id}", r.request_id))),
-                    Err(e) => tried.push((w, format!("invalid reply: {e}"))),
-                },
+            if let Some((_, i, until)) = &f.current {
+                let left = until.saturating_duration_since(Instant::now());
+                self.clients[*i].wait(left.min(Duration::from_millis(50)))?;
             }
         }
-        Ok(PoolOutcome::NoAnswer { tried })
+    }
+
+    /// The reply events of every worker (to wait on several at once).
+    pub fn clients(&self) -> &[PlanClient] {
+        &self.clients
+    }
+}
+
+/// A request in flight through the pool.
+pub struct InFlight {
+    request: PlanRequest,
+    links: usize,
+    attempt: Duration,
+    deadline: Instant,
+    order: Vec<usize>,
+    next: usize,
+    current: Option<(PendingPlan, usize, Instant)>,
+    tried: Vec<(u32, String)>,
+}
+
+impl InFlight {
+    pub fn request_id(&self) -> u64 {
+        self.request.request_id
     }
 }

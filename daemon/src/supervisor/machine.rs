@@ -1,0 +1,593 @@
+//! The supervisor's state machine: the paper's Figure 3 loop as explicit states
+//! and events.
+//!
+//! [`Supervisor::handle`] is the only transition function: given the current
+//! state (and the memory it keeps: the plan, the last perceived configuration),
+//! one [`Event`] gives the next state and the [`Command`]s to carry out. No I/O,
+//! no clock (time arrives in events), no threads: it is tested exhaustively
+//! without processes (`tests` below). The async shell (`super::shell`) feeds it
+//! events from the IPC thread and the timers, and carries its commands out.
+//!
+//! Safety rules it enforces: an arm command is sent only when the arm process is
+//! present and not busy, only in `Executing`, and only for an action of the plan
+//! whose start configuration is the perceived one; a plan is used only if it was
+//! requested for the configuration perceived now (late plans are discarded by
+//! request id); nothing is sent after `ShuttingDown`.
+
+use std::fmt;
+
+use artic_solver::consistency;
+use artic_solver::goal;
+use artic_solver::model::{Mode, Problem};
+use artic_solver::plan::{Action, Plan};
+
+/// Absolute link angles in degrees.
+pub type Config = Vec<u16>;
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum State {
+    /// The daemon is starting its services.
+    Starting,
+    /// Waiting for a stable, valid, consistent configuration.
+    AwaitingPerception,
+    /// A plan was requested for `from`; when `arm_busy`, the arm is still finishing
+    /// (or stopping) the motion that was interrupted — this is replanning.
+    Planning { request: u64, from: Config, arm_busy: bool },
+    /// Action `step` (0-based) of the plan is being executed by command `command`.
+    Executing { step: usize, command: u64, since_ms: u64 },
+    /// The arm reported action `step` done; waiting for perception to confirm it.
+    Verifying { step: usize, since_ms: u64 },
+    /// The goals hold; monitoring.
+    GoalReached,
+    /// No usable tag poses (camera lost or stale); no arm commands.
+    Paused { cause: String },
+    /// Needs the arm back or a human; no arm commands.
+    Faulted { cause: String },
+    ShuttingDown,
+}
+
+impl State {
+    /// The state's name, as in docs/supervisor.md.
+    pub fn name(&self) -> &'static str {
+        match self {
+            State::Starting => "Starting",
+            State::AwaitingPerception => "AwaitingPerception",
+            State::Planning { arm_busy: false, .. } => "Planning",
+            State::Planning { arm_busy: true, .. } => "Replanning",
+            State::Executing { .. } => "Executing",
+            State::Verifying { .. } => "Verifying",
+            State::GoalReached => "GoalReached",
+            State::Paused { .. } => "Paused",
+            State::Faulted { .. } => "Faulted",
+            State::ShuttingDown => "ShuttingDown",
+        }
+    }
+
+    /// The code published in `SupervisorStatus::state`.
+    pub fn code(&self) -> u8 {
+        STATE_NAMES.iter().position(|n| *n == self.name()).map_or(0, |i| i as u8 + 1)
+    }
+}
+
+/// Every state name, in code order (code = index + 1).
+pub const STATE_NAMES: [&str; 10] = [
+    "Starting",
+    "AwaitingPerception",
+    "Planning",
+    "Replanning",
+    "Executing",
+    "Verifying",
+    "GoalReached",
+    "Paused",
+    "Faulted",
+    "ShuttingDown",
+];
+
+/// What became of a plan request.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PlanOutcome {
+    /// A plan (its actions; empty when the goals already held).
+    Plan(Vec<Action>),
+    /// No plan exists from this configuration.
+    NoPlan(String),
+    /// No worker answered in time, or the reply was unusable.
+    Failed(String),
+}
+
+/// Arm feedback, as far as the machine cares.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ArmEvent {
+    Accepted,
+    Succeeded,
+    Failed { reason: String },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Event {
+    /// The services are up.
+    Started,
+    /// A newly stable configuration (debounced), with the frame time it became stable.
+    Perceived { config: Config, base: [f64; 2], at_ms: u64 },
+    /// A valid frame that is not a discrete state (a link moving, a tag missing).
+    NotDiscrete { reason: String, at_ms: u64 },
+    PlanReply { request: u64, outcome: PlanOutcome },
+    Arm { command: u64, event: ArmEvent },
+    /// Whether the arm process is connected.
+    ArmPresence(bool),
+    /// Time passes; `last_frame_ms` is when the last valid frame arrived.
+    Tick { now_ms: u64, last_frame_ms: Option<u64> },
+    Shutdown,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    RequestPlan { request: u64, from: Config, base: [f64; 2] },
+    Execute { command: u64, plan: u64, action: Action, timeout_ms: u64 },
+    StopArm,
+    /// Forget the last stable configuration and re-perceive (debouncer reset).
+    Reperceive,
+    Exit,
+}
+
+/// Timing and planning parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Params {
+    pub granularity: u16,
+    /// Goal per link, degrees.
+    pub goals: Vec<Option<u16>>,
+    pub mode: Mode,
+    pub command_timeout_ms: u64,
+    /// How long after SUCCEEDED perception may take to show the expected configuration.
+    pub verify_timeout_ms: u64,
+    /// No valid frame for this long: Paused.
+    pub camera_timeout_ms: u64,
+    /// Not a discrete state for this long after a failure: Faulted.
+    pub recovery_timeout_ms: u64,
+    /// Failed plan requests in a row before Faulted.
+    pub max_plan_failures: u32,
+}
+
+/// The plan being executed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActivePlan {
+    pub id: u64,
+    pub actions: Vec<Action>,
+    /// Configuration before action i is `states[i]`; `states[len]` is the end.
+    pub states: Vec<Config>,
+}
+
+/// Counters for `artic status` and the demo summary.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Counters {
+    pub plans: u64,
+    pub replans: u64,
+    pub actions_done: u64,
+    pub arm_failures: u64,
+    pub late_plans: u64,
+    pub inconsistent: u64,
+    pub plan_failures: u64,
+}
+
+/// One logged transition.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Transition {
+    pub from: &'static str,
+    pub to: &'static str,
+    pub cause: String,
+}
+
+impl fmt::Display for Transition {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} → {}: {}", self.from, self.to, self.cause)
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Supervisor {
+    pub state: State,
+    pub params: Params,
+    /// The configuration perceived now (None while frames are not a discrete state).
+    pub latest: Option<Config>,
+    pub base: [f64; 2],
+    pub plan: Option<ActivePlan>,
+    /// A plan that arrived while the arm was still busy.
+    pending: Option<(Config, Vec<Action>)>,
+    pub arm_present: bool,
+    pub counters: Counters,
+    pub last_replan_cause: String,
+    failures_in_row: u32,
+    not_discrete_since_ms: Option<u64>,
+    now_ms: u64,
+    next_id: u64,
+    pub episode: u64,
+}
+
+impl Supervisor {
+    pub fn new(params: Params) -> Self {
+        Self {
+            state: State::Starting,
+            params,
+            latest: None,
+            base: [0.0; 2],
+            plan: None,
+            pending: None,
+            arm_present: false,
+            counters: Counters::default(),
+            last_replan_cause: String::new(),
+            failures_in_row: 0,
+            not_discrete_since_ms: None,
+            now_ms: 0,
+            next_id: 0,
+            episode: 1,
+        }
+    }
+
+    fn id(&mut self) -> u64 {
+        self.next_id += 1;
+        self.next_id
+    }
+
+    /// The step and length of the plan in execution, if any.
+    pub fn progress(&self) -> (usize, usize) {
+        let n = self.plan.as_ref().map_or(0, |p| p.actions.len());
+        match self.state {
+            State::Executing { step, .. } | State::Verifying { step, .. } => (step, n),
+            State::GoalReached => (n, n),
+            _ => (0, n),
+        }
+    }
+
+    /// Handles one event: the new state is in `self.state`; returns the commands
+    /// to carry out and the transition to log (None when the state stayed).
+    pub fn handle(&mut self, event: Event) -> (Vec<Command>, Option<Transition>) {
+        let from = self.state.name();
+        let before = self.state.clone();
+        let mut out = Vec::new();
+        let cause = self.on(event, &mut out);
+        if matches!(self.state, State::ShuttingDown) {
+            out.retain(|c| matches!(c, Command::StopArm | Command::Exit));
+        }
+        if !self.arm_present {
+            out.retain(|c| !matches!(c, Command::Execute { .. }));
+        }
+        let changed = self.state != before;
+        let t = cause.filter(|_| changed).map(|cause| Transition { from, to: self.state.name(), cause });
+        (out, t)
+    }
+
+    fn goto(&mut self, s: State, cause: impl Into<String>) -> Option<String> {
+        self.state = s;
+        Some(cause.into())
+    }
+
+    /// Perceived `cfg` outside a plan: the paper's check → goal check → plan.
+    fn check(&mut self, cfg: Config, out: &mut Vec<Command>, why: &str) -> Option<String> {
+        let g = self.params.granularity;
+        let problem = match Problem::from_degrees(g, &cfg, &self.params.goals) {
+            Ok(p) => p,
+            Err(e) => {
+                self.counters.inconsistent += 1;
+                return self.goto(State::AwaitingPerception, format!("{why}; perceived {cfg:?} is unusable: {e}"));
+            }
+        };
+        let report = consistency::check(&problem.to_kb());
+        if !report.consistent {
+            self.counters.inconsistent += 1;
+            let rules: Vec<&str> = report.violations.iter().map(|v| v.rule.as_str()).collect();
+            return self.goto(State::AwaitingPerception, format!("{why}; perceived {cfg:?} is inconsistent ({})", rules.join(", ")));
+        }
+        if goal::goals_met(&self.params.goals, &cfg) {
+            self.plan = None;
+            return self.goto(State::GoalReached, format!("{why}; the goals hold in {cfg:?}"));
+        }
+        self.request(cfg, false, out, why)
+    }
+
+    fn request(&mut self, from: Config, arm_busy: bool, out: &mut Vec<Command>, why: &str) -> Option<String> {
+        let request = self.id();
+        out.push(Command::RequestPlan { request, from: from.clone(), base: self.base });
+        let cause = format!("{why}; plan requested for {from:?} (request {request})");
+        self.goto(State::Planning { request, from, arm_busy }, cause)
+    }
+
+    /// A replan: counted, its cause kept for `artic status`.
+    fn replan(&mut self, cfg: Config, arm_busy: bool, out: &mut Vec<Command>, why: String) -> Option<String> {
+        self.counters.replans += 1;
+        self.last_replan_cause = why.clone();
+        self.pending = None;
+        self.request(cfg, arm_busy, out, &why)
+    }
+
+    fn execute(&mut self, step: usize, out: &mut Vec<Command>, why: &str) -> Option<String> {
+        let plan = self.plan.as_ref().expect("a plan when executing");
+        let action = plan.actions[step];
+        let plan_id = plan.id;
+        let n = plan.actions.len();
+        if !self.arm_present {
+            return self.goto(State::Faulted { cause: "arm process lost".into() }, format!("{why}; the arm is not connected"));
+        }
+        let command = self.id();
+        out.push(Command::Execute { command, plan: plan_id, action, timeout_ms: self.params.command_timeout_ms });
+        let cause = format!("{why}; action {} of {n}: link {} {}° → {}° (command {command})", step + 1, action.link, action.from, action.to);
+        self.goto(State::Executing { step, command, since_ms: self.now_ms }, cause)
+    }
+
+    /// Accepts a plan made for `from` (the perceived configuration) and starts it.
+    fn adopt(&mut self, from: Config, actions: Vec<Action>, out: &mut Vec<Command>) -> Option<String> {
+        if actions.is_empty() {
+            return self.check(from, out, "an empty plan");
+        }
+        let g = self.params.granularity;
+        let k = 360 / g;
+        let p = Plan {
+            mode: self.params.mode,
+            granularity: g,
+            length: actions.len(),
+            optimal: true,
+            actions: actions.clone(),
+            states: Vec::new(),
+            bases: None,
+            motions: None,
+        };
+        let mut cfg: Vec<u16> = from.iter().map(|a| a / g).collect();
+        let mut states = vec![from.clone()];
+        for m in p.moves() {
+            if !m.exists(cfg.len()) {
+                return self.goto(State::Faulted { cause: "a plan with an impossible move".into() }, format!("plan rejected: {m:?}"));
+            }
+            m.apply(&mut cfg, k);
+            states.push(cfg.iter().map(|s| s * g).collect());
+        }
+        let id = self.id();
+        self.counters.plans += 1;
+        self.failures_in_row = 0;
+        let n = actions.len();
+        self.plan = Some(ActivePlan { id, actions, states });
+        self.execute(0, out, &format!("plan {id} of {n} actions"))
+    }
+
+    /// The action `step` is confirmed by perception.
+    fn step_done(&mut self, step: usize, out: &mut Vec<Command>) -> Option<String> {
+        self.counters.actions_done += 1;
+        let plan = self.plan.as_ref().expect("a plan");
+        let cfg = plan.states[step + 1].clone();
+        let n = plan.actions.len();
+        if goal::goals_met(&self.params.goals, &cfg) {
+            return self.goto(State::GoalReached, format!("action {} of {n} confirmed; the goals hold in {cfg:?}", step + 1));
+        }
+        if step + 1 < n {
+            return self.execute(step + 1, out, &format!("action {} of {n} confirmed", step + 1));
+        }
+        self.check(cfg, out, "the plan ended without the goals")
+    }
+
+    fn on(&mut self, event: Event, out: &mut Vec<Command>) -> Option<String> {
+        use State::*;
+        if matches!(self.state, ShuttingDown) {
+            return None;
+        }
+        match event {
+            Event::Shutdown => {
+                if matches!(self.state, Executing { .. } | Planning { arm_busy: true, .. }) {
+                    out.push(Command::StopArm);
+                }
+                out.push(Command::Exit);
+                self.goto(ShuttingDown, "shutdown requested")
+            }
+            Event::Started => match self.state {
+                Starting => self.goto(AwaitingPerception, "services up"),
+                _ => None,
+            },
+            Event::ArmPresence(present) => {
+                let was = self.arm_present;
+                self.arm_present = present;
+                match (&self.state, was, present) {
+                    (Starting, ..) => None,
+                    (_, true, false) => {
+                        self.plan = None;
+                        self.pending = None;
+                        self.goto(Faulted { cause: "arm process lost".into() }, "the arm process disconnected: no commands until it is back")
+                    }
+                    (Faulted { cause }, false, true) if cause == "arm process lost" => {
+                        self.latest = None;
+                        out.push(Command::Reperceive);
+                        self.goto(AwaitingPerception, "the arm process is back: re-perceiving")
+                    }
+                    _ => None,
+                }
+            }
+            Event::Tick { now_ms, last_frame_ms } => {
+                self.now_ms = now_ms;
+                let stale = last_frame_ms.is_none_or(|t| now_ms.saturating_sub(t) > self.params.camera_timeout_ms);
+                match &self.state {
+                    Starting | Faulted { .. } => None,
+                    Paused { .. } if !stale => {
+                        self.latest = None;
+                        out.push(Command::Reperceive);
+                        self.goto(AwaitingPerception, "tag poses are back: re-perceiving")
+                    }
+                    Paused { .. } => None,
+                    _ if stale => {
+                        if matches!(self.state, Executing { .. } | Planning { arm_busy: true, .. }) {
+                            out.push(Command::StopArm);
+                        }
+                        self.plan = None;
+                        self.pending = None;
+                        self.latest = None;
+                        let cause = match last_frame_ms {
+                            Some(t) => format!("no valid tag poses for {} ms", now_ms.saturating_sub(t)),
+                            None => "no valid tag poses yet".into(),
+                        };
+                        self.goto(Paused { cause: cause.clone() }, cause)
+                    }
+                    Executing { since_ms, .. } if now_ms.saturating_sub(*since_ms) > self.params.command_timeout_ms + 1000 => {
+                        out.push(Command::StopArm);
+                        self.counters.arm_failures += 1;
+                        let why = "the arm did not report the end of the action in time".to_string();
+                        match self.latest.clone() {
+                            Some(cfg) => self.replan(cfg, true, out, why),
+                            None => self.goto(AwaitingPerception, why),
+                        }
+                    }
+                    Verifying { step, since_ms } if now_ms.saturating_sub(*since_ms) > self.params.verify_timeout_ms => {
+                        let step = *step;
+                        let expected = self.plan.as_ref().expect("a plan").states[step + 1].clone();
+                        match self.latest.clone() {
+                            Some(cfg) if cfg == expected => self.step_done(step, out),
+                            Some(cfg) => self.replan(
+                                cfg.clone(),
+                                false,
+                                out,
+                                format!("the arm reported action {} done but perception shows {cfg:?}, not {expected:?}", step + 1),
+                            ),
+                            None => self.goto(AwaitingPerception, "the action's result is not a discrete state"),
+                        }
+                    }
+                    AwaitingPerception
+                        if self.not_discrete_since_ms.is_some_and(|t| now_ms.saturating_sub(t) > self.params.recovery_timeout_ms) =>
+                    {
+                        let cause = format!(
+                            "the object has not been in a discrete state for {} ms: a human must put it back",
+                            self.params.recovery_timeout_ms
+                        );
+                        self.goto(Faulted { cause: cause.clone() }, cause)
+                    }
+                    _ => None,
+                }
+            }
+            Event::NotDiscrete { reason, at_ms } => {
+                self.latest = None;
+                self.not_discrete_since_ms.get_or_insert(at_ms);
+                let _ = reason;
+                None
+            }
+            Event::Perceived { config, base, at_ms } => {
+                self.latest = Some(config.clone());
+                self.base = base;
+                self.not_discrete_since_ms = None;
+                self.now_ms = self.now_ms.max(at_ms);
+                match self.state.clone() {
+                    Starting | Paused { .. } => None,
+                    AwaitingPerception => self.check(config, out, "a stable configuration"),
+                    Faulted { cause } if cause != "arm process lost" => {
+                        self.check(config, out, "the object is in a discrete state again")
+                    }
+                    Faulted { .. } => None,
+                    GoalReached => {
+                        if goal::goals_met(&self.params.goals, &config) {
+                            None
+                        } else {
+                            self.episode += 1;
+                            self.replan(config.clone(), false, out, format!("the goals no longer hold: perceived {config:?}"))
+                        }
+                    }
+                    Planning { from, arm_busy, .. } => {
+                        if config == from {
+                            None
+                        } else {
+                            self.replan(config.clone(), arm_busy, out, format!("perceived {config:?} while planning for {from:?}"))
+                        }
+                    }
+                    Executing { step, .. } => {
+                        let plan = self.plan.as_ref().expect("a plan");
+                        let (before, after) = (&plan.states[step], &plan.states[step + 1]);
+                        if config == *before || config == *after {
+                            None
+                        } else {
+                            out.push(Command::StopArm);
+                            let why = format!(
+                                "perceived {config:?} during action {} (expected {before:?} or {after:?}): the object was moved",
+                                step + 1
+                            );
+                            self.replan(config, true, out, why)
+                        }
+                    }
+                    Verifying { step, .. } => {
+                        let expected = self.plan.as_ref().expect("a plan").states[step + 1].clone();
+                        if config == expected {
+                            self.step_done(step, out)
+                        } else {
+                            let why = format!("perceived {config:?} after action {}, expected {expected:?}", step + 1);
+                            self.replan(config, false, out, why)
+                        }
+                    }
+                    ShuttingDown => None,
+                }
+            }
+            Event::PlanReply { request, outcome } => {
+                let Planning { request: want, from, arm_busy } = self.state.clone() else {
+                    self.counters.late_plans += 1;
+                    return None;
+                };
+                if request != want {
+                    self.counters.late_plans += 1;
+                    return None;
+                }
+                match outcome {
+                    PlanOutcome::Plan(actions) if arm_busy => {
+                        self.pending = Some((from, actions));
+                        None
+                    }
+                    PlanOutcome::Plan(actions) => {
+                        if self.latest.as_ref() != Some(&from) {
+                            return match self.latest.clone() {
+                                Some(cfg) => self.replan(cfg, false, out, "the configuration changed while planning".into()),
+                                None => self.goto(AwaitingPerception, "the plan arrived while the object was moving"),
+                            };
+                        }
+                        self.adopt(from, actions, out)
+                    }
+                    PlanOutcome::NoPlan(why) => {
+                        self.goto(Faulted { cause: format!("no plan from {from:?}: {why}") }, format!("no plan: {why}"))
+                    }
+                    PlanOutcome::Failed(why) => {
+                        self.counters.plan_failures += 1;
+                        self.failures_in_row += 1;
+                        if self.failures_in_row >= self.params.max_plan_failures {
+                            let cause = format!("{} plan requests failed in a row, the last: {why}", self.failures_in_row);
+                            self.goto(Faulted { cause: cause.clone() }, cause)
+                        } else {
+                            self.request(from, arm_busy, out, &format!("plan request failed ({why}): retrying"))
+                        }
+                    }
+                }
+            }
+            Event::Arm { command, event } => match (self.state.clone(), event) {
+                (Executing { step, command: c, .. }, ArmEvent::Succeeded) if c == command => {
+                    let expected = self.plan.as_ref().expect("a plan").states[step + 1].clone();
+                    if self.latest.as_ref() == Some(&expected) {
+                        return self.step_done(step, out);
+                    }
+                    self.goto(Verifying { step, since_ms: self.now_ms }, format!("the arm reports action {} done", step + 1))
+                }
+                (Executing { step, command: c, .. }, ArmEvent::Failed { reason }) if c == command => {
+                    self.counters.arm_failures += 1;
+                    let why = format!("action {} failed: {reason}", step + 1);
+                    match self.latest.clone() {
+                        Some(cfg) => self.replan(cfg, false, out, why),
+                        None => {
+                            self.last_replan_cause = why.clone();
+                            self.goto(AwaitingPerception, why)
+                        }
+                    }
+                }
+                (Planning { request, from, arm_busy: true }, ArmEvent::Succeeded | ArmEvent::Failed { .. }) => {
+                    // The interrupted motion has ended; use a plan that is already here.
+                    self.state = Planning { request, from: from.clone(), arm_busy: false };
+                    match self.pending.take() {
+                        Some((f, actions)) if self.latest.as_ref() == Some(&f) => self.adopt(f, actions, out),
+                        Some(_) => match self.latest.clone() {
+                            Some(cfg) => self.replan(cfg, false, out, "the configuration changed while the arm stopped".into()),
+                            None => self.goto(AwaitingPerception, "the arm stopped; the object is moving"),
+                        },
+                        None => Some("the interrupted motion ended".into()),
+                    }
+                }
+                _ => None,
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

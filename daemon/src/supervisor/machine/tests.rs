@@ -1,0 +1,354 @@
+//! The state machine without processes or clocks: scenarios of the paper's loop,
+//! each failure path, and random event sequences checked against the safety
+//! rules and the documented diagram.
+
+use std::collections::BTreeSet;
+
+use artic_solver::exact;
+use artic_solver::model::{Mode, Problem};
+use artic_solver::plan::{Action, Plan};
+use proptest::prelude::*;
+
+use super::*;
+
+const START: [u16; 5] = [90, 180, 180, 270, 270];
+const GOAL: [u16; 5] = [270, 270, 180, 270, 270];
+
+fn params() -> Params {
+    Params {
+        granularity: 90,
+        goals: GOAL.iter().map(|&g| Some(g)).collect(),
+        mode: Mode::Both,
+        command_timeout_ms: 5000,
+        verify_timeout_ms: 1000,
+        camera_timeout_ms: 500,
+        recovery_timeout_ms: 3000,
+        max_plan_failures: 3,
+    }
+}
+
+/// A shortest plan from `from` (the closed form, independent of the machine).
+fn plan_from(from: &[u16]) -> Vec<Action> {
+    let goals: Vec<Option<u16>> = GOAL.iter().map(|&g| Some(g)).collect();
+    let p = Problem::from_degrees(90, from, &goals).unwrap();
+    let moves = exact::plan(p.steps(), &p.initial, &p.goals, Mode::Both).unwrap();
+    Plan::from_moves(&p, Mode::Both, &moves, true).actions
+}
+
+fn perceived(cfg: &[u16], at_ms: u64) -> Event {
+    Event::Perceived { config: cfg.to_vec(), base: [0.7, 0.3], at_ms }
+}
+
+/// A running supervisor with the arm connected and fresh frames at t = 0.
+fn running() -> Supervisor {
+    let mut s = Supervisor::new(params());
+    s.handle(Event::ArmPresence(true));
+    s.handle(Event::Started);
+    s.handle(Event::Tick { now_ms: 0, last_frame_ms: Some(0) });
+    assert_eq!(s.state, State::AwaitingPerception);
+    s
+}
+
+fn only_request(cmds: &[Command]) -> (u64, Config) {
+    let r: Vec<_> = cmds
+        .iter()
+        .filter_map(|c| match c {
+            Command::RequestPlan { request, from, .. } => Some((*request, from.clone())),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(r.len(), 1, "{cmds:?}");
+    r[0].clone()
+}
+
+fn only_execute(cmds: &[Command]) -> (u64, Action) {
+    let r: Vec<_> = cmds
+        .iter()
+        .filter_map(|c| match c {
+            Command::Execute { command, action, .. } => Some((*command, *action)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(r.len(), 1, "{cmds:?}");
+    r[0]
+}
+
+/// Runs the current plan to the end as a perfect arm and camera would.
+fn run_plan(s: &mut Supervisor, mut cmds: Vec<Command>, t: &mut u64) {
+    loop {
+        if s.state == State::GoalReached {
+            return;
+        }
+        let (command, _) = only_execute(&cmds);
+        let State::Executing { step, .. } = s.state else { panic!("{:?}", s.state) };
+        let after = s.plan.as_ref().unwrap().states[step + 1].clone();
+        assert!(s.handle(Event::Arm { command, event: ArmEvent::Accepted }).0.is_empty());
+        *t += 10;
+        s.handle(Event::NotDiscrete { reason: "moving".into(), at_ms: *t });
+        let (c, _) = s.handle(Event::Arm { command, event: ArmEvent::Succeeded });
+        assert!(c.is_empty());
+        assert!(matches!(s.state, State::Verifying { .. }));
+        *t += 10;
+        cmds = s.handle(perceived(&after, *t)).0;
+    }
+}
+
+#[test]
+fn figure4_reaches_its_goal_action_by_action() {
+    let mut s = running();
+    let (c, tr) = s.handle(perceived(&START, 1));
+    let (request, from) = only_request(&c);
+    assert_eq!(from, START);
+    assert_eq!(tr.unwrap().to, "Planning");
+    let actions = plan_from(&START);
+    let (c, tr) = s.handle(Event::PlanReply { request, outcome: PlanOutcome::Plan(actions.clone()) });
+    assert_eq!(tr.unwrap().to, "Executing");
+    let (_, first) = only_execute(&c);
+    assert_eq!(first, actions[0]);
+    let mut t = 1;
+    run_plan(&mut s, c, &mut t);
+    assert_eq!(s.state, State::GoalReached);
+    assert_eq!((s.counters.plans, s.counters.replans, s.counters.actions_done), (1, 0, actions.len() as u64));
+    // A perceived goal configuration changes nothing.
+    assert!(s.handle(perceived(&GOAL, t + 1)).0.is_empty());
+}
+
+#[test]
+fn a_human_undoing_the_goal_starts_a_new_episode() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&GOAL, 1));
+    assert!(c.is_empty());
+    assert_eq!(s.state, State::GoalReached);
+    let (c, tr) = s.handle(perceived(&START, 2));
+    assert_eq!(only_request(&c).1, START);
+    assert!(tr.unwrap().cause.contains("no longer hold"));
+    assert_eq!((s.episode, s.counters.replans), (2, 1));
+}
+
+#[test]
+fn an_intervention_during_an_action_stops_the_arm_replans_and_discards_the_old_plan() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r1, _) = only_request(&c);
+    let (c, _) = s.handle(Event::PlanReply { request: r1, outcome: PlanOutcome::Plan(plan_from(&START)) });
+    let (command, _) = only_execute(&c);
+    // A human turns link 2 forward by 90°: links 2..5 turn.
+    let moved: Vec<u16> = START.iter().enumerate().map(|(i, &a)| if i >= 1 { (a + 90) % 360 } else { a }).collect();
+    let (c, tr) = s.handle(perceived(&moved, 5));
+    assert!(c.contains(&Command::StopArm), "{c:?}");
+    let (r2, from) = only_request(&c);
+    assert_eq!(from, moved);
+    assert_eq!(s.state.name(), "Replanning");
+    assert!(tr.unwrap().cause.contains("was moved"));
+    // The new plan arrives while the arm is still stopping: kept, not executed.
+    let (c, _) = s.handle(Event::PlanReply { request: r2, outcome: PlanOutcome::Plan(plan_from(&moved)) });
+    assert!(c.is_empty());
+    // A late reply to the first request is discarded.
+    s.handle(Event::PlanReply { request: r1, outcome: PlanOutcome::Plan(plan_from(&START)) });
+    assert_eq!(s.counters.late_plans, 1);
+    // The arm reports the stop: the kept plan starts from the perceived configuration.
+    let (c, _) = s.handle(Event::Arm { command, event: ArmEvent::Failed { reason: "stopped".into() } });
+    let (_, a) = only_execute(&c);
+    assert_eq!(a, plan_from(&moved)[0]);
+    assert_eq!(s.counters.replans, 1);
+    let mut t = 10;
+    run_plan(&mut s, c, &mut t);
+    assert_eq!(s.state, State::GoalReached);
+}
+
+#[test]
+fn a_refused_action_is_replanned_from_the_perceived_state() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    let (c, _) = s.handle(Event::PlanReply { request: r, outcome: PlanOutcome::Plan(plan_from(&START)) });
+    let (command, _) = only_execute(&c);
+    let (c, tr) = s.handle(Event::Arm { command, event: ArmEvent::Failed { reason: "refused".into() } });
+    assert_eq!(only_request(&c).1, START);
+    assert!(tr.unwrap().cause.contains("action 1 failed: refused"));
+    assert_eq!((s.counters.arm_failures, s.counters.replans), (1, 1));
+}
+
+#[test]
+fn success_without_motion_is_caught_by_perception() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    let (c, _) = s.handle(Event::PlanReply { request: r, outcome: PlanOutcome::Plan(plan_from(&START)) });
+    let (command, _) = only_execute(&c);
+    s.handle(Event::Arm { command, event: ArmEvent::Succeeded });
+    assert!(matches!(s.state, State::Verifying { .. }));
+    let (c, tr) = s.handle(Event::Tick { now_ms: 2000, last_frame_ms: Some(1990) });
+    assert_eq!(only_request(&c).1, START);
+    assert!(tr.unwrap().cause.contains("perception shows"));
+}
+
+#[test]
+fn a_slip_that_leaves_the_object_between_states_ends_in_faulted_until_a_human_fixes_it() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    let (c, _) = s.handle(Event::PlanReply { request: r, outcome: PlanOutcome::Plan(plan_from(&START)) });
+    let (command, _) = only_execute(&c);
+    s.handle(Event::NotDiscrete { reason: "link 1 between angles".into(), at_ms: 100 });
+    let (c, _) = s.handle(Event::Arm { command, event: ArmEvent::Failed { reason: "slip".into() } });
+    assert!(c.is_empty());
+    assert_eq!(s.state, State::AwaitingPerception);
+    for t in (200..3000).step_by(100) {
+        s.handle(Event::Tick { now_ms: t, last_frame_ms: Some(t) });
+        assert_eq!(s.state, State::AwaitingPerception);
+    }
+    s.handle(Event::Tick { now_ms: 3200, last_frame_ms: Some(3200) });
+    assert!(matches!(s.state, State::Faulted { .. }));
+    let (c, _) = s.handle(perceived(&START, 4000));
+    assert_eq!(only_request(&c).1, START);
+}
+
+#[test]
+fn camera_loss_pauses_and_stops_the_arm() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    s.handle(Event::PlanReply { request: r, outcome: PlanOutcome::Plan(plan_from(&START)) });
+    let (c, tr) = s.handle(Event::Tick { now_ms: 1000, last_frame_ms: Some(100) });
+    assert_eq!(c, vec![Command::StopArm]);
+    assert!(matches!(s.state, State::Paused { .. }));
+    assert!(tr.unwrap().cause.contains("900 ms"));
+    let (c, _) = s.handle(Event::Tick { now_ms: 1100, last_frame_ms: Some(1090) });
+    assert_eq!(c, vec![Command::Reperceive]);
+    let (c, _) = s.handle(perceived(&START, 1200));
+    assert_eq!(only_request(&c).1, START);
+}
+
+#[test]
+fn arm_loss_faults_and_nothing_is_sent_until_it_is_back() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    s.handle(Event::ArmPresence(false));
+    assert!(matches!(s.state, State::Faulted { .. }));
+    let (c, _) = s.handle(Event::PlanReply { request: r, outcome: PlanOutcome::Plan(plan_from(&START)) });
+    assert!(c.is_empty());
+    assert!(s.handle(perceived(&START, 2)).0.is_empty());
+    let (c, _) = s.handle(Event::ArmPresence(true));
+    assert_eq!(c, vec![Command::Reperceive]);
+    assert_eq!(s.state, State::AwaitingPerception);
+}
+
+#[test]
+fn failing_workers_are_retried_then_fault() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (mut r, _) = only_request(&c);
+    for _ in 0..2 {
+        let (c, _) = s.handle(Event::PlanReply { request: r, outcome: PlanOutcome::Failed("no reply".into()) });
+        r = only_request(&c).0;
+    }
+    let (c, _) = s.handle(Event::PlanReply { request: r, outcome: PlanOutcome::Failed("no reply".into()) });
+    assert!(c.is_empty());
+    assert!(matches!(s.state, State::Faulted { ref cause } if cause.contains("3 plan requests failed")));
+}
+
+#[test]
+fn shutdown_stops_the_arm_and_then_nothing_is_sent() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    s.handle(Event::PlanReply { request: r, outcome: PlanOutcome::Plan(plan_from(&START)) });
+    let (c, _) = s.handle(Event::Shutdown);
+    assert_eq!(c, vec![Command::StopArm, Command::Exit]);
+    assert_eq!(s.state, State::ShuttingDown);
+    assert!(s.handle(perceived(&GOAL, 9)).0.is_empty());
+}
+
+/// The edges of docs/supervisor.md's diagram.
+pub(super) fn documented_edges() -> BTreeSet<(String, String)> {
+    let doc = include_str!("../../../../docs/supervisor.md");
+    let start = doc.find("```mermaid").expect("a mermaid block");
+    doc[start..]
+        .lines()
+        .skip(1)
+        .take_while(|l| !l.starts_with("```"))
+        .filter_map(|l| {
+            let (a, rest) = l.trim().split_once(" --> ")?;
+            let b = rest.split(':').next()?.trim();
+            Some((a.trim().to_string(), b.to_string()))
+        })
+        .collect()
+}
+
+fn arb_event() -> impl Strategy<Value = Event> {
+    let cfgs = prop::sample::select(vec![START.to_vec(), GOAL.to_vec(), vec![90, 270, 270, 0, 0], vec![0, 0, 0, 0, 0]]);
+    prop_oneof![
+        Just(Event::Started),
+        (cfgs.clone(), 0u64..10_000).prop_map(|(c, t)| Event::Perceived { config: c, base: [0.7, 0.3], at_ms: t }),
+        (0u64..10_000).prop_map(|t| Event::NotDiscrete { reason: "moving".into(), at_ms: t }),
+        (0u64..12, cfgs.clone(), 0u8..3).prop_map(|(r, c, k)| Event::PlanReply {
+            request: r,
+            outcome: match k {
+                0 => PlanOutcome::Plan(plan_from(&c)),
+                1 => PlanOutcome::NoPlan("none".into()),
+                _ => PlanOutcome::Failed("timeout".into()),
+            }
+        }),
+        (0u64..12, 0u8..3).prop_map(|(c, k)| Event::Arm {
+            command: c,
+            event: match k {
+                0 => ArmEvent::Accepted,
+                1 => ArmEvent::Succeeded,
+                _ => ArmEvent::Failed { reason: "x".into() },
+            }
+        }),
+        any::<bool>().prop_map(Event::ArmPresence),
+        (0u64..12_000, prop::option::of(0u64..12_000)).prop_map(|(n, l)| Event::Tick { now_ms: n, last_frame_ms: l }),
+        Just(Event::Shutdown).prop_map(|e| e),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(3000))]
+    /// Any event sequence: no panic; arm commands only in Executing with the arm present,
+    /// starting from the perceived configuration; nothing after ShuttingDown; every
+    /// transition is an edge of the documented diagram.
+    #[test]
+    fn random_event_sequences_keep_the_safety_rules(events in prop::collection::vec(arb_event(), 1..60)) {
+        let edges = documented_edges();
+        let mut s = Supervisor::new(params());
+        for e in events {
+            let was_shutdown = s.state == State::ShuttingDown;
+            let (cmds, t) = s.handle(e);
+            if was_shutdown {
+                prop_assert!(cmds.is_empty());
+            }
+            if let Some(t) = &t {
+                prop_assert!(edges.contains(&(t.from.to_string(), t.to.to_string())), "undocumented transition {t}");
+            }
+            for c in &cmds {
+                if let Command::Execute { command, action, .. } = c {
+                    prop_assert!(s.arm_present);
+                    let State::Executing { step, command: running, .. } = s.state else { panic!("Execute outside Executing: {:?}", s.state) };
+                    prop_assert_eq!(*command, running);
+                    let plan = s.plan.as_ref().unwrap();
+                    prop_assert_eq!(plan.actions[step], *action);
+                    // The action starts where the object is (as far as perception last knew).
+                    let before = &plan.states[step];
+                    prop_assert_eq!(action.from, before[usize::from(action.link) - 1]);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn every_documented_state_exists_and_codes_are_stable() {
+    let edges = documented_edges();
+    let names: BTreeSet<&str> = edges.iter().flat_map(|(a, b)| [a.as_str(), b.as_str()]).filter(|n| *n != "[*]").collect();
+    for n in &names {
+        assert!(STATE_NAMES.contains(n), "{n} is documented but not a state");
+    }
+    for n in STATE_NAMES {
+        assert!(names.contains(n), "{n} is not in the diagram");
+    }
+    assert_eq!(State::Starting.code(), 1);
+    assert_eq!(State::ShuttingDown.code(), 10);
+}
