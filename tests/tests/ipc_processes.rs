@@ -494,7 +494,9 @@ fn clingo_requests_use_clingo_or_say_why_not() {
             Instant::now() + Duration::from_secs(25),
         )
         .unwrap();
-    let PoolOutcome::Reply { reply, .. } = out else { panic!("{out:?}") };
+    let PoolOutcome::Reply { reply, .. } = out else {
+        panic!("{out:?}")
+    };
     let reason = read_reason(&reply.reason, reply.reason_len);
     if cfg!(feature = "clingo") {
         assert_eq!(reply.status, status::PLAN, "{reason}");

@@ -145,14 +145,21 @@ impl Pool {
             match pending.receive()? {
                 Some(r) => match self.replies.record(check::plan_reply(&r, f.links)) {
                     Ok(()) if r.request_id == f.request.request_id => {
-                        return Ok(Some(PoolOutcome::Reply { reply: Box::new(r), worker: w, attempts: f.next as u32 }));
+                        return Ok(Some(PoolOutcome::Reply {
+                            reply: Box::new(r),
+                            worker: w,
+                            attempts: f.next as u32,
+                        }));
                     }
-                    Ok(()) => f.tried.push((w, format!("reply for request {} instead of {}", r.request_id, f.request.request_id))),
+                    Ok(()) => f.tried.push((
+                        w,
+                        format!("reply for request {} instead of {}", r.request_id, f.request.request_id),
+                    )),
                     Err(e) => f.tried.push((w, format!("invalid reply: {e}"))),
                 },
-                None if Instant::now() >= wait_until => {
-                    f.tried.push((w, format!("no reply within {} ms", f.attempt.as_millis())))
-                }
+                None if Instant::now() >= wait_until => f
+                    .tried
+                    .push((w, format!("no reply within {} ms", f.attempt.as_millis()))),
                 None => return Ok(None),
             }
             self.next_attempt(f)?;

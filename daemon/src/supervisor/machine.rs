@@ -32,17 +32,32 @@ pub enum State {
     AwaitingPerception,
     /// A plan was requested for `from`; when `arm_busy`, the arm is still finishing
     /// (or stopping) the motion that was interrupted — this is replanning.
-    Planning { request: u64, from: Config, arm_busy: bool },
+    Planning {
+        request: u64,
+        from: Config,
+        arm_busy: bool,
+    },
     /// Action `step` (0-based) of the plan is being executed by command `command`.
-    Executing { step: usize, command: u64, since_ms: u64 },
+    Executing {
+        step: usize,
+        command: u64,
+        since_ms: u64,
+    },
     /// The arm reported action `step` done; waiting for perception to confirm it.
-    Verifying { step: usize, since_ms: u64 },
+    Verifying {
+        step: usize,
+        since_ms: u64,
+    },
     /// The goals hold; monitoring.
     GoalReached,
     /// No usable tag poses (camera lost or stale); no arm commands.
-    Paused { cause: String },
+    Paused {
+        cause: String,
+    },
     /// Needs the arm back or a human; no arm commands.
-    Faulted { cause: String },
+    Faulted {
+        cause: String,
+    },
     ShuttingDown,
 }
 
@@ -65,7 +80,10 @@ impl State {
 
     /// The code published in `SupervisorStatus::state`.
     pub fn code(&self) -> u8 {
-        STATE_NAMES.iter().position(|n| *n == self.name()).map_or(0, |i| i as u8 + 1)
+        STATE_NAMES
+            .iter()
+            .position(|n| *n == self.name())
+            .map_or(0, |i| i as u8 + 1)
     }
 }
 
@@ -107,22 +125,47 @@ pub enum Event {
     /// The services are up.
     Started,
     /// A newly stable configuration (debounced), with the frame time it became stable.
-    Perceived { config: Config, base: [f64; 2], at_ms: u64 },
+    Perceived {
+        config: Config,
+        base: [f64; 2],
+        at_ms: u64,
+    },
     /// A valid frame that is not a discrete state (a link moving, a tag missing).
-    NotDiscrete { reason: String, at_ms: u64 },
-    PlanReply { request: u64, outcome: PlanOutcome },
-    Arm { command: u64, event: ArmEvent },
+    NotDiscrete {
+        reason: String,
+        at_ms: u64,
+    },
+    PlanReply {
+        request: u64,
+        outcome: PlanOutcome,
+    },
+    Arm {
+        command: u64,
+        event: ArmEvent,
+    },
     /// Whether the arm process is connected.
     ArmPresence(bool),
     /// Time passes; `last_frame_ms` is when the last valid frame arrived.
-    Tick { now_ms: u64, last_frame_ms: Option<u64> },
+    Tick {
+        now_ms: u64,
+        last_frame_ms: Option<u64>,
+    },
     Shutdown,
 }
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Command {
-    RequestPlan { request: u64, from: Config, base: [f64; 2] },
-    Execute { command: u64, plan: u64, action: Action, timeout_ms: u64 },
+    RequestPlan {
+        request: u64,
+        from: Config,
+        base: [f64; 2],
+    },
+    Execute {
+        command: u64,
+        plan: u64,
+        action: Action,
+        timeout_ms: u64,
+    },
     StopArm,
     /// Forget the last stable configuration and re-perceive (debouncer reset).
     Reperceive,
@@ -251,7 +294,11 @@ impl Supervisor {
             out.retain(|c| !matches!(c, Command::Execute { .. }));
         }
         let changed = self.state != before;
-        let t = cause.filter(|_| changed).map(|cause| Transition { from, to: self.state.name(), cause });
+        let t = cause.filter(|_| changed).map(|cause| Transition {
+            from,
+            to: self.state.name(),
+            cause,
+        });
         (out, t)
     }
 
@@ -267,14 +314,20 @@ impl Supervisor {
             Ok(p) => p,
             Err(e) => {
                 self.counters.inconsistent += 1;
-                return self.goto(State::AwaitingPerception, format!("{why}; perceived {cfg:?} is unusable: {e}"));
+                return self.goto(
+                    State::AwaitingPerception,
+                    format!("{why}; perceived {cfg:?} is unusable: {e}"),
+                );
             }
         };
         let report = consistency::check(&problem.to_kb());
         if !report.consistent {
             self.counters.inconsistent += 1;
             let rules: Vec<&str> = report.violations.iter().map(|v| v.rule.as_str()).collect();
-            return self.goto(State::AwaitingPerception, format!("{why}; perceived {cfg:?} is inconsistent ({})", rules.join(", ")));
+            return self.goto(
+                State::AwaitingPerception,
+                format!("{why}; perceived {cfg:?} is inconsistent ({})", rules.join(", ")),
+            );
         }
         if goal::goals_met(&self.params.goals, &cfg) {
             self.plan = None;
@@ -285,9 +338,20 @@ impl Supervisor {
 
     fn request(&mut self, from: Config, arm_busy: bool, out: &mut Vec<Command>, why: &str) -> Option<String> {
         let request = self.id();
-        out.push(Command::RequestPlan { request, from: from.clone(), base: self.base });
+        out.push(Command::RequestPlan {
+            request,
+            from: from.clone(),
+            base: self.base,
+        });
         let cause = format!("{why}; plan requested for {from:?} (request {request})");
-        self.goto(State::Planning { request, from, arm_busy }, cause)
+        self.goto(
+            State::Planning {
+                request,
+                from,
+                arm_busy,
+            },
+            cause,
+        )
     }
 
     /// A replan: counted, its cause kept for `artic status`.
@@ -304,12 +368,35 @@ impl Supervisor {
         let plan_id = plan.id;
         let n = plan.actions.len();
         if !self.arm_present {
-            return self.goto(State::Faulted { cause: "arm process lost".into() }, format!("{why}; the arm is not connected"));
+            return self.goto(
+                State::Faulted {
+                    cause: "arm process lost".into(),
+                },
+                format!("{why}; the arm is not connected"),
+            );
         }
         let command = self.id();
-        out.push(Command::Execute { command, plan: plan_id, action, timeout_ms: self.params.command_timeout_ms });
-        let cause = format!("{why}; action {} of {n}: link {} {}° → {}° (command {command})", step + 1, action.link, action.from, action.to);
-        self.goto(State::Executing { step, command, since_ms: self.now_ms }, cause)
+        out.push(Command::Execute {
+            command,
+            plan: plan_id,
+            action,
+            timeout_ms: self.params.command_timeout_ms,
+        });
+        let cause = format!(
+            "{why}; action {} of {n}: link {} {}° → {}° (command {command})",
+            step + 1,
+            action.link,
+            action.from,
+            action.to
+        );
+        self.goto(
+            State::Executing {
+                step,
+                command,
+                since_ms: self.now_ms,
+            },
+            cause,
+        )
     }
 
     /// Accepts a plan made for `from` (the perceived configuration) and starts it.
@@ -331,12 +418,34 @@ impl Supervisor {
         };
         let mut cfg: Vec<u16> = from.iter().map(|a| a / g).collect();
         let mut states = vec![from.clone()];
-        for m in p.moves() {
-            if !m.exists(cfg.len()) {
-                return self.goto(State::Faulted { cause: "a plan with an impossible move".into() }, format!("plan rejected: {m:?}"));
+        for (i, m) in p.moves().into_iter().enumerate() {
+            let a = &actions[i];
+            let here = cfg.get(usize::from(a.link).wrapping_sub(1)).map(|s| s * g);
+            if !m.exists(cfg.len()) || here != Some(a.from) {
+                // A reply with the right id but not for this configuration: never executed.
+                self.counters.plan_failures += 1;
+                self.failures_in_row += 1;
+                let why = format!(
+                    "the plan's action {} does not start from the perceived configuration {from:?}",
+                    i + 1
+                );
+                if self.failures_in_row >= self.params.max_plan_failures {
+                    return self.goto(State::Faulted { cause: why.clone() }, why);
+                }
+                return self.request(from, false, out, &format!("plan rejected: {why}"));
             }
             m.apply(&mut cfg, k);
-            states.push(cfg.iter().map(|s| s * g).collect());
+            let after: Config = cfg.iter().map(|s| s * g).collect();
+            if after[usize::from(a.link) - 1] != a.to {
+                self.counters.plan_failures += 1;
+                return self.request(
+                    from,
+                    false,
+                    out,
+                    &format!("plan rejected: action {} does not end at {}°", i + 1, a.to),
+                );
+            }
+            states.push(after);
         }
         let id = self.id();
         self.counters.plans += 1;
@@ -353,7 +462,10 @@ impl Supervisor {
         let cfg = plan.states[step + 1].clone();
         let n = plan.actions.len();
         if goal::goals_met(&self.params.goals, &cfg) {
-            return self.goto(State::GoalReached, format!("action {} of {n} confirmed; the goals hold in {cfg:?}", step + 1));
+            return self.goto(
+                State::GoalReached,
+                format!("action {} of {n} confirmed; the goals hold in {cfg:?}", step + 1),
+            );
         }
         if step + 1 < n {
             return self.execute(step + 1, out, &format!("action {} of {n} confirmed", step + 1));
@@ -386,7 +498,12 @@ impl Supervisor {
                     (_, true, false) => {
                         self.plan = None;
                         self.pending = None;
-                        self.goto(Faulted { cause: "arm process lost".into() }, "the arm process disconnected: no commands until it is back")
+                        self.goto(
+                            Faulted {
+                                cause: "arm process lost".into(),
+                            },
+                            "the arm process disconnected: no commands until it is back",
+                        )
                     }
                     (Faulted { cause }, false, true) if cause == "arm process lost" => {
                         self.latest = None;
@@ -420,7 +537,9 @@ impl Supervisor {
                         };
                         self.goto(Paused { cause: cause.clone() }, cause)
                     }
-                    Executing { since_ms, .. } if now_ms.saturating_sub(*since_ms) > self.params.command_timeout_ms + 1000 => {
+                    Executing { since_ms, .. }
+                        if now_ms.saturating_sub(*since_ms) > self.params.command_timeout_ms + 1000 =>
+                    {
                         out.push(Command::StopArm);
                         self.counters.arm_failures += 1;
                         let why = "the arm did not report the end of the action in time".to_string();
@@ -429,7 +548,9 @@ impl Supervisor {
                             None => self.goto(AwaitingPerception, why),
                         }
                     }
-                    Verifying { step, since_ms } if now_ms.saturating_sub(*since_ms) > self.params.verify_timeout_ms => {
+                    Verifying { step, since_ms }
+                        if now_ms.saturating_sub(*since_ms) > self.params.verify_timeout_ms =>
+                    {
                         let step = *step;
                         let expected = self.plan.as_ref().expect("a plan").states[step + 1].clone();
                         match self.latest.clone() {
@@ -438,13 +559,18 @@ impl Supervisor {
                                 cfg.clone(),
                                 false,
                                 out,
-                                format!("the arm reported action {} done but perception shows {cfg:?}, not {expected:?}", step + 1),
+                                format!(
+                                    "the arm reported action {} done but perception shows {cfg:?}, not {expected:?}",
+                                    step + 1
+                                ),
                             ),
                             None => self.goto(AwaitingPerception, "the action's result is not a discrete state"),
                         }
                     }
                     AwaitingPerception
-                        if self.not_discrete_since_ms.is_some_and(|t| now_ms.saturating_sub(t) > self.params.recovery_timeout_ms) =>
+                        if self
+                            .not_discrete_since_ms
+                            .is_some_and(|t| now_ms.saturating_sub(t) > self.params.recovery_timeout_ms) =>
                     {
                         let cause = format!(
                             "the object has not been in a discrete state for {} ms: a human must put it back",
@@ -478,14 +604,24 @@ impl Supervisor {
                             None
                         } else {
                             self.episode += 1;
-                            self.replan(config.clone(), false, out, format!("the goals no longer hold: perceived {config:?}"))
+                            self.replan(
+                                config.clone(),
+                                false,
+                                out,
+                                format!("the goals no longer hold: perceived {config:?}"),
+                            )
                         }
                     }
                     Planning { from, arm_busy, .. } => {
                         if config == from {
                             None
                         } else {
-                            self.replan(config.clone(), arm_busy, out, format!("perceived {config:?} while planning for {from:?}"))
+                            self.replan(
+                                config.clone(),
+                                arm_busy,
+                                out,
+                                format!("perceived {config:?} while planning for {from:?}"),
+                            )
                         }
                     }
                     Executing { step, .. } => {
@@ -515,7 +651,12 @@ impl Supervisor {
                 }
             }
             Event::PlanReply { request, outcome } => {
-                let Planning { request: want, from, arm_busy } = self.state.clone() else {
+                let Planning {
+                    request: want,
+                    from,
+                    arm_busy,
+                } = self.state.clone()
+                else {
                     self.counters.late_plans += 1;
                     return None;
                 };
@@ -531,20 +672,28 @@ impl Supervisor {
                     PlanOutcome::Plan(actions) => {
                         if self.latest.as_ref() != Some(&from) {
                             return match self.latest.clone() {
-                                Some(cfg) => self.replan(cfg, false, out, "the configuration changed while planning".into()),
+                                Some(cfg) => {
+                                    self.replan(cfg, false, out, "the configuration changed while planning".into())
+                                }
                                 None => self.goto(AwaitingPerception, "the plan arrived while the object was moving"),
                             };
                         }
                         self.adopt(from, actions, out)
                     }
-                    PlanOutcome::NoPlan(why) => {
-                        self.goto(Faulted { cause: format!("no plan from {from:?}: {why}") }, format!("no plan: {why}"))
-                    }
+                    PlanOutcome::NoPlan(why) => self.goto(
+                        Faulted {
+                            cause: format!("no plan from {from:?}: {why}"),
+                        },
+                        format!("no plan: {why}"),
+                    ),
                     PlanOutcome::Failed(why) => {
                         self.counters.plan_failures += 1;
                         self.failures_in_row += 1;
                         if self.failures_in_row >= self.params.max_plan_failures {
-                            let cause = format!("{} plan requests failed in a row, the last: {why}", self.failures_in_row);
+                            let cause = format!(
+                                "{} plan requests failed in a row, the last: {why}",
+                                self.failures_in_row
+                            );
                             self.goto(Faulted { cause: cause.clone() }, cause)
                         } else {
                             self.request(from, arm_busy, out, &format!("plan request failed ({why}): retrying"))
@@ -558,7 +707,13 @@ impl Supervisor {
                     if self.latest.as_ref() == Some(&expected) {
                         return self.step_done(step, out);
                     }
-                    self.goto(Verifying { step, since_ms: self.now_ms }, format!("the arm reports action {} done", step + 1))
+                    self.goto(
+                        Verifying {
+                            step,
+                            since_ms: self.now_ms,
+                        },
+                        format!("the arm reports action {} done", step + 1),
+                    )
                 }
                 (Executing { step, command: c, .. }, ArmEvent::Failed { reason }) if c == command => {
                     self.counters.arm_failures += 1;
@@ -571,13 +726,29 @@ impl Supervisor {
                         }
                     }
                 }
-                (Planning { request, from, arm_busy: true }, ArmEvent::Succeeded | ArmEvent::Failed { .. }) => {
+                (
+                    Planning {
+                        request,
+                        from,
+                        arm_busy: true,
+                    },
+                    ArmEvent::Succeeded | ArmEvent::Failed { .. },
+                ) => {
                     // The interrupted motion has ended; use a plan that is already here.
-                    self.state = Planning { request, from: from.clone(), arm_busy: false };
+                    self.state = Planning {
+                        request,
+                        from: from.clone(),
+                        arm_busy: false,
+                    };
                     match self.pending.take() {
                         Some((f, actions)) if self.latest.as_ref() == Some(&f) => self.adopt(f, actions, out),
                         Some(_) => match self.latest.clone() {
-                            Some(cfg) => self.replan(cfg, false, out, "the configuration changed while the arm stopped".into()),
+                            Some(cfg) => self.replan(
+                                cfg,
+                                false,
+                                out,
+                                "the configuration changed while the arm stopped".into(),
+                            ),
                             None => self.goto(AwaitingPerception, "the arm stopped; the object is moving"),
                         },
                         None => Some("the interrupted motion ended".into()),

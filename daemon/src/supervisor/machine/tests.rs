@@ -36,7 +36,11 @@ fn plan_from(from: &[u16]) -> Vec<Action> {
 }
 
 fn perceived(cfg: &[u16], at_ms: u64) -> Event {
-    Event::Perceived { config: cfg.to_vec(), base: [0.7, 0.3], at_ms }
+    Event::Perceived {
+        config: cfg.to_vec(),
+        base: [0.7, 0.3],
+        at_ms,
+    }
 }
 
 /// A running supervisor with the arm connected and fresh frames at t = 0.
@@ -44,7 +48,10 @@ fn running() -> Supervisor {
     let mut s = Supervisor::new(params());
     s.handle(Event::ArmPresence(true));
     s.handle(Event::Started);
-    s.handle(Event::Tick { now_ms: 0, last_frame_ms: Some(0) });
+    s.handle(Event::Tick {
+        now_ms: 0,
+        last_frame_ms: Some(0),
+    });
     assert_eq!(s.state, State::AwaitingPerception);
     s
 }
@@ -80,12 +87,26 @@ fn run_plan(s: &mut Supervisor, mut cmds: Vec<Command>, t: &mut u64) {
             return;
         }
         let (command, _) = only_execute(&cmds);
-        let State::Executing { step, .. } = s.state else { panic!("{:?}", s.state) };
+        let State::Executing { step, .. } = s.state else {
+            panic!("{:?}", s.state)
+        };
         let after = s.plan.as_ref().unwrap().states[step + 1].clone();
-        assert!(s.handle(Event::Arm { command, event: ArmEvent::Accepted }).0.is_empty());
+        assert!(s
+            .handle(Event::Arm {
+                command,
+                event: ArmEvent::Accepted
+            })
+            .0
+            .is_empty());
         *t += 10;
-        s.handle(Event::NotDiscrete { reason: "moving".into(), at_ms: *t });
-        let (c, _) = s.handle(Event::Arm { command, event: ArmEvent::Succeeded });
+        s.handle(Event::NotDiscrete {
+            reason: "moving".into(),
+            at_ms: *t,
+        });
+        let (c, _) = s.handle(Event::Arm {
+            command,
+            event: ArmEvent::Succeeded,
+        });
         assert!(c.is_empty());
         assert!(matches!(s.state, State::Verifying { .. }));
         *t += 10;
@@ -101,14 +122,20 @@ fn figure4_reaches_its_goal_action_by_action() {
     assert_eq!(from, START);
     assert_eq!(tr.unwrap().to, "Planning");
     let actions = plan_from(&START);
-    let (c, tr) = s.handle(Event::PlanReply { request, outcome: PlanOutcome::Plan(actions.clone()) });
+    let (c, tr) = s.handle(Event::PlanReply {
+        request,
+        outcome: PlanOutcome::Plan(actions.clone()),
+    });
     assert_eq!(tr.unwrap().to, "Executing");
     let (_, first) = only_execute(&c);
     assert_eq!(first, actions[0]);
     let mut t = 1;
     run_plan(&mut s, c, &mut t);
     assert_eq!(s.state, State::GoalReached);
-    assert_eq!((s.counters.plans, s.counters.replans, s.counters.actions_done), (1, 0, actions.len() as u64));
+    assert_eq!(
+        (s.counters.plans, s.counters.replans, s.counters.actions_done),
+        (1, 0, actions.len() as u64)
+    );
     // A perceived goal configuration changes nothing.
     assert!(s.handle(perceived(&GOAL, t + 1)).0.is_empty());
 }
@@ -130,10 +157,17 @@ fn an_intervention_during_an_action_stops_the_arm_replans_and_discards_the_old_p
     let mut s = running();
     let (c, _) = s.handle(perceived(&START, 1));
     let (r1, _) = only_request(&c);
-    let (c, _) = s.handle(Event::PlanReply { request: r1, outcome: PlanOutcome::Plan(plan_from(&START)) });
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r1,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
     let (command, _) = only_execute(&c);
     // A human turns link 2 forward by 90°: links 2..5 turn.
-    let moved: Vec<u16> = START.iter().enumerate().map(|(i, &a)| if i >= 1 { (a + 90) % 360 } else { a }).collect();
+    let moved: Vec<u16> = START
+        .iter()
+        .enumerate()
+        .map(|(i, &a)| if i >= 1 { (a + 90) % 360 } else { a })
+        .collect();
     let (c, tr) = s.handle(perceived(&moved, 5));
     assert!(c.contains(&Command::StopArm), "{c:?}");
     let (r2, from) = only_request(&c);
@@ -141,13 +175,24 @@ fn an_intervention_during_an_action_stops_the_arm_replans_and_discards_the_old_p
     assert_eq!(s.state.name(), "Replanning");
     assert!(tr.unwrap().cause.contains("was moved"));
     // The new plan arrives while the arm is still stopping: kept, not executed.
-    let (c, _) = s.handle(Event::PlanReply { request: r2, outcome: PlanOutcome::Plan(plan_from(&moved)) });
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r2,
+        outcome: PlanOutcome::Plan(plan_from(&moved)),
+    });
     assert!(c.is_empty());
     // A late reply to the first request is discarded.
-    s.handle(Event::PlanReply { request: r1, outcome: PlanOutcome::Plan(plan_from(&START)) });
+    s.handle(Event::PlanReply {
+        request: r1,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
     assert_eq!(s.counters.late_plans, 1);
     // The arm reports the stop: the kept plan starts from the perceived configuration.
-    let (c, _) = s.handle(Event::Arm { command, event: ArmEvent::Failed { reason: "stopped".into() } });
+    let (c, _) = s.handle(Event::Arm {
+        command,
+        event: ArmEvent::Failed {
+            reason: "stopped".into(),
+        },
+    });
     let (_, a) = only_execute(&c);
     assert_eq!(a, plan_from(&moved)[0]);
     assert_eq!(s.counters.replans, 1);
@@ -161,9 +206,17 @@ fn a_refused_action_is_replanned_from_the_perceived_state() {
     let mut s = running();
     let (c, _) = s.handle(perceived(&START, 1));
     let (r, _) = only_request(&c);
-    let (c, _) = s.handle(Event::PlanReply { request: r, outcome: PlanOutcome::Plan(plan_from(&START)) });
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
     let (command, _) = only_execute(&c);
-    let (c, tr) = s.handle(Event::Arm { command, event: ArmEvent::Failed { reason: "refused".into() } });
+    let (c, tr) = s.handle(Event::Arm {
+        command,
+        event: ArmEvent::Failed {
+            reason: "refused".into(),
+        },
+    });
     assert_eq!(only_request(&c).1, START);
     assert!(tr.unwrap().cause.contains("action 1 failed: refused"));
     assert_eq!((s.counters.arm_failures, s.counters.replans), (1, 1));
@@ -174,11 +227,20 @@ fn success_without_motion_is_caught_by_perception() {
     let mut s = running();
     let (c, _) = s.handle(perceived(&START, 1));
     let (r, _) = only_request(&c);
-    let (c, _) = s.handle(Event::PlanReply { request: r, outcome: PlanOutcome::Plan(plan_from(&START)) });
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
     let (command, _) = only_execute(&c);
-    s.handle(Event::Arm { command, event: ArmEvent::Succeeded });
+    s.handle(Event::Arm {
+        command,
+        event: ArmEvent::Succeeded,
+    });
     assert!(matches!(s.state, State::Verifying { .. }));
-    let (c, tr) = s.handle(Event::Tick { now_ms: 2000, last_frame_ms: Some(1990) });
+    let (c, tr) = s.handle(Event::Tick {
+        now_ms: 2000,
+        last_frame_ms: Some(1990),
+    });
     assert_eq!(only_request(&c).1, START);
     assert!(tr.unwrap().cause.contains("perception shows"));
 }
@@ -188,17 +250,32 @@ fn a_slip_that_leaves_the_object_between_states_ends_in_faulted_until_a_human_fi
     let mut s = running();
     let (c, _) = s.handle(perceived(&START, 1));
     let (r, _) = only_request(&c);
-    let (c, _) = s.handle(Event::PlanReply { request: r, outcome: PlanOutcome::Plan(plan_from(&START)) });
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
     let (command, _) = only_execute(&c);
-    s.handle(Event::NotDiscrete { reason: "link 1 between angles".into(), at_ms: 100 });
-    let (c, _) = s.handle(Event::Arm { command, event: ArmEvent::Failed { reason: "slip".into() } });
+    s.handle(Event::NotDiscrete {
+        reason: "link 1 between angles".into(),
+        at_ms: 100,
+    });
+    let (c, _) = s.handle(Event::Arm {
+        command,
+        event: ArmEvent::Failed { reason: "slip".into() },
+    });
     assert!(c.is_empty());
     assert_eq!(s.state, State::AwaitingPerception);
     for t in (200..3000).step_by(100) {
-        s.handle(Event::Tick { now_ms: t, last_frame_ms: Some(t) });
+        s.handle(Event::Tick {
+            now_ms: t,
+            last_frame_ms: Some(t),
+        });
         assert_eq!(s.state, State::AwaitingPerception);
     }
-    s.handle(Event::Tick { now_ms: 3200, last_frame_ms: Some(3200) });
+    s.handle(Event::Tick {
+        now_ms: 3200,
+        last_frame_ms: Some(3200),
+    });
     assert!(matches!(s.state, State::Faulted { .. }));
     let (c, _) = s.handle(perceived(&START, 4000));
     assert_eq!(only_request(&c).1, START);
@@ -209,12 +286,21 @@ fn camera_loss_pauses_and_stops_the_arm() {
     let mut s = running();
     let (c, _) = s.handle(perceived(&START, 1));
     let (r, _) = only_request(&c);
-    s.handle(Event::PlanReply { request: r, outcome: PlanOutcome::Plan(plan_from(&START)) });
-    let (c, tr) = s.handle(Event::Tick { now_ms: 1000, last_frame_ms: Some(100) });
+    s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
+    let (c, tr) = s.handle(Event::Tick {
+        now_ms: 1000,
+        last_frame_ms: Some(100),
+    });
     assert_eq!(c, vec![Command::StopArm]);
     assert!(matches!(s.state, State::Paused { .. }));
     assert!(tr.unwrap().cause.contains("900 ms"));
-    let (c, _) = s.handle(Event::Tick { now_ms: 1100, last_frame_ms: Some(1090) });
+    let (c, _) = s.handle(Event::Tick {
+        now_ms: 1100,
+        last_frame_ms: Some(1090),
+    });
     assert_eq!(c, vec![Command::Reperceive]);
     let (c, _) = s.handle(perceived(&START, 1200));
     assert_eq!(only_request(&c).1, START);
@@ -227,7 +313,10 @@ fn arm_loss_faults_and_nothing_is_sent_until_it_is_back() {
     let (r, _) = only_request(&c);
     s.handle(Event::ArmPresence(false));
     assert!(matches!(s.state, State::Faulted { .. }));
-    let (c, _) = s.handle(Event::PlanReply { request: r, outcome: PlanOutcome::Plan(plan_from(&START)) });
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
     assert!(c.is_empty());
     assert!(s.handle(perceived(&START, 2)).0.is_empty());
     let (c, _) = s.handle(Event::ArmPresence(true));
@@ -241,12 +330,35 @@ fn failing_workers_are_retried_then_fault() {
     let (c, _) = s.handle(perceived(&START, 1));
     let (mut r, _) = only_request(&c);
     for _ in 0..2 {
-        let (c, _) = s.handle(Event::PlanReply { request: r, outcome: PlanOutcome::Failed("no reply".into()) });
+        let (c, _) = s.handle(Event::PlanReply {
+            request: r,
+            outcome: PlanOutcome::Failed("no reply".into()),
+        });
         r = only_request(&c).0;
     }
-    let (c, _) = s.handle(Event::PlanReply { request: r, outcome: PlanOutcome::Failed("no reply".into()) });
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Failed("no reply".into()),
+    });
     assert!(c.is_empty());
     assert!(matches!(s.state, State::Faulted { ref cause } if cause.contains("3 plan requests failed")));
+}
+
+#[test]
+fn a_plan_for_another_configuration_is_never_executed() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    let (c, tr) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&[0, 0, 0, 0, 0])),
+    });
+    assert!(!c.iter().any(|c| matches!(c, Command::Execute { .. })), "{c:?}");
+    assert_eq!(only_request(&c).1, START);
+    assert!(tr
+        .unwrap()
+        .cause
+        .contains("does not start from the perceived configuration"));
 }
 
 #[test]
@@ -254,7 +366,10 @@ fn shutdown_stops_the_arm_and_then_nothing_is_sent() {
     let mut s = running();
     let (c, _) = s.handle(perceived(&START, 1));
     let (r, _) = only_request(&c);
-    s.handle(Event::PlanReply { request: r, outcome: PlanOutcome::Plan(plan_from(&START)) });
+    s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
     let (c, _) = s.handle(Event::Shutdown);
     assert_eq!(c, vec![Command::StopArm, Command::Exit]);
     assert_eq!(s.state, State::ShuttingDown);
@@ -278,12 +393,25 @@ pub(super) fn documented_edges() -> BTreeSet<(String, String)> {
 }
 
 fn arb_event() -> impl Strategy<Value = Event> {
-    let cfgs = prop::sample::select(vec![START.to_vec(), GOAL.to_vec(), vec![90, 270, 270, 0, 0], vec![0, 0, 0, 0, 0]]);
+    let cfgs = prop::sample::select(vec![
+        START.to_vec(),
+        GOAL.to_vec(),
+        vec![90, 270, 270, 0, 0],
+        vec![0, 0, 0, 0, 0],
+    ]);
+    let any_cfg = prop::sample::select(vec![
+        START.to_vec(),
+        GOAL.to_vec(),
+        vec![90, 270, 270, 0, 0],
+        vec![],
+        vec![],
+        vec![],
+    ]);
     prop_oneof![
-        Just(Event::Started),
-        (cfgs.clone(), 0u64..10_000).prop_map(|(c, t)| Event::Perceived { config: c, base: [0.7, 0.3], at_ms: t }),
-        (0u64..10_000).prop_map(|t| Event::NotDiscrete { reason: "moving".into(), at_ms: t }),
-        (0u64..12, cfgs.clone(), 0u8..3).prop_map(|(r, c, k)| Event::PlanReply {
+        1 => Just(Event::Started),
+        4 => (any_cfg, 0u64..10_000).prop_map(|(c, t)| Event::Perceived { config: c, base: [0.7, 0.3], at_ms: t }),
+        1 => (0u64..10_000).prop_map(|t| Event::NotDiscrete { reason: "moving".into(), at_ms: t }),
+        3 => (prop::sample::select(vec![0u64, 0, 0, 1, 5, 9]), cfgs.clone(), prop::sample::select(vec![0u8, 0, 0, 0, 1, 2])).prop_map(|(r, c, k)| Event::PlanReply {
             request: r,
             outcome: match k {
                 0 => PlanOutcome::Plan(plan_from(&c)),
@@ -291,7 +419,7 @@ fn arb_event() -> impl Strategy<Value = Event> {
                 _ => PlanOutcome::Failed("timeout".into()),
             }
         }),
-        (0u64..12, 0u8..3).prop_map(|(c, k)| Event::Arm {
+        4 => (prop::sample::select(vec![0u64, 0, 0, 2, 7]), prop::sample::select(vec![0u8, 1, 1, 1, 2])).prop_map(|(c, k)| Event::Arm {
             command: c,
             event: match k {
                 0 => ArmEvent::Accepted,
@@ -299,10 +427,50 @@ fn arb_event() -> impl Strategy<Value = Event> {
                 _ => ArmEvent::Failed { reason: "x".into() },
             }
         }),
-        any::<bool>().prop_map(Event::ArmPresence),
-        (0u64..12_000, prop::option::of(0u64..12_000)).prop_map(|(n, l)| Event::Tick { now_ms: n, last_frame_ms: l }),
-        Just(Event::Shutdown).prop_map(|e| e),
+        2 => prop::sample::select(vec![true, true, true, false]).prop_map(Event::ArmPresence),
+        2 => (0u64..12_000, prop::option::of(0u64..12_000)).prop_map(|(n, l)| Event::Tick { now_ms: n, last_frame_ms: l }),
+        1 => (0u64..12_000).prop_map(|n| Event::Tick { now_ms: n, last_frame_ms: Some(n) }),
+        1 => Just(Event::Shutdown),
     ]
+}
+
+/// Id 0 and the empty configuration stand for "the current one": the pending request,
+/// the running command, the configuration the running or verified action leads to.
+fn resolve(s: &Supervisor, e: Event) -> Event {
+    match e {
+        Event::PlanReply { request: 0, outcome } => match &s.state {
+            State::Planning { request, from, .. } => {
+                let outcome = match outcome {
+                    PlanOutcome::Plan(_) => PlanOutcome::Plan(plan_from(from)),
+                    o => o,
+                };
+                Event::PlanReply {
+                    request: *request,
+                    outcome,
+                }
+            }
+            _ => Event::PlanReply { request: 0, outcome },
+        },
+        Event::Arm { command: 0, event } => match &s.state {
+            State::Executing { command, .. } => Event::Arm {
+                command: *command,
+                event,
+            },
+            _ => Event::Arm { command: 0, event },
+        },
+        Event::Perceived { config, base, at_ms } if config.is_empty() => {
+            let next = match (&s.state, &s.plan) {
+                (State::Executing { step, .. } | State::Verifying { step, .. }, Some(p)) => p.states[step + 1].clone(),
+                _ => START.to_vec(),
+            };
+            Event::Perceived {
+                config: next,
+                base,
+                at_ms,
+            }
+        }
+        e => e,
+    }
 }
 
 proptest! {
@@ -315,6 +483,7 @@ proptest! {
         let edges = documented_edges();
         let mut s = Supervisor::new(params());
         for e in events {
+            let e = resolve(&s, e);
             let was_shutdown = s.state == State::ShuttingDown;
             let (cmds, t) = s.handle(e);
             if was_shutdown {
@@ -339,10 +508,43 @@ proptest! {
     }
 }
 
+/// The diagram is exactly the machine: every documented edge is taken by some event
+/// sequence and every edge taken is documented (a deterministic sweep of random sequences).
+#[test]
+fn every_documented_edge_is_taken() {
+    use proptest::strategy::ValueTree;
+    use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+    let edges = documented_edges();
+    let mut seen = BTreeSet::new();
+    let mut runner = TestRunner::new_with_rng(Config::default(), TestRng::from_seed(RngAlgorithm::ChaCha, &[7; 32]));
+    let strategy = prop::collection::vec(arb_event(), 1..80);
+    for _ in 0..20_000 {
+        let events = strategy.new_tree(&mut runner).unwrap().current();
+        let mut s = Supervisor::new(params());
+        for e in events {
+            let e = resolve(&s, e);
+            if let (_, Some(t)) = s.handle(e) {
+                seen.insert((t.from.to_string(), t.to.to_string()));
+            }
+        }
+    }
+    let missing: Vec<_> = edges
+        .iter()
+        .filter(|(a, b)| a != "[*]" && b != "[*]" && !seen.contains(&(a.clone(), b.clone())))
+        .collect();
+    assert!(missing.is_empty(), "documented but never taken: {missing:?}");
+    let undocumented: Vec<_> = seen.difference(&edges).collect();
+    assert!(undocumented.is_empty(), "taken but not documented: {undocumented:?}");
+}
+
 #[test]
 fn every_documented_state_exists_and_codes_are_stable() {
     let edges = documented_edges();
-    let names: BTreeSet<&str> = edges.iter().flat_map(|(a, b)| [a.as_str(), b.as_str()]).filter(|n| *n != "[*]").collect();
+    let names: BTreeSet<&str> = edges
+        .iter()
+        .flat_map(|(a, b)| [a.as_str(), b.as_str()])
+        .filter(|n| *n != "[*]")
+        .collect();
     for n in &names {
         assert!(STATE_NAMES.contains(n), "{n} is documented but not a state");
     }
