@@ -103,6 +103,16 @@ impl Bus {
         ServiceName::new(name).map_err(err(format!("service name {name:?}")))
     }
 
+    /// A notifier on the event service `name` (for example a process-local wake-up).
+    pub fn event_notifier(&self, name: &str) -> Result<Notifier<ipc::Service>, BusError> {
+        self.notifier(name)
+    }
+
+    /// A listener on the event service `name`.
+    pub fn event_listener(&self, name: &str) -> Result<Listener<ipc::Service>, BusError> {
+        self.listener(name)
+    }
+
     fn notifier(&self, name: &str) -> Result<Notifier<ipc::Service>, BusError> {
         self.node
             .service_builder(&Self::service_name(name)?)
@@ -147,13 +157,14 @@ impl Bus {
         name: &str,
         q: PubSubQos,
     ) -> Result<Sender<T>, BusError> {
-        let publisher = self
-            .topic::<T>(name, q)?
+        let service = self.topic::<T>(name, q)?;
+        let publisher = service
             .publisher_builder()
             .create()
             .map_err(err(format!("publisher on {name}")))?;
         Ok(Sender {
             publisher,
+            service,
             notifier: self.notifier(name)?,
             name: name.to_owned(),
         })
@@ -263,13 +274,15 @@ fn woke(r: Result<u64, ListenerWaitError>, what: impl FnOnce() -> String) -> Res
     }
 }
 
-fn replies_event(worker: u32) -> String {
+/// The event a worker notifies after each reply.
+pub fn replies_event(worker: u32) -> String {
     format!("{}/replies", protocol::service::plan(worker))
 }
 
 /// Publishes on one topic: loan a sample, write it in place, send, notify.
 pub struct Sender<T: Debug + ZeroCopySend + 'static> {
     publisher: Publisher<ipc::Service, T, ()>,
+    service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>,
     notifier: Notifier<ipc::Service>,
     name: String,
 }
@@ -288,6 +301,12 @@ impl<T: Debug + ZeroCopySend + Default + 'static> Sender<T> {
             .notify()
             .map_err(err(format!("notifying {}", self.name)))?;
         Ok(n)
+    }
+
+    /// Receivers connected to the topic now (a killed process counts until its
+    /// node is cleaned up: see [`Bus::cleanup_dead_nodes`]).
+    pub fn receivers(&self) -> usize {
+        self.service.dynamic_config().number_of_subscribers()
     }
 
     /// Delivers to receivers that connected since the last send (for history).
@@ -312,6 +331,16 @@ impl<T: Debug + ZeroCopySend + 'static> Receiver<T> {
         self.subscriber
             .receive()
             .map_err(err(format!("receiving on {}", self.name)))
+    }
+
+    /// The topic's event listener (to attach to a `WaitSet`).
+    pub fn listener(&self) -> &Listener<ipc::Service> {
+        &self.listener
+    }
+
+    /// Consumes pending wake-ups without blocking.
+    pub fn clear_events(&self) {
+        let _ = self.listener.try_wait(|_| {});
     }
 
     /// Blocks until a sender notifies or `timeout` passes (then the caller drains
@@ -376,6 +405,16 @@ impl PlanClient {
         }
         self.requests.notify().map_err(err("notifying the worker"))?;
         Ok(PendingPlan { pending, request_id })
+    }
+
+    /// The reply event listener (to attach to a `WaitSet`).
+    pub fn listener(&self) -> &Listener<ipc::Service> {
+        &self.replies
+    }
+
+    /// Consumes pending reply wake-ups without blocking.
+    pub fn clear_events(&self) {
+        let _ = self.replies.try_wait(|_| {});
     }
 
     /// Blocks until the worker signals a reply or `timeout` passes.

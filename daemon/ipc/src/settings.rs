@@ -161,6 +161,33 @@ impl Default for ArmSection {
 }
 
 #[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SupervisorSection {
+    /// Longest an arm command may take (sent to the arm as its timeout), ms.
+    pub command_timeout_ms: u64,
+    /// How long after the arm reports success perception may take to confirm it, ms.
+    pub verify_timeout_ms: u64,
+    /// No valid tag poses for this long: Paused, ms.
+    pub camera_timeout_ms: u64,
+    /// Not a discrete state for this long (a slipped grasp): Faulted, ms.
+    pub recovery_timeout_ms: u64,
+    /// Failed plan requests in a row before Faulted.
+    pub max_plan_failures: u32,
+}
+
+impl Default for SupervisorSection {
+    fn default() -> Self {
+        Self {
+            command_timeout_ms: 10_000,
+            verify_timeout_ms: 1500,
+            camera_timeout_ms: 1000,
+            recovery_timeout_ms: 5000,
+            max_plan_failures: 3,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Settings {
     pub object: ObjectSection,
@@ -172,6 +199,8 @@ pub struct Settings {
     pub camera: CameraSection,
     #[serde(default)]
     pub arm: ArmSection,
+    #[serde(default)]
+    pub supervisor: SupervisorSection,
 }
 
 /// Settings with the models and the KB they name, loaded and checked.
@@ -287,6 +316,26 @@ impl Settings {
         positive(&p, "arm.speed_deg_s", arm.speed_deg_s)?;
         non_negative(&p, "arm.grasp_s", arm.grasp_s)?;
         positive(&p, "arm.feedback_hz", arm.feedback_hz)?;
+        let sup = &settings.supervisor;
+        for (key, v) in [
+            ("supervisor.command_timeout_ms", sup.command_timeout_ms),
+            ("supervisor.verify_timeout_ms", sup.verify_timeout_ms),
+            ("supervisor.camera_timeout_ms", sup.camera_timeout_ms),
+            ("supervisor.recovery_timeout_ms", sup.recovery_timeout_ms),
+        ] {
+            if v == 0 {
+                return Err(value(key, "must be at least 1".into()));
+            }
+        }
+        if sup.command_timeout_ms > u64::from(u32::MAX) {
+            return Err(value(
+                "supervisor.command_timeout_ms",
+                "must fit the protocol's u32 milliseconds".into(),
+            ));
+        }
+        if sup.max_plan_failures == 0 {
+            return Err(value("supervisor.max_plan_failures", "must be at least 1".into()));
+        }
         let mut settings = settings;
         if let Some(s) = &settings.camera.scenario {
             settings.camera.scenario = Some(dir.join(s));

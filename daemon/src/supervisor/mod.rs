@@ -1,6 +1,9 @@
 //! `articd`: the reactive supervisor daemon.
 //!
-//! - [`machine`]: the pure state machine (states, events, commands);
-//! - `shell` (to come): the tokio shell and the IPC thread that feed it.
+//! - [`machine`]: the pure state machine (states, events, commands), docs/supervisor.md;
+//! - [`shell`]: the tokio shell and the IPC thread that feed it;
+//! - [`sdnotify`]: systemd readiness, watchdog and status notifications.
 
 pub mod machine;
+pub mod sdnotify;
+pub mod shell;

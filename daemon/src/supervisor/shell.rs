@@ -1,0 +1,607 @@
+//! The async shell around the state machine: events in, commands out.
+//!
+//! Two threads. The **IPC thread** owns every iceoryx2 port (they are not
+//! `Send`): it blocks on one `WaitSet` over the pose, feedback, plan-reply and
+//! wake-up events, validates and perceives each frame, debounces, drives the
+//! worker pool, re-validates every plan before it is used, sends arm commands and
+//! publishes the status, and turns all of it into [`Event`]s. The **main thread**
+//! runs a tokio current-thread runtime: it feeds those events and the signals into
+//! [`Supervisor::handle`], logs each transition with its cause, pings the systemd
+//! watchdog from the same loop, and passes the machine's commands back.
+
+use std::path::PathBuf;
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use artic_ipc::bus::Bus;
+use artic_ipc::check::{self, Counters as DropCounters, FrameLimits};
+use artic_ipc::convert;
+use artic_ipc::logging::{self, LogFormat};
+use artic_ipc::pool::{InFlight, Pool, PoolOutcome};
+use artic_ipc::protocol::{
+    self as proto, command, failure, feedback, qos, service, status, ArmCommand, ArmFeedback, SupervisorStatus,
+    TagPoseFrame,
+};
+use artic_ipc::settings::{Backend, Loaded, Settings};
+use artic_solver::model::Problem;
+use artic_solver::perception::{perceive, Debouncer};
+use artic_solver::plan::{Plan, PlanFile};
+use clap::Parser;
+use iceoryx2::prelude::*;
+use tokio::sync::mpsc::UnboundedSender;
+
+use super::machine::{ArmEvent, Command, Config, Event, Params, PlanOutcome, Supervisor};
+use super::sdnotify;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "articd",
+    version,
+    about = "The artic supervisor daemon: perceive → check → plan → execute → replan"
+)]
+pub struct Cli {
+    /// Settings file.
+    #[arg(long, default_value_os_t = artic_ipc::settings::default_path())]
+    pub config: PathBuf,
+    /// Check the settings (and the models and KB they name), print a summary, exit.
+    #[arg(long)]
+    pub check_config: bool,
+    #[arg(long, value_enum, default_value_t = LogFormat::Human)]
+    pub log_format: LogFormat,
+}
+
+/// Exit codes: 0 clean stop, 2 bad settings or a start-up failure.
+pub fn main(cli: Cli) -> Result<()> {
+    let loaded = Settings::load(&cli.config)?;
+    if cli.check_config {
+        let s = &loaded.settings;
+        println!(
+            "{}: ok — {} links, granularity {}°, mode {}, backend {:?}, geometry {}, {} workers",
+            cli.config.display(),
+            loaded.problem.links(),
+            loaded.problem.granularity,
+            s.planning.mode,
+            s.planning.backend,
+            s.planning.geometry,
+            s.planning.workers
+        );
+        return Ok(());
+    }
+    logging::init(cli.log_format);
+    run(loaded)
+}
+
+/// IPC thread → main.
+enum Input {
+    Ready,
+    Event(Event),
+    /// A plan reply for a request made for a newly perceived configuration.
+    Timing {
+        request: u64,
+        reaction_us: u64,
+        debounce_us: u64,
+    },
+    Fatal(String),
+}
+
+/// Main → IPC thread.
+enum Output {
+    Command(Command),
+    Status(Box<SupervisorStatus>),
+    Stop,
+}
+
+fn wake_name() -> String {
+    format!("artic/v1/supervisor/{}/wake", std::process::id())
+}
+
+pub fn run(loaded: Loaded) -> Result<()> {
+    let sd = sdnotify::Notifier::from_env().context("NOTIFY_SOCKET")?;
+    let rt = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
+    rt.block_on(main_loop(loaded, sd))
+}
+
+fn params(l: &Loaded) -> Params {
+    let g = l.problem.granularity;
+    let s = &l.settings.supervisor;
+    Params {
+        granularity: g,
+        goals: l.problem.goals.iter().map(|o| o.map(|x| x * g)).collect(),
+        mode: l.settings.planning.mode,
+        command_timeout_ms: s.command_timeout_ms,
+        verify_timeout_ms: s.verify_timeout_ms,
+        camera_timeout_ms: s.camera_timeout_ms,
+        recovery_timeout_ms: s.recovery_timeout_ms,
+        max_plan_failures: s.max_plan_failures,
+    }
+}
+
+async fn main_loop(loaded: Loaded, sd: sdnotify::Notifier) -> Result<()> {
+    use tokio::signal::unix::{signal, SignalKind};
+    let (ev_tx, mut ev_rx) = tokio::sync::mpsc::unbounded_channel();
+    let (out_tx, out_rx) = mpsc::channel();
+    let ipc_loaded = loaded.clone();
+    let ipc = std::thread::Builder::new().name("articd-ipc".into()).spawn(move || {
+        let fatal = ev_tx.clone();
+        if let Err(e) = ipc_thread(&ipc_loaded, &ev_tx, out_rx) {
+            let _ = fatal.send(Input::Fatal(format!("{e:#}")));
+        }
+    })?;
+    let wake_bus = Bus::new(&format!("articd-main-{}", std::process::id()))?;
+    let wake = wake_bus.event_notifier(&wake_name())?;
+    let send = |o: Output| {
+        let _ = out_tx.send(o);
+        let _ = wake.notify();
+    };
+    let mut term = signal(SignalKind::terminate())?;
+    let mut int = signal(SignalKind::interrupt())?;
+    let mut watchdog =
+        tokio::time::interval(sdnotify::Notifier::watchdog_interval().unwrap_or(Duration::from_secs(3600)));
+    let watchdog_on = sdnotify::Notifier::watchdog_interval().is_some();
+    let mut sup = Supervisor::new(params(&loaded));
+    let mut signals = 0;
+    let mut last_status = Instant::now() - Duration::from_secs(1);
+    tracing::info!(config = %loaded.path.display(), links = loaded.problem.links(), workers = loaded.settings.planning.workers, "articd starting");
+    let result: Result<()> = loop {
+        let event = tokio::select! {
+            input = ev_rx.recv() => match input {
+                None => break Err(anyhow::anyhow!("the IPC thread ended")),
+                Some(Input::Fatal(e)) => break Err(anyhow::anyhow!(e)),
+                Some(Input::Ready) => {
+                    let _ = sd.notify("READY=1\nSTATUS=services up");
+                    Event::Started
+                }
+                Some(Input::Timing { request, reaction_us, debounce_us }) => {
+                    tracing::info!(request, reaction_us, debounce_us, "plan ready after a newly perceived configuration");
+                    continue;
+                }
+                Some(Input::Event(e)) => e,
+            },
+            _ = term.recv() => { signals += 1; Event::Shutdown }
+            _ = int.recv() => { signals += 1; Event::Shutdown }
+            _ = watchdog.tick() => {
+                if watchdog_on {
+                    let _ = sd.notify("WATCHDOG=1");
+                }
+                continue;
+            }
+        };
+        if signals >= 2 {
+            tracing::warn!("second signal: exiting at once");
+            std::process::exit(130);
+        }
+        let (cmds, transition) = sup.handle(event);
+        let (step, steps) = sup.progress();
+        let plan = sup.plan.as_ref().map_or(0, |p| p.id);
+        if let Some(t) = &transition {
+            let span = tracing::info_span!("supervisor", episode = sup.episode, plan, step);
+            let _e = span.enter();
+            tracing::info!(from = t.from, to = t.to, cause = %t.cause, steps, replans = sup.counters.replans, "transition");
+            let _ = sd.notify(&format!("STATUS={}: {}", t.to, t.cause));
+        }
+        let mut exit = false;
+        for c in cmds {
+            match c {
+                Command::Exit => exit = true,
+                c => send(Output::Command(c)),
+            }
+        }
+        if transition.is_some() || last_status.elapsed() >= Duration::from_millis(100) || exit {
+            last_status = Instant::now();
+            let mut st = SupervisorStatus {
+                state: sup.state.code(),
+                episode: sup.episode,
+                plan_id: plan,
+                step: step as u32,
+                steps: steps as u32,
+                replans: sup.counters.replans,
+                time_ns: proto::monotonic_ns(),
+                ..Default::default()
+            };
+            if let Some(cfg) = &sup.latest {
+                st.links = cfg.len() as u16;
+                st.config_deg[..cfg.len()].copy_from_slice(cfg);
+            }
+            st.cause_len = proto::write_reason(&mut st.last_replan_cause, &sup.last_replan_cause);
+            send(Output::Status(Box::new(st)));
+        }
+        if exit {
+            let _ = sd.notify("STOPPING=1");
+            break Ok(());
+        }
+    };
+    send(Output::Stop);
+    drop(wake);
+    let joined = tokio::task::spawn_blocking(move || ipc.join()).await;
+    if joined.is_err() {
+        tracing::error!("the IPC thread panicked");
+    }
+    tracing::info!(
+        replans = sup.counters.replans,
+        actions = sup.counters.actions_done,
+        plans = sup.counters.plans,
+        late_plans = sup.counters.late_plans,
+        "articd stopped"
+    );
+    result
+}
+
+/// The last stable configuration and when it was first and finally seen (capture ns).
+struct Stable {
+    config: Config,
+    first_ns: u64,
+    stable_ns: u64,
+}
+
+struct Request {
+    flight: InFlight,
+    from: Config,
+    base: [f64; 2],
+    backend: u8,
+    stable: Option<(u64, u64)>,
+}
+
+fn ms(ns: u64) -> u64 {
+    ns / 1_000_000
+}
+
+fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Output>) -> Result<()> {
+    let emit = |e: Event| {
+        ev.send(Input::Event(e))
+            .map_err(|_| anyhow::anyhow!("the main loop ended"))
+    };
+    let g = l.problem.granularity;
+    let links = l.problem.links();
+    let per = &l.settings.perception;
+    let tol = per.tolerances();
+    let limits = FrameLimits {
+        max_age_ns: per.max_frame_age_ms * 1_000_000,
+        ..FrameLimits::new(links)
+    };
+    let plan_cfg = &l.settings.planning;
+
+    let bus = Bus::new("articd").context("starting articd's iceoryx2 node")?;
+    let poses = bus.receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)?;
+    let fb = bus.receiver::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK)?;
+    let arm = bus.sender::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)?;
+    let status_tx = bus.sender::<SupervisorStatus>(service::SUPERVISOR_STATUS, qos::SUPERVISOR_STATUS)?;
+    let mut pool = Pool::new(&bus, plan_cfg.workers)?;
+    let wake = bus.event_listener(&wake_name())?;
+    // Our own listeners on the workers' reply events (the pool keeps its ports).
+    let replies: Vec<_> = (0..plan_cfg.workers)
+        .map(|w| bus.event_listener(&artic_ipc::bus::replies_event(w)))
+        .collect::<Result<_, _>>()?;
+    let waitset = WaitSetBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| anyhow::anyhow!("creating the WaitSet: {e:?}"))?;
+    let attach_err = |e| anyhow::anyhow!("attaching to the WaitSet: {e:?}");
+    let mut guards = vec![
+        waitset.attach_notification(poses.listener()).map_err(attach_err)?,
+        waitset.attach_notification(fb.listener()).map_err(attach_err)?,
+        waitset.attach_notification(&wake).map_err(attach_err)?,
+    ];
+    for r in &replies {
+        guards.push(waitset.attach_notification(r).map_err(attach_err)?);
+    }
+    ev.send(Input::Ready).ok();
+
+    let mut frame_counters = DropCounters::default();
+    let mut feedback_counters = DropCounters::default();
+    let mut debouncer = Debouncer::new(per.debounce_frames);
+    let mut candidate: Option<(Config, u64)> = None;
+    let mut stable: Option<Stable> = None;
+    let mut discrete = false;
+    let mut last_frame_ns: Option<u64> = None;
+    let mut request: Option<Request> = None;
+    let mut arm_present: Option<bool> = None;
+    let mut stop_ids = 1u64 << 62;
+    let (mut next_tick, mut next_presence) = (Instant::now(), Instant::now());
+    loop {
+        let _ =
+            waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, Duration::from_millis(20));
+        poses.clear_events();
+        fb.clear_events();
+        let _ = wake.try_wait(|_| {});
+        for r in &replies {
+            let _ = r.try_wait(|_| {});
+        }
+        // Commands from the machine.
+        while let Ok(o) = out.try_recv() {
+            match o {
+                Output::Stop => {
+                    tracing::info!(frames = %frame_counters, feedback = %feedback_counters, "IPC thread stopping");
+                    return Ok(());
+                }
+                Output::Status(s) => {
+                    status_tx.send_with(|st| *st = *s)?;
+                }
+                Output::Command(Command::Reperceive) => {
+                    debouncer = Debouncer::new(per.debounce_frames);
+                    candidate = None;
+                }
+                Output::Command(Command::StopArm) => {
+                    stop_ids += 1;
+                    let id = stop_ids;
+                    arm.send_with(|c| {
+                        c.kind = command::STOP;
+                        c.command_id = id;
+                        c.issued_ns = proto::monotonic_ns();
+                    })?;
+                    tracing::info!(command = id, "stop sent to the arm");
+                }
+                Output::Command(Command::Execute {
+                    command: id,
+                    plan,
+                    action,
+                    timeout_ms,
+                }) => {
+                    let n = arm.send_with(|c| {
+                        c.kind = command::EXECUTE;
+                        c.command_id = id;
+                        c.plan_id = plan;
+                        c.issued_ns = proto::monotonic_ns();
+                        c.timeout_ms = timeout_ms.min(u64::from(u32::MAX)) as u32;
+                        c.action = convert::record(&action);
+                    })?;
+                    tracing::info!(
+                        command = id,
+                        plan,
+                        step = action.step,
+                        link = action.link,
+                        from = action.from,
+                        to = action.to,
+                        receivers = n,
+                        "arm command sent"
+                    );
+                }
+                Output::Command(Command::RequestPlan {
+                    request: id,
+                    from,
+                    base,
+                }) => {
+                    let backend = match plan_cfg.backend {
+                        Backend::Native => proto::backend::NATIVE,
+                        Backend::Clingo => proto::backend::CLINGO,
+                    };
+                    let timing = stable
+                        .as_ref()
+                        .filter(|s| s.config == from)
+                        .map(|s| (s.first_ns, s.stable_ns));
+                    request = Some(start_request(&mut pool, l, id, &from, base, backend, timing)?);
+                }
+                Output::Command(Command::Exit) => {}
+            }
+        }
+        // Tag poses.
+        while let Some(f) = poses.receive()? {
+            let now = proto::monotonic_ns();
+            let tags = match frame_counters.record(check::frame(&f, &limits, now)) {
+                Ok(t) => t,
+                Err(e) => {
+                    tracing::debug!(reason = %e, "frame dropped");
+                    continue;
+                }
+            };
+            let capture = f.capture_time_ns;
+            drop(f);
+            last_frame_ns = Some(now);
+            match perceive(&tags, &l.object, g, &tol) {
+                Ok(p) => {
+                    discrete = true;
+                    if candidate.as_ref().is_none_or(|(c, _)| *c != p.angles_deg) {
+                        candidate = Some((p.angles_deg.clone(), capture));
+                    }
+                    if let Some(cfg) = debouncer.push(Some(&p.angles_deg)) {
+                        let first_ns = candidate.as_ref().map_or(capture, |c| c.1);
+                        stable = Some(Stable {
+                            config: cfg.clone(),
+                            first_ns,
+                            stable_ns: capture,
+                        });
+                        emit(Event::Perceived {
+                            config: cfg,
+                            base: p.base,
+                            at_ms: ms(capture),
+                        })?;
+                    }
+                }
+                Err(why) => {
+                    debouncer.push(None);
+                    candidate = None;
+                    if discrete {
+                        discrete = false;
+                        emit(Event::NotDiscrete {
+                            reason: why.to_string(),
+                            at_ms: ms(capture),
+                        })?;
+                    }
+                }
+            }
+        }
+        // Arm feedback.
+        while let Some(f) = fb.receive()? {
+            let f: ArmFeedback = *f;
+            if let Err(e) = feedback_counters.record(check::arm_feedback(&f)) {
+                tracing::warn!(reason = %e, "invalid arm feedback dropped");
+                continue;
+            }
+            let event = match f.state {
+                feedback::ACCEPTED => ArmEvent::Accepted,
+                feedback::SUCCEEDED => ArmEvent::Succeeded,
+                feedback::FAILED => ArmEvent::Failed {
+                    reason: failure_text(&f),
+                },
+                _ => continue,
+            };
+            emit(Event::Arm {
+                command: f.command_id,
+                event,
+            })?;
+        }
+        // Plan replies.
+        if let Some(r) = request.as_mut() {
+            if let Some(outcome) = pool.poll(&mut r.flight)? {
+                let r = request.take().expect("in flight");
+                let id = r.flight.request_id();
+                let outcome = plan_outcome(l, &r, outcome);
+                // Fall back to the native backend when clingo gave no plan in time.
+                if r.backend == proto::backend::CLINGO && matches!(outcome, PlanOutcome::Failed(_)) {
+                    tracing::warn!(
+                        request = id,
+                        ?outcome,
+                        "clingo failed: falling back to the native backend"
+                    );
+                    request = Some(start_request(
+                        &mut pool,
+                        l,
+                        id,
+                        &r.from,
+                        r.base,
+                        proto::backend::NATIVE,
+                        r.stable,
+                    )?);
+                    continue;
+                }
+                if let (Some((first, stable_ns)), PlanOutcome::Plan(_)) = (r.stable, &outcome) {
+                    let now = proto::monotonic_ns();
+                    let _ = ev.send(Input::Timing {
+                        request: id,
+                        reaction_us: now.saturating_sub(stable_ns) / 1000,
+                        debounce_us: stable_ns.saturating_sub(first) / 1000,
+                    });
+                }
+                emit(Event::PlanReply { request: id, outcome })?;
+            }
+        }
+        let now = Instant::now();
+        if now >= next_presence {
+            next_presence = now + Duration::from_millis(250);
+            bus.cleanup_dead_nodes();
+            let present = arm.receivers() > 0;
+            if arm_present != Some(present) {
+                arm_present = Some(present);
+                tracing::info!(present, "arm process presence");
+                emit(Event::ArmPresence(present))?;
+            }
+        }
+        if now >= next_tick {
+            next_tick = now + Duration::from_millis(50);
+            let mono = proto::monotonic_ns();
+            // A camera gap resets the debounce: the same configuration is reported again after it.
+            if last_frame_ns
+                .is_some_and(|t| mono.saturating_sub(t) > l.settings.supervisor.camera_timeout_ms * 1_000_000)
+            {
+                debouncer = Debouncer::new(per.debounce_frames);
+                candidate = None;
+            }
+            emit(Event::Tick {
+                now_ms: ms(mono),
+                last_frame_ms: last_frame_ns.map(ms),
+            })?;
+        }
+    }
+}
+
+fn failure_text(f: &ArmFeedback) -> String {
+    let code = match f.code {
+        failure::SLIP => "slip",
+        failure::REFUSED => "refused",
+        failure::TIMEOUT => "timeout",
+        failure::STOPPED => "stopped",
+        _ => "failed",
+    };
+    format!(
+        "{code}: {} ({:.1}° done)",
+        proto::read_reason(&f.reason, f.reason_len),
+        f.achieved_deg
+    )
+}
+
+fn start_request(
+    pool: &mut Pool,
+    l: &Loaded,
+    id: u64,
+    from: &Config,
+    base: [f64; 2],
+    backend: u8,
+    stable: Option<(u64, u64)>,
+) -> Result<Request> {
+    let p = &l.settings.planning;
+    let g = l.problem.granularity;
+    let goals: Vec<Option<u16>> = l.problem.goals.iter().map(|o| o.map(|x| x * g)).collect();
+    let problem = Problem::from_degrees(g, from, &goals).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let attempt = Duration::from_millis(p.timeout_ms);
+    let deadline = Instant::now() + attempt * p.workers + Duration::from_millis(100);
+    let geometry = u8::from(p.geometry && backend == proto::backend::NATIVE);
+    let flight = pool.start(
+        id,
+        |r| {
+            convert::fill_request(r, &problem, p.mode);
+            r.backend = backend;
+            r.geometry = geometry;
+            r.base = base;
+        },
+        problem.links(),
+        attempt,
+        deadline,
+    )?;
+    tracing::info!(request = id, from = ?from, backend, geometry, "plan requested");
+    Ok(Request {
+        flight,
+        from: from.clone(),
+        base,
+        backend,
+        stable,
+    })
+}
+
+/// A pool outcome as the machine sees it; a plan is re-validated first (moves,
+/// and with geometry collisions, table and reach) so nothing unchecked is executed.
+fn plan_outcome(l: &Loaded, r: &Request, out: PoolOutcome) -> PlanOutcome {
+    let reply = match out {
+        PoolOutcome::NoAnswer { tried } => {
+            let t: Vec<String> = tried.iter().map(|(w, why)| format!("worker {w}: {why}")).collect();
+            return PlanOutcome::Failed(format!("no valid reply ({})", t.join("; ")));
+        }
+        PoolOutcome::Reply { reply, .. } => reply,
+    };
+    let reason = proto::read_reason(&reply.reason, reply.reason_len);
+    match reply.status {
+        status::PLAN => {}
+        status::NO_PLAN => return PlanOutcome::NoPlan(reason),
+        _ => return PlanOutcome::Failed(format!("worker {}: status {}: {reason}", reply.worker_id, reply.status)),
+    }
+    let actions = convert::reply_actions(&reply);
+    let g = l.problem.granularity;
+    let mode = l.settings.planning.mode;
+    let goals: Vec<Option<u16>> = l.problem.goals.iter().map(|o| o.map(|x| x * g)).collect();
+    let Ok(problem) = Problem::from_degrees(g, &r.from, &goals) else {
+        return PlanOutcome::Failed("the request's configuration is not a problem".into());
+    };
+    let plan = Plan {
+        mode,
+        granularity: g,
+        length: actions.len(),
+        optimal: reply.optimal == 1,
+        actions: actions.clone(),
+        states: Vec::new(),
+        bases: None,
+        motions: None,
+    };
+    if let Err(e) = artic_solver::validate::validate_moves(&problem, mode, &plan.moves()) {
+        return PlanOutcome::Failed(format!("the plan failed re-validation: {e}"));
+    }
+    if reply.actions[..reply.length as usize]
+        .iter()
+        .any(|a| a.has_execution == 1)
+    {
+        if let Err(e) =
+            artic_solver::validate::validate_geometry(&problem, &PlanFile::from(&plan), &l.object, &l.cell, r.base)
+        {
+            return PlanOutcome::Failed(format!("the plan failed geometric re-validation: {e}"));
+        }
+    }
+    PlanOutcome::Plan(actions)
+}
