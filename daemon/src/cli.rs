@@ -19,7 +19,7 @@ use artic_solver::geometry::{self, Cell, ObjectModel};
 use artic_solver::kb::{KbFormat, KnowledgeBase};
 use artic_solver::model::{Mode, Problem};
 use artic_solver::plan::{read_plan, Plan, PlanFormat};
-use artic_solver::{exact, goal, validate};
+use artic_solver::validate;
 use clap::{Parser, Subcommand, ValueEnum};
 
 use crate::bench;
@@ -111,8 +111,8 @@ pub enum Command {
     Bench(bench::BenchArgs),
     /// Time the geometric planner on generated collision-free start/goal pairs.
     Geobench(crate::geobench::GeoBenchArgs),
-    /// The main job: the paper's §5 validation scenario end to end, in process.
-    Demo,
+    /// The main job: the paper's §5 scenario on the real processes (camera, arm, workers, articd).
+    Demo(crate::demo::DemoArgs),
     /// Watch the tag-pose stream (iceoryx2) and validate every frame as the supervisor does.
     Poses(crate::poses::PosesArgs),
     /// Measure latencies between real processes over iceoryx2 (tag poses, plan round trips).
@@ -288,7 +288,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Convert { kb, to } => convert(&kb, to.into()),
         Command::Bench(args) => bench::run(&args),
         Command::Geobench(args) => crate::geobench::run(&args),
-        Command::Demo => demo(),
+        Command::Demo(args) => crate::demo::run(&args),
         Command::Poses(args) => crate::poses::run(&args),
         Command::Ipcbench(args) => crate::ipcbench::run(&args),
     };
@@ -516,69 +516,5 @@ fn validate_cmd(kb_path: &Path, plan_path: &Path, mode: Option<Mode>, geometry: 
 fn convert(path: &Path, to: KbFormat) -> Result<u8> {
     let kb = load(path)?;
     print!("{}", kb.write(to));
-    Ok(exit::OK)
-}
-
-/// The paper's Figure 4 KB, shipped as `config/kb/figure4.lp`.
-pub const FIGURE4: &str = include_str!("../../config/kb/figure4.lp");
-
-/// The main job, in process: perceive (the Figure 4 KB) → check → goal check →
-/// plan → validate → execute → goal check, for the forward and the mixed mode.
-fn demo() -> Result<u8> {
-    println!("artic demo: the paper's §5 validation scenario (5 links, Figure 4, granularity 90°)\n");
-    let kb = KnowledgeBase::from_asp("config/kb/figure4.lp", FIGURE4)?;
-    let report = consistency::check(&kb);
-    println!(
-        "1. knowledge base: {} links, {} goals — consistency check: {}",
-        kb.joints.len(),
-        kb.goals.len(),
-        if report.consistent {
-            "consistent"
-        } else {
-            "INCONSISTENT"
-        }
-    );
-    let problem = match problem_of(&kb) {
-        Ok(p) => p,
-        Err(code) => return Ok(code),
-    };
-    let unmet = goal::unmet(&problem.goals, &problem.initial);
-    println!("2. goal checker: links {unmet:?} are not at their goal; planning\n");
-    for mode in [Mode::Forward, Mode::Both] {
-        let started = std::time::Instant::now();
-        let moves = exact::plan(problem.steps(), &problem.initial, &problem.goals, mode).map_err(anyhow::Error::msg)?;
-        let took = started.elapsed();
-        let plan = Plan::from_moves(&problem, mode, &moves, true);
-        println!(
-            "3. {mode} plan: {} action(s), shortest, found in {:.1} µs",
-            plan.length,
-            took.as_secs_f64() * 1e6
-        );
-        println!("   state 0: {:?}", plan.states[0]);
-        for (a, s) in plan.actions.iter().zip(&plan.states[1..]) {
-            let kind = if a.hold + 1 == a.link {
-                "holding"
-            } else {
-                "backward, holding"
-            };
-            println!(
-                "   step {}: turn link {} ({kind} {}) {}° → {}°   state {:?}",
-                a.step, a.link, a.hold, a.from, a.to, s
-            );
-        }
-        let file = read_plan(&plan.to_json()).map_err(anyhow::Error::msg)?;
-        validate::validate(&problem, mode, &file).map_err(anyhow::Error::msg)?;
-        let reached = goal::remainder_reaches(&problem.goals, problem.steps(), &problem.initial, &plan.moves());
-        println!(
-            "   validator: valid; goal checker after execution: {}\n",
-            if reached { "goals hold" } else { "GOALS DO NOT HOLD" }
-        );
-        if !reached {
-            return Ok(exit::REJECTED);
-        }
-    }
-    println!(
-        "The multi-process demo (camera, arm, solver workers and articd over iceoryx2) comes with the supervisor."
-    );
     Ok(exit::OK)
 }

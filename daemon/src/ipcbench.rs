@@ -10,10 +10,10 @@
 //! A benchmark, not a test: it asserts nothing about times.
 
 use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use artic_ipc::bus::{Bus, PREFIX_ENV};
 use artic_ipc::convert;
 use artic_ipc::pool::{Pool, PoolOutcome};
@@ -22,6 +22,7 @@ use artic_ipc::settings::Settings;
 use artic_solver::model::Mode;
 
 use crate::cli::exit;
+use crate::procs::{remove_domain_segments, sibling, Child2};
 
 #[derive(clap::Args, Debug)]
 pub struct IpcBenchArgs {
@@ -38,38 +39,16 @@ pub struct IpcBenchArgs {
     pub requests: u64,
 }
 
-struct Kill(Child);
-
-impl Drop for Kill {
-    fn drop(&mut self) {
-        // SAFETY: kill(2) on the pid of our own child; then reap it.
-        unsafe { libc::kill(self.0.id() as i32, libc::SIGTERM) };
-        let _ = self.0.wait();
-    }
-}
-
-fn sibling(name: &str) -> Result<PathBuf> {
-    let exe = std::env::current_exe()?;
-    let p = exe.with_file_name(name);
-    anyhow::ensure!(
-        p.exists(),
-        "{} not found next to {} (cargo build --release --workspace)",
-        p.display(),
-        exe.display()
-    );
-    Ok(p)
-}
-
-fn spawn(name: &str, args: &[&str], prefix: &str) -> Result<Kill> {
-    let child = Command::new(sibling(name)?)
-        .args(args)
-        .env(PREFIX_ENV, prefix)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .with_context(|| format!("starting {name}"))?;
-    Ok(Kill(child))
+fn spawn(name: &str, args: &[&str], prefix: &str) -> Result<Child2> {
+    Child2::spawn(
+        name,
+        Command::new(sibling(name)?)
+            .args(args)
+            .env(PREFIX_ENV, prefix)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null()),
+    )
 }
 
 fn percentiles(mut xs: Vec<f64>) -> String {
@@ -97,7 +76,7 @@ pub fn run(args: &IpcBenchArgs) -> Result<u8> {
     let rx = bus.receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)?;
     let rate = args.rate_hz.to_string();
     let frames = (args.frames + 50).to_string();
-    let _cam = spawn(
+    let cam = spawn(
         "artic-sim",
         &[
             "--config",
@@ -135,7 +114,7 @@ pub fn run(args: &IpcBenchArgs) -> Result<u8> {
     );
 
     // 2. Plan round trips.
-    let _w = spawn("artic-solver", &["serve", "--id", "0", "--config", &config], &prefix)?;
+    let worker = spawn("artic-solver", &["serve", "--id", "0", "--config", &config], &prefix)?;
     let mut pool = Pool::new(&bus, 1)?;
     let ready = Instant::now() + Duration::from_secs(20);
     while pool.idle().is_empty() {
@@ -182,11 +161,9 @@ pub fn run(args: &IpcBenchArgs) -> Result<u8> {
     }
     drop(rx);
     drop(pool);
+    drop(worker);
+    drop(cam);
     // The persistent management segment of this benchmark's own domain.
-    for e in std::fs::read_dir("/dev/shm")?.flatten() {
-        if e.file_name().to_string_lossy().starts_with(&prefix) {
-            let _ = std::fs::remove_file(e.path());
-        }
-    }
+    remove_domain_segments(&prefix);
     Ok(exit::OK)
 }

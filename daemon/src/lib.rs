@@ -6,9 +6,11 @@
 pub mod backend;
 pub mod bench;
 pub mod cli;
+pub mod demo;
 pub mod geobench;
 pub mod ipcbench;
 pub mod poses;
+pub mod procs;
 pub mod storyboard;
 pub mod supervisor;
 pub mod worker;

@@ -239,6 +239,8 @@ pub struct Supervisor {
     pub counters: Counters,
     pub last_replan_cause: String,
     failures_in_row: u32,
+    /// The configuration a no-plan or repeated failure faulted on: only another one retries.
+    faulted_on: Option<Config>,
     not_discrete_since_ms: Option<u64>,
     now_ms: u64,
     next_id: u64,
@@ -258,6 +260,7 @@ impl Supervisor {
             counters: Counters::default(),
             last_replan_cause: String::new(),
             failures_in_row: 0,
+            faulted_on: None,
             not_discrete_since_ms: None,
             now_ms: 0,
             next_id: 0,
@@ -430,6 +433,7 @@ impl Supervisor {
                     i + 1
                 );
                 if self.failures_in_row >= self.params.max_plan_failures {
+                    self.faulted_on = Some(from.clone());
                     return self.goto(State::Faulted { cause: why.clone() }, why);
                 }
                 return self.request(from, false, out, &format!("plan rejected: {why}"));
@@ -595,7 +599,8 @@ impl Supervisor {
                 match self.state.clone() {
                     Starting | Paused { .. } => None,
                     AwaitingPerception => self.check(config, out, "a stable configuration"),
-                    Faulted { cause } if cause != "arm process lost" => {
+                    Faulted { cause } if cause != "arm process lost" && self.faulted_on.as_ref() != Some(&config) => {
+                        self.faulted_on = None;
                         self.check(config, out, "the object is in a discrete state again")
                     }
                     Faulted { .. } => None,
@@ -614,7 +619,14 @@ impl Supervisor {
                     }
                     Planning { from, arm_busy, .. } => {
                         if config == from {
-                            None
+                            // A plan kept while the arm finished, now confirmed by perception.
+                            match self.pending.take() {
+                                Some((f, actions)) if !arm_busy && f == config => self.adopt(f, actions, out),
+                                p => {
+                                    self.pending = p;
+                                    None
+                                }
+                            }
                         } else {
                             self.replan(
                                 config.clone(),
@@ -630,12 +642,23 @@ impl Supervisor {
                         if config == *before || config == *after {
                             None
                         } else {
-                            out.push(Command::StopArm);
-                            let why = format!(
+                            let action = plan.actions[step];
+                            let g = self.params.granularity;
+                            let seen = format!(
                                 "perceived {config:?} during action {} (expected {before:?} or {after:?}): the object was moved",
                                 step + 1
                             );
-                            self.replan(config, true, out, why)
+                            match intervention(&action, before, after, &config, g) {
+                                Intervention::Manipulated(joints) => {
+                                    out.push(Command::StopArm);
+                                    let why = format!("{seen} at joint(s) {joints:?}, next to the links being manipulated: arm stopped");
+                                    self.replan(config, true, out, why)
+                                }
+                                Intervention::Elsewhere(predicted) => {
+                                    let why = format!("{seen} away from the links being manipulated: the arm finishes, planning for {predicted:?}");
+                                    self.replan(predicted, true, out, why)
+                                }
+                            }
                         }
                     }
                     Verifying { step, .. } => {
@@ -680,16 +703,20 @@ impl Supervisor {
                         }
                         self.adopt(from, actions, out)
                     }
-                    PlanOutcome::NoPlan(why) => self.goto(
-                        Faulted {
-                            cause: format!("no plan from {from:?}: {why}"),
-                        },
-                        format!("no plan: {why}"),
-                    ),
+                    PlanOutcome::NoPlan(why) => {
+                        self.faulted_on = Some(from.clone());
+                        self.goto(
+                            Faulted {
+                                cause: format!("no plan from {from:?}: {why}"),
+                            },
+                            format!("no plan: {why}"),
+                        )
+                    }
                     PlanOutcome::Failed(why) => {
                         self.counters.plan_failures += 1;
                         self.failures_in_row += 1;
                         if self.failures_in_row >= self.params.max_plan_failures {
+                            self.faulted_on = Some(from.clone());
                             let cause = format!(
                                 "{} plan requests failed in a row, the last: {why}",
                                 self.failures_in_row
@@ -742,14 +769,18 @@ impl Supervisor {
                     };
                     match self.pending.take() {
                         Some((f, actions)) if self.latest.as_ref() == Some(&f) => self.adopt(f, actions, out),
-                        Some(_) => match self.latest.clone() {
+                        Some(p) => match self.latest.clone() {
                             Some(cfg) => self.replan(
                                 cfg,
                                 false,
                                 out,
                                 "the configuration changed while the arm stopped".into(),
                             ),
-                            None => self.goto(AwaitingPerception, "the arm stopped; the object is moving"),
+                            None => {
+                                // Not settled yet: keep the plan until perception shows its start.
+                                self.pending = Some(p);
+                                Some("the interrupted motion ended; waiting for perception".into())
+                            }
                         },
                         None => Some("the interrupted motion ended".into()),
                     }
@@ -758,6 +789,64 @@ impl Supervisor {
             },
         }
     }
+}
+
+/// What a human did to the object during an action, in joint (relative) angles.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Intervention {
+    /// Changed joints next to the held or turned link: the arm must stop.
+    Manipulated(Vec<usize>),
+    /// Changed only joints away from them: the configuration once the action ends.
+    Elsewhere(Config),
+}
+
+/// Joint angles: joint 0 is link 1's absolute angle, joint j (1..n) the angle of
+/// link j+1 relative to link j, degrees in 0..360.
+fn joints(cfg: &[u16]) -> Vec<u16> {
+    (0..cfg.len())
+        .map(|j| {
+            if j == 0 {
+                cfg[0]
+            } else {
+                ((360 + i32::from(cfg[j]) - i32::from(cfg[j - 1])) % 360) as u16
+            }
+        })
+        .collect()
+}
+
+/// Classifies a perceived configuration during `action` (from `before` to `after`).
+pub fn intervention(action: &Action, before: &[u16], after: &[u16], seen: &[u16], g: u16) -> Intervention {
+    let (jb, ja, js) = (joints(before), joints(after), joints(seen));
+    let forward = action.hold + 1 == action.link;
+    let l = usize::from(action.link);
+    // The joint the action turns, and the joints bounding the held and turned links.
+    let (acting, near) = if forward {
+        (l - 1, (l.saturating_sub(2)..=l))
+    } else {
+        (l, (l - 1..=l + 1))
+    };
+    let changed: Vec<usize> = (0..js.len())
+        .filter(|&j| js[j] != jb[j] && js[j] != ja[j])
+        .filter(|&j| forward || j != 0 || js[0] != ja[0]) // a backward move turns joint 0 too
+        .collect();
+    let touching: Vec<usize> = changed.iter().copied().filter(|j| near.contains(j)).collect();
+    if !touching.is_empty() || changed.is_empty() {
+        return Intervention::Manipulated(if touching.is_empty() { vec![acting] } else { touching });
+    }
+    // Not touched: the action still happens; apply it to what is seen if it has not yet.
+    let mut predicted = seen.to_vec();
+    if js[acting] == jb[acting] {
+        let delta = if (action.from + g) % 360 == action.to {
+            g
+        } else {
+            360 - g
+        };
+        let turned = if forward { l - 1..seen.len() } else { 0..l };
+        for a in &mut predicted[turned] {
+            *a = (*a + delta) % 360;
+        }
+    }
+    Intervention::Elsewhere(predicted)
 }
 
 #[cfg(test)]

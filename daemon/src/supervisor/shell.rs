@@ -171,6 +171,9 @@ async fn main_loop(loaded: Loaded, sd: sdnotify::Notifier) -> Result<()> {
             tracing::warn!("second signal: exiting at once");
             std::process::exit(130);
         }
+        if let Event::Perceived { config, base, .. } = &event {
+            tracing::info!(config = ?config, base_x = base[0], base_y = base[1], "perceived");
+        }
         let (cmds, transition) = sup.handle(event);
         let (step, steps) = sup.progress();
         let plan = sup.plan.as_ref().map_or(0, |p| p.id);
@@ -227,7 +230,8 @@ async fn main_loop(loaded: Loaded, sd: sdnotify::Notifier) -> Result<()> {
     result
 }
 
-/// The last stable configuration and when it was first and finally seen (capture ns).
+/// The last stable configuration: when its first frame and the frame that made it
+/// stable arrived (receive times, CLOCK_MONOTONIC ns; camera latency excluded).
 struct Stable {
     config: Config,
     first_ns: u64,
@@ -386,19 +390,20 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
             };
             let capture = f.capture_time_ns;
             drop(f);
+            let received = now;
             last_frame_ns = Some(now);
             match perceive(&tags, &l.object, g, &tol) {
                 Ok(p) => {
                     discrete = true;
                     if candidate.as_ref().is_none_or(|(c, _)| *c != p.angles_deg) {
-                        candidate = Some((p.angles_deg.clone(), capture));
+                        candidate = Some((p.angles_deg.clone(), received));
                     }
                     if let Some(cfg) = debouncer.push(Some(&p.angles_deg)) {
-                        let first_ns = candidate.as_ref().map_or(capture, |c| c.1);
+                        let first_ns = candidate.as_ref().map_or(received, |c| c.1);
                         stable = Some(Stable {
                             config: cfg.clone(),
                             first_ns,
-                            stable_ns: capture,
+                            stable_ns: received,
                         });
                         emit(Event::Perceived {
                             config: cfg,

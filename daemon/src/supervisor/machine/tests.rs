@@ -202,6 +202,91 @@ fn an_intervention_during_an_action_stops_the_arm_replans_and_discards_the_old_p
 }
 
 #[test]
+fn an_intervention_away_from_the_grasp_lets_the_arm_finish_and_plans_for_the_result() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r1, _) = only_request(&c);
+    let actions = plan_from(&START);
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r1,
+        outcome: PlanOutcome::Plan(actions.clone()),
+    });
+    let (command, a) = only_execute(&c);
+    let plan = s.plan.clone().unwrap();
+    let (before, after) = (plan.states[0].clone(), plan.states[1].clone());
+    // A human flicks a joint at least two away from the action's joint.
+    let acting = if a.hold + 1 == a.link {
+        usize::from(a.link) - 1
+    } else {
+        usize::from(a.link)
+    };
+    let far = (0usize..5)
+        .find(|j| j.abs_diff(acting) >= 2 && !(a.hold + 1 != a.link && *j == 0))
+        .expect("a far joint");
+    let mut seen = before.clone();
+    for x in &mut seen[far..] {
+        *x = (*x + 90) % 360;
+    }
+    let (c, tr) = s.handle(perceived(&seen, 5));
+    assert!(!c.contains(&Command::StopArm), "{c:?}");
+    let (r2, from) = only_request(&c);
+    // The plan is for the configuration after the action, with the human's change.
+    let mut want = after.clone();
+    for x in &mut want[far..] {
+        *x = (*x + 90) % 360;
+    }
+    assert_eq!(from, want, "{}", tr.unwrap());
+    s.handle(Event::PlanReply {
+        request: r2,
+        outcome: PlanOutcome::Plan(plan_from(&want)),
+    });
+    s.handle(Event::NotDiscrete {
+        reason: "moving".into(),
+        at_ms: 6,
+    });
+    assert!(s
+        .handle(Event::Arm {
+            command,
+            event: ArmEvent::Succeeded
+        })
+        .0
+        .is_empty());
+    let (c, _) = s.handle(perceived(&want, 7));
+    assert_eq!(only_execute(&c).1, plan_from(&want)[0]);
+    assert_eq!(s.counters.replans, 1);
+}
+
+#[test]
+fn joint_classification() {
+    // Forward action on link 3 (joint 2) of five links from all-zero.
+    let a = Action {
+        step: 1,
+        link: 3,
+        hold: 2,
+        from: 0,
+        to: 90,
+        ..Action::default()
+    };
+    let before = [0, 0, 0, 0, 0];
+    let after = [0, 0, 90, 90, 90];
+    // Joint 4 (link 5 flicked) is away: predicted = after with the flick.
+    assert_eq!(
+        intervention(&a, &before, &after, &[0, 0, 0, 0, 90], 90),
+        Intervention::Elsewhere(vec![0, 0, 90, 90, 180])
+    );
+    // Joint 3 (link 4 relative to 3) is next to the turned link 3.
+    assert_eq!(
+        intervention(&a, &before, &after, &[0, 0, 0, 90, 90], 90),
+        Intervention::Manipulated(vec![3])
+    );
+    // Joint 1 bounds the held link 2.
+    assert_eq!(
+        intervention(&a, &before, &after, &[0, 90, 90, 90, 90], 90),
+        Intervention::Manipulated(vec![1])
+    );
+}
+
+#[test]
 fn a_refused_action_is_replanned_from_the_perceived_state() {
     let mut s = running();
     let (c, _) = s.handle(perceived(&START, 1));
@@ -322,6 +407,25 @@ fn arm_loss_faults_and_nothing_is_sent_until_it_is_back() {
     let (c, _) = s.handle(Event::ArmPresence(true));
     assert_eq!(c, vec![Command::Reperceive]);
     assert_eq!(s.state, State::AwaitingPerception);
+}
+
+#[test]
+fn no_plan_faults_until_the_configuration_changes() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::NoPlan("self-collision".into()),
+    });
+    assert!(matches!(s.state, State::Faulted { .. }));
+    // The same configuration perceived again (after a missing tag): no new request.
+    let (c, t) = s.handle(perceived(&START, 2));
+    assert!(c.is_empty(), "{c:?} {t:?} {:?}", s.state);
+    assert!(matches!(s.state, State::Faulted { .. }));
+    // A human moves it: planning again.
+    let other = [90, 270, 270, 0, 0];
+    assert_eq!(only_request(&s.handle(perceived(&other, 3)).0).1, other);
 }
 
 #[test]

@@ -1,0 +1,265 @@
+//! `artic demo`: the paper's §5 validation scenario on the real processes.
+//!
+//! Starts the camera simulator (with the scripted human intervention of
+//! `config/scenarios/figure4-intervention.toml`), the arm simulator, two solver
+//! workers and `articd`, each a separate process in a private iceoryx2 domain;
+//! follows `articd`'s JSON log to show progress live; when the goals hold after
+//! the intervention it stops everything, writes the storyboard of the perceived
+//! configurations as SVG and prints a summary. Ctrl-C stops every child too.
+
+use std::io::BufRead;
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use artic_ipc::bus::PREFIX_ENV;
+use artic_ipc::settings::Settings;
+use artic_ipc::shutdown;
+use artic_solver::model::Mode;
+use artic_solver::plan::Plan;
+
+use crate::cli::exit;
+use crate::procs::{remove_domain_segments, sibling, Child2};
+
+#[derive(clap::Args, Debug)]
+pub struct DemoArgs {
+    #[arg(long, default_value_os_t = artic_ipc::settings::default_path())]
+    pub config: PathBuf,
+    /// Scripted human interventions for the camera simulator.
+    #[arg(long, default_value_os_t = artic_ipc::settings::default_path().with_file_name("scenarios/figure4-intervention.toml"))]
+    pub scenario: PathBuf,
+    /// Where to write the storyboard of what happened.
+    #[arg(long, default_value = "demo-storyboard.svg")]
+    pub svg: PathBuf,
+    /// Give up (exit 1) after this many seconds.
+    #[arg(long, default_value_t = 60.0)]
+    pub timeout: f64,
+    /// Extra arguments for the arm simulator, e.g. `--arm-arg=--fault --arm-arg=refuse@2`.
+    #[arg(long = "arm-arg", allow_hyphen_values = true)]
+    pub arm_args: Vec<String>,
+    /// Keep the processes' logs in this directory (default: a temporary one, removed).
+    #[arg(long)]
+    pub logs: Option<PathBuf>,
+}
+
+/// What the demo learned from articd's log.
+#[derive(Debug, Default)]
+pub struct Summary {
+    pub transitions: Vec<(f64, String, String, String)>,
+    pub perceived: Vec<(Vec<u16>, [f64; 2])>,
+    pub reactions_us: Vec<u64>,
+    pub debounce_us: Vec<u64>,
+    pub actions: u64,
+    pub replans: u64,
+    pub goal: bool,
+}
+
+fn field<'a>(v: &'a serde_json::Value, k: &str) -> Option<&'a serde_json::Value> {
+    v.get(k).or_else(|| v.get("fields").and_then(|f| f.get(k)))
+}
+
+pub fn run(args: &DemoArgs) -> Result<u8> {
+    shutdown::install();
+    let loaded = Settings::load(&args.config)?;
+    let interventions = artic_sim::scenario::Scenario::load(&args.scenario, loaded.problem.links())
+        .map_err(anyhow::Error::msg)?
+        .intervention
+        .len() as u64;
+    let prefix = format!("artic_demo{}_", std::process::id());
+    let tmp;
+    let logs = match &args.logs {
+        Some(d) => d.clone(),
+        None => {
+            tmp = std::env::temp_dir().join(format!("artic-demo-{}", std::process::id()));
+            tmp.clone()
+        }
+    };
+    std::fs::create_dir_all(&logs).with_context(|| logs.display().to_string())?;
+    let config = args.config.to_string_lossy().into_owned();
+    let cmd = |bin: &str, log: &str| -> Result<Command> {
+        let mut c = Command::new(sibling(bin)?);
+        let f = std::fs::File::create(logs.join(format!("{log}.log")))?;
+        c.env(PREFIX_ENV, &prefix)
+            .stdin(Stdio::null())
+            .stdout(f.try_clone()?)
+            .stderr(f);
+        Ok(c)
+    };
+    println!("artic demo: the paper's §5 scenario (5 links, Figure 4 KB, granularity 90°) on real processes");
+    println!(
+        "  camera sim, arm sim, 2 solver workers and articd over iceoryx2 (domain {prefix}); logs in {}\n",
+        logs.display()
+    );
+    let started = Instant::now();
+    let mut children = Vec::new();
+    let scenario = args.scenario.to_string_lossy().into_owned();
+    children.push(Child2::spawn(
+        "camera",
+        cmd("artic-sim", "camera")?.args(["--config", &config, "camera", "--scenario", &scenario]),
+    )?);
+    children.push(Child2::spawn(
+        "arm",
+        cmd("artic-sim", "arm")?
+            .args(["--config", &config, "arm"])
+            .args(&args.arm_args),
+    )?);
+    for w in 0..loaded.settings.planning.workers {
+        let id = w.to_string();
+        children.push(Child2::spawn(
+            &format!("worker{w}"),
+            cmd("artic-solver", &format!("worker{w}"))?.args(["serve", "--id", &id, "--config", &config]),
+        )?);
+    }
+    let mut articd_cmd = Command::new(sibling("articd")?);
+    articd_cmd
+        .args(["--config", &config, "--log-format", "json"])
+        .env(PREFIX_ENV, &prefix)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    let mut articd = Child2::spawn("articd", &mut articd_cmd)?;
+    let stderr = articd.child().and_then(|c| c.stderr.take()).context("articd's log")?;
+    let (tx, rx) = std::sync::mpsc::channel::<String>();
+    let log_copy = logs.join("articd.log");
+    std::thread::spawn(move || {
+        let mut copy = std::fs::File::create(log_copy).ok();
+        for line in std::io::BufReader::new(stderr).lines().map_while(|l| l.ok()) {
+            if let Some(f) = copy.as_mut() {
+                use std::io::Write;
+                let _ = writeln!(f, "{line}");
+            }
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+
+    let mut s = Summary::default();
+    let deadline = started + Duration::from_secs_f64(args.timeout);
+    let outcome = loop {
+        if shutdown::requested() {
+            break "interrupted";
+        }
+        if Instant::now() > deadline {
+            break "timeout";
+        }
+        let line = match rx.recv_timeout(Duration::from_millis(100)) {
+            Ok(l) => l,
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => continue,
+            Err(_) => break "articd exited",
+        };
+        let Ok(v) = serde_json::from_str::<serde_json::Value>(&line) else {
+            continue;
+        };
+        let msg = field(&v, "message").and_then(|m| m.as_str()).unwrap_or("");
+        let t = started.elapsed().as_secs_f64();
+        match msg {
+            "transition" => {
+                let get = |k| field(&v, k).and_then(|x| x.as_str()).unwrap_or("").to_string();
+                let (from, to, cause) = (get("from"), get("to"), get("cause"));
+                s.replans = field(&v, "replans").and_then(|x| x.as_u64()).unwrap_or(s.replans);
+                println!("  [{t:6.2} s] {to:<18} {cause}");
+                if to == "GoalReached" && s.replans >= interventions {
+                    s.goal = true;
+                }
+                if cause.contains("confirmed") {
+                    s.actions += 1;
+                }
+                s.transitions.push((t, from, to, cause));
+                if s.goal {
+                    break "goal";
+                }
+            }
+            "perceived" => {
+                let cfg: Vec<u16> = field(&v, "config")
+                    .and_then(|c| c.as_str())
+                    .map(|c| {
+                        c.trim_matches(|ch| ch == '[' || ch == ']')
+                            .split(',')
+                            .filter_map(|x| x.trim().parse().ok())
+                            .collect()
+                    })
+                    .unwrap_or_default();
+                let b = |k| field(&v, k).and_then(|x| x.as_f64()).unwrap_or(0.0);
+                s.perceived.push((cfg, [b("base_x"), b("base_y")]));
+            }
+            "plan ready after a newly perceived configuration" => {
+                let r = field(&v, "reaction_us").and_then(|x| x.as_u64()).unwrap_or(0);
+                let d = field(&v, "debounce_us").and_then(|x| x.as_u64()).unwrap_or(0);
+                println!("  [{t:6.2} s]                    plan ready {:.2} ms after the configuration was stable (debounce {:.0} ms)", r as f64 / 1e3, d as f64 / 1e3);
+                s.reactions_us.push(r);
+                s.debounce_us.push(d);
+            }
+            _ => {}
+        }
+    };
+    let wall = started.elapsed();
+    // Stop articd first (it stops the arm), then the others.
+    let code = articd.stop(Duration::from_secs(2));
+    for c in children.iter_mut().rev() {
+        c.stop(Duration::from_secs(2));
+    }
+    drop(children);
+    remove_domain_segments(&prefix);
+
+    // The storyboard: every configuration articd perceived, in order.
+    if !s.perceived.is_empty() {
+        let mut dedup: Vec<(Vec<u16>, [f64; 2])> = Vec::new();
+        for p in &s.perceived {
+            if dedup.last().is_none_or(|d| d.0 != p.0) {
+                dedup.push(p.clone());
+            }
+        }
+        let plan = Plan {
+            mode: Mode::Both,
+            granularity: loaded.problem.granularity,
+            length: dedup.len().saturating_sub(1),
+            optimal: false,
+            actions: Vec::new(),
+            states: dedup.iter().map(|d| d.0.clone()).collect(),
+            bases: Some(dedup.iter().map(|d| d.1).collect()),
+            motions: None,
+        };
+        let svg = crate::storyboard::render(&plan, Some(&loaded.object), Some(&loaded.cell));
+        std::fs::write(&args.svg, svg).with_context(|| args.svg.display().to_string())?;
+    }
+    let ms = |us: &[u64]| {
+        us.iter()
+            .map(|u| format!("{:.2} ms", *u as f64 / 1e3))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    println!("\nsummary: {outcome}");
+    println!("  actions confirmed:   {}", s.actions);
+    println!(
+        "  replans:             {} (interventions scripted: {interventions})",
+        s.replans
+    );
+    if let Some(c) = s
+        .transitions
+        .iter()
+        .rev()
+        .find(|t| t.3.contains("plan requested for") && !t.3.starts_with("a stable configuration"))
+        .map(|t| &t.3)
+    {
+        println!("  last replan cause:   {c}");
+    }
+    println!("  plan ready after a stable configuration: {}", ms(&s.reactions_us));
+    println!("  debounce windows:    {}", ms(&s.debounce_us));
+    println!("  wall time:           {:.2} s", wall.as_secs_f64());
+    println!(
+        "  storyboard:          {} ({} configurations)",
+        args.svg.display(),
+        s.perceived.len()
+    );
+    println!("  articd exit code:    {}", code.map_or("?".into(), |c| c.to_string()));
+    if args.logs.is_none() && s.goal {
+        let _ = std::fs::remove_dir_all(&logs);
+    }
+    Ok(match outcome {
+        "goal" => exit::OK,
+        "interrupted" => 130,
+        _ => exit::REJECTED,
+    })
+}

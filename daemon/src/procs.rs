@@ -1,0 +1,78 @@
+//! Child processes of `artic demo` and `artic ipcbench`: found next to the
+//! running binary, stopped with SIGTERM, then SIGKILL after a grace period.
+
+use std::path::PathBuf;
+use std::process::{Child, Command};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+
+/// A workspace binary next to the running one (`cargo build` puts them together).
+pub fn sibling(name: &str) -> Result<PathBuf> {
+    let exe = std::env::current_exe()?;
+    let p = exe.with_file_name(name);
+    anyhow::ensure!(
+        p.exists(),
+        "{} not found next to {} (build the workspace: cargo build --release --workspace)",
+        p.display(),
+        exe.display()
+    );
+    Ok(p)
+}
+
+/// A child that is stopped when dropped.
+pub struct Child2 {
+    pub name: String,
+    child: Option<Child>,
+}
+
+impl Child2 {
+    pub fn spawn(name: &str, cmd: &mut Command) -> Result<Self> {
+        let child = cmd.spawn().with_context(|| format!("starting {name}"))?;
+        Ok(Self {
+            name: name.to_owned(),
+            child: Some(child),
+        })
+    }
+
+    pub fn child(&mut self) -> Option<&mut Child> {
+        self.child.as_mut()
+    }
+
+    /// SIGTERM, wait up to `grace`, then SIGKILL; the exit code (128 + signal when killed).
+    pub fn stop(&mut self, grace: Duration) -> Option<i32> {
+        use std::os::unix::process::ExitStatusExt;
+        let mut c = self.child.take()?;
+        // SAFETY: kill(2) on the pid of our own child, not yet reaped.
+        unsafe { libc::kill(c.id() as i32, libc::SIGTERM) };
+        let until = Instant::now() + grace;
+        loop {
+            if let Ok(Some(s)) = c.try_wait() {
+                return Some(s.code().unwrap_or_else(|| 128 + s.signal().unwrap_or(0)));
+            }
+            if Instant::now() >= until {
+                let _ = c.kill();
+                return c
+                    .wait()
+                    .ok()
+                    .map(|s| s.code().unwrap_or_else(|| 128 + s.signal().unwrap_or(0)));
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+}
+
+impl Drop for Child2 {
+    fn drop(&mut self) {
+        self.stop(Duration::from_secs(2));
+    }
+}
+
+/// Removes the persistent iceoryx2 management segment of a private domain.
+pub fn remove_domain_segments(prefix: &str) {
+    for e in std::fs::read_dir("/dev/shm").into_iter().flatten().flatten() {
+        if e.file_name().to_string_lossy().starts_with(prefix) {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}

@@ -1,0 +1,126 @@
+//! articd end to end on the real processes (issue 6): camera and arm simulators,
+//! two solver workers and the supervisor, each a separate process over iceoryx2.
+//! The first three run `artic demo`, which starts and stops them all.
+
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use artic_ipc::bus::Bus;
+use artic_ipc::protocol::{qos, service, SupervisorStatus};
+use artic_tests::{bin, config_dir, eventually, Domain};
+
+fn demo(args: &[&str]) -> (i32, String) {
+    let d = Domain::new("demo");
+    let svg = d.dir.join("story.svg");
+    let out = Command::new(bin("artic"))
+        .arg("demo")
+        .arg("--svg")
+        .arg(&svg)
+        .args(["--timeout", "60"])
+        .args(args)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    if out.status.success() {
+        let svg = std::fs::read_to_string(&svg).expect("a storyboard");
+        assert!(svg.starts_with("<svg") && svg.contains("state 1"), "{svg}");
+    }
+    (out.status.code().unwrap_or(-1), text)
+}
+
+fn scenario(name: &str) -> String {
+    config_dir().join("scenarios").join(name).to_string_lossy().into_owned()
+}
+
+fn line<'a>(out: &'a str, key: &str) -> &'a str {
+    out.lines()
+        .find(|l| l.trim_start().starts_with(key))
+        .unwrap_or_else(|| panic!("no {key:?} in:\n{out}"))
+}
+
+#[test]
+fn figure4_reaches_its_goal() {
+    let (code, out) = demo(&["--scenario", &scenario("none.toml")]);
+    assert_eq!(code, 0, "{out}");
+    assert!(line(&out, "summary:").ends_with("goal"), "{out}");
+    assert!(line(&out, "replans:").contains(" 0 "), "{out}");
+    assert!(
+        out.contains("GoalReached") && out.contains("the goals hold in [270, 270, 180, 270, 270]"),
+        "{out}"
+    );
+}
+
+#[test]
+fn a_human_intervention_is_replanned_once_and_the_goal_still_reached() {
+    let (code, out) = demo(&["--scenario", &scenario("figure4-intervention.toml")]);
+    assert_eq!(code, 0, "{out}");
+    assert!(line(&out, "replans:").contains(" 1 "), "{out}");
+    let replans: Vec<&str> = out
+        .lines()
+        .filter(|l| {
+            l.trim_start().starts_with("[") && l.contains("plan requested for") && !l.contains("a stable configuration")
+        })
+        .collect();
+    assert_eq!(replans.len(), 1, "exactly one replan:\n{out}");
+    // Link 5 was flicked by 90°: the replan starts from the configuration with it turned.
+    assert!(replans[0].contains("the object was moved"), "{out}");
+    // Link 5 was flicked, away from the links being manipulated: the arm was not stopped.
+    assert!(replans[0].contains("away from the links being manipulated"), "{out}");
+    assert!(out.contains("GoalReached"), "{out}");
+    // Two plans, both ready within the run: two reaction times.
+    assert_eq!(line(&out, "plan ready after").matches(" ms").count(), 2, "{out}");
+}
+
+#[test]
+fn an_injected_action_failure_is_recovered_by_replanning() {
+    let (code, out) = demo(&[
+        "--scenario",
+        &scenario("none.toml"),
+        "--arm-arg=--fault",
+        "--arm-arg=refuse@2",
+    ]);
+    assert_eq!(code, 0, "{out}");
+    assert!(out.contains("action 2 failed: refused"), "{out}");
+    assert!(line(&out, "replans:").contains(" 1 "), "{out}");
+    assert!(out.contains("GoalReached"), "{out}");
+}
+
+#[test]
+fn sigterm_to_articd_stops_it_cleanly_within_two_seconds() {
+    let d = Domain::new("articd-term");
+    let cfg = config_dir().join("artic.toml").to_string_lossy().into_owned();
+    let _cam = d.spawn("artic-sim", "camera", &["--config", &cfg, "camera"]);
+    let arm = d.spawn("artic-sim", "arm", &["--config", &cfg, "arm"]);
+    let _w0 = d.spawn("artic-solver", "worker0", &["serve", "--id", "0", "--config", &cfg]);
+    let _w1 = d.spawn("artic-solver", "worker1", &["serve", "--id", "1", "--config", &cfg]);
+    let mut sup = d.spawn("articd", "articd", &["--config", &cfg]);
+    // Wait until it executes an action (the arm is moving), via `artic status`'s topic.
+    let bus = Bus::with_prefix("test", Some(&d.prefix)).unwrap();
+    let rx = bus
+        .receiver::<SupervisorStatus>(service::SUPERVISOR_STATUS, qos::SUPERVISOR_STATUS)
+        .unwrap();
+    eventually(Duration::from_secs(30), || {
+        rx.wait(Duration::from_millis(50)).unwrap();
+        let mut executing = None;
+        while let Some(s) = rx.receive().unwrap() {
+            if s.state == 5 {
+                executing = Some(());
+            }
+        }
+        executing
+    })
+    .unwrap_or_else(|| panic!("never Executing: {}", d.log("articd")));
+    let t = Instant::now();
+    sup.signal(libc::SIGTERM);
+    assert_eq!(sup.wait_for(Duration::from_secs(2)), Some(0), "{}", d.log("articd"));
+    assert!(t.elapsed() < Duration::from_secs(2));
+    let log = d.log("articd");
+    assert!(log.contains("ShuttingDown") && log.contains("articd stopped"), "{log}");
+    // It stopped the arm on its way out, and left no dead node behind.
+    eventually(Duration::from_secs(3), || {
+        d.log("arm").contains("achieved_deg").then_some(())
+    })
+    .unwrap_or_else(|| panic!("the arm was not stopped: {}", d.log("arm")));
+    assert_eq!(bus.nodes().unwrap().1, 0, "dead nodes");
+    drop(arm);
+}
