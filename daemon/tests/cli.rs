@@ -299,13 +299,11 @@ fn convert_round_trips() {
 }
 
 #[test]
-fn demo_runs_the_scenario() {
-    let out = artic(&["demo"]);
-    assert_eq!(code(&out), 0, "{}", stderr(&out));
-    let text = stdout(&out);
-    assert!(text.contains("forward plan: 4 action(s)"), "{text}");
-    assert!(text.contains("both plan: 2 action(s)"), "{text}");
-    assert_eq!(text.matches("goals hold").count(), 2);
+fn demo_refuses_a_bad_scenario_before_starting_anything() {
+    // The demo itself runs end to end in tests/tests/supervisor.rs.
+    let out = artic(&["demo", "--scenario", "/nonexistent/scenario.toml"]);
+    assert_eq!(code(&out), 2, "{}", stderr(&out));
+    assert!(stderr(&out).contains("/nonexistent/scenario.toml"), "{}", stderr(&out));
 }
 
 #[test]
