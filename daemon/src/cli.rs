@@ -115,6 +115,10 @@ pub enum Command {
     Demo(crate::demo::DemoArgs),
     /// Watch the tag-pose stream (iceoryx2) and validate every frame as the supervisor does.
     Poses(crate::poses::PosesArgs),
+    /// Show the live supervisor state (state, configuration, plan progress, replans, counters).
+    Status(crate::status::StatusArgs),
+    /// Pretty-print articd's JSON log (file or stdin), with --follow, --level and --episode.
+    Logs(crate::status::LogsArgs),
     /// Measure latencies between real processes over iceoryx2 (tag poses, plan round trips).
     Ipcbench(crate::ipcbench::IpcBenchArgs),
 }
@@ -290,6 +294,8 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Geobench(args) => crate::geobench::run(&args),
         Command::Demo(args) => crate::demo::run(&args),
         Command::Poses(args) => crate::poses::run(&args),
+        Command::Status(args) => crate::status::status(&args),
+        Command::Logs(args) => crate::status::logs(&args),
         Command::Ipcbench(args) => crate::ipcbench::run(&args),
     };
     match result {

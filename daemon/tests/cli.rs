@@ -613,3 +613,40 @@ fn an_impossible_goal_is_refused_with_the_reason() {
     let ok = artic(&["plan", &figure4(), "--object", &object]);
     assert!(stderr(&ok).contains("arm motion(s)"), "{}", stderr(&ok));
 }
+
+#[test]
+fn status_without_a_supervisor_exits_3_and_says_why() {
+    let prefix = format!("artic_cli_status{}_", std::process::id());
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_artic"))
+        .args(["status", "--wait", "0.3"])
+        .env("ARTIC_IPC_PREFIX", &prefix)
+        .output()
+        .unwrap();
+    for e in std::fs::read_dir("/dev/shm").into_iter().flatten().flatten() {
+        if e.file_name().to_string_lossy().starts_with(&prefix) {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+    assert_eq!(out.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("is articd running"));
+}
+
+#[test]
+fn articd_check_config_names_the_bad_key() {
+    let t = TempDir::new("articd-config");
+    let good = std::fs::read_to_string(repo().join("config/artic.toml")).unwrap();
+    let dir = repo().join("config").display().to_string();
+    let abs = good
+        .replace("\"objects/", &format!("\"{dir}/objects/"))
+        .replace("\"cells/", &format!("\"{dir}/cells/"))
+        .replace("\"kb/", &format!("\"{dir}/kb/"));
+    let ok = t.file("ok.toml", &abs);
+    let run = |f: &str| std::process::Command::new(env!("CARGO_BIN_EXE_articd")).args(["--config", f, "--check-config"]).output().unwrap();
+    let out = run(&ok);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("5 links"));
+    let bad = t.file("bad.toml", &abs.replace("workers = 2", "workers = 0"));
+    let out = run(&bad);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("planning.workers"), "{}", String::from_utf8_lossy(&out.stderr));
+}

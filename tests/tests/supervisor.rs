@@ -110,6 +110,17 @@ fn sigterm_to_articd_stops_it_cleanly_within_two_seconds() {
         executing
     })
     .unwrap_or_else(|| panic!("never Executing: {}", d.log("articd")));
+    // `artic status`, another process, sees it too.
+    let out = std::process::Command::new(bin("artic"))
+        .args(["status", "--json"])
+        .env(artic_ipc::bus::PREFIX_ENV, &d.prefix)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(["Executing", "Verifying"].contains(&v["state"].as_str().unwrap()), "{v}");
+    assert_eq!(v["configuration"].as_array().unwrap().len(), 5, "{v}");
+    assert!(v["frames_accepted"].as_u64().unwrap() > 0, "{v}");
     let t = Instant::now();
     sup.signal(libc::SIGTERM);
     assert_eq!(sup.wait_for(Duration::from_secs(2)), Some(0), "{}", d.log("articd"));
@@ -123,4 +134,51 @@ fn sigterm_to_articd_stops_it_cleanly_within_two_seconds() {
     .unwrap_or_else(|| panic!("the arm was not stopped: {}", d.log("arm")));
     assert_eq!(bus.nodes().unwrap().1, 0, "dead nodes");
     drop(arm);
+}
+
+/// sd_notify over a real datagram socket: READY=1 once the services are up,
+/// WATCHDOG=1 from the state-machine loop, STATUS= on transitions, STOPPING=1 at SIGTERM.
+#[test]
+fn articd_talks_sd_notify_on_a_real_notify_socket() {
+    use std::os::unix::net::UnixDatagram;
+    let d = Domain::new("sdnotify");
+    let sock_path = d.dir.join("notify.sock");
+    let sock = UnixDatagram::bind(&sock_path).unwrap();
+    sock.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    let cfg = config_dir().join("artic.toml").to_string_lossy().into_owned();
+    let mut cmd = d.command("articd", "articd");
+    cmd.args(["--config", &cfg]).env("NOTIFY_SOCKET", &sock_path).env("WATCHDOG_USEC", "400000");
+    let child = cmd.spawn().unwrap();
+    let pid = child.id();
+    let mut got: Vec<String> = Vec::new();
+    let mut buf = [0u8; 4096];
+    let t0 = Instant::now();
+    let mut ready_at = None;
+    let mut watchdogs = 0;
+    while t0.elapsed() < Duration::from_secs(10) && watchdogs < 3 {
+        let n = sock.recv(&mut buf).expect("a notification within 10 s");
+        let msg = String::from_utf8_lossy(&buf[..n]).into_owned();
+        if msg.contains("READY=1") {
+            ready_at = Some(Instant::now());
+        }
+        if msg == "WATCHDOG=1" {
+            watchdogs += 1;
+        }
+        got.push(msg);
+    }
+    assert!(ready_at.is_some(), "{got:?}");
+    assert!(watchdogs >= 3, "{got:?}");
+    assert!(got.iter().any(|m| m.starts_with("STATUS=AwaitingPerception")), "{got:?}");
+    // SAFETY: kill(2) on our own child.
+    unsafe { libc::kill(pid as i32, libc::SIGTERM) };
+    let mut stopping = false;
+    while let Ok(n) = sock.recv(&mut buf) {
+        if String::from_utf8_lossy(&buf[..n]).contains("STOPPING=1") {
+            stopping = true;
+            break;
+        }
+    }
+    let mut p = artic_tests::Proc::from_child(child, "articd");
+    assert_eq!(p.wait_for(Duration::from_secs(2)), Some(0), "{}", d.log("articd"));
+    assert!(stopping, "{got:?}");
 }

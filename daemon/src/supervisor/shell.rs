@@ -319,7 +319,11 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                     return Ok(());
                 }
                 Output::Status(s) => {
-                    status_tx.send_with(|st| *st = *s)?;
+                    status_tx.send_with(|st| {
+                        *st = *s;
+                        st.frames_accepted = frame_counters.accepted;
+                        st.frames_dropped = frame_counters.dropped_total();
+                    })?;
                 }
                 Output::Command(Command::Reperceive) => {
                     debouncer = Debouncer::new(per.debounce_frames);
