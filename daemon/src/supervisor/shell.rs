@@ -230,12 +230,13 @@ async fn main_loop(loaded: Loaded, sd: sdnotify::Notifier) -> Result<()> {
     result
 }
 
-/// The last stable configuration: when its first frame and the frame that made it
+/// When the last stable configuration's first frame and the frame that made it
 /// stable arrived (receive times, CLOCK_MONOTONIC ns; camera latency excluded).
 struct Stable {
-    config: Config,
     first_ns: u64,
     stable_ns: u64,
+    /// When the Perceived event went to the machine.
+    emitted_ns: u64,
 }
 
 struct Request {
@@ -373,10 +374,10 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                         Backend::Native => proto::backend::NATIVE,
                         Backend::Clingo => proto::backend::CLINGO,
                     };
-                    let timing = stable
-                        .as_ref()
-                        .filter(|s| s.config == from)
-                        .map(|s| (s.first_ns, s.stable_ns));
+                    // Timed when this request answers the configuration just perceived (also when
+                    // the plan is for the configuration predicted after the running action).
+                    let recent = |s: &&Stable| proto::monotonic_ns().saturating_sub(s.emitted_ns) < 50_000_000;
+                    let timing = stable.as_ref().filter(recent).map(|s| (s.first_ns, s.stable_ns));
                     request = Some(start_request(&mut pool, l, id, &from, base, backend, timing)?);
                 }
                 Output::Command(Command::Exit) => {}
@@ -405,9 +406,9 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                     if let Some(cfg) = debouncer.push(Some(&p.angles_deg)) {
                         let first_ns = candidate.as_ref().map_or(received, |c| c.1);
                         stable = Some(Stable {
-                            config: cfg.clone(),
                             first_ns,
                             stable_ns: received,
+                            emitted_ns: proto::monotonic_ns(),
                         });
                         emit(Event::Perceived {
                             config: cfg,
