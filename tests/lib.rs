@@ -107,7 +107,10 @@ pub struct Proc {
 impl Proc {
     /// Takes ownership of a child spawned by hand (from [`Domain::command`]).
     pub fn from_child(child: Child, name: &str) -> Self {
-        Self { child: Some(child), name: name.to_owned() }
+        Self {
+            child: Some(child),
+            name: name.to_owned(),
+        }
     }
 
     pub fn pid(&self) -> u32 {

@@ -31,7 +31,10 @@ pub struct StatusArgs {
 }
 
 fn describe(s: &SupervisorStatus, json: bool) -> String {
-    let state = STATE_NAMES.get(usize::from(s.state).wrapping_sub(1)).copied().unwrap_or("unknown");
+    let state = STATE_NAMES
+        .get(usize::from(s.state).wrapping_sub(1))
+        .copied()
+        .unwrap_or("unknown");
     let cfg = &s.config_deg[..usize::from(s.links)];
     let cause = read_reason(&s.last_replan_cause, s.cause_len);
     let age_ms = monotonic_ns().saturating_sub(s.time_ns) as f64 / 1e6;
@@ -45,11 +48,25 @@ fn describe(s: &SupervisorStatus, json: bool) -> String {
     }
     let mut out = format!("state:         {state} (episode {})\n", s.episode);
     if s.steps > 0 {
-        out += &format!("plan:          {} — {} of {} actions done\n", s.plan_id, s.step, s.steps);
+        out += &format!(
+            "plan:          {} — {} of {} actions done\n",
+            s.plan_id, s.step, s.steps
+        );
     }
     out += &format!("configuration: {cfg:?}\n");
-    out += &format!("replans:       {}{}\n", s.replans, if cause.is_empty() { String::new() } else { format!(" — last: {cause}") });
-    out += &format!("frames:        {} accepted, {} dropped\n", s.frames_accepted, s.frames_dropped);
+    out += &format!(
+        "replans:       {}{}\n",
+        s.replans,
+        if cause.is_empty() {
+            String::new()
+        } else {
+            format!(" — last: {cause}")
+        }
+    );
+    out += &format!(
+        "frames:        {} accepted, {} dropped\n",
+        s.frames_accepted, s.frames_dropped
+    );
     out += &format!("updated:       {age_ms:.0} ms ago");
     out
 }
@@ -65,7 +82,9 @@ pub fn status(args: &StatusArgs) -> Result<u8> {
         rx.wait(Duration::from_millis(100))?;
         while let Some(s) = rx.receive()? {
             if check::supervisor_status(&s).is_ok() {
-                let changed = last.is_none_or(|l| (l.state, l.step, l.replans, l.config_deg) != (s.state, s.step, s.replans, s.config_deg));
+                let changed = last.is_none_or(|l| {
+                    (l.state, l.step, l.replans, l.config_deg) != (s.state, s.step, s.replans, s.config_deg)
+                });
                 if args.watch && changed {
                     println!("{}\n", describe(&s, args.json));
                 }
@@ -141,7 +160,10 @@ pub fn pretty(line: &str, min: u8, episode: Option<u64>) -> Option<String> {
         out += msg;
         if let Some(obj) = v.as_object() {
             for (k, x) in obj {
-                if !matches!(k.as_str(), "timestamp" | "level" | "message" | "span" | "spans" | "target") {
+                if !matches!(
+                    k.as_str(),
+                    "timestamp" | "level" | "message" | "span" | "spans" | "target"
+                ) {
                     out += &format!(" {k}={}", x.as_str().map_or_else(|| x.to_string(), str::to_owned));
                 }
             }
@@ -197,7 +219,12 @@ mod tests {
     fn transitions_are_pretty_and_filters_apply() {
         let l = r#"{"timestamp":"2026-12-12T08:55:55.385487Z","level":"INFO","message":"transition","from":"Planning","to":"Executing","cause":"plan 2","span":{"episode":1,"plan":2,"step":0,"name":"supervisor"}}"#;
         let p = pretty(l, 2, None).unwrap();
-        assert!(p.contains("08:55:55.385") && p.contains("[ep 1 plan 2 step 0]") && p.contains("Planning → Executing: plan 2"), "{p}");
+        assert!(
+            p.contains("08:55:55.385")
+                && p.contains("[ep 1 plan 2 step 0]")
+                && p.contains("Planning → Executing: plan 2"),
+            "{p}"
+        );
         assert_eq!(pretty(l, 2, Some(2)), None);
         assert_eq!(pretty(l, 1, None), None);
         let w = r#"{"timestamp":"t","level":"WARN","message":"frame dropped","reason":"stale"}"#;

@@ -641,12 +641,21 @@ fn articd_check_config_names_the_bad_key() {
         .replace("\"cells/", &format!("\"{dir}/cells/"))
         .replace("\"kb/", &format!("\"{dir}/kb/"));
     let ok = t.file("ok.toml", &abs);
-    let run = |f: &str| std::process::Command::new(env!("CARGO_BIN_EXE_articd")).args(["--config", f, "--check-config"]).output().unwrap();
+    let run = |f: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_articd"))
+            .args(["--config", f, "--check-config"])
+            .output()
+            .unwrap()
+    };
     let out = run(&ok);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stdout).contains("5 links"));
     let bad = t.file("bad.toml", &abs.replace("workers = 2", "workers = 0"));
     let out = run(&bad);
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("planning.workers"), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("planning.workers"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }

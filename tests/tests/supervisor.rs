@@ -118,7 +118,10 @@ fn sigterm_to_articd_stops_it_cleanly_within_two_seconds() {
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert!(["Executing", "Verifying"].contains(&v["state"].as_str().unwrap()), "{v}");
+    assert!(
+        ["Executing", "Verifying"].contains(&v["state"].as_str().unwrap()),
+        "{v}"
+    );
     assert_eq!(v["configuration"].as_array().unwrap().len(), 5, "{v}");
     assert!(v["frames_accepted"].as_u64().unwrap() > 0, "{v}");
     let t = Instant::now();
@@ -147,7 +150,9 @@ fn articd_talks_sd_notify_on_a_real_notify_socket() {
     sock.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
     let cfg = config_dir().join("artic.toml").to_string_lossy().into_owned();
     let mut cmd = d.command("articd", "articd");
-    cmd.args(["--config", &cfg]).env("NOTIFY_SOCKET", &sock_path).env("WATCHDOG_USEC", "400000");
+    cmd.args(["--config", &cfg])
+        .env("NOTIFY_SOCKET", &sock_path)
+        .env("WATCHDOG_USEC", "400000");
     let child = cmd.spawn().unwrap();
     let pid = child.id();
     let mut got: Vec<String> = Vec::new();
@@ -168,7 +173,10 @@ fn articd_talks_sd_notify_on_a_real_notify_socket() {
     }
     assert!(ready_at.is_some(), "{got:?}");
     assert!(watchdogs >= 3, "{got:?}");
-    assert!(got.iter().any(|m| m.starts_with("STATUS=AwaitingPerception")), "{got:?}");
+    assert!(
+        got.iter().any(|m| m.starts_with("STATUS=AwaitingPerception")),
+        "{got:?}"
+    );
     // SAFETY: kill(2) on our own child.
     unsafe { libc::kill(pid as i32, libc::SIGTERM) };
     let mut stopping = false;

@@ -21,7 +21,11 @@ pub fn init(format: LogFormat) {
     use tracing_subscriber::prelude::*;
     use tracing_subscriber::EnvFilter;
     let filter = || EnvFilter::try_from_env("ARTIC_LOG").unwrap_or_else(|_| EnvFilter::new("info"));
-    let human = || tracing_subscriber::fmt::layer().with_target(false).with_writer(std::io::stderr);
+    let human = || {
+        tracing_subscriber::fmt::layer()
+            .with_target(false)
+            .with_writer(std::io::stderr)
+    };
     let _ = match format {
         LogFormat::Human => tracing_subscriber::registry().with(filter()).with(human()).try_init(),
         LogFormat::Json => tracing_subscriber::registry()
@@ -35,7 +39,10 @@ pub fn init(format: LogFormat) {
             )
             .try_init(),
         LogFormat::Journald => match tracing_journald::layer() {
-            Ok(j) => tracing_subscriber::registry().with(filter()).with(j.with_syslog_identifier("artic".into())).try_init(),
+            Ok(j) => tracing_subscriber::registry()
+                .with(filter())
+                .with(j.with_syslog_identifier("artic".into()))
+                .try_init(),
             Err(e) => {
                 let r = tracing_subscriber::registry().with(filter()).with(human()).try_init();
                 tracing::warn!("journald is not available ({e}): logging to stderr");
