@@ -62,6 +62,7 @@ fn field<'a>(v: &'a serde_json::Value, k: &str) -> Option<&'a serde_json::Value>
 pub fn run(args: &DemoArgs) -> Result<u8> {
     shutdown::install();
     let loaded = Settings::load(&args.config)?;
+    crate::procs::ensure_siblings(&["articd", "artic-solver", "artic-sim"])?;
     let interventions = artic_sim::scenario::Scenario::load(&args.scenario, loaded.problem.links())
         .map_err(anyhow::Error::msg)?
         .intervention

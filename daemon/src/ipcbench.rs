@@ -68,6 +68,7 @@ fn percentiles(mut xs: Vec<f64>) -> String {
 
 pub fn run(args: &IpcBenchArgs) -> Result<u8> {
     let loaded = Settings::load(&args.config)?;
+    crate::procs::ensure_siblings(&["artic-solver", "artic-sim"])?;
     let prefix = format!("artic_bench{}_", std::process::id());
     let config = args.config.to_string_lossy().into_owned();
     let bus = Bus::with_prefix("artic-ipcbench", Some(&prefix))?;

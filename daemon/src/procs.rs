@@ -20,6 +20,37 @@ pub fn sibling(name: &str) -> Result<PathBuf> {
     Ok(p)
 }
 
+/// Makes sure the other artic binaries exist next to this one. When they are
+/// missing and this binary runs from this checkout's `target/` (as after
+/// `cargo run --bin artic`, which builds only `artic`), builds them with cargo in
+/// the same profile; elsewhere, says what to install.
+pub fn ensure_siblings(names: &[&str]) -> Result<()> {
+    let exe = std::env::current_exe()?;
+    let missing: Vec<&str> = names.iter().copied().filter(|n| !exe.with_file_name(n).exists()).collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    let checkout = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let dir = exe.parent().map(std::path::Path::to_path_buf).unwrap_or_default();
+    let in_checkout = checkout.join("target").canonicalize().ok().is_some_and(|t| dir.starts_with(&t));
+    anyhow::ensure!(
+        in_checkout,
+        "{} not found next to {} (install all four artic binaries together)",
+        missing.join(", "),
+        exe.display()
+    );
+    let release = dir.file_name().is_some_and(|n| n == "release");
+    eprintln!("artic: building {} (first run)…", missing.join(", "));
+    let mut cmd = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()));
+    cmd.current_dir(&checkout).args(["build", "--bins", "-p", "artic-daemon", "-p", "artic-sim"]);
+    if release {
+        cmd.arg("--release");
+    }
+    let status = cmd.status().context("running cargo to build the other artic binaries")?;
+    anyhow::ensure!(status.success(), "building {} failed", missing.join(", "));
+    Ok(())
+}
+
 /// A child that is stopped when dropped.
 pub struct Child2 {
     pub name: String,
