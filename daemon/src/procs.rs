@@ -26,13 +26,21 @@ pub fn sibling(name: &str) -> Result<PathBuf> {
 /// the same profile; elsewhere, says what to install.
 pub fn ensure_siblings(names: &[&str]) -> Result<()> {
     let exe = std::env::current_exe()?;
-    let missing: Vec<&str> = names.iter().copied().filter(|n| !exe.with_file_name(n).exists()).collect();
+    let missing: Vec<&str> = names
+        .iter()
+        .copied()
+        .filter(|n| !exe.with_file_name(n).exists())
+        .collect();
     if missing.is_empty() {
         return Ok(());
     }
     let checkout = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let dir = exe.parent().map(std::path::Path::to_path_buf).unwrap_or_default();
-    let in_checkout = checkout.join("target").canonicalize().ok().is_some_and(|t| dir.starts_with(&t));
+    let in_checkout = checkout
+        .join("target")
+        .canonicalize()
+        .ok()
+        .is_some_and(|t| dir.starts_with(&t));
     anyhow::ensure!(
         in_checkout,
         "{} not found next to {} (install all four artic binaries together)",
@@ -42,11 +50,14 @@ pub fn ensure_siblings(names: &[&str]) -> Result<()> {
     let release = dir.file_name().is_some_and(|n| n == "release");
     eprintln!("artic: building {} (first run)…", missing.join(", "));
     let mut cmd = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()));
-    cmd.current_dir(&checkout).args(["build", "--bins", "-p", "artic-daemon", "-p", "artic-sim"]);
+    cmd.current_dir(&checkout)
+        .args(["build", "--bins", "-p", "artic-daemon", "-p", "artic-sim"]);
     if release {
         cmd.arg("--release");
     }
-    let status = cmd.status().context("running cargo to build the other artic binaries")?;
+    let status = cmd
+        .status()
+        .context("running cargo to build the other artic binaries")?;
     anyhow::ensure!(status.success(), "building {} failed", missing.join(", "));
     Ok(())
 }
