@@ -33,6 +33,8 @@ pub struct CameraOptions {
     pub ideal: bool,
     /// Capture-to-publish latency, ms (default: [camera] latency_ms).
     pub latency_ms: Option<f64>,
+    /// Fault injection: after this many seconds, keep publishing the last frame unchanged.
+    pub freeze_after_s: Option<f64>,
 }
 
 pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
@@ -70,6 +72,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
     let mut next = started;
     let mut sequence = 0u64;
     let mut commands_seen: Vec<u64> = Vec::new();
+    let mut last: Option<TagPoseFrame> = None;
     tracing::info!(rate_hz = rate, links = world.angles.len(), start = ?world.degrees(), interventions = pending.len(), "camera simulator publishing");
 
     while !shutdown::requested() && opts.frames.is_none_or(|n| sequence < n) {
@@ -95,6 +98,18 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
         });
         let tags = world.tags();
         let now = proto::monotonic_ns();
+        // Fault injection: a frozen camera repeats its last frame, timestamps and all.
+        let frozen = opts.freeze_after_s.is_some_and(|t| started.elapsed().as_secs_f64() >= t);
+        if frozen {
+            if let Some(f) = last.as_ref() {
+                tx.send_with(|slot| *slot = *f)?;
+                sequence += 1;
+                next += period;
+                std::thread::sleep(next.saturating_duration_since(Instant::now()));
+                continue;
+            }
+        }
+        let mut sent = None;
         tx.send_with(|f| {
             f.sequence = sequence;
             f.capture_time_ns = now.saturating_sub(latency_ns);
@@ -114,7 +129,9 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                 ];
                 slot.orientation = flat_quaternion(yaw_deg(*q) + rng.gaussian(yaw_sigma));
             }
+            sent = Some(*f);
         })?;
+        last = sent;
         sequence += 1;
         next += period;
         let now = Instant::now();

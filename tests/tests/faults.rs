@@ -10,7 +10,7 @@ use artic_tests::{config_dir, eventually, Domain, Proc};
 
 /// Settings with a slow grasp (1 s), so a kill right after `Executing` starts
 /// hits the arm before it has turned anything.
-fn settings(d: &Domain) -> String {
+fn settings(d: &Domain, edits: &[(&str, &str)]) -> String {
     let dir = config_dir().display().to_string();
     let text = std::fs::read_to_string(config_dir().join("artic.toml"))
         .unwrap()
@@ -18,6 +18,10 @@ fn settings(d: &Domain) -> String {
         .replace("\"cells/", &format!("\"{dir}/cells/"))
         .replace("\"kb/", &format!("\"{dir}/kb/"))
         .replace("grasp_s = 0.2", "grasp_s = 1.0");
+    let text = edits.iter().fold(text, |t, (a, b)| {
+        assert!(t.contains(a), "{a} is not in artic.toml");
+        t.replace(a, b)
+    });
     let p = d.dir.join("artic.toml");
     std::fs::write(&p, text).unwrap();
     p.to_string_lossy().into_owned()
@@ -33,12 +37,22 @@ struct System<'a> {
 
 impl<'a> System<'a> {
     fn start(d: &'a Domain) -> Self {
-        let cfg = settings(d);
+        Self::start_with(d, &[], &[], &[], [&[], &[]])
+    }
+
+    /// Starts everything with extra arguments for the camera, the arm and each worker.
+    fn start_with(d: &'a Domain, edits: &[(&str, &str)], cam: &[&str], arm: &[&str], workers: [&[&str]; 2]) -> Self {
+        let cfg = settings(d, edits);
+        let with = |base: &[&str], extra: &[&str]| -> Vec<String> { base.iter().chain(extra).map(|s| s.to_string()).collect() };
+        let spawn = |bin: &str, log: &str, args: Vec<String>| {
+            let a: Vec<&str> = args.iter().map(String::as_str).collect();
+            d.spawn(bin, log, &a)
+        };
         let procs = vec![
-            d.spawn("artic-sim", "camera", &["--config", &cfg, "camera"]),
-            d.spawn("artic-sim", "arm", &["--config", &cfg, "arm"]),
-            d.spawn("artic-solver", "worker0", &["serve", "--id", "0", "--config", &cfg]),
-            d.spawn("artic-solver", "worker1", &["serve", "--id", "1", "--config", &cfg]),
+            spawn("artic-sim", "camera", with(&["--config", &cfg, "camera"], cam)),
+            spawn("artic-sim", "arm", with(&["--config", &cfg, "arm"], arm)),
+            spawn("artic-solver", "worker0", with(&["serve", "--id", "0", "--config", &cfg], workers[0])),
+            spawn("artic-solver", "worker1", with(&["serve", "--id", "1", "--config", &cfg], workers[1])),
             d.spawn("articd", "articd", &["--config", &cfg]),
         ];
         let bus = Bus::with_prefix("faults-test", Some(&d.prefix)).unwrap();
@@ -153,4 +167,57 @@ fn articd_killed_and_restarted_carries_on_from_the_perceived_state() {
         "{}",
         log2()
     );
+}
+
+#[test]
+fn a_frozen_camera_is_stale_and_pauses() {
+    let d = Domain::new("frozen");
+    let s = System::start_with(&d, &[], &["--freeze-after", "1.5"], &[], [&[], &[]]);
+    let paused = s.wait_state(PAUSED, Duration::from_secs(30));
+    assert!(paused.frames_dropped > 0, "stale frames are dropped and counted");
+    assert!(d.log("articd").contains("no valid tag poses for"), "{}", d.log("articd"));
+}
+
+#[test]
+fn a_camera_at_ten_times_the_rate_is_kept_up_with() {
+    let d = Domain::new("fast-camera");
+    let s = System::start_with(&d, &[], &["--rate-hz", "300"], &[], [&[], &[]]);
+    let done = s.wait_state(GOAL_REACHED, Duration::from_secs(60));
+    assert!(done.frames_accepted > 300, "{}", done.frames_accepted);
+}
+
+#[test]
+fn success_reported_without_motion_is_caught_and_replanned() {
+    let d = Domain::new("ghost");
+    let s = System::start_with(&d, &[], &[], &["--fault", "ghost@1"], [&[], &[]]);
+    s.wait_state(GOAL_REACHED, Duration::from_secs(60));
+    let log = d.log("articd");
+    assert!(log.contains("the arm reported action 1 done but perception shows"), "{log}");
+}
+
+#[test]
+fn a_stalled_or_slipped_action_leaves_the_object_between_states_and_faults() {
+    for (name, fault) in [("stall", "stall@1"), ("slip", "slip@1")] {
+        let d = Domain::new(name);
+        let edits = [("command_timeout_ms = 10000", "command_timeout_ms = 2500"), ("recovery_timeout_ms = 5000", "recovery_timeout_ms = 1500")];
+        let s = System::start_with(&d, &edits, &[], &["--fault", fault], [&[], &[]]);
+        s.wait_state(FAULTED, Duration::from_secs(30));
+        let log = d.log("articd");
+        assert!(log.contains("action 1 failed"), "{name}: {log}");
+        assert!(log.contains("has not been in a discrete state"), "{name}: {log}");
+    }
+}
+
+#[test]
+fn a_hung_worker_is_bypassed_and_garbage_workers_fault() {
+    let d = Domain::new("hung-worker");
+    let edits = [("timeout_ms = 2000", "timeout_ms = 800")];
+    let s = System::start_with(&d, &edits, &[], &[], [&["--fault", "hang"], &[]]);
+    s.wait_state(GOAL_REACHED, Duration::from_secs(60));
+    drop(s);
+    let d = Domain::new("garbage-workers");
+    let s = System::start_with(&d, &edits, &[], &[], [&["--fault", "garbage"], &["--fault", "garbage"]]);
+    s.wait_state(FAULTED, Duration::from_secs(30));
+    let log = d.log("articd");
+    assert!(log.contains("plan requests failed in a row") && log.contains("invalid reply"), "{log}");
 }

@@ -44,6 +44,9 @@ enum Command {
         /// Capture-to-publish latency, ms (default: [camera] latency_ms).
         #[arg(long)]
         latency_ms: Option<f64>,
+        /// Fault injection: after this many seconds, repeat the last frame (stale timestamps).
+        #[arg(long)]
+        freeze_after: Option<f64>,
         /// Scripted human interventions (default: [camera] scenario).
         #[arg(long)]
         scenario: Option<PathBuf>,
@@ -68,6 +71,7 @@ fn run(cli: Cli) -> Result<()> {
             frames,
             ideal,
             latency_ms,
+            freeze_after,
             scenario,
         } => {
             if scenario.is_some() {
@@ -82,6 +86,7 @@ fn run(cli: Cli) -> Result<()> {
                     frames,
                     ideal,
                     latency_ms,
+                    freeze_after_s: freeze_after,
                 },
             )
         }
