@@ -117,6 +117,8 @@ pub enum Command {
     Poses(crate::poses::PosesArgs),
     /// Show the live supervisor state (state, configuration, plan progress, replans, counters).
     Status(crate::status::StatusArgs),
+    /// Randomized episodes end to end on the real processes; reliability figures.
+    Soak(crate::soak::SoakArgs),
     /// Pretty-print articd's JSON log (file or stdin), with --follow, --level and --episode.
     Logs(crate::status::LogsArgs),
     /// Measure latencies between real processes over iceoryx2 (tag poses, plan round trips).
@@ -295,6 +297,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Demo(args) => crate::demo::run(&args),
         Command::Poses(args) => crate::poses::run(&args),
         Command::Status(args) => crate::status::status(&args),
+        Command::Soak(args) => crate::soak::run(&args),
         Command::Logs(args) => crate::status::logs(&args),
         Command::Ipcbench(args) => crate::ipcbench::run(&args),
     };

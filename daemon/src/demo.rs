@@ -68,142 +68,27 @@ pub fn run(args: &DemoArgs) -> Result<u8> {
         .intervention
         .len() as u64;
     let prefix = format!("artic_demo{}_", std::process::id());
-    let tmp;
     let logs = match &args.logs {
         Some(d) => d.clone(),
-        None => {
-            tmp = std::env::temp_dir().join(format!("artic-demo-{}", std::process::id()));
-            tmp.clone()
-        }
-    };
-    std::fs::create_dir_all(&logs).with_context(|| logs.display().to_string())?;
-    let config = args.config.to_string_lossy().into_owned();
-    let cmd = |bin: &str, log: &str| -> Result<Command> {
-        let mut c = Command::new(sibling(bin)?);
-        let f = std::fs::File::create(logs.join(format!("{log}.log")))?;
-        c.env(PREFIX_ENV, &prefix)
-            .stdin(Stdio::null())
-            .stdout(f.try_clone()?)
-            .stderr(f);
-        Ok(c)
+        None => std::env::temp_dir().join(format!("artic-demo-{}", std::process::id())),
     };
     println!("artic demo: the paper's §5 scenario (5 links, Figure 4 KB, granularity 90°) on real processes");
     println!(
         "  camera sim, arm sim, 2 solver workers and articd over iceoryx2 (domain {prefix}); logs in {}\n",
         logs.display()
     );
-    let started = Instant::now();
-    let mut children = Vec::new();
-    let scenario = args.scenario.to_string_lossy().into_owned();
-    children.push(Child2::spawn(
-        "camera",
-        cmd("artic-sim", "camera")?.args(["--config", &config, "camera", "--scenario", &scenario]),
-    )?);
-    children.push(Child2::spawn(
-        "arm",
-        cmd("artic-sim", "arm")?
-            .args(["--config", &config, "arm"])
-            .args(&args.arm_args),
-    )?);
-    for w in 0..loaded.settings.planning.workers {
-        let id = w.to_string();
-        children.push(Child2::spawn(
-            &format!("worker{w}"),
-            cmd("artic-solver", &format!("worker{w}"))?.args(["serve", "--id", &id, "--config", &config]),
-        )?);
-    }
-    let mut articd_cmd = Command::new(sibling("articd")?);
-    articd_cmd
-        .args(["--config", &config, "--log-format", "json"])
-        .env(PREFIX_ENV, &prefix)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped());
-    let mut articd = Child2::spawn("articd", &mut articd_cmd)?;
-    let stderr = articd.child().and_then(|c| c.stderr.take()).context("articd's log")?;
-    let (tx, rx) = std::sync::mpsc::channel::<String>();
-    let log_copy = logs.join("articd.log");
-    std::thread::spawn(move || {
-        let mut copy = std::fs::File::create(log_copy).ok();
-        for line in std::io::BufReader::new(stderr).lines().map_while(|l| l.ok()) {
-            if let Some(f) = copy.as_mut() {
-                use std::io::Write;
-                let _ = writeln!(f, "{line}");
-            }
-            if tx.send(line).is_err() {
-                break;
-            }
-        }
-    });
-
-    let mut s = Summary::default();
-    let deadline = started + Duration::from_secs_f64(args.timeout);
-    let outcome = loop {
-        if shutdown::requested() {
-            break "interrupted";
-        }
-        if Instant::now() > deadline {
-            break "timeout";
-        }
-        let line = match rx.recv_timeout(Duration::from_millis(100)) {
-            Ok(l) => l,
-            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => continue,
-            Err(_) => break "articd exited",
-        };
-        let Ok(v) = serde_json::from_str::<serde_json::Value>(&line) else {
-            continue;
-        };
-        let msg = field(&v, "message").and_then(|m| m.as_str()).unwrap_or("");
-        let t = started.elapsed().as_secs_f64();
-        match msg {
-            "transition" => {
-                let get = |k| field(&v, k).and_then(|x| x.as_str()).unwrap_or("").to_string();
-                let (from, to, cause) = (get("from"), get("to"), get("cause"));
-                s.replans = field(&v, "replans").and_then(|x| x.as_u64()).unwrap_or(s.replans);
-                println!("  [{t:6.2} s] {to:<18} {cause}");
-                if to == "GoalReached" && s.replans >= interventions {
-                    s.goal = true;
-                }
-                if cause.contains("confirmed") {
-                    s.actions += 1;
-                }
-                s.transitions.push((t, from, to, cause));
-                if s.goal {
-                    break "goal";
-                }
-            }
-            "perceived" => {
-                let cfg: Vec<u16> = field(&v, "config")
-                    .and_then(|c| c.as_str())
-                    .map(|c| {
-                        c.trim_matches(|ch| ch == '[' || ch == ']')
-                            .split(',')
-                            .filter_map(|x| x.trim().parse().ok())
-                            .collect()
-                    })
-                    .unwrap_or_default();
-                let b = |k| field(&v, k).and_then(|x| x.as_f64()).unwrap_or(0.0);
-                s.perceived.push((cfg, [b("base_x"), b("base_y")]));
-            }
-            "plan ready after a newly perceived configuration" => {
-                let r = field(&v, "reaction_us").and_then(|x| x.as_u64()).unwrap_or(0);
-                let d = field(&v, "debounce_us").and_then(|x| x.as_u64()).unwrap_or(0);
-                println!("  [{t:6.2} s]                    plan ready {:.2} ms after the configuration was stable (debounce {:.0} ms)", r as f64 / 1e3, d as f64 / 1e3);
-                s.reactions_us.push(r);
-                s.debounce_us.push(d);
-            }
-            _ => {}
-        }
+    let spec = Episode {
+        config: &args.config,
+        scenario: &args.scenario,
+        arm_args: &args.arm_args,
+        timeout: Duration::from_secs_f64(args.timeout),
+        logs: &logs,
+        prefix: &prefix,
+        interventions,
+        live: true,
     };
-    let wall = started.elapsed();
-    // Stop articd first (it stops the arm), then the others.
-    let code = articd.stop(Duration::from_secs(2));
-    for c in children.iter_mut().rev() {
-        c.stop(Duration::from_secs(2));
-    }
-    drop(children);
-    remove_domain_segments(&prefix);
-
+    let r = episode(&spec, &loaded)?;
+    let (s, outcome, wall, code) = (&r.summary, r.outcome, r.wall, r.articd_exit);
     // The storyboard: every configuration articd perceived, in order.
     if !s.perceived.is_empty() {
         let mut dedup: Vec<(Vec<u16>, [f64; 2])> = Vec::new();
@@ -255,6 +140,13 @@ pub fn run(args: &DemoArgs) -> Result<u8> {
         s.perceived.len()
     );
     println!("  articd exit code:    {}", code.map_or("?".into(), |c| c.to_string()));
+    let rss: Vec<String> = r
+        .peak_rss_kb
+        .iter()
+        .map(|(n, kb)| format!("{n} {:.1} MiB", *kb as f64 / 1024.0))
+        .collect();
+    println!("  peak RSS:            {}", rss.join(", "));
+    println!("  shared memory left:  {} segment(s)", r.leaked.len());
     if args.logs.is_none() && s.goal {
         let _ = std::fs::remove_dir_all(&logs);
     }
@@ -262,5 +154,205 @@ pub fn run(args: &DemoArgs) -> Result<u8> {
         "goal" => exit::OK,
         "interrupted" => 130,
         _ => exit::REJECTED,
+    })
+}
+
+/// One run of the whole system, as the demo and the soak do it.
+pub struct Episode<'a> {
+    pub config: &'a std::path::Path,
+    pub scenario: &'a std::path::Path,
+    pub arm_args: &'a [String],
+    pub timeout: Duration,
+    pub logs: &'a std::path::Path,
+    pub prefix: &'a str,
+    /// Interventions in the scenario: the run ends at the goal once that many replans happened,
+    /// or after the goal held for 2 s (an intervention scheduled past the plan's end never comes).
+    pub interventions: u64,
+    /// Print each transition as it happens.
+    pub live: bool,
+}
+
+pub struct EpisodeResult {
+    pub summary: Summary,
+    pub outcome: &'static str,
+    pub wall: Duration,
+    pub articd_exit: Option<i32>,
+    /// Peak resident memory of each process (VmHWM), kB.
+    pub peak_rss_kb: Vec<(String, u64)>,
+    /// Shared-memory files of the domain left after every process stopped
+    /// (iceoryx2's persistent management segment excluded).
+    pub leaked: Vec<String>,
+    /// The last transition's target state and cause.
+    pub last: Option<(String, String)>,
+}
+
+fn peak_rss_kb(pid: u32) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+pub fn episode(spec: &Episode, loaded: &artic_ipc::settings::Loaded) -> Result<EpisodeResult> {
+    let (logs, prefix, args_timeout) = (spec.logs, spec.prefix, spec.timeout);
+    std::fs::create_dir_all(logs).with_context(|| logs.display().to_string())?;
+    let config = spec.config.to_string_lossy().into_owned();
+    let cmd = |bin: &str, log: &str| -> Result<Command> {
+        let mut c = Command::new(sibling(bin)?);
+        let f = std::fs::File::create(logs.join(format!("{log}.log")))?;
+        c.env(PREFIX_ENV, prefix)
+            .stdin(Stdio::null())
+            .stdout(f.try_clone()?)
+            .stderr(f);
+        Ok(c)
+    };
+    let started = Instant::now();
+    let mut children = Vec::new();
+    let scenario = spec.scenario.to_string_lossy().into_owned();
+    children.push(Child2::spawn(
+        "camera",
+        cmd("artic-sim", "camera")?.args(["--config", &config, "camera", "--scenario", &scenario]),
+    )?);
+    children.push(Child2::spawn(
+        "arm",
+        cmd("artic-sim", "arm")?
+            .args(["--config", &config, "arm"])
+            .args(spec.arm_args),
+    )?);
+    for w in 0..loaded.settings.planning.workers {
+        let id = w.to_string();
+        children.push(Child2::spawn(
+            &format!("worker{w}"),
+            cmd("artic-solver", &format!("worker{w}"))?.args(["serve", "--id", &id, "--config", &config]),
+        )?);
+    }
+    let mut articd_cmd = Command::new(sibling("articd")?);
+    articd_cmd
+        .args(["--config", &config, "--log-format", "json"])
+        .env(PREFIX_ENV, prefix)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    let mut articd = Child2::spawn("articd", &mut articd_cmd)?;
+    let stderr = articd.child().and_then(|c| c.stderr.take()).context("articd's log")?;
+    let (tx, rx) = std::sync::mpsc::channel::<String>();
+    let log_copy = logs.join("articd.log");
+    std::thread::spawn(move || {
+        let mut copy = std::fs::File::create(log_copy).ok();
+        for line in std::io::BufReader::new(stderr).lines().map_while(|l| l.ok()) {
+            if let Some(f) = copy.as_mut() {
+                use std::io::Write;
+                let _ = writeln!(f, "{line}");
+            }
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+
+    let mut s = Summary::default();
+    let deadline = started + args_timeout;
+    let mut goal_since: Option<Instant> = None;
+    let mut faulted_since: Option<Instant> = None;
+    let outcome = loop {
+        if shutdown::requested() {
+            break "interrupted";
+        }
+        if Instant::now() > deadline {
+            break "timeout";
+        }
+        if goal_since.is_some_and(|t| t.elapsed() >= Duration::from_secs(2)) {
+            s.goal = true;
+            break "goal";
+        }
+        // Faulted for 3 s with nothing happening: it waits for a human who is not coming.
+        if faulted_since.is_some_and(|t| t.elapsed() >= Duration::from_secs(3)) {
+            break "faulted";
+        }
+        let line = match rx.recv_timeout(Duration::from_millis(100)) {
+            Ok(l) => l,
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => continue,
+            Err(_) => break "articd exited",
+        };
+        let Ok(v) = serde_json::from_str::<serde_json::Value>(&line) else {
+            continue;
+        };
+        let msg = field(&v, "message").and_then(|m| m.as_str()).unwrap_or("");
+        let t = started.elapsed().as_secs_f64();
+        match msg {
+            "transition" => {
+                let get = |k| field(&v, k).and_then(|x| x.as_str()).unwrap_or("").to_string();
+                let (from, to, cause) = (get("from"), get("to"), get("cause"));
+                s.replans = field(&v, "replans").and_then(|x| x.as_u64()).unwrap_or(s.replans);
+                if spec.live {
+                    println!("  [{t:6.2} s] {to:<18} {cause}");
+                }
+                goal_since = (to == "GoalReached").then(Instant::now);
+                faulted_since = (to == "Faulted").then(Instant::now);
+                if to == "GoalReached" && s.replans >= spec.interventions {
+                    s.goal = true;
+                }
+                if cause.contains("confirmed") {
+                    s.actions += 1;
+                }
+                s.transitions.push((t, from, to, cause));
+                if s.goal {
+                    break "goal";
+                }
+            }
+            "perceived" => {
+                let cfg: Vec<u16> = field(&v, "config")
+                    .and_then(|c| c.as_str())
+                    .map(|c| {
+                        c.trim_matches(|ch| ch == '[' || ch == ']')
+                            .split(',')
+                            .filter_map(|x| x.trim().parse().ok())
+                            .collect()
+                    })
+                    .unwrap_or_default();
+                let b = |k| field(&v, k).and_then(|x| x.as_f64()).unwrap_or(0.0);
+                s.perceived.push((cfg, [b("base_x"), b("base_y")]));
+            }
+            "plan ready after a newly perceived configuration" => {
+                let r = field(&v, "reaction_us").and_then(|x| x.as_u64()).unwrap_or(0);
+                let d = field(&v, "debounce_us").and_then(|x| x.as_u64()).unwrap_or(0);
+                if spec.live {
+                    println!("  [{t:6.2} s]                    plan ready {:.2} ms after the configuration was stable (debounce {:.0} ms)", r as f64 / 1e3, d as f64 / 1e3);
+                }
+                s.reactions_us.push(r);
+                s.debounce_us.push(d);
+            }
+            _ => {}
+        }
+    };
+    let wall = started.elapsed();
+    let mut peak_rss = Vec::new();
+    for c in std::iter::once(&articd).chain(children.iter()) {
+        if let Some(kb) = c.pid().and_then(peak_rss_kb) {
+            peak_rss.push((c.name.clone(), kb));
+        }
+    }
+    // Stop articd first (it stops the arm), then the others.
+    let code = articd.stop(Duration::from_secs(2));
+    for c in children.iter_mut().rev() {
+        c.stop(Duration::from_secs(2));
+    }
+    drop(children);
+    let leaked: Vec<String> = std::fs::read_dir("/dev/shm")
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(prefix) && !n.ends_with(".global_mgmt"))
+        .collect();
+    remove_domain_segments(prefix);
+    let last = s.transitions.last().map(|t| (t.2.clone(), t.3.clone()));
+    Ok(EpisodeResult {
+        summary: s,
+        outcome,
+        wall,
+        articd_exit: code,
+        peak_rss_kb: peak_rss,
+        leaked,
+        last,
     })
 }

@@ -11,6 +11,7 @@ pub mod geobench;
 pub mod ipcbench;
 pub mod poses;
 pub mod procs;
+pub mod soak;
 pub mod status;
 pub mod storyboard;
 pub mod supervisor;

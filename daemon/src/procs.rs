@@ -77,6 +77,10 @@ impl Child2 {
         })
     }
 
+    pub fn pid(&self) -> Option<u32> {
+        self.child.as_ref().map(Child::id)
+    }
+
     pub fn child(&mut self) -> Option<&mut Child> {
         self.child.as_mut()
     }

@@ -678,21 +678,48 @@ fn articd_refuses_hostile_settings_before_starting_anything() {
     let kb = |name: &str, text: &str| t.file(name, text);
     let good_obj = object("good.toml", &five);
     let good_kb = kb("good.lp", &fig4);
-    let long: String = format!("name = \"long\"\nthickness = 0.03\nlengths = [{}]\n", vec!["0.1"; 10_000].join(", "));
+    let long: String = format!(
+        "name = \"long\"\nthickness = 0.03\nlengths = [{}]\n",
+        vec!["0.1"; 10_000].join(", ")
+    );
     let cases: Vec<(String, &str)> = vec![
         // Wrong type, unknown key, missing section.
         (base(&good_obj, &good_kb) + "[camera]\nrate_hz = \"fast\"\n", "rate_hz"),
         (base(&good_obj, &good_kb) + "[camera]\nframerate = 30\n", "framerate"),
         ("[planning]\nworkers = 2\n".to_string(), "object"),
         // Granularity 7 (does not divide 360): the KB is inconsistent (k4).
-        (base(&good_obj, &kb("g7.lp", &fig4.replace("granularity = 90", "granularity = 7"))), "object.kb"),
+        (
+            base(
+                &good_obj,
+                &kb("g7.lp", &fig4.replace("granularity = 90", "granularity = 7")),
+            ),
+            "object.kb",
+        ),
         // Negative lengths, no links, 10 000 links.
-        (base(&object("neg.toml", &five.replace("0.20, 0.20, 0.20", "0.20, -0.20, 0.20")), &good_kb), "lengths[1]"),
-        (base(&object("none.toml", "name = \"none\"\nthickness = 0.03\nlengths = []\n"), &good_kb), "lengths"),
+        (
+            base(
+                &object("neg.toml", &five.replace("0.20, 0.20, 0.20", "0.20, -0.20, 0.20")),
+                &good_kb,
+            ),
+            "lengths[1]",
+        ),
+        (
+            base(
+                &object("none.toml", "name = \"none\"\nthickness = 0.03\nlengths = []\n"),
+                &good_kb,
+            ),
+            "lengths",
+        ),
         (base(&object("long.toml", &long), &good_kb), "object.model"),
         // Impossible values.
-        (base(&good_obj, &good_kb) + "[supervisor]\ncommand_timeout_ms = 0\n", "supervisor.command_timeout_ms"),
-        (base(&good_obj, &good_kb) + "[perception]\nangle_deg = -1\n", "angle_deg"),
+        (
+            base(&good_obj, &good_kb) + "[supervisor]\ncommand_timeout_ms = 0\n",
+            "supervisor.command_timeout_ms",
+        ),
+        (
+            base(&good_obj, &good_kb) + "[perception]\nangle_deg = -1\n",
+            "angle_deg",
+        ),
     ];
     let prefix = format!("artic_cli_hostile{}_", std::process::id());
     for (i, (text, key)) in cases.iter().enumerate() {

@@ -99,7 +99,9 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
         let tags = world.tags();
         let now = proto::monotonic_ns();
         // Fault injection: a frozen camera repeats its last frame, timestamps and all.
-        let frozen = opts.freeze_after_s.is_some_and(|t| started.elapsed().as_secs_f64() >= t);
+        let frozen = opts
+            .freeze_after_s
+            .is_some_and(|t| started.elapsed().as_secs_f64() >= t);
         if frozen {
             if let Some(f) = last.as_ref() {
                 tx.send_with(|slot| *slot = *f)?;

@@ -43,7 +43,9 @@ impl<'a> System<'a> {
     /// Starts everything with extra arguments for the camera, the arm and each worker.
     fn start_with(d: &'a Domain, edits: &[(&str, &str)], cam: &[&str], arm: &[&str], workers: [&[&str]; 2]) -> Self {
         let cfg = settings(d, edits);
-        let with = |base: &[&str], extra: &[&str]| -> Vec<String> { base.iter().chain(extra).map(|s| s.to_string()).collect() };
+        let with = |base: &[&str], extra: &[&str]| -> Vec<String> {
+            base.iter().chain(extra).map(|s| s.to_string()).collect()
+        };
         let spawn = |bin: &str, log: &str, args: Vec<String>| {
             let a: Vec<&str> = args.iter().map(String::as_str).collect();
             d.spawn(bin, log, &a)
@@ -51,8 +53,16 @@ impl<'a> System<'a> {
         let procs = vec![
             spawn("artic-sim", "camera", with(&["--config", &cfg, "camera"], cam)),
             spawn("artic-sim", "arm", with(&["--config", &cfg, "arm"], arm)),
-            spawn("artic-solver", "worker0", with(&["serve", "--id", "0", "--config", &cfg], workers[0])),
-            spawn("artic-solver", "worker1", with(&["serve", "--id", "1", "--config", &cfg], workers[1])),
+            spawn(
+                "artic-solver",
+                "worker0",
+                with(&["serve", "--id", "0", "--config", &cfg], workers[0]),
+            ),
+            spawn(
+                "artic-solver",
+                "worker1",
+                with(&["serve", "--id", "1", "--config", &cfg], workers[1]),
+            ),
             d.spawn("articd", "articd", &["--config", &cfg]),
         ];
         let bus = Bus::with_prefix("faults-test", Some(&d.prefix)).unwrap();
@@ -175,7 +185,11 @@ fn a_frozen_camera_is_stale_and_pauses() {
     let s = System::start_with(&d, &[], &["--freeze-after", "1.5"], &[], [&[], &[]]);
     let paused = s.wait_state(PAUSED, Duration::from_secs(30));
     assert!(paused.frames_dropped > 0, "stale frames are dropped and counted");
-    assert!(d.log("articd").contains("no valid tag poses for"), "{}", d.log("articd"));
+    assert!(
+        d.log("articd").contains("no valid tag poses for"),
+        "{}",
+        d.log("articd")
+    );
 }
 
 #[test]
@@ -192,14 +206,20 @@ fn success_reported_without_motion_is_caught_and_replanned() {
     let s = System::start_with(&d, &[], &[], &["--fault", "ghost@1"], [&[], &[]]);
     s.wait_state(GOAL_REACHED, Duration::from_secs(60));
     let log = d.log("articd");
-    assert!(log.contains("the arm reported action 1 done but perception shows"), "{log}");
+    assert!(
+        log.contains("the arm reported action 1 done but perception shows"),
+        "{log}"
+    );
 }
 
 #[test]
 fn a_stalled_or_slipped_action_leaves_the_object_between_states_and_faults() {
     for (name, fault) in [("stall", "stall@1"), ("slip", "slip@1")] {
         let d = Domain::new(name);
-        let edits = [("command_timeout_ms = 10000", "command_timeout_ms = 2500"), ("recovery_timeout_ms = 5000", "recovery_timeout_ms = 1500")];
+        let edits = [
+            ("command_timeout_ms = 10000", "command_timeout_ms = 2500"),
+            ("recovery_timeout_ms = 5000", "recovery_timeout_ms = 1500"),
+        ];
         let s = System::start_with(&d, &edits, &[], &["--fault", fault], [&[], &[]]);
         s.wait_state(FAULTED, Duration::from_secs(30));
         let log = d.log("articd");
@@ -219,5 +239,8 @@ fn a_hung_worker_is_bypassed_and_garbage_workers_fault() {
     let s = System::start_with(&d, &edits, &[], &[], [&["--fault", "garbage"], &["--fault", "garbage"]]);
     s.wait_state(FAULTED, Duration::from_secs(30));
     let log = d.log("articd");
-    assert!(log.contains("plan requests failed in a row") && log.contains("invalid reply"), "{log}");
+    assert!(
+        log.contains("plan requests failed in a row") && log.contains("invalid reply"),
+        "{log}"
+    );
 }

@@ -1,0 +1,222 @@
+//! `artic soak`: randomized episodes end to end on the real processes.
+//!
+//! Each episode draws a collision-free start and goal on the settings' object
+//! (granularity 90°, a plan with geometry must exist), maybe a human
+//! intervention (the tip link flicked by ±90° during action 1 or 2) and maybe a
+//! recoverable arm fault (refuse or ghost on command 1 or 2), then runs camera,
+//! arm, workers and articd as `artic demo` does and records the outcome, the
+//! replans, the reaction times, every process's peak RSS and the shared memory
+//! left after shutdown. Seeded: the same seed gives the same episodes.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use artic_ipc::settings::Settings;
+use artic_solver::geometry;
+use artic_solver::kb::KbFormat;
+use artic_solver::model::{Mode, Problem};
+use artic_solver::rng::Rng;
+use artic_solver::search::SearchLimits;
+
+use crate::cli::exit;
+use crate::demo::{episode, Episode};
+
+#[derive(clap::Args, Debug)]
+pub struct SoakArgs {
+    #[arg(long, default_value_t = 20)]
+    pub episodes: u64,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Base settings (object, cell, tolerances, rates); each episode gets its own KB.
+    #[arg(long, default_value_os_t = artic_ipc::settings::default_path())]
+    pub config: PathBuf,
+    /// Per-episode limit, seconds.
+    #[arg(long, default_value_t = 60.0)]
+    pub timeout: f64,
+    /// Keep every episode's logs here (default: a temporary directory, removed).
+    #[arg(long)]
+    pub logs: Option<PathBuf>,
+}
+
+fn quantile(xs: &mut [u64], q: f64) -> f64 {
+    if xs.is_empty() {
+        return 0.0;
+    }
+    xs.sort_unstable();
+    xs[((xs.len() - 1) as f64 * q).round() as usize] as f64
+}
+
+/// The base settings with absolute model paths and `kb` replaced.
+fn settings_text(base: &Path, kb: &Path) -> Result<String> {
+    let dir = base.parent().unwrap_or(Path::new(".")).canonicalize()?;
+    let text = std::fs::read_to_string(base).with_context(|| base.display().to_string())?;
+    let mut out = String::new();
+    let mut in_object = false;
+    for line in text.lines() {
+        let t = line.trim_start();
+        if t.starts_with('[') {
+            in_object = t.starts_with("[object]");
+        }
+        if in_object {
+            if let Some((key, value)) = t.split_once('=') {
+                let key = key.trim();
+                let value = value.trim().trim_matches('"');
+                match key {
+                    "kb" => out += &format!("kb = \"{}\"\n", kb.display()),
+                    "model" | "cell" => out += &format!("{key} = \"{}\"\n", dir.join(value).display()),
+                    _ => out += &format!("{line}\n"),
+                }
+                continue;
+            }
+        }
+        out += &format!("{line}\n");
+    }
+    Ok(out)
+}
+
+pub fn run(args: &SoakArgs) -> Result<u8> {
+    artic_ipc::shutdown::install();
+    crate::procs::ensure_siblings(&["articd", "artic-solver", "artic-sim"])?;
+    let base = Settings::load(&args.config)?;
+    let n = base.problem.links();
+    let (object, cell) = (&base.object, &base.cell);
+    let root = args
+        .logs
+        .clone()
+        .unwrap_or_else(|| std::env::temp_dir().join(format!("artic-soak-{}", std::process::id())));
+    std::fs::create_dir_all(&root)?;
+    let mut rng = Rng::new(args.seed);
+    let (mut goals, mut replans, mut faulted, mut timeouts, mut leaked) = (0u64, 0u64, 0u64, 0u64, 0usize);
+    let mut reactions: Vec<u64> = Vec::new();
+    let mut peak: std::collections::BTreeMap<String, u64> = Default::default();
+    println!("artic soak: {} episodes, seed {}, {n} links", args.episodes, args.seed);
+    for ep in 1..=args.episodes {
+        if artic_ipc::shutdown::requested() {
+            break;
+        }
+        // A start and goal that are allowed and connected by an executable plan.
+        let draw = |rng: &mut Rng| -> Vec<u16> { (0..n).map(|_| (rng.below(4) * 90) as u16).collect() };
+        let (start, goal) = loop {
+            let (s, g) = (draw(&mut rng), draw(&mut rng));
+            let ok = |c: &[u16]| geometry::check_configuration(object, cell, cell.object_base, c).is_empty();
+            if s == g || !ok(&s) || !ok(&g) {
+                continue;
+            }
+            let p = Problem::from_degrees(90, &s, &g.iter().map(|&a| Some(a)).collect::<Vec<_>>())?;
+            let limits = SearchLimits {
+                max_expansions: 50_000,
+                cancel: None,
+            };
+            if crate::backend::geometric_plan(&p, Mode::Both, object, cell, cell.object_base, limits).is_ok() {
+                break (s, g);
+            }
+        };
+        let dir = root.join(format!("episode-{ep:04}"));
+        std::fs::create_dir_all(&dir)?;
+        let problem = Problem::from_degrees(90, &start, &goal.iter().map(|&a| Some(a)).collect::<Vec<_>>())?;
+        let kb = dir.join("kb.lp");
+        std::fs::write(&kb, problem.to_kb().write(KbFormat::Paper))?;
+        let cfg = dir.join("artic.toml");
+        std::fs::write(&cfg, settings_text(&args.config, &kb)?)?;
+        let intervene = rng.below(2) == 1;
+        let scenario = dir.join("scenario.toml");
+        let mut text = String::new();
+        if intervene {
+            let delta = if rng.below(2) == 0 { 90 } else { -90 };
+            text = format!(
+                "[[intervention]]\nduring_action = {}\nlink = {n}\ndelta_deg = {delta}\n",
+                1 + rng.below(2)
+            );
+        }
+        std::fs::write(&scenario, &text)?;
+        let arm_args: Vec<String> = match rng.below(6) {
+            0 => vec!["--fault".into(), format!("refuse@{}", 1 + rng.below(2))],
+            1 => vec!["--fault".into(), format!("ghost@{}", 1 + rng.below(2))],
+            _ => vec![],
+        };
+        let loaded = Settings::load(&cfg)?;
+        let prefix = format!("artic_soak{}_{ep}_", std::process::id());
+        let spec = Episode {
+            config: &cfg,
+            scenario: &scenario,
+            arm_args: &arm_args,
+            timeout: Duration::from_secs_f64(args.timeout),
+            logs: &dir,
+            prefix: &prefix,
+            interventions: u64::from(intervene),
+            live: false,
+        };
+        let r = episode(&spec, &loaded)?;
+        let s = &r.summary;
+        replans += s.replans;
+        reactions.extend(&s.reactions_us);
+        leaked += r.leaked.len();
+        for (name, kb) in &r.peak_rss_kb {
+            let e = peak
+                .entry(name.trim_end_matches(char::is_numeric).to_string())
+                .or_default();
+            *e = (*e).max(*kb);
+        }
+        let last = r.last.clone().unwrap_or_default();
+        match r.outcome {
+            "goal" => goals += 1,
+            "faulted" => faulted += 1,
+            _ => timeouts += 1,
+        }
+        println!(
+            "  episode {ep:>4}: {:<7} {start:?} → {goal:?}{}{}  replans {}  {:.1} s{}",
+            r.outcome,
+            if intervene { ", intervention" } else { "" },
+            if arm_args.is_empty() {
+                String::new()
+            } else {
+                format!(", arm {}", arm_args[1])
+            },
+            s.replans,
+            r.wall.as_secs_f64(),
+            if r.outcome == "goal" {
+                String::new()
+            } else {
+                format!("  (last: {} — {})", last.0, last.1)
+            }
+        );
+        if r.outcome == "interrupted" {
+            break;
+        }
+    }
+    let episodes = goals + faulted + timeouts;
+    println!("\nsoak summary (seed {}):", args.seed);
+    println!("  episodes reaching the goal: {goals} of {episodes}");
+    println!("  faulted, waiting for a human (no executable plan from the perceived configuration): {faulted}");
+    println!("  other outcomes (timeouts, articd exits): {timeouts}");
+    println!("  replans: {replans}");
+    let mean = if reactions.is_empty() {
+        0.0
+    } else {
+        reactions.iter().sum::<u64>() as f64 / reactions.len() as f64
+    };
+    println!(
+        "  reaction (stable configuration → plan ready): mean {:.2} ms, p99 {:.2} ms, n {}",
+        mean / 1e3,
+        quantile(&mut reactions, 0.99) / 1e3,
+        reactions.len()
+    );
+    let rss: Vec<String> = peak
+        .iter()
+        .map(|(n, kb)| format!("{n} {:.1} MiB", *kb as f64 / 1024.0))
+        .collect();
+    println!("  peak RSS: {}", rss.join(", "));
+    println!("  shared-memory segments left after shutdown: {leaked}");
+    if args.logs.is_none() {
+        let _ = std::fs::remove_dir_all(&root);
+    }
+    // Faulted episodes are correct behaviour (a random intervention, or perception noise at
+    // the table edge, can leave no executable plan: the supervisor waits for a human);
+    // anything else fails.
+    Ok(if timeouts == 0 && leaked == 0 && goals > 0 {
+        exit::OK
+    } else {
+        exit::REJECTED
+    })
+}
