@@ -492,7 +492,7 @@ pub struct SupervisorStatus {
     /// Links used in `config_deg`.
     pub links: u16,
     pub _pad1: [u8; 6],
-    /// The last accepted configuration, degrees.
+    /// The last configuration perceived (kept while the object moves), degrees.
     pub config_deg: [u16; MAX_LINKS],
     pub cause_len: u32,
     pub _pad2: u32,

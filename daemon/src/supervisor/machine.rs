@@ -231,6 +231,8 @@ pub struct Supervisor {
     pub params: Params,
     /// The configuration perceived now (None while frames are not a discrete state).
     pub latest: Option<Config>,
+    /// The last configuration perceived (kept while the object moves), for operators.
+    pub last_seen: Option<Config>,
     pub base: [f64; 2],
     pub plan: Option<ActivePlan>,
     /// A plan that arrived while the arm was still busy.
@@ -253,6 +255,7 @@ impl Supervisor {
             state: State::Starting,
             params,
             latest: None,
+            last_seen: None,
             base: [0.0; 2],
             plan: None,
             pending: None,
@@ -593,6 +596,7 @@ impl Supervisor {
             }
             Event::Perceived { config, base, at_ms } => {
                 self.latest = Some(config.clone());
+                self.last_seen = Some(config.clone());
                 self.base = base;
                 self.not_discrete_since_ms = None;
                 self.now_ms = self.now_ms.max(at_ms);

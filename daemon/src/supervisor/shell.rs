@@ -202,7 +202,7 @@ async fn main_loop(loaded: Loaded, sd: sdnotify::Notifier) -> Result<()> {
                 time_ns: proto::monotonic_ns(),
                 ..Default::default()
             };
-            if let Some(cfg) = &sup.latest {
+            if let Some(cfg) = &sup.last_seen {
                 st.links = cfg.len() as u16;
                 st.config_deg[..cfg.len()].copy_from_slice(cfg);
             }
