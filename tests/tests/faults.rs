@@ -206,8 +206,10 @@ fn success_reported_without_motion_is_caught_and_replanned() {
     let s = System::start_with(&d, &[], &[], &["--fault", "ghost@1"], [&[], &[]]);
     s.wait_state(GOAL_REACHED, Duration::from_secs(60));
     let log = d.log("articd");
+    // Caught either by the verify timeout or by a re-perceived configuration that is
+    // still the action's start.
     assert!(
-        log.contains("the arm reported action 1 done but perception shows"),
+        log.contains("the arm reported action 1 done but perception shows") || log.contains("after action 1, expected"),
         "{log}"
     );
 }
