@@ -73,23 +73,14 @@ impl Domain {
 
     /// Shared-memory files of this domain left in /dev/shm.
     pub fn shm_files(&self) -> Vec<String> {
-        std::fs::read_dir("/dev/shm")
-            .map(|d| {
-                d.filter_map(|e| e.ok())
-                    .map(|e| e.file_name().to_string_lossy().into_owned())
-                    .filter(|n| n.starts_with(&self.prefix))
-                    .collect()
-            })
-            .unwrap_or_default()
+        artic_ipc::bus::domain_files(&self.prefix)
     }
 }
 
 impl Drop for Domain {
     fn drop(&mut self) {
         // iceoryx2 keeps one persistent management segment per domain; remove ours.
-        for f in self.shm_files() {
-            let _ = std::fs::remove_file(Path::new("/dev/shm").join(f));
-        }
+        artic_ipc::bus::remove_domain_files(&self.prefix);
         if !std::thread::panicking() {
             let _ = std::fs::remove_dir_all(&self.dir);
         } else {

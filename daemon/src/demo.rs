@@ -13,14 +13,14 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use artic_ipc::bus::PREFIX_ENV;
+use artic_ipc::bus::{domain_files, remove_domain_files, DOMAIN_SEGMENT_SUFFIX, PREFIX_ENV};
 use artic_ipc::settings::Settings;
 use artic_ipc::shutdown;
 use artic_solver::model::Mode;
 use artic_solver::plan::Plan;
 
 use crate::cli::exit;
-use crate::procs::{remove_domain_segments, sibling, Child2};
+use crate::procs::{sibling, Child2};
 
 #[derive(clap::Args, Debug)]
 pub struct DemoArgs {
@@ -337,14 +337,11 @@ pub fn episode(spec: &Episode, loaded: &artic_ipc::settings::Loaded) -> Result<E
         c.stop(Duration::from_secs(2));
     }
     drop(children);
-    let leaked: Vec<String> = std::fs::read_dir("/dev/shm")
+    let leaked: Vec<String> = domain_files(prefix)
         .into_iter()
-        .flatten()
-        .flatten()
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with(prefix) && !n.ends_with(".global_mgmt"))
+        .filter(|n| !n.ends_with(DOMAIN_SEGMENT_SUFFIX))
         .collect();
-    remove_domain_segments(prefix);
+    remove_domain_files(prefix);
     let last = s.transitions.last().map(|t| (t.2.clone(), t.3.clone()));
     Ok(EpisodeResult {
         summary: s,

@@ -14,7 +14,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
-use artic_ipc::bus::{Bus, PREFIX_ENV};
+use artic_ipc::bus::{remove_domain_files, Bus, PREFIX_ENV};
 use artic_ipc::convert;
 use artic_ipc::pool::{Pool, PoolOutcome};
 use artic_ipc::protocol::{monotonic_ns, qos, service, status, TagPoseFrame};
@@ -22,7 +22,7 @@ use artic_ipc::settings::Settings;
 use artic_solver::model::Mode;
 
 use crate::cli::exit;
-use crate::procs::{remove_domain_segments, sibling, Child2};
+use crate::procs::{sibling, Child2};
 
 #[derive(clap::Args, Debug)]
 pub struct IpcBenchArgs {
@@ -165,6 +165,6 @@ pub fn run(args: &IpcBenchArgs) -> Result<u8> {
     drop(worker);
     drop(cam);
     // The persistent management segment of this benchmark's own domain.
-    remove_domain_segments(&prefix);
+    remove_domain_files(&prefix);
     Ok(exit::OK)
 }

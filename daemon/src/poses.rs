@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use artic_ipc::bus::Bus;
-use artic_ipc::check::{self, Counters, FrameLimits};
+use artic_ipc::check::{self, Counters};
 use artic_ipc::protocol::{monotonic_ns, qos, service, TagPoseFrame};
 use artic_ipc::settings::Settings;
 use artic_solver::perception::perceive;
@@ -41,10 +41,7 @@ pub fn run(args: &PosesArgs) -> Result<u8> {
     );
     let loaded = Settings::load(&args.config)?;
     let per = &loaded.settings.perception;
-    let limits = FrameLimits {
-        max_age_ns: per.max_frame_age_ms * 1_000_000,
-        ..FrameLimits::new(loaded.problem.links())
-    };
+    let limits = per.frame_limits(loaded.problem.links());
     let tol = per.tolerances();
     let g = loaded.problem.granularity;
     let bus = Bus::new(&format!("artic-poses-{}", std::process::id())).context("starting an iceoryx2 node")?;

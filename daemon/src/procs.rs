@@ -113,12 +113,3 @@ impl Drop for Child2 {
         self.stop(Duration::from_secs(2));
     }
 }
-
-/// Removes the persistent iceoryx2 management segment of a private domain.
-pub fn remove_domain_segments(prefix: &str) {
-    for e in std::fs::read_dir("/dev/shm").into_iter().flatten().flatten() {
-        if e.file_name().to_string_lossy().starts_with(prefix) {
-            let _ = std::fs::remove_file(e.path());
-        }
-    }
-}

@@ -622,11 +622,7 @@ fn status_without_a_supervisor_exits_3_and_says_why() {
         .env("ARTIC_IPC_PREFIX", &prefix)
         .output()
         .unwrap();
-    for e in std::fs::read_dir("/dev/shm").into_iter().flatten().flatten() {
-        if e.file_name().to_string_lossy().starts_with(&prefix) {
-            let _ = std::fs::remove_file(e.path());
-        }
-    }
+    artic_ipc::bus::remove_domain_files(&prefix);
     assert_eq!(out.status.code(), Some(3));
     assert!(String::from_utf8_lossy(&out.stderr).contains("is articd running"));
 }
@@ -733,10 +729,6 @@ fn articd_refuses_hostile_settings_before_starting_anything() {
         assert_eq!(out.status.code(), Some(2), "case {i}: {err}");
         assert!(err.contains(key), "case {i}: expected {key:?} in: {err}");
     }
-    let started: Vec<_> = std::fs::read_dir("/dev/shm")
-        .unwrap()
-        .flatten()
-        .filter(|e| e.file_name().to_string_lossy().starts_with(&prefix))
-        .collect();
+    let started = artic_ipc::bus::domain_files(&prefix);
     assert!(started.is_empty(), "articd started something: {started:?}");
 }

@@ -287,6 +287,11 @@ impl Problem {
     pub fn degrees(&self, cfg: &[u16]) -> Vec<u16> {
         cfg.iter().map(|&a| a * self.granularity).collect()
     }
+
+    /// The goal per link in degrees (`None` where the KB sets no goal).
+    pub fn goal_degrees(&self) -> Vec<Option<u16>> {
+        self.goals.iter().map(|o| o.map(|s| s * self.granularity)).collect()
+    }
 }
 
 #[cfg(test)]

@@ -244,23 +244,24 @@ impl Plan {
 
     /// The plan's moves (link, side, direction), as the supervisor replays them.
     pub fn moves(&self) -> Vec<Move> {
-        self.actions
-            .iter()
-            .map(|a| {
-                let side = if a.hold + 1 == a.link {
-                    Side::Forward
-                } else {
-                    Side::Backward
-                };
-                let delta = if (a.from + self.granularity) % 360 == a.to {
-                    1
-                } else {
-                    -1
-                };
-                Move::new(a.link, side, delta)
-            })
-            .collect()
+        moves_of(&self.actions, self.granularity)
     }
+}
+
+/// The moves (link, side, direction) of `actions` at `granularity` degrees per step.
+pub fn moves_of(actions: &[Action], granularity: u16) -> Vec<Move> {
+    actions
+        .iter()
+        .map(|a| {
+            let side = if a.hold + 1 == a.link {
+                Side::Forward
+            } else {
+                Side::Backward
+            };
+            let delta = if (a.from + granularity) % 360 == a.to { 1 } else { -1 };
+            Move::new(a.link, side, delta)
+        })
+        .collect()
 }
 
 /// Reads a plan in any of the three forms, told apart by content.

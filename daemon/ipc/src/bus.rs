@@ -27,6 +27,31 @@ use crate::protocol::{self, qos, PubSubQos};
 /// processes with different prefixes never see each other (tests use one each).
 pub const PREFIX_ENV: &str = "ARTIC_IPC_PREFIX";
 
+/// Where iceoryx2 keeps its shared-memory segments on Linux.
+const SHM_DIR: &str = "/dev/shm";
+
+/// Suffix of the persistent management segment iceoryx2 keeps per domain.
+pub const DOMAIN_SEGMENT_SUFFIX: &str = ".global_mgmt";
+
+/// The shared-memory files of the domain `prefix` (names, in /dev/shm).
+pub fn domain_files(prefix: &str) -> Vec<String> {
+    std::fs::read_dir(SHM_DIR)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(prefix))
+        .collect()
+}
+
+/// Removes every shared-memory file of the domain `prefix`: for private domains
+/// (tests, benchmarks, the demo) once all their processes have stopped.
+pub fn remove_domain_files(prefix: &str) {
+    for f in domain_files(prefix) {
+        let _ = std::fs::remove_file(std::path::Path::new(SHM_DIR).join(f));
+    }
+}
+
 /// An iceoryx2 call that failed, with what we were doing.
 #[derive(Debug, thiserror::Error)]
 #[error("{what}: {detail}")]

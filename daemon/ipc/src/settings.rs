@@ -66,6 +66,14 @@ impl Default for PerceptionSection {
 }
 
 impl PerceptionSection {
+    /// The protocol checks for frames of an object with `links` links.
+    pub fn frame_limits(&self, links: usize) -> crate::check::FrameLimits {
+        crate::check::FrameLimits {
+            max_age_ns: self.max_frame_age_ms * 1_000_000,
+            ..crate::check::FrameLimits::new(links)
+        }
+    }
+
     pub fn tolerances(&self) -> Tolerances {
         Tolerances {
             angle_deg: self.angle_deg,

@@ -17,11 +17,7 @@ struct Cleanup(String);
 
 impl Drop for Cleanup {
     fn drop(&mut self) {
-        for e in std::fs::read_dir("/dev/shm").into_iter().flatten().flatten() {
-            if e.file_name().to_string_lossy().starts_with(&self.0) {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
+        artic_ipc::bus::remove_domain_files(&self.0);
     }
 }
 

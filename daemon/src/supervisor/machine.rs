@@ -19,7 +19,7 @@ use std::fmt;
 use artic_solver::consistency;
 use artic_solver::goal;
 use artic_solver::model::{Mode, Problem};
-use artic_solver::plan::{Action, Plan};
+use artic_solver::plan::{self, Action};
 
 /// Absolute link angles in degrees.
 pub type Config = Vec<u16>;
@@ -412,19 +412,9 @@ impl Supervisor {
         }
         let g = self.params.granularity;
         let k = 360 / g;
-        let p = Plan {
-            mode: self.params.mode,
-            granularity: g,
-            length: actions.len(),
-            optimal: true,
-            actions: actions.clone(),
-            states: Vec::new(),
-            bases: None,
-            motions: None,
-        };
         let mut cfg: Vec<u16> = from.iter().map(|a| a / g).collect();
         let mut states = vec![from.clone()];
-        for (i, m) in p.moves().into_iter().enumerate() {
+        for (i, m) in plan::moves_of(&actions, g).into_iter().enumerate() {
             let a = &actions[i];
             let here = cfg.get(usize::from(a.link).wrapping_sub(1)).map(|s| s * g);
             if !m.exists(cfg.len()) || here != Some(a.from) {

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use artic_ipc::bus::Bus;
-use artic_ipc::check::{self, Counters as DropCounters, FrameLimits};
+use artic_ipc::check::{self, Counters as DropCounters};
 use artic_ipc::convert;
 use artic_ipc::logging::{self, LogFormat};
 use artic_ipc::pool::{InFlight, Pool, PoolOutcome};
@@ -107,7 +107,7 @@ fn params(l: &Loaded) -> Params {
     let s = &l.settings.supervisor;
     Params {
         granularity: g,
-        goals: l.problem.goals.iter().map(|o| o.map(|x| x * g)).collect(),
+        goals: l.problem.goal_degrees(),
         mode: l.settings.planning.mode,
         command_timeout_ms: s.command_timeout_ms,
         verify_timeout_ms: s.verify_timeout_ms,
@@ -241,6 +241,8 @@ struct Stable {
 
 struct Request {
     flight: InFlight,
+    /// The problem the request was made for (start = `from`), for re-validation.
+    problem: Problem,
     from: Config,
     base: [f64; 2],
     backend: u8,
@@ -260,10 +262,7 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
     let links = l.problem.links();
     let per = &l.settings.perception;
     let tol = per.tolerances();
-    let limits = FrameLimits {
-        max_age_ns: per.max_frame_age_ms * 1_000_000,
-        ..FrameLimits::new(links)
-    };
+    let limits = per.frame_limits(links);
     let plan_cfg = &l.settings.planning;
 
     let bus = Bus::new("articd").context("starting articd's iceoryx2 node")?;
@@ -540,8 +539,7 @@ fn start_request(
 ) -> Result<Request> {
     let p = &l.settings.planning;
     let g = l.problem.granularity;
-    let goals: Vec<Option<u16>> = l.problem.goals.iter().map(|o| o.map(|x| x * g)).collect();
-    let problem = Problem::from_degrees(g, from, &goals).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let problem = Problem::from_degrees(g, from, &l.problem.goal_degrees()).map_err(|e| anyhow::anyhow!("{e}"))?;
     let attempt = Duration::from_millis(p.timeout_ms);
     let deadline = Instant::now() + attempt * p.workers + Duration::from_millis(100);
     let geometry = u8::from(p.geometry && backend == proto::backend::NATIVE);
@@ -560,6 +558,7 @@ fn start_request(
     tracing::info!(request = id, from = ?from, backend, geometry, "plan requested");
     Ok(Request {
         flight,
+        problem,
         from: from.clone(),
         base,
         backend,
@@ -586,10 +585,7 @@ fn plan_outcome(l: &Loaded, r: &Request, out: PoolOutcome) -> PlanOutcome {
     let actions = convert::reply_actions(&reply);
     let g = l.problem.granularity;
     let mode = l.settings.planning.mode;
-    let goals: Vec<Option<u16>> = l.problem.goals.iter().map(|o| o.map(|x| x * g)).collect();
-    let Ok(problem) = Problem::from_degrees(g, &r.from, &goals) else {
-        return PlanOutcome::Failed("the request's configuration is not a problem".into());
-    };
+    let problem = &r.problem;
     let plan = Plan {
         mode,
         granularity: g,
@@ -600,7 +596,7 @@ fn plan_outcome(l: &Loaded, r: &Request, out: PoolOutcome) -> PlanOutcome {
         bases: None,
         motions: None,
     };
-    if let Err(e) = artic_solver::validate::validate_moves(&problem, mode, &plan.moves()) {
+    if let Err(e) = artic_solver::validate::validate_moves(problem, mode, &plan.moves()) {
         return PlanOutcome::Failed(format!("the plan failed re-validation: {e}"));
     }
     if reply.actions[..reply.length as usize]
@@ -608,7 +604,7 @@ fn plan_outcome(l: &Loaded, r: &Request, out: PoolOutcome) -> PlanOutcome {
         .any(|a| a.has_execution == 1)
     {
         if let Err(e) =
-            artic_solver::validate::validate_geometry(&problem, &PlanFile::from(&plan), &l.object, &l.cell, r.base)
+            artic_solver::validate::validate_geometry(problem, &PlanFile::from(&plan), &l.object, &l.cell, r.base)
         {
             return PlanOutcome::Failed(format!("the plan failed geometric re-validation: {e}"));
         }
