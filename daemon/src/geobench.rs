@@ -104,6 +104,7 @@ pub fn run(args: &GeoBenchArgs) -> Result<u8> {
                     reach: 2.0 * total + 0.2,
                 },
                 object_base: [0.1 + total, total / 2.0 + 0.1],
+                edge_clearance: 0.0,
                 ..baxter.clone()
             });
             let mut times: Vec<Duration> = Vec::new();

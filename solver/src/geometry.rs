@@ -49,6 +49,13 @@ pub struct Cell {
     pub max_fold_deg: f64,
     /// Where the object's base point p(0) lies unless perception says otherwise.
     pub object_base: [f64; 2],
+    /// Clearance the planner keeps between the object and the table edge in every
+    /// state and motion it creates, metres (default 0). The start state is what
+    /// perception reports and is only required to be on the table; this margin
+    /// absorbs the error of the perceived base point, so that a replan from a
+    /// noisy perception of a planned state does not find its start off the table.
+    #[serde(default)]
+    pub edge_clearance: f64,
 }
 
 /// A model file that cannot be used, naming the key.
@@ -168,6 +175,16 @@ impl Cell {
                 format!(
                     "must be a non-negative number of metres, got {}",
                     self.min_gripper_spacing
+                ),
+            );
+        }
+        let half = (self.table_max[0] - self.table_min[0]).min(self.table_max[1] - self.table_min[1]) / 2.0;
+        if !(self.edge_clearance.is_finite() && self.edge_clearance >= 0.0 && self.edge_clearance < half) {
+            return bad(
+                "edge_clearance",
+                format!(
+                    "must be a non-negative number of metres below half the table's width ({half}), got {}",
+                    self.edge_clearance
                 ),
             );
         }
@@ -421,6 +438,7 @@ mod tests {
             min_gripper_spacing: 0.1,
             max_fold_deg: 150.0,
             object_base: [0.5, 0.0],
+            edge_clearance: 0.0,
         }
     }
 

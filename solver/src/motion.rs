@@ -4,7 +4,7 @@
 //! angles *and* the object's base point p(0) (backward moves turn links 1..J
 //! about p(J), so p(0) moves), and a move is kept only when
 //! - the end state has no self-collision between non-adjacent links, every link
-//!   is on the table and no two adjacent links fold beyond `max_fold_deg`;
+//!   is on the table (`edge_clearance` inside its edge) and no two adjacent links fold beyond `max_fold_deg`;
 //! - the whole rotation is collision-free and on the table ("swept" check);
 //! - an arm assignment exists: one arm holds the held link next to the joint
 //!   (`HOLD_OFFSET` from it), the other grasps the turned link at its middle and
@@ -151,24 +151,35 @@ impl<'a> GeoSpace<'a> {
         pose(c, pl.theta[i])
     }
 
-    fn on_table(&self, shape: &Cuboid, at: &Pose) -> bool {
+    /// Is the shape on the table, at least `clearance` inside its edge?
+    fn on_table(&self, shape: &Cuboid, at: &Pose, clearance: f64) -> bool {
         let bb = shape.aabb(at);
         let (lo, hi) = (self.cell.table_min, self.cell.table_max);
-        f64::from(bb.mins.x) >= lo[0] - TOUCH
-            && f64::from(bb.mins.y) >= lo[1] - TOUCH
-            && f64::from(bb.maxs.x) <= hi[0] + TOUCH
-            && f64::from(bb.maxs.y) <= hi[1] + TOUCH
+        let slack = TOUCH - clearance;
+        f64::from(bb.mins.x) >= lo[0] - slack
+            && f64::from(bb.mins.y) >= lo[1] - slack
+            && f64::from(bb.maxs.x) <= hi[0] + slack
+            && f64::from(bb.maxs.y) <= hi[1] + slack
     }
 
-    /// Static validity of a placed configuration (self-collision, table, fold).
-    fn state_ok(&self, angles: &[u16], pl: &Placed) -> bool {
+    /// Are all links at least `clearance` inside the table edge?
+    fn clear_of_edge(&self, pl: &Placed, clearance: f64) -> bool {
+        (0..pl.theta.len()).all(|i| {
+            let shape = cuboid(self.object.lengths[i], self.object.thickness, -TOUCH);
+            self.on_table(&shape, &self.link_pose(pl, i), clearance)
+        })
+    }
+
+    /// Static validity of a placed configuration (self-collision, table with
+    /// `clearance`, fold).
+    fn state_ok(&self, angles: &[u16], pl: &Placed, clearance: f64) -> bool {
         let n = angles.len();
         let shapes: Vec<Cuboid> = (0..n)
             .map(|i| cuboid(self.object.lengths[i], self.object.thickness, -TOUCH))
             .collect();
         let poses: Vec<Pose> = (0..n).map(|i| self.link_pose(pl, i)).collect();
         for i in 0..n {
-            if !self.on_table(&shapes[i], &poses[i]) {
+            if !self.on_table(&shapes[i], &poses[i], clearance) {
                 return false;
             }
             for j in i + 2..n {
@@ -181,8 +192,15 @@ impl<'a> GeoSpace<'a> {
     }
 
     /// The swept check and arm assignment of `mv` from `pl`; `None` when not executable.
+    /// The sweep keeps the cell's edge clearance, unless `pl` itself is closer to the
+    /// edge (a perceived start): then it only has to stay on the table.
     fn motion_ok(&self, pl: &Placed, mv: Move) -> Option<Execution> {
         let n = pl.theta.len();
+        let clearance = if self.clear_of_edge(pl, self.cell.edge_clearance) {
+            self.cell.edge_clearance
+        } else {
+            0.0
+        };
         let turned = mv.turned(n);
         let pivot = match mv.side {
             Side::Forward => pl.pts[mv.link as usize - 1],
@@ -230,7 +248,7 @@ impl<'a> GeoSpace<'a> {
                 );
                 let at = pose(c, pl.theta[m] + phi);
                 let shape = cuboid(self.object.lengths[m], self.object.thickness, SWEEP_MARGIN);
-                if !self.on_table(&shape, &at) {
+                if !self.on_table(&shape, &at, clearance) {
                     return None;
                 }
                 for (s, (sp, ss)) in statics.iter().zip(&static_shapes) {
@@ -317,7 +335,7 @@ impl<'a> GeoSpace<'a> {
 
     /// Is the state itself executable (for the start)?
     pub fn valid(&self, s: &GeoState) -> bool {
-        self.state_ok(&s.angles, &self.place(&s.angles, s.base()))
+        self.state_ok(&s.angles, &self.place(&s.angles, s.base()), 0.0)
     }
 
     /// How each move of a plan is executed, replayed from `start`; `None` if a move is not executable.
@@ -350,7 +368,7 @@ impl SearchSpace for GeoSpace<'_> {
     }
 
     fn edge_ok(&self, from: &GeoState, mv: Move, to: &GeoState) -> bool {
-        self.state_ok(&to.angles, &self.place(&to.angles, to.base()))
+        self.state_ok(&to.angles, &self.place(&to.angles, to.base()), self.cell.edge_clearance)
             && self.motion_ok(&self.place(&from.angles, from.base()), mv).is_some()
     }
 
@@ -461,6 +479,7 @@ mod tests {
             min_gripper_spacing: 0.0,
             max_fold_deg: 150.0,
             object_base: [0.0, 0.0],
+            edge_clearance: 0.0,
         }
     }
 

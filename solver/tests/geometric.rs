@@ -49,8 +49,13 @@ fn check(o: &ObjectModel, c: &Cell, g: u16, start: Vec<u16>, goal: Vec<u16>, mod
                 "geometric plan shorter than the angle-only optimum"
             );
             validate_moves(&p, mode, &moves).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            // Every planned state is valid, and keeps the edge clearance: checked on a
+            // table shrunk by it, by the independent closed-form code.
+            let mut shrunk = c.clone();
+            shrunk.table_min = c.table_min.map(|x| x + c.edge_clearance);
+            shrunk.table_max = c.table_max.map(|x| x - c.edge_clearance);
             for (i, (_, _, s)) in steps.iter().enumerate() {
-                let v = check_configuration(o, c, s.base(), &p.degrees(&s.angles));
+                let v = check_configuration(o, &shrunk, s.base(), &p.degrees(&s.angles));
                 prop_assert!(v.is_empty(), "state {} of the plan violates {:?}", i + 1, v);
             }
             // The whole plan — sweeps, grasps, arms, base points — by the independent validator.
