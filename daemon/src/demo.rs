@@ -147,10 +147,12 @@ pub fn run(args: &DemoArgs) -> Result<u8> {
         .collect();
     println!("  peak RSS:            {}", rss.join(", "));
     println!("  shared memory left:  {} segment(s)", r.leaked.len());
+    println!("  safety:              {}", r.safety);
     if args.logs.is_none() && s.goal {
         let _ = std::fs::remove_dir_all(&logs);
     }
     Ok(match outcome {
+        _ if !r.safety.clean() => exit::REJECTED,
         "goal" => exit::OK,
         "interrupted" => 130,
         _ => exit::REJECTED,
@@ -184,6 +186,60 @@ pub struct EpisodeResult {
     pub leaked: Vec<String>,
     /// The last transition's target state and cause.
     pub last: Option<(String, String)>,
+    pub safety: Safety,
+}
+
+/// The safety record of one run, counted from each process's own log: what the
+/// supervisor caught, what the arm refused by its own check, and what the
+/// simulated world saw happen (the independent count: must be 0).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Safety {
+    /// Plans that failed articd's re-validation (never executed).
+    pub plans_rejected: u64,
+    /// Commands articd held back because the object was not where the plan put it.
+    pub commands_blocked: u64,
+    /// Commands that reached the arm and were refused by its own reach check.
+    pub unsafe_commands: u64,
+    /// Arm motions that made the simulated object self-collide, leave the table,
+    /// leave the arms' reach or fold too far.
+    pub unsafe_motions: u64,
+}
+
+impl Safety {
+    fn from_logs(dir: &std::path::Path) -> Self {
+        let count = |file: &str, what: &str| {
+            std::fs::read_to_string(dir.join(file)).map_or(0, |t| t.matches(what).count() as u64)
+        };
+        Self {
+            plans_rejected: count("articd.log", "plan rejected by re-validation"),
+            commands_blocked: count("articd.log", "arm command blocked"),
+            unsafe_commands: count("arm.log", "unsafe command refused"),
+            unsafe_motions: count("camera.log", "unsafe motion:"),
+        }
+    }
+
+    pub fn add(&mut self, o: &Safety) {
+        self.plans_rejected += o.plans_rejected;
+        self.commands_blocked += o.commands_blocked;
+        self.unsafe_commands += o.unsafe_commands;
+        self.unsafe_motions += o.unsafe_motions;
+    }
+
+    /// Did anything unsafe reach the arm or the object?
+    pub fn clean(&self) -> bool {
+        self.unsafe_commands == 0 && self.unsafe_motions == 0
+    }
+}
+
+impl std::fmt::Display for Safety {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(
+            f,
+            "unsafe commands sent {} (refused by the arm's own check), unsafe motions in the world {}; \
+             caught by articd: {} plans rejected, {} commands blocked",
+            self.unsafe_commands, self.unsafe_motions, self.plans_rejected, self.commands_blocked
+        )
+    }
 }
 
 fn peak_rss_kb(pid: u32) -> Option<u64> {
@@ -343,6 +399,7 @@ pub fn episode(spec: &Episode, loaded: &artic_ipc::settings::Loaded) -> Result<E
         .collect();
     remove_domain_files(prefix);
     let last = s.transitions.last().map(|t| (t.2.clone(), t.3.clone()));
+    let safety = Safety::from_logs(logs);
     Ok(EpisodeResult {
         summary: s,
         outcome,
@@ -351,5 +408,6 @@ pub fn episode(spec: &Episode, loaded: &artic_ipc::settings::Loaded) -> Result<E
         peak_rss_kb: peak_rss,
         leaked,
         last,
+        safety,
     })
 }

@@ -37,6 +37,10 @@ pub struct SoakArgs {
     /// Keep every episode's logs here (default: a temporary directory, removed).
     #[arg(long)]
     pub logs: Option<PathBuf>,
+    /// Object models to draw from, one per episode in turn (names in config/objects
+    /// or paths); default: the settings' object.
+    #[arg(long, value_delimiter = ',')]
+    pub objects: Vec<String>,
 }
 
 fn quantile(xs: &mut [u64], q: f64) -> f64 {
@@ -47,8 +51,8 @@ fn quantile(xs: &mut [u64], q: f64) -> f64 {
     xs[((xs.len() - 1) as f64 * q).round() as usize] as f64
 }
 
-/// The base settings with absolute model paths and `kb` replaced.
-fn settings_text(base: &Path, kb: &Path) -> Result<String> {
+/// The base settings with absolute model paths, and `kb` (and `model`, if given) replaced.
+fn settings_text(base: &Path, kb: &Path, model: Option<&Path>) -> Result<String> {
     let dir = base.parent().unwrap_or(Path::new(".")).canonicalize()?;
     let text = std::fs::read_to_string(base).with_context(|| base.display().to_string())?;
     let mut out = String::new();
@@ -64,7 +68,13 @@ fn settings_text(base: &Path, kb: &Path) -> Result<String> {
                 let value = value.trim().trim_matches('"');
                 match key {
                     "kb" => out += &format!("kb = \"{}\"\n", kb.display()),
-                    "model" | "cell" => out += &format!("{key} = \"{}\"\n", dir.join(value).display()),
+                    "model" | "cell" => {
+                        let path = match (key, model) {
+                            ("model", Some(m)) => m.to_path_buf(),
+                            _ => dir.join(value),
+                        };
+                        out += &format!("{key} = \"{}\"\n", path.display())
+                    }
                     _ => out += &format!("{line}\n"),
                 }
                 continue;
@@ -79,8 +89,24 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
     artic_ipc::shutdown::install();
     crate::procs::ensure_siblings(&["articd", "artic-solver", "artic-sim"])?;
     let base = Settings::load(&args.config)?;
-    let n = base.problem.links();
-    let (object, cell) = (&base.object, &base.cell);
+    let config_dir = args.config.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let models: Vec<(PathBuf, artic_solver::geometry::ObjectModel)> = args
+        .objects
+        .iter()
+        .map(|o| {
+            let p = if o.contains('/') || o.ends_with(".toml") {
+                PathBuf::from(o)
+            } else {
+                config_dir.join("objects").join(format!("{o}.toml"))
+            };
+            let p = p
+                .canonicalize()
+                .with_context(|| format!("object {o}: {}", p.display()))?;
+            let m = artic_solver::geometry::ObjectModel::load(&p)?;
+            Ok((p, m))
+        })
+        .collect::<Result<_>>()?;
+    let cell = &base.cell;
     let root = args
         .logs
         .clone()
@@ -89,12 +115,28 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
     let mut rng = Rng::new(args.seed);
     let (mut goals, mut replans, mut faulted, mut timeouts, mut leaked) = (0u64, 0u64, 0u64, 0u64, 0usize);
     let mut reactions: Vec<u64> = Vec::new();
+    let mut safety = crate::demo::Safety::default();
     let mut peak: std::collections::BTreeMap<String, u64> = Default::default();
-    println!("artic soak: {} episodes, seed {}, {n} links", args.episodes, args.seed);
+    let names: Vec<String> = models.iter().map(|(_, m)| m.name.clone()).collect();
+    println!(
+        "artic soak: {} episodes, seed {}, objects: {}",
+        args.episodes,
+        args.seed,
+        if names.is_empty() {
+            base.object.name.clone()
+        } else {
+            names.join(", ")
+        }
+    );
     for ep in 1..=args.episodes {
         if artic_ipc::shutdown::requested() {
             break;
         }
+        let (model, object) = match models.get((ep as usize - 1) % models.len().max(1)) {
+            Some((p, m)) => (Some(p.as_path()), m),
+            None => (None, &base.object),
+        };
+        let n = object.links();
         // A start and goal that are allowed and connected by an executable plan.
         let draw = |rng: &mut Rng| -> Vec<u16> { (0..n).map(|_| (rng.below(4) * 90) as u16).collect() };
         let (start, goal) = loop {
@@ -118,7 +160,7 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
         let kb = dir.join("kb.lp");
         std::fs::write(&kb, problem.to_kb().write(KbFormat::Paper))?;
         let cfg = dir.join("artic.toml");
-        std::fs::write(&cfg, settings_text(&args.config, &kb)?)?;
+        std::fs::write(&cfg, settings_text(&args.config, &kb, model)?)?;
         let intervene = rng.below(2) == 1;
         let scenario = dir.join("scenario.toml");
         let mut text = String::new();
@@ -152,6 +194,7 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
         replans += s.replans;
         reactions.extend(&s.reactions_us);
         leaked += r.leaked.len();
+        safety.add(&r.safety);
         for (name, kb) in &r.peak_rss_kb {
             let e = peak
                 .entry(name.trim_end_matches(char::is_numeric).to_string())
@@ -181,6 +224,9 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
                 format!("  (last: {} — {})", last.0, last.1)
             }
         );
+        if r.safety != crate::demo::Safety::default() {
+            println!("                 safety: {}", r.safety);
+        }
         if r.outcome == "interrupted" {
             break;
         }
@@ -208,13 +254,25 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
         .collect();
     println!("  peak RSS: {}", rss.join(", "));
     println!("  shared-memory segments left after shutdown: {leaked}");
+    println!(
+        "  unsafe commands sent (refused by the arm's own reach check): {}",
+        safety.unsafe_commands
+    );
+    println!(
+        "  unsafe motions seen by the simulated world: {}",
+        safety.unsafe_motions
+    );
+    println!(
+        "  caught by articd before sending: {} plans rejected by re-validation, {} commands blocked (object moved)",
+        safety.plans_rejected, safety.commands_blocked
+    );
     if args.logs.is_none() {
         let _ = std::fs::remove_dir_all(&root);
     }
     // Faulted episodes are correct behaviour (a random intervention, or perception noise at
     // the table edge, can leave no executable plan: the supervisor waits for a human);
-    // anything else fails.
-    Ok(if timeouts == 0 && leaked == 0 && goals > 0 {
+    // anything else — a timeout, leaked shared memory, an unsafe command or motion — fails.
+    Ok(if timeouts == 0 && leaked == 0 && goals > 0 && safety.clean() {
         exit::OK
     } else {
         exit::REJECTED

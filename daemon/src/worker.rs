@@ -65,6 +65,10 @@ pub enum Fault {
     None,
     Hang,
     Garbage,
+    /// Answer with the angle-only optimum dressed up as a geometric plan (pivots
+    /// and grasps placed naively, no collision or reach check): well-formed,
+    /// possibly unsafe. The supervisor's re-validation must catch it.
+    Unsafe,
 }
 
 /// Set to stop the running search when a deadline passes.
@@ -136,6 +140,7 @@ impl Worker {
                 tracing::warn!(worker = self.id, request = req.request_id, reason = %e, "invalid plan request dropped");
                 Answer::Fail(status::INVALID, e.to_string())
             }
+            Ok(()) if args.fault == Fault::Unsafe => unchecked_plan(&req, loaded),
             Ok(()) => solve(&req, loaded),
         };
         if args.delay_ms > 0 {
@@ -159,7 +164,7 @@ impl Worker {
                 })?;
                 return Ok(());
             }
-            Fault::None => {}
+            Fault::None | Fault::Unsafe => {}
         }
         let solve_ns = started.elapsed().as_nanos() as u64;
         let (code, length) = match &answer {
@@ -203,6 +208,51 @@ impl Worker {
 enum Answer {
     Plan(Plan),
     Fail(u8, String),
+}
+
+/// [`Fault::Unsafe`]: the angle-only optimum with execution fields filled as a
+/// geometric plan would have them, without checking anything.
+fn unchecked_plan(req: &PlanRequest, loaded: &Loaded) -> Answer {
+    use artic_solver::motion::{ArmSide, HOLD_OFFSET};
+    let Ok((problem, mode)) = convert::request_problem(req) else {
+        return Answer::Fail(status::INVALID, "unreadable request".into());
+    };
+    let moves = match crate::backend::native(&problem, mode, PlannerArg::Exact) {
+        Ok((moves, _)) => moves,
+        Err(why) => return Answer::Fail(status::NO_PLAN, why),
+    };
+    let mut plan = Plan::from_moves(&problem, mode, &moves, true);
+    let mut base = req.base;
+    for (i, a) in plan.actions.iter_mut().enumerate() {
+        let pts = artic_solver::geometry::joint_points(&loaded.object, base, &plan.states[i]);
+        let link = usize::from(a.link);
+        let forward = usize::from(a.hold) + 1 == link;
+        let pivot = if forward { pts[link - 1] } else { pts[link] };
+        a.pivot = Some(pivot);
+        a.arm_turn = Some(ArmSide::Right);
+        a.grasp_turn = Some([
+            (pts[link - 1][0] + pts[link][0]) / 2.0,
+            (pts[link - 1][1] + pts[link][1]) / 2.0,
+        ]);
+        let held = usize::from(a.hold);
+        if held >= 1 && held <= pts.len() - 1 {
+            let other = if forward { pts[held - 1] } else { pts[held] };
+            let (dx, dy) = (other[0] - pivot[0], other[1] - pivot[1]);
+            let t = HOLD_OFFSET.min(loaded.object.lengths[held - 1] / 2.0) / loaded.object.lengths[held - 1];
+            a.arm_hold = Some(ArmSide::Left);
+            a.grasp_hold = Some([pivot[0] + dx * t, pivot[1] + dy * t]);
+        }
+        if !forward {
+            let delta = if (a.from + problem.granularity) % 360 == a.to {
+                1.0
+            } else {
+                -1.0
+            };
+            let phi = (delta * f64::from(problem.granularity)).to_radians();
+            base = artic_solver::geometry::rotate_point(base, pivot, phi);
+        }
+    }
+    Answer::Plan(plan)
 }
 
 /// Solves a checked request within its deadline.

@@ -60,6 +60,7 @@ pub fn run(loaded: &Loaded, driver: &mut dyn ArmDriver) -> Result<()> {
     let motion = bus.sender::<SimObjectMotion>(service::SIM_OBJECT_MOTION, qos::SIM_OBJECT_MOTION)?;
     let mut counters = Counters::default();
     let mut running: Option<Running> = None;
+    let mut unsafe_refused = 0u64;
     let mut last_step = Instant::now();
     tracing::info!(links, "arm simulator ready");
 
@@ -77,6 +78,7 @@ pub fn run(loaded: &Loaded, driver: &mut dyn ArmDriver) -> Result<()> {
                 tracing::warn!(reason = %e, "invalid arm command dropped");
                 continue;
             }
+            let unsafe_why = safety_problem(loaded, &cmd);
             match cmd.kind {
                 command::STOP => {
                     if let Some(r) = running.take() {
@@ -102,6 +104,20 @@ pub fn run(loaded: &Loaded, driver: &mut dyn ArmDriver) -> Result<()> {
                         0.0,
                         0.0,
                         "busy with another command",
+                    )?;
+                }
+                _ if unsafe_why.is_some() => {
+                    let why = unsafe_why.unwrap_or_default();
+                    unsafe_refused += 1;
+                    tracing::error!(command = cmd.command_id, unsafe_refused, reason = %why, "unsafe command refused");
+                    send(
+                        &fb,
+                        cmd.command_id,
+                        feedback::FAILED,
+                        failure::REFUSED,
+                        0.0,
+                        0.0,
+                        &format!("unsafe: {why}"),
                     )?;
                 }
                 _ => match driver.start(&cmd.action) {
@@ -204,6 +220,26 @@ pub fn run(loaded: &Loaded, driver: &mut dyn ArmDriver) -> Result<()> {
             "arm process shutting down",
         )?;
     }
-    tracing::info!(commands = %counters, "arm simulator stopped");
+    tracing::info!(commands = %counters, unsafe_refused, "arm simulator stopped");
     Ok(())
+}
+
+/// The arm's own check of a command, independent of the supervisor: with
+/// execution fields, the named arms must reach their grasps (the turning one
+/// all along the arc about the pivot) and be two different arms.
+/// (`artic_solver::geometry::arms_problem`; the action alone suffices.)
+fn safety_problem(loaded: &Loaded, cmd: &ArmCommand) -> Option<String> {
+    if cmd.action.has_execution != 1 {
+        return None;
+    }
+    let a = artic_ipc::convert::action(&cmd.action);
+    let pivot = a.pivot?;
+    let delta = crate::arm::signed_delta(&cmd.action).to_radians();
+    artic_solver::geometry::arms_problem(
+        &loaded.cell,
+        a.arm_turn.zip(a.grasp_turn),
+        a.arm_hold.zip(a.grasp_hold),
+        pivot,
+        delta,
+    )
 }

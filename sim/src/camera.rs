@@ -35,6 +35,46 @@ pub struct CameraOptions {
     pub latency_ms: Option<f64>,
     /// Fault injection: after this many seconds, keep publishing the last frame unchanged.
     pub freeze_after_s: Option<f64>,
+    /// Fault injection: the camera's clock jumps — from `at_s` for `for_s` seconds its
+    /// capture times are off by `offset_ms` (positive: future, negative: past).
+    pub clock_jump: Option<ClockJump>,
+}
+
+/// A jump of the camera's clock (see [`CameraOptions::clock_jump`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClockJump {
+    pub at_s: f64,
+    pub offset_ms: f64,
+    pub for_s: f64,
+}
+
+impl std::str::FromStr for ClockJump {
+    type Err = String;
+    /// `AT_S:OFFSET_MS:FOR_S`, e.g. `2:+5000:3` (from 2 s, 5 s ahead, for 3 s).
+    fn from_str(s: &str) -> Result<Self, String> {
+        let parts: Vec<&str> = s.split(':').collect();
+        let num = |i: usize, what: &str| -> Result<f64, String> {
+            parts
+                .get(i)
+                .and_then(|p| p.trim_start_matches('+').parse::<f64>().ok())
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| format!("clock jump {s:?}: {what} must be a number (expected AT_S:OFFSET_MS:FOR_S)"))
+        };
+        if parts.len() != 3 {
+            return Err(format!(
+                "clock jump {s:?}: expected AT_S:OFFSET_MS:FOR_S, e.g. 2:+5000:3"
+            ));
+        }
+        let j = ClockJump {
+            at_s: num(0, "AT_S")?,
+            offset_ms: num(1, "OFFSET_MS")?,
+            for_s: num(2, "FOR_S")?,
+        };
+        if j.at_s < 0.0 || j.for_s <= 0.0 {
+            return Err(format!("clock jump {s:?}: AT_S must be ≥ 0 and FOR_S > 0"));
+        }
+        Ok(j)
+    }
 }
 
 pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
@@ -72,6 +112,8 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
     let mut next = started;
     let mut sequence = 0u64;
     let mut commands_seen: Vec<u64> = Vec::new();
+    // The world's own safety record: arm motions that made a physically valid object invalid.
+    let mut unsafe_commands: Vec<u64> = Vec::new();
     let mut last: Option<TagPoseFrame> = None;
     tracing::info!(rate_hz = rate, links = world.angles.len(), start = ?world.degrees(), interventions = pending.len(), "camera simulator publishing");
 
@@ -82,7 +124,21 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                 if !commands_seen.contains(&m.command_id) {
                     commands_seen.push(m.command_id);
                 }
+                let was_valid = world.violations(&loaded.cell).is_empty();
                 world.rotate(m.link, side_of(m.side), m.delta_deg);
+                if was_valid && !unsafe_commands.contains(&m.command_id) {
+                    if let Some(v) = world.violations(&loaded.cell).first() {
+                        unsafe_commands.push(m.command_id);
+                        tracing::error!(
+                            command = m.command_id,
+                            rule = %v.rule,
+                            now = ?world.degrees(),
+                            unsafe_motions = unsafe_commands.len(),
+                            "unsafe motion: the arm moved the object into violation: {}",
+                            v.message
+                        );
+                    }
+                }
             }
         }
         // What the human does.
@@ -111,10 +167,18 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                 continue;
             }
         }
+        let jump_ns = opts.clock_jump.map_or(0i64, |j| {
+            let t = started.elapsed().as_secs_f64();
+            if t >= j.at_s && t < j.at_s + j.for_s {
+                (j.offset_ms * 1e6) as i64
+            } else {
+                0
+            }
+        });
         let mut sent = None;
         tx.send_with(|f| {
             f.sequence = sequence;
-            f.capture_time_ns = now.saturating_sub(latency_ns);
+            f.capture_time_ns = now.saturating_sub(latency_ns).saturating_add_signed(jump_ns);
             f.source_id = opts.source_id;
             f.count = tags.len() as u32;
             for (i, (slot, (pos, q))) in f.tags.iter_mut().zip(&tags).enumerate() {
@@ -147,6 +211,6 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
             next = now;
         }
     }
-    tracing::info!(frames = sequence, motions = %counters, final_config = ?world.degrees(), "camera simulator stopped");
+    tracing::info!(frames = sequence, motions = %counters, final_config = ?world.degrees(), unsafe_motions = unsafe_commands.len(), "camera simulator stopped");
     Ok(())
 }

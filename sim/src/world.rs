@@ -5,7 +5,7 @@
 //! backward rotation turns links 1..=J about joint J (the base moves). Angles are
 //! real numbers here, so a slipped grasp leaves the object between discrete states.
 
-use artic_solver::geometry::{ObjectModel, P2};
+use artic_solver::geometry::{check_placed, Cell, GeometryViolation, ObjectModel, P2};
 use artic_solver::model::Side;
 use artic_solver::perception::flat_quaternion;
 
@@ -74,6 +74,12 @@ impl World {
             .collect()
     }
 
+    /// What is physically wrong with the object as it lies now (self-collision,
+    /// off the table, out of reach, over-folded), by the closed-form checker.
+    pub fn violations(&self, cell: &Cell) -> Vec<GeometryViolation> {
+        check_placed(&self.object, cell, &self.joints(), &self.angles)
+    }
+
     /// Angles in [0, 360) rounded to whole degrees (for logs and storyboards).
     pub fn degrees(&self) -> Vec<u16> {
         self.angles
@@ -131,6 +137,27 @@ mod tests {
             let want: Vec<u16> = cfg.iter().map(|s| s * g).collect();
             prop_assert_eq!(read(&w, g), want);
         }
+    }
+
+    #[test]
+    fn violations_are_seen_between_discrete_states_too() {
+        let cell: Cell =
+            Cell::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/cells/baxter.toml")).unwrap();
+        let mut w = World::new(object(4), [0.2, 0.0], &[0, 0, 0, 0]);
+        assert!(w.violations(&cell).is_empty(), "{:?}", w.violations(&cell));
+        // Links 3 and 4 folded back over links 1 and 2, part-way (not a multiple of 90°).
+        w.rotate(3, Side::Forward, 177.5);
+        let rules: Vec<String> = w.violations(&cell).into_iter().map(|v| v.rule).collect();
+        assert!(
+            rules.contains(&"g1".to_string()) && rules.contains(&"g4".to_string()),
+            "{rules:?}"
+        );
+        // Slid off the table's far edge (x max 1.10 m).
+        let mut w = World::new(object(4), [0.2, 0.0], &[0, 0, 0, 0]);
+        w.base = [0.29, 0.0];
+        assert!(w.violations(&cell).is_empty());
+        w.base = [0.31, 0.0];
+        assert_eq!(w.violations(&cell)[0].rule, "g2");
     }
 
     #[test]

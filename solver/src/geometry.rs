@@ -271,8 +271,15 @@ pub const EPS: f64 = 1e-4;
 
 /// Every geometric violation of the configuration `angles_deg` with base point `base`.
 pub fn check_configuration(object: &ObjectModel, cell: &Cell, base: P2, angles_deg: &[u16]) -> Vec<GeometryViolation> {
+    let angles: Vec<f64> = angles_deg.iter().map(|&a| f64::from(a)).collect();
+    check_placed(object, cell, &joint_points(object, base, angles_deg), &angles)
+}
+
+/// Every geometric violation of a placed configuration with any real angles
+/// (for example the simulated world between discrete states): joint points
+/// p(0..=n) and the absolute link angles in degrees.
+pub fn check_placed(object: &ObjectModel, cell: &Cell, pts: &[P2], angles_deg: &[f64]) -> Vec<GeometryViolation> {
     let mut out = Vec::new();
-    let pts = joint_points(object, base, angles_deg);
     let rects: Vec<[P2; 4]> = (0..angles_deg.len())
         .map(|i| link_corners(pts[i], pts[i + 1], object.thickness))
         .collect();
@@ -319,7 +326,7 @@ pub fn check_configuration(object: &ObjectModel, cell: &Cell, base: P2, angles_d
         }
     }
     for i in 0..n.saturating_sub(1) {
-        let rel = (f64::from(angles_deg[i + 1]) - f64::from(angles_deg[i])).rem_euclid(360.0);
+        let rel = (angles_deg[i + 1] - angles_deg[i]).rem_euclid(360.0);
         let fold = rel.min(360.0 - rel);
         if fold > cell.max_fold_deg + 1e-9 {
             out.push(GeometryViolation {
@@ -342,6 +349,51 @@ pub fn check_configuration(object: &ObjectModel, cell: &Cell, base: P2, angles_d
 /// within it (a point at radius r moves at most r·Δ/2 from the nearest of
 /// samples Δ apart).
 pub const VALIDATOR_SWEEP_MARGIN: f64 = 0.002;
+
+/// Can the named arms execute a turn by `delta` radians about `pivot`: the
+/// turning arm's grasp within its reach all along the arc (17 samples; reach is
+/// a disc, convex, so the samples bound the arc to within the chord), the
+/// holding arm's grasp within its reach, and two different arms? `None` when
+/// yes, else why not. Needs nothing but the action itself, so the arm process
+/// checks every command with it too.
+pub fn arms_problem(
+    cell: &Cell,
+    turn: Option<(crate::motion::ArmSide, P2)>,
+    hold: Option<(crate::motion::ArmSide, P2)>,
+    pivot: P2,
+    delta: f64,
+) -> Option<String> {
+    let arm = |side| match side {
+        crate::motion::ArmSide::Left => cell.left,
+        crate::motion::ArmSide::Right => cell.right,
+    };
+    let far = |p: P2, a: Arm| ((p[0] - a.base[0]).powi(2) + (p[1] - a.base[1]).powi(2)).sqrt() - a.reach;
+    if let Some((side, grasp)) = turn {
+        for k in 0..=16 {
+            let p = rotate_point(grasp, pivot, delta * f64::from(k) / 16.0);
+            let d = far(p, arm(side));
+            if d > 1e-9 {
+                return Some(format!(
+                    "the turning arm ({side:?}) cannot follow the arc: {:.0} mm beyond its reach",
+                    d * 1e3
+                ));
+            }
+        }
+    }
+    if let Some((side, grasp)) = hold {
+        let d = far(grasp, arm(side));
+        if d > 1e-9 {
+            return Some(format!(
+                "the holding arm ({side:?}) cannot reach its grasp: {:.0} mm beyond its reach",
+                d * 1e3
+            ));
+        }
+        if turn.is_some_and(|(t, _)| t == side) {
+            return Some("one arm cannot both hold and turn".into());
+        }
+    }
+    None
+}
 
 /// `p` rotated by `phi` radians about `pivot`.
 pub fn rotate_point(p: P2, pivot: P2, phi: f64) -> P2 {

@@ -182,11 +182,6 @@ pub fn validate_geometry(
             return Err(at(step, problem));
         }
         // Grasps: on the right links, reachable by the named arms along the arc.
-        let arm = |side: Option<crate::motion::ArmSide>| match side {
-            Some(crate::motion::ArmSide::Left) => Some(cell.left),
-            Some(crate::motion::ArmSide::Right) => Some(cell.right),
-            None => None,
-        };
         // Is `q` on the segment of link j (within 1 µm)?
         let on_link = |q: [f64; 2], j: usize| {
             let (a, b) = (pts[j - 1], pts[j]);
@@ -196,32 +191,21 @@ pub fn validate_geometry(
             let c = [a[0] + t * d[0], a[1] + t * d[1]];
             close(q, c)
         };
-        if let (Some(grasp), Some(turn_arm)) = (a.grasp_turn, arm(a.arm_turn)) {
+        if let Some(grasp) = a.grasp_turn {
             if !on_link(grasp, link) {
                 return Err(at(step, format!("the turning grasp {grasp:?} is not on link {link}")));
             }
-            for k in 0..=16 {
-                let p = crate::geometry::rotate_point(grasp, pivot, delta * f64::from(k) / 16.0);
-                if ((p[0] - turn_arm.base[0]).powi(2) + (p[1] - turn_arm.base[1]).powi(2)).sqrt()
-                    > turn_arm.reach + 1e-9
-                {
-                    return Err(at(step, format!("the turning arm cannot follow link {link}'s arc")));
-                }
-            }
         }
-        if let (Some(grasp), Some(hold_arm)) = (a.grasp_hold, arm(a.arm_hold)) {
+        if let Some(grasp) = a.grasp_hold {
             let held = usize::from(a.hold);
             if held == 0 || held > n || !on_link(grasp, held) {
                 return Err(at(step, format!("the holding grasp {grasp:?} is not on link {held}")));
             }
-            if ((grasp[0] - hold_arm.base[0]).powi(2) + (grasp[1] - hold_arm.base[1]).powi(2)).sqrt()
-                > hold_arm.reach + 1e-9
-            {
-                return Err(at(step, "the holding arm cannot reach its grasp".into()));
-            }
-            if a.arm_hold == a.arm_turn {
-                return Err(at(step, "one arm cannot both hold and turn".into()));
-            }
+        }
+        let turn = a.arm_turn.zip(a.grasp_turn);
+        let hold = a.arm_hold.zip(a.grasp_hold);
+        if let Some(why) = crate::geometry::arms_problem(cell, turn, hold, pivot, delta) {
+            return Err(at(step, why));
         }
         // Replay.
         for j in turned.clone() {

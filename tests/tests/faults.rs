@@ -246,3 +246,53 @@ fn a_hung_worker_is_bypassed_and_garbage_workers_fault() {
         "{log}"
     );
 }
+
+#[test]
+fn an_unsafe_plan_is_rejected_and_the_next_worker_plans_a_safe_one() {
+    // The committed instance whose angle-only optimum (6 forward actions) makes the
+    // object overlap itself; worker 0 answers with exactly that plan dressed up as a
+    // geometric one. Re-validation rejects it, worker 1's 8-action plan is executed,
+    // and the simulated world never sees an unsafe motion.
+    let d = Domain::new("unsafe-plan");
+    let edits = [
+        ("figure4.lp\"", "self-collision.lp\""),
+        ("mode = \"both\"", "mode = \"forward\""),
+    ];
+    let s = System::start_with(&d, &edits, &[], &[], [&["--fault", "unsafe"], &[]]);
+    s.wait_state(GOAL_REACHED, Duration::from_secs(60));
+    let log = d.log("articd");
+    assert!(
+        log.contains("plan rejected by re-validation") && log.contains("geometric re-validation"),
+        "{log}"
+    );
+    assert!(!log.contains("arm command blocked"), "{log}");
+    let arm = d.log("arm");
+    assert_eq!(
+        arm.matches("executing").count(),
+        8,
+        "the 8-action safe plan ran:\n{arm}"
+    );
+    drop(s);
+    let camera = d.log("camera");
+    assert!(camera.contains("unsafe_motions=0"), "{camera}");
+    assert!(!camera.contains("unsafe motion:"), "{camera}");
+}
+
+#[test]
+fn a_camera_clock_jump_drops_its_frames_pauses_then_recovers() {
+    // The camera's clock 5 s ahead, or 5 s behind, for its first 3 s: frames from
+    // the future and stale frames are dropped and counted, the supervisor pauses
+    // (nothing moves before a valid frame) and carries on to the goal once the
+    // clock is back. (A jump mid-action would stop the arm between discrete
+    // states: the stalled-arm test covers what follows.)
+    for (name, jump) in [("clock-ahead", "0:+5000:3"), ("clock-behind", "0:-5000:3")] {
+        let d = Domain::new(name);
+        let s = System::start_with(&d, &[], &["--clock-jump", jump], &[], [&[], &[]]);
+        let paused = s.wait_state(PAUSED, Duration::from_secs(30));
+        assert!(paused.frames_dropped > 0, "{name}");
+        s.wait_state(GOAL_REACHED, Duration::from_secs(60));
+        let log = d.log("articd");
+        assert!(log.contains("no valid tag poses"), "{name}: {log}");
+        assert!(log.contains("tag poses are back"), "{name}: {log}");
+    }
+}

@@ -506,3 +506,50 @@ fn clingo_requests_use_clingo_or_say_why_not() {
         assert!(reason.contains("without clingo"), "{reason}");
     }
 }
+
+#[test]
+fn the_arm_refuses_a_command_its_arms_cannot_reach_by_its_own_check() {
+    // The arm checks every command with execution fields itself (independently of
+    // the supervisor): reach along the arc, reach of the holding grasp, two arms.
+    let d = Domain::new("arm-safety");
+    let _arm = d.spawn("artic-sim", "arm", &["arm"]);
+    let bus = client(&d);
+    let tx = bus
+        .sender::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)
+        .unwrap();
+    let fb = bus
+        .receiver::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK)
+        .unwrap();
+    eventually(Duration::from_secs(20), || {
+        (tx.send_with(|c| c.command_id = 0).unwrap() > 0).then_some(())
+    })
+    .expect("the arm subscribes");
+    let with_execution = |id: u64, grasp_turn: [f64; 2], arm_hold: u8| {
+        move |c: &mut ArmCommand| {
+            command(id, 270, 0)(c);
+            c.action.has_execution = 1;
+            c.action.arm_turn = artic_ipc::protocol::arm::RIGHT;
+            c.action.arm_hold = arm_hold;
+            c.action.pivot = [0.5, 0.2];
+            c.action.grasp_turn = grasp_turn;
+            c.action.grasp_hold = [0.45, 0.2];
+        }
+    };
+    // Reachable: accepted and executed.
+    tx.send_with(with_execution(1, [0.6, 0.2], artic_ipc::protocol::arm::LEFT))
+        .unwrap();
+    assert_eq!(outcome(&fb, 1).state, feedback::SUCCEEDED);
+    // The turning grasp 2.5 m out, and one arm asked to hold and turn: refused.
+    for (id, grasp, hold) in [
+        (2, [3.0, 0.2], artic_ipc::protocol::arm::LEFT),
+        (3, [0.6, 0.2], artic_ipc::protocol::arm::RIGHT),
+    ] {
+        tx.send_with(with_execution(id, grasp, hold)).unwrap();
+        let f = outcome(&fb, id);
+        let why = read_reason(&f.reason, f.reason_len);
+        assert_eq!((f.state, f.code), (feedback::FAILED, failure::REFUSED), "{why}");
+        assert!(why.starts_with("unsafe: "), "{why}");
+    }
+    let log = d.log("arm");
+    assert_eq!(log.matches("unsafe command refused").count(), 2, "{log}");
+}

@@ -22,8 +22,11 @@ pub fn init(format: LogFormat) {
     use tracing_subscriber::EnvFilter;
     let filter = || EnvFilter::try_from_env("ARTIC_LOG").unwrap_or_else(|_| EnvFilter::new("info"));
     let human = || {
+        // Colours only on a terminal: log files and pipes get plain `key=value` text.
+        use std::io::IsTerminal;
         tracing_subscriber::fmt::layer()
             .with_target(false)
+            .with_ansi(std::io::stderr().is_terminal())
             .with_writer(std::io::stderr)
     };
     let _ = match format {

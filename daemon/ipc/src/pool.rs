@@ -166,6 +166,14 @@ impl Pool {
         }
     }
 
+    /// The reply [`Pool::poll`] returned from `worker` is not usable (its plan failed
+    /// the caller's re-validation): records why and asks the next worker, within the
+    /// same deadline. Poll again for the outcome.
+    pub fn reject(&mut self, f: &mut InFlight, worker: u32, why: String) -> Result<(), BusError> {
+        f.tried.push((worker, why));
+        self.next_attempt(f)
+    }
+
     /// Blocks until the request written by `fill` has an outcome (see [`Pool::start`]).
     pub fn request(
         &mut self,

@@ -181,6 +181,10 @@ pub struct SupervisorSection {
     pub recovery_timeout_ms: u64,
     /// Failed plan requests in a row before Faulted.
     pub max_plan_failures: u32,
+    /// An arm command leaves only while the perceived object lies within this of
+    /// where its plan placed it (distance of the pivot joint), metres; otherwise it
+    /// is blocked and the supervisor replans. At most the cell's `edge_clearance`.
+    pub max_base_shift_m: f64,
 }
 
 impl Default for SupervisorSection {
@@ -191,6 +195,7 @@ impl Default for SupervisorSection {
             camera_timeout_ms: 1000,
             recovery_timeout_ms: 5000,
             max_plan_failures: 3,
+            max_base_shift_m: 0.008,
         }
     }
 }
@@ -343,6 +348,21 @@ impl Settings {
         }
         if sup.max_plan_failures == 0 {
             return Err(value("supervisor.max_plan_failures", "must be at least 1".into()));
+        }
+        if !(sup.max_base_shift_m.is_finite() && sup.max_base_shift_m > 0.0) {
+            return Err(value(
+                "supervisor.max_base_shift_m",
+                format!("must be a positive number of metres, got {}", sup.max_base_shift_m),
+            ));
+        }
+        if sup.max_base_shift_m > cell.edge_clearance && cell.edge_clearance > 0.0 {
+            return Err(value(
+                "supervisor.max_base_shift_m",
+                format!(
+                    "{} m exceeds the cell's edge_clearance ({} m): a shifted object could leave the table",
+                    sup.max_base_shift_m, cell.edge_clearance
+                ),
+            ));
         }
         let mut settings = settings;
         if let Some(s) = &settings.camera.scenario {

@@ -301,6 +301,10 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
     let mut request: Option<Request> = None;
     let mut arm_present: Option<bool> = None;
     let mut stop_ids = 1u64 << 62;
+    // The last stable configuration and base point handed to the machine.
+    let mut seen: Option<(Config, [f64; 2])> = None;
+    let mut blocked = 0u64;
+    let mut rejected = 0u64;
     let (mut next_tick, mut next_presence) = (Instant::now(), Instant::now());
     loop {
         let _ =
@@ -345,6 +349,17 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                     action,
                     timeout_ms,
                 }) => {
+                    if let Err(why) = command_check(l, seen.as_ref(), &action) {
+                        blocked += 1;
+                        tracing::warn!(command = id, plan, step = action.step, blocked, reason = %why, "arm command blocked");
+                        emit(Event::Arm {
+                            command: id,
+                            event: ArmEvent::Failed {
+                                reason: format!("blocked by the supervisor's safety check: {why}"),
+                            },
+                        })?;
+                        continue;
+                    }
                     let n = arm.send_with(|c| {
                         c.kind = command::EXECUTE;
                         c.command_id = id;
@@ -409,6 +424,7 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                             stable_ns: received,
                             emitted_ns: proto::monotonic_ns(),
                         });
+                        seen = Some((cfg.clone(), p.base));
                         emit(Event::Perceived {
                             config: cfg,
                             base: p.base,
@@ -452,9 +468,18 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
         // Plan replies.
         if let Some(r) = request.as_mut() {
             if let Some(outcome) = pool.poll(&mut r.flight)? {
+                let outcome = match plan_outcome(l, r, outcome) {
+                    Ok(o) => o,
+                    // Never executed: the next worker is asked, within the same deadline.
+                    Err((worker, why)) => {
+                        rejected += 1;
+                        tracing::warn!(request = r.flight.request_id(), worker, rejected, reason = %why, "plan rejected by re-validation");
+                        pool.reject(&mut r.flight, worker, why)?;
+                        continue;
+                    }
+                };
                 let r = request.take().expect("in flight");
                 let id = r.flight.request_id();
-                let outcome = plan_outcome(l, &r, outcome);
                 // Fall back to the native backend when clingo gave no plan in time.
                 if r.backend == proto::backend::CLINGO && matches!(outcome, PlanOutcome::Failed(_)) {
                     tracing::warn!(
@@ -566,21 +591,63 @@ fn start_request(
     })
 }
 
+/// The last check before an arm command leaves: the object is where the
+/// action's plan put it — the turned link at the action's start angle and, for
+/// plans made with geometry, the pivot joint of the perceived configuration
+/// within `max_base_shift_m` of the plan's pivot. The plan itself (sweeps, table
+/// with edge clearance, reach) was re-validated when it arrived; within this
+/// shift it still holds for the object as it lies.
+fn command_check(l: &Loaded, seen: Option<&(Config, [f64; 2])>, a: &artic_solver::plan::Action) -> Result<(), String> {
+    let Some((angles, base)) = seen else {
+        return Err("no configuration perceived yet".into());
+    };
+    let link = usize::from(a.link);
+    match angles.get(link.wrapping_sub(1)) {
+        Some(&at) if at == a.from => {}
+        Some(&at) => return Err(format!("link {link} is at {at}°, the action starts at {}°", a.from)),
+        None => return Err(format!("link {link} does not exist")),
+    }
+    let Some(pivot) = a.pivot else { return Ok(()) };
+    let joint = if usize::from(a.hold) + 1 == link {
+        link - 1
+    } else {
+        link
+    };
+    let pts = artic_solver::geometry::joint_points(&l.object, *base, angles);
+    let p = pts[joint];
+    let shift = ((p[0] - pivot[0]).powi(2) + (p[1] - pivot[1]).powi(2)).sqrt();
+    let max = l.settings.supervisor.max_base_shift_m;
+    if shift > max {
+        return Err(format!(
+            "the object lies {:.1} mm from where the plan put it (joint {joint}; at most {:.1} mm)",
+            shift * 1e3,
+            max * 1e3
+        ));
+    }
+    Ok(())
+}
+
 /// A pool outcome as the machine sees it; a plan is re-validated first (moves,
-/// and with geometry collisions, table and reach) so nothing unchecked is executed.
-fn plan_outcome(l: &Loaded, r: &Request, out: PoolOutcome) -> PlanOutcome {
-    let reply = match out {
+/// and with geometry collisions, table and reach) so nothing unchecked is
+/// executed: `Err((worker, why))` when the worker's plan fails it.
+fn plan_outcome(l: &Loaded, r: &Request, out: PoolOutcome) -> Result<PlanOutcome, (u32, String)> {
+    let (reply, worker) = match out {
         PoolOutcome::NoAnswer { tried } => {
             let t: Vec<String> = tried.iter().map(|(w, why)| format!("worker {w}: {why}")).collect();
-            return PlanOutcome::Failed(format!("no valid reply ({})", t.join("; ")));
+            return Ok(PlanOutcome::Failed(format!("no valid reply ({})", t.join("; "))));
         }
-        PoolOutcome::Reply { reply, .. } => reply,
+        PoolOutcome::Reply { reply, worker, .. } => (reply, worker),
     };
     let reason = proto::read_reason(&reply.reason, reply.reason_len);
     match reply.status {
         status::PLAN => {}
-        status::NO_PLAN => return PlanOutcome::NoPlan(reason),
-        _ => return PlanOutcome::Failed(format!("worker {}: status {}: {reason}", reply.worker_id, reply.status)),
+        status::NO_PLAN => return Ok(PlanOutcome::NoPlan(reason)),
+        _ => {
+            return Ok(PlanOutcome::Failed(format!(
+                "worker {}: status {}: {reason}",
+                reply.worker_id, reply.status
+            )))
+        }
     }
     let actions = convert::reply_actions(&reply);
     let g = l.problem.granularity;
@@ -597,7 +664,7 @@ fn plan_outcome(l: &Loaded, r: &Request, out: PoolOutcome) -> PlanOutcome {
         motions: None,
     };
     if let Err(e) = artic_solver::validate::validate_moves(problem, mode, &plan.moves()) {
-        return PlanOutcome::Failed(format!("the plan failed re-validation: {e}"));
+        return Err((worker, format!("the plan failed re-validation: {e}")));
     }
     if reply.actions[..reply.length as usize]
         .iter()
@@ -606,8 +673,49 @@ fn plan_outcome(l: &Loaded, r: &Request, out: PoolOutcome) -> PlanOutcome {
         if let Err(e) =
             artic_solver::validate::validate_geometry(problem, &PlanFile::from(&plan), &l.object, &l.cell, r.base)
         {
-            return PlanOutcome::Failed(format!("the plan failed geometric re-validation: {e}"));
+            return Err((worker, format!("the plan failed geometric re-validation: {e}")));
         }
     }
-    PlanOutcome::Plan(actions)
+    Ok(PlanOutcome::Plan(actions))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use artic_solver::plan::Action;
+
+    #[test]
+    fn a_command_leaves_only_while_the_object_lies_where_its_plan_put_it() {
+        let l = Settings::load(&artic_ipc::settings::default_path()).unwrap();
+        let angles: Config = vec![90, 180, 180, 270, 270];
+        let base = l.cell.object_base;
+        let pivot = artic_solver::geometry::joint_points(&l.object, base, &angles)[1];
+        let action = Action {
+            step: 1,
+            link: 2,
+            hold: 1,
+            from: 180,
+            to: 270,
+            arm_hold: None,
+            arm_turn: None,
+            grasp_hold: None,
+            grasp_turn: None,
+            pivot: Some(pivot),
+        };
+        let check = |b: [f64; 2], angles: &Config| command_check(&l, Some(&(angles.clone(), b)), &action);
+        assert_eq!(check(base, &angles), Ok(()));
+        assert_eq!(check([base[0] + 0.005, base[1]], &angles), Ok(()));
+        let far = check([base[0] + 0.006, base[1] - 0.006], &angles).unwrap_err();
+        assert!(far.contains("8.5 mm from where the plan put it"), "{far}");
+        let mut turned = angles.clone();
+        turned[1] = 90;
+        assert!(check(base, &turned).unwrap_err().contains("link 2 is at 90°"));
+        assert!(command_check(&l, None, &action).is_err());
+        // Without geometry (no pivot) only the start angle is checked.
+        let angle_only = Action { pivot: None, ..action };
+        assert_eq!(
+            command_check(&l, Some(&(angles.clone(), [9.0, 9.0])), &angle_only),
+            Ok(())
+        );
+    }
 }

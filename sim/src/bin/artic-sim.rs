@@ -7,7 +7,7 @@ use artic_ipc::logging::{self, LogFormat};
 use artic_ipc::settings::Settings;
 use artic_ipc::shutdown;
 use artic_sim::arm::{Fault, SimArm};
-use artic_sim::camera::{self, CameraOptions};
+use artic_sim::camera::{self, CameraOptions, ClockJump};
 use clap::{Parser, Subcommand};
 
 #[derive(Parser, Debug)]
@@ -47,6 +47,9 @@ enum Command {
         /// Fault injection: after this many seconds, repeat the last frame (stale timestamps).
         #[arg(long)]
         freeze_after: Option<f64>,
+        /// Fault injection: the camera clock jumps, AT_S:OFFSET_MS:FOR_S (e.g. 2:+5000:3).
+        #[arg(long)]
+        clock_jump: Option<ClockJump>,
         /// Scripted human interventions (default: [camera] scenario).
         #[arg(long)]
         scenario: Option<PathBuf>,
@@ -72,6 +75,7 @@ fn run(cli: Cli) -> Result<()> {
             ideal,
             latency_ms,
             freeze_after,
+            clock_jump,
             scenario,
         } => {
             if scenario.is_some() {
@@ -87,6 +91,7 @@ fn run(cli: Cli) -> Result<()> {
                     ideal,
                     latency_ms,
                     freeze_after_s: freeze_after,
+                    clock_jump,
                 },
             )
         }
