@@ -235,7 +235,7 @@ fn unchecked_plan(req: &PlanRequest, loaded: &Loaded) -> Answer {
             (pts[link - 1][1] + pts[link][1]) / 2.0,
         ]);
         let held = usize::from(a.hold);
-        if held >= 1 && held <= pts.len() - 1 {
+        if held >= 1 && held < pts.len() {
             let other = if forward { pts[held - 1] } else { pts[held] };
             let (dx, dy) = (other[0] - pivot[0], other[1] - pivot[1]);
             let t = HOLD_OFFSET.min(loaded.object.lengths[held - 1] / 2.0) / loaded.object.lengths[held - 1];

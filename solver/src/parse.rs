@@ -54,6 +54,7 @@ impl Tok {
             Tok::If => "`:-`".into(),
             Tok::Const => "`#const`".into(),
             Tok::Eq => "`=`".into(),
+            Tok::Other(c) if c.is_control() || c.is_whitespace() => format!("character {c:?}"),
             Tok::Other(c) => format!("`{c}`"),
         }
     }
@@ -235,6 +236,11 @@ struct Parser<'a> {
     end: Pos,
 }
 
+/// Most values one range may have, and all ranges of a file together: the
+/// parser's time and memory stay bounded whatever the input.
+const MAX_RANGE: i64 = 1_000_000;
+const MAX_EXPANDED: u64 = 4_000_000;
+
 type PResult<T> = Result<T, ParseError>;
 
 impl Parser<'_> {
@@ -413,6 +419,8 @@ enum Value {
 struct Evaluator<'a> {
     origin: &'a str,
     consts: HashMap<String, i64>,
+    /// Values produced by range expansion so far (bounded by [`MAX_EXPANDED`]).
+    expanded: std::cell::Cell<u64>,
 }
 
 impl Evaluator<'_> {
@@ -474,10 +482,17 @@ impl Evaluator<'_> {
         match self.value(term, *pos)? {
             Value::Int(v) => Ok(vec![v]),
             Value::Range(from, TimeBound::At(to)) => {
-                const MAX_RANGE: i64 = 1_000_000;
                 if to.saturating_sub(from) > MAX_RANGE {
                     return self.err(*pos, format!("range {from}..{to} is larger than {MAX_RANGE} values"));
                 }
+                let total = self.expanded.get() + (to.saturating_sub(from) + 1).max(0) as u64;
+                if total > MAX_EXPANDED {
+                    return self.err(
+                        *pos,
+                        format!("the ranges of this file expand to more than {MAX_EXPANDED} values"),
+                    );
+                }
+                self.expanded.set(total);
                 Ok((from..=to).collect())
             }
             Value::Range(_, TimeBound::Timemax) => self.err(
@@ -589,6 +604,7 @@ pub fn parse_kb(origin: &str, text: &str) -> Result<KnowledgeBase, ParseError> {
     let mut eval = Evaluator {
         origin,
         consts: HashMap::new(),
+        expanded: std::cell::Cell::new(0),
     };
     let mut kb = KnowledgeBase::default();
     for st in &statements {

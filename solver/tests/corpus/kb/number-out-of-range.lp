@@ -1,0 +1,2 @@
+% expect: out of range
+joint(99999999999999999999999).

@@ -1,0 +1,2 @@
+% expect: consistency
+% nothing but a comment

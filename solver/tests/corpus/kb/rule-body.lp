@@ -1,0 +1,2 @@
+% expect: ground facts only
+joint(X) :- angle(X).

@@ -1,0 +1,2 @@
+% expect: found `∀`
+jöint(1). ∀

@@ -1,0 +1,2 @@
+% expect: unclosed `(` in `joint`
+joint(1..5
