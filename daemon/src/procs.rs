@@ -1,5 +1,6 @@
-//! Child processes of `artic demo` and `artic ipcbench`: found next to the
-//! running binary, stopped with SIGTERM, then SIGKILL after a grace period.
+//! Child processes of `artic demo`, `artic soak` and `artic ipcbench`: found
+//! next to the running binary, stopped with SIGTERM, then SIGKILL after a grace
+//! period, and sent SIGTERM by the kernel if their parent dies first.
 
 use std::path::PathBuf;
 use std::process::{Child, Command};
@@ -69,7 +70,26 @@ pub struct Child2 {
 }
 
 impl Child2 {
+    /// Starts `cmd`; the child gets SIGTERM if the thread that started it dies
+    /// (`PR_SET_PDEATHSIG`), so a parent killed by a signal it cannot handle
+    /// (SIGKILL) leaves no simulator or worker behind.
     pub fn spawn(name: &str, cmd: &mut Command) -> Result<Self> {
+        use std::os::unix::process::CommandExt;
+        // SAFETY: the closure runs between fork and exec and only makes two
+        // async-signal-safe calls (prctl, getppid).
+        let parent = std::process::id() as libc::pid_t;
+        unsafe {
+            cmd.pre_exec(move || {
+                if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                // The parent may have died before prctl took effect.
+                if libc::getppid() != parent {
+                    libc::_exit(1);
+                }
+                Ok(())
+            });
+        }
         let child = cmd.spawn().with_context(|| format!("starting {name}"))?;
         Ok(Self {
             name: name.to_owned(),
