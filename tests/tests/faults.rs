@@ -296,3 +296,26 @@ fn a_camera_clock_jump_drops_its_frames_pauses_then_recovers() {
         assert!(log.contains("tag poses are back"), "{name}: {log}");
     }
 }
+
+#[test]
+fn processes_killed_while_starting_leave_nothing_that_blocks_the_next_start() {
+    // SIGKILL at several moments of start-up — before, during and after the
+    // iceoryx2 node and services are created — then a normal start must reach
+    // the goal (a service left half-created must not block it).
+    let d = Domain::new("kill-at-start");
+    let cfg = settings(&d, &[]);
+    for (i, delay_ms) in [2u64, 10, 25, 50, 80, 120, 200].into_iter().enumerate() {
+        let mut procs = vec![
+            d.spawn("articd", &format!("articd-start-{i}"), &["--config", &cfg]),
+            d.spawn("artic-sim", &format!("camera-start-{i}"), &["--config", &cfg, "camera"]),
+            d.spawn("artic-sim", &format!("arm-start-{i}"), &["--config", &cfg, "arm"]),
+        ];
+        std::thread::sleep(Duration::from_millis(delay_ms));
+        for p in &mut procs {
+            p.signal(libc::SIGKILL);
+            p.wait_for(Duration::from_secs(2));
+        }
+    }
+    let s = System::start(&d);
+    s.wait_state(GOAL_REACHED, Duration::from_secs(60));
+}

@@ -33,6 +33,38 @@ const SHM_DIR: &str = "/dev/shm";
 /// Suffix of the persistent management segment iceoryx2 keeps per domain.
 pub const DOMAIN_SEGMENT_SUFFIX: &str = ".global_mgmt";
 
+/// Removes the static files of services whose creator died while creating
+/// them (SIGKILL during start-up): iceoryx2 writes a service's static file with
+/// owner read-write permissions and makes it read-only once the service is
+/// complete; a file still writable long after its creation timeout will never
+/// be finished, and every later open of that service fails with
+/// `HangsInCreation`. Returns how many were removed.
+fn remove_half_created_services(config: &Config) -> usize {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = config.global.service_dir().to_string();
+    let prefix = config.global.prefix.to_string();
+    let stale_after = config.global.creation_timeout;
+    let Ok(entries) = std::fs::read_dir(&dir) else { return 0 };
+    let mut removed = 0;
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if !name.starts_with(&prefix) || !name.ends_with(".service") {
+            continue;
+        }
+        let Ok(meta) = e.metadata() else { continue };
+        let writable = meta.permissions().mode() & 0o200 != 0;
+        let old = meta
+            .modified()
+            .ok()
+            .and_then(|m| m.elapsed().ok())
+            .is_some_and(|age| age > stale_after);
+        if writable && old && std::fs::remove_file(e.path()).is_ok() {
+            removed += 1;
+        }
+    }
+    removed
+}
+
 /// The shared-memory files of the domain `prefix` (names, in /dev/shm).
 pub fn domain_files(prefix: &str) -> Vec<String> {
     std::fs::read_dir(SHM_DIR)
@@ -97,6 +129,13 @@ impl Bus {
             .create::<ipc::Service>()
             .map_err(err("creating the iceoryx2 node"))?;
         let prefix = config.global.prefix.to_string();
+        let half = remove_half_created_services(&config);
+        if half > 0 {
+            tracing::warn!(
+                removed = half,
+                "removed services left half-created by a process killed while creating them"
+            );
+        }
         let bus = Self { node, prefix };
         bus.cleanup_dead_nodes();
         let cleaned = dead_before.saturating_sub(count_nodes(bus.node.config())?.1);
@@ -124,6 +163,31 @@ impl Bus {
         count_nodes(self.node.config())
     }
 
+    /// Opens (or creates) the service `what` with `open`. A service that hangs in
+    /// creation because its creator was killed halfway is removed and opened once more.
+    fn opened<T, E: Debug>(&self, what: &str, open: impl Fn() -> Result<T, E>) -> Result<T, BusError> {
+        let first = match open() {
+            Ok(t) => return Ok(t),
+            Err(e) => e,
+        };
+        let detail = format!("{first:?}");
+        if detail.contains("HangsInCreation") {
+            let removed = remove_half_created_services(self.node.config());
+            if removed > 0 {
+                tracing::warn!(
+                    service = what,
+                    removed,
+                    "the service hung in creation (its creator died): removed, opening again"
+                );
+                return open().map_err(err(format!("service {what}")));
+            }
+        }
+        Err(BusError {
+            what: format!("service {what}"),
+            detail,
+        })
+    }
+
     fn service_name(name: &str) -> Result<ServiceName, BusError> {
         ServiceName::new(name).map_err(err(format!("service name {name:?}")))
     }
@@ -139,22 +203,16 @@ impl Bus {
     }
 
     fn notifier(&self, name: &str) -> Result<Notifier<ipc::Service>, BusError> {
-        self.node
-            .service_builder(&Self::service_name(name)?)
-            .event()
-            .open_or_create()
-            .map_err(err(format!("event service {name}")))?
+        let service = Self::service_name(name)?;
+        self.opened(name, || self.node.service_builder(&service).event().open_or_create())?
             .notifier_builder()
             .create()
             .map_err(err(format!("notifier on {name}")))
     }
 
     fn listener(&self, name: &str) -> Result<Listener<ipc::Service>, BusError> {
-        self.node
-            .service_builder(&Self::service_name(name)?)
-            .event()
-            .open_or_create()
-            .map_err(err(format!("event service {name}")))?
+        let service = Self::service_name(name)?;
+        self.opened(name, || self.node.service_builder(&service).event().open_or_create())?
             .listener_builder()
             .create()
             .map_err(err(format!("listener on {name}")))
@@ -165,15 +223,18 @@ impl Bus {
         name: &str,
         q: PubSubQos,
     ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>, BusError> {
-        self.node
-            .service_builder(&Self::service_name(name)?)
-            .publish_subscribe::<T>()
-            .history_size(q.history)
-            .subscriber_max_buffer_size(q.buffer)
-            .max_publishers(q.max_publishers)
-            .max_subscribers(q.max_subscribers)
-            .open_or_create()
-            .map_err(err(format!("service {name} ({})", core::any::type_name::<T>())))
+        let what = format!("{name} ({})", core::any::type_name::<T>());
+        let service = Self::service_name(name)?;
+        self.opened(&what, || {
+            self.node
+                .service_builder(&service)
+                .publish_subscribe::<T>()
+                .history_size(q.history)
+                .subscriber_max_buffer_size(q.buffer)
+                .max_publishers(q.max_publishers)
+                .max_subscribers(q.max_subscribers)
+                .open_or_create()
+        })
     }
 
     /// A sender on topic `name`.
@@ -228,15 +289,17 @@ impl Bus {
         BusError,
     > {
         let name = protocol::service::plan(worker);
-        self.node
-            .service_builder(&Self::service_name(&name)?)
-            .request_response::<protocol::PlanRequest, protocol::PlanReply>()
-            .max_clients(qos::PLAN_MAX_CLIENTS)
-            .max_servers(qos::PLAN_MAX_SERVERS)
-            .max_active_requests_per_client(qos::PLAN_MAX_ACTIVE_REQUESTS_PER_CLIENT)
-            .max_response_buffer_size(qos::PLAN_MAX_RESPONSE_BUFFER)
-            .open_or_create()
-            .map_err(err(format!("service {name}")))
+        let service = Self::service_name(&name)?;
+        self.opened(&name, || {
+            self.node
+                .service_builder(&service)
+                .request_response::<protocol::PlanRequest, protocol::PlanReply>()
+                .max_clients(qos::PLAN_MAX_CLIENTS)
+                .max_servers(qos::PLAN_MAX_SERVERS)
+                .max_active_requests_per_client(qos::PLAN_MAX_ACTIVE_REQUESTS_PER_CLIENT)
+                .max_response_buffer_size(qos::PLAN_MAX_RESPONSE_BUFFER)
+                .open_or_create()
+        })
     }
 
     /// The server side of worker `worker`'s plan service.
