@@ -187,6 +187,9 @@ pub struct EpisodeResult {
     /// The last transition's target state and cause.
     pub last: Option<(String, String)>,
     pub safety: Safety,
+    /// Scripted human interventions the camera simulator made (one that would have
+    /// pushed a link through another, over-folded a joint or left the table is not made).
+    pub interventions_made: u64,
 }
 
 /// The safety record of one run, counted from each process's own log: what the
@@ -400,6 +403,11 @@ pub fn episode(spec: &Episode, loaded: &artic_ipc::settings::Loaded) -> Result<E
     remove_domain_files(prefix);
     let last = s.transitions.last().map(|t| (t.2.clone(), t.3.clone()));
     let safety = Safety::from_logs(logs);
+    let interventions_made = std::fs::read_to_string(logs.join("camera.log")).map_or(0, |t| {
+        t.lines()
+            .filter(|l| l.contains("human intervention") && !l.contains("not made"))
+            .count() as u64
+    });
     Ok(EpisodeResult {
         summary: s,
         outcome,
@@ -409,5 +417,6 @@ pub fn episode(spec: &Episode, loaded: &artic_ipc::settings::Loaded) -> Result<E
         leaked,
         last,
         safety,
+        interventions_made,
     })
 }

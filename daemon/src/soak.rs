@@ -116,6 +116,7 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
     let (mut goals, mut replans, mut faulted, mut timeouts, mut leaked) = (0u64, 0u64, 0u64, 0u64, 0usize);
     let mut reactions: Vec<u64> = Vec::new();
     let mut safety = crate::demo::Safety::default();
+    let (mut made, mut scripted) = (0u64, 0u64);
     let mut peak: std::collections::BTreeMap<String, u64> = Default::default();
     let names: Vec<String> = models.iter().map(|(_, m)| m.name.clone()).collect();
     println!(
@@ -195,6 +196,8 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
         reactions.extend(&s.reactions_us);
         leaked += r.leaked.len();
         safety.add(&r.safety);
+        made += r.interventions_made;
+        scripted += u64::from(intervene);
         for (name, kb) in &r.peak_rss_kb {
             let e = peak
                 .entry(name.trim_end_matches(char::is_numeric).to_string())
@@ -210,7 +213,11 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
         println!(
             "  episode {ep:>4}: {:<7} {start:?} → {goal:?}{}{}  replans {}  {:.1} s{}",
             r.outcome,
-            if intervene { ", intervention" } else { "" },
+            match (intervene, r.interventions_made) {
+                (false, _) => "",
+                (true, 0) => ", intervention (not made: invalid)",
+                (true, _) => ", intervention",
+            },
             if arm_args.is_empty() {
                 String::new()
             } else {
@@ -236,6 +243,9 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
     println!("  episodes reaching the goal: {goals} of {episodes}");
     println!("  faulted, waiting for a human (no executable plan from the perceived configuration): {faulted}");
     println!("  other outcomes (timeouts, articd exits): {timeouts}");
+    println!(
+        "  human interventions: {made} made of {scripted} scripted (the others would have made the object invalid)"
+    );
     println!("  replans: {replans}");
     let mean = if reactions.is_empty() {
         0.0

@@ -147,8 +147,20 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
         pending.retain(|iv| {
             let due = iv.at_s.is_some_and(|at| t >= at) || iv.during_action.is_some_and(|n| actions >= n);
             if due {
-                world.rotate(iv.link, iv.side, iv.delta_deg);
-                tracing::info!(link = iv.link, side = ?iv.side, delta_deg = iv.delta_deg, now = ?world.degrees(), "human intervention");
+                // A person cannot push one link through another or bend a joint past its
+                // limit, and does not put the object off the table: such a scripted move is
+                // not made.
+                let mut moved = world.clone();
+                moved.rotate(iv.link, iv.side, iv.delta_deg);
+                match moved.violations(&loaded.cell).first() {
+                    Some(v) if world.violations(&loaded.cell).is_empty() => {
+                        tracing::warn!(link = iv.link, delta_deg = iv.delta_deg, rule = %v.rule, "human intervention not made: {}", v.message);
+                    }
+                    _ => {
+                        world = moved;
+                        tracing::info!(link = iv.link, side = ?iv.side, delta_deg = iv.delta_deg, now = ?world.degrees(), "human intervention");
+                    }
+                }
             }
             !due
         });
