@@ -27,6 +27,11 @@ use crate::protocol::{self, qos, PubSubQos};
 /// processes with different prefixes never see each other (tests use one each).
 pub const PREFIX_ENV: &str = "ARTIC_IPC_PREFIX";
 
+/// The environment variable naming the directory iceoryx2 keeps its node and
+/// service files in (default `/tmp/iceoryx2/`). Every process of one system
+/// must use the same; the shared-memory segments stay in /dev/shm.
+pub const ROOT_ENV: &str = "ARTIC_IPC_ROOT";
+
 /// Where iceoryx2 keeps its shared-memory segments on Linux.
 const SHM_DIR: &str = "/dev/shm";
 
@@ -118,6 +123,10 @@ impl Bus {
         let mut config = Config::global_config().clone();
         if let Some(p) = prefix {
             config.global.prefix = FileName::new(p.as_bytes()).map_err(err(format!("iceoryx2 prefix {p:?}")))?;
+        }
+        if let Ok(root) = std::env::var(ROOT_ENV) {
+            let path = Path::new(root.as_bytes()).map_err(err(format!("{ROOT_ENV}={root:?}")))?;
+            config.global.set_root_path(&path);
         }
         let node_name = NodeName::new(name).map_err(err(format!("node name {name:?}")))?;
         // iceoryx2 removes dead nodes while creating ours: count them before, to report it.
