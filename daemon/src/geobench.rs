@@ -85,79 +85,124 @@ pub fn run(args: &GeoBenchArgs) -> Result<u8> {
     println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for &n in &args.links {
         for &g in &args.granularity {
-            let object = ObjectModel {
-                name: format!("{n}-link"),
-                lengths: vec![args.link_length; n],
-                thickness: 0.03,
-            };
-            object.validate("generated object")?;
-            let total = args.link_length * n as f64;
-            let cell = given.clone().unwrap_or_else(|| Cell {
-                table_min: [0.1, -total / 2.0 - 0.2],
-                table_max: [0.1 + 2.0 * total, total / 2.0 + 0.2],
-                left: artic_solver::geometry::Arm {
-                    base: [0.0, 0.15],
-                    reach: 2.0 * total + 0.2,
+            let c = measure(
+                &Class {
+                    links: n,
+                    granularity: g,
+                    pairs: args.pairs,
+                    walk: args.walk,
+                    link_length: args.link_length,
+                    mode,
+                    max_expansions: args.max_expansions,
                 },
-                right: artic_solver::geometry::Arm {
-                    base: [0.0, -0.15],
-                    reach: 2.0 * total + 0.2,
-                },
-                object_base: [0.1 + total, total / 2.0 + 0.1],
-                edge_clearance: 0.0,
-                ..baxter.clone()
-            });
-            let mut times: Vec<Duration> = Vec::new();
-            let (mut lengths, mut optima, mut solved) = (0usize, 0u32, 0usize);
-            for _ in 0..args.pairs {
-                let down = 270 / g;
-                let straight = Problem::from_degrees(g, &vec![down * g; n], &vec![None; n])?;
-                let walker = GeoSpace::new(&straight, mode, &object, &cell);
-                let origin = [(cell.table_min[0] + cell.table_max[0]) / 2.0, cell.table_max[1] - 0.1];
-                let start = walk(&walker, &GeoState::new(vec![down; n], origin), args.walk, &mut rng);
-                let goal = walk(&walker, &start, args.walk, &mut rng);
-                let degrees = |a: &[u16]| a.iter().map(|x| x * g).collect::<Vec<u16>>();
-                let problem = Problem::from_degrees(
-                    g,
-                    &degrees(&start.angles),
-                    &degrees(&goal.angles).into_iter().map(Some).collect::<Vec<_>>(),
-                )?;
-                let space = GeoSpace::new(&problem, mode, &object, &cell);
-                let t = Instant::now();
-                let result = motion::plan(
-                    &space,
-                    start.base(),
-                    SearchLimits {
-                        max_expansions: args.max_expansions,
-                        cancel: None,
-                    },
-                );
-                let took = t.elapsed();
-                optima +=
-                    artic_solver::exact::distance(problem.steps(), &problem.initial, &problem.goals, mode).unwrap_or(0);
-                if let Ok(steps) = result {
-                    solved += 1;
-                    lengths += steps.len();
-                    times.push(took);
-                }
-            }
-            times.sort();
+                given.as_ref(),
+                &baxter,
+                &mut rng,
+            )?;
             let ms = |d: Duration| format!("{:.2}", d.as_secs_f64() * 1e3);
-            let pick = |q: f64| {
-                times
-                    .get(((q * times.len() as f64).ceil() as usize).clamp(1, times.len().max(1)) - 1)
-                    .copied()
-            };
             println!(
-                "| {n} | {g} | {} | {solved} | {} | {} | {} | {:.1} | {:.1} |",
+                "| {n} | {g} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
                 args.pairs,
-                pick(0.5).map_or("-".into(), ms),
-                pick(0.9).map_or("-".into(), ms),
-                times.last().copied().map_or("-".into(), ms),
-                lengths as f64 / solved.max(1) as f64,
-                f64::from(optima) / args.pairs as f64,
+                c.times.len(),
+                c.quantile(0.5).map_or("-".into(), ms),
+                c.quantile(0.9).map_or("-".into(), ms),
+                c.times.last().copied().map_or("-".into(), ms),
+                c.lengths as f64 / c.times.len().max(1) as f64,
+                f64::from(c.optima) / args.pairs as f64,
             );
         }
     }
     Ok(exit::OK)
+}
+
+/// One size class of generated pairs.
+pub struct Class {
+    pub links: usize,
+    pub granularity: u16,
+    pub pairs: usize,
+    pub walk: usize,
+    pub link_length: f64,
+    pub mode: Mode,
+    pub max_expansions: usize,
+}
+
+/// What one size class measured: the planning time of each solved pair (sorted),
+/// the plan lengths and angle-only optima summed.
+pub struct Measured {
+    pub times: Vec<Duration>,
+    pub lengths: usize,
+    pub optima: u32,
+}
+
+impl Measured {
+    /// The `q`-quantile of the solved pairs' times (nearest rank).
+    pub fn quantile(&self, q: f64) -> Option<Duration> {
+        let n = self.times.len();
+        (n > 0).then(|| self.times[((q * n as f64).ceil() as usize).clamp(1, n) - 1])
+    }
+}
+
+/// Generates `class.pairs` start/goal pairs (see the module docs) and times the
+/// geometric planner on each; `cell` or the synthetic cell scaled to the object.
+pub fn measure(class: &Class, cell: Option<&Cell>, baxter: &Cell, rng: &mut Rng) -> Result<Measured> {
+    let (n, g, mode) = (class.links, class.granularity, class.mode);
+    let object = ObjectModel {
+        name: format!("{n}-link"),
+        lengths: vec![class.link_length; n],
+        thickness: 0.03,
+    };
+    object.validate("generated object")?;
+    let total = class.link_length * n as f64;
+    let cell = cell.cloned().unwrap_or_else(|| Cell {
+        table_min: [0.1, -total / 2.0 - 0.2],
+        table_max: [0.1 + 2.0 * total, total / 2.0 + 0.2],
+        left: artic_solver::geometry::Arm {
+            base: [0.0, 0.15],
+            reach: 2.0 * total + 0.2,
+        },
+        right: artic_solver::geometry::Arm {
+            base: [0.0, -0.15],
+            reach: 2.0 * total + 0.2,
+        },
+        object_base: [0.1 + total, total / 2.0 + 0.1],
+        edge_clearance: 0.0,
+        ..baxter.clone()
+    });
+    let mut m = Measured {
+        times: Vec::new(),
+        lengths: 0,
+        optima: 0,
+    };
+    for _ in 0..class.pairs {
+        let down = 270 / g;
+        let straight = Problem::from_degrees(g, &vec![down * g; n], &vec![None; n])?;
+        let walker = GeoSpace::new(&straight, mode, &object, &cell);
+        let origin = [(cell.table_min[0] + cell.table_max[0]) / 2.0, cell.table_max[1] - 0.1];
+        let start = walk(&walker, &GeoState::new(vec![down; n], origin), class.walk, rng);
+        let goal = walk(&walker, &start, class.walk, rng);
+        let degrees = |a: &[u16]| a.iter().map(|x| x * g).collect::<Vec<u16>>();
+        let problem = Problem::from_degrees(
+            g,
+            &degrees(&start.angles),
+            &degrees(&goal.angles).into_iter().map(Some).collect::<Vec<_>>(),
+        )?;
+        let space = GeoSpace::new(&problem, mode, &object, &cell);
+        let t = Instant::now();
+        let result = motion::plan(
+            &space,
+            start.base(),
+            SearchLimits {
+                max_expansions: class.max_expansions,
+                cancel: None,
+            },
+        );
+        let took = t.elapsed();
+        m.optima += artic_solver::exact::distance(problem.steps(), &problem.initial, &problem.goals, mode).unwrap_or(0);
+        if let Ok(steps) = result {
+            m.lengths += steps.len();
+            m.times.push(took);
+        }
+    }
+    m.times.sort();
+    Ok(m)
 }
