@@ -123,6 +123,10 @@ pub enum Command {
     Logs(crate::status::LogsArgs),
     /// Measure latencies between real processes over iceoryx2 (tag poses, plan round trips).
     Ipcbench(crate::ipcbench::IpcBenchArgs),
+    /// Supervisor loop latency on the real processes: tag-pose capture → plan ready, per camera rate.
+    Loopbench(crate::loopbench::LoopBenchArgs),
+    /// Planning time from 3 to 64 links and 90° to 1°, angle-only and with geometry (tables and an SVG).
+    Scaling(crate::scaling::ScalingArgs),
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum, PartialEq, Eq)]
@@ -300,6 +304,8 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Soak(args) => crate::soak::run(&args),
         Command::Logs(args) => crate::status::logs(&args),
         Command::Ipcbench(args) => crate::ipcbench::run(&args),
+        Command::Loopbench(args) => crate::loopbench::run(&args),
+        Command::Scaling(args) => crate::scaling::run(&args),
     };
     match result {
         Ok(code) => ExitCode::from(code),

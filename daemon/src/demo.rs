@@ -48,7 +48,10 @@ pub struct DemoArgs {
 pub struct Summary {
     pub transitions: Vec<(f64, String, String, String)>,
     pub perceived: Vec<(Vec<u16>, [f64; 2])>,
+    /// Stable frame received → plan ready, per plan made for a newly perceived configuration.
     pub reactions_us: Vec<u64>,
+    /// Frame capture (publish, with a zero-latency camera) → plan ready, for the same plans.
+    pub publish_us: Vec<u64>,
     pub debounce_us: Vec<u64>,
     pub actions: u64,
     pub replans: u64,
@@ -378,6 +381,9 @@ pub fn episode(spec: &Episode, loaded: &artic_ipc::settings::Loaded) -> Result<E
                     println!("  [{t:6.2} s]                    plan ready {:.2} ms after the configuration was stable (debounce {:.0} ms)", r as f64 / 1e3, d as f64 / 1e3);
                 }
                 s.reactions_us.push(r);
+                if let Some(p) = field(&v, "publish_to_plan_us").and_then(|x| x.as_u64()) {
+                    s.publish_us.push(p);
+                }
                 s.debounce_us.push(d);
             }
             _ => {}

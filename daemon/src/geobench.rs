@@ -15,6 +15,7 @@
 //! A benchmark, never a test: nothing here asserts on time.
 
 use artic_solver::rng::Rng;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Result};
@@ -94,6 +95,7 @@ pub fn run(args: &GeoBenchArgs) -> Result<u8> {
                     link_length: args.link_length,
                     mode,
                     max_expansions: args.max_expansions,
+                    pair_timeout: None,
                 },
                 given.as_ref(),
                 &baxter,
@@ -115,6 +117,8 @@ pub fn run(args: &GeoBenchArgs) -> Result<u8> {
     Ok(exit::OK)
 }
 
+static CANCEL: AtomicBool = AtomicBool::new(false);
+
 /// One size class of generated pairs.
 pub struct Class {
     pub links: usize,
@@ -124,6 +128,8 @@ pub struct Class {
     pub link_length: f64,
     pub mode: Mode,
     pub max_expansions: usize,
+    /// Give up on a pair after this long (it counts as unsolved).
+    pub pair_timeout: Option<Duration>,
 }
 
 /// What one size class measured: the planning time of each solved pair (sorted),
@@ -187,16 +193,30 @@ pub fn measure(class: &Class, cell: Option<&Cell>, baxter: &Cell, rng: &mut Rng)
             &degrees(&goal.angles).into_iter().map(Some).collect::<Vec<_>>(),
         )?;
         let space = GeoSpace::new(&problem, mode, &object, &cell);
+        // A watchdog thread cancels the search at the pair's deadline.
+        CANCEL.store(false, Ordering::Relaxed);
+        let (done, wait) = std::sync::mpsc::channel::<()>();
+        let watchdog = class.pair_timeout.map(|limit| {
+            std::thread::spawn(move || {
+                if let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = wait.recv_timeout(limit) {
+                    CANCEL.store(true, Ordering::Relaxed);
+                }
+            })
+        });
         let t = Instant::now();
         let result = motion::plan(
             &space,
             start.base(),
             SearchLimits {
                 max_expansions: class.max_expansions,
-                cancel: None,
+                cancel: Some(&CANCEL),
             },
         );
         let took = t.elapsed();
+        drop(done);
+        if let Some(w) = watchdog {
+            let _ = w.join();
+        }
         m.optima += artic_solver::exact::distance(problem.steps(), &problem.initial, &problem.goals, mode).unwrap_or(0);
         if let Ok(steps) = result {
             m.lengths += steps.len();

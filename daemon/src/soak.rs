@@ -43,46 +43,13 @@ pub struct SoakArgs {
     pub objects: Vec<String>,
 }
 
-fn quantile(xs: &mut [u64], q: f64) -> f64 {
+/// The `q`-quantile of `xs` (sorted in place), nearest rank by rounding; 0 when empty.
+pub(crate) fn quantile(xs: &mut [u64], q: f64) -> f64 {
     if xs.is_empty() {
         return 0.0;
     }
     xs.sort_unstable();
     xs[((xs.len() - 1) as f64 * q).round() as usize] as f64
-}
-
-/// The base settings with absolute model paths, and `kb` (and `model`, if given) replaced.
-fn settings_text(base: &Path, kb: &Path, model: Option<&Path>) -> Result<String> {
-    let dir = base.parent().unwrap_or(Path::new(".")).canonicalize()?;
-    let text = std::fs::read_to_string(base).with_context(|| base.display().to_string())?;
-    let mut out = String::new();
-    let mut in_object = false;
-    for line in text.lines() {
-        let t = line.trim_start();
-        if t.starts_with('[') {
-            in_object = t.starts_with("[object]");
-        }
-        if in_object {
-            if let Some((key, value)) = t.split_once('=') {
-                let key = key.trim();
-                let value = value.trim().trim_matches('"');
-                match key {
-                    "kb" => out += &format!("kb = \"{}\"\n", kb.display()),
-                    "model" | "cell" => {
-                        let path = match (key, model) {
-                            ("model", Some(m)) => m.to_path_buf(),
-                            _ => dir.join(value),
-                        };
-                        out += &format!("{key} = \"{}\"\n", path.display())
-                    }
-                    _ => out += &format!("{line}\n"),
-                }
-                continue;
-            }
-        }
-        out += &format!("{line}\n");
-    }
-    Ok(out)
 }
 
 pub fn run(args: &SoakArgs) -> Result<u8> {
@@ -161,7 +128,12 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
         let kb = dir.join("kb.lp");
         std::fs::write(&kb, problem.to_kb().write(KbFormat::Paper))?;
         let cfg = dir.join("artic.toml");
-        std::fs::write(&cfg, settings_text(&args.config, &kb, model)?)?;
+        let path = |p: &Path| toml::Value::String(p.display().to_string());
+        let mut overrides = vec![("object", "kb", path(&kb))];
+        if let Some(m) = model {
+            overrides.push(("object", "model", path(m)));
+        }
+        std::fs::write(&cfg, artic_ipc::settings::rewrite(&args.config, &overrides)?)?;
         let intervene = rng.below(2) == 1;
         let scenario = dir.join("scenario.toml");
         let mut text = String::new();

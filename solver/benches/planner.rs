@@ -34,9 +34,13 @@ fn random(n: usize, g: u16, seed: u64) -> Problem {
 
 fn kb(c: &mut Criterion) {
     let text = std::fs::read_to_string(config("kb/figure4.lp")).unwrap();
-    c.bench_function("parse figure4.lp", |b| b.iter(|| parse::parse_kb("figure4.lp", black_box(&text)).unwrap()));
+    c.bench_function("parse figure4.lp", |b| {
+        b.iter(|| parse::parse_kb("figure4.lp", black_box(&text)).unwrap())
+    });
     let kb = parse::parse_kb("figure4.lp", &text).unwrap();
-    c.bench_function("consistency check figure4", |b| b.iter(|| consistency::check(black_box(&kb))));
+    c.bench_function("consistency check figure4", |b| {
+        b.iter(|| consistency::check(black_box(&kb)))
+    });
 }
 
 fn exact_planner(c: &mut Criterion) {
@@ -93,7 +97,11 @@ fn perception(c: &mut Criterion) {
         .enumerate()
         .map(|(i, &a)| Tag {
             link: i as u16 + 1,
-            position: [(pts[i][0] + pts[i + 1][0]) / 2.0, (pts[i][1] + pts[i + 1][1]) / 2.0, 0.015],
+            position: [
+                (pts[i][0] + pts[i + 1][0]) / 2.0,
+                (pts[i][1] + pts[i + 1][1]) / 2.0,
+                0.015,
+            ],
             orientation: flat_quaternion(a),
         })
         .collect();

@@ -4,6 +4,7 @@
 //!   (docs/ipc.md documents the same layout for C, C++ and Python peers);
 //! - [`check`]: validation of every received message (dropped and counted when invalid);
 //! - [`convert`]: payloads ↔ the solver core's types;
+//! - [`latency`]: a constant-memory latency histogram (frame lag, reaction times);
 //! - [`bus`]: opening the services with the protocol's QoS, zero-copy send/receive;
 //! - [`logging`]: the processes' log output (human or JSON lines);
 //! - [`pool`]: plan requests to the worker pool, with retry on another worker;
@@ -16,6 +17,7 @@
 pub mod bus;
 pub mod check;
 pub mod convert;
+pub mod latency;
 pub mod logging;
 pub mod pool;
 pub mod protocol;

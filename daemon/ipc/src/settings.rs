@@ -378,6 +378,46 @@ impl Settings {
     }
 }
 
+/// The settings file `base` rewritten for use from anywhere: its relative paths
+/// (`[object]` model, cell, kb; `[camera]` scenario) made absolute, then each
+/// `(section, key, value)` of `overrides` set (a path value is taken as given).
+/// For generated runs (soak, benchmarks, tests); comments are not kept.
+pub fn rewrite(base: &Path, overrides: &[(&str, &str, toml::Value)]) -> Result<String, SettingsError> {
+    let err = |message: String| SettingsError::Read {
+        path: base.display().to_string(),
+        message,
+    };
+    let text = std::fs::read_to_string(base).map_err(|e| err(e.to_string()))?;
+    let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| err(e.to_string()))?;
+    let dir = base
+        .parent()
+        .unwrap_or(Path::new("."))
+        .canonicalize()
+        .map_err(|e| err(e.to_string()))?;
+    for (section, key) in [
+        ("object", "model"),
+        ("object", "cell"),
+        ("object", "kb"),
+        ("camera", "scenario"),
+    ] {
+        if let Some(v) = table.get_mut(section).and_then(|s| s.get_mut(key)) {
+            if let Some(rel) = v.as_str() {
+                *v = toml::Value::String(dir.join(rel).display().to_string());
+            }
+        }
+    }
+    for (section, key, value) in overrides {
+        let s = table
+            .entry(section.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let toml::Value::Table(s) = s else {
+            return Err(err(format!("[{section}] is not a table")));
+        };
+        s.insert(key.to_string(), value.clone());
+    }
+    toml::to_string(&table).map_err(|e| err(e.to_string()))
+}
+
 /// The default settings file of a checkout (`config/artic.toml`).
 pub fn default_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/artic.toml")
@@ -391,6 +431,35 @@ mod tests {
         let p = dir.join("artic.toml");
         std::fs::write(&p, body).unwrap();
         p
+    }
+
+    #[test]
+    fn rewrite_makes_paths_absolute_and_applies_overrides() {
+        let dir = std::env::temp_dir().join(format!("artic-rewrite-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let text = rewrite(
+            &default_path(),
+            &[
+                ("camera", "rate_hz", toml::Value::Float(1000.0)),
+                ("object", "kb", toml::Value::String("/elsewhere/x.lp".into())),
+                ("new", "key", toml::Value::Integer(1)),
+            ],
+        )
+        .unwrap();
+        let p = write(&dir, &text);
+        let t: toml::Table = std::fs::read_to_string(&p).unwrap().parse().unwrap();
+        assert_eq!(t["camera"]["rate_hz"].as_float(), Some(1000.0));
+        assert_eq!(t["object"]["kb"].as_str(), Some("/elsewhere/x.lp"));
+        let model = t["object"]["model"].as_str().unwrap();
+        assert!(Path::new(model).is_absolute() && Path::new(model).exists(), "{model}");
+        assert_eq!(t["camera"]["seed"].as_integer(), Some(1), "other keys kept");
+        // Loadable from a directory without the models next to it (the KB override aside).
+        let text = rewrite(&default_path(), &[("camera", "latency_ms", toml::Value::Float(0.0))]).unwrap();
+        let p = write(&dir, &text);
+        let l = Settings::load(&p).unwrap();
+        assert_eq!(l.settings.camera.latency_ms, 0.0);
+        assert!(rewrite(Path::new("/nonexistent/artic.toml"), &[]).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     const OBJECT: &str =

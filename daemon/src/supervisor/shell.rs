@@ -81,6 +81,8 @@ enum Input {
         request: u64,
         reaction_us: u64,
         debounce_us: u64,
+        /// From the capture time stamped in the frame that made the configuration stable.
+        publish_us: u64,
     },
     Fatal(String),
 }
@@ -152,8 +154,8 @@ async fn main_loop(loaded: Loaded, sd: sdnotify::Notifier) -> Result<()> {
                     let _ = sd.notify("READY=1\nSTATUS=services up");
                     Event::Started
                 }
-                Some(Input::Timing { request, reaction_us, debounce_us }) => {
-                    tracing::info!(request, reaction_us, debounce_us, "plan ready after a newly perceived configuration");
+                Some(Input::Timing { request, reaction_us, debounce_us, publish_us }) => {
+                    tracing::info!(request, reaction_us, debounce_us, publish_to_plan_us = publish_us, "plan ready after a newly perceived configuration");
                     continue;
                 }
                 Some(Input::Event(e)) => e,
@@ -235,6 +237,8 @@ async fn main_loop(loaded: Loaded, sd: sdnotify::Notifier) -> Result<()> {
 struct Stable {
     first_ns: u64,
     stable_ns: u64,
+    /// The capture time in that frame (the camera's CLOCK_MONOTONIC).
+    capture_ns: u64,
     /// When the Perceived event went to the machine.
     emitted_ns: u64,
 }
@@ -246,7 +250,15 @@ struct Request {
     from: Config,
     base: [f64; 2],
     backend: u8,
-    stable: Option<(u64, u64)>,
+    stable: Option<Timing>,
+}
+
+/// When the configuration a request answers was first seen, made stable, and captured (ns).
+#[derive(Clone, Copy)]
+struct Timing {
+    first_ns: u64,
+    stable_ns: u64,
+    capture_ns: u64,
 }
 
 fn ms(ns: u64) -> u64 {
@@ -292,6 +304,7 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
     ev.send(Input::Ready).ok();
 
     let mut frame_counters = DropCounters::default();
+    let mut frame_lag = artic_ipc::latency::Histogram::default();
     let mut feedback_counters = DropCounters::default();
     let mut debouncer = Debouncer::new(per.debounce_frames);
     let mut candidate: Option<(Config, u64)> = None;
@@ -319,7 +332,7 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
         while let Ok(o) = out.try_recv() {
             match o {
                 Output::Stop => {
-                    tracing::info!(frames = %frame_counters, feedback = %feedback_counters, "IPC thread stopping");
+                    tracing::info!(frames = %frame_counters, feedback = %feedback_counters, frame_lag = %frame_lag, "IPC thread stopping");
                     return Ok(());
                 }
                 Output::Status(s) => {
@@ -391,7 +404,11 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                     // Timed when this request answers the configuration just perceived (also when
                     // the plan is for the configuration predicted after the running action).
                     let recent = |s: &&Stable| proto::monotonic_ns().saturating_sub(s.emitted_ns) < 50_000_000;
-                    let timing = stable.as_ref().filter(recent).map(|s| (s.first_ns, s.stable_ns));
+                    let timing = stable.as_ref().filter(recent).map(|s| Timing {
+                        first_ns: s.first_ns,
+                        stable_ns: s.stable_ns,
+                        capture_ns: s.capture_ns,
+                    });
                     request = Some(start_request(&mut pool, l, id, &from, base, backend, timing)?);
                 }
                 Output::Command(Command::Exit) => {}
@@ -408,6 +425,8 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                 }
             };
             let capture = f.capture_time_ns;
+            // Capture → received, for every valid frame: a backlog shows as a growing lag.
+            frame_lag.record(now.saturating_sub(capture) / 1000);
             drop(f);
             let received = now;
             last_frame_ns = Some(now);
@@ -422,6 +441,7 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                         stable = Some(Stable {
                             first_ns,
                             stable_ns: received,
+                            capture_ns: capture,
                             emitted_ns: proto::monotonic_ns(),
                         });
                         seen = Some((cfg.clone(), p.base));
@@ -498,12 +518,13 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                     )?);
                     continue;
                 }
-                if let (Some((first, stable_ns)), PlanOutcome::Plan(_)) = (r.stable, &outcome) {
+                if let (Some(t), PlanOutcome::Plan(_)) = (r.stable, &outcome) {
                     let now = proto::monotonic_ns();
                     let _ = ev.send(Input::Timing {
                         request: id,
-                        reaction_us: now.saturating_sub(stable_ns) / 1000,
-                        debounce_us: stable_ns.saturating_sub(first) / 1000,
+                        reaction_us: now.saturating_sub(t.stable_ns) / 1000,
+                        debounce_us: t.stable_ns.saturating_sub(t.first_ns) / 1000,
+                        publish_us: now.saturating_sub(t.capture_ns) / 1000,
                     });
                 }
                 emit(Event::PlanReply { request: id, outcome })?;
@@ -560,7 +581,7 @@ fn start_request(
     from: &Config,
     base: [f64; 2],
     backend: u8,
-    stable: Option<(u64, u64)>,
+    stable: Option<Timing>,
 ) -> Result<Request> {
     let p = &l.settings.planning;
     let g = l.problem.granularity;
