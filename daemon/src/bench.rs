@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context, Result};
 use artic_solver::kb::KnowledgeBase;
 use artic_solver::model::{Mode, Move, Problem};
+use artic_solver::plan::Plan;
 use artic_solver::search::{self, Heuristic, SearchLimits, Unconstrained};
 use artic_solver::{exact, validate};
 use clap::{Args, ValueEnum as _};
@@ -47,10 +48,14 @@ pub struct BenchArgs {
 }
 
 struct Sample {
+    /// Index into the instance files.
+    instance: usize,
     class: (usize, u16),
     mode: Mode,
     time: Duration,
     length: Option<usize>,
+    /// Arm motions of the plan after merging (`Plan::arm_motions`).
+    motions: Option<usize>,
 }
 
 fn instances(dir: &Path) -> Result<Vec<PathBuf>> {
@@ -181,24 +186,29 @@ pub fn run(args: &BenchArgs) -> Result<u8> {
     for (i, problem) in problems.iter().enumerate() {
         for &mode in &modes {
             let mut best = Duration::MAX;
-            let mut length = None;
+            let mut moves = None;
             for _ in 0..args.repeat {
                 let t = Instant::now();
-                let moves = plan_once(problem, mode, args.planner);
+                moves = plan_once(problem, mode, args.planner);
                 best = best.min(t.elapsed());
-                length = moves.map(|m| m.len());
             }
             samples.push(Sample {
+                instance: i,
                 class: (problem.links(), problem.steps()),
                 mode,
                 time: best,
-                length,
+                length: moves.as_ref().map(Vec::len),
+                motions: moves.map(|m| Plan::from_moves(problem, mode, &m, true).arm_motions()),
             });
         }
         progress.tick(i + 1, "timing");
     }
     if args.backend.contains(&BackendArg::Native) {
         print_table(&samples, &modes);
+        if modes.contains(&Mode::Forward) && modes.contains(&Mode::Both) {
+            print_quality(&samples);
+        }
+        print_reported(&args.dir, &samples);
     }
     if args.backend.contains(&BackendArg::Clingo) {
         let runs = clingo_runs(args, &files, &problems, &modes, &samples)?;
@@ -270,6 +280,147 @@ fn print_table(samples: &[Sample], modes: &[Mode]) {
     }
     let all: Vec<&Sample> = samples.iter().collect();
     row(("all".into(), "all".into()), &all);
+}
+
+/// Plan quality: forward-only against mixed (`both`) plans of the same
+/// instances, per number of orientations — actions, and arm motions after
+/// merging consecutive turns of one link in one direction with the same hold.
+fn print_quality(samples: &[Sample]) {
+    let mut by_k: BTreeMap<u16, Vec<(usize, usize, usize, usize)>> = BTreeMap::new();
+    let forward: BTreeMap<usize, &Sample> = samples
+        .iter()
+        .filter(|s| s.mode == Mode::Forward)
+        .map(|s| (s.instance, s))
+        .collect();
+    for b in samples.iter().filter(|s| s.mode == Mode::Both) {
+        let Some(f) = forward.get(&b.instance) else { continue };
+        if let (Some(fl), Some(fm), Some(bl), Some(bm)) = (f.length, f.motions, b.length, b.motions) {
+            by_k.entry(b.class.1).or_default().push((fl, fm, bl, bm));
+        }
+    }
+    println!("\nPlan quality, forward vs both (instances with a plan in both modes):\n");
+    println!("| orientations | instances | forward actions mean | both actions mean | both shorter by | instances shorter with both | forward arm motions mean | both arm motions mean | motions / actions (both) |");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let row = |label: String, rows: &[(usize, usize, usize, usize)]| {
+        let n = rows.len().max(1) as f64;
+        let sum = |f: fn(&(usize, usize, usize, usize)) -> usize| rows.iter().map(f).sum::<usize>() as f64;
+        let (fl, fm, bl, bm) = (sum(|r| r.0), sum(|r| r.1), sum(|r| r.2), sum(|r| r.3));
+        println!(
+            "| {label} | {} | {:.1} | {:.1} | {:.1} % | {} | {:.1} | {:.1} | {:.2} |",
+            rows.len(),
+            fl / n,
+            bl / n,
+            if fl > 0.0 { 100.0 * (1.0 - bl / fl) } else { 0.0 },
+            rows.iter().filter(|r| r.2 < r.0).count(),
+            fm / n,
+            bm / n,
+            if bl > 0.0 { bm / bl } else { 0.0 },
+        );
+    };
+    for (k, rows) in &by_k {
+        row(k.to_string(), rows);
+    }
+    let all: Vec<_> = by_k.values().flatten().copied().collect();
+    row("all".into(), &all);
+}
+
+/// One row of the original study's LaTeX tables (`reported/N_K_{times,actions}.txt`):
+/// the values after `Clingo &`, one per instance 1..10 (some rows have fewer).
+fn reported_row(path: &Path) -> Option<Vec<f64>> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let line = text.lines().find(|l| l.trim_start().starts_with("Clingo"))?;
+    // `Clingo & 0.000 & 0.010 & ... & 0.100\\ \hline`: each value ends at a backslash, if any.
+    line.split('&')
+        .skip(1)
+        .map(|v| v.split('\\').next().unwrap_or("").trim().parse::<f64>().ok())
+        .collect()
+}
+
+/// The study's limit was 3600 s; a few rows report 3599.x s with a plan (the
+/// incumbent at the limit, not a proven optimum): counted as time-outs.
+const TIME_OUT_S: f64 = 3599.0;
+
+/// Next to our forward times, per size class, the original study's reported
+/// Clingo results (`DIR/../reported/`, when present): instances it solved (a
+/// plan, under its 3600 s limit) and its CPU times on those.
+fn print_reported(dir: &Path, samples: &[Sample]) {
+    let Some(reported) = dir.parent().map(|p| p.join("reported")).filter(|p| p.is_dir()) else {
+        return;
+    };
+    let mut classes: BTreeMap<(usize, u16), Vec<&Sample>> = BTreeMap::new();
+    for s in samples.iter().filter(|s| s.mode == Mode::Forward) {
+        classes.entry(s.class).or_default().push(s);
+    }
+    let mut lines = Vec::new();
+    let (mut all_solved, mut all_rows, mut all_times) = (0usize, 0usize, Vec::<f64>::new());
+    let mut ours: Vec<&Sample> = Vec::new();
+    for ((n, k), group) in &classes {
+        let (Some(times), Some(actions)) = (
+            reported_row(&reported.join(format!("{n}_{k}_times.txt"))),
+            reported_row(&reported.join(format!("{n}_{k}_actions.txt"))),
+        ) else {
+            continue;
+        };
+        let mut solved: Vec<f64> = times
+            .iter()
+            .zip(&actions)
+            .filter(|(t, a)| **a >= 0.0 && **t < TIME_OUT_S)
+            .map(|(t, _)| *t)
+            .collect();
+        solved.sort_by(f64::total_cmp);
+        all_solved += solved.len();
+        all_rows += times.len().min(actions.len());
+        all_times.extend(&solved);
+        ours.extend(group.iter().copied());
+        let native_max = group.iter().map(|s| s.time).max().unwrap_or_default();
+        let native_solved = group.iter().filter(|s| s.length.is_some()).count();
+        let stat = |v: &[f64]| {
+            if v.is_empty() {
+                "- / - / -".to_string()
+            } else {
+                format!(
+                    "{:.2} / {:.2} / {:.2}",
+                    v.iter().sum::<f64>() / v.len() as f64,
+                    v[(v.len() - 1) / 2],
+                    v[v.len() - 1]
+                )
+            }
+        };
+        lines.push(format!(
+            "| {n} | {k} | {} | {} | {} | {native_solved} of {} | {} |",
+            times.len().min(actions.len()),
+            solved.len(),
+            stat(&solved),
+            group.len(),
+            micros(native_max),
+        ));
+    }
+    if lines.is_empty() {
+        return;
+    }
+    println!(
+        "\nThe original study's reported Clingo results ({}) next to ours (forward):\n",
+        reported.display()
+    );
+    println!("| links | orientations | reported instances | reported Clingo solved | reported Clingo s mean / median / max (solved) | native solved | native max µs |");
+    println!("|---:|---:|---:|---:|---:|---:|---:|");
+    for l in lines {
+        println!("{l}");
+    }
+    all_times.sort_by(f64::total_cmp);
+    println!(
+        "| all | all | {all_rows} | {all_solved} | {:.2} / {:.2} / {:.2} | {} of {} | {} |",
+        all_times.iter().sum::<f64>() / all_times.len().max(1) as f64,
+        all_times
+            .get(all_times.len().saturating_sub(1) / 2)
+            .copied()
+            .unwrap_or(0.0),
+        all_times.last().copied().unwrap_or(0.0),
+        ours.iter().filter(|s| s.length.is_some()).count(),
+        ours.len(),
+        micros(ours.iter().map(|s| s.time).max().unwrap_or_default()),
+    );
+    println!("(the paper, §5: ≈400 instances solved up to 14 links, 1.5 s average, 2.2 s maximum, on its own encoding and machine)");
 }
 
 /// One clingo run of one instance in one mode, in a child `artic plan` process.
