@@ -319,6 +319,16 @@ fn bench_plans_and_validates_a_directory() {
     assert!(text.contains("| 5 | 4 | 1 |"), "{text}");
     assert!(text.contains("| 5 | 8 | 1 |"), "{text}");
     assert!(text.contains("whole set: 2 instances × 3 mode(s)"), "{text}");
+    // Plan quality: both instances have forward and mixed plans; mixed is never longer.
+    let all = text
+        .lines()
+        .skip_while(|l| !l.starts_with("Plan quality"))
+        .find(|l| l.starts_with("| all |"))
+        .expect("a plan quality table");
+    let cells: Vec<&str> = all.split('|').map(str::trim).collect();
+    assert_eq!(cells[2], "2", "{all}");
+    let (fwd, both): (f64, f64) = (cells[3].parse().unwrap(), cells[4].parse().unwrap());
+    assert!(both <= fwd, "{all}");
     // partial-goals has no backward plan (link 5 must turn): counted, not an error.
     let row = text.lines().find(|l| l.starts_with("| 5 | 8 |")).unwrap();
     assert!(row.ends_with("| 0 |"), "{row}");
@@ -589,6 +599,47 @@ fn geobench_plans_generated_pairs() {
         "both generated pairs are solvable: {row}"
     );
     assert_eq!(code(&artic(&["geobench", "--granularity", "7"])), 2);
+}
+
+#[test]
+fn scaling_prints_both_tables_and_plots_every_granularity() {
+    let t = TempDir::new("scaling");
+    let svg = t.0.join("scaling.svg");
+    let out = artic(&[
+        "scaling",
+        "--links",
+        "3,7",
+        "--granularity",
+        "90,10",
+        "--instances",
+        "3",
+        "--geo-links",
+        "3,5",
+        "--geo-granularity",
+        "90",
+        "--pairs",
+        "2",
+        "--walk",
+        "4",
+        "--svg",
+        &svg.display().to_string(),
+    ]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let text = stdout(&out);
+    for row in [
+        "| 3 | 90 |",
+        "| 7 | 90 |",
+        "| 3 | 10 |",
+        "| 7 | 10 |",
+        "| 5 | 90 | 2 | 2 |",
+    ] {
+        assert!(text.lines().any(|l| l.starts_with(row)), "{row} in {text}");
+    }
+    let plot = std::fs::read_to_string(&svg).unwrap();
+    // Two curves left (90°, 10°), one right (90°).
+    assert_eq!(plot.matches("<polyline").count(), 3, "{plot}");
+    assert!(plot.contains(">10°<") && plot.contains(">90°<"), "{plot}");
+    assert_eq!(code(&artic(&["scaling", "--geo-granularity", "7"])), 2);
 }
 
 /// A goal that folds the object onto itself is refused up front with the reason.

@@ -71,6 +71,39 @@ fn a_human_intervention_is_replanned_once_and_the_goal_still_reached() {
     assert_eq!(line(&out, "plan ready after").matches(" ms").count(), 2, "{out}");
 }
 
+/// The loop-latency benchmark's run on the real processes: every flick of the tip
+/// while the object rests at its goal is perceived, replanned (a capture → plan
+/// ready time each), and undone by the arm; articd reports its frame lag.
+#[test]
+fn loopbench_times_every_replan_after_a_flick_at_the_goal() {
+    let d = Domain::new("loopbench");
+    let out = Command::new(bin("artic"))
+        .args([
+            "loopbench",
+            "--rate-hz",
+            "30",
+            "--interventions",
+            "3",
+            "--every",
+            "1.5",
+            "--logs",
+        ])
+        .arg(&d.dir)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    let row = line(&text, "| 30 Hz |");
+    let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+    assert_eq!(cells[2], "3", "three replans timed: {row}");
+    // capture → plan ready p50 / p99 / max, all numbers, ordered.
+    let t: Vec<f64> = cells[3].split(" / ").map(|x| x.parse().unwrap()).collect();
+    assert!(t.len() == 3 && t[0] > 0.0 && t[0] <= t[1] && t[1] <= t[2], "{row}");
+    assert!(cells[6].contains("µs (n "), "articd's frame lag histogram: {row}");
+    let articd = std::fs::read_to_string(d.dir.join("rate-30/articd.log")).unwrap();
+    assert_eq!(articd.matches("publish_to_plan_us").count(), 3, "{articd}");
+}
+
 #[test]
 fn an_injected_action_failure_is_recovered_by_replanning() {
     let (code, out) = demo(&[
