@@ -681,13 +681,10 @@ fn status_without_a_supervisor_exits_3_and_says_why() {
 #[test]
 fn articd_check_config_names_the_bad_key() {
     let t = TempDir::new("articd-config");
-    let good = std::fs::read_to_string(repo().join("config/artic.toml")).unwrap();
-    let dir = repo().join("config").display().to_string();
-    let abs = good
-        .replace("\"objects/", &format!("\"{dir}/objects/"))
-        .replace("\"cells/", &format!("\"{dir}/cells/"))
-        .replace("\"kb/", &format!("\"{dir}/kb/"));
-    let ok = t.file("ok.toml", &abs);
+    let settings = |edits: &[(&str, &str, toml::Value)]| {
+        artic_ipc::settings::rewrite(&repo().join("config/artic.toml"), edits).unwrap()
+    };
+    let ok = t.file("ok.toml", &settings(&[]));
     let run = |f: &str| {
         std::process::Command::new(env!("CARGO_BIN_EXE_articd"))
             .args(["--config", f, "--check-config"])
@@ -697,7 +694,10 @@ fn articd_check_config_names_the_bad_key() {
     let out = run(&ok);
     assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stdout).contains("5 links"));
-    let bad = t.file("bad.toml", &abs.replace("workers = 2", "workers = 0"));
+    let bad = t.file(
+        "bad.toml",
+        &settings(&[("planning", "workers", toml::Value::Integer(0))]),
+    );
     let out = run(&bad);
     assert_eq!(out.status.code(), Some(2));
     assert!(

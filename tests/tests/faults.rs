@@ -7,24 +7,23 @@ use std::time::Duration;
 use artic_ipc::bus::Bus;
 use artic_ipc::protocol::{qos, service, SupervisorStatus};
 use artic_tests::{config_dir, eventually, Domain, Proc};
+use toml::Value;
 
 /// Settings with a slow grasp (1 s), so a kill right after `Executing` starts
 /// hits the arm before it has turned anything.
-fn settings(d: &Domain, edits: &[(&str, &str)]) -> String {
-    let dir = config_dir().display().to_string();
-    let text = std::fs::read_to_string(config_dir().join("artic.toml"))
-        .unwrap()
-        .replace("\"objects/", &format!("\"{dir}/objects/"))
-        .replace("\"cells/", &format!("\"{dir}/cells/"))
-        .replace("\"kb/", &format!("\"{dir}/kb/"))
-        .replace("grasp_s = 0.2", "grasp_s = 1.0");
-    let text = edits.iter().fold(text, |t, (a, b)| {
-        assert!(t.contains(a), "{a} is not in artic.toml");
-        t.replace(a, b)
-    });
+/// The checkout's settings with absolute paths, the arm's grasp slowed to 1 s (so that
+/// a fault lands mid-action), and `edits` (section, key, value) applied.
+fn settings(d: &Domain, edits: &[(&str, &str, Value)]) -> String {
+    let mut all = vec![("arm", "grasp_s", Value::Float(1.0))];
+    all.extend(edits.iter().cloned());
+    let text = artic_ipc::settings::rewrite(&config_dir().join("artic.toml"), &all).unwrap();
     let p = d.dir.join("artic.toml");
     std::fs::write(&p, text).unwrap();
     p.to_string_lossy().into_owned()
+}
+
+fn kb(name: &str) -> Value {
+    Value::String(config_dir().join("kb").join(name).display().to_string())
 }
 
 struct System<'a> {
@@ -41,7 +40,13 @@ impl<'a> System<'a> {
     }
 
     /// Starts everything with extra arguments for the camera, the arm and each worker.
-    fn start_with(d: &'a Domain, edits: &[(&str, &str)], cam: &[&str], arm: &[&str], workers: [&[&str]; 2]) -> Self {
+    fn start_with(
+        d: &'a Domain,
+        edits: &[(&str, &str, Value)],
+        cam: &[&str],
+        arm: &[&str],
+        workers: [&[&str]; 2],
+    ) -> Self {
         let cfg = settings(d, edits);
         let with = |base: &[&str], extra: &[&str]| -> Vec<String> {
             base.iter().chain(extra).map(|s| s.to_string()).collect()
@@ -219,8 +224,8 @@ fn a_stalled_or_slipped_action_leaves_the_object_between_states_and_faults() {
     for (name, fault) in [("stall", "stall@1"), ("slip", "slip@1")] {
         let d = Domain::new(name);
         let edits = [
-            ("command_timeout_ms = 10000", "command_timeout_ms = 2500"),
-            ("recovery_timeout_ms = 5000", "recovery_timeout_ms = 1500"),
+            ("supervisor", "command_timeout_ms", Value::Integer(2500)),
+            ("supervisor", "recovery_timeout_ms", Value::Integer(1500)),
         ];
         let s = System::start_with(&d, &edits, &[], &["--fault", fault], [&[], &[]]);
         s.wait_state(FAULTED, Duration::from_secs(30));
@@ -233,7 +238,7 @@ fn a_stalled_or_slipped_action_leaves_the_object_between_states_and_faults() {
 #[test]
 fn a_hung_worker_is_bypassed_and_garbage_workers_fault() {
     let d = Domain::new("hung-worker");
-    let edits = [("timeout_ms = 2000", "timeout_ms = 800")];
+    let edits = [("planning", "timeout_ms", Value::Integer(800))];
     let s = System::start_with(&d, &edits, &[], &[], [&["--fault", "hang"], &[]]);
     s.wait_state(GOAL_REACHED, Duration::from_secs(60));
     drop(s);
@@ -255,8 +260,8 @@ fn an_unsafe_plan_is_rejected_and_the_next_worker_plans_a_safe_one() {
     // and the simulated world never sees an unsafe motion.
     let d = Domain::new("unsafe-plan");
     let edits = [
-        ("figure4.lp\"", "self-collision.lp\""),
-        ("mode = \"both\"", "mode = \"forward\""),
+        ("object", "kb", kb("self-collision.lp")),
+        ("planning", "mode", Value::String("forward".into())),
     ];
     let s = System::start_with(&d, &edits, &[], &[], [&["--fault", "unsafe"], &[]]);
     s.wait_state(GOAL_REACHED, Duration::from_secs(60));
