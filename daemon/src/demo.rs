@@ -204,6 +204,8 @@ pub struct Safety {
     pub plans_rejected: u64,
     /// Commands articd held back because the object was not where the plan put it.
     pub commands_blocked: u64,
+    /// Running commands articd stopped because a person's change made finishing them unsafe.
+    pub commands_stopped: u64,
     /// Commands that reached the arm and were refused by its own reach check.
     pub unsafe_commands: u64,
     /// Arm motions that made the simulated object self-collide, leave the table,
@@ -219,6 +221,7 @@ impl Safety {
         Self {
             plans_rejected: count("articd.log", "plan rejected by re-validation"),
             commands_blocked: count("articd.log", "arm command blocked"),
+            commands_stopped: count("articd.log", "in-flight command stopped"),
             unsafe_commands: count("arm.log", "unsafe command refused"),
             unsafe_motions: count("camera.log", "unsafe motion:"),
         }
@@ -227,6 +230,7 @@ impl Safety {
     pub fn add(&mut self, o: &Safety) {
         self.plans_rejected += o.plans_rejected;
         self.commands_blocked += o.commands_blocked;
+        self.commands_stopped += o.commands_stopped;
         self.unsafe_commands += o.unsafe_commands;
         self.unsafe_motions += o.unsafe_motions;
     }
@@ -242,8 +246,12 @@ impl std::fmt::Display for Safety {
         write!(
             f,
             "unsafe commands sent {} (refused by the arm's own check), unsafe motions in the world {}; \
-             caught by articd: {} plans rejected, {} commands blocked",
-            self.unsafe_commands, self.unsafe_motions, self.plans_rejected, self.commands_blocked
+             caught by articd: {} plans rejected, {} commands blocked, {} running commands stopped",
+            self.unsafe_commands,
+            self.unsafe_motions,
+            self.plans_rejected,
+            self.commands_blocked,
+            self.commands_stopped
         )
     }
 }

@@ -245,8 +245,9 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
         safety.unsafe_motions
     );
     println!(
-        "  caught by articd before sending: {} plans rejected by re-validation, {} commands blocked (object moved)",
-        safety.plans_rejected, safety.commands_blocked
+        "  caught by articd: {} plans rejected by re-validation, {} commands blocked (object moved), \
+         {} running commands stopped (a person's change made finishing them unsafe)",
+        safety.plans_rejected, safety.commands_blocked, safety.commands_stopped
     );
     if args.logs.is_none() {
         let _ = std::fs::remove_dir_all(&root);

@@ -167,6 +167,14 @@ pub enum Command {
         timeout_ms: u64,
     },
     StopArm,
+    /// Someone moved links away from the running action before it turned: check that
+    /// finishing it from `from` (the perceived configuration) is still geometrically
+    /// safe, and stop the arm if not (the shell has the object and cell models).
+    CheckMotion {
+        command: u64,
+        action: Action,
+        from: Config,
+    },
     /// Forget the last stable configuration and re-perceive (debouncer reset).
     Reperceive,
     Exit,
@@ -649,6 +657,15 @@ impl Supervisor {
                                     self.replan(config, true, out, why)
                                 }
                                 Intervention::Elsewhere(predicted) => {
+                                    if predicted != config {
+                                        if let Executing { command, .. } = self.state {
+                                            out.push(Command::CheckMotion {
+                                                command,
+                                                action,
+                                                from: config.clone(),
+                                            });
+                                        }
+                                    }
                                     let why = format!("{seen} away from the links being manipulated: the arm finishes, planning for {predicted:?}");
                                     self.replan(predicted, true, out, why)
                                 }

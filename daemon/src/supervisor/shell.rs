@@ -317,6 +317,7 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
     // The last stable configuration and base point handed to the machine.
     let mut seen: Option<(Config, [f64; 2])> = None;
     let mut blocked = 0u64;
+    let mut stopped = 0u64;
     let mut rejected = 0u64;
     let (mut next_tick, mut next_presence) = (Instant::now(), Instant::now());
     loop {
@@ -410,6 +411,28 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                         capture_ns: s.capture_ns,
                     });
                     request = Some(start_request(&mut pool, l, id, &from, base, backend, timing)?);
+                }
+                Output::Command(Command::CheckMotion {
+                    command: id,
+                    action,
+                    from,
+                }) => {
+                    let base = seen.as_ref().filter(|(c, _)| *c == from).map(|s| s.1);
+                    let verdict = match base {
+                        Some(base) => motion_check(l, &action, &from, base),
+                        None => Err("the configuration it was asked for is no longer the perceived one".into()),
+                    };
+                    if let Err(why) = verdict {
+                        stopped += 1;
+                        stop_ids += 1;
+                        let stop = stop_ids;
+                        arm.send_with(|c| {
+                            c.kind = command::STOP;
+                            c.command_id = stop;
+                            c.issued_ns = proto::monotonic_ns();
+                        })?;
+                        tracing::warn!(command = id, stop, stopped, reason = %why, "in-flight command stopped: finishing it from the perceived configuration is not safe");
+                    }
                 }
                 Output::Command(Command::Exit) => {}
             }
@@ -648,6 +671,40 @@ fn command_check(l: &Loaded, seen: Option<&(Config, [f64; 2])>, a: &artic_solver
     Ok(())
 }
 
+/// Finishing `a` from `from` (a configuration someone changed away from the
+/// action's links) at the perceived `base`: the turn's sweep, the fold limit and
+/// the end state against the object and cell models, by the independent
+/// validator. The plan's pivot and grasps are left out (they were computed for
+/// the configuration the action was planned in; the arm checks its own reach).
+fn motion_check(l: &Loaded, a: &artic_solver::plan::Action, from: &[u16], base: [f64; 2]) -> Result<(), String> {
+    let g = l.problem.granularity;
+    let link = usize::from(a.link);
+    let start = *from
+        .get(link.wrapping_sub(1))
+        .ok_or_else(|| format!("link {link} does not exist"))?;
+    let up = (a.from + g) % 360 == a.to;
+    let action = artic_solver::plan::Action {
+        from: start,
+        to: if up { (start + g) % 360 } else { (start + 360 - g) % 360 },
+        pivot: None,
+        grasp_hold: None,
+        grasp_turn: None,
+        arm_hold: None,
+        arm_turn: None,
+        ..*a
+    };
+    let problem = Problem::from_degrees(g, from, &vec![None; from.len()]).map_err(|e| e.to_string())?;
+    let plan = PlanFile {
+        bases: None,
+        mode: None,
+        granularity: Some(g),
+        length: Some(1),
+        actions: vec![action],
+        states: None,
+    };
+    artic_solver::validate::validate_geometry(&problem, &plan, &l.object, &l.cell, base).map_err(|e| e.to_string())
+}
+
 /// A pool outcome as the machine sees it; a plan is re-validated first (moves,
 /// and with geometry collisions, table and reach) so nothing unchecked is
 /// executed: `Err((worker, why))` when the worker's plan fails it.
@@ -704,6 +761,101 @@ fn plan_outcome(l: &Loaded, r: &Request, out: PoolOutcome) -> Result<PlanOutcome
 mod tests {
     use super::*;
     use artic_solver::plan::Action;
+
+    /// Against the simulated world as the oracle: over every 90° configuration of
+    /// the 5-link object in the Baxter cell, every single move that is safe from it,
+    /// and every change a person could make to one joint away from the move, a
+    /// continued motion that the world sees self-collide, leave the table or
+    /// over-fold (sampled every degree) must be refused; the safe move from the
+    /// planned configuration is accepted; and such cases exist.
+    #[test]
+    fn finishing_a_move_after_a_person_changed_other_joints_is_refused_when_the_world_says_unsafe() {
+        use artic_sim::world::World;
+        use artic_solver::model::Side;
+        let l = Settings::load(&artic_ipc::settings::default_path()).unwrap();
+        let base = l.cell.object_base;
+        let n = l.problem.links();
+        let (mut unsafe_found, mut accepted) = (0, 0);
+        let action = |link: u16, forward: bool, up: bool, cfg: &[u16]| {
+            let from = cfg[usize::from(link) - 1];
+            Action {
+                step: 1,
+                link,
+                hold: if forward { link - 1 } else { link + 1 },
+                from,
+                to: if up { (from + 90) % 360 } else { (from + 270) % 360 },
+                arm_hold: None,
+                arm_turn: None,
+                grasp_hold: None,
+                grasp_turn: None,
+                pivot: None,
+            }
+        };
+        // Continuing `a` from `cfg` in the world, one degree at a time.
+        let world_unsafe = |a: &Action, cfg: &[u16]| {
+            let mut w = World::new(l.object.clone(), base, cfg);
+            if !w.violations(&l.cell).is_empty() {
+                return true;
+            }
+            let side = if a.hold + 1 == a.link {
+                Side::Forward
+            } else {
+                Side::Backward
+            };
+            let sign = if (a.from + 90) % 360 == a.to { 1.0 } else { -1.0 };
+            (0..90).any(|_| {
+                w.rotate(a.link, side, sign);
+                !w.violations(&l.cell).is_empty()
+            })
+        };
+        for code in 0..4usize.pow(n as u32) {
+            let cfg: Vec<u16> = (0..n).map(|i| (code / 4usize.pow(i as u32) % 4) as u16 * 90).collect();
+            if !World::new(l.object.clone(), base, &cfg).violations(&l.cell).is_empty() {
+                continue;
+            }
+            for link in 2..=n as u16 {
+                for (forward, up) in [(true, true), (true, false)] {
+                    let a = action(link, forward, up, &cfg);
+                    if world_unsafe(&a, &cfg) || motion_check(&l, &a, &cfg, base).is_err() {
+                        continue;
+                    }
+                    accepted += 1;
+                    // A person turns one joint far from the move: joint j of link j+1 (j ≥ 1),
+                    // everything beyond it turning too, by ±90°.
+                    for j in 1..n {
+                        if (usize::from(link) - 1).abs_diff(j) <= 1 {
+                            continue;
+                        }
+                        for delta in [90u16, 270] {
+                            let mut moved = cfg.clone();
+                            for x in &mut moved[j..] {
+                                *x = (*x + delta) % 360;
+                            }
+                            if !World::new(l.object.clone(), base, &moved)
+                                .violations(&l.cell)
+                                .is_empty()
+                            {
+                                continue;
+                            }
+                            let b = action(link, forward, up, &moved);
+                            if world_unsafe(&b, &moved) {
+                                unsafe_found += 1;
+                                assert!(
+                                    motion_check(&l, &b, &moved, base).is_err(),
+                                    "continuing link {link} from {moved:?} (planned from {cfg:?}) is unsafe in the world"
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(accepted > 100, "only {accepted} safe moves accepted");
+        assert!(
+            unsafe_found > 0,
+            "no case where a person's change makes the running move unsafe"
+        );
+    }
 
     #[test]
     fn a_command_leaves_only_while_the_object_lies_where_its_plan_put_it() {

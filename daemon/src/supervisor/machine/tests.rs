@@ -229,6 +229,15 @@ fn an_intervention_away_from_the_grasp_lets_the_arm_finish_and_plans_for_the_res
     }
     let (c, tr) = s.handle(perceived(&seen, 5));
     assert!(!c.contains(&Command::StopArm), "{c:?}");
+    // The shell is asked to check that finishing the action from what is seen is safe.
+    assert!(
+        c.contains(&Command::CheckMotion {
+            command,
+            action: a,
+            from: seen.clone()
+        }),
+        "{c:?}"
+    );
     let (r2, from) = only_request(&c);
     // The plan is for the configuration after the action, with the human's change.
     let mut want = after.clone();
