@@ -138,7 +138,8 @@ pub fn run(args: &ScalingArgs) -> Result<u8> {
     let mut both: Vec<Point> = Vec::new();
     for &g in &args.granularity {
         for &n in &args.links {
-            let f = angle_only(n, g, args.instances, Mode::Forward, &mut rng)?;
+            // The same instances in both modes.
+            let f = angle_only(n, g, args.instances, Mode::Forward, &mut rng.clone())?;
             let b = angle_only(n, g, args.instances, Mode::Both, &mut rng)?;
             let us = |d: Duration| format!("{:.2}", d.as_secs_f64() * 1e6);
             println!(

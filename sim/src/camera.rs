@@ -214,8 +214,13 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
         next += period;
         let now = Instant::now();
         if next > now {
-            // Sleep on the motion topic, so arm motions are applied as they arrive.
-            motions.wait(next - now)?;
+            // Sleep on the motion topic, so arm motions are applied as they arrive; its
+            // timed wait is coarse (about a millisecond), so the last stretch of every
+            // period is slept precisely (a 1 kHz camera keeps its rate).
+            let remaining = next - now;
+            if remaining > Duration::from_millis(3) {
+                motions.wait(remaining - Duration::from_millis(2))?;
+            }
             while Instant::now() < next {
                 std::thread::sleep(next - Instant::now());
             }

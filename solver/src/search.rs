@@ -143,7 +143,8 @@ fn circular(k: u16, a: u16, b: u16) -> u32 {
 pub struct SearchLimits {
     /// States expanded before giving up.
     pub max_expansions: usize,
-    /// Set by another thread to stop the search (checked every 256 expansions), for
+    /// Set by another thread to stop the search (checked at every expansion: one with
+    /// geometry on a long object can take milliseconds), for
     /// callers with a deadline: the solver itself reads no clock.
     pub cancel: Option<&'static AtomicBool>,
 }
@@ -245,7 +246,7 @@ pub fn astar<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -
         if expanded >= limits.max_expansions {
             return Err(SearchError::LimitReached { expanded });
         }
-        if expanded.is_multiple_of(256) && limits.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+        if limits.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
             return Err(SearchError::Cancelled { expanded });
         }
         nodes[id].closed = true;

@@ -1,9 +1,11 @@
 //! `articd`: the reactive supervisor daemon.
 //!
 //! - [`machine`]: the pure state machine (states, events, commands), docs/supervisor.md;
+//! - [`monitor`]: while a command runs, the object may move only as it moves it;
 //! - [`shell`]: the tokio shell and the IPC thread that feed it;
 //! - [`sdnotify`]: systemd readiness, watchdog and status notifications.
 
 pub mod machine;
+pub mod monitor;
 pub mod sdnotify;
 pub mod shell;

@@ -32,6 +32,7 @@ use iceoryx2::prelude::*;
 use tokio::sync::mpsc::UnboundedSender;
 
 use super::machine::{ArmEvent, Command, Config, Event, Params, PlanOutcome, Supervisor};
+use super::monitor::Monitor;
 use super::sdnotify;
 
 #[derive(Parser, Debug)]
@@ -318,6 +319,8 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
     let mut seen: Option<(Config, [f64; 2])> = None;
     let mut blocked = 0u64;
     let mut stopped = 0u64;
+    // While a command runs: the object must move only as the command moves it.
+    let mut monitor: Option<Monitor> = None;
     let mut rejected = 0u64;
     let (mut next_tick, mut next_presence) = (Instant::now(), Instant::now());
     loop {
@@ -348,13 +351,8 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                     candidate = None;
                 }
                 Output::Command(Command::StopArm) => {
-                    stop_ids += 1;
-                    let id = stop_ids;
-                    arm.send_with(|c| {
-                        c.kind = command::STOP;
-                        c.command_id = id;
-                        c.issued_ns = proto::monotonic_ns();
-                    })?;
+                    monitor = None;
+                    let id = send_stop(&arm, &mut stop_ids)?;
                     tracing::info!(command = id, "stop sent to the arm");
                 }
                 Output::Command(Command::Execute {
@@ -392,6 +390,9 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                         receivers = n,
                         "arm command sent"
                     );
+                    monitor = seen
+                        .as_ref()
+                        .map(|(cfg, _)| Monitor::new(id, &action, cfg, g, tol.angle_deg, l.settings.arm.speed_deg_s));
                 }
                 Output::Command(Command::RequestPlan {
                     request: id,
@@ -424,13 +425,8 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                     };
                     if let Err(why) = verdict {
                         stopped += 1;
-                        stop_ids += 1;
-                        let stop = stop_ids;
-                        arm.send_with(|c| {
-                            c.kind = command::STOP;
-                            c.command_id = stop;
-                            c.issued_ns = proto::monotonic_ns();
-                        })?;
+                        monitor = None;
+                        let stop = send_stop(&arm, &mut stop_ids)?;
                         tracing::warn!(command = id, stop, stopped, reason = %why, "in-flight command stopped: finishing it from the perceived configuration is not safe");
                     }
                 }
@@ -451,6 +447,15 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
             // Capture → received, for every valid frame: a backlog shows as a growing lag.
             frame_lag.record(now.saturating_sub(capture) / 1000);
             drop(f);
+            if let Some(m) = monitor.as_mut() {
+                if let Err(why) = m.frame(&tags, capture) {
+                    let id = m.command;
+                    monitor = None;
+                    stopped += 1;
+                    let stop = send_stop(&arm, &mut stop_ids)?;
+                    tracing::warn!(command = id, stop, stopped, reason = %why, "in-flight command stopped: the object does not move as the command moves it");
+                }
+            }
             let received = now;
             last_frame_ns = Some(now);
             match perceive(&tags, &l.object, g, &tol) {
@@ -494,6 +499,9 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
             if let Err(e) = feedback_counters.record(check::arm_feedback(&f)) {
                 tracing::warn!(reason = %e, "invalid arm feedback dropped");
                 continue;
+            }
+            if f.state != feedback::ACCEPTED && monitor.as_ref().is_some_and(|m| m.command == f.command_id) {
+                monitor = None;
             }
             let event = match f.state {
                 feedback::ACCEPTED => ArmEvent::Accepted,
@@ -669,6 +677,18 @@ fn command_check(l: &Loaded, seen: Option<&(Config, [f64; 2])>, a: &artic_solver
         ));
     }
     Ok(())
+}
+
+/// Sends STOP to the arm under a fresh command id, which it returns.
+fn send_stop(arm: &artic_ipc::bus::Sender<ArmCommand>, ids: &mut u64) -> Result<u64> {
+    *ids += 1;
+    let id = *ids;
+    arm.send_with(|c| {
+        c.kind = command::STOP;
+        c.command_id = id;
+        c.issued_ns = proto::monotonic_ns();
+    })?;
+    Ok(id)
 }
 
 /// Finishing `a` from `from` (a configuration someone changed away from the

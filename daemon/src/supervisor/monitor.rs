@@ -1,0 +1,272 @@
+//! The motion monitor: while an arm command runs, the object may move only as
+//! the command moves it.
+//!
+//! Perception sees discrete states only, and during a rotation the turned part
+//! is between angles, so a person who moves a link mid-rotation would stay
+//! unseen until the motion ends — too late if finishing it makes the object
+//! collide with itself or leave the table. The monitor reads every frame's link
+//! yaws while a command runs, as joint angles (joint 0: link 1's absolute angle;
+//! joint j: link j+1 relative to link j), and checks that
+//! - every joint the command does not turn stays where it was (within the
+//!   perception tolerance), and
+//! - the turned joint stays on the command's arc and moves no faster than the
+//!   arm turns (plus the tolerance) since the last frame that was consistent.
+//!
+//! Two inconsistent frames in a row (one may be a mis-detected tag) stop the arm.
+//! Pure: the shell feeds it frames and sends the stop.
+
+use artic_solver::perception::{yaw_deg, Tag};
+use artic_solver::plan::Action;
+
+/// Angle in (−180, 180].
+fn wrap(a: f64) -> f64 {
+    let x = (a + 180.0).rem_euclid(360.0) - 180.0;
+    if x == -180.0 {
+        180.0
+    } else {
+        x
+    }
+}
+
+fn joints(yaws: &[f64]) -> Vec<f64> {
+    (0..yaws.len())
+        .map(|j| if j == 0 { yaws[0] } else { wrap(yaws[j] - yaws[j - 1]) })
+        .collect()
+}
+
+#[derive(Clone, Debug)]
+pub struct Monitor {
+    pub command: u64,
+    before: Vec<f64>,
+    /// The joint the command turns, and its signed travel (degrees).
+    acting: usize,
+    travel: f64,
+    /// Does the move turn link 1 (a backward move), so joint 0 too?
+    turns_joint0: bool,
+    /// The last consistent frame: progress along the arc (degrees) and capture time (ns).
+    last: Option<(f64, u64)>,
+    strikes: u32,
+    tolerance_deg: f64,
+    speed_deg_s: f64,
+}
+
+impl Monitor {
+    /// For `action` leaving from `before` (degrees) at `granularity`.
+    pub fn new(
+        command: u64,
+        action: &Action,
+        before: &[u16],
+        granularity: u16,
+        tolerance_deg: f64,
+        speed_deg_s: f64,
+    ) -> Self {
+        let forward = action.hold + 1 == action.link;
+        let link = usize::from(action.link);
+        let up = (action.from + granularity) % 360 == action.to;
+        let g = f64::from(granularity);
+        // Forward: links link..n turn about joint link−1, which opens by +g when link's
+        // angle increases. Backward: links 1..link turn about joint link, which closes.
+        let (acting, travel) = if forward {
+            (link - 1, if up { g } else { -g })
+        } else {
+            (link, if up { -g } else { g })
+        };
+        let before: Vec<f64> = before.iter().map(|&a| f64::from(a)).collect();
+        Self {
+            command,
+            before: joints(&before),
+            acting,
+            travel,
+            turns_joint0: !forward,
+            last: None,
+            strikes: 0,
+            tolerance_deg,
+            speed_deg_s,
+        }
+    }
+
+    /// Why `yaws` (degrees, per link) is not a configuration this command can have
+    /// produced after its last consistent frame, if it is not.
+    fn inconsistent(&self, yaws: &[f64], capture_ns: u64) -> Result<f64, String> {
+        let now = joints(yaws);
+        let tol = self.tolerance_deg;
+        for (j, (&b, &x)) in self.before.iter().zip(&now).enumerate() {
+            if j == self.acting || (j == 0 && self.turns_joint0) {
+                continue;
+            }
+            let off = wrap(x - b);
+            if off.abs() > tol {
+                return Err(format!(
+                    "joint {j} moved by {off:.0}°, and the command does not turn it"
+                ));
+            }
+        }
+        let progress = wrap(now[self.acting] - self.before[self.acting]) * self.travel.signum();
+        let arc = self.travel.abs();
+        if progress < -tol || progress > arc + tol {
+            return Err(format!(
+                "joint {} is {progress:.0}° along a {arc:.0}° turn",
+                self.acting
+            ));
+        }
+        if let Some((p0, t0)) = self.last {
+            let dt = capture_ns.saturating_sub(t0) as f64 / 1e9;
+            let allowed = self.speed_deg_s * dt + tol;
+            if (progress - p0).abs() > allowed {
+                return Err(format!(
+                    "joint {} moved {:.0}° in {:.0} ms, faster than the arm turns ({:.0}°/s)",
+                    self.acting,
+                    (progress - p0).abs(),
+                    dt * 1e3,
+                    self.speed_deg_s
+                ));
+            }
+        }
+        Ok(progress)
+    }
+
+    /// One frame of tag poses (a frame missing a tag is not judged). `Err(why)`
+    /// after two inconsistent frames in a row: stop the arm.
+    pub fn frame(&mut self, tags: &[Tag], capture_ns: u64) -> Result<(), String> {
+        let mut yaws = vec![None; self.before.len()];
+        for t in tags {
+            if let Some(slot) = yaws.get_mut(usize::from(t.link).wrapping_sub(1)) {
+                *slot = Some(yaw_deg(t.orientation));
+            }
+        }
+        let Some(yaws) = yaws.into_iter().collect::<Option<Vec<f64>>>() else {
+            return Ok(());
+        };
+        match self.inconsistent(&yaws, capture_ns) {
+            Ok(progress) => {
+                self.last = Some((progress, capture_ns));
+                self.strikes = 0;
+                Ok(())
+            }
+            Err(why) => {
+                self.strikes += 1;
+                if self.strikes >= 2 {
+                    Err(why)
+                } else {
+                    Ok(())
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use artic_sim::world::World;
+    use artic_solver::geometry::ObjectModel;
+    use artic_solver::model::Side;
+    use proptest::prelude::*;
+
+    fn object(n: usize) -> ObjectModel {
+        ObjectModel {
+            name: "t".into(),
+            lengths: vec![0.2; n],
+            thickness: 0.03,
+        }
+    }
+
+    fn tags(w: &World) -> Vec<Tag> {
+        w.tags()
+            .into_iter()
+            .enumerate()
+            .map(|(i, (position, orientation))| Tag {
+                link: i as u16 + 1,
+                position,
+                orientation,
+            })
+            .collect()
+    }
+
+    fn action(link: u16, forward: bool, from: u16, up: bool) -> Action {
+        Action {
+            step: 1,
+            link,
+            hold: if forward { link - 1 } else { link + 1 },
+            from,
+            to: if up { (from + 90) % 360 } else { (from + 270) % 360 },
+            arm_hold: None,
+            arm_turn: None,
+            grasp_hold: None,
+            grasp_turn: None,
+            pivot: None,
+        }
+    }
+
+    proptest! {
+        /// Against the simulated world: the command's own motion, frame by frame at
+        /// 30 Hz and the arm's speed, is never stopped; a person turning any joint by
+        /// 90° part-way through is stopped within two frames.
+        #[test]
+        fn the_commands_own_motion_passes_and_a_persons_turn_is_stopped(
+            start in proptest::collection::vec(0u16..4, 5),
+            link in 2u16..=5,
+            forward in any::<bool>(),
+            up in any::<bool>(),
+            person in 0usize..5,
+            person_up in any::<bool>(),
+            at in 1usize..14,
+        ) {
+            let forward = forward || link == 5; // link 5 has no link 6 to hold
+            let start: Vec<u16> = start.iter().map(|s| s * 90).collect();
+            let a = action(link, forward, start[usize::from(link) - 1], up);
+            let side = if forward { Side::Forward } else { Side::Backward };
+            let sign = if up { 1.0 } else { -1.0 };
+            let speed = 180.0;
+            let step = speed / 30.0; // degrees per frame
+            // The command alone.
+            let mut m = Monitor::new(1, &a, &start, 90, 10.0, speed);
+            let mut w = World::new(object(5), [0.5, 0.0], &start);
+            let mut t = 0u64;
+            for _ in 0..(90.0 / step) as usize {
+                w.rotate(link, side, sign * step);
+                t += 33_333_333;
+                prop_assert_eq!(m.frame(&tags(&w), t), Ok(()));
+            }
+            // With a person turning one joint by 90° after `at` frames (links from
+            // `person + 1` on turn with it, as a forward move of that link would).
+            let mut m = Monitor::new(1, &a, &start, 90, 10.0, speed);
+            let mut w = World::new(object(5), [0.5, 0.0], &start);
+            let mut t = 0u64;
+            let mut stopped_after = None;
+            for f in 0..(90.0 / step) as usize {
+                w.rotate(link, side, sign * step);
+                if f == at {
+                    if person == 0 {
+                        w.rotate(1, Side::Backward, if person_up { 90.0 } else { -90.0 });
+                    } else {
+                        w.rotate(person as u16 + 1, Side::Forward, if person_up { 90.0 } else { -90.0 });
+                    }
+                }
+                t += 33_333_333;
+                if m.frame(&tags(&w), t).is_err() {
+                    stopped_after = Some(f);
+                    break;
+                }
+            }
+            prop_assert!(stopped_after.is_some_and(|f| f <= at + 1), "{stopped_after:?}, person at frame {at}");
+        }
+    }
+
+    #[test]
+    fn one_bad_frame_is_not_enough_and_a_missing_tag_is_not_judged() {
+        let start = [0u16, 90, 90, 180, 180];
+        let a = action(3, true, 90, true);
+        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0);
+        let w = World::new(object(5), [0.5, 0.0], &start);
+        let mut bad = World::new(object(5), [0.5, 0.0], &start);
+        bad.rotate(5, Side::Forward, 90.0);
+        assert_eq!(m.frame(&tags(&w), 1), Ok(()));
+        assert_eq!(m.frame(&tags(&bad), 2), Ok(()), "one glitch");
+        assert_eq!(m.frame(&tags(&w), 3), Ok(()));
+        assert_eq!(m.frame(&tags(&bad)[..4], 4), Ok(()), "tag 5 missing");
+        assert_eq!(m.frame(&tags(&bad), 5), Ok(()));
+        let why = m.frame(&tags(&bad), 6).unwrap_err();
+        assert!(why.contains("joint 4 moved by 90°"), "{why}");
+    }
+}
