@@ -124,6 +124,42 @@ const GOAL_REACHED: u8 = 7;
 const PAUSED: u8 = 8;
 const FAULTED: u8 = 9;
 
+/// A person turns the link the arm is rotating, just after the rotation starts.
+/// Perception cannot see it (the link is between angles), the motion monitor can:
+/// the arm is stopped before finishing the turn pushes the link off the table.
+/// Without the monitor the simulated world logs an unsafe motion (soak seed 2026,
+/// episode 12).
+#[test]
+fn a_person_moving_the_turned_link_mid_rotation_stops_the_arm() {
+    let d = Domain::new("flick-mid-rotation");
+    let edits = [
+        (
+            "object",
+            "model",
+            Value::String(config_dir().join("objects/3x40.toml").display().to_string()),
+        ),
+        ("object", "kb", kb("3x40-flick.lp")),
+    ];
+    let scenario = config_dir()
+        .join("scenarios/flick-mid-rotation.toml")
+        .display()
+        .to_string();
+    let s = System::start_with(&d, &edits, &["--scenario", &scenario], &[], [&[], &[]]);
+    let stopped = eventually(Duration::from_secs(30), || {
+        d.log("articd").contains("in-flight command stopped").then_some(())
+    });
+    assert!(stopped.is_some(), "{}", d.log("articd"));
+    // What the arm did after the stop has reached the camera by now.
+    std::thread::sleep(Duration::from_secs(2));
+    let camera = d.log("camera");
+    assert!(
+        camera.contains("human intervention") && !camera.contains("not made"),
+        "{camera}"
+    );
+    assert!(!camera.contains("unsafe motion"), "{camera}");
+    drop(s);
+}
+
 #[test]
 fn the_arm_killed_mid_action_faults_then_recovers_when_it_is_back() {
     let d = Domain::new("kill-arm");

@@ -500,7 +500,10 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                 tracing::warn!(reason = %e, "invalid arm feedback dropped");
                 continue;
             }
-            if f.state != feedback::ACCEPTED && monitor.as_ref().is_some_and(|m| m.command == f.command_id) {
+            // Progress reports come at the arm's feedback rate: only the end of the command ends the watch.
+            if matches!(f.state, feedback::SUCCEEDED | feedback::FAILED)
+                && monitor.as_ref().is_some_and(|m| m.command == f.command_id)
+            {
                 monitor = None;
             }
             let event = match f.state {
