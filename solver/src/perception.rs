@@ -31,7 +31,12 @@ pub struct Tag {
 #[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Tolerances {
-    /// Largest |yaw − nearest multiple of the granularity|, degrees.
+    /// Largest |yaw − nearest multiple of the granularity|, degrees. Kept tight (3°,
+    /// six standard deviations of a typical tag's yaw noise): plans are made for
+    /// grid angles, and an object a few degrees off its grid (an arm stopped
+    /// mid-rotation) is displaced centimetres at the tip of a long object, more than
+    /// the planner's edge clearance. Such an object is not a discrete state: the
+    /// supervisor waits for a person to put it back rather than move it.
     pub angle_deg: f64,
     /// Largest tilt of a tag's z axis from the table normal, degrees.
     pub tilt_deg: f64,
@@ -44,7 +49,7 @@ pub struct Tolerances {
 impl Default for Tolerances {
     fn default() -> Self {
         Self {
-            angle_deg: 10.0,
+            angle_deg: 3.0,
             tilt_deg: 10.0,
             height_m: 0.03,
             joint_gap_m: 0.03,
@@ -356,7 +361,8 @@ mod tests {
     #[test]
     fn tolerances_are_checked_against_the_granularity() {
         assert!(Tolerances::default().check(90).is_ok());
-        assert!(Tolerances::default().check(20).unwrap_err().contains("angle_deg"));
+        assert!(Tolerances::default().check(20).is_ok());
+        assert!(Tolerances::default().check(5).unwrap_err().contains("angle_deg"));
         let bad = Tolerances {
             height_m: f64::NAN,
             ..Tolerances::default()

@@ -247,12 +247,18 @@ fn success_reported_without_motion_is_caught_and_replanned() {
     let s = System::start_with(&d, &[], &[], &["--fault", "ghost@1"], [&[], &[]]);
     s.wait_state(GOAL_REACHED, Duration::from_secs(60));
     let log = d.log("articd");
-    // Caught either by the verify timeout or by a re-perceived configuration that is
-    // still the action's start.
+    // Caught by the verify timeout (perception still shows the start, or — when a
+    // frame with a missing tag came last — no discrete state, so it re-perceives),
+    // or by a re-perceived configuration that is still the action's start; never
+    // confirmed.
     assert!(
-        log.contains("the arm reported action 1 done but perception shows") || log.contains("after action 1, expected"),
+        log.contains("the arm reported action 1 done but perception shows")
+            || log.contains("after action 1, expected")
+            || log.contains("the action's result is not a discrete state"),
         "{log}"
     );
+    // The ghost action was not taken for done: a second plan request followed it.
+    assert!(log.matches("plan requested request=").count() >= 2, "{log}");
 }
 
 #[test]

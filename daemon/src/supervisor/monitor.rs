@@ -34,6 +34,12 @@ fn joints(yaws: &[f64]) -> Vec<f64> {
         .collect()
 }
 
+/// The arm moves in steps at its feedback rate and the camera samples at its own,
+/// and on a loaded machine a frame can show motion from well before its capture
+/// time: the speed check allows this much extra time (0.15 s at 180°/s: 27°,
+/// still well below a person's 90° turn).
+const TIMING_SLACK_S: f64 = 0.15;
+
 #[derive(Clone, Debug)]
 pub struct Monitor {
     pub command: u64,
@@ -111,7 +117,7 @@ impl Monitor {
         }
         if let Some((p0, t0)) = self.last {
             let dt = capture_ns.saturating_sub(t0) as f64 / 1e9;
-            let allowed = self.speed_deg_s * dt + tol;
+            let allowed = self.speed_deg_s * (dt + TIMING_SLACK_S) + tol;
             if (progress - p0).abs() > allowed {
                 return Err(format!(
                     "joint {} moved {:.0}° in {:.0} ms, faster than the arm turns ({:.0}°/s)",
