@@ -49,6 +49,13 @@ pub struct Monitor {
     travel: f64,
     /// Does the move turn link 1 (a backward move), so joint 0 too?
     turns_joint0: bool,
+    /// Joints bounding the held and the turned link: a change there is a person at
+    /// the grippers, always a stop.
+    near: std::ops::RangeInclusive<usize>,
+    granularity: f64,
+    /// The configuration the command left from (absolute degrees), with any
+    /// accepted change by a person applied.
+    start: Vec<u16>,
     /// The last consistent frame: progress along the arc (degrees) and capture time (ns).
     last: Option<(f64, u64)>,
     strikes: u32,
@@ -77,6 +84,12 @@ impl Monitor {
         } else {
             (link, if up { -g } else { g })
         };
+        let near = if forward {
+            link.saturating_sub(2)..=link
+        } else {
+            link - 1..=link + 1
+        };
+        let start = before.to_vec();
         let before: Vec<f64> = before.iter().map(|&a| f64::from(a)).collect();
         Self {
             command,
@@ -84,6 +97,9 @@ impl Monitor {
             acting,
             travel,
             turns_joint0: !forward,
+            near,
+            granularity: g,
+            start,
             last: None,
             strikes: 0,
             tolerance_deg,
@@ -93,18 +109,24 @@ impl Monitor {
 
     /// Why `yaws` (degrees, per link) is not a configuration this command can have
     /// produced after its last consistent frame, if it is not.
-    fn inconsistent(&self, yaws: &[f64], capture_ns: u64) -> Result<f64, String> {
+    fn inconsistent(&self, yaws: &[f64], capture_ns: u64) -> Result<(f64, Option<(usize, i32)>), String> {
         let now = joints(yaws);
         let tol = self.tolerance_deg;
+        let mut moved = None;
         for (j, (&b, &x)) in self.before.iter().zip(&now).enumerate() {
             if j == self.acting || (j == 0 && self.turns_joint0) {
                 continue;
             }
             let off = wrap(x - b);
             if off.abs() > tol {
-                return Err(format!(
-                    "joint {j} moved by {off:.0}°, and the command does not turn it"
-                ));
+                let steps = (off / self.granularity).round();
+                let clean = (off - steps * self.granularity).abs() <= tol;
+                if self.near.contains(&j) || !clean || moved.is_some() {
+                    return Err(format!(
+                        "joint {j} moved by {off:.0}°, and the command does not turn it"
+                    ));
+                }
+                moved = Some((j, (steps * self.granularity) as i32));
             }
         }
         let progress = wrap(now[self.acting] - self.before[self.acting]) * self.travel.signum();
@@ -128,12 +150,32 @@ impl Monitor {
                 ));
             }
         }
-        Ok(progress)
+        Ok((progress, moved))
     }
 
-    /// One frame of tag poses (a frame missing a tag is not judged). `Err(why)`
-    /// after two inconsistent frames in a row: stop the arm.
-    pub fn frame(&mut self, tags: &[Tag], capture_ns: u64) -> Result<(), String> {
+    /// The start configuration with a person's turn of `joint` by `delta` degrees
+    /// applied (the links beyond the joint turn with it).
+    pub fn start_with(&self, joint: usize, delta: i32) -> Vec<u16> {
+        let mut cfg = self.start.clone();
+        for a in &mut cfg[joint..] {
+            *a = (i32::from(*a) + delta).rem_euclid(360) as u16;
+        }
+        cfg
+    }
+
+    /// The person's change was judged safe to finish the command with: from now on
+    /// it is part of what the command may see.
+    pub fn accept(&mut self, joint: usize, delta: i32) {
+        self.start = self.start_with(joint, delta);
+        self.before[joint] = wrap(self.before[joint] + f64::from(delta));
+        self.strikes = 0;
+    }
+
+    /// One frame of tag poses (a frame missing a tag is not judged). After two
+    /// inconsistent frames in a row: `Stop(why)`, or `Moved` when a person turned
+    /// one joint away from the grippers by whole steps — the caller decides whether
+    /// the command may finish with that change ([`Monitor::accept`]) or must stop.
+    pub fn frame(&mut self, tags: &[Tag], capture_ns: u64) -> Verdict {
         let mut yaws = vec![None; self.before.len()];
         for t in tags {
             if let Some(slot) = yaws.get_mut(usize::from(t.link).wrapping_sub(1)) {
@@ -141,24 +183,46 @@ impl Monitor {
             }
         }
         let Some(yaws) = yaws.into_iter().collect::<Option<Vec<f64>>>() else {
-            return Ok(());
+            return Verdict::Fine;
         };
         match self.inconsistent(&yaws, capture_ns) {
-            Ok(progress) => {
+            Ok((progress, None)) => {
                 self.last = Some((progress, capture_ns));
                 self.strikes = 0;
-                Ok(())
+                Verdict::Fine
+            }
+            Ok((progress, Some((joint, delta)))) => {
+                self.strikes += 1;
+                if self.strikes >= 2 {
+                    self.last = Some((progress, capture_ns));
+                    Verdict::Moved { joint, delta }
+                } else {
+                    Verdict::Fine
+                }
             }
             Err(why) => {
                 self.strikes += 1;
                 if self.strikes >= 2 {
-                    Err(why)
+                    Verdict::Stop(why)
                 } else {
-                    Ok(())
+                    Verdict::Fine
                 }
             }
         }
     }
+}
+
+/// What one frame says about the running command.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Verdict {
+    Fine,
+    /// A person turned `joint` by `delta` degrees (whole steps), away from the grippers.
+    Moved {
+        joint: usize,
+        delta: i32,
+    },
+    /// The object does not move as the command moves it.
+    Stop(String),
 }
 
 #[cfg(test)]
@@ -232,7 +296,7 @@ mod tests {
             for _ in 0..(90.0 / step) as usize {
                 w.rotate(link, side, sign * step);
                 t += 33_333_333;
-                prop_assert_eq!(m.frame(&tags(&w), t), Ok(()));
+                prop_assert_eq!(m.frame(&tags(&w), t), Verdict::Fine);
             }
             // With a person turning one joint by 90° after `at` frames (links from
             // `person + 1` on turn with it, as a forward move of that link would).
@@ -250,7 +314,7 @@ mod tests {
                     }
                 }
                 t += 33_333_333;
-                if m.frame(&tags(&w), t).is_err() {
+                if m.frame(&tags(&w), t) != Verdict::Fine {
                     stopped_after = Some(f);
                     break;
                 }
@@ -267,12 +331,25 @@ mod tests {
         let w = World::new(object(5), [0.5, 0.0], &start);
         let mut bad = World::new(object(5), [0.5, 0.0], &start);
         bad.rotate(5, Side::Forward, 90.0);
-        assert_eq!(m.frame(&tags(&w), 1), Ok(()));
-        assert_eq!(m.frame(&tags(&bad), 2), Ok(()), "one glitch");
-        assert_eq!(m.frame(&tags(&w), 3), Ok(()));
-        assert_eq!(m.frame(&tags(&bad)[..4], 4), Ok(()), "tag 5 missing");
-        assert_eq!(m.frame(&tags(&bad), 5), Ok(()));
-        let why = m.frame(&tags(&bad), 6).unwrap_err();
-        assert!(why.contains("joint 4 moved by 90°"), "{why}");
+        assert_eq!(m.frame(&tags(&w), 1), Verdict::Fine);
+        assert_eq!(m.frame(&tags(&bad), 2), Verdict::Fine, "one glitch");
+        assert_eq!(m.frame(&tags(&w), 3), Verdict::Fine);
+        assert_eq!(m.frame(&tags(&bad)[..4], 4), Verdict::Fine, "tag 5 missing");
+        assert_eq!(m.frame(&tags(&bad), 5), Verdict::Fine);
+        // Joint 4 is away from the grippers (link 2 held, link 3 turned): the caller decides.
+        assert_eq!(m.frame(&tags(&bad), 6), Verdict::Moved { joint: 4, delta: 90 });
+        assert_eq!(m.start_with(4, 90), vec![0, 90, 90, 180, 270]);
+        m.accept(4, 90);
+        assert_eq!(m.frame(&tags(&bad), 7), Verdict::Fine, "accepted");
+        // At the grippers (joint 2, between the held and the turned link's neighbour): a stop.
+        let mut grip = World::new(object(5), [0.5, 0.0], &start);
+        grip.rotate(2, Side::Forward, 90.0);
+        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0);
+        assert_eq!(m.frame(&tags(&grip), 1), Verdict::Fine);
+        let why = m.frame(&tags(&grip), 2);
+        assert!(
+            matches!(&why, Verdict::Stop(w) if w.contains("joint 1 moved by 90°")),
+            "{why:?}"
+        );
     }
 }

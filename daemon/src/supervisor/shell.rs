@@ -32,7 +32,7 @@ use iceoryx2::prelude::*;
 use tokio::sync::mpsc::UnboundedSender;
 
 use super::machine::{ArmEvent, Command, Config, Event, Params, PlanOutcome, Supervisor};
-use super::monitor::Monitor;
+use super::monitor::{Monitor, Verdict};
 use super::sdnotify;
 
 #[derive(Parser, Debug)]
@@ -320,7 +320,7 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
     let mut blocked = 0u64;
     let mut stopped = 0u64;
     // While a command runs: the object must move only as the command moves it.
-    let mut monitor: Option<Monitor> = None;
+    let mut monitor: Option<(Monitor, artic_solver::plan::Action)> = None;
     let mut rejected = 0u64;
     let (mut next_tick, mut next_presence) = (Instant::now(), Instant::now());
     loop {
@@ -390,9 +390,12 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                         receivers = n,
                         "arm command sent"
                     );
-                    monitor = seen
-                        .as_ref()
-                        .map(|(cfg, _)| Monitor::new(id, &action, cfg, g, tol.angle_deg, l.settings.arm.speed_deg_s));
+                    monitor = seen.as_ref().map(|(cfg, _)| {
+                        (
+                            Monitor::new(id, &action, cfg, g, tol.angle_deg, l.settings.arm.speed_deg_s),
+                            action,
+                        )
+                    });
                 }
                 Output::Command(Command::RequestPlan {
                     request: id,
@@ -447,8 +450,26 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
             // Capture → received, for every valid frame: a backlog shows as a growing lag.
             frame_lag.record(now.saturating_sub(capture) / 1000);
             drop(f);
-            if let Some(m) = monitor.as_mut() {
-                if let Err(why) = m.frame(&tags, capture) {
+            if let Some((m, action)) = monitor.as_mut() {
+                let why = match m.frame(&tags, capture) {
+                    Verdict::Fine => None,
+                    Verdict::Stop(why) => Some(why),
+                    // A person turned a joint away from the grippers: the command may finish
+                    // only if the whole move is still safe from the configuration with it.
+                    Verdict::Moved { joint, delta } => {
+                        let from = m.start_with(joint, delta);
+                        let base = seen.as_ref().map_or(l.cell.object_base, |s| s.1);
+                        match motion_check(l, action, &from, base) {
+                            Ok(()) => {
+                                tracing::info!(command = m.command, joint, delta, now = ?from, "a person turned a joint away from the grippers during the motion; finishing it from there is safe: the arm finishes");
+                                m.accept(joint, delta);
+                                None
+                            }
+                            Err(e) => Some(format!("a person turned joint {joint} by {delta}° and finishing the move from {from:?} is not safe: {e}")),
+                        }
+                    }
+                };
+                if let Some(why) = why {
                     let id = m.command;
                     monitor = None;
                     stopped += 1;
@@ -502,7 +523,7 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
             }
             // Progress reports come at the arm's feedback rate: only the end of the command ends the watch.
             if matches!(f.state, feedback::SUCCEEDED | feedback::FAILED)
-                && monitor.as_ref().is_some_and(|m| m.command == f.command_id)
+                && monitor.as_ref().is_some_and(|(m, _)| m.command == f.command_id)
             {
                 monitor = None;
             }
