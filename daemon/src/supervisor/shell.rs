@@ -720,6 +720,7 @@ fn send_stop(arm: &artic_ipc::bus::Sender<ArmCommand>, ids: &mut u64) -> Result<
 /// the end state against the object and cell models, by the independent
 /// validator. The plan's pivot and grasps are left out (they were computed for
 /// the configuration the action was planned in; the arm checks its own reach).
+/// The table counts as smaller by the cell's edge clearance.
 fn motion_check(l: &Loaded, a: &artic_solver::plan::Action, from: &[u16], base: [f64; 2]) -> Result<(), String> {
     let g = l.problem.granularity;
     let link = usize::from(a.link);
@@ -746,7 +747,17 @@ fn motion_check(l: &Loaded, a: &artic_solver::plan::Action, from: &[u16], base: 
         actions: vec![action],
         states: None,
     };
-    artic_solver::validate::validate_geometry(&problem, &plan, &l.object, &l.cell, base).map_err(|e| e.to_string())
+    // The move was not planned from here: every state of it, the start included, must
+    // keep the planner's clearance from the table edge (the object lies where perception
+    // says only to within its noise).
+    let c = l.cell.edge_clearance;
+    let cell = artic_solver::geometry::Cell {
+        table_min: [l.cell.table_min[0] + c, l.cell.table_min[1] + c],
+        table_max: [l.cell.table_max[0] - c, l.cell.table_max[1] - c],
+        edge_clearance: 0.0,
+        ..l.cell.clone()
+    };
+    artic_solver::validate::validate_geometry(&problem, &plan, &l.object, &cell, base).map_err(|e| e.to_string())
 }
 
 /// A pool outcome as the machine sees it; a plan is re-validated first (moves,
