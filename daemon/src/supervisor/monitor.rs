@@ -49,8 +49,8 @@ pub struct Monitor {
     travel: f64,
     /// Does the move turn link 1 (a backward move), so joint 0 too?
     turns_joint0: bool,
-    /// Joints bounding the held and the turned link: a change there is a person at
-    /// the grippers, always a stop.
+    /// Joints bounding the held and the turned link: a change there, or before them
+    /// (which turns the links on the other side), is always a stop.
     near: std::ops::RangeInclusive<usize>,
     granularity: f64,
     /// The configuration the command left from (absolute degrees), with any
@@ -121,7 +121,10 @@ impl Monitor {
             if off.abs() > tol {
                 let steps = (off / self.granularity).round();
                 let clean = (off - steps * self.granularity).abs() <= tol;
-                if self.near.contains(&j) || !clean || moved.is_some() {
+                // Only a joint beyond both grippers can be taken as a person turning the
+                // free end (the links after it): anywhere else the links on the other side
+                // move, or a gripper is fought.
+                if j <= *self.near.end() || !clean || moved.is_some() {
                     return Err(format!(
                         "joint {j} moved by {off:.0}°, and the command does not turn it"
                     ));
@@ -173,7 +176,7 @@ impl Monitor {
 
     /// One frame of tag poses (a frame missing a tag is not judged). After two
     /// inconsistent frames in a row: `Stop(why)`, or `Moved` when a person turned
-    /// one joint away from the grippers by whole steps — the caller decides whether
+    /// one joint beyond both grippers by whole steps — the caller decides whether
     /// the command may finish with that change ([`Monitor::accept`]) or must stop.
     pub fn frame(&mut self, tags: &[Tag], capture_ns: u64) -> Verdict {
         let mut yaws = vec![None; self.before.len()];
@@ -216,7 +219,7 @@ impl Monitor {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Verdict {
     Fine,
-    /// A person turned `joint` by `delta` degrees (whole steps), away from the grippers.
+    /// A person turned `joint` by `delta` degrees (whole steps), beyond both grippers.
     Moved {
         joint: usize,
         delta: i32,
@@ -323,6 +326,20 @@ mod tests {
         }
     }
 
+    /// Before the grippers a person's turn moves the links on the other side (and
+    /// the base): never taken for a change the command may finish with.
+    #[test]
+    fn a_turn_before_the_grippers_stops() {
+        let start = [0u16, 90, 90, 180, 180];
+        // Backward: link 4 held, link 3 turned; joint 1 (links 1–2) is before them.
+        let a = action(3, false, 90, true);
+        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0);
+        let mut w = World::new(object(5), [0.5, 0.0], &start);
+        w.rotate(2, Side::Forward, 90.0);
+        assert_eq!(m.frame(&tags(&w), 1), Verdict::Fine);
+        assert!(matches!(m.frame(&tags(&w), 2), Verdict::Stop(_)));
+    }
+
     #[test]
     fn one_bad_frame_is_not_enough_and_a_missing_tag_is_not_judged() {
         let start = [0u16, 90, 90, 180, 180];
@@ -336,7 +353,7 @@ mod tests {
         assert_eq!(m.frame(&tags(&w), 3), Verdict::Fine);
         assert_eq!(m.frame(&tags(&bad)[..4], 4), Verdict::Fine, "tag 5 missing");
         assert_eq!(m.frame(&tags(&bad), 5), Verdict::Fine);
-        // Joint 4 is away from the grippers (link 2 held, link 3 turned): the caller decides.
+        // Joint 4 is beyond both grippers (link 2 held, link 3 turned): the caller decides.
         assert_eq!(m.frame(&tags(&bad), 6), Verdict::Moved { joint: 4, delta: 90 });
         assert_eq!(m.start_with(4, 90), vec![0, 90, 90, 180, 270]);
         m.accept(4, 90);
