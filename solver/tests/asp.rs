@@ -108,8 +108,11 @@ fn deadline_and_cancel_end_a_hard_solve_cleanly() {
     let started = Instant::now();
     let out = asp::plan(&p, Mode::Forward, Asp::Incremental, &o, None, &mut |_| {}).unwrap();
     assert!(matches!(out, AspOutcome::TimedOut { .. }), "{out:?}");
+    // Seconds, not the deadline: one horizon's grounding cannot be interrupted, and on a
+    // loaded 2-core machine it took 6.7 s once; without the deadline this solve runs for
+    // minutes.
     assert!(
-        started.elapsed() < Duration::from_secs(5),
+        started.elapsed() < Duration::from_secs(15),
         "took {:?}",
         started.elapsed()
     );
@@ -124,7 +127,11 @@ fn deadline_and_cancel_end_a_hard_solve_cleanly() {
         asp::plan(&p, Mode::Both, Asp::Restart, &opts(), Some(&cancel), &mut |_| {}).unwrap()
     });
     assert!(matches!(out, AspOutcome::Cancelled { .. }), "{out:?}");
-    assert!(started.elapsed() < Duration::from_secs(5));
+    assert!(
+        started.elapsed() < Duration::from_secs(15),
+        "took {:?}",
+        started.elapsed()
+    );
 }
 
 #[test]
