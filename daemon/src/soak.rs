@@ -85,6 +85,7 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
     let mut safety = crate::demo::Safety::default();
     let (mut made, mut scripted) = (0u64, 0u64);
     let mut peak: std::collections::BTreeMap<String, u64> = Default::default();
+    let mut fault_kinds: std::collections::BTreeMap<&str, u64> = Default::default();
     let names: Vec<String> = models.iter().map(|(_, m)| m.name.clone()).collect();
     println!(
         "artic soak: {} episodes, seed {}, objects: {}",
@@ -179,7 +180,10 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
         let last = r.last.clone().unwrap_or_default();
         match r.outcome {
             "goal" => goals += 1,
-            "faulted" => faulted += 1,
+            "faulted" => {
+                faulted += 1;
+                *fault_kinds.entry(fault_kind(&last.1)).or_default() += 1;
+            }
             _ => timeouts += 1,
         }
         println!(
@@ -213,7 +217,8 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
     let episodes = goals + faulted + timeouts;
     println!("\nsoak summary (seed {}):", args.seed);
     println!("  episodes reaching the goal: {goals} of {episodes}");
-    println!("  faulted, waiting for a human (no executable plan from the perceived configuration): {faulted}");
+    let kinds: Vec<String> = fault_kinds.iter().map(|(k, n)| format!("{n} {k}")).collect();
+    println!("  faulted, waiting for a human: {faulted} ({})", kinds.join(", "));
     println!("  other outcomes (timeouts, articd exits): {timeouts}");
     println!(
         "  human interventions: {made} made of {scripted} scripted (the others would have made the object invalid)"
@@ -260,4 +265,19 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
     } else {
         exit::REJECTED
     })
+}
+
+/// The cause of an episode's last transition into `Faulted`, by kind (the soak's summary).
+fn fault_kind(cause: &str) -> &'static str {
+    if cause.contains("has not been in a discrete state") {
+        "object left between angles (arm stopped mid-rotation)"
+    } else if cause.starts_with("no plan") {
+        "no executable plan from the perceived configuration"
+    } else if cause.contains("plan requests failed") {
+        "plan requests failed"
+    } else if cause.contains("inconsistent") {
+        "perceived configuration inconsistent"
+    } else {
+        "other"
+    }
 }

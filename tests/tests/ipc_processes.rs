@@ -178,6 +178,60 @@ fn a_worker_killed_mid_request_yields_the_other_workers_reply() {
 }
 
 #[test]
+fn a_request_sent_before_any_worker_serves_waits_for_one_within_its_deadline() {
+    let d = Domain::new("late");
+    let bus = client(&d);
+    let mut pool = Pool::new(&bus, 2).unwrap();
+    let problem = figure4();
+    // Nobody serves: the request is sent again until its deadline, then says why.
+    let started = Instant::now();
+    let out = pool
+        .request(
+            3,
+            |r| convert::fill_request(r, &problem, Mode::Forward),
+            5,
+            Duration::from_millis(500),
+            Instant::now() + Duration::from_millis(600),
+        )
+        .unwrap();
+    let took = started.elapsed();
+    let PoolOutcome::NoAnswer { tried } = out else {
+        panic!("{out:?}")
+    };
+    assert!(
+        took >= Duration::from_millis(450),
+        "gave up after {took:?}, before its deadline"
+    );
+    let why: Vec<&str> = tried.iter().map(|(_, w)| w.as_str()).collect();
+    assert_eq!(
+        why,
+        [artic_ipc::bus::NOT_SERVING; 2],
+        "one round's reasons, not one per retry"
+    );
+    // A worker that starts while the request waits answers it.
+    let (out, _worker) = std::thread::scope(|scope| {
+        let spawner = scope.spawn(|| {
+            std::thread::sleep(Duration::from_millis(300));
+            d.spawn("artic-solver", "worker1", &["serve", "--id", "1"])
+        });
+        let out = pool
+            .request(
+                4,
+                |r| convert::fill_request(r, &problem, Mode::Forward),
+                5,
+                Duration::from_secs(1),
+                Instant::now() + Duration::from_secs(20),
+            )
+            .unwrap();
+        (out, spawner.join().unwrap())
+    });
+    let PoolOutcome::Reply { reply, worker, .. } = out else {
+        panic!("{out:?}")
+    };
+    assert_eq!((worker, reply.status, reply.request_id), (1, status::PLAN, 4));
+}
+
+#[test]
 fn hung_and_garbage_workers_end_in_a_timeout_not_a_hang() {
     let d = Domain::new("faulty");
     let _w0 = d.spawn("artic-solver", "worker0", &["serve", "--id", "0", "--fault", "hang"]);

@@ -474,6 +474,10 @@ impl PendingPlan {
     }
 }
 
+/// [`BusError::detail`] of a request sent while no worker process serves the service
+/// (not started yet, or restarting).
+pub const NOT_SERVING: &str = "no worker is serving";
+
 /// Client side of one worker's plan service.
 pub struct PlanClient {
     client: iceoryx2::port::client::Client<ipc::Service, protocol::PlanRequest, (), protocol::PlanReply, ()>,
@@ -497,7 +501,7 @@ impl PlanClient {
         if pending.number_of_server_connections() == 0 {
             return Err(BusError {
                 what: format!("worker {}", self.worker),
-                detail: "no worker is serving".into(),
+                detail: NOT_SERVING.into(),
             });
         }
         self.requests.notify().map_err(err("notifying the worker"))?;

@@ -2,14 +2,21 @@
 //! worker, and when it does not answer in time (killed, hung) or answers with an
 //! invalid reply, try the next one — never wait past the overall deadline.
 //!
+//! When no worker process serves at all (the pool is starting or restarting), the
+//! request is not failed: it is sent again every [`UNSERVED_PAUSE`] until a worker
+//! serves or the deadline passes.
+//!
 //! Blocking, for the thread that owns the iceoryx2 ports (ports are not `Send`).
 
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
-use crate::bus::{Bus, BusError, PendingPlan, PlanClient, Receiver};
+use crate::bus::{Bus, BusError, PendingPlan, PlanClient, Receiver, NOT_SERVING};
 use crate::check::{self, Counters};
 use crate::protocol::{self as proto, qos, service, worker, PlanReply, PlanRequest, WorkerStatus};
+
+/// Pause before a request no worker could take is sent again.
+pub const UNSERVED_PAUSE: Duration = Duration::from_millis(100);
 
 /// What became of one pooled request.
 #[derive(Debug)]
@@ -100,14 +107,19 @@ impl Pool {
             next: 0,
             current: None,
             tried: Vec::new(),
+            retry_at: None,
         };
         self.next_attempt(&mut f)?;
         Ok(f)
     }
 
-    /// Sends `f` to its next worker; leaves `current` empty when none is left.
+    /// Sends `f` to its next worker; leaves `current` empty when none is left. When
+    /// none served in a whole round, schedules another round after [`UNSERVED_PAUSE`]
+    /// if the deadline allows (`retry_at`).
     fn next_attempt(&mut self, f: &mut InFlight) -> Result<(), BusError> {
         f.current = None;
+        let round_start = f.next;
+        let tried_before = f.tried.len();
         while f.next < f.order.len() {
             let i = f.order[f.next];
             f.next += 1;
@@ -130,6 +142,13 @@ impl Pool {
                 Err(e) => f.tried.push((client.worker, e.detail)),
             }
         }
+        let round = &f.tried[tried_before..];
+        let unserved =
+            round_start == 0 && round.len() == f.order.len() && round.iter().all(|(_, why)| why == NOT_SERVING);
+        let retry_at = Instant::now() + UNSERVED_PAUSE;
+        if unserved && !round.is_empty() && retry_at < f.deadline {
+            f.retry_at = Some((retry_at, tried_before));
+        }
         Ok(())
     }
 
@@ -137,6 +156,17 @@ impl Pool {
     pub fn poll(&mut self, f: &mut InFlight) -> Result<Option<PoolOutcome>, BusError> {
         loop {
             let Some((pending, i, wait_until)) = &f.current else {
+                if let Some((at, tried_before)) = f.retry_at {
+                    if Instant::now() < at {
+                        return Ok(None);
+                    }
+                    // A new round: the last one's "not serving" would only repeat.
+                    f.retry_at = None;
+                    f.tried.truncate(tried_before);
+                    f.next = 0;
+                    self.next_attempt(f)?;
+                    continue;
+                }
                 let tried = std::mem::take(&mut f.tried);
                 return Ok(Some(PoolOutcome::NoAnswer { tried }));
             };
@@ -191,6 +221,8 @@ impl Pool {
             if let Some((_, i, until)) = &f.current {
                 let left = until.saturating_duration_since(Instant::now());
                 self.clients[*i].wait(left.min(Duration::from_millis(50)))?;
+            } else if let Some((at, _)) = f.retry_at {
+                std::thread::sleep(at.saturating_duration_since(Instant::now()));
             }
         }
     }
@@ -211,6 +243,9 @@ pub struct InFlight {
     next: usize,
     current: Option<(PendingPlan, usize, Instant)>,
     tried: Vec<(u32, String)>,
+    /// When no worker served in the last round: when to start the next one, and
+    /// `tried`'s length before that round.
+    retry_at: Option<(Instant, usize)>,
 }
 
 impl InFlight {
