@@ -152,11 +152,7 @@ impl Measured {
 /// geometric planner on each; `cell` or the synthetic cell scaled to the object.
 pub fn measure(class: &Class, cell: Option<&Cell>, baxter: &Cell, rng: &mut Rng) -> Result<Measured> {
     let (n, g, mode) = (class.links, class.granularity, class.mode);
-    let object = ObjectModel {
-        name: format!("{n}-link"),
-        lengths: vec![class.link_length; n],
-        thickness: 0.03,
-    };
+    let object = ObjectModel::uniform(format!("{n}-link"), n, class.link_length, 0.03);
     object.validate("generated object")?;
     let total = class.link_length * n as f64;
     let cell = cell.cloned().unwrap_or_else(|| Cell {

@@ -18,11 +18,7 @@ const COLUMNS: usize = 4;
 /// from the origin and without a table.
 pub fn render(plan: &Plan, object: Option<&ObjectModel>, cell: Option<&Cell>) -> String {
     let n = plan.states.first().map_or(0, Vec::len);
-    let unit = ObjectModel {
-        name: "unit".into(),
-        lengths: vec![1.0; n],
-        thickness: 0.08,
-    };
+    let unit = ObjectModel::uniform("unit", n, 1.0, 0.08);
     let object = object.unwrap_or(&unit);
     let bases: Vec<[f64; 2]> = plan
         .bases

@@ -7,7 +7,7 @@
 
 use artic_solver::geometry::{check_placed, Cell, GeometryViolation, ObjectModel, P2};
 use artic_solver::model::Side;
-use artic_solver::perception::flat_quaternion;
+use artic_solver::perception::{flat_quaternion, Tag};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct World {
@@ -58,6 +58,19 @@ impl World {
         }
     }
 
+    /// The ideal tags as perception reads them (link numbers from 1).
+    pub fn perception_tags(&self) -> Vec<Tag> {
+        self.tags()
+            .into_iter()
+            .enumerate()
+            .map(|(i, (position, orientation))| Tag {
+                link: i as u16 + 1,
+                position,
+                orientation,
+            })
+            .collect()
+    }
+
     /// The ideal tag pose of each link: (centre at axis height, flat quaternion).
     pub fn tags(&self) -> Vec<([f64; 3], [f64; 4])> {
         let j = self.joints();
@@ -93,29 +106,15 @@ impl World {
 mod tests {
     use super::*;
     use artic_solver::model::Move;
-    use artic_solver::perception::{perceive, Tag, Tolerances};
+    use artic_solver::perception::{perceive, Tolerances};
     use proptest::prelude::*;
 
     fn object(n: usize) -> ObjectModel {
-        ObjectModel {
-            name: "t".into(),
-            lengths: vec![0.2; n],
-            thickness: 0.03,
-        }
+        ObjectModel::uniform("t", n, 0.2, 0.03)
     }
 
     fn read(w: &World, g: u16) -> Vec<u16> {
-        let tags: Vec<Tag> = w
-            .tags()
-            .into_iter()
-            .enumerate()
-            .map(|(i, (position, orientation))| Tag {
-                link: i as u16 + 1,
-                position,
-                orientation,
-            })
-            .collect();
-        perceive(&tags, &w.object, g, &Tolerances::default())
+        perceive(&w.perception_tags(), &w.object, g, &Tolerances::default())
             .unwrap()
             .angles_deg
     }

@@ -92,6 +92,15 @@ fn positive(path: &str, key: &str, v: f64) -> Result<(), ModelError> {
 }
 
 impl ObjectModel {
+    /// `links` links of the same `length`, all `thickness` wide (not validated).
+    pub fn uniform(name: impl Into<String>, links: usize, length: f64, thickness: f64) -> Self {
+        Self {
+            name: name.into(),
+            lengths: vec![length; links],
+            thickness,
+        }
+    }
+
     /// Reads and validates an object file (`config/objects/*.toml`).
     pub fn load(path: &std::path::Path) -> Result<Self, ModelError> {
         let m: Self = read_toml(path)?;
@@ -468,11 +477,7 @@ mod tests {
     use super::*;
 
     fn object() -> ObjectModel {
-        ObjectModel {
-            name: "t".into(),
-            lengths: vec![0.2; 5],
-            thickness: 0.03,
-        }
+        ObjectModel::uniform("t", 5, 0.2, 0.03)
     }
 
     fn cell() -> Cell {

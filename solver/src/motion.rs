@@ -495,11 +495,7 @@ mod tests {
     #[test]
     fn backward_moves_keep_the_pivot_and_move_the_base() {
         let p = Problem::from_degrees(90, &[0, 0], &[None, None]).unwrap();
-        let o = ObjectModel {
-            name: "t".into(),
-            lengths: vec![0.2, 0.2],
-            thickness: 0.03,
-        };
+        let o = ObjectModel::uniform("t", 2, 0.2, 0.03);
         let c = cell();
         let space = GeoSpace::new(&p, Mode::Both, &o, &c);
         let s = GeoState::new(vec![0, 0], [0.0, 0.0]);

@@ -276,11 +276,7 @@ mod tests {
     use proptest::prelude::*;
 
     fn object(n: usize) -> ObjectModel {
-        ObjectModel {
-            name: "t".into(),
-            lengths: vec![0.2; n],
-            thickness: 0.03,
-        }
+        ObjectModel::uniform("t", n, 0.2, 0.03)
     }
 
     /// Tags of a chain with the given real-valued yaws (independent of `perceive`).

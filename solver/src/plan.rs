@@ -44,6 +44,41 @@ pub struct Action {
     pub pivot: Option<[f64; 2]>,
 }
 
+impl Action {
+    /// Step `step`: the move `mv` made from the turned link's angle `from` at
+    /// granularity `g` (no arms, grasps or pivot).
+    pub fn of_move(step: usize, mv: Move, from: u16, g: u16) -> Self {
+        let to = (i32::from(from) + i32::from(mv.delta) * i32::from(g)).rem_euclid(360) as u16;
+        Self {
+            step,
+            link: mv.link,
+            hold: mv.hold(),
+            from,
+            to,
+            ..Self::default()
+        }
+    }
+
+    /// Forward when the held link is the one before the turned link.
+    pub fn side(&self) -> Side {
+        if self.hold + 1 == self.link {
+            Side::Forward
+        } else {
+            Side::Backward
+        }
+    }
+
+    /// The move (link, side, direction) this action makes at `granularity` degrees per step.
+    pub fn to_move(&self, granularity: u16) -> Move {
+        let delta = if (self.from + granularity) % 360 == self.to {
+            1
+        } else {
+            -1
+        };
+        Move::new(self.link, self.side(), delta)
+    }
+}
+
 /// A plan with the configurations it passes through.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -127,15 +162,7 @@ impl Plan {
         for (i, &mv) in moves.iter().enumerate() {
             let from = cfg[mv.link as usize - 1] * problem.granularity;
             mv.apply(&mut cfg, k);
-            let to = cfg[mv.link as usize - 1] * problem.granularity;
-            actions.push(Action {
-                step: i + 1,
-                link: mv.link,
-                hold: mv.hold(),
-                from,
-                to,
-                ..Action::default()
-            });
+            actions.push(Action::of_move(i + 1, mv, from, problem.granularity));
             states.push(problem.degrees(&cfg));
         }
         Plan {
@@ -250,18 +277,7 @@ impl Plan {
 
 /// The moves (link, side, direction) of `actions` at `granularity` degrees per step.
 pub fn moves_of(actions: &[Action], granularity: u16) -> Vec<Move> {
-    actions
-        .iter()
-        .map(|a| {
-            let side = if a.hold + 1 == a.link {
-                Side::Forward
-            } else {
-                Side::Backward
-            };
-            let delta = if (a.from + granularity) % 360 == a.to { 1 } else { -1 };
-            Move::new(a.link, side, delta)
-        })
-        .collect()
+    actions.iter().map(|a| a.to_move(granularity)).collect()
 }
 
 /// Reads a plan in any of the three forms, told apart by content.

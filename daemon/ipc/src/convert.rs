@@ -42,10 +42,9 @@ fn arm_of(code: u8) -> Option<ArmSide> {
 
 /// The side code of an action: forward when the held link is the one before.
 pub fn side_code(a: &Action) -> u8 {
-    if a.hold + 1 == a.link {
-        0
-    } else {
-        1
+    match a.side() {
+        Side::Forward => 0,
+        Side::Backward => 1,
     }
 }
 

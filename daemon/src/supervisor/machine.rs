@@ -18,7 +18,7 @@ use std::fmt;
 
 use artic_solver::consistency;
 use artic_solver::goal;
-use artic_solver::model::{Mode, Problem};
+use artic_solver::model::{Mode, Problem, Side};
 use artic_solver::plan::{self, Action};
 
 /// Absolute link angles in degrees.
@@ -828,7 +828,7 @@ fn joints(cfg: &[u16]) -> Vec<u16> {
 /// Classifies a perceived configuration during `action` (from `before` to `after`).
 pub fn intervention(action: &Action, before: &[u16], after: &[u16], seen: &[u16], g: u16) -> Intervention {
     let (jb, ja, js) = (joints(before), joints(after), joints(seen));
-    let forward = action.hold + 1 == action.link;
+    let forward = action.side() == Side::Forward;
     let l = usize::from(action.link);
     // The joint the action turns, and the joints bounding the held and turned links.
     let (acting, near) = if forward {

@@ -15,6 +15,7 @@
 //! Two inconsistent frames in a row (one may be a mis-detected tag) stop the arm.
 //! Pure: the shell feeds it frames and sends the stop.
 
+use artic_solver::model::Side;
 use artic_solver::perception::{yaw_deg, Tag};
 use artic_solver::plan::Action;
 
@@ -73,7 +74,7 @@ impl Monitor {
         tolerance_deg: f64,
         speed_deg_s: f64,
     ) -> Self {
-        let forward = action.hold + 1 == action.link;
+        let forward = action.side() == Side::Forward;
         let link = usize::from(action.link);
         let up = (action.from + granularity) % 360 == action.to;
         let g = f64::from(granularity);
@@ -233,42 +234,17 @@ mod tests {
     use super::*;
     use artic_sim::world::World;
     use artic_solver::geometry::ObjectModel;
-    use artic_solver::model::Side;
+    use artic_solver::model::Move;
     use proptest::prelude::*;
 
     fn object(n: usize) -> ObjectModel {
-        ObjectModel {
-            name: "t".into(),
-            lengths: vec![0.2; n],
-            thickness: 0.03,
-        }
+        ObjectModel::uniform("t", n, 0.2, 0.03)
     }
 
-    fn tags(w: &World) -> Vec<Tag> {
-        w.tags()
-            .into_iter()
-            .enumerate()
-            .map(|(i, (position, orientation))| Tag {
-                link: i as u16 + 1,
-                position,
-                orientation,
-            })
-            .collect()
-    }
-
+    /// The 90° turn of `link` from `from`: forward (link − 1 held) or backward, up or down.
     fn action(link: u16, forward: bool, from: u16, up: bool) -> Action {
-        Action {
-            step: 1,
-            link,
-            hold: if forward { link - 1 } else { link + 1 },
-            from,
-            to: if up { (from + 90) % 360 } else { (from + 270) % 360 },
-            arm_hold: None,
-            arm_turn: None,
-            grasp_hold: None,
-            grasp_turn: None,
-            pivot: None,
-        }
+        let side = if forward { Side::Forward } else { Side::Backward };
+        Action::of_move(1, Move::new(link, side, if up { 1 } else { -1 }), from, 90)
     }
 
     proptest! {
@@ -299,7 +275,7 @@ mod tests {
             for _ in 0..(90.0 / step) as usize {
                 w.rotate(link, side, sign * step);
                 t += 33_333_333;
-                prop_assert_eq!(m.frame(&tags(&w), t), Verdict::Fine);
+                prop_assert_eq!(m.frame(&w.perception_tags(), t), Verdict::Fine);
             }
             // With a person turning one joint by 90° after `at` frames (links from
             // `person + 1` on turn with it, as a forward move of that link would).
@@ -317,7 +293,7 @@ mod tests {
                     }
                 }
                 t += 33_333_333;
-                if m.frame(&tags(&w), t) != Verdict::Fine {
+                if m.frame(&w.perception_tags(), t) != Verdict::Fine {
                     stopped_after = Some(f);
                     break;
                 }
@@ -336,8 +312,8 @@ mod tests {
         let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0);
         let mut w = World::new(object(5), [0.5, 0.0], &start);
         w.rotate(2, Side::Forward, 90.0);
-        assert_eq!(m.frame(&tags(&w), 1), Verdict::Fine);
-        assert!(matches!(m.frame(&tags(&w), 2), Verdict::Stop(_)));
+        assert_eq!(m.frame(&w.perception_tags(), 1), Verdict::Fine);
+        assert!(matches!(m.frame(&w.perception_tags(), 2), Verdict::Stop(_)));
     }
 
     #[test]
@@ -348,22 +324,25 @@ mod tests {
         let w = World::new(object(5), [0.5, 0.0], &start);
         let mut bad = World::new(object(5), [0.5, 0.0], &start);
         bad.rotate(5, Side::Forward, 90.0);
-        assert_eq!(m.frame(&tags(&w), 1), Verdict::Fine);
-        assert_eq!(m.frame(&tags(&bad), 2), Verdict::Fine, "one glitch");
-        assert_eq!(m.frame(&tags(&w), 3), Verdict::Fine);
-        assert_eq!(m.frame(&tags(&bad)[..4], 4), Verdict::Fine, "tag 5 missing");
-        assert_eq!(m.frame(&tags(&bad), 5), Verdict::Fine);
+        assert_eq!(m.frame(&w.perception_tags(), 1), Verdict::Fine);
+        assert_eq!(m.frame(&bad.perception_tags(), 2), Verdict::Fine, "one glitch");
+        assert_eq!(m.frame(&w.perception_tags(), 3), Verdict::Fine);
+        assert_eq!(m.frame(&bad.perception_tags()[..4], 4), Verdict::Fine, "tag 5 missing");
+        assert_eq!(m.frame(&bad.perception_tags(), 5), Verdict::Fine);
         // Joint 4 is beyond both grippers (link 2 held, link 3 turned): the caller decides.
-        assert_eq!(m.frame(&tags(&bad), 6), Verdict::Moved { joint: 4, delta: 90 });
+        assert_eq!(
+            m.frame(&bad.perception_tags(), 6),
+            Verdict::Moved { joint: 4, delta: 90 }
+        );
         assert_eq!(m.start_with(4, 90), vec![0, 90, 90, 180, 270]);
         m.accept(4, 90);
-        assert_eq!(m.frame(&tags(&bad), 7), Verdict::Fine, "accepted");
+        assert_eq!(m.frame(&bad.perception_tags(), 7), Verdict::Fine, "accepted");
         // At the grippers (joint 2, between the held and the turned link's neighbour): a stop.
         let mut grip = World::new(object(5), [0.5, 0.0], &start);
         grip.rotate(2, Side::Forward, 90.0);
         let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0);
-        assert_eq!(m.frame(&tags(&grip), 1), Verdict::Fine);
-        let why = m.frame(&tags(&grip), 2);
+        assert_eq!(m.frame(&grip.perception_tags(), 1), Verdict::Fine);
+        let why = m.frame(&grip.perception_tags(), 2);
         assert!(
             matches!(&why, Verdict::Stop(w) if w.contains("joint 1 moved by 90°")),
             "{why:?}"

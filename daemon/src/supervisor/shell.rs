@@ -727,17 +727,7 @@ fn motion_check(l: &Loaded, a: &artic_solver::plan::Action, from: &[u16], base: 
     let start = *from
         .get(link.wrapping_sub(1))
         .ok_or_else(|| format!("link {link} does not exist"))?;
-    let up = (a.from + g) % 360 == a.to;
-    let action = artic_solver::plan::Action {
-        from: start,
-        to: if up { (start + g) % 360 } else { (start + 360 - g) % 360 },
-        pivot: None,
-        grasp_hold: None,
-        grasp_turn: None,
-        arm_hold: None,
-        arm_turn: None,
-        ..*a
-    };
+    let action = artic_solver::plan::Action::of_move(a.step, a.to_move(g), start, g);
     let problem = Problem::from_degrees(g, from, &vec![None; from.len()]).map_err(|e| e.to_string())?;
     let plan = PlanFile {
         bases: None,
@@ -815,6 +805,7 @@ fn plan_outcome(l: &Loaded, r: &Request, out: PoolOutcome) -> Result<PlanOutcome
 #[cfg(test)]
 mod tests {
     use super::*;
+    use artic_solver::model::{Move, Side};
     use artic_solver::plan::Action;
 
     /// Against the simulated world as the oracle: over every 90° configuration of
@@ -826,25 +817,18 @@ mod tests {
     #[test]
     fn finishing_a_move_after_a_person_changed_other_joints_is_refused_when_the_world_says_unsafe() {
         use artic_sim::world::World;
-        use artic_solver::model::Side;
         let l = Settings::load(&artic_ipc::settings::default_path()).unwrap();
         let base = l.cell.object_base;
         let n = l.problem.links();
         let (mut unsafe_found, mut accepted) = (0, 0);
         let action = |link: u16, forward: bool, up: bool, cfg: &[u16]| {
-            let from = cfg[usize::from(link) - 1];
-            Action {
-                step: 1,
-                link,
-                hold: if forward { link - 1 } else { link + 1 },
-                from,
-                to: if up { (from + 90) % 360 } else { (from + 270) % 360 },
-                arm_hold: None,
-                arm_turn: None,
-                grasp_hold: None,
-                grasp_turn: None,
-                pivot: None,
-            }
+            let side = if forward { Side::Forward } else { Side::Backward };
+            Action::of_move(
+                1,
+                Move::new(link, side, if up { 1 } else { -1 }),
+                cfg[usize::from(link) - 1],
+                90,
+            )
         };
         // Continuing `a` from `cfg` in the world, one degree at a time.
         let world_unsafe = |a: &Action, cfg: &[u16]| {
@@ -852,14 +836,9 @@ mod tests {
             if !w.violations(&l.cell).is_empty() {
                 return true;
             }
-            let side = if a.hold + 1 == a.link {
-                Side::Forward
-            } else {
-                Side::Backward
-            };
-            let sign = if (a.from + 90) % 360 == a.to { 1.0 } else { -1.0 };
+            let mv = a.to_move(90);
             (0..90).any(|_| {
-                w.rotate(a.link, side, sign);
+                w.rotate(a.link, mv.side, f64::from(mv.delta));
                 !w.violations(&l.cell).is_empty()
             })
         };
@@ -919,16 +898,8 @@ mod tests {
         let base = l.cell.object_base;
         let pivot = artic_solver::geometry::joint_points(&l.object, base, &angles)[1];
         let action = Action {
-            step: 1,
-            link: 2,
-            hold: 1,
-            from: 180,
-            to: 270,
-            arm_hold: None,
-            arm_turn: None,
-            grasp_hold: None,
-            grasp_turn: None,
             pivot: Some(pivot),
+            ..Action::of_move(1, Move::new(2, Side::Forward, 1), 180, 90)
         };
         let check = |b: [f64; 2], angles: &Config| command_check(&l, Some(&(angles.clone(), b)), &action);
         assert_eq!(check(base, &angles), Ok(()));

@@ -215,13 +215,14 @@ fn an_intervention_away_from_the_grasp_lets_the_arm_finish_and_plans_for_the_res
     let plan = s.plan.clone().unwrap();
     let (before, after) = (plan.states[0].clone(), plan.states[1].clone());
     // A human flicks a joint at least two away from the action's joint.
-    let acting = if a.hold + 1 == a.link {
+    let forward = a.side() == Side::Forward;
+    let acting = if forward {
         usize::from(a.link) - 1
     } else {
         usize::from(a.link)
     };
     let far = (0usize..5)
-        .find(|j| j.abs_diff(acting) >= 2 && !(a.hold + 1 != a.link && *j == 0))
+        .find(|j| j.abs_diff(acting) >= 2 && (forward || *j != 0))
         .expect("a far joint");
     let mut seen = before.clone();
     for x in &mut seen[far..] {
