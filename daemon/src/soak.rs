@@ -182,7 +182,9 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
             "goal" => goals += 1,
             "faulted" => {
                 faulted += 1;
-                *fault_kinds.entry(fault_kind(&last.1)).or_default() += 1;
+                *fault_kinds
+                    .entry(crate::supervisor::machine::fault_kind(&last.1))
+                    .or_default() += 1;
             }
             _ => timeouts += 1,
         }
@@ -265,19 +267,4 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
     } else {
         exit::REJECTED
     })
-}
-
-/// The cause of an episode's last transition into `Faulted`, by kind (the soak's summary).
-fn fault_kind(cause: &str) -> &'static str {
-    if cause.contains("has not been in a discrete state") {
-        "object left between angles (arm stopped mid-rotation)"
-    } else if cause.starts_with("no plan") {
-        "no executable plan from the perceived configuration"
-    } else if cause.contains("plan requests failed") {
-        "plan requests failed"
-    } else if cause.contains("inconsistent") {
-        "perceived configuration inconsistent"
-    } else {
-        "other"
-    }
 }

@@ -219,6 +219,22 @@ pub struct Counters {
     pub plan_failures: u64,
 }
 
+/// What a transition into `Faulted` says by its cause, by kind (for reports such
+/// as the soak's summary; the causes are written in this module).
+pub fn fault_kind(cause: &str) -> &'static str {
+    if cause.contains("has not been in a discrete state") {
+        "object left between angles (arm stopped mid-rotation)"
+    } else if cause.starts_with("no plan") {
+        "no executable plan from the perceived configuration"
+    } else if cause.contains("plan requests failed") {
+        "plan requests failed"
+    } else if cause.contains("the arm is not connected") || cause.contains("the arm process disconnected") {
+        "arm process lost"
+    } else {
+        "other"
+    }
+}
+
 /// One logged transition.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Transition {

@@ -367,11 +367,15 @@ fn a_slip_that_leaves_the_object_between_states_ends_in_faulted_until_a_human_fi
         });
         assert_eq!(s.state, State::AwaitingPerception);
     }
-    s.handle(Event::Tick {
+    let (_, t) = s.handle(Event::Tick {
         now_ms: 3200,
         last_frame_ms: Some(3200),
     });
     assert!(matches!(s.state, State::Faulted { .. }));
+    assert_eq!(
+        fault_kind(&t.unwrap().cause),
+        "object left between angles (arm stopped mid-rotation)"
+    );
     let (c, _) = s.handle(perceived(&START, 4000));
     assert_eq!(only_request(&c).1, START);
 }
@@ -406,8 +410,9 @@ fn arm_loss_faults_and_nothing_is_sent_until_it_is_back() {
     let mut s = running();
     let (c, _) = s.handle(perceived(&START, 1));
     let (r, _) = only_request(&c);
-    s.handle(Event::ArmPresence(false));
+    let (_, t) = s.handle(Event::ArmPresence(false));
     assert!(matches!(s.state, State::Faulted { .. }));
+    assert_eq!(fault_kind(&t.unwrap().cause), "arm process lost");
     let (c, _) = s.handle(Event::PlanReply {
         request: r,
         outcome: PlanOutcome::Plan(plan_from(&START)),
@@ -424,11 +429,15 @@ fn no_plan_faults_until_the_configuration_changes() {
     let mut s = running();
     let (c, _) = s.handle(perceived(&START, 1));
     let (r, _) = only_request(&c);
-    s.handle(Event::PlanReply {
+    let (_, t) = s.handle(Event::PlanReply {
         request: r,
         outcome: PlanOutcome::NoPlan("self-collision".into()),
     });
     assert!(matches!(s.state, State::Faulted { .. }));
+    assert_eq!(
+        fault_kind(&t.unwrap().cause),
+        "no executable plan from the perceived configuration"
+    );
     // The same configuration perceived again (after a missing tag): no new request.
     let (c, t) = s.handle(perceived(&START, 2));
     assert!(c.is_empty(), "{c:?} {t:?} {:?}", s.state);
@@ -450,12 +459,13 @@ fn failing_workers_are_retried_then_fault() {
         });
         r = only_request(&c).0;
     }
-    let (c, _) = s.handle(Event::PlanReply {
+    let (c, t) = s.handle(Event::PlanReply {
         request: r,
         outcome: PlanOutcome::Failed("no reply".into()),
     });
     assert!(c.is_empty());
     assert!(matches!(s.state, State::Faulted { ref cause } if cause.contains("3 plan requests failed")));
+    assert_eq!(fault_kind(&t.unwrap().cause), "plan requests failed");
 }
 
 #[test]
