@@ -142,11 +142,11 @@ impl Pool {
                 Err(e) => f.tried.push((client.worker, e.detail)),
             }
         }
+        // Here every send of this round failed (a sent request and the deadline return above).
         let round = &f.tried[tried_before..];
-        let unserved =
-            round_start == 0 && round.len() == f.order.len() && round.iter().all(|(_, why)| why == NOT_SERVING);
+        let unserved = round_start == 0 && !round.is_empty() && round.iter().all(|(_, why)| why == NOT_SERVING);
         let retry_at = Instant::now() + UNSERVED_PAUSE;
-        if unserved && !round.is_empty() && retry_at < f.deadline {
+        if unserved && retry_at < f.deadline {
             f.retry_at = Some((retry_at, tried_before));
         }
         Ok(())

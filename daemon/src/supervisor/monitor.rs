@@ -74,9 +74,9 @@ impl Monitor {
         tolerance_deg: f64,
         speed_deg_s: f64,
     ) -> Self {
-        let forward = action.side() == Side::Forward;
+        let mv = action.to_move(granularity);
+        let (forward, up) = (mv.side == Side::Forward, mv.delta > 0);
         let link = usize::from(action.link);
-        let up = (action.from + granularity) % 360 == action.to;
         let g = f64::from(granularity);
         // Forward: links link..n turn about joint link−1, which opens by +g when link's
         // angle increases. Backward: links 1..link turn about joint link, which closes.
@@ -230,7 +230,7 @@ pub enum Verdict {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use artic_sim::world::World;
     use artic_solver::geometry::ObjectModel;
@@ -242,7 +242,7 @@ mod tests {
     }
 
     /// The 90° turn of `link` from `from`: forward (link − 1 held) or backward, up or down.
-    fn action(link: u16, forward: bool, from: u16, up: bool) -> Action {
+    pub(in crate::supervisor) fn action(link: u16, forward: bool, from: u16, up: bool) -> Action {
         let side = if forward { Side::Forward } else { Side::Backward };
         Action::of_move(1, Move::new(link, side, if up { 1 } else { -1 }), from, 90)
     }

@@ -822,13 +822,7 @@ mod tests {
         let n = l.problem.links();
         let (mut unsafe_found, mut accepted) = (0, 0);
         let action = |link: u16, forward: bool, up: bool, cfg: &[u16]| {
-            let side = if forward { Side::Forward } else { Side::Backward };
-            Action::of_move(
-                1,
-                Move::new(link, side, if up { 1 } else { -1 }),
-                cfg[usize::from(link) - 1],
-                90,
-            )
+            super::super::monitor::tests::action(link, forward, cfg[usize::from(link) - 1], up)
         };
         // Continuing `a` from `cfg` in the world, one degree at a time.
         let world_unsafe = |a: &Action, cfg: &[u16]| {
