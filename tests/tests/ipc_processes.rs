@@ -34,6 +34,19 @@ fn figure4() -> artic_solver::model::Problem {
     Settings::load(&artic_ipc::settings::default_path()).unwrap().problem
 }
 
+/// Figure 4, forward, through `pool`: each worker gets `attempt`, all within `within` from now.
+fn request_figure4(pool: &mut Pool, id: u64, attempt: Duration, within: Duration) -> PoolOutcome {
+    let problem = figure4();
+    pool.request(
+        id,
+        |r| convert::fill_request(r, &problem, Mode::Forward),
+        5,
+        attempt,
+        Instant::now() + within,
+    )
+    .unwrap()
+}
+
 #[test]
 fn a_pose_stream_reaches_a_subscriber_and_reads_as_figure4() {
     let d = Domain::new("poses");
@@ -143,7 +156,6 @@ fn a_worker_killed_mid_request_yields_the_other_workers_reply() {
     let mut pool = Pool::new(&bus, 2).unwrap();
     wait_idle(&mut pool, 2);
     // Make worker 0 the first choice: it looks idle and is first in order.
-    let problem = figure4();
     let killer = std::thread::spawn({
         let pid = slow.pid();
         move || {
@@ -153,15 +165,7 @@ fn a_worker_killed_mid_request_yields_the_other_workers_reply() {
         }
     });
     let started = Instant::now();
-    let out = pool
-        .request(
-            7,
-            |r| convert::fill_request(r, &problem, Mode::Forward),
-            5,
-            Duration::from_secs(1),
-            Instant::now() + Duration::from_secs(5),
-        )
-        .unwrap();
+    let out = request_figure4(&mut pool, 7, Duration::from_secs(1), Duration::from_secs(5));
     killer.join().unwrap();
     let took = started.elapsed();
     assert_eq!(slow.wait_for(Duration::from_secs(2)), Some(128 + libc::SIGKILL));
@@ -182,18 +186,9 @@ fn a_request_sent_before_any_worker_serves_waits_for_one_within_its_deadline() {
     let d = Domain::new("late");
     let bus = client(&d);
     let mut pool = Pool::new(&bus, 2).unwrap();
-    let problem = figure4();
     // Nobody serves: the request is sent again until its deadline, then says why.
     let started = Instant::now();
-    let out = pool
-        .request(
-            3,
-            |r| convert::fill_request(r, &problem, Mode::Forward),
-            5,
-            Duration::from_millis(500),
-            Instant::now() + Duration::from_millis(600),
-        )
-        .unwrap();
+    let out = request_figure4(&mut pool, 3, Duration::from_millis(500), Duration::from_millis(600));
     let took = started.elapsed();
     let PoolOutcome::NoAnswer { tried } = out else {
         panic!("{out:?}")
@@ -214,15 +209,7 @@ fn a_request_sent_before_any_worker_serves_waits_for_one_within_its_deadline() {
             std::thread::sleep(Duration::from_millis(300));
             d.spawn("artic-solver", "worker1", &["serve", "--id", "1"])
         });
-        let out = pool
-            .request(
-                4,
-                |r| convert::fill_request(r, &problem, Mode::Forward),
-                5,
-                Duration::from_secs(1),
-                Instant::now() + Duration::from_secs(20),
-            )
-            .unwrap();
+        let out = request_figure4(&mut pool, 4, Duration::from_secs(1), Duration::from_secs(20));
         (out, spawner.join().unwrap())
     });
     let PoolOutcome::Reply { reply, worker, .. } = out else {
@@ -239,17 +226,8 @@ fn hung_and_garbage_workers_end_in_a_timeout_not_a_hang() {
     let bus = client(&d);
     let mut pool = Pool::new(&bus, 2).unwrap();
     wait_idle(&mut pool, 2);
-    let problem = figure4();
     let started = Instant::now();
-    let out = pool
-        .request(
-            9,
-            |r| convert::fill_request(r, &problem, Mode::Forward),
-            5,
-            Duration::from_millis(500),
-            Instant::now() + Duration::from_secs(3),
-        )
-        .unwrap();
+    let out = request_figure4(&mut pool, 9, Duration::from_millis(500), Duration::from_secs(3));
     assert!(started.elapsed() < Duration::from_secs(2), "{:?}", started.elapsed());
     let PoolOutcome::NoAnswer { tried } = out else {
         panic!("{out:?}")
@@ -299,15 +277,7 @@ fn malformed_plan_requests_are_answered_invalid_and_counted() {
         assert!(reason.contains(what), "{what}: {reason}");
     }
     // Still serving after all of them.
-    let out = pool
-        .request(
-            200,
-            |r| convert::fill_request(r, &problem, Mode::Forward),
-            5,
-            Duration::from_secs(2),
-            Instant::now() + Duration::from_secs(4),
-        )
-        .unwrap();
+    let out = request_figure4(&mut pool, 200, Duration::from_secs(2), Duration::from_secs(4));
     assert!(
         matches!(out, PoolOutcome::Reply { ref reply, .. } if reply.status == status::PLAN),
         "{out:?}"
