@@ -67,8 +67,20 @@ fn a_human_intervention_is_replanned_once_and_the_goal_still_reached() {
     // Link 5 was flicked, away from the links being manipulated: the arm was not stopped.
     assert!(replans[0].contains("away from the links being manipulated"), "{out}");
     assert!(out.contains("GoalReached"), "{out}");
-    // Two plans, both ready within the run: two reaction times.
-    assert_eq!(line(&out, "plan ready after").matches(" ms").count(), 2, "{out}");
+    // Every plan requested is ready within the run: one reaction time each. At least
+    // two (the first plan and the replan); one more when a frame with a missing tag
+    // (the camera's `missing_probability`) arrives before the first plan and it is
+    // dropped as "the plan arrived while the object was moving" (seen under CI load).
+    let requested = out
+        .lines()
+        .filter(|l| l.trim_start().starts_with("[") && l.contains("plan requested for"))
+        .count();
+    assert!(requested >= 2, "{out}");
+    assert_eq!(
+        line(&out, "plan ready after").matches(" ms").count(),
+        requested,
+        "{out}"
+    );
 }
 
 /// The loop-latency benchmark's run on the real processes: every flick of the tip
