@@ -20,6 +20,7 @@ use iceoryx2::port::server::Server;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
+use iceoryx2::service::messaging_pattern::MessagingPattern;
 
 use crate::protocol::{self, qos, PubSubQos};
 
@@ -70,6 +71,53 @@ fn remove_half_created_services(config: &Config) -> usize {
     removed
 }
 
+/// Whether a shared-memory file was left unfinished: iceoryx2 0.10 creates a
+/// segment empty and write-only, sizes it, initialises it and only then makes
+/// it readable (`iceoryx2-cal` `dynamic_storage/posix_shared_memory.rs`).
+fn unfinished(meta: &std::fs::Metadata) -> bool {
+    use std::os::unix::fs::PermissionsExt;
+    meta.len() == 0 || meta.permissions().mode() & 0o400 == 0
+}
+
+/// Removes the domain's shared-memory segments whose creator died before
+/// finishing them (SIGKILL during start-up), and returns how many.
+///
+/// iceoryx2 0.10 cannot recover from them itself: opening an empty one waits
+/// forever (`MappingSizeIsZero` is retried without a time-out), and an
+/// unreadable one is refused with `InitializationNotYetFinalized` forever —
+/// for the domain's node counter (`.global_mgmt`) that means no node can ever
+/// be created in the domain again (`UnableToGenerateUniqueNodeId`). A segment
+/// younger than `stale_after` may still be finished by a live creator: this
+/// waits for it (a live creator takes microseconds), at most about `stale_after`.
+fn remove_abandoned_segments(prefix: &str, stale_after: Duration) -> usize {
+    let dir = std::path::Path::new(SHM_DIR);
+    let give_up = std::time::Instant::now() + stale_after * 2;
+    let mut removed = 0;
+    loop {
+        let mut young = false;
+        for name in domain_files(prefix) {
+            let path = dir.join(&name);
+            let Ok(meta) = std::fs::metadata(&path) else { continue };
+            if !unfinished(&meta) {
+                continue;
+            }
+            let age = meta.modified().ok().and_then(|m| m.elapsed().ok());
+            if age.is_some_and(|a| a > stale_after) {
+                if std::fs::remove_file(&path).is_ok() {
+                    tracing::warn!(segment = %name, "removed a shared-memory segment its creator never finished");
+                    removed += 1;
+                }
+            } else {
+                young = true;
+            }
+        }
+        if !young || std::time::Instant::now() > give_up {
+            return removed;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
 /// The shared-memory files of the domain `prefix` (names, in /dev/shm).
 pub fn domain_files(prefix: &str) -> Vec<String> {
     std::fs::read_dir(SHM_DIR)
@@ -81,12 +129,36 @@ pub fn domain_files(prefix: &str) -> Vec<String> {
         .collect()
 }
 
-/// Removes every shared-memory file of the domain `prefix`: for private domains
-/// (tests, benchmarks, the demo) once all their processes have stopped.
+/// Removes every shared-memory file of the domain `prefix`, and the service
+/// descriptions processes killed in it left behind: for private domains (tests,
+/// benchmarks, the demo) once all their processes have stopped.
 pub fn remove_domain_files(prefix: &str) {
     for f in domain_files(prefix) {
         let _ = std::fs::remove_file(std::path::Path::new(SHM_DIR).join(f));
     }
+    let Ok(config) = domain_config(Some(prefix)) else {
+        return;
+    };
+    let dir = config.global.service_dir().to_string();
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        if e.file_name().to_string_lossy().starts_with(prefix) {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
+/// iceoryx2's configuration for the domain `prefix` (or iceoryx2's default), with
+/// the root directory from [`ROOT_ENV`] if set.
+fn domain_config(prefix: Option<&str>) -> Result<Config, BusError> {
+    let mut config = Config::global_config().clone();
+    if let Some(p) = prefix {
+        config.global.prefix = FileName::new(p.as_bytes()).map_err(err(format!("iceoryx2 prefix {p:?}")))?;
+    }
+    if let Ok(root) = std::env::var(ROOT_ENV) {
+        let path = Path::new(root.as_bytes()).map_err(err(format!("{ROOT_ENV}={root:?}")))?;
+        config.global.set_root_path(&path);
+    }
+    Ok(config)
 }
 
 /// An iceoryx2 call that failed, with what we were doing.
@@ -120,15 +192,9 @@ impl Bus {
     }
 
     pub fn with_prefix(name: &str, prefix: Option<&str>) -> Result<Self, BusError> {
-        let mut config = Config::global_config().clone();
-        if let Some(p) = prefix {
-            config.global.prefix = FileName::new(p.as_bytes()).map_err(err(format!("iceoryx2 prefix {p:?}")))?;
-        }
-        if let Ok(root) = std::env::var(ROOT_ENV) {
-            let path = Path::new(root.as_bytes()).map_err(err(format!("{ROOT_ENV}={root:?}")))?;
-            config.global.set_root_path(&path);
-        }
+        let config = domain_config(prefix)?;
         let node_name = NodeName::new(name).map_err(err(format!("node name {name:?}")))?;
+        remove_abandoned_segments(config.global.prefix.as_str(), config.global.creation_timeout);
         // iceoryx2 removes dead nodes while creating ours: count them before, to report it.
         let dead_before = count_nodes(&config)?.1;
         let node = NodeBuilder::new()
@@ -172,20 +238,33 @@ impl Bus {
         count_nodes(self.node.config())
     }
 
-    /// Opens (or creates) the service `what` with `open`. A service that hangs in
-    /// creation because its creator was killed halfway is removed and opened once more.
-    fn opened<T, E: Debug>(&self, what: &str, open: impl Fn() -> Result<T, E>) -> Result<T, BusError> {
+    /// Opens (or creates) the service `what` (`service`, of `pattern`) with `open`.
+    ///
+    /// A service still unfinished after iceoryx2's creation time-out was left
+    /// halfway by a creator that died (SIGKILL during start-up; for example its
+    /// static description written, its dynamic segment never made): nobody can
+    /// use it, so it is removed and opened once more.
+    fn opened<T, E: Debug>(
+        &self,
+        what: &str,
+        service: &ServiceName,
+        pattern: MessagingPattern,
+        open: impl Fn() -> Result<T, E>,
+    ) -> Result<T, BusError> {
+        let config = self.node.config();
+        remove_abandoned_segments(config.global.prefix.as_str(), config.global.creation_timeout);
         let first = match open() {
             Ok(t) => return Ok(t),
             Err(e) => e,
         };
         let detail = format!("{first:?}");
         if detail.contains("HangsInCreation") {
-            let removed = remove_half_created_services(self.node.config());
-            if removed > 0 {
+            // SAFETY: no process can be using the service: it has been unfinished for
+            // longer than the creation time-out, and opening it fails for everyone.
+            let removed = unsafe { self.node.force_remove_service(service, pattern) };
+            if removed.is_ok_and(|r| r) {
                 tracing::warn!(
                     service = what,
-                    removed,
                     "the service hung in creation (its creator died): removed, opening again"
                 );
                 return open().map_err(err(format!("service {what}")));
@@ -213,18 +292,22 @@ impl Bus {
 
     fn notifier(&self, name: &str) -> Result<Notifier<ipc::Service>, BusError> {
         let service = Self::service_name(name)?;
-        self.opened(name, || self.node.service_builder(&service).event().open_or_create())?
-            .notifier_builder()
-            .create()
-            .map_err(err(format!("notifier on {name}")))
+        self.opened(name, &service, MessagingPattern::Event, || {
+            self.node.service_builder(&service).event().open_or_create()
+        })?
+        .notifier_builder()
+        .create()
+        .map_err(err(format!("notifier on {name}")))
     }
 
     fn listener(&self, name: &str) -> Result<Listener<ipc::Service>, BusError> {
         let service = Self::service_name(name)?;
-        self.opened(name, || self.node.service_builder(&service).event().open_or_create())?
-            .listener_builder()
-            .create()
-            .map_err(err(format!("listener on {name}")))
+        self.opened(name, &service, MessagingPattern::Event, || {
+            self.node.service_builder(&service).event().open_or_create()
+        })?
+        .listener_builder()
+        .create()
+        .map_err(err(format!("listener on {name}")))
     }
 
     fn topic<T: Debug + ZeroCopySend + 'static>(
@@ -234,7 +317,7 @@ impl Bus {
     ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>, BusError> {
         let what = format!("{name} ({})", core::any::type_name::<T>());
         let service = Self::service_name(name)?;
-        self.opened(&what, || {
+        self.opened(&what, &service, MessagingPattern::PublishSubscribe, || {
             self.node
                 .service_builder(&service)
                 .publish_subscribe::<T>()
@@ -299,7 +382,7 @@ impl Bus {
     > {
         let name = protocol::service::plan(worker);
         let service = Self::service_name(&name)?;
-        self.opened(&name, || {
+        self.opened(&name, &service, MessagingPattern::RequestResponse, || {
             self.node
                 .service_builder(&service)
                 .request_response::<protocol::PlanRequest, protocol::PlanReply>()

@@ -147,3 +147,134 @@ fn a_foreign_type_on_our_service_name_is_refused_by_iceoryx2() {
     let e = artic_ipc::check::frame(&f, &artic_ipc::check::FrameLimits::new(5), f.capture_time_ns).unwrap_err();
     assert_eq!(e.kind(), artic_ipc::check::RejectKind::Version);
 }
+
+// A process SIGKILLed while iceoryx2 creates a segment leaves it unfinished.
+// iceoryx2 0.10's creation order (iceoryx2-cal `dynamic_storage/posix_shared_memory.rs`,
+// iceoryx2 `service/builder/mod.rs`): a segment is made empty and write-only, then
+// sized, initialised and made readable; a service's static description is written
+// and made read-only before its dynamic segment is made. The tests below rebuild the
+// state each kill point leaves — a kill cannot be aimed at a microsecond window.
+
+const SHM: &str = "/dev/shm";
+
+/// Runs `f` on a thread of its own and waits at most `limit`: a hang fails the test.
+fn within<T: Send + 'static>(limit: Duration, f: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    rx.recv_timeout(limit)
+        .unwrap_or_else(|_| panic!("still waiting after {limit:?} on a segment nobody will finish"))
+}
+
+/// Leaves `path` as a creator killed after making it (`empty`) or after sizing it
+/// (not `empty`) leaves it, `age` ago.
+fn unfinish(path: &std::path::Path, empty: bool, age: Duration) {
+    use std::os::unix::fs::PermissionsExt;
+    let f = std::fs::OpenOptions::new()
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+        .unwrap();
+    if empty {
+        f.set_len(0).unwrap();
+    } else {
+        // Sized and zeroed: the version word iceoryx2 sets last is still 0.
+        let len = f.metadata().unwrap().len().max(16);
+        f.set_len(0).unwrap();
+        f.set_len(len).unwrap();
+    }
+    f.set_permissions(std::fs::Permissions::from_mode(0o200)).unwrap();
+    f.set_modified(std::time::SystemTime::now() - age).unwrap();
+}
+
+fn is_finished(path: &std::path::Path) -> bool {
+    use std::os::unix::fs::PermissionsExt;
+    let m = std::fs::metadata(path).unwrap();
+    m.len() > 0 && m.permissions().mode() & 0o400 != 0
+}
+
+#[test]
+fn a_node_counter_its_creator_never_finished_does_not_block_the_domain() {
+    let old = Duration::from_secs(10);
+    for (case, empty, age) in [
+        ("empty", true, old),
+        ("unreadable", false, old),
+        ("young", true, Duration::ZERO),
+    ] {
+        let p = prefix(&format!("counter_{case}"));
+        let _c = Cleanup(p.clone());
+        drop(Bus::with_prefix("first", Some(&p)).unwrap());
+        let counter = artic_ipc::bus::domain_files(&p)
+            .into_iter()
+            .find(|f| f.ends_with(artic_ipc::bus::DOMAIN_SEGMENT_SUFFIX))
+            .expect("the domain's node counter segment");
+        let path = std::path::Path::new(SHM).join(counter);
+        unfinish(&path, empty, age);
+        let p2 = p.clone();
+        let created = within(Duration::from_secs(10), move || {
+            Bus::with_prefix("second", Some(&p2)).map(|b| b.nodes().unwrap())
+        });
+        assert_eq!(created.unwrap_or_else(|e| panic!("{case}: {e}")), (1, 0), "{case}");
+        assert!(is_finished(&path), "{case}: the counter segment is whole again");
+    }
+}
+
+#[test]
+fn a_service_its_creator_never_finished_is_removed_and_made_again() {
+    use std::os::unix::fs::PermissionsExt;
+    let service_dir = iceoryx2::config::Config::global_config()
+        .global
+        .service_dir()
+        .to_string();
+    // None: killed before the dynamic segment was made; Some(empty): while making it.
+    for (case, dynamic) in [("none", None), ("empty", Some(true)), ("unreadable", Some(false))] {
+        let p = prefix(&format!("service_{case}"));
+        let _c = Cleanup(p.clone());
+        let (statics, dynamics) = {
+            let bus = Bus::with_prefix("creator", Some(&p)).unwrap();
+            let _tx = bus.sender::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES).unwrap();
+            let statics: Vec<_> = std::fs::read_dir(&service_dir)
+                .unwrap()
+                .flatten()
+                .filter(|e| e.file_name().to_string_lossy().starts_with(&p))
+                .map(|e| {
+                    (
+                        e.path(),
+                        std::fs::read(e.path()).unwrap(),
+                        e.metadata().unwrap().permissions(),
+                    )
+                })
+                .collect();
+            let dynamics: Vec<_> = artic_ipc::bus::domain_files(&p)
+                .into_iter()
+                .filter(|f| f.ends_with(".dynamic"))
+                .collect();
+            (statics, dynamics)
+            // The last port goes: iceoryx2 removes both services (data and event).
+        };
+        assert_eq!(statics.len(), 2, "{case}: the topic and its event service");
+        assert!(!dynamics.is_empty(), "{case}");
+        for (path, bytes, perm) in &statics {
+            assert!(perm.mode() & 0o200 == 0, "{case}: a finished description is read-only");
+            std::fs::write(path, bytes).unwrap();
+            std::fs::set_permissions(path, perm.clone()).unwrap();
+        }
+        if let Some(empty) = dynamic {
+            for d in &dynamics {
+                unfinish(&std::path::Path::new(SHM).join(d), empty, Duration::from_secs(10));
+            }
+        }
+        let p2 = p.clone();
+        let sequence = within(Duration::from_secs(30), move || {
+            let bus = Bus::with_prefix("next", Some(&p2))?;
+            let tx = bus.sender::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)?;
+            let rx = bus.receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)?;
+            tx.send_with(|f| f.sequence = 9)?;
+            rx.wait(Duration::from_millis(100))?;
+            Ok::<_, artic_ipc::bus::BusError>(rx.receive()?.map(|s| s.sequence))
+        });
+        assert_eq!(sequence.unwrap_or_else(|e| panic!("{case}: {e}")), Some(9), "{case}");
+    }
+}
