@@ -241,9 +241,9 @@ impl Bus {
     /// Opens (or creates) the service `what` (`service`, of `pattern`) with `open`.
     ///
     /// A service still unfinished after iceoryx2's creation time-out was left
-    /// halfway by a creator that died (SIGKILL during start-up; for example its
-    /// static description written, its dynamic segment never made): nobody can
-    /// use it, so it is removed and opened once more.
+    /// halfway by a creator that died (SIGKILL during start-up: its static
+    /// description half-written, or written with its dynamic segment never
+    /// made): nobody can use it, so it is removed and opened once more.
     fn opened<T, E: Debug>(
         &self,
         what: &str,
@@ -259,16 +259,23 @@ impl Bus {
         };
         let detail = format!("{first:?}");
         if detail.contains("HangsInCreation") {
+            // Its description never finished (still writable): iceoryx2 does not
+            // see it as a service to remove, so remove the file.
+            let half = remove_half_created_services(config);
             // SAFETY: no process can be using the service: it has been unfinished for
             // longer than the creation time-out, and opening it fails for everyone.
             let removed = unsafe { self.node.force_remove_service(service, pattern) };
-            if removed.is_ok_and(|r| r) {
+            if half > 0 || removed.as_ref().is_ok_and(|r| *r) {
                 tracing::warn!(
                     service = what,
                     "the service hung in creation (its creator died): removed, opening again"
                 );
                 return open().map_err(err(format!("service {what}")));
             }
+            return Err(BusError {
+                what: format!("service {what}"),
+                detail: format!("{detail}; removing it: {removed:?}"),
+            });
         }
         Err(BusError {
             what: format!("service {what}"),

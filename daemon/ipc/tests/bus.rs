@@ -228,8 +228,15 @@ fn a_service_its_creator_never_finished_is_removed_and_made_again() {
         .global
         .service_dir()
         .to_string();
-    // None: killed before the dynamic segment was made; Some(empty): while making it.
-    for (case, dynamic) in [("none", None), ("empty", Some(true)), ("unreadable", Some(false))] {
+    // Killed while writing the description (still writable, no dynamic segment);
+    // after it, before the dynamic segment was made (None) or while making it (Some(empty)).
+    let cases = [
+        ("writing", true, None),
+        ("none", false, None),
+        ("empty", false, Some(true)),
+        ("unreadable", false, Some(false)),
+    ];
+    for (case, writing, dynamic) in cases {
         let p = prefix(&format!("service_{case}"));
         let _c = Cleanup(p.clone());
         let (statics, dynamics) = {
@@ -259,7 +266,15 @@ fn a_service_its_creator_never_finished_is_removed_and_made_again() {
         for (path, bytes, perm) in &statics {
             assert!(perm.mode() & 0o200 == 0, "{case}: a finished description is read-only");
             std::fs::write(path, bytes).unwrap();
-            std::fs::set_permissions(path, perm.clone()).unwrap();
+            if writing {
+                let f = std::fs::File::options().write(true).open(path).unwrap();
+                f.set_permissions(std::fs::Permissions::from_mode(0o600)).unwrap();
+                // Killed just now: still young when the next process starts, and
+                // older than the creation timeout once opening it has waited that long.
+                f.set_modified(std::time::SystemTime::now()).unwrap();
+            } else {
+                std::fs::set_permissions(path, perm.clone()).unwrap();
+            }
         }
         if let Some(empty) = dynamic {
             for d in &dynamics {
