@@ -38,6 +38,9 @@ pub struct CameraOptions {
     /// Fault injection: the camera's clock jumps — from `at_s` for `for_s` seconds its
     /// capture times are off by `offset_ms` (positive: future, negative: past).
     pub clock_jump: Option<ClockJump>,
+    /// Fault injection: every Nth frame misses one tag (an occluded or dropped
+    /// detection), the link taking turns.
+    pub drop_tag_every: Option<u64>,
 }
 
 /// A jump of the camera's clock (see [`CameraOptions::clock_jump`]).
@@ -193,9 +196,14 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
             f.capture_time_ns = now.saturating_sub(latency_ns).saturating_add_signed(jump_ns);
             f.source_id = opts.source_id;
             f.count = tags.len() as u32;
+            // The tag the fault injection drops from this frame, if any.
+            let dropped = opts
+                .drop_tag_every
+                .filter(|&n| n > 0 && (sequence + 1) % n == 0)
+                .map(|n| ((sequence + 1) / n) as usize % tags.len());
             for (i, (slot, (pos, q))) in f.tags.iter_mut().zip(&tags).enumerate() {
                 slot.link = i as u16 + 1;
-                if rng.uniform() < p_missing {
+                if dropped == Some(i) || rng.uniform() < p_missing {
                     slot.valid = TAG_MISSING;
                     continue;
                 }

@@ -270,10 +270,63 @@ impl Debouncer {
     }
 }
 
+/// Lets short runs of frames that miss a tag (a detection dropped, a tag
+/// occluded for an instant) pass as "nothing new", instead of as motion.
+///
+/// A longer run is not passed over: a hand moving a link covers its tag, so
+/// after `allowed` consecutive frames missing a tag the object counts as not
+/// discrete again. Any other result ends the run.
+#[derive(Clone, Debug)]
+pub struct MissingTags {
+    allowed: usize,
+    run: usize,
+}
+
+impl MissingTags {
+    /// `allowed` = 0 passes over none (every missing tag is a non-discrete frame).
+    pub fn new(allowed: usize) -> Self {
+        Self { allowed, run: 0 }
+    }
+
+    /// Whether to pass over this frame's result: it misses a tag, and fewer
+    /// than `allowed` frames before it in a row did.
+    pub fn pass_over<T>(&mut self, result: &Result<T, NotDiscrete>) -> bool {
+        if matches!(result, Err(NotDiscrete::Missing { .. })) {
+            self.run += 1;
+            self.run <= self.allowed
+        } else {
+            self.run = 0;
+            false
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn short_runs_of_missing_tags_are_passed_over_and_long_ones_are_not() {
+        let missing: Result<(), NotDiscrete> = Err(NotDiscrete::Missing { link: 2 });
+        let between: Result<(), NotDiscrete> = Err(NotDiscrete::BetweenAngles {
+            link: 2,
+            yaw_deg: 45.0,
+            nearest_deg: 90,
+        });
+        let mut m = MissingTags::new(2);
+        // Two in a row are passed over, the third is not, nor any after it.
+        let run: Vec<bool> = (0..4).map(|_| m.pass_over(&missing)).collect();
+        assert_eq!(run, [true, true, false, false]);
+        // A valid frame ends the run: two more are passed over.
+        assert!(!m.pass_over(&Ok(())));
+        assert!(m.pass_over(&missing) && m.pass_over(&missing) && !m.pass_over(&missing));
+        // Any other reason is never passed over, and ends the run.
+        assert!(!m.pass_over(&between));
+        assert!(m.pass_over(&missing));
+        let mut none = MissingTags::new(0);
+        assert!(!none.pass_over(&missing));
+    }
 
     fn object(n: usize) -> ObjectModel {
         ObjectModel::uniform("t", n, 0.2, 0.03)

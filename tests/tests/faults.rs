@@ -234,6 +234,32 @@ fn a_frozen_camera_is_stale_and_pauses() {
 }
 
 #[test]
+fn a_tag_missing_from_every_third_frame_is_passed_over_and_the_goal_reached() {
+    // No three frames in a row are whole, so the 3-frame debounce is never
+    // satisfied unless frames missing a tag are passed over (perception.missing_tag_frames).
+    let d = Domain::new("dropped-tags");
+    let s = System::start_with(&d, &[], &["--drop-tag-every", "3"], &[], [&[], &[]]);
+    s.wait_state(GOAL_REACHED, Duration::from_secs(60));
+    drop(s);
+    // The same camera with none passed over: the object is never stable, nothing is planned.
+    let d = Domain::new("dropped-tags-strict");
+    let strict = [("perception", "missing_tag_frames", Value::Integer(0))];
+    let s = System::start_with(&d, &strict, &["--drop-tag-every", "3"], &[], [&[], &[]]);
+    let frames = eventually(Duration::from_secs(30), || {
+        s.status.wait(Duration::from_millis(20)).unwrap();
+        let mut accepted = None;
+        while let Some(st) = s.status.receive().unwrap() {
+            // Never Planning (3) … GoalReached (7) from frames never whole 3 in a row.
+            assert!(!(3..=7).contains(&st.state), "state {}: {}", st.state, d.log("articd"));
+            accepted = Some(st.frames_accepted).filter(|&n| n > 150);
+        }
+        accepted
+    });
+    assert!(frames.is_some(), "articd accepted frames: {}", d.log("articd"));
+    assert!(!d.log("articd").contains("to=\"Planning\""), "{}", d.log("articd"));
+}
+
+#[test]
 fn a_camera_at_ten_times_the_rate_is_kept_up_with() {
     let d = Domain::new("fast-camera");
     let s = System::start_with(&d, &[], &["--rate-hz", "300"], &[], [&[], &[]]);

@@ -67,19 +67,23 @@ fn a_human_intervention_is_replanned_once_and_the_goal_still_reached() {
     // Link 5 was flicked, away from the links being manipulated: the arm was not stopped.
     assert!(replans[0].contains("away from the links being manipulated"), "{out}");
     assert!(out.contains("GoalReached"), "{out}");
-    // Every plan requested is ready within the run: one reaction time each. At least
-    // two (the first plan and the replan); one more when a frame with a missing tag
-    // (the camera's `missing_probability`) arrives before the first plan and it is
-    // dropped as "the plan arrived while the object was moving" (seen under CI load).
-    let requested = out
-        .lines()
-        .filter(|l| l.trim_start().starts_with("[") && l.contains("plan requested for"))
-        .count();
-    assert!(requested >= 2, "{out}");
-    assert_eq!(
-        line(&out, "plan ready after").matches(" ms").count(),
-        requested,
+    // The replan answers the configuration just perceived: its reaction time is
+    // reported on the next line. (The first plan is timed only when it is requested
+    // right as its configuration becomes stable: under CI load that can happen
+    // before articd's services are up, and the request then waits for them.)
+    let story: Vec<&str> = out.lines().filter(|l| l.trim_start().starts_with("[")).collect();
+    let at = story.iter().position(|l| *l == replans[0]).expect("the replan line");
+    assert!(
+        story
+            .get(at + 1)
+            .is_some_and(|l| l.contains("plan ready") && l.contains("after the configuration was stable")),
         "{out}"
+    );
+    let requested = story.iter().filter(|l| l.contains("plan requested for")).count();
+    let timed = line(&out, "plan ready after").matches(" ms").count();
+    assert!(
+        (1..=requested).contains(&timed),
+        "{timed} reaction times for {requested} requests: {out}"
     );
 }
 

@@ -47,6 +47,10 @@ pub struct PerceptionSection {
     pub joint_gap_m: f64,
     /// Consecutive frames that must agree before a configuration is accepted.
     pub debounce_frames: usize,
+    /// Consecutive frames missing a tag (occlusion, a dropped detection) that
+    /// are passed over as "nothing new"; one more counts as not discrete (a hand
+    /// moving a link covers its tag). 0: every missing tag counts at once.
+    pub missing_tag_frames: usize,
     /// Frames older than this are stale, ms.
     pub max_frame_age_ms: u64,
 }
@@ -60,6 +64,7 @@ impl Default for PerceptionSection {
             height_m: t.height_m,
             joint_gap_m: t.joint_gap_m,
             debounce_frames: 3,
+            missing_tag_frames: 2,
             max_frame_age_ms: 500,
         }
     }

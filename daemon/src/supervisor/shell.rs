@@ -25,7 +25,7 @@ use artic_ipc::protocol::{
 };
 use artic_ipc::settings::{Backend, Loaded, Settings};
 use artic_solver::model::Problem;
-use artic_solver::perception::{perceive, Debouncer};
+use artic_solver::perception::{perceive, Debouncer, MissingTags};
 use artic_solver::plan::{Plan, PlanFile};
 use clap::Parser;
 use iceoryx2::prelude::*;
@@ -308,6 +308,7 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
     let mut frame_lag = artic_ipc::latency::Histogram::default();
     let mut feedback_counters = DropCounters::default();
     let mut debouncer = Debouncer::new(per.debounce_frames);
+    let mut missing_tags = MissingTags::new(per.missing_tag_frames);
     let mut candidate: Option<(Config, u64)> = None;
     let mut stable: Option<Stable> = None;
     let mut discrete = false;
@@ -479,7 +480,12 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
             }
             let received = now;
             last_frame_ns = Some(now);
-            match perceive(&tags, &l.object, g, &tol) {
+            let perceived = perceive(&tags, &l.object, g, &tol);
+            if missing_tags.pass_over(&perceived) {
+                // Neither a state nor motion: the debounce neither counts nor restarts.
+                continue;
+            }
+            match perceived {
                 Ok(p) => {
                     discrete = true;
                     if candidate.as_ref().is_none_or(|(c, _)| *c != p.angles_deg) {

@@ -50,6 +50,9 @@ enum Command {
         /// Fault injection: the camera clock jumps, AT_S:OFFSET_MS:FOR_S (e.g. 2:+5000:3).
         #[arg(long)]
         clock_jump: Option<ClockJump>,
+        /// Fault injection: every Nth frame misses one tag (the link taking turns).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        drop_tag_every: Option<u64>,
         /// Scripted human interventions (default: [camera] scenario).
         #[arg(long)]
         scenario: Option<PathBuf>,
@@ -76,6 +79,7 @@ fn run(cli: Cli) -> Result<()> {
             latency_ms,
             freeze_after,
             clock_jump,
+            drop_tag_every,
             scenario,
         } => {
             if scenario.is_some() {
@@ -92,6 +96,7 @@ fn run(cli: Cli) -> Result<()> {
                     latency_ms,
                     freeze_after_s: freeze_after,
                     clock_jump,
+                    drop_tag_every,
                 },
             )
         }
