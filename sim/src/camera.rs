@@ -199,7 +199,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
             // The tag the fault injection drops from this frame, if any.
             let dropped = opts
                 .drop_tag_every
-                .filter(|&n| n > 0 && (sequence + 1) % n == 0)
+                .filter(|&n| n > 0 && (sequence + 1).is_multiple_of(n))
                 .map(|n| ((sequence + 1) / n) as usize % tags.len());
             for (i, (slot, (pos, q))) in f.tags.iter_mut().zip(&tags).enumerate() {
                 slot.link = i as u16 + 1;
