@@ -333,9 +333,14 @@ impl<'a> GeoSpace<'a> {
         GeoState::new(angles, base)
     }
 
-    /// Is the state itself executable (for the start)?
+    /// Is the state itself executable (for the start)? Also by the closed-form
+    /// check the plan's validator applies (`geometry::check_configuration`): the
+    /// two differ within their tolerances at the table edge, and a start only
+    /// this planner accepts would give a plan the validator (articd) refuses.
     pub fn valid(&self, s: &GeoState) -> bool {
         self.state_ok(&s.angles, &self.place(&s.angles, s.base()), 0.0)
+            && crate::geometry::check_configuration(self.object, self.cell, s.base(), &self.problem.degrees(&s.angles))
+                .is_empty()
     }
 
     /// How each move of a plan is executed, replayed from `start`; `None` if a move is not executable.
@@ -480,6 +485,28 @@ mod tests {
             max_fold_deg: 150.0,
             object_base: [0.0, 0.0],
             edge_clearance: 0.0,
+        }
+    }
+
+    #[test]
+    fn a_start_at_the_table_edge_is_accepted_exactly_when_the_validator_accepts_it() {
+        // Found by the soak: a start perceived within 0.1 mm outside the edge was
+        // planned from, and every plan refused by articd's re-validation.
+        let p = Problem::from_degrees(90, &[0, 0, 0], &[None, None, None]).unwrap();
+        let o = ObjectModel::uniform("t", 3, 0.2, 0.03);
+        let c = cell();
+        let space = GeoSpace::new(&p, Mode::Both, &o, &c);
+        for k in -50..=50 {
+            let d = f64::from(k) * 1e-5;
+            // Straight along +x with its tip d beyond the x = 2 edge; along -x from the -2 edge.
+            for (steps, base) in [
+                (vec![0, 0, 0], [2.0 + d - 0.6, 0.0]),
+                (vec![2, 2, 2], [-2.0 - d + 0.6, 0.0]),
+            ] {
+                let validator = crate::geometry::check_configuration(&o, &c, base, &p.degrees(&steps)).is_empty();
+                let s = GeoState::new(steps, base);
+                assert_eq!(space.valid(&s), validator, "tip {d:e} m beyond the edge, {s:?}");
+            }
         }
     }
 
