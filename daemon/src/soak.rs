@@ -97,6 +97,15 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
             names.join(", ")
         }
     );
+    // Starts lie at least this far inside the table edge: the planner keeps its edge
+    // clearance, and a start perceived within noise of the edge would only measure the
+    // noise (a start judged off the table is a fault waiting for a person).
+    let margin = cell.edge_clearance.max(5.0 * base.settings.camera.position_noise_m);
+    let inner = geometry::Cell {
+        table_min: [cell.table_min[0] + margin, cell.table_min[1] + margin],
+        table_max: [cell.table_max[0] - margin, cell.table_max[1] - margin],
+        ..cell.clone()
+    };
     for ep in 1..=args.episodes {
         if artic_ipc::shutdown::requested() {
             break;
@@ -110,8 +119,10 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
         let draw = |rng: &mut Rng| -> Vec<u16> { (0..n).map(|_| (rng.below(4) * 90) as u16).collect() };
         let (start, goal) = loop {
             let (s, g) = (draw(&mut rng), draw(&mut rng));
-            let ok = |c: &[u16]| geometry::check_configuration(object, cell, cell.object_base, c).is_empty();
-            if s == g || !ok(&s) || !ok(&g) {
+            let ok = |c: &geometry::Cell, a: &[u16]| {
+                geometry::check_configuration(object, c, cell.object_base, a).is_empty()
+            };
+            if s == g || !ok(&inner, &s) || !ok(cell, &g) {
                 continue;
             }
             let p = Problem::from_degrees(90, &s, &g.iter().map(|&a| Some(a)).collect::<Vec<_>>())?;
