@@ -79,6 +79,12 @@ impl Domain {
 
 impl Drop for Domain {
     fn drop(&mut self) {
+        // Processes the test killed left dead nodes, whose files iceoryx2 keeps in its
+        // node directory until a node of the same domain removes them: make one.
+        drop(artic_ipc::bus::Bus::with_prefix(
+            "artic-test-cleanup",
+            Some(&self.prefix),
+        ));
         // iceoryx2 keeps one persistent management segment per domain; remove ours.
         artic_ipc::bus::remove_domain_files(&self.prefix);
         if !std::thread::panicking() {

@@ -130,8 +130,10 @@ pub fn domain_files(prefix: &str) -> Vec<String> {
 }
 
 /// Removes every shared-memory file of the domain `prefix`, and the service
-/// descriptions processes killed in it left behind: for private domains (tests,
-/// benchmarks, the demo) once all their processes have stopped.
+/// descriptions and node files processes killed in it left behind (also those
+/// of a node killed while being created, which iceoryx2's dead-node cleanup
+/// does not recognise): for private domains (tests, benchmarks, the demo) once
+/// all their processes have stopped.
 pub fn remove_domain_files(prefix: &str) {
     for f in domain_files(prefix) {
         let _ = std::fs::remove_file(std::path::Path::new(SHM_DIR).join(f));
@@ -139,10 +141,28 @@ pub fn remove_domain_files(prefix: &str) {
     let Ok(config) = domain_config(Some(prefix)) else {
         return;
     };
-    let dir = config.global.service_dir().to_string();
-    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
-        if e.file_name().to_string_lossy().starts_with(prefix) {
-            let _ = std::fs::remove_file(e.path());
+    let ours = |e: &std::fs::DirEntry| e.file_name().to_string_lossy().starts_with(prefix);
+    let entries = |dir: &std::path::Path| std::fs::read_dir(dir).into_iter().flatten().flatten();
+    let services = config.global.service_dir().to_string();
+    for e in entries(std::path::Path::new(&services)).filter(ours) {
+        let _ = std::fs::remove_file(e.path());
+    }
+    // The node directory: `<prefix><id>.node_monitor…` files, and one directory per
+    // node holding `<prefix>node.details` (and service tags); a directory is removed
+    // only when it held files of this domain and nothing else.
+    let nodes = config.global.node_dir().to_string();
+    for e in entries(std::path::Path::new(&nodes)) {
+        let path = e.path();
+        if path.is_dir() {
+            let mut held = false;
+            for f in entries(&path).filter(ours) {
+                held |= std::fs::remove_file(f.path()).is_ok();
+            }
+            if held {
+                let _ = std::fs::remove_dir(&path);
+            }
+        } else if ours(&e) {
+            let _ = std::fs::remove_file(&path);
         }
     }
 }
