@@ -317,24 +317,28 @@ impl Bus {
         self.listener(name)
     }
 
-    fn notifier(&self, name: &str) -> Result<Notifier<ipc::Service>, BusError> {
+    fn event_service(
+        &self,
+        name: &str,
+    ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, BusError> {
         let service = Self::service_name(name)?;
         self.opened(name, &service, MessagingPattern::Event, || {
             self.node.service_builder(&service).event().open_or_create()
-        })?
-        .notifier_builder()
-        .create()
-        .map_err(err(format!("notifier on {name}")))
+        })
+    }
+
+    fn notifier(&self, name: &str) -> Result<Notifier<ipc::Service>, BusError> {
+        self.event_service(name)?
+            .notifier_builder()
+            .create()
+            .map_err(err(format!("notifier on {name}")))
     }
 
     fn listener(&self, name: &str) -> Result<Listener<ipc::Service>, BusError> {
-        let service = Self::service_name(name)?;
-        self.opened(name, &service, MessagingPattern::Event, || {
-            self.node.service_builder(&service).event().open_or_create()
-        })?
-        .listener_builder()
-        .create()
-        .map_err(err(format!("listener on {name}")))
+        self.event_service(name)?
+            .listener_builder()
+            .create()
+            .map_err(err(format!("listener on {name}")))
     }
 
     fn topic<T: Debug + ZeroCopySend + 'static>(
