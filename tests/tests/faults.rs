@@ -295,11 +295,18 @@ fn a_stalled_or_slipped_action_leaves_the_object_between_states_and_faults() {
             ("supervisor", "command_timeout_ms", Value::Integer(2500)),
             ("supervisor", "recovery_timeout_ms", Value::Integer(1500)),
         ];
-        let s = System::start_with(&d, &edits, &[], &["--fault", fault], [&[], &[]]);
-        s.wait_state(FAULTED, Duration::from_secs(30));
-        let log = d.log("articd");
+        let _s = System::start_with(&d, &edits, &[], &["--fault", fault], [&[], &[]]);
+        // The transition to Faulted for this cause (an earlier Faulted is possible:
+        // articd's first plan can be ready before the arm process is up — "the arm is
+        // not connected" — and it carries on when the arm appears).
+        let faulted = eventually(Duration::from_secs(30), || {
+            let log = d.log("articd");
+            log.lines()
+                .any(|l| l.contains("to=\"Faulted\" cause=the object has not been in a discrete state"))
+                .then_some(log)
+        });
+        let log = faulted.unwrap_or_else(|| panic!("{name}: never faulted for the object: {}", d.log("articd")));
         assert!(log.contains("action 1 failed"), "{name}: {log}");
-        assert!(log.contains("has not been in a discrete state"), "{name}: {log}");
     }
 }
 
