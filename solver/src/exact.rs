@@ -93,7 +93,7 @@ pub fn turns(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode) -> Result<V
     match mode {
         Mode::Forward => Ok(forward(k, cfg, goals)),
         Mode::Backward => backward(k, cfg, goals),
-        Mode::Both => Ok(both(k, cfg, goals)),
+        Mode::Both => Ok(both(k, cfg, goals, |_| UNBOUNDED).expect("unbounded segments are always feasible")),
     }
 }
 
@@ -165,12 +165,93 @@ fn backward(k: u16, cfg: &[u16], goals: &[Option<u16>]) -> Result<Vec<Turn>, Inf
 /// Unreachable residue in the DP (kept far from overflow when costs are added).
 const INF: u32 = u32::MAX / 4;
 
-/// The segment options: `X ≡ r (mod k)` the short or the long way round.
-fn options(k: u16, r: i32) -> ([i32; 2], usize) {
-    if r == 0 {
-        ([0, 0], 1)
-    } else {
-        ([r, r - i32::from(k)], 2)
+/// No bound on a segment's joint change.
+const UNBOUNDED: (i32, i32) = (i32::MIN / 4, i32::MAX / 4);
+
+/// The segment options: `X ≡ r (mod k)` the short or the long way round, those within `[lo, hi]`.
+fn options(k: u16, r: i32, (lo, hi): (i32, i32)) -> ([i32; 2], usize) {
+    let all: &[i32] = if r == 0 { &[0] } else { &[r, r - i32::from(k)] };
+    let mut out = ([0, 0], 0);
+    for &x in all {
+        if (lo..=hi).contains(&x) {
+            out.0[out.1] = x;
+            out.1 += 1;
+        }
+    }
+    out
+}
+
+/// The optimum of the angle model in which every joint between two links stays
+/// within ±`fold` steps and never turns through 180° (the fold limit of the
+/// geometry, `fold < k / 2`); `None` when no plan exists in that model (or a
+/// joint of `cfg` is already beyond the limit).
+///
+/// Why it is exact: the module's argument holds with one change. A joint's
+/// relative angle now lives on the interval [−fold, fold] instead of a circle,
+/// so the net change `x_j` of joint j is bounded, `lo_j = −fold − r_j ≤ x_j ≤
+/// fold − r_j = hi_j` (r_j its current value), and a segment's change X is
+/// feasible exactly when it lies in [Σlo_j, Σhi_j] (split X among the
+/// segment's joints with one sign; each has 0 in its interval). Joint 0 (link 1
+/// against the table) stays circular. So forward and backward pay, per segment,
+/// the least |X| of the feasible representatives of D, and both mode runs the
+/// same dynamic programme over the feasible options only. Checked against
+/// breadth-first search over the bounded model in the tests.
+pub fn distance_folded(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode, fold: u16) -> Option<u32> {
+    let f = i32::from(fold);
+    // Bounds of joint i (between links i−1 and i, 0-based, i ≥ 1).
+    let mut bounds = vec![(0, 0); cfg.len()];
+    for i in 1..cfg.len() {
+        let r = shortest(k, i32::from(cfg[i]) - i32::from(cfg[i - 1]));
+        if r.abs() > f {
+            return None;
+        }
+        bounds[i] = (-f - r, f - r);
+    }
+    // The summed bounds of joints lo+1..=hi.
+    let sum = |lo: usize, hi: usize| {
+        bounds[lo + 1..=hi]
+            .iter()
+            .fold((0, 0), |(a, b), &(l, h)| (a + l, b + h))
+    };
+    let least = |r: i32, b: (i32, i32)| {
+        let (opts, count) = options(k, r, b);
+        opts[..count].iter().map(|x| x.unsigned_abs()).min()
+    };
+    let goal: Vec<(usize, i32)> = deltas(k, cfg, goals).collect();
+    match mode {
+        Mode::Forward => {
+            let mut total = 0;
+            let mut prev: Option<(usize, i32)> = None;
+            for &(i, d) in &goal {
+                total += match prev {
+                    None => shortest(k, d).unsigned_abs(),
+                    Some((j, pd)) => least(residue(k, d - pd), sum(j, i))?,
+                };
+                prev = Some((i, d));
+            }
+            Some(total)
+        }
+        Mode::Backward => {
+            // Link n never turns; joint changes above goal link s sum to −Δ_s (mod k).
+            let n = cfg.len();
+            let mut total = 0;
+            let mut above: (usize, i32) = (n - 1, 0);
+            for &(i, d) in goal.iter().rev() {
+                let (top, td) = above;
+                let target = residue(k, td - d);
+                total += if i == top {
+                    (target == 0).then_some(0)?
+                } else {
+                    least(target, sum(i, top))?
+                };
+                above = (i, d);
+            }
+            Some(total)
+        }
+        Mode::Both => {
+            let segs: Vec<(i32, i32)> = goal.windows(2).map(|w| sum(w[0].0, w[1].0)).collect();
+            both(k, cfg, goals, |seg| segs[seg]).map(|t| t.iter().map(|t| t.amount.unsigned_abs()).sum())
+        }
     }
 }
 
@@ -202,10 +283,12 @@ fn window_min(src: &[u32], a: i32, w: usize, out: &mut [u32], deque: &mut std::c
 
 /// Both mode: the dynamic programme over `Σβ mod K` described in the module docs.
 /// `layers[s][g]` is the least `Σ|X|` over the first `s` segments with `Σβ ≡ g`.
-fn both(k: u16, cfg: &[u16], goals: &[Option<u16>]) -> Vec<Turn> {
+/// `bounds(seg)`: the range allowed for segment `seg`'s joint change; `None` when
+/// no segment option is feasible.
+fn both(k: u16, cfg: &[u16], goals: &[Option<u16>], bounds: impl Fn(usize) -> (i32, i32)) -> Option<Vec<Turn>> {
     let goal: Vec<(usize, i32)> = deltas(k, cfg, goals).collect();
     let Some(&(s1, c)) = goal.first() else {
-        return Vec::new();
+        return Some(Vec::new());
     };
     let ku = usize::from(k);
     let segments = goal.len() - 1;
@@ -217,7 +300,7 @@ fn both(k: u16, cfg: &[u16], goals: &[Option<u16>]) -> Vec<Turn> {
     let mut deque = std::collections::VecDeque::with_capacity(2 * ku);
     let mut window = vec![INF; ku];
     for seg in 0..segments {
-        let (opts, count) = options(k, r_of(seg));
+        let (opts, count) = options(k, r_of(seg), bounds(seg));
         let mut next = vec![INF; ku];
         for &x in &opts[..count] {
             // β ∈ [min(0,x), max(0,x)]: residue t comes from g = t - β.
@@ -240,12 +323,15 @@ fn both(k: u16, cfg: &[u16], goals: &[Option<u16>]) -> Vec<Turn> {
         })
         .min_by_key(|&(_, total)| total)
         .expect("k >= 1");
+    if last[g] >= INF {
+        return None;
+    }
     let mut out = Vec::new();
     push(&mut out, s1 + 1, Side::Forward, shortest(k, c + g as i32));
     // Walk back: find a predecessor residue, X and β that realise each layer's cost.
     for seg in (0..segments).rev() {
         let want = layers[seg + 1][g];
-        let (opts, count) = options(k, r_of(seg));
+        let (opts, count) = options(k, r_of(seg), bounds(seg));
         let (x, beta) = opts[..count]
             .iter()
             .find_map(|&x| {
@@ -262,7 +348,7 @@ fn both(k: u16, cfg: &[u16], goals: &[Option<u16>]) -> Vec<Turn> {
     }
     debug_assert_eq!(g, 0);
     out.sort_by_key(|t| (t.link, t.side));
-    out
+    Some(out)
 }
 
 #[cfg(test)]

@@ -8,10 +8,16 @@
 //! rectangle of length λ_i and width = thickness centred on the segment from
 //! joint point p(i−1) to p(i); p(0) is the object's base point.
 //!
-//! The checks here are plain closed-form geometry (separating axes on
-//! rectangles), written to be read and trusted; the planner's swept-motion
-//! checks (parry3d) are to come and must stay a separate code path so that the
-//! two can catch each other's bugs. This module must never plan.
+//! This is the validator's side of the one definition of "executable"
+//! (docs/geometry.md, "Executable: the one definition"): plain f64 geometry
+//! (separating axes and point–segment distances on rectangles), and every
+//! rotation checked over its whole arc by *conservative advancement* — the
+//! condition is evaluated at an angle, and the next angle is as far as the
+//! condition's slack divided by the fastest speed of a moving point, so nothing
+//! between two evaluations can violate it. The planner (`motion.rs`) checks
+//! the same definition with different code (closed-form arc extremes and
+//! contact events); the property tests hold the two against each other. The
+//! tolerances live in [`tol`] and nowhere else. This module must never plan.
 
 use serde::{Deserialize, Serialize};
 
@@ -116,10 +122,18 @@ impl ObjectModel {
                 message: "the object needs at least one link".into(),
             });
         }
-        for (i, &l) in self.lengths.iter().enumerate() {
-            positive(path, &format!("lengths[{i}]"), l)?;
+        let keys = (0..self.lengths.len()).map(|i| format!("lengths[{i}]"));
+        for (key, v) in keys.zip(self.lengths.iter().copied()).chain([("thickness".into(), self.thickness)]) {
+            positive(path, &key, v)?;
+            if v <= 2.0 * tol::TOUCH {
+                return Err(ModelError::Invalid {
+                    path: path.into(),
+                    key,
+                    message: format!("must exceed {} m (twice tol::TOUCH), got {v}", 2.0 * tol::TOUCH),
+                });
+            }
         }
-        positive(path, "thickness", self.thickness)
+        Ok(())
     }
 
     pub fn links(&self) -> usize {
@@ -207,6 +221,10 @@ impl Cell {
     }
 }
 
+/// How far from the joint the holding arm grips the held link (half the link
+/// when it is shorter than twice this), metres — rule 5 of docs/geometry.md.
+pub const HOLD_OFFSET: f64 = 0.05;
+
 /// A point on the table plane.
 pub type P2 = [f64; 2];
 
@@ -236,19 +254,27 @@ pub fn link_corners(a: P2, b: P2, w: f64) -> [P2; 4] {
     ]
 }
 
-/// Do two convex polygons overlap with positive area? Separating-axis test:
-/// touching edges (overlap ≤ `eps` along some axis) do not count.
-pub fn overlap(a: &[P2], b: &[P2], eps: f64) -> bool {
+/// The core of the link from `a` to `b` of width `w`: its rectangle shrunk by
+/// [`tol::TOUCH`] on every side.
+pub fn core_corners(a: P2, b: P2, w: f64) -> [P2; 4] {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let len = (d[0] * d[0] + d[1] * d[1]).sqrt().max(f64::MIN_POSITIVE);
+    let u = [d[0] / len * tol::TOUCH, d[1] / len * tol::TOUCH];
+    link_corners(
+        [a[0] + u[0], a[1] + u[1]],
+        [b[0] - u[0], b[1] - u[1]],
+        w - 2.0 * tol::TOUCH,
+    )
+}
+
+/// Do two convex polygons (closed) intersect? Separating axes.
+pub fn intersect(a: &[P2], b: &[P2]) -> bool {
     for poly in [a, b] {
         for i in 0..poly.len() {
             let p = poly[i];
             let q = poly[(i + 1) % poly.len()];
             let axis = [-(q[1] - p[1]), q[0] - p[0]];
-            let norm = (axis[0] * axis[0] + axis[1] * axis[1]).sqrt();
-            if norm == 0.0 {
-                continue;
-            }
-            let project = |v: &P2| (v[0] * axis[0] + v[1] * axis[1]) / norm;
+            let project = |v: &P2| v[0] * axis[0] + v[1] * axis[1];
             let (amin, amax) = a
                 .iter()
                 .map(project)
@@ -257,12 +283,65 @@ pub fn overlap(a: &[P2], b: &[P2], eps: f64) -> bool {
                 .iter()
                 .map(project)
                 .fold((f64::MAX, f64::MIN), |(lo, hi), x| (lo.min(x), hi.max(x)));
-            if amax.min(bmax) - amin.max(bmin) <= eps {
+            if amax < bmin || bmax < amin {
                 return false;
             }
         }
     }
     true
+}
+
+fn point_segment_distance(p: P2, a: P2, b: P2) -> f64 {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let l2 = d[0] * d[0] + d[1] * d[1];
+    let t = if l2 > 0.0 {
+        (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let c = [a[0] + t * d[0], a[1] + t * d[1]];
+    ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt()
+}
+
+/// The distance between two convex polygons, 0 when they intersect (for
+/// disjoint convex polygons it is attained between a vertex and an edge).
+pub fn polygon_distance(a: &[P2], b: &[P2]) -> f64 {
+    if intersect(a, b) {
+        return 0.0;
+    }
+    let mut best = f64::MAX;
+    for (p, q) in [(a, b), (b, a)] {
+        for &v in p {
+            for i in 0..q.len() {
+                best = best.min(point_segment_distance(v, q[i], q[(i + 1) % q.len()]));
+            }
+        }
+    }
+    best
+}
+
+/// Do the links `a` and `b` (core corners) collide: closer than [`tol::NUM`]?
+pub fn cores_collide(a: &[P2], b: &[P2]) -> bool {
+    polygon_distance(a, b) <= tol::NUM
+}
+
+/// The margin of the corners: the smallest distance of any inside the table's
+/// edge (negative outside).
+pub fn margin<'a>(cell: &Cell, corners: impl IntoIterator<Item = &'a P2>) -> f64 {
+    corners.into_iter().fold(f64::MAX, |m, c| {
+        m.min(c[0] - cell.table_min[0])
+            .min(cell.table_max[0] - c[0])
+            .min(c[1] - cell.table_min[1])
+            .min(cell.table_max[1] - c[1])
+    })
+}
+
+/// The margin of a placed configuration (joint points `pts`).
+pub fn state_margin(object: &ObjectModel, cell: &Cell, pts: &[P2]) -> f64 {
+    let rects: Vec<[P2; 4]> = (0..pts.len() - 1)
+        .map(|i| link_corners(pts[i], pts[i + 1], object.thickness))
+        .collect();
+    margin(cell, rects.iter().flatten())
 }
 
 /// A geometric violation of one configuration.
@@ -274,9 +353,21 @@ pub struct GeometryViolation {
     pub links: Vec<usize>,
     pub message: String,
 }
-
-/// Tolerance for "positive area" overlaps and boundary contacts: 0.1 mm.
-pub const EPS: f64 = 1e-4;
+/// The tolerances of the executable predicate (docs/geometry.md): the planner,
+/// the validator and perception use these and no others.
+pub mod tol {
+    /// Every link rectangle is shrunk by this on every side to its *core*; two
+    /// links collide when their cores do (touching, or overlapping by less than
+    /// 0.1 mm, is not a collision). Metres.
+    pub const TOUCH: f64 = 5e-5;
+    /// A state is on the table when no corner is more than this outside the
+    /// table's edge (perception's tolerance for a start on the edge). Metres.
+    pub const TABLE: f64 = 1e-4;
+    /// Every other comparison is decided with this slack so that equality is
+    /// allowed whatever the rounding: metres (and degrees for folds). Cores
+    /// closer than this count as colliding.
+    pub const NUM: f64 = 1e-9;
+}
 
 /// Every geometric violation of the configuration `angles_deg` with base point `base`.
 pub fn check_configuration(object: &ObjectModel, cell: &Cell, base: P2, angles_deg: &[u16]) -> Vec<GeometryViolation> {
@@ -286,16 +377,17 @@ pub fn check_configuration(object: &ObjectModel, cell: &Cell, base: P2, angles_d
 
 /// Every geometric violation of a placed configuration with any real angles
 /// (for example the simulated world between discrete states): joint points
-/// p(0..=n) and the absolute link angles in degrees.
+/// p(0..=n) and the absolute link angles in degrees. Rules g1–g4 of
+/// docs/geometry.md, with the tolerances of [`tol`].
 pub fn check_placed(object: &ObjectModel, cell: &Cell, pts: &[P2], angles_deg: &[f64]) -> Vec<GeometryViolation> {
     let mut out = Vec::new();
-    let rects: Vec<[P2; 4]> = (0..angles_deg.len())
-        .map(|i| link_corners(pts[i], pts[i + 1], object.thickness))
+    let n = angles_deg.len();
+    let cores: Vec<[P2; 4]> = (0..n)
+        .map(|i| core_corners(pts[i], pts[i + 1], object.thickness))
         .collect();
-    let n = rects.len();
     for i in 0..n {
         for j in i + 2..n {
-            if overlap(&rects[i], &rects[j], EPS) {
+            if cores_collide(&cores[i], &cores[j]) {
                 out.push(GeometryViolation {
                     rule: "g1".into(),
                     links: vec![i + 1, j + 1],
@@ -304,29 +396,23 @@ pub fn check_placed(object: &ObjectModel, cell: &Cell, pts: &[P2], angles_deg: &
             }
         }
     }
-    for (i, r) in rects.iter().enumerate() {
-        let inside = r.iter().all(|c| {
-            c[0] >= cell.table_min[0] - EPS
-                && c[0] <= cell.table_max[0] + EPS
-                && c[1] >= cell.table_min[1] - EPS
-                && c[1] <= cell.table_max[1] + EPS
-        });
-        if !inside {
+    for i in 0..n {
+        let m = margin(cell, &link_corners(pts[i], pts[i + 1], object.thickness));
+        if m < -tol::TABLE {
             out.push(GeometryViolation {
                 rule: "g2".into(),
                 links: vec![i + 1],
-                message: format!("Link {} is not entirely on the table.", i + 1),
+                message: format!(
+                    "Link {} is not entirely on the table ({:.1} mm beyond its edge).",
+                    i + 1,
+                    -m * 1e3
+                ),
             });
         }
     }
-    let reachable = |p: P2| {
-        [cell.left, cell.right]
-            .iter()
-            .any(|arm| ((p[0] - arm.base[0]).powi(2) + (p[1] - arm.base[1]).powi(2)).sqrt() <= arm.reach + EPS)
-    };
     for i in 0..n {
         let mid = [(pts[i][0] + pts[i + 1][0]) / 2.0, (pts[i][1] + pts[i + 1][1]) / 2.0];
-        if !reachable(mid) {
+        if !reachable(cell, mid) {
             out.push(GeometryViolation {
                 rule: "g3".into(),
                 links: vec![i + 1],
@@ -335,9 +421,8 @@ pub fn check_placed(object: &ObjectModel, cell: &Cell, pts: &[P2], angles_deg: &
         }
     }
     for i in 0..n.saturating_sub(1) {
-        let rel = (angles_deg[i + 1] - angles_deg[i]).rem_euclid(360.0);
-        let fold = rel.min(360.0 - rel);
-        if fold > cell.max_fold_deg + 1e-9 {
+        let fold = relative_deg(angles_deg[i + 1] - angles_deg[i]).abs();
+        if fold > cell.max_fold_deg + tol::NUM {
             out.push(GeometryViolation {
                 rule: "g4".into(),
                 links: vec![i + 1, i + 2],
@@ -353,18 +438,58 @@ pub fn check_placed(object: &ObjectModel, cell: &Cell, pts: &[P2], angles_deg: &
     out
 }
 
-/// Margin of the validator's swept check, metres: the moving links are inflated
-/// by this much and sampled densely enough that every intermediate pose lies
-/// within it (a point at radius r moves at most r·Δ/2 from the nearest of
-/// samples Δ apart).
-pub const VALIDATOR_SWEEP_MARGIN: f64 = 0.002;
+/// A relative angle in degrees, unwrapped to (−180°, 180°].
+pub fn relative_deg(rel: f64) -> f64 {
+    let d = rel.rem_euclid(360.0);
+    if d > 180.0 {
+        d - 360.0
+    } else {
+        d
+    }
+}
+
+/// Is `p` within some arm's reach (rule g3)?
+fn reachable(cell: &Cell, p: P2) -> bool {
+    [cell.left, cell.right].iter().any(|arm| dist(p, arm.base) <= arm.reach + tol::NUM)
+}
+
+fn dist(a: P2, b: P2) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+/// Most evaluations [`advance`] makes before it gives up on one condition.
+const MAX_ADVANCE_STEPS: usize = 10_000_000;
+
+/// Conservative advancement: does `slack(φ) > 0` hold for every φ between 0 and
+/// `delta`, where `slack` changes by at most `speed` per radian? Evaluates at
+/// φ = 0, then steps by `slack / speed` (nothing in between can reach zero) and
+/// ends with φ = `delta`. Callers add [`tol::NUM`] to their slack, so equality
+/// passes. `Err(φ)`: the condition fails at φ (or could not be
+/// decided within [`MAX_ADVANCE_STEPS`], reported at the angle reached).
+fn advance(delta: f64, speed: f64, mut slack: impl FnMut(f64) -> f64) -> Result<(), f64> {
+    let (total, sign) = (delta.abs(), delta.signum());
+    let speed = speed.max(f64::MIN_POSITIVE);
+    let mut phi = 0.0;
+    for _ in 0..MAX_ADVANCE_STEPS {
+        let s = slack(sign * phi);
+        if s.is_nan() || s <= 0.0 {
+            return Err(sign * phi);
+        }
+        if phi >= total {
+            return Ok(());
+        }
+        phi = (phi + s / speed).min(total);
+    }
+    Err(sign * phi)
+}
 
 /// Can the named arms execute a turn by `delta` radians about `pivot`: the
-/// turning arm's grasp within its reach all along the arc (17 samples; reach is
-/// a disc, convex, so the samples bound the arc to within the chord), the
-/// holding arm's grasp within its reach, and two different arms? `None` when
-/// yes, else why not. Needs nothing but the action itself, so the arm process
-/// checks every command with it too.
+/// turning arm's grasp within its reach all along the arc, the holding arm's
+/// grasp within its reach, two different arms, the grippers at least
+/// `min_gripper_spacing` apart and the left one not to the right of the right
+/// one all along the arc (rule 5 of docs/geometry.md)? `None` when yes, else
+/// why not. Needs nothing but the action itself, so the arm process checks
+/// every command with it too.
 pub fn arms_problem(
     cell: &Cell,
     turn: Option<(crate::motion::ArmSide, P2)>,
@@ -372,26 +497,14 @@ pub fn arms_problem(
     pivot: P2,
     delta: f64,
 ) -> Option<String> {
+    use crate::motion::ArmSide;
     let arm = |side| match side {
-        crate::motion::ArmSide::Left => cell.left,
-        crate::motion::ArmSide::Right => cell.right,
+        ArmSide::Left => cell.left,
+        ArmSide::Right => cell.right,
     };
-    let far = |p: P2, a: Arm| ((p[0] - a.base[0]).powi(2) + (p[1] - a.base[1]).powi(2)).sqrt() - a.reach;
-    if let Some((side, grasp)) = turn {
-        for k in 0..=16 {
-            let p = rotate_point(grasp, pivot, delta * f64::from(k) / 16.0);
-            let d = far(p, arm(side));
-            if d > 1e-9 {
-                return Some(format!(
-                    "the turning arm ({side:?}) cannot follow the arc: {:.0} mm beyond its reach",
-                    d * 1e3
-                ));
-            }
-        }
-    }
     if let Some((side, grasp)) = hold {
-        let d = far(grasp, arm(side));
-        if d > 1e-9 {
+        let d = dist(grasp, arm(side).base) - arm(side).reach;
+        if d > tol::NUM {
             return Some(format!(
                 "the holding arm ({side:?}) cannot reach its grasp: {:.0} mm beyond its reach",
                 d * 1e3
@@ -400,6 +513,37 @@ pub fn arms_problem(
         if turn.is_some_and(|(t, _)| t == side) {
             return Some("one arm cannot both hold and turn".into());
         }
+    }
+    let (side, grasp) = turn?;
+    let speed = dist(grasp, pivot);
+    let at = |phi: f64| rotate_point(grasp, pivot, phi);
+    let a = arm(side);
+    if let Err(phi) = advance(delta, speed, |phi| a.reach + tol::NUM - dist(at(phi), a.base)) {
+        return Some(format!(
+            "the turning arm ({side:?}) cannot follow the arc: {:.0} mm beyond its reach {:.1}° into the turn",
+            (dist(at(phi), a.base) - a.reach) * 1e3,
+            phi.to_degrees()
+        ));
+    }
+    let (_, h) = hold?;
+    if let Err(phi) = advance(delta, speed, |phi| dist(at(phi), h) - cell.min_gripper_spacing + tol::NUM) {
+        return Some(format!(
+            "the grippers come {:.1} mm close, {:.1}° into the turn (at least {:.0} mm)",
+            dist(at(phi), h) * 1e3,
+            phi.to_degrees(),
+            cell.min_gripper_spacing * 1e3
+        ));
+    }
+    // Left gripper's y ≥ right gripper's y − NUM all along the arc.
+    let order = |phi: f64| match side {
+        ArmSide::Right => h[1] - at(phi)[1] + tol::NUM,
+        ArmSide::Left => at(phi)[1] - h[1] + tol::NUM,
+    };
+    if let Err(phi) = advance(delta, speed, order) {
+        return Some(format!(
+            "the grippers cross {:.1}° into the turn (the left one would be right of the right one)",
+            phi.to_degrees()
+        ));
     }
     None
 }
@@ -411,18 +555,12 @@ pub fn rotate_point(p: P2, pivot: P2, phi: f64) -> P2 {
     [pivot[0] + c * d[0] - s * d[1], pivot[1] + s * d[0] + c * d[1]]
 }
 
-/// The rectangle of the segment `a`–`b` grown by `m` on every side.
-fn grown(a: P2, b: P2, w: f64, m: f64) -> [P2; 4] {
-    let d = [b[0] - a[0], b[1] - a[1]];
-    let len = (d[0] * d[0] + d[1] * d[1]).sqrt().max(f64::MIN_POSITIVE);
-    let u = [d[0] / len * m, d[1] / len * m];
-    link_corners([a[0] - u[0], a[1] - u[1]], [b[0] + u[0], b[1] + u[1]], w + 2.0 * m)
-}
-
-/// The validator's check of one rotation: links `turned` (0-based) of the
-/// configuration with joint points `pts` rotate by `delta` radians about
-/// `pivot`. Every sampled pose of the grown moving links must stay on the
-/// table and clear of the non-adjacent static links. Returns the first problem.
+/// The validator's check of one rotation (rules 2 and 3 of docs/geometry.md):
+/// links `turned` (0-based) of the configuration with joint points `pts` rotate
+/// by `delta` radians about `pivot`. Over the whole arc, the moving links keep a
+/// margin of at least `required − NUM` (the caller passes min(edge clearance,
+/// margin of the state)) and their cores stay clear of the cores of the
+/// non-adjacent static links. Returns the first problem.
 pub fn swept_problem(
     object: &ObjectModel,
     cell: &Cell,
@@ -430,42 +568,42 @@ pub fn swept_problem(
     turned: std::ops::Range<usize>,
     pivot: P2,
     delta: f64,
+    required: f64,
 ) -> Option<String> {
     let n = pts.len() - 1;
-    let dist = |p: P2| ((p[0] - pivot[0]).powi(2) + (p[1] - pivot[1]).powi(2)).sqrt();
-    let r = turned
-        .clone()
-        .flat_map(|i| [pts[i], pts[i + 1]])
-        .map(dist)
-        .fold(0.0, f64::max)
-        + object.thickness;
-    let samples = ((r * delta.abs()) / (2.0 * VALIDATOR_SWEEP_MARGIN)).ceil().max(1.0) as usize;
-    let statics: Vec<(usize, [P2; 4])> = (0..n)
-        .filter(|i| !turned.contains(i))
-        .map(|i| (i, link_corners(pts[i], pts[i + 1], object.thickness)))
-        .collect();
-    for k in 1..=samples {
-        let phi = delta * k as f64 / samples as f64;
-        for m in turned.clone() {
-            let rect = grown(
-                rotate_point(pts[m], pivot, phi),
-                rotate_point(pts[m + 1], pivot, phi),
-                object.thickness,
-                VALIDATOR_SWEEP_MARGIN,
-            );
-            let inside = rect.iter().all(|c| {
-                c[0] >= cell.table_min[0] - EPS
-                    && c[0] <= cell.table_max[0] + EPS
-                    && c[1] >= cell.table_min[1] - EPS
-                    && c[1] <= cell.table_max[1] + EPS
-            });
-            if !inside {
-                return Some(format!("link {} leaves the table during the turn", m + 1));
-            }
-            for (s, srect) in &statics {
-                if s.abs_diff(m) >= 2 && overlap(&rect, srect, EPS) {
-                    return Some(format!("link {} sweeps through link {} during the turn", m + 1, s + 1));
-                }
+    let w = object.thickness;
+    let moving = |phi: f64, m: usize| (rotate_point(pts[m], pivot, phi), rotate_point(pts[m + 1], pivot, phi));
+    let speed = |m: usize| {
+        link_corners(pts[m], pts[m + 1], w)
+            .iter()
+            .map(|&c| dist(c, pivot))
+            .fold(0.0, f64::max)
+    };
+    for m in turned.clone() {
+        let table = |phi: f64| {
+            let (a, b) = moving(phi, m);
+            margin(cell, &link_corners(a, b, w)) - required + tol::NUM
+        };
+        if let Err(phi) = advance(delta, speed(m), table) {
+            return Some(format!(
+                "link {} leaves the table (or its edge clearance) {:.1}° into the turn",
+                m + 1,
+                phi.to_degrees()
+            ));
+        }
+        for s in (0..n).filter(|s| !turned.contains(s) && s.abs_diff(m) >= 2) {
+            let fixed = core_corners(pts[s], pts[s + 1], w);
+            let apart = |phi: f64| {
+                let (a, b) = moving(phi, m);
+                polygon_distance(&core_corners(a, b, w), &fixed) - tol::NUM
+            };
+            if let Err(phi) = advance(delta, speed(m), apart) {
+                return Some(format!(
+                    "link {} sweeps through link {} {:.1}° into the turn",
+                    m + 1,
+                    s + 1,
+                    phi.to_degrees()
+                ));
             }
         }
     }
@@ -509,21 +647,38 @@ mod tests {
     }
 
     #[test]
-    fn overlap_needs_positive_area() {
-        let a = link_corners([0.0, 0.0], [1.0, 0.0], 0.1);
+    fn links_collide_only_when_their_cores_meet() {
+        let core = |a: P2, b: P2| core_corners(a, b, 0.1);
+        let a = core([0.0, 0.0], [1.0, 0.0]);
+        assert!(cores_collide(&a, &core([0.5, -0.5], [0.5, 0.5])), "crossing");
+        assert!(!cores_collide(&a, &core([0.0, 0.1], [1.0, 0.1])), "touching side by side");
         assert!(
-            overlap(&a, &link_corners([0.5, -0.5], [0.5, 0.5], 0.1), EPS),
-            "crossing"
+            !cores_collide(&a, &core([0.0, 0.1 - 1.9 * tol::TOUCH], [1.0, 0.1 - 1.9 * tol::TOUCH])),
+            "overlapping by less than 2 TOUCH"
         );
         assert!(
-            !overlap(&a, &link_corners([0.0, 0.1], [1.0, 0.1], 0.1), EPS),
-            "touching side by side"
+            cores_collide(&a, &core([0.0, 0.1 - 2.1 * tol::TOUCH], [1.0, 0.1 - 2.1 * tol::TOUCH])),
+            "overlapping by more than 2 TOUCH"
         );
-        assert!(!overlap(&a, &link_corners([2.0, 0.0], [3.0, 0.0], 0.1), EPS), "apart");
-        assert!(
-            overlap(&a, &link_corners([0.2, 0.05], [0.8, 0.05], 0.1), EPS),
-            "half on top"
-        );
+        assert!(!cores_collide(&a, &core([2.0, 0.0], [3.0, 0.0])), "apart");
+        assert!(!cores_collide(&a, &core([1.0, 0.0], [2.0, 0.0])), "end to end");
+        assert!(cores_collide(&a, &core([0.2, 0.05], [0.8, 0.05])), "half on top");
+        let d = polygon_distance(&a, &core([0.0, 0.3], [1.0, 0.3]));
+        assert!((d - (0.2 + 2.0 * tol::TOUCH)).abs() < 1e-12, "{d}");
+    }
+
+    #[test]
+    fn conservative_advancement_finds_a_violation_between_any_two_samples() {
+        // A point at radius 1 turning by 90° from (1, 0) about the origin: its
+        // y reaches 1; a limit of 0.999 is crossed only in the last 2.6°.
+        let at = |phi: f64| rotate_point([1.0, 0.0], [0.0, 0.0], phi);
+        let half = std::f64::consts::FRAC_PI_2;
+        assert!(advance(half, 1.0, |phi| 0.999 - at(phi)[1]).is_err());
+        assert!(advance(half, 1.0, |phi| 1.0 + tol::NUM - at(phi)[1]).is_ok(), "equality passes");
+        // Its x peaks at 1 in the middle of a turn from −45° to +45°: not at the ends.
+        let at = |phi: f64| rotate_point(rotate_point([1.0, 0.0], [0.0; 2], -half / 2.0), [0.0; 2], phi);
+        assert!(advance(half, 1.0, |phi| 0.9999 - at(phi)[0]).is_err());
+        assert!(advance(-half, 1.0, |phi| 0.9999 - at(phi)[0]).is_ok(), "turning the other way");
     }
 
     #[test]

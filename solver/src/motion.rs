@@ -2,46 +2,58 @@
 //!
 //! [`GeoSpace`] is the search space of the geometric planner: states are link
 //! angles *and* the object's base point p(0) (backward moves turn links 1..J
-//! about p(J), so p(0) moves), and a move is kept only when
-//! - the end state has no self-collision between non-adjacent links, every link
-//!   is on the table (`edge_clearance` inside its edge) and no two adjacent links fold beyond `max_fold_deg`;
-//! - the whole rotation is collision-free and on the table ("swept" check);
-//! - an arm assignment exists: one arm holds the held link next to the joint
-//!   (`HOLD_OFFSET` from it), the other grasps the turned link at its middle and
-//!   follows the arc, both within
-//!   reach, grippers at least `min_gripper_spacing` apart and not crossed (the
-//!   left gripper stays on the left).
+//! about p(J), so p(0) moves). It keeps exactly the moves that docs/geometry.md
+//! ("Executable: the one definition") calls executable — fold path, swept
+//! self-collision of the link cores, swept table margin with the edge-clearance
+//! rule, the end state's reach, and an arm assignment — each decided over the
+//! **whole** rotation, not on samples:
+//! - a point turning about the pivot is on a circle, so the extreme of any
+//!   linear function (table sides, the grippers' y) or of the distance to a
+//!   fixed point (reach, gripper spacing) over the arc is at an end of the arc
+//!   or where the arc passes the direction of that function ([`max_cos`]);
+//! - two convex cores first touch when a vertex of one meets an edge of the
+//!   other, so a swept collision is a vertex arc crossing an edge, in the frame
+//!   of either link ([`sweep_hits`]).
+//! The validator ([`crate::geometry`], [`crate::validate`]) decides the same
+//! definition with other code (conservative advancement, separating axes); the
+//! property tests hold the two against each other and against breadth-first
+//! search over the validator's moves.
 //!
-//! Shape queries use parry3d (0.31, glam-based): links are thin cuboids on the
-//! table plane; [`pose`] and [`cuboid`] are the only conversion points. The
-//! rotation is checked by *proven-conservative sampling*: between two sampled
-//! angles a point at distance r from the pivot moves along an arc whose chord to
-//! the nearest sample is at most r·Δ/2 (Δ the sample spacing in radians), so
-//! inflating the moving cuboids by `SWEEP_MARGIN ≥ r_max·Δ/2` covers every
-//! intermediate pose. (parry's non-linear time of impact would do the same job;
-//! its `Failed`/`OutOfIterations` outcomes would have to be treated as hits, and
-//! sampling keeps the argument short.) The validator re-checks plans with the
-//! separate code of [`crate::geometry`].
+//! parry3d (0.31, glam-based) is the broad phase: [`pose`] and [`cuboid`] are
+//! the only conversion points, and a pair is handed to the exact test unless
+//! parry proves it at least [`BROAD_SLACK`] apart (f32 rounding is far below
+//! that), so parry never changes an answer.
 //!
-//! The heuristic is the angle-only optimum, admissible because geometry only
-//! removes moves.
+//! The self-collision part of a sweep depends only on the object's shape (its
+//! joint angles) and the move, not on where the object lies: it is cached per
+//! (shape, move), so the many placements of one shape that both-mode search
+//! visits are swept once.
+//!
+//! The heuristic is the closed-form optimum of the angle model with the fold
+//! limit ([`crate::exact::distance_folded`]): every executable plan keeps each
+//! joint within ±`max_fold_deg` and never turns it through 180°, so that
+//! relaxed model's optimum is admissible and, as an exact distance of a graph
+//! containing every executable move, consistent.
+
+use std::cell::RefCell;
+use std::collections::HashMap;
 
 use parry3d::math::{Pose, Vector};
-use parry3d::query::intersection_test;
-use parry3d::shape::Cuboid;
+use parry3d::query::distance;
+use parry3d::shape::{Ball, Cuboid};
 
-use crate::geometry::{Cell, ObjectModel, P2};
+pub use crate::geometry::HOLD_OFFSET;
+use crate::geometry::{core_corners, link_corners, tol, Cell, ObjectModel, P2};
 use crate::model::{Mode, Move, Problem, Side};
 use crate::search::{self, Heuristic, SearchError, SearchLimits, SearchSpace};
 
-/// Inflation of the moving links in the swept check, metres (also the sampling bound).
-pub const SWEEP_MARGIN: f64 = 0.002;
-/// Shrink of static shapes so that touching is not a collision (positive area only), metres.
-const TOUCH: f64 = 1e-4;
-/// How far from the joint the holding arm grips the held link, metres.
-pub const HOLD_OFFSET: f64 = 0.05;
+/// parry's broad phase hands a pair to the exact test unless it is this far apart, metres.
+pub const BROAD_SLACK: f64 = 1e-5;
 /// Base points are hashed on a 10 nm grid.
 const GRID: f64 = 1e-8;
+/// Angular slack of the contact-event test, radians (a contact this close to
+/// either end of the arc counts).
+const ANGLE_SLACK: f64 = 1e-12;
 
 /// Which arm does what in one action.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -105,9 +117,13 @@ pub struct GeoSpace<'a> {
     pub mode: Mode,
     pub object: &'a ObjectModel,
     pub cell: &'a Cell,
-    /// `Exact` (the angle-only optimum) for planning; `Zero` gives breadth-first search, the test oracle.
+    /// `Exact` (the fold-limited angle optimum) for planning; `Zero` gives breadth-first search.
     pub heuristic: Heuristic,
     moves: Vec<Move>,
+    /// Joint steps a fold may reach: ⌊max_fold_deg / granularity⌋.
+    fold_steps: u16,
+    /// Swept self-collision per (shape, move): `true` when the sweep is clear.
+    sweeps: RefCell<HashMap<(u128, Move), bool>>,
 }
 
 struct Placed {
@@ -117,8 +133,170 @@ struct Placed {
     theta: Vec<f64>,
 }
 
+/// max over α in the arc from `a0` turning by `delta` (radians, either sign) of cos(α − `beta`).
+pub fn max_cos(a0: f64, delta: f64, beta: f64) -> f64 {
+    let (lo, hi) = if delta >= 0.0 { (a0, a0 + delta) } else { (a0 + delta, a0) };
+    // Is beta (mod 2π) inside [lo, hi]?
+    let tau = std::f64::consts::TAU;
+    let k = ((lo - beta) / tau).ceil();
+    if beta + k * tau <= hi {
+        1.0
+    } else {
+        (lo - beta).cos().max((hi - beta).cos())
+    }
+}
+
+/// A point's arc about a pivot: radius and start angle.
+#[derive(Clone, Copy)]
+struct Arc {
+    pivot: P2,
+    radius: f64,
+    a0: f64,
+    delta: f64,
+}
+
+impl Arc {
+    fn of(p: P2, pivot: P2, delta: f64) -> Self {
+        let d = [p[0] - pivot[0], p[1] - pivot[1]];
+        Self {
+            pivot,
+            radius: d[0].hypot(d[1]),
+            a0: d[1].atan2(d[0]),
+            delta,
+        }
+    }
+
+    /// max over the arc of u·x, for a unit vector `u`.
+    fn max_along(&self, u: P2) -> f64 {
+        u[0] * self.pivot[0] + u[1] * self.pivot[1] + self.radius * max_cos(self.a0, self.delta, u[1].atan2(u[0]))
+    }
+
+    /// The largest distance from `q` to a point of the arc.
+    fn max_dist(&self, q: P2) -> f64 {
+        let d = [self.pivot[0] - q[0], self.pivot[1] - q[1]];
+        let c = d[0].hypot(d[1]);
+        let cos = if c == 0.0 { 1.0 } else { max_cos(self.a0, self.delta, d[1].atan2(d[0])) };
+        (c * c + self.radius * self.radius + 2.0 * self.radius * c * cos).max(0.0).sqrt()
+    }
+
+    /// The smallest distance from `q` to a point of the arc.
+    fn min_dist(&self, q: P2) -> f64 {
+        let d = [q[0] - self.pivot[0], q[1] - self.pivot[1]];
+        let c = d[0].hypot(d[1]);
+        let cos = if c == 0.0 { 1.0 } else { max_cos(self.a0, self.delta, d[1].atan2(d[0])) };
+        (c * c + self.radius * self.radius - 2.0 * self.radius * c * cos).max(0.0).sqrt()
+    }
+}
+
+/// The smallest margin (docs/geometry.md) of the corners over their arcs.
+fn swept_margin(cell: &Cell, corners: &[P2], pivot: P2, delta: f64) -> f64 {
+    corners.iter().fold(f64::MAX, |m, &c| {
+        let arc = Arc::of(c, pivot, delta);
+        m.min(cell.table_max[0] - arc.max_along([1.0, 0.0]))
+            .min(-arc.max_along([-1.0, 0.0]) - cell.table_min[0])
+            .min(cell.table_max[1] - arc.max_along([0.0, 1.0]))
+            .min(-arc.max_along([0.0, -1.0]) - cell.table_min[1])
+    })
+}
+
+/// The points where the circle about `c` of radius `r` meets the segment `a`–`b`.
+fn circle_segment(c: P2, r: f64, a: P2, b: P2) -> impl Iterator<Item = P2> {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let f = [a[0] - c[0], a[1] - c[1]];
+    let qa = d[0] * d[0] + d[1] * d[1];
+    let qb = 2.0 * (f[0] * d[0] + f[1] * d[1]);
+    let qc = f[0] * f[0] + f[1] * f[1] - r * r;
+    let disc = qb * qb - 4.0 * qa * qc;
+    let roots = if qa == 0.0 || disc < 0.0 {
+        [None, None]
+    } else {
+        let s = disc.sqrt();
+        [Some((-qb - s) / (2.0 * qa)), Some((-qb + s) / (2.0 * qa))]
+    };
+    roots
+        .into_iter()
+        .flatten()
+        .filter(|t| (-1e-12..=1.0 + 1e-12).contains(t))
+        .map(move |t| [a[0] + t * d[0], a[1] + t * d[1]])
+}
+
+/// Is the angle from `from` to `to` (about `pivot`) within the turn by `delta`?
+fn within_turn(pivot: P2, from: P2, to: P2, delta: f64) -> bool {
+    let a = (from[1] - pivot[1]).atan2(from[0] - pivot[0]);
+    let b = (to[1] - pivot[1]).atan2(to[0] - pivot[0]);
+    let tau = std::f64::consts::TAU;
+    let psi = if delta >= 0.0 {
+        (b - a).rem_euclid(tau)
+    } else {
+        -(a - b).rem_euclid(tau)
+    };
+    // Contacts a hair before the start (ψ just below 2π in the turning sense) count too.
+    let psi = if delta >= 0.0 && psi > tau - ANGLE_SLACK {
+        0.0
+    } else if delta < 0.0 && psi < -tau + ANGLE_SLACK {
+        0.0
+    } else {
+        psi
+    };
+    psi.abs() <= delta.abs() + ANGLE_SLACK
+}
+
+/// Do the convex quads `moving` (turning by `delta` about `pivot`) and `fixed`
+/// meet at some angle of the turn? Exact: disjoint at the start, they first
+/// touch where a vertex of one crosses an edge of the other.
+fn sweep_hits(moving: &[P2; 4], fixed: &[P2; 4], pivot: P2, delta: f64) -> bool {
+    if crate::geometry::intersect(moving, fixed) {
+        return true;
+    }
+    fn edges(q: &[P2; 4]) -> impl Iterator<Item = (P2, P2)> + '_ {
+        (0..4).map(move |i| (q[i], q[(i + 1) % 4]))
+    }
+    // A moving vertex's arc crosses a fixed edge.
+    for &v in moving {
+        let r = ((v[0] - pivot[0]).powi(2) + (v[1] - pivot[1]).powi(2)).sqrt();
+        for (a, b) in edges(fixed) {
+            if circle_segment(pivot, r, a, b).any(|q| within_turn(pivot, v, q, delta)) {
+                return true;
+            }
+        }
+    }
+    // A fixed vertex, seen from the moving link, turns by −delta: it crosses a
+    // moving edge at q when turning q by φ ∈ [0, delta] reaches the vertex.
+    for &u in fixed {
+        let r = ((u[0] - pivot[0]).powi(2) + (u[1] - pivot[1]).powi(2)).sqrt();
+        for (a, b) in edges(moving) {
+            if circle_segment(pivot, r, a, b).any(|q| within_turn(pivot, q, u, delta)) {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+/// The core of `core` grown by `m` on every side (a rectangle given by its corners in order).
+fn grown_quad(q: &[P2; 4], m: f64) -> [P2; 4] {
+    let c = [
+        (q[0][0] + q[2][0]) / 2.0,
+        (q[0][1] + q[2][1]) / 2.0,
+    ];
+    let u = unit([q[1][0] - q[0][0], q[1][1] - q[0][1]]);
+    let v = unit([q[3][0] - q[0][0], q[3][1] - q[0][1]]);
+    q.map(|p| {
+        let d = [p[0] - c[0], p[1] - c[1]];
+        let su = (d[0] * u[0] + d[1] * u[1]).signum() * m;
+        let sv = (d[0] * v[0] + d[1] * v[1]).signum() * m;
+        [p[0] + su * u[0] + sv * v[0], p[1] + su * u[1] + sv * v[1]]
+    })
+}
+
+fn unit(d: P2) -> P2 {
+    let l = d[0].hypot(d[1]).max(f64::MIN_POSITIVE);
+    [d[0] / l, d[1] / l]
+}
+
 impl<'a> GeoSpace<'a> {
     pub fn new(problem: &'a Problem, mode: Mode, object: &'a ObjectModel, cell: &'a Cell) -> Self {
+        let fold_steps = ((cell.max_fold_deg + tol::NUM) / f64::from(problem.granularity)).floor() as u16;
         Self {
             problem,
             mode,
@@ -126,6 +304,8 @@ impl<'a> GeoSpace<'a> {
             cell,
             heuristic: Heuristic::Exact,
             moves: Move::all(mode, problem.links()),
+            fold_steps,
+            sweeps: RefCell::new(HashMap::new()),
         }
     }
 
@@ -143,71 +323,77 @@ impl<'a> GeoSpace<'a> {
         Placed { pts, theta }
     }
 
-    fn link_pose(&self, pl: &Placed, i: usize) -> Pose {
-        let c = [
-            (pl.pts[i][0] + pl.pts[i + 1][0]) / 2.0,
-            (pl.pts[i][1] + pl.pts[i + 1][1]) / 2.0,
-        ];
-        pose(c, pl.theta[i])
+    fn pivot(pl: &Placed, mv: Move) -> P2 {
+        match mv.side {
+            Side::Forward => pl.pts[mv.link as usize - 1],
+            Side::Backward => pl.pts[mv.link as usize],
+        }
     }
 
-    /// Is the shape on the table, at least `clearance` inside its edge?
-    fn on_table(&self, shape: &Cuboid, at: &Pose, clearance: f64) -> bool {
-        let bb = shape.aabb(at);
-        let (lo, hi) = (self.cell.table_min, self.cell.table_max);
-        let slack = TOUCH - clearance;
-        f64::from(bb.mins.x) >= lo[0] - slack
-            && f64::from(bb.mins.y) >= lo[1] - slack
-            && f64::from(bb.maxs.x) <= hi[0] + slack
-            && f64::from(bb.maxs.y) <= hi[1] + slack
+    fn delta(&self, mv: Move) -> f64 {
+        f64::from(mv.delta) * f64::from(self.problem.granularity).to_radians()
     }
 
-    /// Are all links at least `clearance` inside the table edge?
-    fn clear_of_edge(&self, pl: &Placed, clearance: f64) -> bool {
-        (0..pl.theta.len()).all(|i| {
-            let shape = cuboid(self.object.lengths[i], self.object.thickness, -TOUCH);
-            self.on_table(&shape, &self.link_pose(pl, i), clearance)
-        })
+    /// The object's shape (joint angles relative to link 1) packed into 128 bits,
+    /// when it fits.
+    fn shape_key(&self, angles: &[u16]) -> Option<u128> {
+        let k = u32::from(self.problem.steps());
+        let bits = 32 - (k - 1).leading_zeros();
+        if bits as usize * angles.len().saturating_sub(1) > 128 {
+            return None;
+        }
+        let mut key = 0u128;
+        for i in 1..angles.len() {
+            let rel = (u32::from(angles[i]) + k - u32::from(angles[0])) % k;
+            key = (key << bits) | u128::from(rel);
+        }
+        Some(key)
     }
 
-    /// Static validity of a placed configuration (self-collision, table with
-    /// `clearance`, fold).
-    fn state_ok(&self, angles: &[u16], pl: &Placed, clearance: f64) -> bool {
-        let n = angles.len();
-        let shapes: Vec<Cuboid> = (0..n)
-            .map(|i| cuboid(self.object.lengths[i], self.object.thickness, -TOUCH))
-            .collect();
-        let poses: Vec<Pose> = (0..n).map(|i| self.link_pose(pl, i)).collect();
-        for i in 0..n {
-            if !self.on_table(&shapes[i], &poses[i], clearance) {
-                return false;
-            }
-            for j in i + 2..n {
-                if hits(&poses[i], &shapes[i], &poses[j], &shapes[j]) {
+    /// Rule 2: do the cores of the moving links stay clear of the cores of the
+    /// non-adjacent static links over the whole turn? (Depends on the shape only.)
+    fn sweep_clear(&self, pl: &Placed, mv: Move, pivot: P2, delta: f64) -> bool {
+        let n = pl.theta.len();
+        let turned = mv.turned(n);
+        let w = self.object.thickness;
+        let core = |i: usize| core_corners(pl.pts[i], pl.pts[i + 1], w);
+        for m in turned.clone() {
+            let moving = grown_quad(&core(m), tol::NUM / 2.0);
+            let reach = moving
+                .iter()
+                .map(|c| (c[0] - pivot[0]).hypot(c[1] - pivot[1]))
+                .fold(0.0, f64::max);
+            let ball = Ball::new((reach + BROAD_SLACK) as f32);
+            for s in (0..n).filter(|s| !turned.contains(s) && s.abs_diff(m) >= 2) {
+                // Broad phase: the static core farther from the pivot than any moving point.
+                let at = pose(
+                    [
+                        (pl.pts[s][0] + pl.pts[s + 1][0]) / 2.0,
+                        (pl.pts[s][1] + pl.pts[s + 1][1]) / 2.0,
+                    ],
+                    pl.theta[s],
+                );
+                let shape = cuboid(self.object.lengths[s], w, -tol::TOUCH);
+                let apart = distance(&pose(pivot, 0.0), &ball, &at, &shape).map_or(0.0, |d| f64::from(d.distance));
+                if apart > BROAD_SLACK {
+                    continue;
+                }
+                if sweep_hits(&moving, &grown_quad(&core(s), tol::NUM / 2.0), pivot, delta) {
                     return false;
                 }
             }
         }
-        (1..n).all(|i| fold_deg(pl.theta[i] - pl.theta[i - 1]) <= self.cell.max_fold_deg + 1e-9)
+        true
     }
 
-    /// The swept check and arm assignment of `mv` from `pl`; `None` when not executable.
-    /// The sweep keeps the cell's edge clearance, unless `pl` itself is closer to the
-    /// edge (a perceived start): then it only has to stay on the table.
-    fn motion_ok(&self, pl: &Placed, mv: Move) -> Option<Execution> {
+    /// The checks of `mv` from `pl` (rules 1–5 of docs/geometry.md, the end
+    /// state's reach included); `None` when not executable. `angles` are `pl`'s.
+    fn motion_ok(&self, angles: &[u16], pl: &Placed, mv: Move) -> Option<Execution> {
         let n = pl.theta.len();
-        let clearance = if self.clear_of_edge(pl, self.cell.edge_clearance) {
-            self.cell.edge_clearance
-        } else {
-            0.0
-        };
         let turned = mv.turned(n);
-        let pivot = match mv.side {
-            Side::Forward => pl.pts[mv.link as usize - 1],
-            Side::Backward => pl.pts[mv.link as usize],
-        };
-        let delta = f64::from(mv.delta) * f64::from(self.problem.granularity).to_radians();
-        // The held/turned joint's fold must not pass through the limit during the turn.
+        let pivot = Self::pivot(pl, mv);
+        let delta = self.delta(mv);
+        // Rule 1: the fold at the turned joint must not pass through the limit.
         let (a, b) = match mv.side {
             Side::Forward => (mv.link as usize - 1, mv.link as usize),
             Side::Backward => (mv.link as usize, mv.link as usize + 1),
@@ -219,101 +405,98 @@ impl<'a> GeoSpace<'a> {
                 return None;
             }
         }
-        let r_max = turned
-            .clone()
-            .flat_map(|i| [pl.pts[i], pl.pts[i + 1]])
-            .map(|p| dist(p, pivot) + self.object.thickness)
-            .fold(0.0, f64::max);
-        let samples = ((r_max * delta.abs()) / (2.0 * SWEEP_MARGIN)).ceil().max(1.0) as usize;
-        let statics: Vec<usize> = (0..n).filter(|i| !turned.contains(i)).collect();
-        let static_shapes: Vec<(Pose, Cuboid)> = statics
-            .iter()
-            .map(|&i| {
-                (
-                    self.link_pose(pl, i),
-                    cuboid(self.object.lengths[i], self.object.thickness, -TOUCH),
-                )
-            })
-            .collect();
-        for k in 1..=samples {
-            let phi = delta * k as f64 / samples as f64;
-            for m in turned.clone() {
-                let c = rotate(
-                    [
-                        (pl.pts[m][0] + pl.pts[m + 1][0]) / 2.0,
-                        (pl.pts[m][1] + pl.pts[m + 1][1]) / 2.0,
-                    ],
-                    pivot,
-                    phi,
-                );
-                let at = pose(c, pl.theta[m] + phi);
-                let shape = cuboid(self.object.lengths[m], self.object.thickness, SWEEP_MARGIN);
-                if !self.on_table(&shape, &at, clearance) {
-                    return None;
-                }
-                for (s, (sp, ss)) in statics.iter().zip(&static_shapes) {
-                    if s.abs_diff(m) >= 2 && hits(&at, &shape, sp, ss) {
-                        return None;
-                    }
-                }
+        // Rule 3: the moving links keep min(clearance, the state's margin).
+        let w = self.object.thickness;
+        let rects: Vec<[P2; 4]> = (0..n).map(|i| link_corners(pl.pts[i], pl.pts[i + 1], w)).collect();
+        let margin = crate::geometry::margin(self.cell, rects.iter().flatten());
+        let required = self.cell.edge_clearance.min(margin);
+        let moving: Vec<P2> = turned.clone().flat_map(|i| rects[i]).collect();
+        if swept_margin(self.cell, &moving, pivot, delta) < required - tol::NUM {
+            return None;
+        }
+        // Rule 4: the moved links' middles stay within reach (the rest of the end
+        // state is covered by rules 1–3 and the start state).
+        for i in turned.clone() {
+            let mid = crate::geometry::rotate_point(
+                [
+                    (pl.pts[i][0] + pl.pts[i + 1][0]) / 2.0,
+                    (pl.pts[i][1] + pl.pts[i + 1][1]) / 2.0,
+                ],
+                pivot,
+                delta,
+            );
+            let reach = |arm: crate::geometry::Arm| dist(mid, arm.base) <= arm.reach + tol::NUM;
+            if !(reach(self.cell.left) || reach(self.cell.right)) {
+                return None;
             }
         }
-        self.assign_arms(pl, mv, pivot, delta, samples)
+        let ex = self.assign_arms(pl, mv, pivot, delta)?;
+        // Rule 2, cached per shape: the same shape and move sweep alike anywhere.
+        let clear = match self.shape_key(angles) {
+            Some(key) => *self
+                .sweeps
+                .borrow_mut()
+                .entry((key, mv))
+                .or_insert_with(|| self.sweep_clear(pl, mv, pivot, delta)),
+            None => self.sweep_clear(pl, mv, pivot, delta),
+        };
+        clear.then_some(ex)
     }
 
-    /// Tries both assignments; the first that reaches and keeps the grippers apart wins.
-    fn assign_arms(&self, pl: &Placed, mv: Move, pivot: P2, delta: f64, samples: usize) -> Option<Execution> {
-        let mid = |i: usize| {
-            [
-                (pl.pts[i][0] + pl.pts[i + 1][0]) / 2.0,
-                (pl.pts[i][1] + pl.pts[i + 1][1]) / 2.0,
-            ]
-        };
-        let turn0 = mid(mv.link as usize - 1);
+    /// Rule 5: the first assignment (hold left, turn right), then (hold right,
+    /// turn left), that reaches and keeps the grippers apart and uncrossed.
+    fn assign_arms(&self, pl: &Placed, mv: Move, pivot: P2, delta: f64) -> Option<Execution> {
+        let i = mv.link as usize - 1;
+        let turn0 = [
+            (pl.pts[i][0] + pl.pts[i + 1][0]) / 2.0,
+            (pl.pts[i][1] + pl.pts[i + 1][1]) / 2.0,
+        ];
         let held = mv.hold() as usize;
-        // The holding arm grips the held link next to the joint: at most HOLD_OFFSET
-        // from the pivot (half the link when it is shorter).
         let hold = (held >= 1 && held <= pl.theta.len()).then(|| {
             let other = if held < mv.link as usize {
                 pl.pts[held - 1]
             } else {
                 pl.pts[held]
             };
-            let len = dist(other, pivot).max(f64::MIN_POSITIVE);
-            let t = (HOLD_OFFSET.min(len / 2.0)) / len;
+            let t = HOLD_OFFSET.min(self.object.lengths[held - 1] / 2.0) / self.object.lengths[held - 1];
             [
                 pivot[0] + (other[0] - pivot[0]) * t,
                 pivot[1] + (other[1] - pivot[1]) * t,
             ]
         });
-        let arcs: Vec<P2> = (0..=samples)
-            .map(|k| rotate(turn0, pivot, delta * k as f64 / samples as f64))
-            .collect();
+        let arc = Arc::of(turn0, pivot, delta);
+        let arm = |side: ArmSide| match side {
+            ArmSide::Left => self.cell.left,
+            ArmSide::Right => self.cell.right,
+        };
         for (hold_arm, turn_arm) in [(ArmSide::Left, ArmSide::Right), (ArmSide::Right, ArmSide::Left)] {
-            let reach = |side: ArmSide, p: P2| {
-                let arm = if side == ArmSide::Left {
-                    self.cell.left
-                } else {
-                    self.cell.right
-                };
-                dist(p, arm.base) + SWEEP_MARGIN <= arm.reach
-            };
-            let ok = arcs.iter().all(|&t| {
-                reach(turn_arm, t)
-                    && hold.is_none_or(|h| {
-                        let (left, right) = if hold_arm == ArmSide::Left { (h, t) } else { (t, h) };
-                        reach(hold_arm, h) && dist(h, t) >= self.cell.min_gripper_spacing && left[1] >= right[1]
-                    })
-            });
-            if ok {
-                return Some(Execution {
-                    arm_hold: hold.map(|_| hold_arm),
-                    arm_turn: turn_arm,
-                    grasp_hold: hold,
-                    grasp_turn: turn0,
-                    pivot,
-                });
+            let t = arm(turn_arm);
+            if arc.max_dist(t.base) > t.reach + tol::NUM {
+                continue;
             }
+            if let Some(h) = hold {
+                let a = arm(hold_arm);
+                if dist(h, a.base) > a.reach + tol::NUM
+                    || arc.min_dist(h) < self.cell.min_gripper_spacing - tol::NUM
+                {
+                    continue;
+                }
+                // The left gripper's y ≥ the right gripper's y − NUM all along the arc.
+                let crossed = match turn_arm {
+                    ArmSide::Right => arc.max_along([0.0, 1.0]) > h[1] + tol::NUM,
+                    ArmSide::Left => -arc.max_along([0.0, -1.0]) < h[1] - tol::NUM,
+                };
+                if crossed {
+                    continue;
+                }
+            }
+            return Some(Execution {
+                arm_hold: hold.map(|_| hold_arm),
+                arm_turn: turn_arm,
+                grasp_hold: hold,
+                grasp_turn: turn0,
+                pivot,
+            });
         }
         None
     }
@@ -324,23 +507,18 @@ impl<'a> GeoSpace<'a> {
         mv.apply(&mut angles, self.problem.steps());
         let base = match mv.side {
             Side::Forward => s.base(),
-            Side::Backward => {
-                let pivot = pl.pts[mv.link as usize];
-                let phi = f64::from(mv.delta) * f64::from(self.problem.granularity).to_radians();
-                rotate(pl.pts[0], pivot, phi)
-            }
+            Side::Backward => crate::geometry::rotate_point(pl.pts[0], pl.pts[mv.link as usize], self.delta(mv)),
         };
         GeoState::new(angles, base)
     }
 
-    /// Is the state itself executable (for the start)? Also by the closed-form
-    /// check the plan's validator applies (`geometry::check_configuration`): the
-    /// two differ within their tolerances at the table edge, and a start only
-    /// this planner accepts would give a plan the validator (articd) refuses.
+    /// Is the state executable (rules g1–g4)? Decided by the validator's own
+    /// check of a state (`geometry::check_configuration`), so a start is
+    /// accepted exactly when the validator accepts it; planned states are
+    /// covered by the move checks.
     pub fn valid(&self, s: &GeoState) -> bool {
-        self.state_ok(&s.angles, &self.place(&s.angles, s.base()), 0.0)
-            && crate::geometry::check_configuration(self.object, self.cell, s.base(), &self.problem.degrees(&s.angles))
-                .is_empty()
+        crate::geometry::check_configuration(self.object, self.cell, s.base(), &self.problem.degrees(&s.angles))
+            .is_empty()
     }
 
     /// How each move of a plan is executed, replayed from `start`; `None` if a move is not executable.
@@ -349,11 +527,16 @@ impl<'a> GeoSpace<'a> {
         let mut out = Vec::with_capacity(moves.len());
         for &mv in moves {
             let pl = self.place(&s.angles, s.base());
-            let ex = self.motion_ok(&pl, mv)?;
+            let ex = self.motion_ok(&s.angles, &pl, mv)?;
             s = self.apply(&s, &pl, mv);
             out.push((ex, s.clone()));
         }
         Some(out)
+    }
+
+    /// Is `mv` executable from `s`?
+    pub fn executable(&self, s: &GeoState, mv: Move) -> bool {
+        self.motion_ok(&s.angles, &self.place(&s.angles, s.base()), mv).is_some()
     }
 }
 
@@ -372,13 +555,21 @@ impl SearchSpace for GeoSpace<'_> {
         true
     }
 
-    fn edge_ok(&self, from: &GeoState, mv: Move, to: &GeoState) -> bool {
-        self.state_ok(&to.angles, &self.place(&to.angles, to.base()), self.cell.edge_clearance)
-            && self.motion_ok(&self.place(&from.angles, from.base()), mv).is_some()
+    fn edge_ok(&self, from: &GeoState, mv: Move, _to: &GeoState) -> bool {
+        self.executable(from, mv)
     }
 
     fn heuristic(&self, s: &GeoState) -> Option<u32> {
-        search::lower_bound(self.problem, self.mode, self.heuristic, &s.angles)
+        match self.heuristic {
+            Heuristic::Exact => crate::exact::distance_folded(
+                self.problem.steps(),
+                &s.angles,
+                &self.problem.goals,
+                self.mode,
+                self.fold_steps,
+            ),
+            h => search::lower_bound(self.problem, self.mode, h, &s.angles),
+        }
     }
 
     fn is_goal(&self, s: &GeoState) -> bool {
@@ -387,8 +578,8 @@ impl SearchSpace for GeoSpace<'_> {
 }
 
 /// A shortest executable plan from the problem's initial angles with base point `base`,
-/// and how each action is executed. Shortest among executable plans: A* with the
-/// angle-only optimum as admissible heuristic.
+/// and how each action is executed. Shortest among executable plans: A* with an
+/// admissible, consistent heuristic.
 pub fn plan(space: &GeoSpace, base: P2, limits: SearchLimits) -> Result<Vec<(Move, Execution, GeoState)>, SearchError> {
     let start = GeoState::new(space.problem.initial.clone(), base);
     if !space.valid(&start) {
@@ -427,41 +618,17 @@ pub fn to_plan(problem: &Problem, mode: Mode, base: P2, steps: &[(Move, Executio
     plan
 }
 
-fn hits(p1: &Pose, s1: &Cuboid, p2: &Pose, s2: &Cuboid) -> bool {
-    // Cuboid–cuboid is always supported; treat an unsupported pair as a hit (conservative).
-    intersection_test(p1, s1, p2, s2).map_or(true, |r| r.intersecting)
-}
-
 fn dist(a: P2, b: P2) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
-}
-
-fn rotate(p: P2, pivot: P2, phi: f64) -> P2 {
-    let (s, c) = phi.sin_cos();
-    let d = [p[0] - pivot[0], p[1] - pivot[1]];
-    [pivot[0] + c * d[0] - s * d[1], pivot[1] + s * d[0] + c * d[1]]
-}
-
-/// The fold (0..=180°) of a relative angle in radians.
-fn fold_deg(rel: f64) -> f64 {
-    let d = rel.to_degrees().rem_euclid(360.0);
-    d.min(360.0 - d)
 }
 
 /// Does the relative angle `rel` changing by `delta` (radians) stay within `max_fold` all the way?
 fn fold_path_ok(rel: f64, delta: f64, max_fold: f64) -> bool {
     // Unwrap rel into (-180°, 180°]; the path is the interval [rel, rel + delta].
-    let r = {
-        let d = rel.to_degrees().rem_euclid(360.0);
-        if d > 180.0 {
-            d - 360.0
-        } else {
-            d
-        }
-    };
+    let r = crate::geometry::relative_deg(rel.to_degrees());
     let end = r + delta.to_degrees();
     let (lo, hi) = (r.min(end), r.max(end));
-    lo >= -max_fold - 1e-9 && hi <= max_fold + 1e-9
+    lo >= -max_fold - tol::NUM && hi <= max_fold + tol::NUM
 }
 
 #[cfg(test)]
@@ -547,10 +714,9 @@ mod tests {
         let space = GeoSpace::new(&p, Mode::Forward, &o, &c);
         let s = GeoState::new(vec![0, 1, 2], [0.0, 0.0]);
         assert!(space.valid(&s));
-        let pl = space.place(&s.angles, s.base());
         // 180° → 270° (+1): link 3 swings down about p(2) = (0.2, 0.1) across the end of link 1.
-        assert!(space.motion_ok(&pl, Move::new(3, Side::Forward, 1)).is_none());
+        assert!(!space.executable(&s, Move::new(3, Side::Forward, 1)));
         // 180° → 90° (-1): link 3 swings up, away from link 1: fine.
-        assert!(space.motion_ok(&pl, Move::new(3, Side::Forward, -1)).is_some());
+        assert!(space.executable(&s, Move::new(3, Side::Forward, -1)));
     }
 }

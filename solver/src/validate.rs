@@ -114,12 +114,16 @@ pub fn validate_moves(problem: &Problem, mode: Mode, moves: &[Move]) -> Result<V
     )
 }
 
-/// Re-checks a plan physically, with the closed-form geometry of
-/// [`crate::geometry`] (not the planner's parry code): every state free of
-/// self-collision, on the table, within the fold limit; every turn's sweep clear;
-/// the recorded base points, pivots and grasp points consistent with the
-/// replay, and each arm reaching its grasp along the arc. `base` is p(0) at the
-/// start. Call after [`validate`] (which checks the angles).
+/// Re-checks a plan physically against the one definition of "executable"
+/// (docs/geometry.md), with the code of [`crate::geometry`] (not the planner's):
+/// every state free of self-collision, on the table, reachable, within the fold
+/// limit; every turn's sweep clear over the whole arc and keeping the edge
+/// clearance (or, from a state inside it, the state's own margin); the
+/// recorded base points, pivots and grasp points consistent with the replay,
+/// and the named arms executing the turn (reach along the arc, spacing, order).
+/// An action without arms is executable when one of the two assignments of the
+/// definition works. `base` is p(0) at the start. Call after [`validate`]
+/// (which checks the angles).
 pub fn validate_geometry(
     problem: &Problem,
     plan: &PlanFile,
@@ -127,14 +131,11 @@ pub fn validate_geometry(
     cell: &crate::geometry::Cell,
     base: [f64; 2],
 ) -> Result<(), ValidationError> {
-    use crate::geometry::{check_configuration, joint_points, swept_problem};
+    use crate::geometry::check_configuration;
     object.fits(problem.links()).map_err(whole)?;
-    let close = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6;
-    let g = f64::from(problem.granularity);
     let mut angles: Vec<u16> = problem.degrees(&problem.initial);
     let mut base = base;
-    let first = check_configuration(object, cell, base, &angles);
-    if let Some(v) = first.first() {
+    if let Some(v) = check_configuration(object, cell, base, &angles).first() {
         return Err(whole(format!(
             "the initial configuration violates {}: {}",
             v.rule, v.message
@@ -142,78 +143,7 @@ pub fn validate_geometry(
     }
     for (i, a) in plan.actions.iter().enumerate() {
         let step = i + 1;
-        let pts = joint_points(object, base, &angles);
-        let n = angles.len();
-        let link = usize::from(a.link);
-        let forward = usize::from(a.hold) + 1 == link;
-        let (pivot, turned) = if forward {
-            (pts[link - 1], link - 1..n)
-        } else {
-            (pts[link], 0..link)
-        };
-        let sign = if (a.from + problem.granularity) % 360 == a.to {
-            1.0
-        } else {
-            -1.0
-        };
-        let delta = (sign * g).to_radians();
-        if let Some(p) = a.pivot {
-            if !close(p, pivot) {
-                return Err(at(
-                    step,
-                    format!("the plan's pivot {p:?} is not the joint point {pivot:?}"),
-                ));
-            }
-        }
-        // The fold at the turned joint must not pass beyond the limit during the turn.
-        let (lo, hi) = if forward { (link - 1, link) } else { (link, link + 1) };
-        if lo >= 1 && hi <= n {
-            let rel = (f64::from(angles[hi - 1]) - f64::from(angles[lo - 1])).rem_euclid(360.0);
-            let rel = if rel > 180.0 { rel - 360.0 } else { rel };
-            let end = rel + if forward { sign * g } else { -sign * g };
-            if rel.min(end) < -cell.max_fold_deg - 1e-9 || rel.max(end) > cell.max_fold_deg + 1e-9 {
-                return Err(at(
-                    step,
-                    format!("links {lo} and {hi} fold beyond {}° during the turn", cell.max_fold_deg),
-                ));
-            }
-        }
-        if let Some(problem) = swept_problem(object, cell, &pts, turned.clone(), pivot, delta) {
-            return Err(at(step, problem));
-        }
-        // Grasps: on the right links, reachable by the named arms along the arc.
-        // Is `q` on the segment of link j (within 1 µm)?
-        let on_link = |q: [f64; 2], j: usize| {
-            let (a, b) = (pts[j - 1], pts[j]);
-            let d = [b[0] - a[0], b[1] - a[1]];
-            let l2 = d[0] * d[0] + d[1] * d[1];
-            let t = (((q[0] - a[0]) * d[0] + (q[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0);
-            let c = [a[0] + t * d[0], a[1] + t * d[1]];
-            close(q, c)
-        };
-        if let Some(grasp) = a.grasp_turn {
-            if !on_link(grasp, link) {
-                return Err(at(step, format!("the turning grasp {grasp:?} is not on link {link}")));
-            }
-        }
-        if let Some(grasp) = a.grasp_hold {
-            let held = usize::from(a.hold);
-            if held == 0 || held > n || !on_link(grasp, held) {
-                return Err(at(step, format!("the holding grasp {grasp:?} is not on link {held}")));
-            }
-        }
-        let turn = a.arm_turn.zip(a.grasp_turn);
-        let hold = a.arm_hold.zip(a.grasp_hold);
-        if let Some(why) = crate::geometry::arms_problem(cell, turn, hold, pivot, delta) {
-            return Err(at(step, why));
-        }
-        // Replay.
-        for j in turned.clone() {
-            angles[j] = ((f64::from(angles[j]) + sign * g).rem_euclid(360.0)) as u16;
-        }
-        if !forward {
-            base = crate::geometry::rotate_point(base, pivot, delta);
-        }
+        (base, angles) = geometric_step(problem.granularity, object, cell, base, &angles, a).map_err(|m| at(step, m))?;
         if let Some(bases) = &plan.bases {
             match bases.get(step) {
                 Some(&b) if close(b, base) => {}
@@ -225,14 +155,134 @@ pub fn validate_geometry(
                 }
             }
         }
-        if let Some(v) = check_configuration(object, cell, base, &angles).first() {
-            return Err(at(
-                step,
-                format!("the configuration after the action violates {}: {}", v.rule, v.message),
+    }
+    Ok(())
+}
+
+fn close(a: [f64; 2], b: [f64; 2]) -> bool {
+    (a[0] - b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6
+}
+
+/// One action checked physically from the executable state `angles` (degrees)
+/// with base point `base` (rules 1–5 of docs/geometry.md); the state after it.
+/// The action's angles must already be valid ([`validate`]).
+pub fn geometric_step(
+    granularity: u16,
+    object: &crate::geometry::ObjectModel,
+    cell: &crate::geometry::Cell,
+    base: [f64; 2],
+    angles: &[u16],
+    a: &Action,
+) -> Result<([f64; 2], Vec<u16>), String> {
+    use crate::geometry::{check_configuration, joint_points, state_margin, swept_problem, tol, HOLD_OFFSET};
+    use crate::motion::ArmSide;
+    let g = f64::from(granularity);
+    let pts = joint_points(object, base, angles);
+    let n = angles.len();
+    let link = usize::from(a.link);
+    let forward = usize::from(a.hold) + 1 == link;
+    let (pivot, turned) = if forward {
+        (pts[link - 1], link - 1..n)
+    } else {
+        (pts[link], 0..link)
+    };
+    let sign = if (a.from + granularity) % 360 == a.to {
+        1.0
+    } else {
+        -1.0
+    };
+    let delta = (sign * g).to_radians();
+    if let Some(p) = a.pivot {
+        if !close(p, pivot) {
+            return Err(format!("the plan's pivot {p:?} is not the joint point {pivot:?}"));
+        }
+    }
+    // Rule 1: the fold at the turned joint must not pass beyond the limit during the turn.
+    let (lo, hi) = if forward { (link - 1, link) } else { (link, link + 1) };
+    if lo >= 1 && hi <= n {
+        let rel = crate::geometry::relative_deg(f64::from(angles[hi - 1]) - f64::from(angles[lo - 1]));
+        let end = rel + if forward { sign * g } else { -sign * g };
+        if rel.min(end) < -cell.max_fold_deg - tol::NUM || rel.max(end) > cell.max_fold_deg + tol::NUM {
+            return Err(format!(
+                "links {lo} and {hi} fold beyond {}° during the turn",
+                cell.max_fold_deg
             ));
         }
     }
-    Ok(())
+    // Rules 2 and 3: the sweep keeps min(edge clearance, the state's own margin).
+    let required = cell.edge_clearance.min(state_margin(object, cell, &pts));
+    if let Some(problem) = swept_problem(object, cell, &pts, turned.clone(), pivot, delta, required) {
+        return Err(problem);
+    }
+    // Rule 5: grasps on the right links, the arms executing the turn.
+    // Is `q` on the segment of link j (within 1 µm)?
+    let on_link = |q: [f64; 2], j: usize| {
+        let (a, b) = (pts[j - 1], pts[j]);
+        let d = [b[0] - a[0], b[1] - a[1]];
+        let l2 = d[0] * d[0] + d[1] * d[1];
+        let t = (((q[0] - a[0]) * d[0] + (q[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0);
+        close(q, [a[0] + t * d[0], a[1] + t * d[1]])
+    };
+    let held = usize::from(a.hold);
+    let has_hold = held >= 1 && held <= n;
+    if let Some(grasp) = a.grasp_turn {
+        if !on_link(grasp, link) {
+            return Err(format!("the turning grasp {grasp:?} is not on link {link}"));
+        }
+    }
+    if let Some(grasp) = a.grasp_hold {
+        if !has_hold || !on_link(grasp, held) {
+            return Err(format!("the holding grasp {grasp:?} is not on link {held}"));
+        }
+    }
+    let assignments: Vec<(Option<(ArmSide, [f64; 2])>, Option<(ArmSide, [f64; 2])>)> = if a.arm_turn.is_some() {
+        vec![(a.arm_turn.zip(a.grasp_turn), a.arm_hold.zip(a.grasp_hold))]
+    } else {
+        // No arms in the plan: the definition's grasps, both assignments in its order.
+        let turn = [
+            (pts[link - 1][0] + pts[link][0]) / 2.0,
+            (pts[link - 1][1] + pts[link][1]) / 2.0,
+        ];
+        let hold = has_hold.then(|| {
+            let other = if forward { pts[held - 1] } else { pts[held] };
+            let t = HOLD_OFFSET.min(object.lengths[held - 1] / 2.0) / object.lengths[held - 1];
+            [
+                pivot[0] + (other[0] - pivot[0]) * t,
+                pivot[1] + (other[1] - pivot[1]) * t,
+            ]
+        });
+        [(ArmSide::Left, ArmSide::Right), (ArmSide::Right, ArmSide::Left)]
+            .into_iter()
+            .map(|(h, t)| (Some((t, turn)), hold.map(|p| (h, p))))
+            .collect()
+    };
+    if has_hold && assignments.iter().any(|(_, h)| h.is_none()) {
+        return Err(format!("the action names no arm holding link {held}"));
+    }
+    let problems: Vec<String> = assignments
+        .iter()
+        .map_while(|&(turn, hold)| crate::geometry::arms_problem(cell, turn, hold, pivot, delta))
+        .collect();
+    if problems.len() == assignments.len() {
+        return Err(problems.join("; and with the other assignment, "));
+    }
+    // Replay, then rule 4: the state after the action.
+    let mut after = angles.to_vec();
+    for j in turned {
+        after[j] = ((f64::from(after[j]) + sign * g).rem_euclid(360.0)) as u16;
+    }
+    let base = if forward {
+        base
+    } else {
+        crate::geometry::rotate_point(base, pivot, delta)
+    };
+    if let Some(v) = check_configuration(object, cell, base, &after).first() {
+        return Err(format!(
+            "the configuration after the action violates {}: {}",
+            v.rule, v.message
+        ));
+    }
+    Ok((base, after))
 }
 
 fn check_action(step: usize, a: &Action, n: usize, mode: Mode, g: i32, cfg: &[i32]) -> Result<(), ValidationError> {

@@ -1,0 +1,1128 @@
+#!/usr/bin/env python3
+"""Outsider's checker for `artic plan --object`.
+
+Written only from docs/geometry.md ("Executable: the one definition"), the
+README, the model files and the KB examples -- no Rust source was read.  Plain
+Python 3 (standard library only).
+
+    python3 tests/outsider/geometry_check.py --instances N --seed S \
+        [--artic PATH] [--budget STATES] [--regressions] [--save DIR]
+
+See README.md next to this file.
+"""
+
+import argparse
+import collections
+import json
+import math
+import os
+import random
+import subprocess
+import sys
+import tempfile
+import time
+
+try:
+    import tomllib
+except ImportError:  # pragma: no cover
+    tomllib = None
+
+# --------------------------------------------------------------------------
+# Tolerances (docs/geometry.md, "Tolerances")
+# --------------------------------------------------------------------------
+TOUCH = 0.05e-3   # tau: cores are the rectangles shrunk by this on every side
+TABLE = 0.1e-3    # a corner may be this far outside the table edge (state rule g2)
+NUM = 1e-9        # slack of every other comparison (metres) ...
+NUM_DEG = 1e-9    # ... and degrees
+
+REPO = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+
+
+# --------------------------------------------------------------------------
+# Small geometry helpers (degrees everywhere)
+# --------------------------------------------------------------------------
+def cosd(a):
+    r = a % 360.0
+    if r == 0.0:
+        return 1.0
+    if r == 90.0 or r == 270.0:
+        return 0.0
+    if r == 180.0:
+        return -1.0
+    return math.cos(math.radians(r))
+
+
+def sind(a):
+    r = a % 360.0
+    if r == 0.0 or r == 180.0:
+        return 0.0
+    if r == 90.0:
+        return 1.0
+    if r == 270.0:
+        return -1.0
+    return math.sin(math.radians(r))
+
+
+def atan2d(y, x):
+    return math.degrees(math.atan2(y, x))
+
+
+def norm180(a):
+    """Angle in (-180, 180]."""
+    r = a % 360.0
+    if r > 180.0:
+        r -= 360.0
+    return r
+
+
+def rot(p, c, phi):
+    """p rotated by phi degrees about c."""
+    cs, sn = cosd(phi), sind(phi)
+    dx, dy = p[0] - c[0], p[1] - c[1]
+    return (c[0] + cs * dx - sn * dy, c[1] + sn * dx + cs * dy)
+
+
+def dist(a, b):
+    return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+def in_arc(a0, delta, beta):
+    """Is direction beta on the arc of directions a0 .. a0+delta (signed)?"""
+    if delta >= 0:
+        return (beta - a0) % 360.0 <= delta
+    return (a0 - beta) % 360.0 <= -delta
+
+
+class Arc:
+    """The circle arc of a point q turning about c by 0..delta degrees."""
+
+    __slots__ = ("c", "rho", "a0", "delta")
+
+    def __init__(self, q, c, delta):
+        self.c = c
+        self.rho = dist(q, c)
+        self.a0 = atan2d(q[1] - c[1], q[0] - c[0])
+        self.delta = delta
+
+    def point(self, phi):
+        a = self.a0 + phi
+        return (self.c[0] + self.rho * math.cos(math.radians(a)),
+                self.c[1] + self.rho * math.sin(math.radians(a)))
+
+    def ends(self):
+        return [self.point(0.0), self.point(self.delta)]
+
+    def dot_range(self, d):
+        """(min, max) over the arc of d . point."""
+        vals = [d[0] * p[0] + d[1] * p[1] for p in self.ends()]
+        dc = d[0] * self.c[0] + d[1] * self.c[1]
+        dn = math.hypot(d[0], d[1])
+        g = atan2d(d[1], d[0])
+        if self.rho > 0:
+            if in_arc(self.a0, self.delta, g):
+                vals.append(dc + self.rho * dn)
+            if in_arc(self.a0, self.delta, g + 180.0):
+                vals.append(dc - self.rho * dn)
+        return min(vals), max(vals)
+
+    def max_dist(self, b):
+        vals = [dist(p, b) for p in self.ends()]
+        d = dist(self.c, b)
+        if d > 0 and self.rho > 0 and in_arc(self.a0, self.delta,
+                                              atan2d(self.c[1] - b[1], self.c[0] - b[0])):
+            vals.append(d + self.rho)
+        return max(vals)
+
+    def min_dist(self, b):
+        vals = [dist(p, b) for p in self.ends()]
+        d = dist(self.c, b)
+        if d > 0 and self.rho > 0 and in_arc(self.a0, self.delta,
+                                              atan2d(b[1] - self.c[1], b[0] - self.c[0])):
+            vals.append(abs(d - self.rho))
+        return min(vals)
+
+
+def rect(a, ang, length, w, shrink):
+    """Corners (ccw) of the rectangle on the segment a .. a + length*u(ang),
+    width w, shrunk by `shrink` on every side."""
+    ux, uy = cosd(ang), sind(ang)
+    nx, ny = -uy, ux
+    h = w / 2.0 - shrink
+    s = shrink
+    ax, ay = a[0] + s * ux, a[1] + s * uy
+    bx, by = a[0] + (length - s) * ux, a[1] + (length - s) * uy
+    return [(ax - h * nx, ay - h * ny), (bx - h * nx, by - h * ny),
+            (bx + h * nx, by + h * ny), (ax + h * nx, ay + h * ny)]
+
+
+def overlap_depth(P, angP, Q, angQ):
+    """Separating-axis overlap depth of two rectangles (<= 0: disjoint or touching)."""
+    depth = float("inf")
+    for ang in (angP, angP + 90.0, angQ, angQ + 90.0):
+        ax, ay = cosd(ang), sind(ang)
+        pa = [x * ax + y * ay for x, y in P]
+        qa = [x * ax + y * ay for x, y in Q]
+        d = min(max(pa), max(qa)) - max(min(pa), min(qa))
+        if d < depth:
+            depth = d
+            if depth <= NUM:
+                return depth
+    return depth
+
+
+def collide(P, angP, Q, angQ):
+    """Closed cores intersect (overlap by more than NUM: touching is allowed)."""
+    return overlap_depth(P, angP, Q, angQ) > NUM
+
+
+def _dist_point_poly(p, P):
+    """Distance from p to the convex polygon P (0 inside)."""
+    inside = True
+    best = float("inf")
+    k = len(P)
+    for i in range(k):
+        a, b = P[i], P[(i + 1) % k]
+        ex, ey = b[0] - a[0], b[1] - a[1]
+        cross = ex * (p[1] - a[1]) - ey * (p[0] - a[0])
+        if cross < 0:
+            inside = False
+        L2 = ex * ex + ey * ey
+        t = 0.0 if L2 == 0 else max(0.0, min(1.0, ((p[0] - a[0]) * ex + (p[1] - a[1]) * ey) / L2))
+        best = min(best, math.hypot(p[0] - a[0] - t * ex, p[1] - a[1] - t * ey))
+    return 0.0 if inside else best
+
+
+def _norm_phi(phi, delta):
+    s = 1.0 if delta >= 0 else -1.0
+    psi = (s * phi) % 360.0
+    if psi > 360.0 - 1e-9:
+        psi = 0.0
+    if psi <= abs(delta) + 1e-9:
+        return s * min(psi, abs(delta))
+    return None
+
+
+def _contact_events(V, E, c, delta, sign, out):
+    """Angles phi in [0, delta] where a vertex of V turning by sign*phi about c
+    lies on an edge (segment, slightly extended) of polygon E."""
+    k = len(E)
+    for v in V:
+        rho = dist(v, c)
+        if rho < 1e-15:
+            continue
+        al = atan2d(v[1] - c[1], v[0] - c[0])
+        for i in range(k):
+            a, b = E[i], E[(i + 1) % k]
+            ex, ey = b[0] - a[0], b[1] - a[1]
+            L = math.hypot(ex, ey)
+            nx, ny = -ey / L, ex / L
+            s = (nx * (a[0] - c[0]) + ny * (a[1] - c[1])) / rho
+            if s > 1.0 + 1e-12 or s < -1.0 - 1e-12:
+                continue
+            s = max(-1.0, min(1.0, s))
+            g = atan2d(ny, nx)
+            ac = math.degrees(math.acos(s))
+            for beta in (g + ac, g - ac):
+                px = c[0] + rho * math.cos(math.radians(beta))
+                py = c[1] + rho * math.sin(math.radians(beta))
+                t = ((px - a[0]) * ex + (py - a[1]) * ey) / (L * L)
+                if t < -1e-6 or t > 1 + 1e-6:
+                    continue
+                phi = sign * (beta - al)
+                ph = _norm_phi(phi, delta)
+                if ph is not None:
+                    out.append(ph)
+
+
+def swept_collide(A, angA, B, angB, c, delta):
+    """Exact test: does rectangle B, turning about c by every phi in [0, delta],
+    ever overlap the static rectangle A (by more than NUM)?  The closed sets'
+    intersection status only changes when a vertex of one touches an edge of
+    the other (vertex arcs of B against edges of A, and vertex arcs of A turning
+    by -phi against edges of B in B's frame); the status is tested at every such
+    event and in every interval between events."""
+    # broad phase: annuli about the pivot
+    dminA, dmaxA = _dist_point_poly(c, A), max(dist(v, c) for v in A)
+    dminB, dmaxB = _dist_point_poly(c, B), max(dist(v, c) for v in B)
+    if dmaxA < dminB - 1e-9 or dmaxB < dminA - 1e-9:
+        return None
+    ev = [0.0, float(delta)]
+    _contact_events(B, A, c, delta, 1.0, ev)
+    _contact_events(A, B, c, delta, -1.0, ev)
+    ev = sorted(set(ev), key=lambda x: abs(x))
+    tests = []
+    for i, e in enumerate(ev):
+        tests.append(e)
+        if i + 1 < len(ev):
+            tests.append((e + ev[i + 1]) / 2.0)
+    for phi in tests:
+        Bp = [rot(v, c, phi) for v in B]
+        if collide(A, angA, Bp, angB + phi):
+            return phi
+    return None
+
+
+# --------------------------------------------------------------------------
+# Models
+# --------------------------------------------------------------------------
+def load_toml(path):
+    with open(path, "rb") as f:
+        return tomllib.load(f)
+
+
+class Model:
+    def __init__(self, obj, cell):
+        self.name = obj.get("name", "?")
+        self.L = [float(x) for x in obj["lengths"]]
+        self.w = float(obj["thickness"])
+        self.n = len(self.L)
+        self.tmin = tuple(float(x) for x in cell["table_min"])
+        self.tmax = tuple(float(x) for x in cell["table_max"])
+        self.spacing = float(cell["min_gripper_spacing"])
+        self.max_fold = float(cell.get("max_fold_deg", 150.0))
+        self.object_base = tuple(float(x) for x in cell["object_base"])
+        self.clearance = float(cell.get("edge_clearance", 0.0))
+        self.arms = {side: (tuple(float(x) for x in cell[side]["base"]), float(cell[side]["reach"]))
+                     for side in ("left", "right")}
+
+    # ---- placing --------------------------------------------------------
+    def joints(self, base, ang):
+        pts = [tuple(base)]
+        for i in range(self.n):
+            x, y = pts[-1]
+            pts.append((x + self.L[i] * cosd(ang[i]), y + self.L[i] * sind(ang[i])))
+        return pts
+
+    def rects(self, pts, ang, shrink):
+        return [rect(pts[i], ang[i], self.L[i], self.w, shrink) for i in range(self.n)]
+
+    def margin_pts(self, corners):
+        m = float("inf")
+        x0, y0 = self.tmin
+        x1, y1 = self.tmax
+        for x, y in corners:
+            m = min(m, x - x0, x1 - x, y - y0, y1 - y)
+        return m
+
+    def margin(self, base, ang, links=None):
+        pts = self.joints(base, ang)
+        R = self.rects(pts, ang, 0.0)
+        idx = range(self.n) if links is None else links
+        return self.margin_pts([p for i in idx for p in R[i]])
+
+    def reachable(self, p, side=None):
+        sides = ("left", "right") if side is None else (side,)
+        return any(dist(p, self.arms[s][0]) <= self.arms[s][1] + NUM for s in sides)
+
+    # ---- states: g1-g4 ----------------------------------------------------
+    def violations(self, base, ang):
+        v = []
+        pts = self.joints(base, ang)
+        C = self.rects(pts, ang, TOUCH)
+        for i in range(self.n):
+            for j in range(i + 2, self.n):
+                if collide(C[i], ang[i], C[j], ang[j]):
+                    v.append("g1 links %d,%d collide" % (i + 1, j + 1))
+        m = self.margin_pts([p for r in self.rects(pts, ang, 0.0) for p in r])
+        if m < -TABLE - NUM:
+            v.append("g2 off the table (margin %.6g m)" % m)
+        for i in range(self.n):
+            mid = ((pts[i][0] + pts[i + 1][0]) / 2, (pts[i][1] + pts[i + 1][1]) / 2)
+            if not self.reachable(mid):
+                v.append("g3 link %d out of reach" % (i + 1))
+        for i in range(self.n - 1):
+            f = norm180(ang[i + 1] - ang[i])
+            if abs(f) > self.max_fold + NUM_DEG:
+                v.append("g4 fold %d-%d of %g deg" % (i + 1, i + 2, f))
+        return v
+
+    # ---- moves ----------------------------------------------------------
+    def apply(self, base, ang, move, g):
+        """New (base, angles) after move = (kind 'f'|'b', J, d=+-1)."""
+        kind, J, d = move
+        delta = d * g
+        pts = self.joints(base, ang)
+        if kind == "f":
+            new = tuple(a if i < J - 1 else (a + delta) % 360 for i, a in enumerate(ang))
+            return tuple(base), new
+        new = tuple((a + delta) % 360 if i < J else a for i, a in enumerate(ang))
+        pj = pts[J]
+        x, y = pj
+        for i in range(J):
+            x -= self.L[i] * cosd(new[i])
+            y -= self.L[i] * sind(new[i])
+        return (x, y), new
+
+    def moves(self, mode):
+        ms = []
+        if mode in ("forward", "both"):
+            ms += [("f", J, d) for J in range(1, self.n + 1) for d in (1, -1)]
+        if mode in ("backward", "both"):
+            ms += [("b", J, d) for J in range(1, self.n) for d in (1, -1)]
+        return ms
+
+    def check_move(self, base, ang, move, g, assume_start_ok=True):
+        """None if the move is executable from the (executable) state, else the
+        reason.  On success returns ('ok', new_base, new_ang, info)."""
+        kind, J, d = move
+        delta = float(d * g)
+        n = self.n
+        if not assume_start_ok:
+            v = self.violations(base, ang)
+            if v:
+                return "start state not executable: " + "; ".join(v)
+        pts = self.joints(base, ang)
+        if kind == "f":
+            moving = list(range(J - 1, n))
+            static = list(range(0, J - 1))
+            c = pts[J - 1]
+            held = J - 2 if J >= 2 else None           # 0-based index of the held link
+        else:
+            moving = list(range(0, J))
+            static = list(range(J, n))
+            c = pts[J]
+            held = J
+        # 1. fold at the turned joint
+        if kind == "f" and J >= 2:
+            f = norm180(ang[J - 1] - ang[J - 2]) + delta
+            if abs(f) > self.max_fold + NUM_DEG:
+                return "fold: joint %d-%d reaches %g deg" % (J - 1, J, f)
+        if kind == "b":
+            f = norm180(ang[J] - ang[J - 1]) - delta
+            if abs(f) > self.max_fold + NUM_DEG:
+                return "fold: joint %d-%d reaches %g deg" % (J, J + 1, f)
+        # 4. end state (cheap, before the sweeps)
+        nb, na = self.apply(base, ang, move, g)
+        v = self.violations(nb, na)
+        if v:
+            return "end state: " + "; ".join(v)
+        # 5. arms
+        arms = self.arm_assignment(pts, ang, kind, J, delta, c, held)
+        if arms is None:
+            return "arms: no assignment works"
+        # 3. swept table margin
+        R = self.rects(pts, ang, 0.0)
+        r = min(self.clearance, self.margin_pts([p for rr in R for p in rr]))
+        x0, y0 = self.tmin
+        x1, y1 = self.tmax
+        for i in moving:
+            for q in R[i]:
+                arc = Arc(q, c, delta)
+                lox, hix = arc.dot_range((1.0, 0.0))
+                loy, hiy = arc.dot_range((0.0, 1.0))
+                m = min(lox - x0, x1 - hix, loy - y0, y1 - hiy)
+                if m < r - NUM:
+                    return "sweep margin %.9g < r=%.9g (link %d)" % (m, r, i + 1)
+        # 2. swept self-collision
+        C = self.rects(pts, ang, TOUCH)
+        for i in moving:
+            for j in static:
+                if abs(i - j) < 2:
+                    continue
+                phi = swept_collide(C[j], ang[j], C[i], ang[i], c, delta)
+                if phi is not None:
+                    return "sweep collision links %d,%d at phi=%.6g" % (i + 1, j + 1, phi)
+        return ("ok", nb, na, arms)
+
+    def grasps(self, pts, ang, kind, J, held):
+        """(turning grasp at the start, holding grasp or None)."""
+        i = J - 1
+        t = ((pts[i][0] + pts[i + 1][0]) / 2, (pts[i][1] + pts[i + 1][1]) / 2)
+        if held is None:
+            return t, None
+        dd = min(0.05, self.L[held] / 2)
+        if kind == "f":
+            p = pts[J - 1]
+            h = (p[0] - dd * cosd(ang[held]), p[1] - dd * sind(ang[held]))
+        else:
+            p = pts[J]
+            h = (p[0] + dd * cosd(ang[held]), p[1] + dd * sind(ang[held]))
+        return t, h
+
+    def arm_assignment(self, pts, ang, kind, J, delta, c, held):
+        t, h = self.grasps(pts, ang, kind, J, held)
+        arc = Arc(t, c, delta)
+        if held is None:
+            for turn in ("right", "left"):
+                b, reach = self.arms[turn]
+                if arc.max_dist(b) <= reach + NUM:
+                    return (None, turn)
+            return None
+        for hold, turn in (("left", "right"), ("right", "left")):
+            tb, treach = self.arms[turn]
+            hb, hreach = self.arms[hold]
+            if arc.max_dist(tb) > treach + NUM:
+                continue
+            if dist(h, hb) > hreach + NUM:
+                continue
+            if arc.min_dist(h) < self.spacing - NUM:
+                continue
+            lo, hi = arc.dot_range((0.0, 1.0))
+            if turn == "left" and lo < h[1] - NUM:
+                continue
+            if turn == "right" and h[1] < hi - NUM:
+                continue
+            return (hold, turn)
+        return None
+
+
+# --------------------------------------------------------------------------
+# Breadth-first search over executable states
+# --------------------------------------------------------------------------
+def bkey(base, ang):
+    return (ang, round(base[0] * 1e7), round(base[1] * 1e7))
+
+
+def goal_ok(ang, goal):
+    return all(ang[j - 1] % 360 == a % 360 for j, a in goal.items())
+
+
+def bfs(model, base, ang, goal, g, mode, budget):
+    """('plan', [moves]) | ('none', None) | ('undecided', depth fully explored)."""
+    ang = tuple(a % 360 for a in ang)
+    if model.violations(base, ang):
+        return ("rejected", None)
+    if goal_ok(ang, goal):
+        return ("plan", [])
+    moves = model.moves(mode)
+    k0 = bkey(base, ang)
+    parent = {k0: None}
+    level = [(k0, tuple(base), ang)]
+    depth = 0
+    while level:
+        nxt = []
+        for k, b, a in level:
+            for mv in moves:
+                nb, na = model.apply(b, a, mv, g)
+                k2 = bkey(nb, na)
+                if k2 in parent:
+                    continue
+                res = model.check_move(b, a, mv, g)
+                if not isinstance(res, tuple):
+                    continue
+                parent[k2] = (k, mv)
+                if goal_ok(na, goal):
+                    plan = []
+                    kk = k2
+                    while parent[kk] is not None:
+                        kk, m = parent[kk]
+                        plan.append(m)
+                    return ("plan", plan[::-1])
+                if len(parent) > budget:
+                    return ("undecided", depth)
+                nxt.append((k2, nb, na))
+        level = nxt
+        depth += 1
+    return ("none", None)
+
+
+# --------------------------------------------------------------------------
+# KB files and instances
+# --------------------------------------------------------------------------
+def kb_text(n, g, start, goal, comment=""):
+    lines = []
+    if comment:
+        lines += ["% " + l for l in comment.splitlines()]
+    lines.append("joint(1..%d). " % n + " ".join("isLinked(%d,%d)." % (i, i + 1) for i in range(1, n)))
+    lines.append(" ".join("angle(%d)." % a for a in range(0, 360, g)))
+    lines.append("#const granularity = %d. time(0..timemax)." % g)
+    lines.append(" ".join("hasAngle(%d,%d,0)." % (i + 1, a) for i, a in enumerate(start)))
+    lines.append(" ".join("goal(%d,%d)." % (j, a) for j, a in sorted(goal.items())))
+    return "\n".join(lines) + "\n"
+
+
+def moves_to_actions(model, base, ang, plan, g):
+    """Human-readable actions of a list of moves."""
+    out = []
+    b, a = base, tuple(ang)
+    for mv in plan:
+        kind, J, d = mv
+        nb, na = model.apply(b, a, mv, g)
+        hold = (J - 1) if kind == "f" else (J + 1)
+        out.append("link %d hold %d %d->%d" % (J, hold, a[J - 1], na[J - 1]))
+        b, a = nb, na
+    return out
+
+
+class Instance:
+    def __init__(self, objname, model, objpath, cellpath, g, mode, start, base, goal, kind, note=""):
+        self.objname, self.model, self.objpath, self.cellpath = objname, model, objpath, cellpath
+        self.g, self.mode, self.start, self.base, self.goal = g, mode, tuple(start), tuple(base), goal
+        self.kind, self.note = kind, note
+        self.expect = None   # for regressions: expected shortest length
+
+
+def place_box(model, ang):
+    """Bounding box of the rectangles' corners relative to p(0) = (0, 0)."""
+    pts = model.joints((0.0, 0.0), ang)
+    cs = [p for r in model.rects(pts, ang, 0.0) for p in r]
+    return (min(p[0] for p in cs), max(p[0] for p in cs),
+            min(p[1] for p in cs), max(p[1] for p in cs))
+
+
+def choose_base(model, ang, rng, kind):
+    """A base point for the start angles.  kind: random | edge | clear | nearclear
+    | tableout | tableout2 (a corner exactly at the given distance of one edge)."""
+    x0, y0 = model.tmin
+    x1, y1 = model.tmax
+    lx, hx, ly, hy = place_box(model, ang)
+    # feasible p(0) ranges so that every corner is inside (margin >= 0)
+    fx = (x0 - lx, x1 - hx)
+    fy = (y0 - ly, y1 - hy)
+    if fx[0] > fx[1] or fy[0] > fy[1]:
+        return None
+    if kind == "random":
+        m = model.clearance if rng.random() < 0.7 else 0.0
+        ax, bx = fx[0] + m, fx[1] - m
+        ay, by = fy[0] + m, fy[1] - m
+        if ax > bx or ay > by:
+            ax, bx, ay, by = fx[0], fx[1], fy[0], fy[1]
+        return (rng.uniform(ax, bx), rng.uniform(ay, by))
+    off = {"edge": 0.0, "clear": model.clearance, "nearclear": model.clearance + 0.03e-3,
+           "tableout": -TABLE, "tableout2": -2 * TABLE}[kind]
+    edge = rng.choice(["xmin", "xmax", "ymin", "ymax"])
+    bx = rng.uniform(fx[0] + max(off, 0), fx[1] - max(off, 0)) if fx[1] - fx[0] > 2 * max(off, 0) else (fx[0] + fx[1]) / 2
+    by = rng.uniform(fy[0] + max(off, 0), fy[1] - max(off, 0)) if fy[1] - fy[0] > 2 * max(off, 0) else (fy[0] + fy[1]) / 2
+    if edge == "xmin":
+        bx = x0 + off - lx
+    elif edge == "xmax":
+        bx = x1 - off - hx
+    elif edge == "ymin":
+        by = y0 + off - ly
+    else:
+        by = y1 - off - hy
+    return (bx, by)
+
+
+def random_angles(model, g, rng, fold_limit=False):
+    K = 360 // g
+    n = model.n
+    for _ in range(1000):
+        ang = [rng.randrange(K) * g]
+        for i in range(1, n):
+            r = rng.random()
+            if fold_limit and r < 0.3:
+                f = rng.choice([-1, 1]) * (int(model.max_fold) // g) * g
+            elif r < 0.5:
+                f = 0
+            else:
+                f = rng.randrange(K) * g
+            ang.append((ang[-1] + f) % 360)
+        ang = tuple(ang)
+        pts = model.joints((0.0, 0.0), ang)
+        C = model.rects(pts, ang, TOUCH)
+        if any(collide(C[i], ang[i], C[j], ang[j]) for i in range(n) for j in range(i + 2, n)):
+            continue
+        if any(abs(norm180(ang[i + 1] - ang[i])) > model.max_fold + NUM_DEG for i in range(n - 1)):
+            continue
+        return ang
+    return None
+
+
+def random_walk(model, base, ang, g, mode, steps, rng):
+    b, a = base, ang
+    seen = {bkey(b, a)}
+    for _ in range(steps):
+        opts = []
+        for mv in model.moves(mode):
+            nb, na = model.apply(b, a, mv, g)
+            if bkey(nb, na) in seen:
+                continue
+            if isinstance(model.check_move(b, a, mv, g), tuple):
+                opts.append((nb, na))
+        if not opts:
+            break
+        b, a = rng.choice(opts)
+        seen.add(bkey(b, a))
+    return b, a
+
+
+# --------------------------------------------------------------------------
+# Running artic and judging its answer
+# --------------------------------------------------------------------------
+def wait_for_binary(path, max_wait=1200, every=30):
+    t0 = time.time()
+    while not os.path.exists(path):
+        if time.time() - t0 > max_wait:
+            sys.exit("artic binary %s missing for %d s" % (path, max_wait))
+        print("waiting for %s ..." % path, file=sys.stderr)
+        time.sleep(every)
+    return os.path.getmtime(path)
+
+
+def run_artic(artic, inst, kbpath, timeout):
+    cmd = [artic, "plan", kbpath, "--object", inst.objpath, "--mode", inst.mode,
+           "--format", "json", "--base", "%r,%r" % inst.base]
+    if inst.cellpath:
+        cmd += ["--cell", inst.cellpath]
+    for attempt in range(41):
+        if not os.path.exists(artic):
+            time.sleep(30)
+            continue
+        try:
+            p = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=timeout)
+        except subprocess.TimeoutExpired:
+            return cmd, None, "", "timeout"
+        except OSError as e:   # binary replaced under us
+            time.sleep(30)
+            continue
+        return cmd, p.returncode, p.stdout, p.stderr
+    return cmd, None, "", "binary missing"
+
+
+def fmt_moves(model, inst, plan):
+    return "; ".join(moves_to_actions(model, inst.base, inst.start, plan, inst.g))
+
+
+def close(a, b, tol=1e-6):
+    return a is not None and b is not None and len(a) == len(b) and all(abs(x - y) <= tol for x, y in zip(a, b))
+
+
+def judge(inst, rc, out, err, bfsres):
+    """Returns (verdict, details) with verdict agree | disagree | undecided."""
+    m = inst.model
+    start_v = m.violations(inst.base, inst.start)
+    full_goal = len(inst.goal) == m.n
+    goal_v = []
+    if full_goal:
+        gang = tuple(inst.goal[j + 1] for j in range(m.n))
+        goal_v = m.violations(inst.base, gang)
+    mine = {"plan": "plan of %s" % (len(bfsres[1]) if bfsres[0] == "plan" else "?"),
+            "none": "proven no plan", "undecided": "BFS undecided (depth %s fully explored)" % bfsres[1],
+            "rejected": "start rejected: " + "; ".join(start_v)}[bfsres[0]]
+    mine += " [start margin %.9g m]" % m.margin(inst.base, inst.start)
+    if goal_v:
+        mine += " | goal at p(0) violates: " + "; ".join(goal_v)
+    problems = []
+    if rc is None:
+        return "disagree", ["artic did not answer (%s)" % err.strip()[:300]], mine
+    # goal rules that do not depend on the base (g1, g4) and those that do (g2, g3)
+    goal_fixed = [x for x in goal_v if x[:2] in ("g1", "g4")]
+    goal_based = [x for x in goal_v if x[:2] in ("g2", "g3")]
+    # exit 1 is required when the start fails, or the goal fails rules that no
+    # base can fix, or (forward: p(0) never moves) the goal fails at p(0).
+    must_reject = bool(start_v or goal_fixed or (goal_based and inst.mode == "forward"))
+    may_reject = must_reject or bool(goal_based)
+    if rc == 1:
+        if not may_reject:
+            problems.append("artic rejected the start/goal (exit 1) but both are executable states: "
+                            + err.strip()[:400])
+        elif not must_reject and bfsres[0] == "plan":
+            return "ambiguous", ["artic rejected the goal placed at the start's p(0) (exit 1), but an executable "
+                                 "plan reaches it at another base: %s" % fmt_moves(m, inst, bfsres[1])], mine
+        return ("disagree" if problems else "agree"), problems, mine
+    if rc == 3:
+        if must_reject:
+            problems.append("artic: exit 3 (no plan) but the start/goal violates g1-g4: expected exit 1")
+        elif bfsres[0] == "plan":
+            problems.append("artic: no plan (exit 3) but a plan of %d exists: %s"
+                            % (len(bfsres[1]), fmt_moves(m, inst, bfsres[1])))
+        elif bfsres[0] == "undecided":
+            return "undecided", [], mine
+        return ("disagree" if problems else "agree"), problems, mine
+    if rc == 4:
+        if must_reject:
+            problems.append("artic: budget (exit 4) but the start/goal violates g1-g4: expected exit 1")
+        elif bfsres[0] == "none":
+            problems.append("artic: budget (exit 4); BFS proves there is no plan (expected exit 3)")
+        elif bfsres[0] == "plan":
+            return "artic-budget", ["artic gave up (exit 4); BFS plan of %d" % len(bfsres[1])], mine
+        return ("disagree" if problems else "undecided"), problems, mine
+    if rc != 0:
+        return "disagree", ["artic exit %d: %s" % (rc, err.strip()[:400])], mine
+    # ---- a plan: replay it with our own predicate ----
+    try:
+        js = json.loads(out)
+    except ValueError:
+        return "disagree", ["artic exit 0 but its output is not JSON: %r" % out[:200]], mine
+    acts = js.get("actions", [])
+    L = len(acts)
+    if js.get("length", L) != L:
+        problems.append("length field %s != %d actions" % (js.get("length"), L))
+    if start_v:
+        problems.append("artic planned from a start our predicate rejects: " + "; ".join(start_v))
+    if must_reject:
+        problems.append("artic planned although the start/goal violates g1-g4 (expected exit 1): "
+                        + "; ".join(start_v + goal_v))
+    b, a = inst.base, inst.start
+    bases = js.get("bases")
+    states = js.get("states")
+    g = inst.g
+    for s, act in enumerate(acts):
+        J, hold, fr, to = act.get("link"), act.get("hold"), act.get("from"), act.get("to")
+        if J is None or not (1 <= J <= m.n):
+            problems.append("step %d: bad link %r" % (s + 1, J))
+            break
+        if hold == J - 1:
+            kind = "f"
+        elif hold == J + 1:
+            kind = "b"
+        else:
+            problems.append("step %d: link %d held by %r" % (s + 1, J, hold))
+            break
+        if (kind == "f" and inst.mode == "backward") or (kind == "b" and inst.mode == "forward"):
+            problems.append("step %d: %s move in mode %s" % (s + 1, kind, inst.mode))
+        if kind == "b" and J == m.n:
+            problems.append("step %d: the last link turned backward" % (s + 1))
+            break
+        if fr % 360 != a[J - 1]:
+            problems.append("step %d: from=%s but link %d is at %d" % (s + 1, fr, J, a[J - 1]))
+            break
+        if (to - fr) % 360 == g % 360:
+            d = 1
+        elif (fr - to) % 360 == g % 360:
+            d = -1
+        else:
+            problems.append("step %d: %s->%s is not one step of %d" % (s + 1, fr, to, g))
+            break
+        mv = (kind, J, d)
+        pts = m.joints(b, a)
+        res = m.check_move(b, a, mv, g, assume_start_ok=(s > 0 or not start_v))
+        if not isinstance(res, tuple):
+            problems.append("step %d (link %d hold %d %d->%d) not executable: %s"
+                            % (s + 1, J, hold, fr, to, res))
+            break
+        # reported pivot, grasps, arms
+        piv = pts[J - 1] if kind == "f" else pts[J]
+        held = (J - 2 if J >= 2 else None) if kind == "f" else J
+        t, h = m.grasps(pts, a, kind, J, held)
+        if not close(act.get("pivot"), piv):
+            problems.append("step %d: pivot %s, expected %s" % (s + 1, act.get("pivot"), piv))
+        if not close(act.get("grasp_turn"), t):
+            problems.append("step %d: grasp_turn %s, expected %s" % (s + 1, act.get("grasp_turn"), t))
+        if h is not None and not close(act.get("grasp_hold"), h):
+            problems.append("step %d: grasp_hold %s, expected %s" % (s + 1, act.get("grasp_hold"), h))
+        hold_arm, turn_arm = res[3]
+        if act.get("arm_turn") != turn_arm or act.get("arm_hold") != hold_arm:
+            problems.append("step %d: arms hold=%s turn=%s, the first working assignment is hold=%s turn=%s"
+                            % (s + 1, act.get("arm_hold"), act.get("arm_turn"), hold_arm, turn_arm))
+        b, a = res[1], res[2]
+        if states and s + 1 < len(states) and tuple(x % 360 for x in states[s + 1]) != a:
+            problems.append("step %d: states[%d]=%s, replay gives %s" % (s + 1, s + 1, states[s + 1], list(a)))
+        if bases and s + 1 < len(bases) and not close(bases[s + 1], b):
+            problems.append("step %d: bases[%d]=%s, replay gives %s" % (s + 1, s + 1, bases[s + 1], b))
+    else:
+        if not goal_ok(a, inst.goal):
+            problems.append("the plan ends at %s, not at the goal" % (list(a),))
+    if not problems and isinstance(js.get("motions"), int):
+        runs, prev = 0, None
+        for act in acts:
+            k = (act.get("link"), act.get("hold"), (act.get("to") - act.get("from")) % 360,
+                 act.get("arm_hold"), act.get("arm_turn"))
+            if k != prev:
+                runs += 1
+            prev = k
+        if runs != js["motions"]:
+            problems.append("motions=%s, merging consecutive equal turns gives %d" % (js["motions"], runs))
+    if bfsres[0] == "plan":
+        B = len(bfsres[1])
+        if L == B and js.get("optimal") is not True:
+            problems.append("a shortest plan, but \"optimal\" is %r" % js.get("optimal"))
+        if L > B:
+            problems.append("artic's plan has %d actions; a shorter executable plan of %d exists: %s"
+                            % (L, B, fmt_moves(m, inst, bfsres[1])))
+        elif L < B and not problems:
+            problems.append("INTERNAL: artic's %d-action plan replays as executable but BFS found %d" % (L, B))
+    elif bfsres[0] == "none" and not problems:
+        problems.append("INTERNAL: BFS proved no plan but artic's plan replays as executable")
+    if inst.expect is not None and L != inst.expect:
+        problems.append("regression: expected %d action(s), artic gave %d" % (inst.expect, L))
+    if problems:
+        return "disagree", problems, mine
+    if bfsres[0] == "undecided":
+        return "undecided", [], mine
+    return "agree", [], mine
+
+
+# --------------------------------------------------------------------------
+# Instance generation
+# --------------------------------------------------------------------------
+OBJECTS = ["3x40", "5-link", "7x20", "4x25"]
+GRANS = [90, 45, 30]
+MODES = ["forward", "backward", "both"]
+BOUNDARY = ["random", "random", "edge", "clear", "nearclear", "tableout", "tableout2", "foldlimit", "randgoal"]
+
+FOUR_LINK = 'name = "4x25"\nlengths = [0.25, 0.25, 0.25, 0.25]\nthickness = 0.03\n'
+
+
+def setup_models(tmp):
+    cell = load_toml(os.path.join(REPO, "config/cells/baxter.toml"))
+    models = {}
+    for name in OBJECTS:
+        if name == "4x25":
+            path = os.path.join(tmp, "4x25.toml")
+            with open(path, "w") as f:
+                f.write(FOUR_LINK)
+        else:
+            path = os.path.join(REPO, "config/objects/%s.toml" % name)
+        models[name] = (path, load_toml(path))
+    return cell, models
+
+
+def fold_cell(tmp, cell, g):
+    """A copy of the Baxter cell whose max_fold_deg is the largest multiple of g
+    not above 150 (so folds exactly at the limit occur on the grid)."""
+    mf = (150 // g) * g
+    path = os.path.join(tmp, "baxter-fold%d.toml" % mf)
+    if not os.path.exists(path):
+        with open(os.path.join(REPO, "config/cells/baxter.toml")) as f:
+            txt = f.read()
+        lines = [("max_fold_deg = %d.0" % mf) if l.startswith("max_fold_deg") else l for l in txt.splitlines()]
+        with open(path, "w") as f:
+            f.write("\n".join(lines) + "\n")
+    c = dict(cell)
+    c["max_fold_deg"] = float(mf)
+    return path, c
+
+
+def gen_instance(rng, tmp, cell, models, objname, g, mode):
+    objpath, obj = models[objname]
+    kind = rng.choice(BOUNDARY)
+    cellpath, c = None, cell
+    if kind == "foldlimit" and 150 % g != 0:
+        cellpath, c = fold_cell(tmp, cell, g)
+    model = Model(obj, c)
+    for _ in range(200):
+        ang = random_angles(model, g, rng, fold_limit=(kind == "foldlimit"))
+        if ang is None:
+            continue
+        bkind = kind if kind in ("edge", "clear", "nearclear", "tableout", "tableout2") else "random"
+        if kind in ("random", "foldlimit", "randgoal") and rng.random() < 0.3:
+            bkind = rng.choice(["edge", "clear"])
+        base = choose_base(model, ang, rng, bkind)
+        if base is None:
+            continue
+        v = model.violations(base, ang)
+        if v and kind != "tableout2":
+            continue
+        if kind == "tableout2":
+            if not (len(v) == 1 and v[0].startswith("g2")):
+                continue
+            goal = {j + 1: ang[j] for j in range(model.n)}
+            goal[model.n] = (goal[model.n] + g) % 360
+            return Instance(objname, model, objpath, cellpath, g, mode, ang, base, goal, kind)
+        if kind == "randgoal":
+            K = 360 // g
+            ks = rng.sample(range(1, model.n + 1), rng.randint(1, min(2, model.n)))
+            goal = {j: rng.randrange(K) * g for j in ks}
+        else:
+            steps = rng.randint(1, 6 if model.n <= 4 and g >= 45 else 4)
+            gb, ga = random_walk(model, base, ang, g, mode, steps, rng)
+            if ga == ang:
+                continue
+            if rng.random() < 0.3:
+                diff = [j + 1 for j in range(model.n) if ga[j] != ang[j]]
+                ks = set(rng.sample(diff, 1)) | set(j for j in range(1, model.n + 1) if rng.random() < 0.4)
+                goal = {j: ga[j - 1] for j in sorted(ks)}
+            else:
+                goal = {j + 1: ga[j] for j in range(model.n)}
+        if goal_ok(ang, goal):
+            continue
+        return Instance(objname, model, objpath, cellpath, g, mode, ang, base, goal, kind)
+    return None
+
+
+def regressions(cell, models):
+    out = []
+    # R1: the 5-link preset, 90 deg, forward, at the cell's object_base.
+    path, obj = models["5-link"]
+    m = Model(obj, cell)
+    i = Instance("5-link", m, path, None, 90, "forward", (270, 180, 270, 0, 0), m.object_base,
+                 {1: 270, 2: 180, 3: 180, 4: 270, 5: 270}, "R1", "1 action: link 3 -90 holding link 2")
+    i.expect = 1
+    out.append(i)
+    # R2: 3x40, 30 deg, both: link 3 (at 0 deg) ends exactly at the table's x_max.
+    path, obj = models["3x40"]
+    m = Model(obj, cell)
+    ang = (240, 300, 0)
+    lx, hx, ly, hy = place_box(m, ang)
+    base = (m.tmax[0] - hx, m.object_base[1])
+    i = Instance("3x40", m, path, None, 30, "both", ang, base, {1: 240, 2: 270, 3: 330}, "R2",
+                 "link 3's end exactly on x_max (margin 0 < clearance)")
+    i.expect = 1
+    out.append(i)
+    # R3: 3x40, 10 deg, forward: the object 10.03 mm inside the table's x_max edge.
+    ang = (20, 250, 180)
+    edge, base = regression_r3_base(m, ang)
+    i = Instance("3x40", m, path, None, 10, "forward", ang, base, {1: 30, 2: 260, 3: 190}, "R3",
+                 "object 10.03 mm inside the %s edge" % edge)
+    i.expect = 1
+    out.append(i)
+    return out
+
+
+def regression_r3_base(m, ang):
+    """The base point putting the object exactly 10.03 mm (clearance + 0.03 mm)
+    inside the table's x_max edge, at the cell's object_base y.  (Of the four
+    edges, x_max is the one where the single action, link 1 +10 deg about p(0),
+    is executable -- it moves the x_max-most corners inward -- yet the old
+    planner answered "no plan"; at x_min it agreed, at y_min/y_max the goal
+    itself is off the table.)"""
+    lx, hx, ly, hy = place_box(m, ang)
+    off = m.clearance + 0.03e-3
+    return "x_max", (m.tmax[0] - off - hx, m.object_base[1])
+
+
+
+def selftest(seed, count):
+    """Cross-check the exact sweep primitives against dense sampling."""
+    rng = random.Random(seed)
+    bad = 0
+    hits = [0, 0]
+    for k in range(count):
+        c = (rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3))
+        delta = rng.choice([-1, 1]) * rng.choice([10, 30, 45, 90, rng.uniform(1, 120)])
+        # arcs
+        q = (rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5))
+        b = (rng.uniform(-1, 1), rng.uniform(-1, 1))
+        arc = Arc(q, c, delta)
+        samp = [arc.point(delta * i / 4000.0) for i in range(4001)]
+        lo, hi = arc.dot_range((0.0, 1.0))
+        if abs(lo - min(p[1] for p in samp)) > 1e-6 or abs(hi - max(p[1] for p in samp)) > 1e-6:
+            bad += 1
+            print("selftest: dot_range", q, c, delta)
+        if abs(arc.max_dist(b) - max(dist(p, b) for p in samp)) > 1e-6 or \
+                abs(arc.min_dist(b) - min(dist(p, b) for p in samp)) > 1e-6:
+            bad += 1
+            print("selftest: max/min_dist", q, c, delta, b)
+        # swept rectangles (disjoint at phi = 0)
+        A = rect((rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3)), rng.uniform(0, 360), rng.uniform(0.05, 0.4),
+                 0.03, TOUCH)
+        angA = None
+        angB = rng.uniform(0, 360)
+        B = rect((rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3)), angB, rng.uniform(0.05, 0.4), 0.03, TOUCH)
+        angA = atan2d(A[1][1] - A[0][1], A[1][0] - A[0][0])
+        if collide(A, angA, B, angB):
+            continue
+        exact = swept_collide(A, angA, B, angB, c, delta)
+        N = 3000
+        hit = None
+        for i in range(N + 1):
+            phi = delta * i / N
+            if overlap_depth(A, angA, [rot(v, c, phi) for v in B], angB + phi) > 1e-7:
+                hit = phi
+                break
+        hits[0] += exact is not None
+        hits[1] += hit is not None
+        if (hit is not None) and exact is None:
+            bad += 1
+            print("selftest: sweep missed a collision at", hit, A, B, c, delta)
+        if exact is not None and overlap_depth(A, angA, [rot(v, c, exact) for v in B], angB + exact) <= NUM:
+            bad += 1
+            print("selftest: sweep reported a non-collision", exact)
+    print("selftest: %d cases, %d failures (sweep collisions: exact %d, sampled %d)" % (count, bad, hits[0], hits[1]))
+    return bad
+
+# --------------------------------------------------------------------------
+# Main
+# --------------------------------------------------------------------------
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--instances", type=int, default=50)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--artic", default=os.path.join(REPO, "target/release/artic"))
+    ap.add_argument("--budget", type=int, default=20000, help="BFS state budget per instance")
+    ap.add_argument("--regressions", action="store_true", help="run only the three known regressions")
+    ap.add_argument("--timeout", type=float, default=300.0, help="seconds per artic call")
+    ap.add_argument("--save", help="write the KB of every disagreement into this directory")
+    ap.add_argument("--objects", default=",".join(OBJECTS))
+    ap.add_argument("--grans", default=",".join(map(str, GRANS)))
+    ap.add_argument("--modes", default=",".join(MODES))
+    ap.add_argument("-v", "--verbose", action="store_true")
+    ap.add_argument("--selftest", type=int, metavar="N", help="check the exact sweep primitives on N random cases")
+    args = ap.parse_args()
+    if args.selftest:
+        sys.exit(1 if selftest(args.seed, args.selftest) else 0)
+    artic = os.path.abspath(args.artic)
+    mtime0 = wait_for_binary(artic)
+    print("artic: %s (mtime %s)" % (artic, time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(mtime0))))
+    rng = random.Random(args.seed)
+    tmp = tempfile.mkdtemp(prefix="artic-outsider-")
+    cell, models = setup_models(tmp)
+    if args.regressions:
+        insts = regressions(cell, models)
+    else:
+        objs = args.objects.split(",")
+        grans = [int(x) for x in args.grans.split(",")]
+        modes = args.modes.split(",")
+        combos = [(o, g, md) for o in objs for g in grans for md in modes]
+        insts = []
+        k = 0
+        while len(insts) < args.instances:
+            o, g, md = combos[k % len(combos)]
+            k += 1
+            inst = gen_instance(rng, tmp, cell, models, o, g, md)
+            if inst is not None:
+                insts.append(inst)
+    table = collections.OrderedDict()
+    disagreements = []
+    ambiguous = []
+    for idx, inst in enumerate(insts):
+        kb = kb_text(inst.model.n, inst.g, inst.start, inst.goal,
+                     "outsider instance %d: %s %d deg %s, %s %s" % (idx, inst.objname, inst.g, inst.mode,
+                                                                    inst.kind, inst.note))
+        kbpath = os.path.join(tmp, "inst%04d.lp" % idx)
+        with open(kbpath, "w") as f:
+            f.write(kb)
+        t0 = time.time()
+        bres = bfs(inst.model, inst.base, inst.start, inst.goal, inst.g, inst.mode, args.budget)
+        t1 = time.time()
+        cmd, rc, out, err = run_artic(artic, inst, kbpath, args.timeout)
+        t2 = time.time()
+        verdict, problems, mine = judge(inst, rc, out, err, bres)
+        key = (inst.objname, inst.g, inst.mode)
+        row = table.setdefault(key, collections.Counter())
+        row["instances"] += 1
+        row[verdict] += 1
+        try:
+            theirs = "exit %s" % rc + ((", plan of %d" % len(json.loads(out)["actions"])) if rc == 0 else "")
+        except Exception:
+            theirs = "exit %s" % rc
+        if verdict == "ambiguous":
+            ambiguous.append((idx, problems))
+            print("[%d] AMBIGUOUS %s %d %s base=%r,%r: %s" % (idx, inst.objname, inst.g, inst.mode,
+                  inst.base[0], inst.base[1], problems[0]))
+        if args.verbose or verdict == "disagree":
+            print("[%d] %s %s %d %s %s base=%r,%r: mine=%s artic=%s (bfs %.1fs, artic %.1fs)"
+                  % (idx, verdict.upper(), inst.objname, inst.g, inst.mode, inst.kind,
+                     inst.base[0], inst.base[1], mine, theirs, t1 - t0, t2 - t1), flush=True)
+        if verdict == "disagree":
+            d = {"index": idx, "object": inst.objname, "objpath": inst.objpath, "cell": inst.cellpath,
+                 "g": inst.g, "mode": inst.mode, "base": inst.base, "kb": kb, "mine": mine,
+                 "artic": theirs, "stderr": err, "problems": problems, "command": " ".join(cmd)}
+            disagreements.append(d)
+            for p in problems:
+                print("    - " + p)
+            print("    artic said: " + err.strip().replace("\n", " ")[:600])
+            print("    command: " + " ".join(cmd))
+            print("    " + kb.replace("\n", "\n    "))
+            if args.save:
+                os.makedirs(args.save, exist_ok=True)
+                name = "disagree-%d-%s-%d-%s" % (idx, inst.objname, inst.g, inst.mode)
+                with open(os.path.join(args.save, name + ".lp"), "w") as f:
+                    f.write(kb + "%% base %r,%r  object %s  cell %s  mode %s\n%% mine: %s\n%% artic: %s\n"
+                            % (inst.base[0], inst.base[1], inst.objpath, inst.cellpath or "baxter",
+                               inst.mode, mine, theirs)
+                            + "".join("%% %s\n" % p for p in problems))
+    # summary
+    cols = ["instances", "agree", "disagree", "undecided", "artic-budget", "ambiguous"]
+    print()
+    print("%-8s %4s %-9s " % ("object", "g", "mode") + " ".join("%12s" % c for c in cols))
+    tot = collections.Counter()
+    for (o, g, md), row in table.items():
+        print("%-8s %4d %-9s " % (o, g, md) + " ".join("%12d" % row[c] for c in cols))
+        tot.update(row)
+    print("%-8s %4s %-9s " % ("total", "", "") + " ".join("%12d" % tot[c] for c in cols))
+    print("(undecided = BFS exhausted its budget of %d states without an answer; ambiguous = exit 1 for a"
+          " goal that fails g2/g3 only at the start's p(0) while a backward plan reaches it elsewhere)"
+          % args.budget)
+    mtime1 = os.path.getmtime(artic) if os.path.exists(artic) else None
+    if mtime1 != mtime0:
+        print("WARNING: the artic binary changed during the run (mtime %s -> %s): rerun"
+              % (time.ctime(mtime0), mtime1 and time.ctime(mtime1)))
+    print("temporary files: %s" % tmp)
+    sys.exit(1 if disagreements else 0)
+
+
+if __name__ == "__main__":
+    main()
