@@ -123,7 +123,10 @@ impl ObjectModel {
             });
         }
         let keys = (0..self.lengths.len()).map(|i| format!("lengths[{i}]"));
-        for (key, v) in keys.zip(self.lengths.iter().copied()).chain([("thickness".into(), self.thickness)]) {
+        for (key, v) in keys
+            .zip(self.lengths.iter().copied())
+            .chain([("thickness".into(), self.thickness)])
+        {
             positive(path, &key, v)?;
             if v <= 2.0 * tol::TOUCH {
                 return Err(ModelError::Invalid {
@@ -450,7 +453,9 @@ pub fn relative_deg(rel: f64) -> f64 {
 
 /// Is `p` within some arm's reach (rule g3)?
 fn reachable(cell: &Cell, p: P2) -> bool {
-    [cell.left, cell.right].iter().any(|arm| dist(p, arm.base) <= arm.reach + tol::NUM)
+    [cell.left, cell.right]
+        .iter()
+        .any(|arm| dist(p, arm.base) <= arm.reach + tol::NUM)
 }
 
 fn dist(a: P2, b: P2) -> f64 {
@@ -459,12 +464,17 @@ fn dist(a: P2, b: P2) -> f64 {
 
 /// Most evaluations [`advance`] makes before it gives up on one condition.
 const MAX_ADVANCE_STEPS: usize = 10_000_000;
+/// A step this small (radians) means the slack is about to reach zero: a point
+/// moves less than a picometre, so the condition is within 1 pm of its
+/// tolerance boundary, and counts as failing (without this, the steps of a
+/// violation approached from outside shrink forever).
+const MIN_ADVANCE_STEP: f64 = 1e-12;
 
 /// Conservative advancement: does `slack(φ) > 0` hold for every φ between 0 and
 /// `delta`, where `slack` changes by at most `speed` per radian? Evaluates at
 /// φ = 0, then steps by `slack / speed` (nothing in between can reach zero) and
 /// ends with φ = `delta`. Callers add [`tol::NUM`] to their slack, so equality
-/// passes. `Err(φ)`: the condition fails at φ (or could not be
+/// passes; a step below [`MIN_ADVANCE_STEP`] fails. `Err(φ)`: the condition fails at φ (or could not be
 /// decided within [`MAX_ADVANCE_STEPS`], reported at the angle reached).
 fn advance(delta: f64, speed: f64, mut slack: impl FnMut(f64) -> f64) -> Result<(), f64> {
     let (total, sign) = (delta.abs(), delta.signum());
@@ -478,9 +488,47 @@ fn advance(delta: f64, speed: f64, mut slack: impl FnMut(f64) -> f64) -> Result<
         if phi >= total {
             return Ok(());
         }
+        if s / speed < MIN_ADVANCE_STEP {
+            return Err(sign * phi);
+        }
         phi = (phi + s / speed).min(total);
     }
     Err(sign * phi)
+}
+
+/// Conservative advancement for a smooth condition: `slack(φ)` returns the
+/// slack and its derivative in φ, and |slack''| ≤ `curvature`. From φ, the
+/// slack stays positive while s + s'·h − curvature·h²/2 > 0 (Taylor with the
+/// bound), so the next angle is φ + h at that quadratic's root: long steps
+/// where the slack grows, and never past a zero. Same contract as [`advance`].
+fn advance_smooth(delta: f64, curvature: f64, mut slack: impl FnMut(f64) -> (f64, f64)) -> Result<(), f64> {
+    let (total, sign) = (delta.abs(), delta.signum());
+    let c = curvature.max(f64::MIN_POSITIVE);
+    let mut phi = 0.0;
+    for _ in 0..MAX_ADVANCE_STEPS {
+        let (s, ds) = slack(sign * phi);
+        if s.is_nan() || s <= 0.0 {
+            return Err(sign * phi);
+        }
+        if phi >= total {
+            return Ok(());
+        }
+        let d = sign * ds;
+        // The positive root of s + d h − c h² / 2, in the form without cancellation.
+        let root = (d * d + 2.0 * c * s).sqrt();
+        let h = if d <= 0.0 { 2.0 * s / (root - d) } else { (d + root) / c };
+        if h < MIN_ADVANCE_STEP {
+            return Err(sign * phi);
+        }
+        phi = (phi + h).min(total);
+    }
+    Err(sign * phi)
+}
+
+/// A point turning about `pivot`: where it is at φ and its velocity d/dφ.
+fn turning(p: P2, pivot: P2, phi: f64) -> (P2, P2) {
+    let q = rotate_point(p, pivot, phi);
+    (q, [-(q[1] - pivot[1]), q[0] - pivot[0]])
 }
 
 /// Can the named arms execute a turn by `delta` radians about `pivot`: the
@@ -515,10 +563,21 @@ pub fn arms_problem(
         }
     }
     let (side, grasp) = turn?;
-    let speed = dist(grasp, pivot);
+    let rho = dist(grasp, pivot);
     let at = |phi: f64| rotate_point(grasp, pivot, phi);
+    // |t(φ) − q|² and its derivative; its second derivative is bounded by 2ρ|pivot − q|.
+    let squared = |phi: f64, q: P2| {
+        let (t, v) = turning(grasp, pivot, phi);
+        let d = [t[0] - q[0], t[1] - q[1]];
+        (d[0] * d[0] + d[1] * d[1], 2.0 * (d[0] * v[0] + d[1] * v[1]))
+    };
     let a = arm(side);
-    if let Err(phi) = advance(delta, speed, |phi| a.reach + tol::NUM - dist(at(phi), a.base)) {
+    let reach = (a.reach + tol::NUM).powi(2);
+    let reach_curv = 2.0 * rho * dist(pivot, a.base);
+    if let Err(phi) = advance_smooth(delta, reach_curv, |phi| {
+        let (d2, dd2) = squared(phi, a.base);
+        (reach - d2, -dd2)
+    }) {
         return Some(format!(
             "the turning arm ({side:?}) cannot follow the arc: {:.0} mm beyond its reach {:.1}° into the turn",
             (dist(at(phi), a.base) - a.reach) * 1e3,
@@ -526,7 +585,12 @@ pub fn arms_problem(
         ));
     }
     let (_, h) = hold?;
-    if let Err(phi) = advance(delta, speed, |phi| dist(at(phi), h) - cell.min_gripper_spacing + tol::NUM) {
+    let spacing = (cell.min_gripper_spacing - tol::NUM).max(0.0).powi(2);
+    if let Err(phi) = advance_smooth(delta, 2.0 * rho * dist(pivot, h), |phi| {
+        let (d2, dd2) = squared(phi, h);
+        // Strictly positive slack is required: a spacing of 0 always holds.
+        (d2 - spacing + f64::MIN_POSITIVE, dd2)
+    }) {
         return Some(format!(
             "the grippers come {:.1} mm close, {:.1}° into the turn (at least {:.0} mm)",
             dist(at(phi), h) * 1e3,
@@ -535,11 +599,14 @@ pub fn arms_problem(
         ));
     }
     // Left gripper's y ≥ right gripper's y − NUM all along the arc.
-    let order = |phi: f64| match side {
-        ArmSide::Right => h[1] - at(phi)[1] + tol::NUM,
-        ArmSide::Left => at(phi)[1] - h[1] + tol::NUM,
+    let order = |phi: f64| {
+        let (t, v) = turning(grasp, pivot, phi);
+        match side {
+            ArmSide::Right => (h[1] - t[1] + tol::NUM, -v[1]),
+            ArmSide::Left => (t[1] - h[1] + tol::NUM, v[1]),
+        }
     };
-    if let Err(phi) = advance(delta, speed, order) {
+    if let Err(phi) = advance_smooth(delta, rho, order) {
         return Some(format!(
             "the grippers cross {:.1}° into the turn (the left one would be right of the right one)",
             phi.to_degrees()
@@ -580,16 +647,29 @@ pub fn swept_problem(
             .fold(0.0, f64::max)
     };
     for m in turned.clone() {
-        let table = |phi: f64| {
-            let (a, b) = moving(phi, m);
-            margin(cell, &link_corners(a, b, w)) - required + tol::NUM
-        };
-        if let Err(phi) = advance(delta, speed(m), table) {
-            return Some(format!(
-                "link {} leaves the table (or its edge clearance) {:.1}° into the turn",
-                m + 1,
-                phi.to_degrees()
-            ));
+        // The table, per corner and side: x_max − x and the others, each a smooth
+        // function of φ with |f''| ≤ the corner's radius.
+        for corner in link_corners(pts[m], pts[m + 1], w) {
+            let rho = dist(corner, pivot);
+            for side in 0..4 {
+                let slack = |phi: f64| {
+                    let (c, v) = turning(corner, pivot, phi);
+                    let (value, rate) = match side {
+                        0 => (c[0] - cell.table_min[0], v[0]),
+                        1 => (cell.table_max[0] - c[0], -v[0]),
+                        2 => (c[1] - cell.table_min[1], v[1]),
+                        _ => (cell.table_max[1] - c[1], -v[1]),
+                    };
+                    (value - required + tol::NUM, rate)
+                };
+                if let Err(phi) = advance_smooth(delta, rho, slack) {
+                    return Some(format!(
+                        "link {} leaves the table (or its edge clearance) {:.1}° into the turn",
+                        m + 1,
+                        phi.to_degrees()
+                    ));
+                }
+            }
         }
         for s in (0..n).filter(|s| !turned.contains(s) && s.abs_diff(m) >= 2) {
             let fixed = core_corners(pts[s], pts[s + 1], w);
@@ -651,7 +731,10 @@ mod tests {
         let core = |a: P2, b: P2| core_corners(a, b, 0.1);
         let a = core([0.0, 0.0], [1.0, 0.0]);
         assert!(cores_collide(&a, &core([0.5, -0.5], [0.5, 0.5])), "crossing");
-        assert!(!cores_collide(&a, &core([0.0, 0.1], [1.0, 0.1])), "touching side by side");
+        assert!(
+            !cores_collide(&a, &core([0.0, 0.1], [1.0, 0.1])),
+            "touching side by side"
+        );
         assert!(
             !cores_collide(&a, &core([0.0, 0.1 - 1.9 * tol::TOUCH], [1.0, 0.1 - 1.9 * tol::TOUCH])),
             "overlapping by less than 2 TOUCH"
@@ -674,11 +757,27 @@ mod tests {
         let at = |phi: f64| rotate_point([1.0, 0.0], [0.0, 0.0], phi);
         let half = std::f64::consts::FRAC_PI_2;
         assert!(advance(half, 1.0, |phi| 0.999 - at(phi)[1]).is_err());
-        assert!(advance(half, 1.0, |phi| 1.0 + tol::NUM - at(phi)[1]).is_ok(), "equality passes");
+        assert!(
+            advance(half, 1.0, |phi| 1.0 + tol::NUM - at(phi)[1]).is_ok(),
+            "equality passes"
+        );
         // Its x peaks at 1 in the middle of a turn from −45° to +45°: not at the ends.
         let at = |phi: f64| rotate_point(rotate_point([1.0, 0.0], [0.0; 2], -half / 2.0), [0.0; 2], phi);
         assert!(advance(half, 1.0, |phi| 0.9999 - at(phi)[0]).is_err());
-        assert!(advance(-half, 1.0, |phi| 0.9999 - at(phi)[0]).is_ok(), "turning the other way");
+        assert!(
+            advance(-half, 1.0, |phi| 0.9999 - at(phi)[0]).is_ok(),
+            "turning the other way"
+        );
+        // The same with the second-order steps: value and derivative of x.
+        let x = |phi: f64| {
+            let (p, v) = turning(rotate_point([1.0, 0.0], [0.0; 2], -half / 2.0), [0.0; 2], phi);
+            (p[0], v[0])
+        };
+        assert!(advance_smooth(half, 1.0, |phi| (0.9999 - x(phi).0, -x(phi).1)).is_err());
+        assert!(advance_smooth(half, 1.0, |phi| (1.0 + tol::NUM - x(phi).0, -x(phi).1)).is_ok());
+        assert!(advance_smooth(-half, 1.0, |phi| (0.9999 - x(phi).0, -x(phi).1)).is_ok());
+        let y = |phi: f64| turning([1.0, 0.0], [0.0; 2], phi);
+        assert!(advance_smooth(half, 1.0, |phi| (0.999 - y(phi).0[1], -y(phi).1[1])).is_err());
     }
 
     #[test]

@@ -91,23 +91,43 @@ pub fn cuboid(length: f64, width: f64, margin: f64) -> Cuboid {
     ))
 }
 
-/// A geometric state: angles (steps) and base point on the 10 nm grid.
-#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+/// A geometric state: angles (steps) and the exact base point. Two states are
+/// the same state when their angles are equal and their base points fall in
+/// the same cell of a 10 nm grid (the search's duplicate detection); every
+/// check uses the exact base point, which a plan's replay reproduces.
+#[derive(Clone, Debug)]
 pub struct GeoState {
     pub angles: Vec<u16>,
-    pub base: [i64; 2],
+    cell: [i64; 2],
+    base: P2,
+}
+
+impl PartialEq for GeoState {
+    fn eq(&self, other: &Self) -> bool {
+        self.cell == other.cell && self.angles == other.angles
+    }
+}
+
+impl Eq for GeoState {}
+
+impl std::hash::Hash for GeoState {
+    fn hash<H: std::hash::Hasher>(&self, h: &mut H) {
+        self.angles.hash(h);
+        self.cell.hash(h);
+    }
 }
 
 impl GeoState {
     pub fn new(angles: Vec<u16>, base: P2) -> Self {
         Self {
             angles,
-            base: [(base[0] / GRID).round() as i64, (base[1] / GRID).round() as i64],
+            cell: [(base[0] / GRID).round() as i64, (base[1] / GRID).round() as i64],
+            base,
         }
     }
 
     pub fn base(&self) -> P2 {
-        [self.base[0] as f64 * GRID, self.base[1] as f64 * GRID]
+        self.base
     }
 }
 
@@ -135,7 +155,11 @@ struct Placed {
 
 /// max over α in the arc from `a0` turning by `delta` (radians, either sign) of cos(α − `beta`).
 pub fn max_cos(a0: f64, delta: f64, beta: f64) -> f64 {
-    let (lo, hi) = if delta >= 0.0 { (a0, a0 + delta) } else { (a0 + delta, a0) };
+    let (lo, hi) = if delta >= 0.0 {
+        (a0, a0 + delta)
+    } else {
+        (a0 + delta, a0)
+    };
     // Is beta (mod 2π) inside [lo, hi]?
     let tau = std::f64::consts::TAU;
     let k = ((lo - beta) / tau).ceil();
@@ -175,16 +199,28 @@ impl Arc {
     fn max_dist(&self, q: P2) -> f64 {
         let d = [self.pivot[0] - q[0], self.pivot[1] - q[1]];
         let c = d[0].hypot(d[1]);
-        let cos = if c == 0.0 { 1.0 } else { max_cos(self.a0, self.delta, d[1].atan2(d[0])) };
-        (c * c + self.radius * self.radius + 2.0 * self.radius * c * cos).max(0.0).sqrt()
+        let cos = if c == 0.0 {
+            1.0
+        } else {
+            max_cos(self.a0, self.delta, d[1].atan2(d[0]))
+        };
+        (c * c + self.radius * self.radius + 2.0 * self.radius * c * cos)
+            .max(0.0)
+            .sqrt()
     }
 
     /// The smallest distance from `q` to a point of the arc.
     fn min_dist(&self, q: P2) -> f64 {
         let d = [q[0] - self.pivot[0], q[1] - self.pivot[1]];
         let c = d[0].hypot(d[1]);
-        let cos = if c == 0.0 { 1.0 } else { max_cos(self.a0, self.delta, d[1].atan2(d[0])) };
-        (c * c + self.radius * self.radius - 2.0 * self.radius * c * cos).max(0.0).sqrt()
+        let cos = if c == 0.0 {
+            1.0
+        } else {
+            max_cos(self.a0, self.delta, d[1].atan2(d[0]))
+        };
+        (c * c + self.radius * self.radius - 2.0 * self.radius * c * cos)
+            .max(0.0)
+            .sqrt()
     }
 }
 
@@ -275,10 +311,7 @@ fn sweep_hits(moving: &[P2; 4], fixed: &[P2; 4], pivot: P2, delta: f64) -> bool 
 
 /// The core of `core` grown by `m` on every side (a rectangle given by its corners in order).
 fn grown_quad(q: &[P2; 4], m: f64) -> [P2; 4] {
-    let c = [
-        (q[0][0] + q[2][0]) / 2.0,
-        (q[0][1] + q[2][1]) / 2.0,
-    ];
+    let c = [(q[0][0] + q[2][0]) / 2.0, (q[0][1] + q[2][1]) / 2.0];
     let u = unit([q[1][0] - q[0][0], q[1][1] - q[0][1]]);
     let v = unit([q[3][0] - q[0][0], q[3][1] - q[0][1]]);
     q.map(|p| {
@@ -476,9 +509,7 @@ impl<'a> GeoSpace<'a> {
             }
             if let Some(h) = hold {
                 let a = arm(hold_arm);
-                if dist(h, a.base) > a.reach + tol::NUM
-                    || arc.min_dist(h) < self.cell.min_gripper_spacing - tol::NUM
-                {
+                if dist(h, a.base) > a.reach + tol::NUM || arc.min_dist(h) < self.cell.min_gripper_spacing - tol::NUM {
                     continue;
                 }
                 // The left gripper's y ≥ the right gripper's y − NUM all along the arc.
@@ -536,7 +567,8 @@ impl<'a> GeoSpace<'a> {
 
     /// Is `mv` executable from `s`?
     pub fn executable(&self, s: &GeoState, mv: Move) -> bool {
-        self.motion_ok(&s.angles, &self.place(&s.angles, s.base()), mv).is_some()
+        self.motion_ok(&s.angles, &self.place(&s.angles, s.base()), mv)
+            .is_some()
     }
 }
 

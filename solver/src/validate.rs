@@ -143,7 +143,8 @@ pub fn validate_geometry(
     }
     for (i, a) in plan.actions.iter().enumerate() {
         let step = i + 1;
-        (base, angles) = geometric_step(problem.granularity, object, cell, base, &angles, a).map_err(|m| at(step, m))?;
+        (base, angles) =
+            geometric_step(problem.granularity, object, cell, base, &angles, a).map_err(|m| at(step, m))?;
         if let Some(bases) = &plan.bases {
             match bases.get(step) {
                 Some(&b) if close(b, base) => {}
@@ -214,47 +215,48 @@ pub fn geometric_step(
     if let Some(problem) = swept_problem(object, cell, &pts, turned.clone(), pivot, delta, required) {
         return Err(problem);
     }
-    // Rule 5: grasps on the right links, the arms executing the turn.
-    // Is `q` on the segment of link j (within 1 µm)?
-    let on_link = |q: [f64; 2], j: usize| {
-        let (a, b) = (pts[j - 1], pts[j]);
-        let d = [b[0] - a[0], b[1] - a[1]];
-        let l2 = d[0] * d[0] + d[1] * d[1];
-        let t = (((q[0] - a[0]) * d[0] + (q[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0);
-        close(q, [a[0] + t * d[0], a[1] + t * d[1]])
-    };
+    // Rule 5: the definition's grasps — the turned link's middle, the held link
+    // HOLD_OFFSET from the pivot — and the arms executing the turn. A plan's
+    // grasps must be those (within 1 µm: plans are written rounded); the checks
+    // use the exact points, so rounding never decides an equality.
     let held = usize::from(a.hold);
     let has_hold = held >= 1 && held <= n;
+    let turn = [
+        (pts[link - 1][0] + pts[link][0]) / 2.0,
+        (pts[link - 1][1] + pts[link][1]) / 2.0,
+    ];
+    let hold = has_hold.then(|| {
+        let other = if forward { pts[held - 1] } else { pts[held] };
+        let t = HOLD_OFFSET.min(object.lengths[held - 1] / 2.0) / object.lengths[held - 1];
+        [
+            pivot[0] + (other[0] - pivot[0]) * t,
+            pivot[1] + (other[1] - pivot[1]) * t,
+        ]
+    });
     if let Some(grasp) = a.grasp_turn {
-        if !on_link(grasp, link) {
-            return Err(format!("the turning grasp {grasp:?} is not on link {link}"));
+        if !close(grasp, turn) {
+            return Err(format!(
+                "the turning grasp {grasp:?} is not the middle {turn:?} of link {link}"
+            ));
         }
     }
     if let Some(grasp) = a.grasp_hold {
-        if !has_hold || !on_link(grasp, held) {
-            return Err(format!("the holding grasp {grasp:?} is not on link {held}"));
+        match hold {
+            Some(h) if close(grasp, h) => {}
+            _ => {
+                return Err(format!(
+                    "the holding grasp {grasp:?} is not on link {held}, {HOLD_OFFSET} m from the joint"
+                ))
+            }
         }
     }
-    let assignments: Vec<(Option<(ArmSide, [f64; 2])>, Option<(ArmSide, [f64; 2])>)> = if a.arm_turn.is_some() {
-        vec![(a.arm_turn.zip(a.grasp_turn), a.arm_hold.zip(a.grasp_hold))]
-    } else {
-        // No arms in the plan: the definition's grasps, both assignments in its order.
-        let turn = [
-            (pts[link - 1][0] + pts[link][0]) / 2.0,
-            (pts[link - 1][1] + pts[link][1]) / 2.0,
-        ];
-        let hold = has_hold.then(|| {
-            let other = if forward { pts[held - 1] } else { pts[held] };
-            let t = HOLD_OFFSET.min(object.lengths[held - 1] / 2.0) / object.lengths[held - 1];
-            [
-                pivot[0] + (other[0] - pivot[0]) * t,
-                pivot[1] + (other[1] - pivot[1]) * t,
-            ]
-        });
-        [(ArmSide::Left, ArmSide::Right), (ArmSide::Right, ArmSide::Left)]
+    let assignments: Vec<(Option<(ArmSide, [f64; 2])>, Option<(ArmSide, [f64; 2])>)> = match a.arm_turn {
+        Some(side) => vec![(Some((side, turn)), a.arm_hold.zip(hold))],
+        // No arms in the plan: both assignments, in the definition's order.
+        None => [(ArmSide::Left, ArmSide::Right), (ArmSide::Right, ArmSide::Left)]
             .into_iter()
             .map(|(h, t)| (Some((t, turn)), hold.map(|p| (h, p))))
-            .collect()
+            .collect(),
     };
     if has_hold && assignments.iter().any(|(_, h)| h.is_none()) {
         return Err(format!("the action names no arm holding link {held}"));

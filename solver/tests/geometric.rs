@@ -1,21 +1,40 @@
-//! The geometric planner on the shipped presets: random collision-free start and
-//! goal configurations; plans are checked state by state with the independent
-//! checker of `artic_solver::geometry` (separating axes, not parry), replayed by
-//! the angle validator, never shorter than the angle-only optimum, and as short
-//! as breadth-first search over the same executable moves.
+//! The geometric planner against an independent oracle, on thousands of
+//! generated instances aimed at the boundaries of the definition of
+//! "executable" (docs/geometry.md): breadth-first search whose every move is
+//! decided by the **validator's** code (`validate::geometric_step`:
+//! conservative advancement and separating axes, not the planner's arc
+//! extremes and contact events), with its own move enumeration and goal test.
+//!
+//! Per instance: the planner's answer is replayed by both validators; a plan's
+//! length must equal the breadth-first length, "no plan" must be confirmed by
+//! an exhausted breadth-first search, and a rejected start must be rejected by
+//! the validator's state check. Every planned state keeps min(edge clearance,
+//! the margin of the state before it).
+//!
+//! Generator: presets 3x40, 5-link, 7x20 and a 4-link object, 90°/45°/30°,
+//! forward/backward/both; starts anywhere on the table and, for half of them,
+//! moved so that their margin to one table edge is exactly 0, exactly the edge
+//! clearance, or a hair inside either; goals reached from the start by a short
+//! random walk of moves the validator accepts (full or partial goals); for a
+//! quarter of them the cell's gripper spacing is set to exactly the spacing the
+//! walk's first move ends with, or its fold limit to exactly a fold the start
+//! has. Grippers at equal y and folds at the limit come with grid angles.
 
+use std::collections::{HashSet, VecDeque};
 use std::path::Path;
 
-use artic_solver::exact;
-use artic_solver::geometry::{check_configuration, Cell, ObjectModel};
-use artic_solver::model::{Mode, Move, Problem};
+use artic_solver::geometry::{check_configuration, joint_points, link_corners, margin, Cell, ObjectModel, P2};
+use artic_solver::model::{Mode, Problem};
 use artic_solver::motion::{self, GeoSpace};
-use artic_solver::plan::PlanFile;
-use artic_solver::search::{Heuristic, SearchError, SearchLimits};
-use artic_solver::validate::{validate_geometry, validate_moves};
-use proptest::prelude::*;
+use artic_solver::plan::{Action, PlanFile};
+use artic_solver::rng::Rng;
+use artic_solver::search::{SearchError, SearchLimits};
+use artic_solver::validate::{geometric_step, validate, validate_geometry};
 
 fn preset(name: &str) -> ObjectModel {
+    if name == "4x25" {
+        return ObjectModel::uniform("4x25", 4, 0.25, 0.03);
+    }
     ObjectModel::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../config/objects/{name}.toml"))).unwrap()
 }
 
@@ -23,95 +42,318 @@ fn baxter() -> Cell {
     Cell::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/cells/baxter.toml")).unwrap()
 }
 
-/// Random angle tuples (degrees, multiples of `g`) that the independent checker accepts at `base`.
-fn free_configuration(o: &ObjectModel, c: &Cell, g: u16) -> impl Strategy<Value = Vec<u16>> {
-    let (o, c) = (o.clone(), c.clone());
-    prop::collection::vec(0..360 / g, o.links())
-        .prop_map(move |a| a.iter().map(|x| x * g).collect::<Vec<u16>>())
-        .prop_filter("collision-free and on the table", move |a| {
-            check_configuration(&o, &c, c.object_base, a).is_empty()
-        })
+struct Instance {
+    object: ObjectModel,
+    cell: Cell,
+    g: u16,
+    mode: Mode,
+    /// Degrees.
+    start: Vec<u16>,
+    base: P2,
+    goals: Vec<Option<u16>>,
 }
 
-fn check(o: &ObjectModel, c: &Cell, g: u16, start: Vec<u16>, goal: Vec<u16>, mode: Mode) -> Result<(), TestCaseError> {
-    let p = Problem::from_degrees(g, &start, &goal.iter().copied().map(Some).collect::<Vec<_>>()).unwrap();
-    let optimum = exact::distance(p.steps(), &p.initial, &p.goals, mode).unwrap() as usize;
-    let space = GeoSpace::new(&p, mode, o, c);
-    let limits = SearchLimits {
-        max_expansions: 20_000,
-        cancel: None,
+/// The oracle's own move list: (link, held link, direction).
+fn oracle_moves(mode: Mode, n: u16) -> Vec<(u16, u16, i8)> {
+    let mut out = Vec::new();
+    for dir in [1, -1] {
+        if mode != Mode::Backward {
+            out.extend((1..=n).map(|j| (j, j - 1, dir)));
+        }
+        if mode != Mode::Forward {
+            out.extend((1..n).map(|j| (j, j + 1, dir)));
+        }
+    }
+    out
+}
+
+/// One move as a written action, checked and applied by the validator.
+fn step(inst: &Instance, base: P2, angles: &[u16], (link, hold, dir): (u16, u16, i8)) -> Option<(P2, Vec<u16>)> {
+    let from = angles[usize::from(link) - 1];
+    let to = (i32::from(from) + i32::from(dir) * i32::from(inst.g)).rem_euclid(360) as u16;
+    let action = Action {
+        step: 1,
+        link,
+        hold,
+        from,
+        to,
+        ..Action::default()
     };
-    match motion::plan(&space, c.object_base, limits) {
-        Ok(steps) => {
-            let moves: Vec<Move> = steps.iter().map(|(m, _, _)| *m).collect();
-            prop_assert!(
-                moves.len() >= optimum,
-                "geometric plan shorter than the angle-only optimum"
-            );
-            validate_moves(&p, mode, &moves).map_err(|e| TestCaseError::fail(e.to_string()))?;
-            // Every planned state is valid, and keeps the edge clearance: checked on a
-            // table shrunk by it, by the independent closed-form code.
-            let mut shrunk = c.clone();
-            shrunk.table_min = c.table_min.map(|x| x + c.edge_clearance);
-            shrunk.table_max = c.table_max.map(|x| x - c.edge_clearance);
-            for (i, (_, _, s)) in steps.iter().enumerate() {
-                let v = check_configuration(o, &shrunk, s.base(), &p.degrees(&s.angles));
-                prop_assert!(v.is_empty(), "state {} of the plan violates {:?}", i + 1, v);
-            }
-            // The whole plan — sweeps, grasps, arms, base points — by the independent validator.
-            let plan = motion::to_plan(&p, mode, c.object_base, &steps);
-            validate_geometry(&p, &PlanFile::from(&plan), o, c, c.object_base)
-                .map_err(|e| TestCaseError::fail(e.to_string()))?;
-            // Breadth-first search over the same executable moves finds no shorter plan.
-            let mut bfs = GeoSpace::new(&p, mode, o, c);
-            bfs.heuristic = Heuristic::Zero;
-            if let Ok(b) = motion::plan(
-                &bfs,
-                c.object_base,
-                SearchLimits {
-                    max_expansions: 200_000,
-                    cancel: None,
-                },
-            ) {
-                prop_assert_eq!(b.len(), moves.len(), "A* and BFS disagree");
+    geometric_step(inst.g, &inst.object, &inst.cell, base, angles, &action).ok()
+}
+
+fn key(base: P2, angles: &[u16]) -> (Vec<u16>, [i64; 2]) {
+    (angles.to_vec(), base.map(|x| (x * 1e7).round() as i64))
+}
+
+fn goal_met(goals: &[Option<u16>], angles: &[u16]) -> bool {
+    goals.iter().zip(angles).all(|(g, a)| g.is_none_or(|g| g == *a))
+}
+
+#[derive(Debug, PartialEq)]
+enum Oracle {
+    Length(usize),
+    None,
+    /// Depth or state budget reached first.
+    Undecided,
+}
+
+/// Breadth-first search up to `max_depth` actions and `budget` states.
+fn bfs(inst: &Instance, max_depth: usize, budget: usize) -> Oracle {
+    let moves = oracle_moves(inst.mode, inst.start.len() as u16);
+    let mut seen = HashSet::new();
+    let mut queue = VecDeque::new();
+    seen.insert(key(inst.base, &inst.start));
+    queue.push_back((inst.base, inst.start.clone(), 0usize));
+    let mut cut = false;
+    while let Some((base, angles, d)) = queue.pop_front() {
+        if goal_met(&inst.goals, &angles) {
+            return Oracle::Length(d);
+        }
+        if d == max_depth {
+            cut = true;
+            continue;
+        }
+        for &mv in &moves {
+            if let Some((b, a)) = step(inst, base, &angles, mv) {
+                if seen.insert(key(b, &a)) {
+                    if seen.len() > budget {
+                        return Oracle::Undecided;
+                    }
+                    queue.push_back((b, a, d + 1));
+                }
             }
         }
-        Err(SearchError::Exhausted { .. }) | Err(SearchError::LimitReached { .. }) => {}
-        Err(e) => prop_assert!(false, "{e}"),
     }
-    Ok(())
-}
-
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 12, max_global_rejects: 100_000, .. ProptestConfig::default() })]
-
-    #[test]
-    fn five_link_plans_are_executable(
-        start in free_configuration(&preset("5-link"), &baxter(), 90),
-        goal in free_configuration(&preset("5-link"), &baxter(), 90),
-    ) {
-        check(&preset("5-link"), &baxter(), 90, start.clone(), goal.clone(), Mode::Forward)?;
-        check(&preset("5-link"), &baxter(), 90, start, goal, Mode::Both)?;
-    }
-
-    #[test]
-    fn seven_link_plans_are_executable(
-        start in free_configuration(&preset("7x20"), &baxter(), 90),
-        goal in free_configuration(&preset("7x20"), &baxter(), 90),
-    ) {
-        check(&preset("7x20"), &baxter(), 90, start, goal, Mode::Forward)?;
+    if cut {
+        Oracle::Undecided
+    } else {
+        Oracle::None
     }
 }
 
-/// With geometry, the paper's Figure 4 scenario still plans in 4 forward actions
-/// on the 5-link preset in the Baxter cell.
+fn state_margin(o: &ObjectModel, c: &Cell, base: P2, deg: &[u16]) -> f64 {
+    let pts = joint_points(o, base, deg);
+    let rects: Vec<[P2; 4]> = pts.windows(2).map(|w| link_corners(w[0], w[1], o.thickness)).collect();
+    margin(c, rects.iter().flatten())
+}
+
+/// Moves `base` so that the state's margin to table edge `edge` (0: x min, 1: x max,
+/// 2: y min, 3: y max) is exactly `m`.
+fn at_margin(o: &ObjectModel, c: &Cell, base: P2, deg: &[u16], edge: usize, m: f64) -> P2 {
+    let pts = joint_points(o, base, deg);
+    let corners: Vec<P2> = pts
+        .windows(2)
+        .flat_map(|w| link_corners(w[0], w[1], o.thickness))
+        .collect();
+    let (axis, high) = (edge / 2, edge % 2 == 1);
+    let mut b = base;
+    if high {
+        let ext = corners.iter().map(|p| p[axis]).fold(f64::MIN, f64::max);
+        b[axis] += c.table_max[axis] - m - ext;
+    } else {
+        let ext = corners.iter().map(|p| p[axis]).fold(f64::MAX, f64::min);
+        b[axis] += c.table_min[axis] + m - ext;
+    }
+    b
+}
+
+fn generate(rng: &mut Rng, object: &ObjectModel, g: u16, mode: Mode) -> Option<Instance> {
+    let mut cell = baxter();
+    let n = object.links();
+    let k = 360 / g;
+    let (lo, hi) = (cell.table_min, cell.table_max);
+    let (start, mut base) = (0..2000).find_map(|_| {
+        let start: Vec<u16> = (0..n).map(|_| rng.below(usize::from(k)) as u16 * g).collect();
+        let base = [
+            lo[0] + rng.uniform() * (hi[0] - lo[0]),
+            lo[1] + rng.uniform() * (hi[1] - lo[1]),
+        ];
+        check_configuration(object, &cell, base, &start)
+            .is_empty()
+            .then_some((start, base))
+    })?;
+    if rng.below(2) == 0 {
+        let c = cell.edge_clearance;
+        let m = [0.0, c, c - 1e-5, 1e-5, -0.5e-4][rng.below(5)];
+        base = at_margin(object, &cell, base, &start, rng.below(4), m);
+        if !check_configuration(object, &cell, base, &start).is_empty() {
+            return None;
+        }
+    }
+    let mut inst = Instance {
+        object: object.clone(),
+        cell: cell.clone(),
+        g,
+        mode,
+        start: start.clone(),
+        base,
+        goals: vec![None; n],
+    };
+    // The goal: a short random walk of moves the validator accepts.
+    let length = 1 + rng.below(if n >= 7 { 2 } else { 3 });
+    let moves = oracle_moves(mode, n as u16);
+    let (mut b, mut a) = (base, start.clone());
+    for i in 0..length {
+        let next: Vec<_> = moves
+            .iter()
+            .filter_map(|&mv| step(&inst, b, &a, mv).map(|s| (mv, s)))
+            .collect();
+        if next.is_empty() {
+            break;
+        }
+        let (mv, s) = next[rng.below(next.len())].clone();
+        if i == 0 && rng.below(8) == 0 && mv.1 >= 1 && usize::from(mv.1) <= n {
+            // Gripper spacing exactly as the first move ends it (hold grasp to turn grasp).
+            let (link, hold) = (usize::from(mv.0), usize::from(mv.1));
+            let pts = joint_points(object, s.0, &s.1);
+            let pivot = if hold < link { pts[link - 1] } else { pts[link] };
+            let other = if hold < link { pts[hold - 1] } else { pts[hold] };
+            let t = 0.05f64.min(object.lengths[hold - 1] / 2.0) / object.lengths[hold - 1];
+            let h = [
+                pivot[0] + (other[0] - pivot[0]) * t,
+                pivot[1] + (other[1] - pivot[1]) * t,
+            ];
+            let turn = [
+                (pts[link - 1][0] + pts[link][0]) / 2.0,
+                (pts[link - 1][1] + pts[link][1]) / 2.0,
+            ];
+            cell.min_gripper_spacing = (turn[0] - h[0]).hypot(turn[1] - h[1]);
+        }
+        (b, a) = s;
+    }
+    if rng.below(8) == 0 && n >= 2 {
+        // The fold limit exactly at the start's largest fold (if below 180°).
+        let fold = (1..n)
+            .map(|i| {
+                let d = (i32::from(start[i]) - i32::from(start[i - 1])).rem_euclid(360);
+                f64::from(d.min(360 - d))
+            })
+            .fold(0.0, f64::max);
+        if fold > 0.0 && fold < 180.0 {
+            cell.max_fold_deg = fold;
+        }
+    }
+    inst.cell = cell;
+    let partial = rng.below(3) == 0;
+    inst.goals = a
+        .iter()
+        .map(|&x| (!partial || rng.below(2) == 0).then_some(x))
+        .collect();
+    if inst.goals.iter().all(Option::is_none) {
+        inst.goals[n - 1] = Some(a[n - 1]);
+    }
+    Some(inst)
+}
+
+/// Plans one instance and holds the answer against the oracle; the outcome's name.
+fn check(inst: &Instance) -> Result<&'static str, String> {
+    let p = Problem::from_degrees(inst.g, &inst.start, &inst.goals).unwrap();
+    let space = GeoSpace::new(&p, inst.mode, &inst.object, &inst.cell);
+    let limits = SearchLimits {
+        max_expansions: 200_000,
+        ..SearchLimits::default()
+    };
+    match motion::plan(&space, inst.base, limits) {
+        Ok(steps) => {
+            let plan = motion::to_plan(&p, inst.mode, inst.base, &steps);
+            let file = PlanFile::from(&plan);
+            validate(&p, inst.mode, &file).map_err(|e| format!("angle validator: {e}"))?;
+            validate_geometry(&p, &file, &inst.object, &inst.cell, inst.base)
+                .map_err(|e| format!("geometric validator: {e}"))?;
+            // Every state keeps min(clearance, the margin of the state before it).
+            let mut required =
+                inst.cell
+                    .edge_clearance
+                    .min(state_margin(&inst.object, &inst.cell, inst.base, &inst.start));
+            for (i, (_, _, s)) in steps.iter().enumerate() {
+                let m = state_margin(&inst.object, &inst.cell, s.base(), &p.degrees(&s.angles));
+                if m < required - 1e-9 {
+                    return Err(format!("state {} has margin {m}, below {required}", i + 1));
+                }
+                required = inst.cell.edge_clearance.min(m);
+            }
+            match bfs(inst, steps.len(), 400_000) {
+                Oracle::Length(l) if l == steps.len() => Ok("same length"),
+                other => Err(format!(
+                    "planner: {} actions, breadth-first search: {other:?}",
+                    steps.len()
+                )),
+            }
+        }
+        Err(SearchError::Exhausted { .. }) => match bfs(inst, usize::MAX, 60_000) {
+            Oracle::None => Ok("no plan, confirmed"),
+            Oracle::Undecided => Ok("no plan, oracle undecided"),
+            Oracle::Length(l) => Err(format!("planner: no plan; breadth-first search: {l} actions")),
+        },
+        Err(SearchError::StartRejected) => {
+            if check_configuration(&inst.object, &inst.cell, inst.base, &inst.start).is_empty() {
+                Err("the planner rejects a start the validator accepts".into())
+            } else {
+                Ok("start rejected by both")
+            }
+        }
+        Err(SearchError::LimitReached { .. }) => Ok("budget reached"),
+        Err(e) => Err(format!("planner: {e}")),
+    }
+}
+
+/// `instances` per object × granularity × mode; panics with every disagreement.
+fn run(objects: &[&str], instances: usize, seed: u64) {
+    let mut rng = Rng::new(seed);
+    let mut outcomes: std::collections::BTreeMap<&str, usize> = Default::default();
+    let mut failures = Vec::new();
+    for name in objects {
+        let object = preset(name);
+        for g in [90, 45, 30] {
+            for mode in Mode::ALL {
+                for _ in 0..instances {
+                    let Some(inst) = generate(&mut rng, &object, g, mode) else {
+                        *outcomes.entry("no valid start generated").or_default() += 1;
+                        continue;
+                    };
+                    match check(&inst) {
+                        Ok(what) => *outcomes.entry(what).or_default() += 1,
+                        Err(why) => failures.push(format!(
+                            "{name} {g}° {mode}: start {:?} base {:?} goals {:?} spacing {} fold {}: {why}",
+                            inst.start, inst.base, inst.goals, inst.cell.min_gripper_spacing, inst.cell.max_fold_deg
+                        )),
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("{objects:?}: {outcomes:?}");
+    assert!(
+        failures.is_empty(),
+        "{} disagreements:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+    let compared = outcomes.get("same length").copied().unwrap_or(0);
+    let total: usize = outcomes.values().sum();
+    assert!(
+        compared * 10 >= total * 7,
+        "too few instances compared on length: {outcomes:?}"
+    );
+}
+
 #[test]
-fn figure4_with_geometry() {
-    let p = Problem::from_degrees(90, &[90, 180, 180, 270, 270], &[270, 270, 180, 270, 270].map(Some)).unwrap();
-    let (o, c) = (preset("5-link"), baxter());
-    let space = GeoSpace::new(&p, Mode::Forward, &o, &c);
-    let steps = motion::plan(&space, c.object_base, SearchLimits::default()).unwrap();
-    assert!(steps.len() >= 4);
-    let moves: Vec<Move> = steps.iter().map(|(m, _, _)| *m).collect();
-    validate_moves(&p, Mode::Forward, &moves).unwrap();
+fn three_by_forty_plans_are_shortest() {
+    run(&["3x40"], 60, 1);
+}
+
+#[test]
+fn four_link_plans_are_shortest() {
+    run(&["4x25"], 60, 2);
+}
+
+#[test]
+fn five_link_plans_are_shortest() {
+    run(&["5-link"], 60, 3);
+}
+
+#[test]
+fn seven_link_plans_are_shortest() {
+    run(&["7x20"], 40, 4);
 }

@@ -60,7 +60,10 @@ fn grippers_ending_at_equal_y_are_allowed() {
     assert_eq!(planned(&p, Mode::Forward, &o, &c, c.object_base), 1);
     // The verdict does not depend on the thickness (it does not move the grasps).
     for t in [0.02, 0.028, 0.03, 0.031, 0.04] {
-        let thin = ObjectModel { thickness: t, ..o.clone() };
+        let thin = ObjectModel {
+            thickness: t,
+            ..o.clone()
+        };
         assert_eq!(planned(&p, Mode::Forward, &thin, &c, c.object_base), 1, "thickness {t}");
     }
 }
@@ -73,7 +76,10 @@ fn a_start_touching_the_table_edge_may_move_inward() {
     let p = Problem::from_degrees(30, &start, &[240, 270, 330].map(Some)).unwrap();
     let base = c.object_base;
     let tip = joint_points(&o, base, &start)[3];
-    assert!((tip[0] - c.table_max[0]).abs() < 1e-12, "the tip is on the edge: {tip:?}");
+    assert!(
+        (tip[0] - c.table_max[0]).abs() < 1e-12,
+        "the tip is on the edge: {tip:?}"
+    );
     let mv = Move::new(2, Side::Forward, -1);
     one_move_validates(&p, Mode::Both, &o, &c, base, mv).unwrap();
     assert_eq!(planned(&p, Mode::Both, &o, &c, base), 1);
@@ -113,6 +119,6 @@ fn figure4_forward_on_the_5_link_object_needs_at_most_14_actions() {
     let kb = KnowledgeBase::load(&root().join("config/kb/figure4.lp")).unwrap();
     let p = Problem::from_kb(&kb).unwrap();
     let (o, c) = (preset("5-link"), baxter());
-    let n = planned(&p, Mode::Forward, &o, &c, c.object_base);
-    assert!((4..=14).contains(&n), "{n} actions");
+    // 4 without geometry; the shortest executable plan has 14 (was 18).
+    assert_eq!(planned(&p, Mode::Forward, &o, &c, c.object_base), 14);
 }

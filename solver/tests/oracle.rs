@@ -30,6 +30,34 @@ fn oracle_moves(mode: Mode, n: usize) -> Vec<std::ops::Range<usize>> {
 
 /// Shortest plan length by breadth-first search, `None` when no goal state is reachable.
 fn bfs(k: u16, start: &[u16], goals: &[Option<u16>], mode: Mode) -> Option<usize> {
+    bfs_folded(k, start, goals, mode, None)
+}
+
+/// The relative angle between links i-1 and i (steps), in (-k/2, k/2].
+fn joint(k: u16, c: &[u16], i: usize) -> i32 {
+    let d = (i32::from(c[i]) - i32::from(c[i - 1])).rem_euclid(i32::from(k));
+    if 2 * d > i32::from(k) {
+        d - i32::from(k)
+    } else {
+        d
+    }
+}
+
+/// Breadth-first search in which, with `fold = Some(f)`, no joint between two
+/// links may fold by more than f steps, and none may turn through 180°.
+fn bfs_folded(k: u16, start: &[u16], goals: &[Option<u16>], mode: Mode, fold: Option<i32>) -> Option<usize> {
+    let folded_ok = |before: &[u16], after: &[u16]| {
+        fold.is_none_or(|f| {
+            (1..after.len()).all(|i| {
+                let (a, b) = (joint(k, before, i), joint(k, after, i));
+                // One step at most per move: a change from +k/2-ish to -k/2-ish is a wrap.
+                b.abs() <= f && (a - b).abs() <= 1
+            })
+        })
+    };
+    if !folded_ok(start, start) {
+        return None;
+    }
     let is_goal = |c: &[u16]| goals.iter().zip(c).all(|(g, a)| g.is_none_or(|g| g == *a));
     let moves = oracle_moves(mode, start.len());
     let mut seen: HashSet<Vec<u16>> = HashSet::new();
@@ -46,7 +74,7 @@ fn bfs(k: u16, start: &[u16], goals: &[Option<u16>], mode: Mode) -> Option<usize
                 for a in &mut next[range.clone()] {
                     *a = (*a + step) % k;
                 }
-                if seen.insert(next.clone()) {
+                if folded_ok(&c, &next) && seen.insert(next.clone()) {
                     queue.push_back((next, d + 1));
                 }
             }
@@ -114,6 +142,25 @@ proptest! {
                     Err(e) => prop_assert_eq!(oracle, None, "A* {:?} failed: {}", h, e),
                 }
             }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 600, .. ProptestConfig::default() })]
+
+    /// The fold-limited closed form (the geometric planner's heuristic) is the
+    /// exact distance of the angle model with joints confined to ±fold steps,
+    /// by breadth-first search over that model; the limit is drawn up to the
+    /// largest below 180°, the boundary included.
+    #[test]
+    fn the_fold_limited_optimum_agrees_with_bfs(p in instance(), f in 0u16..8) {
+        let k = p.steps();
+        let fold = f.min((k - 1) / 2);
+        for mode in Mode::ALL {
+            let oracle = bfs_folded(k, &p.initial, &p.goals, mode, Some(i32::from(fold)));
+            let fast = exact::distance_folded(k, &p.initial, &p.goals, mode, fold).map(|d| d as usize);
+            prop_assert_eq!(fast, oracle, "fold {}, {} mode, {:?}", fold, mode, p);
         }
     }
 }

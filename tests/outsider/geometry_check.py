@@ -544,6 +544,38 @@ def moves_to_actions(model, base, ang, plan, g):
     return out
 
 
+def plan_json(model, inst, plan):
+    """Our plan in artic's JSON plan form (for `artic validate`)."""
+    b, a = inst.base, tuple(inst.start)
+    acts, states, bases = [], [list(a)], [list(b)]
+    for k, mv in enumerate(plan):
+        kind, J, d = mv
+        nb, na = model.apply(b, a, mv, inst.g)
+        acts.append({"step": k + 1, "link": J, "hold": (J - 1) if kind == "f" else (J + 1),
+                     "from": a[J - 1], "to": na[J - 1]})
+        b, a = nb, na
+        states.append(list(a))
+        bases.append(list(b))
+    return {"mode": inst.mode, "granularity": inst.g, "length": len(plan), "optimal": True,
+            "actions": acts, "states": states, "motions": len(plan), "bases": bases}
+
+
+def artic_validate(artic, inst, kbpath, plan, timeout):
+    """What artic's own validator says about our plan (diagnostics only)."""
+    path = kbpath[:-3] + "-ours.json"
+    with open(path, "w") as f:
+        json.dump(plan_json(inst.model, inst, plan), f)
+    cmd = [artic, "validate", kbpath, path, "--object", inst.objpath, "--mode", inst.mode,
+           "--base", "%r,%r" % inst.base]
+    if inst.cellpath:
+        cmd += ["--cell", inst.cellpath]
+    try:
+        p = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=timeout)
+    except (subprocess.TimeoutExpired, OSError) as e:
+        return "validate failed: %s" % e
+    return "exit %d: %s" % (p.returncode, (p.stdout + " " + p.stderr).strip().replace("\n", " ")[:500])
+
+
 class Instance:
     def __init__(self, objname, model, objpath, cellpath, g, mode, start, base, goal, kind, note=""):
         self.objname, self.model, self.objpath, self.cellpath = objname, model, objpath, cellpath
@@ -579,7 +611,8 @@ def choose_base(model, ang, rng, kind):
             ax, bx, ay, by = fx[0], fx[1], fy[0], fy[1]
         return (rng.uniform(ax, bx), rng.uniform(ay, by))
     off = {"edge": 0.0, "clear": model.clearance, "nearclear": model.clearance + 0.03e-3,
-           "tableout": -TABLE, "tableout2": -2 * TABLE}[kind]
+           "tableout": -TABLE, "tableout2": -2 * TABLE,
+           "inside": rng.uniform(0.0, model.clearance)}[kind]
     edge = rng.choice(["xmin", "xmax", "ymin", "ymax"])
     bx = rng.uniform(fx[0] + max(off, 0), fx[1] - max(off, 0)) if fx[1] - fx[0] > 2 * max(off, 0) else (fx[0] + fx[1]) / 2
     by = rng.uniform(fy[0] + max(off, 0), fy[1] - max(off, 0)) if fy[1] - fy[0] > 2 * max(off, 0) else (fy[0] + fy[1]) / 2
@@ -592,6 +625,35 @@ def choose_base(model, ang, rng, kind):
     else:
         by = y1 - off - hy
     return (bx, by)
+
+
+def reach_base(model, ang, base0, rng):
+    """Move p(0) from base0 towards a far table corner until the farthest link
+    middle is exactly at the reach of its nearest arm (rule g3 with equality)."""
+    def f(bs):
+        pts = model.joints(bs, ang)
+        mids = [((pts[i][0] + pts[i + 1][0]) / 2, (pts[i][1] + pts[i + 1][1]) / 2) for i in range(model.n)]
+        return max(min(dist(mm, b) - r for b, r in model.arms.values()) for mm in mids)
+    if f(base0) >= 0:
+        return None
+    corner = (model.tmax[0], rng.choice([model.tmin[1], model.tmax[1]]))
+    v = (corner[0] - base0[0], corner[1] - base0[1])
+    at = lambda s: (base0[0] + s * v[0], base0[1] + s * v[1])
+    lo, hi = 0.0, None
+    for k in range(1, 201):
+        if f(at(k / 100.0)) > 0:
+            hi = k / 100.0
+            break
+        lo = k / 100.0
+    if hi is None:
+        return None
+    for _ in range(200):
+        mid = (lo + hi) / 2
+        if f(at(mid)) > 0:
+            hi = mid
+        else:
+            lo = mid
+    return at(lo)
 
 
 def random_angles(model, g, rng, fold_limit=False):
@@ -694,6 +756,8 @@ def judge(inst, rc, out, err, bfsres):
     if goal_v:
         mine += " | goal at p(0) violates: " + "; ".join(goal_v)
     problems = []
+    if rc is None and err == "timeout":
+        return "artic-timeout", ["artic gave no answer within the timeout"], mine
     if rc is None:
         return "disagree", ["artic did not answer (%s)" % err.strip()[:300]], mine
     # goal rules that do not depend on the base (g1, g4) and those that do (g2, g3)
@@ -704,7 +768,12 @@ def judge(inst, rc, out, err, bfsres):
     must_reject = bool(start_v or goal_fixed or (goal_based and inst.mode == "forward"))
     may_reject = must_reject or bool(goal_based)
     if rc == 1:
-        if not may_reject:
+        low = err.lower()
+        if not start_v and ("initial configuration" in low or "start configuration" in low
+                            or "start state" in low):
+            problems.append("artic rejected the start, which is an executable state (margin %.9g m): %s"
+                            % (m.margin(inst.base, inst.start), err.strip()[:400]))
+        elif not may_reject:
             problems.append("artic rejected the start/goal (exit 1) but both are executable states: "
                             + err.strip()[:400])
         elif not must_reject and bfsres[0] == "plan":
@@ -837,22 +906,26 @@ def judge(inst, rc, out, err, bfsres):
 # --------------------------------------------------------------------------
 # Instance generation
 # --------------------------------------------------------------------------
-OBJECTS = ["3x40", "5-link", "7x20", "4x25"]
+OBJECTS = ["3x40", "5-link", "7x20", "4x25", "4x17s"]
 GRANS = [90, 45, 30]
 MODES = ["forward", "backward", "both"]
-BOUNDARY = ["random", "random", "edge", "clear", "nearclear", "tableout", "tableout2", "foldlimit", "randgoal"]
+BOUNDARY = ["random", "random", "edge", "clear", "nearclear", "inside", "tableout", "tableout2", "foldlimit",
+            "randgoal", "reach"]
 
 FOUR_LINK = 'name = "4x25"\nlengths = [0.25, 0.25, 0.25, 0.25]\nthickness = 0.03\n'
+# Links of 2*sqrt(0.0075) m: at a 90 deg fold the turning grasp (link middle) and
+# the holding grasp (5 cm from the pivot) are exactly min_gripper_spacing = 0.1 m apart.
+SPACING_LINK = 'name = "4x17s"\nlengths = [%r, %r, %r, %r]\nthickness = 0.03\n' % ((2 * math.sqrt(0.0075),) * 4)
 
 
 def setup_models(tmp):
     cell = load_toml(os.path.join(REPO, "config/cells/baxter.toml"))
     models = {}
     for name in OBJECTS:
-        if name == "4x25":
-            path = os.path.join(tmp, "4x25.toml")
+        if name in ("4x25", "4x17s"):
+            path = os.path.join(tmp, name + ".toml")
             with open(path, "w") as f:
-                f.write(FOUR_LINK)
+                f.write(FOUR_LINK if name == "4x25" else SPACING_LINK)
         else:
             path = os.path.join(REPO, "config/objects/%s.toml" % name)
         models[name] = (path, load_toml(path))
@@ -875,23 +948,46 @@ def fold_cell(tmp, cell, g):
     return path, c
 
 
-def gen_instance(rng, tmp, cell, models, objname, g, mode):
+def reach_cell(tmp, cell, reach=1.0):
+    """A copy of the Baxter cell with both arms' reach cut to `reach` m, so that
+    rule g3 and the reach along the arcs bind on the table (with 1.21 m no link
+    middle can be out of reach while the object is on the table)."""
+    path = os.path.join(tmp, "baxter-reach%g.toml" % reach)
+    if not os.path.exists(path):
+        with open(os.path.join(REPO, "config/cells/baxter.toml")) as f:
+            txt = f.read()
+        lines = [("reach = %r" % reach) if l.startswith("reach") else l for l in txt.splitlines()]
+        with open(path, "w") as f:
+            f.write("\n".join(lines) + "\n")
+    c = json.loads(json.dumps(cell))
+    for side in ("left", "right"):
+        c[side]["reach"] = reach
+    return path, c
+
+
+def gen_instance(rng, tmp, cell, models, objname, g, mode, kinds=None):
     objpath, obj = models[objname]
-    kind = rng.choice(BOUNDARY)
+    kind = rng.choice(kinds or BOUNDARY)
     cellpath, c = None, cell
     if kind == "foldlimit" and 150 % g != 0:
         cellpath, c = fold_cell(tmp, cell, g)
+    if kind == "reach":
+        cellpath, c = reach_cell(tmp, cell)
     model = Model(obj, c)
     for _ in range(200):
         ang = random_angles(model, g, rng, fold_limit=(kind == "foldlimit"))
         if ang is None:
             continue
-        bkind = kind if kind in ("edge", "clear", "nearclear", "tableout", "tableout2") else "random"
+        bkind = kind if kind in ("edge", "clear", "nearclear", "tableout", "tableout2", "inside") else "random"
         if kind in ("random", "foldlimit", "randgoal") and rng.random() < 0.3:
             bkind = rng.choice(["edge", "clear"])
         base = choose_base(model, ang, rng, bkind)
         if base is None:
             continue
+        if kind == "reach":
+            base = reach_base(model, ang, base, rng)
+            if base is None:
+                continue
         v = model.violations(base, ang)
         if v and kind != "tableout2":
             continue
@@ -906,7 +1002,7 @@ def gen_instance(rng, tmp, cell, models, objname, g, mode):
             ks = rng.sample(range(1, model.n + 1), rng.randint(1, min(2, model.n)))
             goal = {j: rng.randrange(K) * g for j in ks}
         else:
-            steps = rng.randint(1, 6 if model.n <= 4 and g >= 45 else 4)
+            steps = rng.randint(1, 6)
             gb, ga = random_walk(model, base, ang, g, mode, steps, rng)
             if ga == ang:
                 continue
@@ -1028,6 +1124,8 @@ def main():
     ap.add_argument("--objects", default=",".join(OBJECTS))
     ap.add_argument("--grans", default=",".join(map(str, GRANS)))
     ap.add_argument("--modes", default=",".join(MODES))
+    ap.add_argument("--kinds", help="only these start kinds: " + ",".join(sorted(set(BOUNDARY))))
+    ap.add_argument("--keep", action="store_true", help="keep the temporary directory (KBs, object/cell files)")
     ap.add_argument("-v", "--verbose", action="store_true")
     ap.add_argument("--selftest", type=int, metavar="N", help="check the exact sweep primitives on N random cases")
     args = ap.parse_args()
@@ -1051,7 +1149,7 @@ def main():
         while len(insts) < args.instances:
             o, g, md = combos[k % len(combos)]
             k += 1
-            inst = gen_instance(rng, tmp, cell, models, o, g, md)
+            inst = gen_instance(rng, tmp, cell, models, o, g, md, args.kinds.split(",") if args.kinds else None)
             if inst is not None:
                 insts.append(inst)
     table = collections.OrderedDict()
@@ -1087,13 +1185,15 @@ def main():
                   % (idx, verdict.upper(), inst.objname, inst.g, inst.mode, inst.kind,
                      inst.base[0], inst.base[1], mine, theirs, t1 - t0, t2 - t1), flush=True)
         if verdict == "disagree":
-            d = {"index": idx, "object": inst.objname, "objpath": inst.objpath, "cell": inst.cellpath,
+            d = {"index": idx, "kind": inst.kind, "object": inst.objname, "objpath": inst.objpath, "cell": inst.cellpath,
                  "g": inst.g, "mode": inst.mode, "base": inst.base, "kb": kb, "mine": mine,
                  "artic": theirs, "stderr": err, "problems": problems, "command": " ".join(cmd)}
             disagreements.append(d)
             for p in problems:
                 print("    - " + p)
             print("    artic said: " + err.strip().replace("\n", " ")[:600])
+            if bres[0] == "plan" and bres[1]:
+                print("    artic validate on our plan: " + artic_validate(artic, inst, kbpath, bres[1], args.timeout))
             print("    command: " + " ".join(cmd))
             print("    " + kb.replace("\n", "\n    "))
             if args.save:
@@ -1105,22 +1205,47 @@ def main():
                                inst.mode, mine, theirs)
                             + "".join("%% %s\n" % p for p in problems))
     # summary
-    cols = ["instances", "agree", "disagree", "undecided", "artic-budget", "ambiguous"]
+    cols = ["instances", "agree", "disagree", "undecided", "artic-budget", "artic-timeout", "ambiguous"]
     print()
-    print("%-8s %4s %-9s " % ("object", "g", "mode") + " ".join("%12s" % c for c in cols))
+    print("%-8s %4s %-9s " % ("object", "g", "mode") + " ".join("%9s" % c[:9] for c in cols))
     tot = collections.Counter()
     for (o, g, md), row in table.items():
-        print("%-8s %4d %-9s " % (o, g, md) + " ".join("%12d" % row[c] for c in cols))
+        print("%-8s %4d %-9s " % (o, g, md) + " ".join("%9d" % row[c] for c in cols))
         tot.update(row)
-    print("%-8s %4s %-9s " % ("total", "", "") + " ".join("%12d" % tot[c] for c in cols))
+    print("%-8s %4s %-9s " % ("total", "", "") + " ".join("%9d" % tot[c] for c in cols))
     print("(undecided = BFS exhausted its budget of %d states without an answer; ambiguous = exit 1 for a"
           " goal that fails g2/g3 only at the start's p(0) while a backward plan reaches it elsewhere)"
           % args.budget)
+    if disagreements:
+        print()
+        print("disagreements by category x start kind:")
+        cat = collections.Counter()
+        for d in disagreements:
+            p0 = d["problems"][0]
+            if "a shorter executable plan" in p0:
+                c = "longer than shortest"
+            elif "no plan (exit 3) but a plan" in p0:
+                c = "exit 3, plan exists"
+            elif "expected exit 1" in p0:
+                c = "wrong exit for a rejected start/goal"
+            elif "rejected the start" in p0 or "rejected the start/goal" in p0:
+                c = "exit 1 on executable start"
+            elif "not executable" in p0:
+                c = "non-executable move"
+            else:
+                c = p0[:40]
+            cat[(c, d["kind"])] += 1
+        for (c, k), v in sorted(cat.items()):
+            print("  %-38s %-10s %4d" % (c, k, v))
     mtime1 = os.path.getmtime(artic) if os.path.exists(artic) else None
     if mtime1 != mtime0:
         print("WARNING: the artic binary changed during the run (mtime %s -> %s): rerun"
               % (time.ctime(mtime0), mtime1 and time.ctime(mtime1)))
-    print("temporary files: %s" % tmp)
+    if args.keep:
+        print("temporary files: %s" % tmp)
+    else:
+        import shutil
+        shutil.rmtree(tmp, ignore_errors=True)
     sys.exit(1 if disagreements else 0)
 
 
