@@ -4,7 +4,8 @@
 //! - 0: success (consistent, plan found, plan valid);
 //! - 1: the KB is inconsistent, or the plan is invalid;
 //! - 2: a file cannot be read or parsed, or the command line is wrong;
-//! - 3: no plan exists (the reason is printed).
+//! - 3: no plan exists (proven; the reason is printed);
+//! - 4: no plan found within the search budget or time limit (one may exist).
 //!
 //! The CLI only wires the solver library to files and the terminal; all logic
 //! lives in `artic-solver`.
@@ -30,6 +31,7 @@ pub mod exit {
     pub const REJECTED: u8 = 1;
     pub const UNREADABLE: u8 = 2;
     pub const NO_PLAN: u8 = 3;
+    pub const BUDGET: u8 = 4;
 }
 
 #[derive(Parser, Debug)]
@@ -206,9 +208,14 @@ pub struct SolveArgs {
     /// Clingo backend: the mode encoding to use instead of config/encodings/<mode>.lp.
     #[arg(long)]
     pub encoding: Option<PathBuf>,
-    /// Clingo backend: give up after this many seconds (exit 3, "no plan within").
+    /// Give up after this many seconds (exit 4, "no plan found within"): clingo, and
+    /// geometric planning (default: no time limit, the search budget bounds it).
     #[arg(long)]
     pub timeout: Option<f64>,
+    /// Geometric planning: the search budget, states expanded (exit 4 when reached;
+    /// about 200 bytes each, plus 24 bytes per generated edge, at most 10 per state).
+    #[arg(long, default_value_t = artic_solver::search::SearchLimits::DEFAULT_EXPANSIONS)]
+    pub max_states: usize,
     /// Clingo backend: largest horizon tried (default: goal links × ⌊K/2⌋, a bound
     /// on every shortest plan).
     #[arg(long)]
@@ -424,9 +431,9 @@ fn plan(
         None => {
             let (moves, optimal) = match crate::backend::solve(&problem, mode, solve)? {
                 Ok(found) => found,
-                Err(why) => {
+                Err((code, why)) => {
                     eprintln!("artic: no plan in {mode} mode: {why}");
-                    return Ok(exit::NO_PLAN);
+                    return Ok(code);
                 }
             };
             Plan::from_moves(&problem, mode, &moves, optimal)
@@ -435,14 +442,9 @@ fn plan(
             if solve.backend != BackendArg::Native {
                 anyhow::bail!("geometric planning runs on the native planner; add --no-geometry to plan with clingo");
             }
-            match crate::backend::geometric_plan(
-                &problem,
-                mode,
-                object,
-                cell,
-                *base,
-                artic_solver::search::SearchLimits::default(),
-            ) {
+            match crate::backend::with_budget(solve, |limits| {
+                crate::backend::geometric_plan(&problem, mode, object, cell, *base, limits)
+            })? {
                 Ok(plan) => plan,
                 Err((code, why)) => {
                     eprintln!("artic: {why}");

@@ -206,6 +206,7 @@ pub fn measure(class: &Class, cell: Option<&Cell>, baxter: &Cell, rng: &mut Rng)
             SearchLimits {
                 max_expansions: class.max_expansions,
                 cancel: Some(&CANCEL),
+                ..SearchLimits::default()
             },
         );
         let took = t.elapsed();

@@ -128,7 +128,7 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
             let p = Problem::from_degrees(90, &s, &g.iter().map(|&a| Some(a)).collect::<Vec<_>>())?;
             let limits = SearchLimits {
                 max_expansions: 50_000,
-                cancel: None,
+                ..SearchLimits::default()
             };
             if crate::backend::geometric_plan(&p, Mode::Both, object, cell, cell.object_base, limits).is_ok() {
                 break (s, g);

@@ -219,7 +219,7 @@ fn unchecked_plan(req: &PlanRequest, loaded: &Loaded) -> Answer {
     };
     let moves = match crate::backend::native(&problem, mode, PlannerArg::Exact) {
         Ok((moves, _)) => moves,
-        Err(why) => return Answer::Fail(status::NO_PLAN, why),
+        Err((_, why)) => return Answer::Fail(status::NO_PLAN, why),
     };
     let mut plan = Plan::from_moves(&problem, mode, &moves, true);
     let mut base = req.base;
@@ -314,12 +314,14 @@ fn run(req: &PlanRequest, problem: &Problem, mode: Mode, loaded: &Loaded, remain
         return match crate::backend::geometric_plan(problem, mode, &loaded.object, &loaded.cell, req.base, limits) {
             Ok(plan) => Answer::Plan(plan),
             Err((exit::UNREADABLE, why)) => Answer::Fail(status::INVALID, why),
+            Err((exit::BUDGET, why)) if CANCEL.load(Ordering::Relaxed) => Answer::Fail(status::TIMEOUT, why),
+            Err((exit::BUDGET, why)) => Answer::Fail(status::BUDGET, why),
             Err((_, why)) => Answer::Fail(status::NO_PLAN, why),
         };
     }
     match crate::backend::native(problem, mode, PlannerArg::Exact) {
         Ok((moves, optimal)) => Answer::Plan(Plan::from_moves(problem, mode, &moves, optimal)),
-        Err(why) => Answer::Fail(status::NO_PLAN, why),
+        Err((_, why)) => Answer::Fail(status::NO_PLAN, why),
     }
 }
 

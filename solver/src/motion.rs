@@ -49,6 +49,8 @@ use crate::search::{self, Heuristic, SearchError, SearchLimits, SearchSpace};
 
 /// parry's broad phase hands a pair to the exact test unless it is this far apart, metres.
 pub const BROAD_SLACK: f64 = 1e-5;
+/// Most (shape, move) sweep results kept (about 48 bytes each).
+const MAX_CACHED_SWEEPS: usize = 1 << 20;
 /// Base points are hashed on a 10 nm grid.
 const GRID: f64 = 1e-8;
 /// Angular slack of the contact-event test, radians (a contact this close to
@@ -466,11 +468,17 @@ impl<'a> GeoSpace<'a> {
         let ex = self.assign_arms(pl, mv, pivot, delta)?;
         // Rule 2, cached per shape: the same shape and move sweep alike anywhere.
         let clear = match self.shape_key(angles) {
-            Some(key) => *self
-                .sweeps
-                .borrow_mut()
-                .entry((key, mv))
-                .or_insert_with(|| self.sweep_clear(pl, mv, pivot, delta)),
+            Some(key) => {
+                let cached = self.sweeps.borrow().get(&(key, mv)).copied();
+                cached.unwrap_or_else(|| {
+                    let clear = self.sweep_clear(pl, mv, pivot, delta);
+                    let mut sweeps = self.sweeps.borrow_mut();
+                    if sweeps.len() < MAX_CACHED_SWEEPS {
+                        sweeps.insert((key, mv), clear);
+                    }
+                    clear
+                })
+            }
             None => self.sweep_clear(pl, mv, pivot, delta),
         };
         clear.then_some(ex)
@@ -585,6 +593,10 @@ impl SearchSpace for GeoSpace<'_> {
 
     fn lazy(&self) -> bool {
         true
+    }
+
+    fn successor(&self, s: &GeoState, mv: Move) -> GeoState {
+        self.apply(s, &self.place(&s.angles, s.base()), mv)
     }
 
     fn edge_ok(&self, from: &GeoState, mv: Move, _to: &GeoState) -> bool {

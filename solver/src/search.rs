@@ -21,7 +21,7 @@ use std::cmp::Reverse;
 use std::collections::hash_map::Entry;
 use std::collections::{BinaryHeap, HashMap};
 use std::hash::Hash;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use crate::exact;
 use crate::model::{Config, Mode, Move, Problem};
@@ -44,6 +44,17 @@ pub trait SearchSpace {
     /// For lazy spaces: may `mv` be made from `from` (arriving at `to`)?
     fn edge_ok(&self, _from: &Self::State, _mv: Move, _to: &Self::State) -> bool {
         true
+    }
+    /// The candidate successor of `s` by `mv` (lazy spaces: the search stores
+    /// only the move of a generated edge and recomputes its end state when the
+    /// edge is popped). The default looks it up in [`SearchSpace::successors`].
+    fn successor(&self, s: &Self::State, mv: Move) -> Self::State {
+        let mut out = Vec::new();
+        self.successors(s, &mut out);
+        out.into_iter()
+            .find(|(m, _)| *m == mv)
+            .map(|(_, next)| next)
+            .expect("the move was generated from this state")
     }
 }
 
@@ -138,22 +149,37 @@ fn circular(k: u16, a: u16, b: u16) -> u32 {
     d.min(i32::from(k) - d) as u32
 }
 
-/// Bounds on a search.
+/// Bounds on a search: time (through `cancel`) and memory (states and edges kept).
 #[derive(Clone, Copy, Debug)]
 pub struct SearchLimits {
-    /// States expanded before giving up.
+    /// States expanded before giving up (each is kept: about 200 bytes with geometry).
     pub max_expansions: usize,
+    /// Edges generated before giving up (lazy spaces keep 24 bytes per edge).
+    pub max_generated: usize,
     /// Set by another thread to stop the search (checked at every expansion: one with
     /// geometry on a long object can take milliseconds), for
     /// callers with a deadline: the solver itself reads no clock.
     pub cancel: Option<&'static AtomicBool>,
+    /// Where the search publishes how many states it has expanded (every 256),
+    /// for a caller that reports progress.
+    pub progress: Option<&'static AtomicUsize>,
+}
+
+impl SearchLimits {
+    /// The default budget: at most 400 000 expanded states and 4 000 000
+    /// generated edges — about 180 MiB at most with geometry (measured peaks in
+    /// docs/benchmarks.md).
+    pub const DEFAULT_EXPANSIONS: usize = 400_000;
+    pub const DEFAULT_GENERATED: usize = 4_000_000;
 }
 
 impl Default for SearchLimits {
     fn default() -> Self {
         Self {
-            max_expansions: 2_000_000,
+            max_expansions: Self::DEFAULT_EXPANSIONS,
+            max_generated: Self::DEFAULT_GENERATED,
             cancel: None,
+            progress: None,
         }
     }
 }
@@ -172,8 +198,11 @@ pub enum SearchError {
     StartRejected,
     #[error("no plan exists: the search exhausted every reachable configuration ({expanded} expanded)")]
     Exhausted { expanded: usize },
-    #[error("search stopped after {expanded} expansions without a plan (limit reached; a plan may still exist)")]
-    LimitReached { expanded: usize },
+    #[error(
+        "search stopped after {expanded} expanded states and {generated} generated edges without a plan \
+         (budget reached; a plan may still exist)"
+    )]
+    LimitReached { expanded: usize, generated: usize },
     #[error("search cancelled after {expanded} expansions (deadline)")]
     Cancelled { expanded: usize },
 }
@@ -188,6 +217,9 @@ struct Node<S> {
 
 /// A* from `start`; returns a shortest plan when the heuristic is admissible and consistent.
 pub fn astar<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -> Result<Found, SearchError> {
+    if space.lazy() {
+        return astar_lazy(space, start, limits);
+    }
     let mut nodes: Vec<Node<S::State>> = Vec::new();
     let mut index: HashMap<S::State, u32> = HashMap::new();
     // (f, h, node): lowest f first, then lowest h (deepest), then oldest.
@@ -207,27 +239,10 @@ pub fn astar<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -
     let mut expanded = 0usize;
     let mut generated = 1usize;
     let mut succ = Vec::new();
-    let lazy = space.lazy();
     while let Some(Reverse((_, _, id))) = open.pop() {
         let id = id as usize;
         if nodes[id].closed {
             continue;
-        }
-        if lazy {
-            // Open nodes are not merged per state in lazy mode: skip closed states,
-            // then check the edge that led here.
-            if index
-                .get(&nodes[id].state)
-                .is_some_and(|&c| c as usize != id && nodes[c as usize].closed)
-            {
-                continue;
-            }
-            if let Some(mv) = nodes[id].mv {
-                let parent = nodes[id].parent as usize;
-                if !space.edge_ok(&nodes[parent].state, mv, &nodes[id].state) {
-                    continue;
-                }
-            }
         }
         if space.is_goal(&nodes[id].state) {
             let mut moves = Vec::new();
@@ -243,38 +258,14 @@ pub fn astar<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -
                 generated,
             });
         }
-        if expanded >= limits.max_expansions {
-            return Err(SearchError::LimitReached { expanded });
-        }
-        if limits.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-            return Err(SearchError::Cancelled { expanded });
-        }
+        check_budget(&limits, expanded, generated)?;
         nodes[id].closed = true;
-        if lazy {
-            index.insert(nodes[id].state.clone(), id as u32);
-        }
         expanded += 1;
         let g = nodes[id].g + 1;
         succ.clear();
         space.successors(&nodes[id].state, &mut succ);
         for (mv, next) in succ.drain(..) {
             let Some(h) = space.heuristic(&next) else { continue };
-            if lazy {
-                if index.get(&next).is_some_and(|&c| nodes[c as usize].closed) {
-                    continue;
-                }
-                let nid = nodes.len();
-                nodes.push(Node {
-                    state: next,
-                    parent: id as u32,
-                    mv: Some(mv),
-                    g,
-                    closed: false,
-                });
-                generated += 1;
-                open.push(Reverse((g + h, h, nid as u32)));
-                continue;
-            }
             let next_id = match index.entry(next) {
                 Entry::Occupied(e) => {
                     let nid = *e.get() as usize;
@@ -304,6 +295,102 @@ pub fn astar<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -
         }
     }
     Err(SearchError::Exhausted { expanded })
+}
+
+/// The budget and the cancel flag, checked before each expansion.
+fn check_budget(limits: &SearchLimits, expanded: usize, generated: usize) -> Result<(), SearchError> {
+    if expanded >= limits.max_expansions || generated >= limits.max_generated {
+        return Err(SearchError::LimitReached { expanded, generated });
+    }
+    if limits.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+        return Err(SearchError::Cancelled { expanded });
+    }
+    if expanded % 256 == 0 {
+        if let Some(p) = limits.progress {
+            p.store(expanded, Ordering::Relaxed);
+        }
+    }
+    Ok(())
+}
+
+/// A generated edge of the lazy search: the expanded state it leaves, its move
+/// and the path length at its end. Its end state is recomputed when it is popped.
+struct Edge {
+    from: u32,
+    mv: Move,
+    g: u32,
+}
+
+/// A* over a lazy space: edges are checked when their end state is about to be
+/// expanded; only expanded states are stored (once in `closed`, once as keys
+/// of `index`), generated edges as 12 bytes each. Open edges are not merged
+/// per state: an edge into an expanded state is skipped when popped, and the
+/// first edge into a state that passes [`SearchSpace::edge_ok`] expands it —
+/// with a consistent heuristic, at its shortest distance.
+fn astar_lazy<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -> Result<Found, SearchError> {
+    // Expanded states, with the edge that reached them (u32::MAX for the start).
+    let mut closed: Vec<(S::State, u32)> = Vec::new();
+    let mut index: HashMap<S::State, u32> = HashMap::new();
+    let mut edges: Vec<Edge> = Vec::new();
+    let mut open: BinaryHeap<Reverse<(u32, u32, u32)>> = BinaryHeap::new();
+    if space.heuristic(&start).is_none() {
+        return Err(SearchError::Exhausted { expanded: 0 });
+    }
+    let path = |closed: &[(S::State, u32)], edges: &[Edge], mut edge: u32| {
+        let mut moves = Vec::new();
+        while edge != u32::MAX {
+            let e = &edges[edge as usize];
+            moves.push(e.mv);
+            edge = closed[e.from as usize].1;
+        }
+        moves.reverse();
+        moves
+    };
+    if space.is_goal(&start) {
+        return Ok(Found {
+            moves: Vec::new(),
+            expanded: 0,
+            generated: 1,
+        });
+    }
+    let mut succ = Vec::new();
+    // The start is expanded first, reached by no edge.
+    let mut current = Some((start, u32::MAX, 0u32));
+    loop {
+        if let Some((state, via, g)) = current.take() {
+            check_budget(&limits, closed.len(), edges.len())?;
+            let id = closed.len() as u32;
+            index.insert(state.clone(), id);
+            succ.clear();
+            space.successors(&state, &mut succ);
+            closed.push((state, via));
+            for (mv, next) in succ.drain(..) {
+                if index.contains_key(&next) {
+                    continue;
+                }
+                let Some(h) = space.heuristic(&next) else { continue };
+                open.push(Reverse((g + 1 + h, h, edges.len() as u32)));
+                edges.push(Edge { from: id, mv, g: g + 1 });
+            }
+        }
+        let Some(Reverse((_, _, e))) = open.pop() else {
+            return Err(SearchError::Exhausted { expanded: closed.len() });
+        };
+        let edge = &edges[e as usize];
+        let from = &closed[edge.from as usize].0;
+        let next = space.successor(from, edge.mv);
+        if index.contains_key(&next) || !space.edge_ok(from, edge.mv, &next) {
+            continue;
+        }
+        if space.is_goal(&next) {
+            return Ok(Found {
+                moves: path(&closed, &edges, e),
+                expanded: closed.len(),
+                generated: edges.len() + 1,
+            });
+        }
+        current = Some((next, e, edge.g));
+    }
 }
 
 /// A* on the angle model of `problem` from its initial configuration.
@@ -452,9 +539,15 @@ mod tests {
             &Unconstrained,
             SearchLimits {
                 max_expansions: 10,
-                cancel: None,
+                ..SearchLimits::default()
             },
         );
-        assert_eq!(r, Err(SearchError::LimitReached { expanded: 10 }));
+        assert_eq!(
+            r,
+            Err(SearchError::LimitReached {
+                expanded: 10,
+                generated: 101
+            })
+        );
     }
 }

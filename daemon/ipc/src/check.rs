@@ -312,7 +312,7 @@ fn action(a: &ActionRecord, index: usize, links: usize) -> Result<(), Reject> {
 /// Checks a plan reply (client side) for a request over `links` links.
 pub fn plan_reply(r: &PlanReply, links: usize) -> Result<(), Reject> {
     version(r.version)?;
-    field(r.status <= status::ERROR, "status", || {
+    field(r.status <= status::BUDGET, "status", || {
         format!("unknown status code {}", r.status)
     })?;
     field(r.mode <= mode::BOTH, "mode", || format!("unknown mode code {}", r.mode))?;

@@ -277,7 +277,7 @@ pub struct ActionRecord {
 pub mod status {
     /// `actions[..length]` is a plan (empty when the goals already hold).
     pub const PLAN: u8 = 0;
-    /// No plan exists (or none within the horizon); `reason` says which.
+    /// No plan exists (proven; for clingo: none within the horizon); `reason` says which.
     pub const NO_PLAN: u8 = 1;
     /// The deadline passed first.
     pub const TIMEOUT: u8 = 2;
@@ -285,6 +285,9 @@ pub mod status {
     pub const INVALID: u8 = 3;
     /// The worker failed (for example, backend not built in); `reason` says why.
     pub const ERROR: u8 = 4;
+    /// No plan found within the search budget (states, edges): one may still
+    /// exist, unlike [`NO_PLAN`], which is proven.
+    pub const BUDGET: u8 = 5;
 }
 
 /// The reply to a [`PlanRequest`].
