@@ -666,6 +666,27 @@ fn an_impossible_goal_is_refused_with_the_reason() {
 }
 
 #[test]
+fn a_search_stopped_by_its_budget_is_not_called_no_plan() {
+    let object = repo().join("config/objects/5-link.toml").display().to_string();
+    // Figure 4 forward needs 14 executable actions: 3 expanded states are not enough.
+    let out = artic(&["plan", &figure4(), "--object", &object, "--max-states", "3"]);
+    assert_eq!(code(&out), 4, "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("budget") && stderr(&out).contains("may still exist"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(!stderr(&out).contains("no executable plan in"), "{}", stderr(&out));
+    let out = artic(&["plan", &figure4(), "--object", &object, "--timeout", "0"]);
+    assert_eq!(code(&out), 2, "{}", stderr(&out));
+    // A start and a goal both off the table (base beyond the far edge): exit 1, both listed.
+    let out = artic(&["plan", &figure4(), "--object", &object, "--base", "1.5,0.0"]);
+    assert_eq!(code(&out), 1);
+    let err = stderr(&out);
+    assert!(err.contains("start: g2") && err.contains("goal: g2"), "{err}");
+}
+
+#[test]
 fn status_without_a_supervisor_exits_3_and_says_why() {
     let prefix = format!("artic_cli_status{}_", std::process::id());
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_artic"))

@@ -763,10 +763,13 @@ def judge(inst, rc, out, err, bfsres):
     # goal rules that do not depend on the base (g1, g4) and those that do (g2, g3)
     goal_fixed = [x for x in goal_v if x[:2] in ("g1", "g4")]
     goal_based = [x for x in goal_v if x[:2] in ("g2", "g3")]
-    # exit 1 is required when the start fails, or the goal fails rules that no
-    # base can fix, or (forward: p(0) never moves) the goal fails at p(0).
-    must_reject = bool(start_v or goal_fixed or (goal_based and inst.mode == "forward"))
-    may_reject = must_reject or bool(goal_based)
+    # exit 1 is required when the start fails.  A full goal that fails g1/g4, or
+    # (forward: p(0) never moves) fails g2/g3 at p(0), admits no plan: the spec's
+    # exit table can be read as exit 1 ("the start (and the goal ...) violates")
+    # or exit 3 ("a cheap argument"); both are accepted.
+    must_reject = bool(start_v)
+    goal_blocks = bool(goal_fixed or (goal_based and inst.mode == "forward"))
+    may_reject = must_reject or bool(goal_v)
     if rc == 1:
         low = err.lower()
         if not start_v and ("initial configuration" in low or "start configuration" in low
@@ -782,7 +785,9 @@ def judge(inst, rc, out, err, bfsres):
         return ("disagree" if problems else "agree"), problems, mine
     if rc == 3:
         if must_reject:
-            problems.append("artic: exit 3 (no plan) but the start/goal violates g1-g4: expected exit 1")
+            problems.append("artic: exit 3 (no plan) but the start violates g1-g4: expected exit 1")
+        elif goal_blocks:
+            pass
         elif bfsres[0] == "plan":
             problems.append("artic: no plan (exit 3) but a plan of %d exists: %s"
                             % (len(bfsres[1]), fmt_moves(m, inst, bfsres[1])))
@@ -791,7 +796,9 @@ def judge(inst, rc, out, err, bfsres):
         return ("disagree" if problems else "agree"), problems, mine
     if rc == 4:
         if must_reject:
-            problems.append("artic: budget (exit 4) but the start/goal violates g1-g4: expected exit 1")
+            problems.append("artic: budget (exit 4) but the start violates g1-g4: expected exit 1")
+        elif goal_blocks:
+            problems.append("artic: budget (exit 4) but the goal violates g1-g4: expected exit 1 or 3")
         elif bfsres[0] == "none":
             problems.append("artic: budget (exit 4); BFS proves there is no plan (expected exit 3)")
         elif bfsres[0] == "plan":
@@ -810,8 +817,8 @@ def judge(inst, rc, out, err, bfsres):
         problems.append("length field %s != %d actions" % (js.get("length"), L))
     if start_v:
         problems.append("artic planned from a start our predicate rejects: " + "; ".join(start_v))
-    if must_reject:
-        problems.append("artic planned although the start/goal violates g1-g4 (expected exit 1): "
+    if must_reject or goal_blocks:
+        problems.append("artic planned although the start/goal violates g1-g4 (expected exit 1/3): "
                         + "; ".join(start_v + goal_v))
     b, a = inst.base, inst.start
     bases = js.get("bases")
