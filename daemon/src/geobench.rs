@@ -22,7 +22,7 @@ use anyhow::{bail, Result};
 use artic_solver::geometry::{Cell, ObjectModel};
 use artic_solver::model::{Mode, Move, Problem};
 use artic_solver::motion::{self, GeoSpace, GeoState};
-use artic_solver::search::{SearchLimits, SearchSpace};
+use artic_solver::search::{SearchError, SearchLimits, SearchSpace};
 use clap::Args;
 
 use crate::cli::{exit, ModeArg};
@@ -54,6 +54,15 @@ pub struct GeoBenchArgs {
     /// Search limit per pair (expansions); a pair hitting it counts as unsolved.
     #[arg(long, default_value_t = 200_000)]
     pub max_expansions: usize,
+    /// Instead of generated objects: these presets (config/objects/NAME.toml) in the
+    /// Baxter cell (or --cell), on random valid start/goal pairs, each planned by a
+    /// separate `artic plan` process at its default budget (wall time includes the
+    /// process start; peak memory is the process's maximum RSS).
+    #[arg(long, value_delimiter = ',')]
+    pub objects: Vec<String>,
+    /// Modes for --objects, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "forward,backward,both")]
+    pub modes: Vec<ModeArg>,
 }
 
 fn walk(space: &GeoSpace, from: &GeoState, steps: usize, rng: &mut Rng) -> GeoState {
@@ -72,6 +81,9 @@ fn walk(space: &GeoSpace, from: &GeoState, steps: usize, rng: &mut Rng) -> GeoSt
 }
 
 pub fn run(args: &GeoBenchArgs) -> Result<u8> {
+    if !args.objects.is_empty() {
+        return presets(args);
+    }
     let baxter = Cell::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/cells/baxter.toml"))?;
     let given = args.cell.as_deref().map(Cell::load).transpose()?;
     if !(args.link_length.is_finite() && args.link_length > 0.0) || args.pairs == 0 {
@@ -82,8 +94,8 @@ pub fn run(args: &GeoBenchArgs) -> Result<u8> {
     }
     let mode: Mode = args.mode.into();
     let mut rng = Rng::new(args.seed.max(1).wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
-    println!("| links | granularity | pairs | solved | median ms | p90 ms | max ms | mean length | mean angle-only optimum |");
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("| links | granularity | pairs | optimal | proven none | budget | median ms | p90 ms | max ms | mean length | mean angle-only optimum |");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for &n in &args.links {
         for &g in &args.granularity {
             let c = measure(
@@ -103,9 +115,11 @@ pub fn run(args: &GeoBenchArgs) -> Result<u8> {
             )?;
             let ms = |d: Duration| format!("{:.2}", d.as_secs_f64() * 1e3);
             println!(
-                "| {n} | {g} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
+                "| {n} | {g} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {:.1} |",
                 args.pairs,
                 c.times.len(),
+                c.none,
+                c.budget,
                 c.quantile(0.5).map_or("-".into(), ms),
                 c.quantile(0.9).map_or("-".into(), ms),
                 c.times.last().copied().map_or("-".into(), ms),
@@ -138,6 +152,10 @@ pub struct Measured {
     pub times: Vec<Duration>,
     pub lengths: usize,
     pub optima: u32,
+    /// Pairs proven to have no executable plan (the search exhausted every state).
+    pub none: usize,
+    /// Pairs stopped by the budget or the time limit (a plan may exist).
+    pub budget: usize,
 }
 
 impl Measured {
@@ -174,6 +192,8 @@ pub fn measure(class: &Class, cell: Option<&Cell>, baxter: &Cell, rng: &mut Rng)
         times: Vec::new(),
         lengths: 0,
         optima: 0,
+        none: 0,
+        budget: 0,
     };
     for _ in 0..class.pairs {
         let down = 270 / g;
@@ -215,11 +235,153 @@ pub fn measure(class: &Class, cell: Option<&Cell>, baxter: &Cell, rng: &mut Rng)
             let _ = w.join();
         }
         m.optima += artic_solver::exact::distance(problem.steps(), &problem.initial, &problem.goals, mode).unwrap_or(0);
-        if let Ok(steps) = result {
-            m.lengths += steps.len();
-            m.times.push(took);
+        match result {
+            Ok(steps) => {
+                m.lengths += steps.len();
+                m.times.push(took);
+            }
+            Err(SearchError::Exhausted { .. }) => m.none += 1,
+            Err(SearchError::LimitReached { .. } | SearchError::Cancelled { .. }) => m.budget += 1,
+            Err(SearchError::StartRejected) => bail!("a generated start was rejected (generator bug)"),
         }
     }
     m.times.sort();
     Ok(m)
+}
+
+/// One planned pair of [`presets`]: the outcome class, wall time, peak RSS.
+struct Run {
+    outcome: Outcome,
+    wall: Duration,
+    peak_kib: i64,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Outcome {
+    Optimal,
+    NotProven,
+    None,
+    Budget,
+}
+
+/// `artic plan` on one KB in a child process, timed, with the child's peak RSS (wait4).
+fn plan_in_child(exe: &std::path::Path, plan_args: &[String], out: &std::path::Path) -> Result<Run> {
+    let t = Instant::now();
+    let child = std::process::Command::new(exe)
+        .args(plan_args)
+        .arg("-o")
+        .arg(out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()?;
+    let pid = child.id() as libc::pid_t;
+    let mut status = 0;
+    // SAFETY: an all-zero rusage is a valid value; wait4 fills it for our own child.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: pid is our child, not yet waited for; the pointers are to live locals.
+    if unsafe { libc::wait4(pid, &mut status, 0, &mut usage) } != pid {
+        bail!("wait4 failed: {}", std::io::Error::last_os_error());
+    }
+    let wall = t.elapsed();
+    if !libc::WIFEXITED(status) {
+        bail!("artic plan {plan_args:?} was killed (status {status})");
+    }
+    let outcome = match libc::WEXITSTATUS(status) {
+        0 => {
+            let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out)?)?;
+            if plan["optimal"] == serde_json::Value::Bool(true) {
+                Outcome::Optimal
+            } else {
+                Outcome::NotProven
+            }
+        }
+        3 => Outcome::None,
+        4 => Outcome::Budget,
+        code => bail!("artic plan {plan_args:?} exited {code}"),
+    };
+    Ok(Run {
+        outcome,
+        wall,
+        peak_kib: usage.ru_maxrss,
+    })
+}
+
+/// `--objects`: presets in a real cell on random valid start/goal pairs, one
+/// `artic plan` process per pair (see [`GeoBenchArgs::objects`]).
+fn presets(args: &GeoBenchArgs) -> Result<u8> {
+    use artic_solver::geometry::check_configuration;
+    use artic_solver::kb::KbFormat;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let cell_path = args
+        .cell
+        .clone()
+        .unwrap_or_else(|| root.join("config/cells/baxter.toml"));
+    let cell = Cell::load(&cell_path)?;
+    let exe = std::env::current_exe()?;
+    let dir = std::env::temp_dir().join(format!("artic-geobench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let mut rng = Rng::new(args.seed.max(1).wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+    println!("| object | granularity | mode | pairs | optimal | proven none | budget | median ms | p99 ms | max ms | peak MiB |");
+    println!("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for name in &args.objects {
+        let object_path = root.join(format!("config/objects/{name}.toml"));
+        let object = ObjectModel::load(&object_path)?;
+        let n = object.links();
+        for &g in &args.granularity {
+            if g == 0 || 360 % g != 0 {
+                bail!("--granularity {g} does not divide 360");
+            }
+            for &mode in &args.modes {
+                let mode: Mode = mode.into();
+                let mut runs = Vec::with_capacity(args.pairs);
+                for i in 0..args.pairs {
+                    let mut draw = || loop {
+                        let a: Vec<u16> = (0..n).map(|_| rng.below(usize::from(360 / g)) as u16 * g).collect();
+                        if check_configuration(&object, &cell, cell.object_base, &a).is_empty() {
+                            break a;
+                        }
+                    };
+                    let (start, goal) = (draw(), draw());
+                    let problem = Problem::from_degrees(g, &start, &goal.iter().map(|&a| Some(a)).collect::<Vec<_>>())?;
+                    let kb = dir.join(format!("{name}-{g}-{mode}-{i}.json"));
+                    std::fs::write(&kb, problem.to_kb().write(KbFormat::Json))?;
+                    let plan_args: Vec<String> = [
+                        "plan",
+                        &kb.display().to_string(),
+                        "--object",
+                        &object_path.display().to_string(),
+                        "--cell",
+                        &cell_path.display().to_string(),
+                        "--mode",
+                        mode.name(),
+                    ]
+                    .map(String::from)
+                    .to_vec();
+                    runs.push(plan_in_child(&exe, &plan_args, &dir.join("plan.json"))?);
+                }
+                let mut times: Vec<Duration> = runs.iter().map(|r| r.wall).collect();
+                times.sort();
+                let q = |p: f64| times[((p * times.len() as f64).ceil() as usize).clamp(1, times.len()) - 1];
+                let count = |o: Outcome| runs.iter().filter(|r| r.outcome == o).count();
+                let ms = |d: Duration| format!("{:.1}", d.as_secs_f64() * 1e3);
+                let not_proven = count(Outcome::NotProven);
+                if not_proven > 0 {
+                    bail!("{not_proven} plans not marked optimal (the geometric planner proves every plan it returns)");
+                }
+                println!(
+                    "| {name} | {g} | {mode} | {} | {} | {} | {} | {} | {} | {} | {:.1} |",
+                    runs.len(),
+                    count(Outcome::Optimal),
+                    count(Outcome::None),
+                    count(Outcome::Budget),
+                    ms(q(0.5)),
+                    ms(q(0.99)),
+                    ms(*times.last().expect("pairs >= 1")),
+                    runs.iter().map(|r| r.peak_kib).max().unwrap_or(0) as f64 / 1024.0,
+                );
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir)?;
+    Ok(exit::OK)
 }
