@@ -160,8 +160,8 @@ pub fn run(args: &ScalingArgs) -> Result<u8> {
         "\nWith geometry, geometric A* (forward): {} generated pairs per class ({}-move walks), limit {} expansions or {} s per pair, ms",
         args.pairs, args.walk, args.max_expansions, args.pair_timeout
     );
-    println!("\n| links | granularity | pairs | solved | median ms | max ms | mean length |");
-    println!("|---:|---:|---:|---:|---:|---:|---:|");
+    println!("\n| links | granularity | pairs | optimal | proven none | budget | median ms | max ms | mean length |");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let mut geo: Vec<Point> = Vec::new();
     for &g in &args.geo_granularity {
         for &n in &args.geo_links {
@@ -187,8 +187,10 @@ pub fn run(args: &ScalingArgs) -> Result<u8> {
             };
             let mean_length = m.lengths as f64 / solved.max(1) as f64;
             println!(
-                "| {n} | {g} | {} | {solved} | {} | {} | {mean_length:.1} |",
+                "| {n} | {g} | {} | {solved} | {} | {} | {} | {} | {mean_length:.1} |",
                 args.pairs,
+                m.none,
+                m.budget,
                 ms(median),
                 ms(max)
             );

@@ -599,6 +599,27 @@ fn geobench_plans_generated_pairs() {
         "both generated pairs are solvable: {row}"
     );
     assert_eq!(code(&artic(&["geobench", "--granularity", "7"])), 2);
+    // Presets on random valid pairs: every pair is optimal, proven none or budget-limited.
+    let out = artic(&[
+        "geobench",
+        "--objects",
+        "3x40",
+        "--granularity",
+        "90",
+        "--pairs",
+        "4",
+        "--modes",
+        "both",
+    ]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let row = stdout(&out)
+        .lines()
+        .find(|l| l.starts_with("| 3x40 | 90 | both | 4 |"))
+        .map(str::to_string)
+        .expect("a row");
+    let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+    let classes: usize = cells[5..8].iter().map(|c| c.parse::<usize>().unwrap()).sum();
+    assert_eq!(classes, 4, "{row}");
 }
 
 #[test]

@@ -166,11 +166,11 @@ pub struct SearchLimits {
 }
 
 impl SearchLimits {
-    /// The default budget: at most 400 000 expanded states and 4 000 000
-    /// generated edges — about 180 MiB at most with geometry (measured peaks in
-    /// docs/benchmarks.md).
-    pub const DEFAULT_EXPANSIONS: usize = 400_000;
-    pub const DEFAULT_GENERATED: usize = 4_000_000;
+    /// The default budget: at most 50 000 expanded states and 500 000
+    /// generated edges — about a second and a few tens of MiB with geometry
+    /// (measured in docs/benchmarks.md).
+    pub const DEFAULT_EXPANSIONS: usize = 50_000;
+    pub const DEFAULT_GENERATED: usize = 500_000;
 }
 
 impl Default for SearchLimits {

@@ -1185,8 +1185,9 @@ def main():
             theirs = "exit %s" % rc
         if verdict == "ambiguous":
             ambiguous.append((idx, problems))
-            print("[%d] AMBIGUOUS %s %d %s base=%r,%r: %s" % (idx, inst.objname, inst.g, inst.mode,
-                  inst.base[0], inst.base[1], problems[0]))
+            print("[%d] AMBIGUOUS %s %d %s %s base=%r,%r: %s\n    artic said: %s\n    %s"
+                  % (idx, inst.objname, inst.g, inst.mode, inst.kind, inst.base[0], inst.base[1], problems[0],
+                     err.strip().replace("\n", " ")[:400], kb.replace("\n", "\n    ")))
         if args.verbose or verdict == "disagree":
             print("[%d] %s %s %d %s %s base=%r,%r: mine=%s artic=%s (bfs %.1fs, artic %.1fs)"
                   % (idx, verdict.upper(), inst.objname, inst.g, inst.mode, inst.kind,
