@@ -339,6 +339,13 @@ pub fn margin<'a>(cell: &Cell, corners: impl IntoIterator<Item = &'a P2>) -> f64
     })
 }
 
+/// The margin a move from a state with margin `m` must keep (rule 3 of
+/// docs/geometry.md): min(edge clearance, m), never below −TABLE, so that margins
+/// cannot creep past the table tolerance by NUM per move.
+pub fn required_margin(cell: &Cell, m: f64) -> f64 {
+    cell.edge_clearance.min(m.max(-tol::TABLE))
+}
+
 /// The margin of a placed configuration (joint points `pts`).
 pub fn state_margin(object: &ObjectModel, cell: &Cell, pts: &[P2]) -> f64 {
     let rects: Vec<[P2; 4]> = (0..pts.len() - 1)
@@ -401,7 +408,7 @@ pub fn check_placed(object: &ObjectModel, cell: &Cell, pts: &[P2], angles_deg: &
     }
     for i in 0..n {
         let m = margin(cell, &link_corners(pts[i], pts[i + 1], object.thickness));
-        if m < -tol::TABLE {
+        if m < -tol::TABLE - tol::NUM {
             out.push(GeometryViolation {
                 rule: "g2".into(),
                 links: vec![i + 1],

@@ -444,7 +444,7 @@ impl<'a> GeoSpace<'a> {
         let w = self.object.thickness;
         let rects: Vec<[P2; 4]> = (0..n).map(|i| link_corners(pl.pts[i], pl.pts[i + 1], w)).collect();
         let margin = crate::geometry::margin(self.cell, rects.iter().flatten());
-        let required = self.cell.edge_clearance.min(margin);
+        let required = crate::geometry::required_margin(self.cell, margin);
         let moving: Vec<P2> = turned.clone().flat_map(|i| rects[i]).collect();
         if swept_margin(self.cell, &moving, pivot, delta) < required - tol::NUM {
             return None;

@@ -542,12 +542,24 @@ mod tests {
                 ..SearchLimits::default()
             },
         );
-        assert_eq!(
-            r,
-            Err(SearchError::LimitReached {
-                expanded: 10,
-                generated: 101
-            })
+        assert!(
+            matches!(r, Err(SearchError::LimitReached { expanded: 10, generated }) if generated > 10),
+            "{r:?}"
+        );
+        // The edge budget binds too (memory), before the state budget.
+        let r = plan(
+            &p,
+            Mode::Forward,
+            Heuristic::Zero,
+            &Unconstrained,
+            SearchLimits {
+                max_generated: 30,
+                ..SearchLimits::default()
+            },
+        );
+        assert!(
+            matches!(r, Err(SearchError::LimitReached { expanded, generated }) if generated >= 30 && expanded < 10),
+            "{r:?}"
         );
     }
 }

@@ -211,7 +211,7 @@ pub fn geometric_step(
         }
     }
     // Rules 2 and 3: the sweep keeps min(edge clearance, the state's own margin).
-    let required = cell.edge_clearance.min(state_margin(object, cell, &pts));
+    let required = crate::geometry::required_margin(cell, state_margin(object, cell, &pts));
     if let Some(problem) = swept_problem(object, cell, &pts, turned.clone(), pivot, delta, required) {
         return Err(problem);
     }

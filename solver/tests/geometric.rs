@@ -23,7 +23,9 @@
 use std::collections::{HashSet, VecDeque};
 use std::path::Path;
 
-use artic_solver::geometry::{check_configuration, joint_points, link_corners, margin, Cell, ObjectModel, P2};
+use artic_solver::geometry::{
+    check_configuration, joint_points, link_corners, margin, required_margin, Cell, ObjectModel, P2,
+};
 use artic_solver::model::{Mode, Problem};
 use artic_solver::motion::{self, GeoSpace};
 use artic_solver::plan::{Action, PlanFile};
@@ -175,7 +177,7 @@ fn generate(rng: &mut Rng, object: &ObjectModel, g: u16, mode: Mode) -> Option<I
     })?;
     if rng.below(2) == 0 {
         let c = cell.edge_clearance;
-        let m = [0.0, c, c - 1e-5, 1e-5, -0.5e-4][rng.below(5)];
+        let m = [0.0, c, c - 1e-5, 1e-5, -0.5e-4, -artic_solver::geometry::tol::TABLE][rng.below(6)];
         base = at_margin(object, &cell, base, &start, rng.below(4), m);
         if !check_configuration(object, &cell, base, &start).is_empty() {
             return None;
@@ -271,7 +273,7 @@ fn check(inst: &Instance) -> Result<&'static str, String> {
                 if m < required - 1e-9 {
                     return Err(format!("state {} has margin {m}, below {required}", i + 1));
                 }
-                required = inst.cell.edge_clearance.min(m);
+                required = required_margin(&inst.cell, m);
             }
             match bfs(inst, steps.len(), 400_000) {
                 Oracle::Length(l) if l == steps.len() => Ok("same length"),

@@ -779,6 +779,9 @@ def judge(inst, rc, out, err, bfsres):
         elif not may_reject:
             problems.append("artic rejected the start/goal (exit 1) but both are executable states: "
                             + err.strip()[:400])
+        elif not must_reject and bfsres[0] == "plan" and "goal" not in low:
+            problems.append("artic exit 1 without naming the start or the goal, while a plan of %d exists (%s): %s"
+                            % (len(bfsres[1]), fmt_moves(m, inst, bfsres[1]), err.strip()[:400]))
         elif not must_reject and bfsres[0] == "plan":
             return "ambiguous", ["artic rejected the goal placed at the start's p(0) (exit 1), but an executable "
                                  "plan reaches it at another base: %s" % fmt_moves(m, inst, bfsres[1])], mine
@@ -1236,6 +1239,8 @@ def main():
                 c = "exit 3, plan exists"
             elif "expected exit 1" in p0:
                 c = "wrong exit for a rejected start/goal"
+            elif "exit 1 without naming" in p0:
+                c = "exit 1: planner's own plan invalid"
             elif "rejected the start" in p0 or "rejected the start/goal" in p0:
                 c = "exit 1 on executable start"
             elif "not executable" in p0:

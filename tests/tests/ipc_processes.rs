@@ -548,7 +548,7 @@ fn the_arm_refuses_a_command_its_arms_cannot_reach_by_its_own_check() {
         (tx.send_with(|c| c.command_id = 0).unwrap() > 0).then_some(())
     })
     .expect("the arm subscribes");
-    let with_execution = |id: u64, grasp_turn: [f64; 2], arm_hold: u8| {
+    let with_execution = |id: u64, grasp_turn: [f64; 2], arm_hold: u8, hold_at: [f64; 2]| {
         move |c: &mut ArmCommand| {
             command(id, 270, 0)(c);
             c.action.has_execution = 1;
@@ -556,24 +556,29 @@ fn the_arm_refuses_a_command_its_arms_cannot_reach_by_its_own_check() {
             c.action.arm_hold = arm_hold;
             c.action.pivot = [0.5, 0.2];
             c.action.grasp_turn = grasp_turn;
-            c.action.grasp_hold = [0.45, 0.2];
+            c.action.grasp_hold = hold_at;
         }
     };
+    // Turning +90° about (0.5, 0.2) takes the right arm's grasp from (0.6, 0.2) up to
+    // (0.5, 0.3): the left arm holds above it, at least the gripper spacing away.
+    let hold_at = [0.40, 0.40];
     // Reachable: accepted and executed.
-    tx.send_with(with_execution(1, [0.6, 0.2], artic_ipc::protocol::arm::LEFT))
+    tx.send_with(with_execution(1, [0.6, 0.2], artic_ipc::protocol::arm::LEFT, hold_at))
         .unwrap();
     assert_eq!(outcome(&fb, 1).state, feedback::SUCCEEDED);
-    // The turning grasp 2.5 m out, and one arm asked to hold and turn: refused.
-    for (id, grasp, hold) in [
-        (2, [3.0, 0.2], artic_ipc::protocol::arm::LEFT),
-        (3, [0.6, 0.2], artic_ipc::protocol::arm::RIGHT),
+    // The turning grasp 2.5 m out, one arm asked to hold and turn, and the right
+    // gripper rising past the left one holding at y = 0.2: refused.
+    for (id, grasp, hold, at) in [
+        (2, [3.0, 0.2], artic_ipc::protocol::arm::LEFT, hold_at),
+        (3, [0.6, 0.2], artic_ipc::protocol::arm::RIGHT, hold_at),
+        (4, [0.6, 0.2], artic_ipc::protocol::arm::LEFT, [0.40, 0.2]),
     ] {
-        tx.send_with(with_execution(id, grasp, hold)).unwrap();
+        tx.send_with(with_execution(id, grasp, hold, at)).unwrap();
         let f = outcome(&fb, id);
         let why = read_reason(&f.reason, f.reason_len);
         assert_eq!((f.state, f.code), (feedback::FAILED, failure::REFUSED), "{why}");
         assert!(why.starts_with("unsafe: "), "{why}");
     }
     let log = d.log("arm");
-    assert_eq!(log.matches("unsafe command refused").count(), 2, "{log}");
+    assert_eq!(log.matches("unsafe command refused").count(), 3, "{log}");
 }
