@@ -104,6 +104,15 @@ pub fn geometric_plan(
     let space = GeoSpace::new(problem, mode, object, cell);
     let steps = motion::plan(&space, base, limits).map_err(|e| match e {
         SearchError::StartRejected => (exit::REJECTED, "the initial configuration cannot be manipulated".into()),
+        SearchError::Exhausted { expanded: 0 } => (
+            exit::NO_PLAN,
+            format!(
+                "no executable plan in {mode} mode: the fold limit and the gripper spacing alone rule it out \
+                 (a joint that must turn is folded too far for its grippers to stay {} m apart, or cannot \
+                 reach the goal's fold; docs/geometry.md, \"The search\")",
+                cell.min_gripper_spacing
+            ),
+        ),
         SearchError::Exhausted { expanded } => (
             exit::NO_PLAN,
             format!("no executable plan in {mode} mode: all {expanded} reachable executable configurations were searched"),

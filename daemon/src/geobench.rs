@@ -63,6 +63,9 @@ pub struct GeoBenchArgs {
     /// Modes for --objects, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "forward,backward,both")]
     pub modes: Vec<ModeArg>,
+    /// With --objects: keep the generated KBs (`OBJECT-GRANULARITY-MODE-I.json`) in this folder.
+    #[arg(long)]
+    pub keep: Option<std::path::PathBuf>,
 }
 
 fn walk(space: &GeoSpace, from: &GeoState, steps: usize, rng: &mut Rng) -> GeoState {
@@ -318,7 +321,10 @@ fn presets(args: &GeoBenchArgs) -> Result<u8> {
         .unwrap_or_else(|| root.join("config/cells/baxter.toml"));
     let cell = Cell::load(&cell_path)?;
     let exe = std::env::current_exe()?;
-    let dir = std::env::temp_dir().join(format!("artic-geobench-{}", std::process::id()));
+    let dir = args
+        .keep
+        .clone()
+        .unwrap_or_else(|| std::env::temp_dir().join(format!("artic-geobench-{}", std::process::id())));
     std::fs::create_dir_all(&dir)?;
     let mut rng = Rng::new(args.seed.max(1).wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
     println!("| object | granularity | mode | pairs | optimal | proven none | budget | median ms | p99 ms | max ms | peak MiB |");
@@ -382,6 +388,8 @@ fn presets(args: &GeoBenchArgs) -> Result<u8> {
             }
         }
     }
-    std::fs::remove_dir_all(&dir)?;
+    if args.keep.is_none() {
+        std::fs::remove_dir_all(&dir)?;
+    }
     Ok(exit::OK)
 }

@@ -181,31 +181,33 @@ fn options(k: u16, r: i32, (lo, hi): (i32, i32)) -> ([i32; 2], usize) {
     out
 }
 
-/// The optimum of the angle model in which every joint between two links stays
-/// within ±`fold` steps and never turns through 180° (the fold limit of the
-/// geometry, `fold < k / 2`); `None` when no plan exists in that model (or a
-/// joint of `cfg` is already beyond the limit).
+/// The optimum of the angle model in which joint i (between links i and i+1,
+/// 1-based; `limits[i]`, index 0 unused) can only be turned while its fold stays
+/// within ±`limits[i]` steps, and never through 180° (`limits[i] < k / 2`): a
+/// joint inside its limit moves on the interval [−limit, limit], a joint beyond
+/// it (or with a negative limit) never moves. `None` when no plan exists in that
+/// model. The geometric planner's limits come from the fold limit and the
+/// gripper spacing, both conditions on one joint alone.
 ///
 /// Why it is exact: the module's argument holds with one change. A joint's
-/// relative angle now lives on the interval [−fold, fold] instead of a circle,
-/// so the net change `x_j` of joint j is bounded, `lo_j = −fold − r_j ≤ x_j ≤
-/// fold − r_j = hi_j` (r_j its current value), and a segment's change X is
-/// feasible exactly when it lies in [Σlo_j, Σhi_j] (split X among the
-/// segment's joints with one sign; each has 0 in its interval). Joint 0 (link 1
-/// against the table) stays circular. So forward and backward pay, per segment,
-/// the least |X| of the feasible representatives of D, and both mode runs the
-/// same dynamic programme over the feasible options only. Checked against
-/// breadth-first search over the bounded model in the tests.
-pub fn distance_folded(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode, fold: u16) -> Option<u32> {
-    let f = i32::from(fold);
+/// relative angle now lives on an interval instead of a circle, so the net
+/// change `x_j` of joint j is bounded, `lo_j = −limit − r_j ≤ x_j ≤ limit − r_j =
+/// hi_j` (r_j its current value; `lo_j = hi_j = 0` for a frozen joint), and a
+/// segment's change X is feasible exactly when it lies in [Σlo_j, Σhi_j] (split
+/// X among the segment's joints with one sign; each has 0 in its interval).
+/// Joint 0 (link 1 against the table) stays circular. So forward and backward
+/// pay, per segment, the least |X| of the feasible representatives of D, and
+/// both mode runs the same dynamic programme over the feasible options only.
+/// Checked against breadth-first search over the bounded model in the tests.
+pub fn distance_folded(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode, limits: &[i32]) -> Option<u32> {
     // Bounds of joint i (between links i−1 and i, 0-based, i ≥ 1).
     let mut bounds = vec![(0, 0); cfg.len()];
     for i in 1..cfg.len() {
         let r = shortest(k, i32::from(cfg[i]) - i32::from(cfg[i - 1]));
-        if r.abs() > f {
-            return None;
+        let f = limits[i];
+        if r.abs() <= f {
+            bounds[i] = (-f - r, f - r);
         }
-        bounds[i] = (-f - r, f - r);
     }
     // The summed bounds of joints lo+1..=hi.
     let sum = |lo: usize, hi: usize| {

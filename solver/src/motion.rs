@@ -142,8 +142,10 @@ pub struct GeoSpace<'a> {
     /// `Exact` (the fold-limited angle optimum) for planning; `Zero` gives breadth-first search.
     pub heuristic: Heuristic,
     moves: Vec<Move>,
-    /// Joint steps a fold may reach: ⌊max_fold_deg / granularity⌋.
-    fold_steps: u16,
+    /// Per joint (between links i and i+1, index i; 0 unused): the fold, in steps,
+    /// within which the joint can be turned at all — the fold limit, and the
+    /// gripper spacing, which shrinks with the fold of the turned joint alone.
+    turn_limits: Vec<i32>,
     /// Swept self-collision per (shape, move): `true` when the sweep is clear.
     sweeps: RefCell<HashMap<(u128, Move), bool>>,
 }
@@ -153,6 +155,40 @@ struct Placed {
     pts: Vec<P2>,
     /// Absolute angle of each link, radians.
     theta: Vec<f64>,
+}
+
+/// The joints' turn limits of [`GeoSpace::turn_limits`]: the largest fold k
+/// steps (k ≤ the fold limit) at which the grippers of a turn of that joint are
+/// still `min_gripper_spacing` apart. The holding grasp is a from the pivot on
+/// one link, the turning grasp b on the other, so their distance² is
+/// a² + b² + 2ab·cos(fold): it shrinks as the fold grows, and a turn keeps the
+/// spacing exactly when both its end folds do. Forward moves turn joint i
+/// holding link i, backward moves holding link i+1 (other a and b); both mode
+/// takes the looser. −1: the joint can never turn. The spacing is compared with
+/// 2·NUM of extra slack, so the limits are never tighter than the definition.
+fn turn_limits(problem: &Problem, mode: Mode, object: &ObjectModel, cell: &Cell) -> Vec<i32> {
+    let g = f64::from(problem.granularity);
+    let fold = ((cell.max_fold_deg + tol::NUM) / g).floor() as i32;
+    let s = (cell.min_gripper_spacing - 2.0 * tol::NUM).max(0.0);
+    let limit = |held: f64, turned: f64| {
+        let (a, b) = (HOLD_OFFSET.min(held / 2.0), turned / 2.0);
+        (0..=fold)
+            .take_while(|&k| a * a + b * b + 2.0 * a * b * (f64::from(k) * g).to_radians().cos() >= s * s)
+            .last()
+            .unwrap_or(-1)
+    };
+    let l = &object.lengths;
+    let mut out = vec![fold; l.len()];
+    for i in 1..l.len() {
+        let forward = limit(l[i - 1], l[i]);
+        let backward = limit(l[i], l[i - 1]);
+        out[i] = match mode {
+            Mode::Forward => forward,
+            Mode::Backward => backward,
+            Mode::Both => forward.max(backward),
+        };
+    }
+    out
 }
 
 /// max over α in the arc from `a0` turning by `delta` (radians, either sign) of cos(α − `beta`).
@@ -331,7 +367,7 @@ fn unit(d: P2) -> P2 {
 
 impl<'a> GeoSpace<'a> {
     pub fn new(problem: &'a Problem, mode: Mode, object: &'a ObjectModel, cell: &'a Cell) -> Self {
-        let fold_steps = ((cell.max_fold_deg + tol::NUM) / f64::from(problem.granularity)).floor() as u16;
+        let turn_limits = turn_limits(problem, mode, object, cell);
         Self {
             problem,
             mode,
@@ -339,7 +375,7 @@ impl<'a> GeoSpace<'a> {
             cell,
             heuristic: Heuristic::Exact,
             moves: Move::all(mode, problem.links()),
-            fold_steps,
+            turn_limits,
             sweeps: RefCell::new(HashMap::new()),
         }
     }
@@ -610,7 +646,7 @@ impl SearchSpace for GeoSpace<'_> {
                 &s.angles,
                 &self.problem.goals,
                 self.mode,
-                self.fold_steps,
+                &self.turn_limits,
             ),
             h => search::lower_bound(self.problem, self.mode, h, &s.angles),
         }

@@ -43,21 +43,19 @@ fn joint(k: u16, c: &[u16], i: usize) -> i32 {
     }
 }
 
-/// Breadth-first search in which, with `fold = Some(f)`, no joint between two
-/// links may fold by more than f steps, and none may turn through 180°.
-fn bfs_folded(k: u16, start: &[u16], goals: &[Option<u16>], mode: Mode, fold: Option<i32>) -> Option<usize> {
+/// Breadth-first search in which, with `limits = Some(l)`, joint i (between
+/// links i and i+1) turns only while its fold stays within ±l[i] steps (never
+/// through 180°); a joint beyond its limit never moves.
+fn bfs_folded(k: u16, start: &[u16], goals: &[Option<u16>], mode: Mode, limits: Option<&[i32]>) -> Option<usize> {
     let folded_ok = |before: &[u16], after: &[u16]| {
-        fold.is_none_or(|f| {
+        limits.is_none_or(|l| {
             (1..after.len()).all(|i| {
                 let (a, b) = (joint(k, before, i), joint(k, after, i));
-                // One step at most per move: a change from +k/2-ish to -k/2-ish is a wrap.
-                b.abs() <= f && (a - b).abs() <= 1
+                a == b || (a.abs() <= l[i] && b.abs() <= l[i] && (a - b).abs() <= 1)
             })
         })
     };
-    if !folded_ok(start, start) {
-        return None;
-    }
+
     let is_goal = |c: &[u16]| goals.iter().zip(c).all(|(g, a)| g.is_none_or(|g| g == *a));
     let moves = oracle_moves(mode, start.len());
     let mut seen: HashSet<Vec<u16>> = HashSet::new();
@@ -150,17 +148,18 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 600, .. ProptestConfig::default() })]
 
     /// The fold-limited closed form (the geometric planner's heuristic) is the
-    /// exact distance of the angle model with joints confined to ±fold steps,
-    /// by breadth-first search over that model; the limit is drawn up to the
-    /// largest below 180°, the boundary included.
+    /// exact distance of the angle model with joints confined to ±limit steps
+    /// (frozen beyond it), by breadth-first search over that model; limits are
+    /// drawn per joint from "never turns" to the largest below 180°, the
+    /// boundary included.
     #[test]
-    fn the_fold_limited_optimum_agrees_with_bfs(p in instance(), f in 0u16..8) {
+    fn the_fold_limited_optimum_agrees_with_bfs(p in instance(), l in prop::collection::vec(-1i32..8, 5)) {
         let k = p.steps();
-        let fold = f.min((k - 1) / 2);
+        let limits: Vec<i32> = l.iter().map(|&x| x.min((i32::from(k) - 1) / 2)).collect();
         for mode in Mode::ALL {
-            let oracle = bfs_folded(k, &p.initial, &p.goals, mode, Some(i32::from(fold)));
-            let fast = exact::distance_folded(k, &p.initial, &p.goals, mode, fold).map(|d| d as usize);
-            prop_assert_eq!(fast, oracle, "fold {}, {} mode, {:?}", fold, mode, p);
+            let oracle = bfs_folded(k, &p.initial, &p.goals, mode, Some(&limits));
+            let fast = exact::distance_folded(k, &p.initial, &p.goals, mode, &limits).map(|d| d as usize);
+            prop_assert_eq!(fast, oracle, "limits {:?}, {} mode, {:?}", limits, mode, p);
         }
     }
 }
