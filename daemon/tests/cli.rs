@@ -390,13 +390,13 @@ fn clingo_backend_formats_and_exit_codes() {
     let out = artic(&["plan", &kb, "--backend", "clingo", "--mode", "backward"]);
     assert_eq!(code(&out), 3, "{}", stderr(&out));
     assert!(stderr(&out).contains("no plan up to horizon"));
-    // Time limit: exit 3, "no plan within".
+    // Time limit: exit 4 (a plan may exist), "no plan within".
     let hard = repo()
         .join("../shared/benchmarks/cap/asp/6_12/6_12_n1.asp")
         .display()
         .to_string();
     let out = artic(&["plan", &hard, "--backend", "clingo", "--timeout", "0.5"]);
-    assert_eq!(code(&out), 3, "{}", stderr(&out));
+    assert_eq!(code(&out), 4, "{}", stderr(&out));
     assert!(stderr(&out).contains("no plan within"), "{}", stderr(&out));
     assert_eq!(
         code(&artic(&["plan", &figure4(), "--backend", "clingo", "--timeout", "-1"])),

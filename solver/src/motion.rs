@@ -14,6 +14,7 @@
 //! - two convex cores first touch when a vertex of one meets an edge of the
 //!   other, so a swept collision is a vertex arc crossing an edge, in the frame
 //!   of either link ([`sweep_hits`]).
+//!
 //! The validator ([`crate::geometry`], [`crate::validate`]) decides the same
 //! definition with other code (conservative advancement, separating axes); the
 //! property tests hold the two against each other and against breadth-first
@@ -305,13 +306,8 @@ fn within_turn(pivot: P2, from: P2, to: P2, delta: f64) -> bool {
         -(a - b).rem_euclid(tau)
     };
     // Contacts a hair before the start (ψ just below 2π in the turning sense) count too.
-    let psi = if delta >= 0.0 && psi > tau - ANGLE_SLACK {
-        0.0
-    } else if delta < 0.0 && psi < -tau + ANGLE_SLACK {
-        0.0
-    } else {
-        psi
-    };
+    let wrapped = (delta >= 0.0 && psi > tau - ANGLE_SLACK) || (delta < 0.0 && psi < -tau + ANGLE_SLACK);
+    let psi = if wrapped { 0.0 } else { psi };
     psi.abs() <= delta.abs() + ANGLE_SLACK
 }
 

@@ -305,7 +305,7 @@ fn check_budget(limits: &SearchLimits, expanded: usize, generated: usize) -> Res
     if limits.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
         return Err(SearchError::Cancelled { expanded });
     }
-    if expanded % 256 == 0 {
+    if expanded.is_multiple_of(256) {
         if let Some(p) = limits.progress {
             p.store(expanded, Ordering::Relaxed);
         }

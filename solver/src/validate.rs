@@ -250,7 +250,9 @@ pub fn geometric_step(
             }
         }
     }
-    let assignments: Vec<(Option<(ArmSide, [f64; 2])>, Option<(ArmSide, [f64; 2])>)> = match a.arm_turn {
+    // (turning arm and grasp, holding arm and grasp) to try.
+    type Grip = Option<(ArmSide, [f64; 2])>;
+    let assignments: Vec<(Grip, Grip)> = match a.arm_turn {
         Some(side) => vec![(Some((side, turn)), a.arm_hold.zip(hold))],
         // No arms in the plan: both assignments, in the definition's order.
         None => [(ArmSide::Left, ArmSide::Right), (ArmSide::Right, ArmSide::Left)]
