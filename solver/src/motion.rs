@@ -50,7 +50,7 @@ use crate::search::{self, Heuristic, SearchError, SearchLimits, SearchSpace};
 
 /// parry's broad phase hands a pair to the exact test unless it is this far apart, metres.
 pub const BROAD_SLACK: f64 = 1e-5;
-/// Most (shape, move) sweep results kept (about 48 bytes each).
+/// Most (shape, move) sweep results, and most heuristic values, kept (about 48 bytes each).
 const MAX_CACHED_SWEEPS: usize = 1 << 20;
 /// Base points are hashed on a 10 nm grid.
 const GRID: f64 = 1e-8;
@@ -149,6 +149,8 @@ pub struct GeoSpace<'a> {
     turn_limits: Vec<i32>,
     /// Swept self-collision per (shape, move): `true` when the sweep is clear.
     sweeps: RefCell<HashMap<(u128, Move), bool>>,
+    /// The heuristic per (packed) angles.
+    bounds: RefCell<HashMap<u128, Option<u32>>>,
 }
 
 struct Placed {
@@ -265,12 +267,45 @@ impl Arc {
 
 /// The smallest margin (docs/geometry.md) of the corners over their arcs.
 fn swept_margin(cell: &Cell, corners: &[P2], pivot: P2, delta: f64) -> f64 {
+    // Per corner: its x and y at both ends of the arc, or the circle's extreme
+    // where the arc passes the direction of a table side (0, π/2, π, −π/2).
+    let (sin, cos) = delta.sin_cos();
+    let axes = [
+        0.0,
+        std::f64::consts::FRAC_PI_2,
+        std::f64::consts::PI,
+        -std::f64::consts::FRAC_PI_2,
+    ];
+    let tau = std::f64::consts::TAU;
     corners.iter().fold(f64::MAX, |m, &c| {
-        let arc = Arc::of(c, pivot, delta);
-        m.min(cell.table_max[0] - arc.max_along([1.0, 0.0]))
-            .min(-arc.max_along([-1.0, 0.0]) - cell.table_min[0])
-            .min(cell.table_max[1] - arc.max_along([0.0, 1.0]))
-            .min(-arc.max_along([0.0, -1.0]) - cell.table_min[1])
+        let d = [c[0] - pivot[0], c[1] - pivot[1]];
+        let end = [pivot[0] + cos * d[0] - sin * d[1], pivot[1] + sin * d[0] + cos * d[1]];
+        let (mut lo, mut hi) = (
+            [c[0].min(end[0]), c[1].min(end[1])],
+            [c[0].max(end[0]), c[1].max(end[1])],
+        );
+        let r = d[0].hypot(d[1]);
+        let a0 = d[1].atan2(d[0]);
+        for (i, beta) in axes.into_iter().enumerate() {
+            // Is beta within the turn from a0 by delta?
+            let along = if delta >= 0.0 {
+                (beta - a0).rem_euclid(tau) <= delta
+            } else {
+                (a0 - beta).rem_euclid(tau) <= -delta
+            };
+            if along {
+                match i {
+                    0 => hi[0] = pivot[0] + r,
+                    1 => hi[1] = pivot[1] + r,
+                    2 => lo[0] = pivot[0] - r,
+                    _ => lo[1] = pivot[1] - r,
+                }
+            }
+        }
+        m.min(cell.table_max[0] - hi[0])
+            .min(lo[0] - cell.table_min[0])
+            .min(cell.table_max[1] - hi[1])
+            .min(lo[1] - cell.table_min[1])
     })
 }
 
@@ -373,6 +408,7 @@ impl<'a> GeoSpace<'a> {
             moves: Move::all(mode, problem.links()),
             turn_limits,
             sweeps: RefCell::new(HashMap::new()),
+            bounds: RefCell::new(HashMap::new()),
         }
     }
 
@@ -403,6 +439,13 @@ impl<'a> GeoSpace<'a> {
 
     /// The object's shape (joint angles relative to link 1) packed into 128 bits,
     /// when it fits.
+    /// The absolute angles packed into 128 bits, when they fit.
+    fn angles_key(&self, angles: &[u16]) -> Option<u128> {
+        let bits = 32 - (u32::from(self.problem.steps()) - 1).leading_zeros();
+        (bits as usize * angles.len() <= 128)
+            .then(|| angles.iter().fold(0u128, |key, &a| (key << bits) | u128::from(a)))
+    }
+
     fn shape_key(&self, angles: &[u16]) -> Option<u128> {
         let k = u32::from(self.problem.steps());
         let bits = 32 - (k - 1).leading_zeros();
@@ -635,8 +678,10 @@ impl SearchSpace for GeoSpace<'_> {
         self.executable(from, mv)
     }
 
+    /// The heuristic depends on the angles alone: cached per (packed) angles, since
+    /// both-mode search meets the same angles at many base points.
     fn heuristic(&self, s: &GeoState) -> Option<u32> {
-        match self.heuristic {
+        let compute = || match self.heuristic {
             Heuristic::Exact => crate::exact::distance_folded(
                 self.problem.steps(),
                 &s.angles,
@@ -645,7 +690,19 @@ impl SearchSpace for GeoSpace<'_> {
                 &self.turn_limits,
             ),
             h => search::lower_bound(self.problem, self.mode, h, &s.angles),
+        };
+        let Some(key) = self.angles_key(&s.angles) else {
+            return compute();
+        };
+        if let Some(&h) = self.bounds.borrow().get(&key) {
+            return h;
         }
+        let h = compute();
+        let mut bounds = self.bounds.borrow_mut();
+        if bounds.len() < MAX_CACHED_SWEEPS {
+            bounds.insert(key, h);
+        }
+        h
     }
 
     fn is_goal(&self, s: &GeoState) -> bool {
@@ -750,6 +807,47 @@ mod tests {
                 let s = GeoState::new(steps, base);
                 assert_eq!(space.valid(&s), validator, "tip {d:e} m beyond the edge, {s:?}");
             }
+        }
+    }
+
+    #[test]
+    fn arc_extremes_match_dense_sampling() {
+        // The closed forms against 20 000 samples of the arc (which can only
+        // under-estimate an extreme, by at most r·(1 − cos(Δ/40 000))).
+        let c = cell();
+        let mut rng = crate::rng::Rng::new(5);
+        for _ in 0..500 {
+            let p = [rng.uniform() * 2.0 - 1.0, rng.uniform() * 2.0 - 1.0];
+            let q = [rng.uniform() * 2.0 - 1.0, rng.uniform() * 2.0 - 1.0];
+            let delta = (rng.uniform() * 2.0 - 1.0) * std::f64::consts::PI;
+            let arc = Arc::of(q, p, delta);
+            let b = [rng.uniform(), rng.uniform()];
+            let samples: Vec<P2> = (0..=20_000)
+                .map(|k| crate::geometry::rotate_point(q, p, delta * f64::from(k) / 20_000.0))
+                .collect();
+            let slack = arc.radius * (1.0 - (delta / 40_000.0).cos()) + 1e-12;
+            let sampled_margin = crate::geometry::margin(&c, &samples);
+            let m = swept_margin(&c, &[q], p, delta);
+            assert!(
+                m <= sampled_margin + 1e-12 && m >= sampled_margin - slack,
+                "{m} vs {sampled_margin}"
+            );
+            let far = samples.iter().map(|&x| dist(x, b)).fold(0.0, f64::max);
+            let near = samples.iter().map(|&x| dist(x, b)).fold(f64::MAX, f64::min);
+            // Squared distances: |t − b|² = c² + r² + 2rc·cos(·) deviates by at most 2rc(1 − cos θ).
+            let sq = 2.0 * arc.radius * dist(p, b) * (1.0 - (delta / 40_000.0).cos()) + 1e-12;
+            assert!(
+                (arc.max_dist(b).powi(2) - far * far).abs() <= sq,
+                "{} vs {far}",
+                arc.max_dist(b)
+            );
+            assert!(
+                (arc.min_dist(b).powi(2) - near * near).abs() <= sq,
+                "{} vs {near}",
+                arc.min_dist(b)
+            );
+            let top = samples.iter().map(|x| x[1]).fold(f64::MIN, f64::max);
+            assert!((arc.max_along([0.0, 1.0]) - top).abs() <= slack);
         }
     }
 
