@@ -731,10 +731,13 @@ pub fn plan(space: &GeoSpace, base: P2, limits: SearchLimits) -> Result<Vec<(Mov
 }
 
 /// The written plan of a geometric plan: angles and states as usual, plus per
-/// action the arms, grasp points and pivot, per state the base point (all
-/// rounded to the micrometre), and the number of arm motions after merging.
+/// action the arms, grasp points and pivot, per state the base point (full
+/// precision), and the number of arm motions after merging.
 pub fn to_plan(problem: &Problem, mode: Mode, base: P2, steps: &[(Move, Execution, GeoState)]) -> crate::plan::Plan {
-    let um = |p: P2| p.map(|x| (x * 1e6).round() / 1e6 + 0.0);
+    // Full precision (not rounded): the arm process checks every command's arms
+    // with these points, and a rounded point could turn an allowed equality
+    // (grippers at equal y) into a refusal.
+    let um = |p: P2| p.map(|x| x + 0.0);
     let moves: Vec<Move> = steps.iter().map(|(m, _, _)| *m).collect();
     let mut plan = crate::plan::Plan::from_moves(problem, mode, &moves, true);
     let mut bases = vec![um(base)];

@@ -217,7 +217,7 @@ pub fn geometric_step(
     }
     // Rule 5: the definition's grasps — the turned link's middle, the held link
     // HOLD_OFFSET from the pivot — and the arms executing the turn. A plan's
-    // grasps must be those (within 1 µm: plans are written rounded); the checks
+    // grasps must be those (within 1 µm: a plan may be written rounded); the checks
     // use the exact points, so rounding never decides an equality.
     let held = usize::from(a.hold);
     let has_hold = held >= 1 && held <= n;
