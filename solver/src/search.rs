@@ -532,31 +532,20 @@ mod tests {
     #[test]
     fn limit_is_reported() {
         let p = Problem::from_degrees(10, &[0; 6], &[Some(180); 6]).unwrap();
-        let r = plan(
-            &p,
-            Mode::Forward,
-            Heuristic::Zero,
-            &Unconstrained,
-            SearchLimits {
-                max_expansions: 10,
-                ..SearchLimits::default()
-            },
-        );
+        let bfs = |limits| plan(&p, Mode::Forward, Heuristic::Zero, &Unconstrained, limits);
+        let r = bfs(SearchLimits {
+            max_expansions: 10,
+            ..SearchLimits::default()
+        });
         assert!(
             matches!(r, Err(SearchError::LimitReached { expanded: 10, generated }) if generated > 10),
             "{r:?}"
         );
         // The edge budget binds too (memory), before the state budget.
-        let r = plan(
-            &p,
-            Mode::Forward,
-            Heuristic::Zero,
-            &Unconstrained,
-            SearchLimits {
-                max_generated: 30,
-                ..SearchLimits::default()
-            },
-        );
+        let r = bfs(SearchLimits {
+            max_generated: 30,
+            ..SearchLimits::default()
+        });
         assert!(
             matches!(r, Err(SearchError::LimitReached { expanded, generated }) if generated >= 30 && expanded < 10),
             "{r:?}"
