@@ -515,6 +515,8 @@ impl<'a> GeoSpace<'a> {
                 return None;
             }
         }
+        // Rule 5 first (the cheapest to refuse): an arm assignment.
+        let ex = self.assign_arms(pl, mv, pivot, delta)?;
         // Rule 3: the moving links keep min(clearance, the state's margin).
         let w = self.object.thickness;
         let rects: Vec<[P2; 4]> = (0..n).map(|i| link_corners(pl.pts[i], pl.pts[i + 1], w)).collect();
@@ -540,7 +542,6 @@ impl<'a> GeoSpace<'a> {
                 return None;
             }
         }
-        let ex = self.assign_arms(pl, mv, pivot, delta)?;
         // Rule 2, cached per shape: the same shape and move sweep alike anywhere.
         let clear = match self.shape_key(angles) {
             Some(key) => {
