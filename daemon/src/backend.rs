@@ -190,14 +190,18 @@ where
     Ok(out)
 }
 
+/// Why `--backend clingo` cannot run in a build without the clingo feature.
+pub const NO_CLINGO: &str =
+    "this artic was built without the clingo backend: rebuild with `--features clingo` (needs CMake)";
+
 #[cfg(not(feature = "clingo"))]
 fn clingo(_: &Problem, _: Mode, _: &SolveArgs) -> Result<Outcome> {
-    anyhow::bail!("this artic was built without the clingo backend: rebuild with `--features clingo` (needs CMake)")
+    anyhow::bail!(NO_CLINGO)
 }
 
 #[cfg(not(feature = "clingo"))]
 pub fn clingo_check(_: &KnowledgeBase, _: Option<std::path::PathBuf>) -> Result<Report> {
-    anyhow::bail!("this artic was built without the clingo backend: rebuild with `--features clingo` (needs CMake)")
+    anyhow::bail!(NO_CLINGO)
 }
 
 #[cfg(feature = "clingo")]

@@ -124,6 +124,10 @@ impl Progress {
 }
 
 pub fn run(args: &BenchArgs) -> Result<u8> {
+    if args.backend.contains(&BackendArg::Clingo) && !cfg!(feature = "clingo") {
+        // Fail before measuring anything, as `artic plan --backend clingo` does (exit 2).
+        anyhow::bail!(crate::backend::NO_CLINGO);
+    }
     let modes: Vec<Mode> = if args.mode.is_empty() {
         Mode::ALL.to_vec()
     } else {
@@ -478,7 +482,7 @@ fn clingo_runs(
                     "json",
                 ])
                 .stdout(std::process::Stdio::piped())
-                .stderr(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
                 .spawn()
                 .context("cannot start artic plan --backend clingo")?;
             let hard = Duration::from_secs_f64(args.timeout + 5.0);
@@ -507,6 +511,15 @@ fn clingo_runs(
                 }
                 Some(st) if st.code() == Some(i32::from(exit::REJECTED)) => {
                     bail!("{}: clingo produced an invalid {mode} plan", f.display())
+                }
+                Some(st) if st.code() == Some(i32::from(exit::UNREADABLE)) => {
+                    // A usage or environment error is not a time-out: stop with its reason.
+                    let mut err = String::new();
+                    if let Some(mut stderr) = child.stderr.take() {
+                        use std::io::Read as _;
+                        let _ = stderr.read_to_string(&mut err);
+                    }
+                    bail!("{}: artic plan --backend clingo failed: {}", f.display(), err.trim())
                 }
                 _ => None,
             };

@@ -141,6 +141,10 @@ fn check_reports_every_rule() {
 #[test]
 fn plan_formats_and_exit_codes() {
     let t = TempDir::new("plan");
+    // A missing KB: exit 2, the reason said once.
+    let out = artic(&["plan", "/nonexistent.lp"]);
+    assert_eq!(code(&out), 2);
+    assert_eq!(stderr(&out).matches("No such file").count(), 1, "{}", stderr(&out));
     let out = artic(&["plan", &figure4()]);
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
@@ -340,9 +344,12 @@ fn bench_plans_and_validates_a_directory() {
 #[cfg(not(feature = "clingo"))]
 #[test]
 fn clingo_backend_needs_the_feature() {
+    let bench_dir = repo().join("config/kb").display().to_string();
     for args in [
         &["plan", &figure4(), "--backend", "clingo"][..],
         &["check", &figure4(), "--backend", "clingo"][..],
+        // Not a table with "clingo solved 0" and exit 0: the same refusal.
+        &["bench", &bench_dir, "--backend", "native,clingo"][..],
     ] {
         let out = artic(args);
         assert_eq!(code(&out), 2);

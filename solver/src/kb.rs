@@ -96,8 +96,10 @@ impl KbFormat {
 /// Why a KB could not be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum LoadError {
-    #[error("{path}: cannot read: {source}")]
-    Io { path: String, source: std::io::Error },
+    /// The reason is part of the message and not a `source`, so that error
+    /// chains (`anyhow`'s `{:#}`) do not print it twice.
+    #[error("{path}: cannot read: {reason}")]
+    Io { path: String, reason: std::io::Error },
     #[error(transparent)]
     Parse(#[from] ParseError),
     #[error("{path}: {message}")]
@@ -109,9 +111,9 @@ impl KnowledgeBase {
     /// else as ASP facts (paper or CAP variant, told apart per atom).
     pub fn load(path: &Path) -> Result<Self, LoadError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
+        let text = std::fs::read_to_string(path).map_err(|reason| LoadError::Io {
             path: name.clone(),
-            source,
+            reason,
         })?;
         match path.extension().and_then(|e| e.to_str()) {
             Some("json") => serde_json::from_str(&text).map_err(|e| LoadError::Serde {
