@@ -754,6 +754,14 @@ fn articd_check_config_names_the_bad_key() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // A KB whose start is no valid placement of the object (partial-goals.lp on the
+    // 5-link object: links 1 and 4 overlap) is refused, not "ok".
+    let kb = repo().join("config/kb/partial-goals.lp").display().to_string();
+    let bad = t.file("badkb.toml", &settings(&[("object", "kb", toml::Value::String(kb))]));
+    let out = run(&bad);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("object.kb") && err.contains("g1"), "{err}");
 }
 
 /// Hostile settings: each is refused with the key named, exit 2, and nothing is

@@ -292,6 +292,36 @@ impl Settings {
             )
         })?;
         object.fits(problem.links()).map_err(|e| value("object.model", e))?;
+        // The KB's start must be a valid placement of the object at the cell's base
+        // point, and its goal one the object can ever take (g1/g4 anywhere; in
+        // forward mode, where the base stays put, every rule at that base).
+        let base = cell.object_base;
+        let mut invalid: Vec<String> =
+            artic_solver::geometry::check_configuration(&object, &cell, base, &problem.degrees(&problem.initial))
+                .into_iter()
+                .map(|v| format!("the start violates {}: {}", v.rule, v.message))
+                .collect();
+        if let Some(goal) = problem.goals.iter().copied().collect::<Option<Vec<u16>>>() {
+            let forward = settings.planning.mode == Mode::Forward;
+            invalid.extend(
+                artic_solver::geometry::check_configuration(&object, &cell, base, &problem.degrees(&goal))
+                    .into_iter()
+                    .filter(|v| forward || v.rule == "g1" || v.rule == "g4")
+                    .map(|v| format!("the goal violates {}: {}", v.rule, v.message)),
+            );
+        }
+        if !invalid.is_empty() {
+            return Err(value(
+                "object.kb",
+                format!(
+                    "{} with the object {} in the cell {}: {}",
+                    kb_path.display(),
+                    object.name,
+                    settings.object.cell.display(),
+                    invalid.join(" ")
+                ),
+            ));
+        }
         if problem.links() > crate::protocol::MAX_LINKS {
             return Err(value(
                 "object.kb",
