@@ -24,7 +24,7 @@ use crate::procs::{sibling, Child2};
 
 #[derive(clap::Args, Debug)]
 pub struct DemoArgs {
-    #[arg(long, default_value_os_t = artic_ipc::settings::default_path())]
+    #[arg(long, default_value_os_t = artic_ipc::settings::default_config())]
     pub config: PathBuf,
     /// Scripted human interventions for the camera simulator.
     #[arg(long, default_value_os_t = artic_ipc::settings::default_path().with_file_name("scenarios/figure4-intervention.toml"))]

@@ -26,7 +26,7 @@ use crate::procs::{sibling, Child2};
 
 #[derive(clap::Args, Debug)]
 pub struct IpcBenchArgs {
-    #[arg(long, default_value_os_t = artic_ipc::settings::default_path())]
+    #[arg(long, default_value_os_t = artic_ipc::settings::default_config())]
     pub config: PathBuf,
     /// Frames to measure.
     #[arg(long, default_value_t = 3000)]

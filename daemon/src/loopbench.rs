@@ -26,7 +26,7 @@ use crate::soak::quantile;
 
 #[derive(clap::Args, Debug)]
 pub struct LoopBenchArgs {
-    #[arg(long, default_value_os_t = artic_ipc::settings::default_path())]
+    #[arg(long, default_value_os_t = artic_ipc::settings::default_config())]
     pub config: PathBuf,
     /// Camera rates, Hz, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "30,1000")]

@@ -20,7 +20,7 @@ use crate::cli::exit;
 #[derive(clap::Args, Debug)]
 pub struct PosesArgs {
     /// Settings file (object, granularity, perception tolerances).
-    #[arg(long, default_value_os_t = artic_ipc::settings::default_path())]
+    #[arg(long, default_value_os_t = artic_ipc::settings::default_config())]
     pub config: PathBuf,
     /// Stop after this many frames (valid or not).
     #[arg(long)]

@@ -29,7 +29,7 @@ pub struct SoakArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Base settings (object, cell, tolerances, rates); each episode gets its own KB.
-    #[arg(long, default_value_os_t = artic_ipc::settings::default_path())]
+    #[arg(long, default_value_os_t = artic_ipc::settings::default_config())]
     pub config: PathBuf,
     /// Per-episode limit, seconds.
     #[arg(long, default_value_t = 60.0)]

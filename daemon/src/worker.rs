@@ -48,7 +48,7 @@ pub struct ServeArgs {
     #[arg(long)]
     pub id: u32,
     /// Settings file (object, cell, KB).
-    #[arg(long, default_value_os_t = artic_ipc::settings::default_path())]
+    #[arg(long, default_value_os_t = artic_ipc::settings::default_config())]
     pub config: PathBuf,
     #[arg(long, value_enum, default_value_t = LogFormat::Human)]
     pub log_format: LogFormat,
@@ -77,6 +77,11 @@ static CANCEL: AtomicBool = AtomicBool::new(false);
 pub fn main(cli: Cli) -> Result<()> {
     let Command::Serve(args) = cli.command;
     logging::init(args.log_format);
+    tracing::info!(
+        config = %args.config.display(),
+        from = artic_ipc::settings::config_origin(&args.config),
+        "settings"
+    );
     shutdown::install();
     let loaded = Settings::load(&args.config)?;
     let bus = Bus::new(&format!("artic-solver-{}", args.id)).context("starting the worker's iceoryx2 node")?;

@@ -754,6 +754,25 @@ fn articd_check_config_names_the_bad_key() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // Without --config: $ARTIC_CONFIG, else (no /etc/artic/artic.toml here) the checkout's.
+    let via_env = std::process::Command::new(env!("CARGO_BIN_EXE_articd"))
+        .arg("--check-config")
+        .env("ARTIC_CONFIG", &bad)
+        .output()
+        .unwrap();
+    assert_eq!(via_env.status.code(), Some(2), "the file named by ARTIC_CONFIG is used");
+    let plain = std::process::Command::new(env!("CARGO_BIN_EXE_articd"))
+        .arg("--check-config")
+        .env_remove("ARTIC_CONFIG")
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&plain.stdout) + String::from_utf8_lossy(&plain.stderr);
+    if std::path::Path::new(artic_ipc::settings::SYSTEM_PATH).exists() {
+        assert!(said.contains(artic_ipc::settings::SYSTEM_PATH), "{said}");
+    } else {
+        assert_eq!(plain.status.code(), Some(0), "{said}");
+        assert!(said.contains("config/artic.toml"), "{said}");
+    }
     // A KB whose start is no valid placement of the object (partial-goals.lp on the
     // 5-link object: links 1 and 4 overlap) is refused, not "ok".
     let kb = repo().join("config/kb/partial-goals.lp").display().to_string();

@@ -458,6 +458,38 @@ pub fn default_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/artic.toml")
 }
 
+/// The system-wide settings file (what the systemd units pass).
+pub const SYSTEM_PATH: &str = "/etc/artic/artic.toml";
+
+/// The settings file a process uses without `--config`, by the conventions of
+/// system daemons: `$ARTIC_CONFIG` when set; else [`SYSTEM_PATH`] when it
+/// exists; else this build tree's `config/artic.toml` when it exists (run from
+/// a checkout); else [`SYSTEM_PATH`], whose absence loading then names.
+pub fn default_config() -> PathBuf {
+    if let Some(p) = std::env::var_os("ARTIC_CONFIG").filter(|p| !p.is_empty()) {
+        return PathBuf::from(p);
+    }
+    let system = PathBuf::from(SYSTEM_PATH);
+    if !system.exists() && default_path().exists() {
+        return default_path();
+    }
+    system
+}
+
+/// How `path` was chosen, for the first log line: `$ARTIC_CONFIG`, the system
+/// file, the checkout's file, or `--config`.
+pub fn config_origin(path: &Path) -> &'static str {
+    if std::env::var_os("ARTIC_CONFIG").is_some_and(|p| Path::new(&p) == path) {
+        "$ARTIC_CONFIG"
+    } else if path == Path::new(SYSTEM_PATH) {
+        "the system file"
+    } else if path == default_path() {
+        "the checkout's config/"
+    } else {
+        "--config"
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -43,7 +43,7 @@ use super::sdnotify;
 )]
 pub struct Cli {
     /// Settings file.
-    #[arg(long, default_value_os_t = artic_ipc::settings::default_path())]
+    #[arg(long, default_value_os_t = artic_ipc::settings::default_config())]
     pub config: PathBuf,
     /// Check the settings (and the models and KB they name), print a summary, exit.
     #[arg(long)]
@@ -70,6 +70,11 @@ pub fn main(cli: Cli) -> Result<()> {
         return Ok(());
     }
     logging::init(cli.log_format);
+    tracing::info!(
+        config = %cli.config.display(),
+        from = artic_ipc::settings::config_origin(&cli.config),
+        "settings loaded"
+    );
     run(loaded)
 }
 

@@ -14,7 +14,7 @@ use clap::{Parser, Subcommand};
 #[command(name = "artic-sim", version, about = "artic's simulated camera and arm processes")]
 struct Cli {
     /// Settings file (object, cell, KB, [camera] and [arm] sections).
-    #[arg(long, global = true, default_value_os_t = artic_ipc::settings::default_path())]
+    #[arg(long, global = true, default_value_os_t = artic_ipc::settings::default_config())]
     config: PathBuf,
     #[arg(long, global = true, value_enum, default_value_t = LogFormat::Human)]
     log_format: LogFormat,
@@ -67,6 +67,11 @@ enum Command {
 
 fn run(cli: Cli) -> Result<()> {
     logging::init(cli.log_format);
+    tracing::info!(
+        config = %cli.config.display(),
+        from = artic_ipc::settings::config_origin(&cli.config),
+        "settings"
+    );
     shutdown::install();
     let mut loaded = Settings::load(&cli.config)?;
     match cli.command {
