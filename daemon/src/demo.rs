@@ -110,7 +110,13 @@ pub fn run(args: &DemoArgs) -> Result<u8> {
             bases: Some(dedup.iter().map(|d| d.1).collect()),
             motions: None,
         };
-        let svg = crate::storyboard::render(&plan, Some(&loaded.object), Some(&loaded.cell));
+        // Not one plan: the configurations articd perceived, its actions and the person's moves.
+        let title = format!(
+            "what articd perceived: {} configurations, {} changes (articd's confirmed actions and the person's moves)",
+            dedup.len(),
+            dedup.len().saturating_sub(1)
+        );
+        let svg = crate::storyboard::render_titled(&plan, Some(&loaded.object), Some(&loaded.cell), &title);
         std::fs::write(&args.svg, svg).with_context(|| args.svg.display().to_string())?;
     }
     let ms = |us: &[u64]| {

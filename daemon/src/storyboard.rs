@@ -17,6 +17,16 @@ const COLUMNS: usize = 4;
 /// The SVG text for `plan`. Without an object the links are drawn 1 unit long
 /// from the origin and without a table.
 pub fn render(plan: &Plan, object: Option<&ObjectModel>, cell: Option<&Cell>) -> String {
+    let title = format!(
+        "{} plan, {} action(s), granularity {}°",
+        plan.mode, plan.length, plan.granularity
+    );
+    render_titled(plan, object, cell, &title)
+}
+
+/// [`render`] with its own title (for sequences that are not one plan, such as
+/// what articd perceived during the demo).
+pub fn render_titled(plan: &Plan, object: Option<&ObjectModel>, cell: Option<&Cell>, title: &str) -> String {
     let n = plan.states.first().map_or(0, Vec::len);
     let unit = ObjectModel::uniform("unit", n, 1.0, 0.08);
     let object = object.unwrap_or(&unit);
@@ -51,11 +61,7 @@ pub fn render(plan: &Plan, object: Option<&ObjectModel>, cell: Option<&Cell>) ->
         s,
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="11">"#
     );
-    let _ = writeln!(
-        s,
-        r#"<title>{} plan, {} action(s), granularity {}°</title>"#,
-        plan.mode, plan.length, plan.granularity
-    );
+    let _ = writeln!(s, "<title>{title}</title>");
     for (k, pts) in points.iter().enumerate() {
         let (ox, oy) = ((k % COLUMNS) as f64 * PANEL, (k / COLUMNS) as f64 * (PANEL + 20.0));
         // Robot frame: x forward (up on the page), y to the left (left on the page).
