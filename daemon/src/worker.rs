@@ -218,7 +218,8 @@ enum Answer {
 /// [`Fault::Unsafe`]: the angle-only optimum with execution fields filled as a
 /// geometric plan would have them, without checking anything.
 fn unchecked_plan(req: &PlanRequest, loaded: &Loaded) -> Answer {
-    use artic_solver::motion::{ArmSide, HOLD_OFFSET};
+    use artic_solver::geometry::{hold_grasp, midpoint};
+    use artic_solver::motion::ArmSide;
     let Ok((problem, mode)) = convert::request_problem(req) else {
         return Answer::Fail(status::INVALID, "unreadable request".into());
     };
@@ -235,17 +236,12 @@ fn unchecked_plan(req: &PlanRequest, loaded: &Loaded) -> Answer {
         let pivot = if forward { pts[link - 1] } else { pts[link] };
         a.pivot = Some(pivot);
         a.arm_turn = Some(ArmSide::Right);
-        a.grasp_turn = Some([
-            (pts[link - 1][0] + pts[link][0]) / 2.0,
-            (pts[link - 1][1] + pts[link][1]) / 2.0,
-        ]);
+        a.grasp_turn = Some(midpoint(pts[link - 1], pts[link]));
         let held = usize::from(a.hold);
         if held >= 1 && held < pts.len() {
             let other = if forward { pts[held - 1] } else { pts[held] };
-            let (dx, dy) = (other[0] - pivot[0], other[1] - pivot[1]);
-            let t = HOLD_OFFSET.min(loaded.object.lengths[held - 1] / 2.0) / loaded.object.lengths[held - 1];
             a.arm_hold = Some(ArmSide::Left);
-            a.grasp_hold = Some([pivot[0] + dx * t, pivot[1] + dy * t]);
+            a.grasp_hold = Some(hold_grasp(pivot, other, loaded.object.lengths[held - 1]));
         }
         if !forward {
             let delta = if (a.from + problem.granularity) % 360 == a.to {

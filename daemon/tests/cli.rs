@@ -22,6 +22,15 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// The first line of a printed table that starts with `prefix`.
+fn table_row(o: &Output, prefix: &str) -> String {
+    stdout(o)
+        .lines()
+        .find(|l| l.starts_with(prefix))
+        .map(str::to_string)
+        .unwrap_or_else(|| panic!("no row {prefix:?} in:\n{}", stdout(o)))
+}
+
 /// The rule ids of `artic check --format json` output.
 fn rules_in(out: &Output) -> Vec<String> {
     let v: serde_json::Value = serde_json::from_str(&stdout(out)).expect("check prints JSON");
@@ -596,11 +605,7 @@ fn geobench_plans_generated_pairs() {
         "4",
     ]);
     assert_eq!(code(&out), 0, "{}", stderr(&out));
-    let row = stdout(&out)
-        .lines()
-        .find(|l| l.starts_with("| 3 | 90 |"))
-        .map(str::to_string)
-        .expect("a row");
+    let row = table_row(&out, "| 3 | 90 |");
     assert!(
         row.starts_with("| 3 | 90 | 2 | 2 |"),
         "both generated pairs are solvable: {row}"
@@ -619,11 +624,7 @@ fn geobench_plans_generated_pairs() {
         "both",
     ]);
     assert_eq!(code(&out), 0, "{}", stderr(&out));
-    let row = stdout(&out)
-        .lines()
-        .find(|l| l.starts_with("| 3x40 | 90 | both | 4 |"))
-        .map(str::to_string)
-        .expect("a row");
+    let row = table_row(&out, "| 3x40 | 90 | both | 4 |");
     let cells: Vec<&str> = row.split('|').map(str::trim).collect();
     let classes: usize = cells[5..8].iter().map(|c| c.parse::<usize>().unwrap()).sum();
     assert_eq!(classes, 4, "{row}");

@@ -260,14 +260,32 @@ pub fn link_corners(a: P2, b: P2, w: f64) -> [P2; 4] {
 /// The core of the link from `a` to `b` of width `w`: its rectangle shrunk by
 /// [`tol::TOUCH`] on every side.
 pub fn core_corners(a: P2, b: P2, w: f64) -> [P2; 4] {
+    shrunk_corners(a, b, w, tol::TOUCH)
+}
+
+/// The rectangle of the link from `a` to `b` of width `w`, shrunk by `m` on
+/// every side (grown when `m` is negative).
+pub fn shrunk_corners(a: P2, b: P2, w: f64, m: f64) -> [P2; 4] {
     let d = [b[0] - a[0], b[1] - a[1]];
     let len = (d[0] * d[0] + d[1] * d[1]).sqrt().max(f64::MIN_POSITIVE);
-    let u = [d[0] / len * tol::TOUCH, d[1] / len * tol::TOUCH];
-    link_corners(
-        [a[0] + u[0], a[1] + u[1]],
-        [b[0] - u[0], b[1] - u[1]],
-        w - 2.0 * tol::TOUCH,
-    )
+    let u = [d[0] / len * m, d[1] / len * m];
+    link_corners([a[0] + u[0], a[1] + u[1]], [b[0] - u[0], b[1] - u[1]], w - 2.0 * m)
+}
+
+/// The middle of the segment `a`–`b` (where the turning arm grasps a link).
+pub fn midpoint(a: P2, b: P2) -> P2 {
+    [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0]
+}
+
+/// Where the holding arm grasps the held link (rule 5 of docs/geometry.md): on
+/// its centre line from the joint `pivot` towards its other end `other`,
+/// [`HOLD_OFFSET`] from the joint or half the link (`length`) when shorter.
+pub fn hold_grasp(pivot: P2, other: P2, length: f64) -> P2 {
+    let t = HOLD_OFFSET.min(length / 2.0) / length;
+    [
+        pivot[0] + (other[0] - pivot[0]) * t,
+        pivot[1] + (other[1] - pivot[1]) * t,
+    ]
 }
 
 /// Do two convex polygons (closed) intersect? Separating axes.
@@ -421,8 +439,7 @@ pub fn check_placed(object: &ObjectModel, cell: &Cell, pts: &[P2], angles_deg: &
         }
     }
     for i in 0..n {
-        let mid = [(pts[i][0] + pts[i + 1][0]) / 2.0, (pts[i][1] + pts[i + 1][1]) / 2.0];
-        if !reachable(cell, mid) {
+        if !reachable(cell, midpoint(pts[i], pts[i + 1])) {
             out.push(GeometryViolation {
                 rule: "g3".into(),
                 links: vec![i + 1],
@@ -459,13 +476,14 @@ pub fn relative_deg(rel: f64) -> f64 {
 }
 
 /// Is `p` within some arm's reach (rule g3)?
-fn reachable(cell: &Cell, p: P2) -> bool {
+pub fn reachable(cell: &Cell, p: P2) -> bool {
     [cell.left, cell.right]
         .iter()
         .any(|arm| dist(p, arm.base) <= arm.reach + tol::NUM)
 }
 
-fn dist(a: P2, b: P2) -> f64 {
+/// The distance between two points.
+pub fn dist(a: P2, b: P2) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 

@@ -30,11 +30,12 @@
 //! (shape, move), so the many placements of one shape that both-mode search
 //! visits are swept once.
 //!
-//! The heuristic is the closed-form optimum of the angle model with the fold
-//! limit ([`crate::exact::distance_folded`]): every executable plan keeps each
-//! joint within ±`max_fold_deg` and never turns it through 180°, so that
-//! relaxed model's optimum is admissible and, as an exact distance of a graph
-//! containing every executable move, consistent.
+//! The heuristic is the closed-form optimum of the angle model with per-joint
+//! turn limits ([`crate::exact::distance_folded`], limits from [`turn_limits`]):
+//! every executable plan turns each joint only within the fold limit and the
+//! fold at which its grippers keep their spacing, and never through 180°, so
+//! that relaxed model's optimum is admissible and, as an exact distance of a
+//! graph containing every executable move, consistent.
 
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -44,14 +45,15 @@ use parry3d::query::distance;
 use parry3d::shape::{Ball, Cuboid};
 
 pub use crate::geometry::HOLD_OFFSET;
-use crate::geometry::{core_corners, link_corners, tol, Cell, ObjectModel, P2};
+use crate::geometry::{dist, hold_grasp, link_corners, midpoint, shrunk_corners, tol, Cell, ObjectModel, P2};
 use crate::model::{Mode, Move, Problem, Side};
 use crate::search::{self, Heuristic, SearchError, SearchLimits, SearchSpace};
 
 /// parry's broad phase hands a pair to the exact test unless it is this far apart, metres.
 pub const BROAD_SLACK: f64 = 1e-5;
-/// Most (shape, move) sweep results, and most heuristic values, kept (about 48 bytes each).
-const MAX_CACHED_SWEEPS: usize = 1 << 20;
+/// Most entries of each cache (sweep results per shape and move, heuristic
+/// values per angles), about 48 bytes each.
+const MAX_CACHED: usize = 1 << 20;
 /// Base points are hashed on a 10 nm grid.
 const GRID: f64 = 1e-8;
 /// Angular slack of the contact-event test, radians (a contact this close to
@@ -140,7 +142,7 @@ pub struct GeoSpace<'a> {
     pub mode: Mode,
     pub object: &'a ObjectModel,
     pub cell: &'a Cell,
-    /// `Exact` (the fold-limited angle optimum) for planning; `Zero` gives breadth-first search.
+    /// `Exact` (the turn-limited angle optimum) for planning; `Zero` gives breadth-first search.
     pub heuristic: Heuristic,
     moves: Vec<Move>,
     /// Per joint (between links i and i+1, index i; 0 unused): the fold, in steps,
@@ -194,20 +196,23 @@ fn turn_limits(problem: &Problem, mode: Mode, object: &ObjectModel, cell: &Cell)
     out
 }
 
+/// Does the direction `beta` lie on the arc from the direction `a0` turning by
+/// `delta` (radians, either sign)?
+fn passes(a0: f64, delta: f64, beta: f64) -> bool {
+    let tau = std::f64::consts::TAU;
+    if delta >= 0.0 {
+        (beta - a0).rem_euclid(tau) <= delta
+    } else {
+        (a0 - beta).rem_euclid(tau) <= -delta
+    }
+}
+
 /// max over α in the arc from `a0` turning by `delta` (radians, either sign) of cos(α − `beta`).
 pub fn max_cos(a0: f64, delta: f64, beta: f64) -> f64 {
-    let (lo, hi) = if delta >= 0.0 {
-        (a0, a0 + delta)
-    } else {
-        (a0 + delta, a0)
-    };
-    // Is beta (mod 2π) inside [lo, hi]?
-    let tau = std::f64::consts::TAU;
-    let k = ((lo - beta) / tau).ceil();
-    if beta + k * tau <= hi {
+    if passes(a0, delta, beta) {
         1.0
     } else {
-        (lo - beta).cos().max((hi - beta).cos())
+        (a0 - beta).cos().max((a0 + delta - beta).cos())
     }
 }
 
@@ -276,7 +281,6 @@ fn swept_margin(cell: &Cell, corners: &[P2], pivot: P2, delta: f64) -> f64 {
         std::f64::consts::PI,
         -std::f64::consts::FRAC_PI_2,
     ];
-    let tau = std::f64::consts::TAU;
     corners.iter().fold(f64::MAX, |m, &c| {
         let d = [c[0] - pivot[0], c[1] - pivot[1]];
         let end = [pivot[0] + cos * d[0] - sin * d[1], pivot[1] + sin * d[0] + cos * d[1]];
@@ -287,13 +291,7 @@ fn swept_margin(cell: &Cell, corners: &[P2], pivot: P2, delta: f64) -> f64 {
         let r = d[0].hypot(d[1]);
         let a0 = d[1].atan2(d[0]);
         for (i, beta) in axes.into_iter().enumerate() {
-            // Is beta within the turn from a0 by delta?
-            let along = if delta >= 0.0 {
-                (beta - a0).rem_euclid(tau) <= delta
-            } else {
-                (a0 - beta).rem_euclid(tau) <= -delta
-            };
-            if along {
+            if passes(a0, delta, beta) {
                 match i {
                     0 => hi[0] = pivot[0] + r,
                     1 => hi[1] = pivot[1] + r,
@@ -378,24 +376,6 @@ fn sweep_hits(moving: &[P2; 4], fixed: &[P2; 4], pivot: P2, delta: f64) -> bool 
     false
 }
 
-/// The core of `core` grown by `m` on every side (a rectangle given by its corners in order).
-fn grown_quad(q: &[P2; 4], m: f64) -> [P2; 4] {
-    let c = [(q[0][0] + q[2][0]) / 2.0, (q[0][1] + q[2][1]) / 2.0];
-    let u = unit([q[1][0] - q[0][0], q[1][1] - q[0][1]]);
-    let v = unit([q[3][0] - q[0][0], q[3][1] - q[0][1]]);
-    q.map(|p| {
-        let d = [p[0] - c[0], p[1] - c[1]];
-        let su = (d[0] * u[0] + d[1] * u[1]).signum() * m;
-        let sv = (d[0] * v[0] + d[1] * v[1]).signum() * m;
-        [p[0] + su * u[0] + sv * v[0], p[1] + su * u[1] + sv * v[1]]
-    })
-}
-
-fn unit(d: P2) -> P2 {
-    let l = d[0].hypot(d[1]).max(f64::MIN_POSITIVE);
-    [d[0] / l, d[1] / l]
-}
-
 impl<'a> GeoSpace<'a> {
     pub fn new(problem: &'a Problem, mode: Mode, object: &'a ObjectModel, cell: &'a Cell) -> Self {
         let turn_limits = turn_limits(problem, mode, object, cell);
@@ -437,27 +417,22 @@ impl<'a> GeoSpace<'a> {
         f64::from(mv.delta) * f64::from(self.problem.granularity).to_radians()
     }
 
-    /// The object's shape (joint angles relative to link 1) packed into 128 bits,
-    /// when it fits.
-    /// The absolute angles packed into 128 bits, when they fit.
-    fn angles_key(&self, angles: &[u16]) -> Option<u128> {
+    /// `count` angles (steps) packed into 128 bits, when they fit.
+    fn pack(&self, count: usize, angles: impl Iterator<Item = u16>) -> Option<u128> {
         let bits = 32 - (u32::from(self.problem.steps()) - 1).leading_zeros();
-        (bits as usize * angles.len() <= 128)
-            .then(|| angles.iter().fold(0u128, |key, &a| (key << bits) | u128::from(a)))
+        (bits as usize * count <= 128).then(|| angles.fold(0u128, |key, a| (key << bits) | u128::from(a)))
     }
 
+    /// The absolute angles, packed.
+    fn angles_key(&self, angles: &[u16]) -> Option<u128> {
+        self.pack(angles.len(), angles.iter().copied())
+    }
+
+    /// The object's shape (joint angles relative to link 1), packed.
     fn shape_key(&self, angles: &[u16]) -> Option<u128> {
-        let k = u32::from(self.problem.steps());
-        let bits = 32 - (k - 1).leading_zeros();
-        if bits as usize * angles.len().saturating_sub(1) > 128 {
-            return None;
-        }
-        let mut key = 0u128;
-        for i in 1..angles.len() {
-            let rel = (u32::from(angles[i]) + k - u32::from(angles[0])) % k;
-            key = (key << bits) | u128::from(rel);
-        }
-        Some(key)
+        let k = self.problem.steps();
+        let rel = angles[1..].iter().map(|&a| (a + k - angles[0]) % k);
+        self.pack(angles.len() - 1, rel)
     }
 
     /// Rule 2: do the cores of the moving links stay clear of the cores of the
@@ -466,9 +441,10 @@ impl<'a> GeoSpace<'a> {
         let n = pl.theta.len();
         let turned = mv.turned(n);
         let w = self.object.thickness;
-        let core = |i: usize| core_corners(pl.pts[i], pl.pts[i + 1], w);
+        // Cores grown by NUM/2: cores closer than NUM collide (rule g1).
+        let core = |i: usize| shrunk_corners(pl.pts[i], pl.pts[i + 1], w, tol::TOUCH - tol::NUM / 2.0);
         for m in turned.clone() {
-            let moving = grown_quad(&core(m), tol::NUM / 2.0);
+            let moving = core(m);
             let reach = moving
                 .iter()
                 .map(|c| (c[0] - pivot[0]).hypot(c[1] - pivot[1]))
@@ -476,19 +452,13 @@ impl<'a> GeoSpace<'a> {
             let ball = Ball::new((reach + BROAD_SLACK) as f32);
             for s in (0..n).filter(|s| !turned.contains(s) && s.abs_diff(m) >= 2) {
                 // Broad phase: the static core farther from the pivot than any moving point.
-                let at = pose(
-                    [
-                        (pl.pts[s][0] + pl.pts[s + 1][0]) / 2.0,
-                        (pl.pts[s][1] + pl.pts[s + 1][1]) / 2.0,
-                    ],
-                    pl.theta[s],
-                );
+                let at = pose(midpoint(pl.pts[s], pl.pts[s + 1]), pl.theta[s]);
                 let shape = cuboid(self.object.lengths[s], w, -tol::TOUCH);
                 let apart = distance(&pose(pivot, 0.0), &ball, &at, &shape).map_or(0.0, |d| f64::from(d.distance));
                 if apart > BROAD_SLACK {
                     continue;
                 }
-                if sweep_hits(&moving, &grown_quad(&core(s), tol::NUM / 2.0), pivot, delta) {
+                if sweep_hits(&moving, &core(s), pivot, delta) {
                     return false;
                 }
             }
@@ -529,16 +499,8 @@ impl<'a> GeoSpace<'a> {
         // Rule 4: the moved links' middles stay within reach (the rest of the end
         // state is covered by rules 1–3 and the start state).
         for i in turned.clone() {
-            let mid = crate::geometry::rotate_point(
-                [
-                    (pl.pts[i][0] + pl.pts[i + 1][0]) / 2.0,
-                    (pl.pts[i][1] + pl.pts[i + 1][1]) / 2.0,
-                ],
-                pivot,
-                delta,
-            );
-            let reach = |arm: crate::geometry::Arm| dist(mid, arm.base) <= arm.reach + tol::NUM;
-            if !(reach(self.cell.left) || reach(self.cell.right)) {
+            let mid = crate::geometry::rotate_point(midpoint(pl.pts[i], pl.pts[i + 1]), pivot, delta);
+            if !crate::geometry::reachable(self.cell, mid) {
                 return None;
             }
         }
@@ -549,7 +511,7 @@ impl<'a> GeoSpace<'a> {
                 cached.unwrap_or_else(|| {
                     let clear = self.sweep_clear(pl, mv, pivot, delta);
                     let mut sweeps = self.sweeps.borrow_mut();
-                    if sweeps.len() < MAX_CACHED_SWEEPS {
+                    if sweeps.len() < MAX_CACHED {
                         sweeps.insert((key, mv), clear);
                     }
                     clear
@@ -564,10 +526,7 @@ impl<'a> GeoSpace<'a> {
     /// turn left), that reaches and keeps the grippers apart and uncrossed.
     fn assign_arms(&self, pl: &Placed, mv: Move, pivot: P2, delta: f64) -> Option<Execution> {
         let i = mv.link as usize - 1;
-        let turn0 = [
-            (pl.pts[i][0] + pl.pts[i + 1][0]) / 2.0,
-            (pl.pts[i][1] + pl.pts[i + 1][1]) / 2.0,
-        ];
+        let turn0 = midpoint(pl.pts[i], pl.pts[i + 1]);
         let held = mv.hold() as usize;
         let hold = (held >= 1 && held <= pl.theta.len()).then(|| {
             let other = if held < mv.link as usize {
@@ -575,11 +534,7 @@ impl<'a> GeoSpace<'a> {
             } else {
                 pl.pts[held]
             };
-            let t = HOLD_OFFSET.min(self.object.lengths[held - 1] / 2.0) / self.object.lengths[held - 1];
-            [
-                pivot[0] + (other[0] - pivot[0]) * t,
-                pivot[1] + (other[1] - pivot[1]) * t,
-            ]
+            hold_grasp(pivot, other, self.object.lengths[held - 1])
         });
         let arc = Arc::of(turn0, pivot, delta);
         let arm = |side: ArmSide| match side {
@@ -700,7 +655,7 @@ impl SearchSpace for GeoSpace<'_> {
         }
         let h = compute();
         let mut bounds = self.bounds.borrow_mut();
-        if bounds.len() < MAX_CACHED_SWEEPS {
+        if bounds.len() < MAX_CACHED {
             bounds.insert(key, h);
         }
         h
@@ -737,26 +692,22 @@ pub fn plan(space: &GeoSpace, base: P2, limits: SearchLimits) -> Result<Vec<(Mov
 pub fn to_plan(problem: &Problem, mode: Mode, base: P2, steps: &[(Move, Execution, GeoState)]) -> crate::plan::Plan {
     // Full precision (not rounded): the arm process checks every command's arms
     // with these points, and a rounded point could turn an allowed equality
-    // (grippers at equal y) into a refusal.
-    let um = |p: P2| p.map(|x| x + 0.0);
+    // (grippers at equal y) into a refusal. Only −0 is written as 0.
+    let written = |p: P2| p.map(|x| x + 0.0);
     let moves: Vec<Move> = steps.iter().map(|(m, _, _)| *m).collect();
     let mut plan = crate::plan::Plan::from_moves(problem, mode, &moves, true);
-    let mut bases = vec![um(base)];
+    let mut bases = vec![written(base)];
     for (action, (_, ex, state)) in plan.actions.iter_mut().zip(steps) {
         action.arm_hold = ex.arm_hold;
         action.arm_turn = Some(ex.arm_turn);
-        action.grasp_hold = ex.grasp_hold.map(um);
-        action.grasp_turn = Some(um(ex.grasp_turn));
-        action.pivot = Some(um(ex.pivot));
-        bases.push(um(state.base()));
+        action.grasp_hold = ex.grasp_hold.map(written);
+        action.grasp_turn = Some(written(ex.grasp_turn));
+        action.pivot = Some(written(ex.pivot));
+        bases.push(written(state.base()));
     }
     plan.bases = Some(bases);
     plan.motions = Some(plan.arm_motions());
     plan
-}
-
-fn dist(a: P2, b: P2) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
 /// Does the relative angle `rel` changing by `delta` (radians) stay within `max_fold` all the way?

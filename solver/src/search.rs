@@ -323,7 +323,8 @@ struct Edge {
 
 /// A* over a lazy space: edges are checked when their end state is about to be
 /// expanded; only expanded states are stored (once in `closed`, once as keys
-/// of `index`), generated edges as 12 bytes each. Open edges are not merged
+/// of `index`), generated edges as 12 bytes each (and 12 in the open heap).
+/// Open edges are not merged
 /// per state: an edge into an expanded state is skipped when popped, and the
 /// first edge into a state that passes [`SearchSpace::edge_ok`] expands it —
 /// with a consistent heuristic, at its shortest distance.

@@ -175,7 +175,9 @@ pub fn geometric_step(
     angles: &[u16],
     a: &Action,
 ) -> Result<([f64; 2], Vec<u16>), String> {
-    use crate::geometry::{check_configuration, joint_points, state_margin, swept_problem, tol, HOLD_OFFSET};
+    use crate::geometry::{
+        check_configuration, hold_grasp, joint_points, midpoint, state_margin, swept_problem, tol, HOLD_OFFSET,
+    };
     use crate::motion::ArmSide;
     let g = f64::from(granularity);
     let pts = joint_points(object, base, angles);
@@ -221,17 +223,10 @@ pub fn geometric_step(
     // use the exact points, so rounding never decides an equality.
     let held = usize::from(a.hold);
     let has_hold = held >= 1 && held <= n;
-    let turn = [
-        (pts[link - 1][0] + pts[link][0]) / 2.0,
-        (pts[link - 1][1] + pts[link][1]) / 2.0,
-    ];
+    let turn = midpoint(pts[link - 1], pts[link]);
     let hold = has_hold.then(|| {
         let other = if forward { pts[held - 1] } else { pts[held] };
-        let t = HOLD_OFFSET.min(object.lengths[held - 1] / 2.0) / object.lengths[held - 1];
-        [
-            pivot[0] + (other[0] - pivot[0]) * t,
-            pivot[1] + (other[1] - pivot[1]) * t,
-        ]
+        hold_grasp(pivot, other, object.lengths[held - 1])
     });
     if let Some(grasp) = a.grasp_turn {
         if !close(grasp, turn) {

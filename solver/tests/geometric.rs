@@ -24,7 +24,8 @@ use std::collections::{HashSet, VecDeque};
 use std::path::Path;
 
 use artic_solver::geometry::{
-    check_configuration, joint_points, link_corners, margin, required_margin, Cell, ObjectModel, P2,
+    check_configuration, dist, hold_grasp, joint_points, link_corners, margin, midpoint, required_margin, Cell,
+    ObjectModel, P2,
 };
 use artic_solver::model::{Mode, Problem};
 use artic_solver::motion::{self, GeoSpace};
@@ -211,16 +212,8 @@ fn generate(rng: &mut Rng, object: &ObjectModel, g: u16, mode: Mode) -> Option<I
             let pts = joint_points(object, s.0, &s.1);
             let pivot = if hold < link { pts[link - 1] } else { pts[link] };
             let other = if hold < link { pts[hold - 1] } else { pts[hold] };
-            let t = 0.05f64.min(object.lengths[hold - 1] / 2.0) / object.lengths[hold - 1];
-            let h = [
-                pivot[0] + (other[0] - pivot[0]) * t,
-                pivot[1] + (other[1] - pivot[1]) * t,
-            ];
-            let turn = [
-                (pts[link - 1][0] + pts[link][0]) / 2.0,
-                (pts[link - 1][1] + pts[link][1]) / 2.0,
-            ];
-            cell.min_gripper_spacing = (turn[0] - h[0]).hypot(turn[1] - h[1]);
+            let h = hold_grasp(pivot, other, object.lengths[hold - 1]);
+            cell.min_gripper_spacing = dist(midpoint(pts[link - 1], pts[link]), h);
         }
         (b, a) = s;
     }

@@ -942,17 +942,24 @@ def setup_models(tmp):
     return cell, models
 
 
+def cell_copy(tmp, name, key, line):
+    """A copy of the Baxter cell file at tmp/name with every line starting
+    with `key` replaced by `line`; its path."""
+    path = os.path.join(tmp, name)
+    if not os.path.exists(path):
+        with open(os.path.join(REPO, "config/cells/baxter.toml")) as f:
+            txt = f.read()
+        lines = [line if l.startswith(key) else l for l in txt.splitlines()]
+        with open(path, "w") as f:
+            f.write("\n".join(lines) + "\n")
+    return path
+
+
 def fold_cell(tmp, cell, g):
     """A copy of the Baxter cell whose max_fold_deg is the largest multiple of g
     not above 150 (so folds exactly at the limit occur on the grid)."""
     mf = (150 // g) * g
-    path = os.path.join(tmp, "baxter-fold%d.toml" % mf)
-    if not os.path.exists(path):
-        with open(os.path.join(REPO, "config/cells/baxter.toml")) as f:
-            txt = f.read()
-        lines = [("max_fold_deg = %d.0" % mf) if l.startswith("max_fold_deg") else l for l in txt.splitlines()]
-        with open(path, "w") as f:
-            f.write("\n".join(lines) + "\n")
+    path = cell_copy(tmp, "baxter-fold%d.toml" % mf, "max_fold_deg", "max_fold_deg = %d.0" % mf)
     c = dict(cell)
     c["max_fold_deg"] = float(mf)
     return path, c
@@ -962,13 +969,7 @@ def reach_cell(tmp, cell, reach=1.0):
     """A copy of the Baxter cell with both arms' reach cut to `reach` m, so that
     rule g3 and the reach along the arcs bind on the table (with 1.21 m no link
     middle can be out of reach while the object is on the table)."""
-    path = os.path.join(tmp, "baxter-reach%g.toml" % reach)
-    if not os.path.exists(path):
-        with open(os.path.join(REPO, "config/cells/baxter.toml")) as f:
-            txt = f.read()
-        lines = [("reach = %r" % reach) if l.startswith("reach") else l for l in txt.splitlines()]
-        with open(path, "w") as f:
-            f.write("\n".join(lines) + "\n")
+    path = cell_copy(tmp, "baxter-reach%g.toml" % reach, "reach", "reach = %r" % reach)
     c = json.loads(json.dumps(cell))
     for side in ("left", "right"):
         c[side]["reach"] = reach
