@@ -213,7 +213,7 @@ pub struct SolveArgs {
     #[arg(long)]
     pub timeout: Option<f64>,
     /// Geometric planning: the search budget, states expanded (exit 4 when reached;
-    /// about 200 bytes each, plus 24 bytes per generated edge, at most 10 per state).
+    /// about 200 bytes each, plus 16 bytes per generated edge, at most 10 per state).
     #[arg(long, default_value_t = artic_solver::search::SearchLimits::DEFAULT_EXPANSIONS)]
     pub max_states: usize,
     /// Clingo backend: largest horizon tried (default: goal links × ⌊K/2⌋, a bound

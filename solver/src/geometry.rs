@@ -642,7 +642,11 @@ pub fn arms_problem(
 
 /// `p` rotated by `phi` radians about `pivot`.
 pub fn rotate_point(p: P2, pivot: P2, phi: f64) -> P2 {
-    let (s, c) = phi.sin_cos();
+    rotate_by(p, pivot, phi.sin_cos())
+}
+
+/// [`rotate_point`] by the angle whose (sin, cos) is given.
+pub fn rotate_by(p: P2, pivot: P2, (s, c): (f64, f64)) -> P2 {
     let d = [p[0] - pivot[0], p[1] - pivot[1]];
     [pivot[0] + c * d[0] - s * d[1], pivot[1] + s * d[0] + c * d[1]]
 }

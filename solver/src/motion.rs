@@ -38,11 +38,12 @@
 //! graph containing every executable move, consistent.
 
 use std::cell::RefCell;
-use std::collections::HashMap;
 
 use parry3d::math::{Pose, Vector};
 use parry3d::query::distance;
 use parry3d::shape::{Ball, Cuboid};
+use rustc_hash::FxHashMap;
+use smallvec::SmallVec;
 
 pub use crate::geometry::HOLD_OFFSET;
 use crate::geometry::{dist, hold_grasp, link_corners, midpoint, shrunk_corners, tol, Cell, ObjectModel, P2};
@@ -102,7 +103,8 @@ pub fn cuboid(length: f64, width: f64, margin: f64) -> Cuboid {
 /// check uses the exact base point, which a plan's replay reproduces.
 #[derive(Clone, Debug)]
 pub struct GeoState {
-    pub angles: Vec<u16>,
+    /// Inline up to 8 links.
+    pub angles: SmallVec<[u16; 8]>,
     cell: [i64; 2],
     base: P2,
 }
@@ -123,9 +125,9 @@ impl std::hash::Hash for GeoState {
 }
 
 impl GeoState {
-    pub fn new(angles: Vec<u16>, base: P2) -> Self {
+    pub fn new(angles: impl Into<SmallVec<[u16; 8]>>, base: P2) -> Self {
         Self {
-            angles,
+            angles: angles.into(),
             cell: [(base[0] / GRID).round() as i64, (base[1] / GRID).round() as i64],
             base,
         }
@@ -150,9 +152,13 @@ pub struct GeoSpace<'a> {
     /// gripper spacing, which shrinks with the fold of the turned joint alone.
     turn_limits: Vec<i32>,
     /// Swept self-collision per (shape, move): `true` when the sweep is clear.
-    sweeps: RefCell<HashMap<(u128, Move), bool>>,
+    sweeps: RefCell<FxHashMap<(u128, Move), bool>>,
     /// The heuristic per (packed) angles.
-    bounds: RefCell<HashMap<u128, Option<u32>>>,
+    bounds: RefCell<FxHashMap<u128, Option<u32>>>,
+    /// cos and sin of each grid angle (steps), as `place` would compute them.
+    trig: Vec<(f64, f64)>,
+    /// (sin, cos) of a move's turn, for `delta` −1 and +1.
+    turn: [(f64, f64); 2],
 }
 
 struct Placed {
@@ -216,12 +222,13 @@ pub fn max_cos(a0: f64, delta: f64, beta: f64) -> f64 {
     }
 }
 
-/// A point's arc about a pivot: radius and start angle.
+/// A point's arc about a pivot: radius and start direction.
 #[derive(Clone, Copy)]
 struct Arc {
     pivot: P2,
     radius: f64,
-    a0: f64,
+    /// From the pivot to the point at the start.
+    d: P2,
     delta: f64,
 }
 
@@ -231,39 +238,52 @@ impl Arc {
         Self {
             pivot,
             radius: d[0].hypot(d[1]),
-            a0: d[1].atan2(d[0]),
+            d,
             delta,
         }
     }
 
+    /// max over the arc of cos(α − `beta`), α the point's direction.
+    fn max_cos(&self, beta: f64) -> f64 {
+        max_cos(self.d[1].atan2(self.d[0]), self.delta, beta)
+    }
+
     /// max over the arc of u·x, for a unit vector `u`.
     fn max_along(&self, u: P2) -> f64 {
-        u[0] * self.pivot[0] + u[1] * self.pivot[1] + self.radius * max_cos(self.a0, self.delta, u[1].atan2(u[0]))
+        u[0] * self.pivot[0] + u[1] * self.pivot[1] + self.radius * self.max_cos(u[1].atan2(u[0]))
     }
 
     /// The largest distance from `q` to a point of the arc.
     fn max_dist(&self, q: P2) -> f64 {
         let d = [self.pivot[0] - q[0], self.pivot[1] - q[1]];
         let c = d[0].hypot(d[1]);
-        let cos = if c == 0.0 {
-            1.0
-        } else {
-            max_cos(self.a0, self.delta, d[1].atan2(d[0]))
-        };
+        let cos = if c == 0.0 { 1.0 } else { self.max_cos(d[1].atan2(d[0])) };
         (c * c + self.radius * self.radius + 2.0 * self.radius * c * cos)
             .max(0.0)
             .sqrt()
+    }
+
+    /// Is every point of the arc within `limit` of `q`? (The whole circle's
+    /// bound first: it decides most cases without an angle.)
+    fn within(&self, q: P2, limit: f64) -> bool {
+        dist(self.pivot, q) + self.radius <= limit || self.max_dist(q) <= limit
+    }
+
+    /// Is every point of the arc at least `limit` from `q`?
+    fn apart(&self, q: P2, limit: f64) -> bool {
+        (dist(self.pivot, q) - self.radius).abs() >= limit || self.min_dist(q) >= limit
+    }
+
+    /// Is u·x ≤ `limit` all along the arc (`u` a unit vector)?
+    fn below(&self, u: P2, limit: f64) -> bool {
+        u[0] * self.pivot[0] + u[1] * self.pivot[1] + self.radius <= limit || self.max_along(u) <= limit
     }
 
     /// The smallest distance from `q` to a point of the arc.
     fn min_dist(&self, q: P2) -> f64 {
         let d = [q[0] - self.pivot[0], q[1] - self.pivot[1]];
         let c = d[0].hypot(d[1]);
-        let cos = if c == 0.0 {
-            1.0
-        } else {
-            max_cos(self.a0, self.delta, d[1].atan2(d[0]))
-        };
+        let cos = if c == 0.0 { 1.0 } else { self.max_cos(d[1].atan2(d[0])) };
         (c * c + self.radius * self.radius - 2.0 * self.radius * c * cos)
             .max(0.0)
             .sqrt()
@@ -304,6 +324,19 @@ fn swept_margin(cell: &Cell, corners: &[P2], pivot: P2, delta: f64) -> f64 {
             .min(lo[0] - cell.table_min[0])
             .min(cell.table_max[1] - hi[1])
             .min(lo[1] - cell.table_min[1])
+    })
+}
+
+/// Do the corners keep a margin of at least `limit` over their arcs? Decided per
+/// corner by its whole circle when that suffices, else by [`swept_margin`].
+fn keeps_margin(cell: &Cell, corners: impl IntoIterator<Item = P2>, pivot: P2, delta: f64, limit: f64) -> bool {
+    corners.into_iter().all(|c| {
+        let r = dist(c, pivot);
+        let circle = (cell.table_max[0] - (pivot[0] + r))
+            .min((pivot[0] - r) - cell.table_min[0])
+            .min(cell.table_max[1] - (pivot[1] + r))
+            .min((pivot[1] - r) - cell.table_min[1]);
+        circle >= limit || swept_margin(cell, &[c], pivot, delta) >= limit
     })
 }
 
@@ -387,9 +420,21 @@ impl<'a> GeoSpace<'a> {
             heuristic: Heuristic::Exact,
             moves: Move::all(mode, problem.links()),
             turn_limits,
-            sweeps: RefCell::new(HashMap::new()),
-            bounds: RefCell::new(HashMap::new()),
+            sweeps: RefCell::new(FxHashMap::default()),
+            bounds: RefCell::new(FxHashMap::default()),
+            trig: (0..problem.steps())
+                .map(|k| {
+                    let t = (f64::from(k) * f64::from(problem.granularity)).to_radians();
+                    (t.cos(), t.sin())
+                })
+                .collect(),
+            turn: [-1.0, 1.0].map(|d: f64| (d * f64::from(problem.granularity).to_radians()).sin_cos()),
         }
+    }
+
+    /// (sin, cos) of `mv`'s turn (as `delta(mv).sin_cos()`).
+    fn turn_trig(&self, mv: Move) -> (f64, f64) {
+        self.turn[usize::from(mv.delta > 0)]
     }
 
     fn rad(&self, steps: u16) -> f64 {
@@ -397,13 +442,28 @@ impl<'a> GeoSpace<'a> {
     }
 
     fn place(&self, angles: &[u16], base: P2) -> Placed {
-        let mut pts = vec![base];
-        let theta: Vec<f64> = angles.iter().map(|&a| self.rad(a)).collect();
-        for (len, t) in self.object.lengths.iter().zip(&theta) {
-            let p = *pts.last().expect("base");
-            pts.push([p[0] + len * t.cos(), p[1] + len * t.sin()]);
+        let mut pts = Vec::with_capacity(angles.len() + 1);
+        pts.push(base);
+        let mut p = base;
+        for (len, &a) in self.object.lengths.iter().zip(angles) {
+            p = self.next_joint(p, *len, a);
+            pts.push(p);
         }
-        Placed { pts, theta }
+        Placed {
+            pts,
+            theta: angles.iter().map(|&a| self.rad(a)).collect(),
+        }
+    }
+
+    /// The end of a link of `len` at `angle` (steps) that starts at `p`.
+    fn next_joint(&self, p: P2, len: f64, angle: u16) -> P2 {
+        let (cos, sin) = self.trig[usize::from(angle)];
+        [p[0] + len * cos, p[1] + len * sin]
+    }
+
+    /// Joint point p(`j`) of the state (as [`Self::place`] computes it).
+    fn joint(&self, s: &GeoState, j: usize) -> P2 {
+        (s.angles[..j].iter().zip(&self.object.lengths)).fold(s.base(), |p, (&a, len)| self.next_joint(p, *len, a))
     }
 
     fn pivot(pl: &Placed, mv: Move) -> P2 {
@@ -485,40 +545,41 @@ impl<'a> GeoSpace<'a> {
                 return None;
             }
         }
-        // Rule 5 first (the cheapest to refuse): an arm assignment.
+        // Rule 2 when it is known for this shape (a hash lookup): the same shape
+        // and move sweep alike anywhere.
+        let key = self.shape_key(angles);
+        let cached = key.and_then(|key| self.sweeps.borrow().get(&(key, mv)).copied());
+        if cached == Some(false) {
+            return None;
+        }
+        // Rule 4: the moved links' middles stay within reach (the rest of the end
+        // state is covered by rules 1–3 and the start state).
+        for i in turned.clone() {
+            let mid = crate::geometry::rotate_by(midpoint(pl.pts[i], pl.pts[i + 1]), pivot, self.turn_trig(mv));
+            if !crate::geometry::reachable(self.cell, mid) {
+                return None;
+            }
+        }
+        // Rule 5: an arm assignment.
         let ex = self.assign_arms(pl, mv, pivot, delta)?;
         // Rule 3: the moving links keep min(clearance, the state's margin).
         let w = self.object.thickness;
         let rects: Vec<[P2; 4]> = (0..n).map(|i| link_corners(pl.pts[i], pl.pts[i + 1], w)).collect();
         let margin = crate::geometry::margin(self.cell, rects.iter().flatten());
         let required = crate::geometry::required_margin(self.cell, margin);
-        let moving: Vec<P2> = turned.clone().flat_map(|i| rects[i]).collect();
-        if swept_margin(self.cell, &moving, pivot, delta) < required - tol::NUM {
+        let moving = turned.clone().flat_map(|i| rects[i]);
+        if !keeps_margin(self.cell, moving, pivot, delta, required - tol::NUM) {
             return None;
         }
-        // Rule 4: the moved links' middles stay within reach (the rest of the end
-        // state is covered by rules 1–3 and the start state).
-        for i in turned.clone() {
-            let mid = crate::geometry::rotate_point(midpoint(pl.pts[i], pl.pts[i + 1]), pivot, delta);
-            if !crate::geometry::reachable(self.cell, mid) {
-                return None;
+        // Rule 2, computed once per shape and move.
+        let clear = cached.unwrap_or_else(|| {
+            let clear = self.sweep_clear(pl, mv, pivot, delta);
+            let mut sweeps = self.sweeps.borrow_mut();
+            if let Some(key) = key.filter(|_| sweeps.len() < MAX_CACHED) {
+                sweeps.insert((key, mv), clear);
             }
-        }
-        // Rule 2, cached per shape: the same shape and move sweep alike anywhere.
-        let clear = match self.shape_key(angles) {
-            Some(key) => {
-                let cached = self.sweeps.borrow().get(&(key, mv)).copied();
-                cached.unwrap_or_else(|| {
-                    let clear = self.sweep_clear(pl, mv, pivot, delta);
-                    let mut sweeps = self.sweeps.borrow_mut();
-                    if sweeps.len() < MAX_CACHED {
-                        sweeps.insert((key, mv), clear);
-                    }
-                    clear
-                })
-            }
-            None => self.sweep_clear(pl, mv, pivot, delta),
-        };
+            clear
+        });
         clear.then_some(ex)
     }
 
@@ -543,18 +604,18 @@ impl<'a> GeoSpace<'a> {
         };
         for (hold_arm, turn_arm) in [(ArmSide::Left, ArmSide::Right), (ArmSide::Right, ArmSide::Left)] {
             let t = arm(turn_arm);
-            if arc.max_dist(t.base) > t.reach + tol::NUM {
+            if !arc.within(t.base, t.reach + tol::NUM) {
                 continue;
             }
             if let Some(h) = hold {
                 let a = arm(hold_arm);
-                if dist(h, a.base) > a.reach + tol::NUM || arc.min_dist(h) < self.cell.min_gripper_spacing - tol::NUM {
+                if dist(h, a.base) > a.reach + tol::NUM || !arc.apart(h, self.cell.min_gripper_spacing - tol::NUM) {
                     continue;
                 }
                 // The left gripper's y ≥ the right gripper's y − NUM all along the arc.
                 let crossed = match turn_arm {
-                    ArmSide::Right => arc.max_along([0.0, 1.0]) > h[1] + tol::NUM,
-                    ArmSide::Left => -arc.max_along([0.0, -1.0]) < h[1] - tol::NUM,
+                    ArmSide::Right => !arc.below([0.0, 1.0], h[1] + tol::NUM),
+                    ArmSide::Left => !arc.below([0.0, -1.0], -h[1] + tol::NUM),
                 };
                 if crossed {
                     continue;
@@ -571,13 +632,14 @@ impl<'a> GeoSpace<'a> {
         None
     }
 
-    /// The state after `mv` (backward moves keep p(J) and move the base).
-    fn apply(&self, s: &GeoState, pl: &Placed, mv: Move) -> GeoState {
+    /// The state after `mv` (backward moves keep p(J) and move the base);
+    /// `pivot` is p(J) for backward moves (unused for forward ones).
+    fn apply(&self, s: &GeoState, pivot: impl FnOnce() -> P2, mv: Move) -> GeoState {
         let mut angles = s.angles.clone();
         mv.apply(&mut angles, self.problem.steps());
         let base = match mv.side {
             Side::Forward => s.base(),
-            Side::Backward => crate::geometry::rotate_point(pl.pts[0], pl.pts[mv.link as usize], self.delta(mv)),
+            Side::Backward => crate::geometry::rotate_by(s.base(), pivot(), self.turn_trig(mv)),
         };
         GeoState::new(angles, base)
     }
@@ -598,7 +660,7 @@ impl<'a> GeoSpace<'a> {
         for &mv in moves {
             let pl = self.place(&s.angles, s.base());
             let ex = self.motion_ok(&s.angles, &pl, mv)?;
-            s = self.apply(&s, &pl, mv);
+            s = self.apply(&s, || pl.pts[mv.link as usize], mv);
             out.push((ex, s.clone()));
         }
         Some(out)
@@ -618,7 +680,7 @@ impl SearchSpace for GeoSpace<'_> {
     fn successors(&self, s: &GeoState, out: &mut Vec<(Move, GeoState)>) {
         let pl = self.place(&s.angles, s.base());
         for &mv in &self.moves {
-            out.push((mv, self.apply(s, &pl, mv)));
+            out.push((mv, self.apply(s, || pl.pts[mv.link as usize], mv)));
         }
     }
 
@@ -627,7 +689,7 @@ impl SearchSpace for GeoSpace<'_> {
     }
 
     fn successor(&self, s: &GeoState, mv: Move) -> GeoState {
-        self.apply(s, &self.place(&s.angles, s.base()), mv)
+        self.apply(s, || self.joint(s, mv.link as usize), mv)
     }
 
     fn edge_ok(&self, from: &GeoState, mv: Move, _to: &GeoState) -> bool {
@@ -822,12 +884,13 @@ mod tests {
         let c = cell();
         let space = GeoSpace::new(&p, Mode::Both, &o, &c);
         let s = GeoState::new(vec![0, 0], [0.0, 0.0]);
-        let pl = space.place(&s.angles, s.base());
-        let next = space.apply(&s, &pl, Move::new(1, Side::Backward, 1));
+        let mv = Move::new(1, Side::Backward, 1);
+        let next = space.successor(&s, mv);
+        assert_eq!(next, space.apply(&s, || space.place(&s.angles, s.base()).pts[1], mv));
         // Link 1 turns about p(1) = (0.2, 0): p(0) goes to (0.2, -0.2).
         let b = next.base();
         assert!((b[0] - 0.2).abs() < 1e-9 && (b[1] + 0.2).abs() < 1e-9, "{b:?}");
-        assert_eq!(next.angles, [1, 0]);
+        assert_eq!(next.angles[..], [1, 0]);
     }
 
     #[test]

@@ -17,11 +17,12 @@
 //! an optimal path; with tight constraints the search may grow, so
 //! [`SearchLimits::max_expansions`] bounds memory and time.
 
-use std::cmp::Reverse;
 use std::collections::hash_map::Entry;
-use std::collections::{BinaryHeap, HashMap};
+use std::collections::VecDeque;
 use std::hash::Hash;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use rustc_hash::FxHashMap;
 
 use crate::exact;
 use crate::model::{Config, Mode, Move, Problem};
@@ -154,7 +155,7 @@ fn circular(k: u16, a: u16, b: u16) -> u32 {
 pub struct SearchLimits {
     /// States expanded before giving up (each is kept: about 200 bytes with geometry).
     pub max_expansions: usize,
-    /// Edges generated before giving up (lazy spaces keep 24 bytes per edge).
+    /// Edges generated before giving up (lazy spaces keep 16 bytes per edge).
     pub max_generated: usize,
     /// Set by another thread to stop the search (checked at every expansion: one with
     /// geometry on a long object can take milliseconds), for
@@ -166,10 +167,11 @@ pub struct SearchLimits {
 }
 
 impl SearchLimits {
-    /// The default budget: at most 50 000 expanded states and 500 000
-    /// generated edges — about a second and a few tens of MiB with geometry
-    /// (measured in docs/benchmarks.md).
-    pub const DEFAULT_EXPANSIONS: usize = 50_000;
+    /// The default budget: at most 30 000 expanded states and 500 000
+    /// generated edges — with geometry on the preset objects at most about
+    /// 100 ms and 25 MiB (measured in docs/benchmarks.md); larger budgets
+    /// prove few more plans there.
+    pub const DEFAULT_EXPANSIONS: usize = 30_000;
     pub const DEFAULT_GENERATED: usize = 500_000;
 }
 
@@ -207,6 +209,57 @@ pub enum SearchError {
     Cancelled { expanded: usize },
 }
 
+/// The open list: entries popped by lowest f, then lowest h (deepest), then
+/// first pushed. A bucket queue, since f and h are small integers: O(1) per
+/// push and (amortised, f never far below the lowest open f) per pop.
+#[derive(Default)]
+struct Open {
+    /// `buckets[f][h]`: the entries with that f and h, oldest first.
+    buckets: Vec<Vec<VecDeque<u32>>>,
+    /// Per f: no entry has a lower h.
+    lowest_h: Vec<usize>,
+    /// No entry has a lower f.
+    f: usize,
+    len: usize,
+}
+
+impl Open {
+    fn push(&mut self, f: u32, h: u32, id: u32) {
+        let (f, h) = (f as usize, h as usize);
+        if self.buckets.len() <= f {
+            self.buckets.resize_with(f + 1, Vec::new);
+            self.lowest_h.resize(f + 1, usize::MAX);
+        }
+        let row = &mut self.buckets[f];
+        if row.len() <= h {
+            row.resize_with(h + 1, VecDeque::new);
+        }
+        row[h].push_back(id);
+        self.lowest_h[f] = self.lowest_h[f].min(h);
+        self.f = self.f.min(f);
+        self.len += 1;
+    }
+
+    fn pop(&mut self) -> Option<u32> {
+        if self.len == 0 {
+            return None;
+        }
+        loop {
+            let row = &mut self.buckets[self.f];
+            let h = &mut self.lowest_h[self.f];
+            while *h < row.len() {
+                if let Some(id) = row[*h].pop_front() {
+                    self.len -= 1;
+                    return Some(id);
+                }
+                *h += 1;
+            }
+            *h = usize::MAX;
+            self.f += 1;
+        }
+    }
+}
+
 struct Node<S> {
     state: S,
     parent: u32,
@@ -221,9 +274,9 @@ pub fn astar<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -
         return astar_lazy(space, start, limits);
     }
     let mut nodes: Vec<Node<S::State>> = Vec::new();
-    let mut index: HashMap<S::State, u32> = HashMap::new();
-    // (f, h, node): lowest f first, then lowest h (deepest), then oldest.
-    let mut open: BinaryHeap<Reverse<(u32, u32, u32)>> = BinaryHeap::new();
+    let mut index: FxHashMap<S::State, u32> = FxHashMap::default();
+    // Lowest f first, then lowest h (deepest), then first pushed.
+    let mut open = Open::default();
     let Some(h0) = space.heuristic(&start) else {
         return Err(SearchError::Exhausted { expanded: 0 });
     };
@@ -235,11 +288,11 @@ pub fn astar<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -
         closed: false,
     });
     index.insert(start, 0);
-    open.push(Reverse((h0, h0, 0)));
+    open.push(h0, h0, 0);
     let mut expanded = 0usize;
     let mut generated = 1usize;
     let mut succ = Vec::new();
-    while let Some(Reverse((_, _, id))) = open.pop() {
+    while let Some(id) = open.pop() {
         let id = id as usize;
         if nodes[id].closed {
             continue;
@@ -291,7 +344,7 @@ pub fn astar<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -
                     nid
                 }
             };
-            open.push(Reverse((g + h, h, next_id as u32)));
+            open.push(g + h, h, next_id as u32);
         }
     }
     Err(SearchError::Exhausted { expanded })
@@ -323,7 +376,7 @@ struct Edge {
 
 /// A* over a lazy space: edges are checked when their end state is about to be
 /// expanded; only expanded states are stored (once in `closed`, once as keys
-/// of `index`), generated edges as 12 bytes each (and 12 in the open heap).
+/// of `index`), generated edges as 12 bytes each (and 4 in the open list).
 /// Open edges are not merged
 /// per state: an edge into an expanded state is skipped when popped, and the
 /// first edge into a state that passes [`SearchSpace::edge_ok`] expands it —
@@ -331,9 +384,9 @@ struct Edge {
 fn astar_lazy<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -> Result<Found, SearchError> {
     // Expanded states, with the edge that reached them (u32::MAX for the start).
     let mut closed: Vec<(S::State, u32)> = Vec::new();
-    let mut index: HashMap<S::State, u32> = HashMap::new();
+    let mut index: FxHashMap<S::State, u32> = FxHashMap::default();
     let mut edges: Vec<Edge> = Vec::new();
-    let mut open: BinaryHeap<Reverse<(u32, u32, u32)>> = BinaryHeap::new();
+    let mut open = Open::default();
     if space.heuristic(&start).is_none() {
         return Err(SearchError::Exhausted { expanded: 0 });
     }
@@ -370,11 +423,11 @@ fn astar_lazy<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) 
                     continue;
                 }
                 let Some(h) = space.heuristic(&next) else { continue };
-                open.push(Reverse((g + 1 + h, h, edges.len() as u32)));
+                open.push(g + 1 + h, h, edges.len() as u32);
                 edges.push(Edge { from: id, mv, g: g + 1 });
             }
         }
-        let Some(Reverse((_, _, e))) = open.pop() else {
+        let Some(e) = open.pop() else {
             return Err(SearchError::Exhausted { expanded: closed.len() });
         };
         let edge = &edges[e as usize];
