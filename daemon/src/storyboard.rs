@@ -97,12 +97,7 @@ pub fn render_titled(plan: &Plan, object: Option<&ObjectModel>, cell: Option<&Ce
             let link = i + 1;
             let colour = match next {
                 Some(a) if usize::from(a.hold) == link => "#2b6cb0",
-                Some(a)
-                    if (usize::from(a.hold) + 1 == usize::from(a.link) && link >= usize::from(a.link))
-                        || (usize::from(a.hold) == usize::from(a.link) + 1 && link <= usize::from(a.link)) =>
-                {
-                    "#dd6b20"
-                }
+                Some(a) if a.to_move(plan.granularity).turned(pts.len() - 1).contains(&i) => "#dd6b20",
                 _ => "#444",
             };
             let (x0, y0) = map(pts[i]);
@@ -139,11 +134,7 @@ pub fn render_titled(plan: &Plan, object: Option<&ObjectModel>, cell: Option<&Ce
                     );
                 }
             }
-            let dir = if (a.from + plan.granularity) % 360 == a.to {
-                "+"
-            } else {
-                "−"
-            };
+            let dir = if a.direction(plan.granularity) > 0 { "+" } else { "−" };
             let below = map(lo).1.min(oy + PANEL + 6.0) + 14.0;
             let _ = writeln!(
                 s,

@@ -21,7 +21,7 @@ use artic_ipc::check::{self, Counters};
 use artic_ipc::protocol::{self as proto, qos, service, status, worker, PlanRequest, WorkerStatus};
 use artic_ipc::settings::{Loaded, Settings};
 use artic_ipc::{convert, shutdown};
-use artic_solver::model::{Mode, Problem};
+use artic_solver::model::{Mode, Problem, Side};
 use artic_solver::plan::Plan;
 use artic_solver::search::SearchLimits;
 use clap::{Parser, Subcommand, ValueEnum};
@@ -232,8 +232,9 @@ fn unchecked_plan(req: &PlanRequest, loaded: &Loaded) -> Answer {
     for (i, a) in plan.actions.iter_mut().enumerate() {
         let pts = artic_solver::geometry::joint_points(&loaded.object, base, &plan.states[i]);
         let link = usize::from(a.link);
-        let forward = usize::from(a.hold) + 1 == link;
-        let pivot = if forward { pts[link - 1] } else { pts[link] };
+        let mv = a.to_move(problem.granularity);
+        let forward = mv.side == Side::Forward;
+        let pivot = pts[mv.joint()];
         a.pivot = Some(pivot);
         a.arm_turn = Some(ArmSide::Right);
         a.grasp_turn = Some(midpoint(pts[link - 1], pts[link]));
@@ -244,12 +245,7 @@ fn unchecked_plan(req: &PlanRequest, loaded: &Loaded) -> Answer {
             a.grasp_hold = Some(hold_grasp(pivot, other, loaded.object.lengths[held - 1]));
         }
         if !forward {
-            let delta = if (a.from + problem.granularity) % 360 == a.to {
-                1.0
-            } else {
-                -1.0
-            };
-            let phi = (delta * f64::from(problem.granularity)).to_radians();
+            let phi = (f64::from(mv.delta) * f64::from(problem.granularity)).to_radians();
             base = artic_solver::geometry::rotate_point(base, pivot, phi);
         }
     }

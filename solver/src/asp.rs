@@ -290,12 +290,13 @@ fn moves_of(atoms: &[Symbol], granularity: u16) -> Result<Vec<Move>, AspError> {
         let (j1, j2, a, ai, t) = (j1?, j2?, a?, ai?, t?);
         let link = u16::try_from(j1).map_err(|_| AspError::BadAtom(s.to_string()))?;
         let side = if j2 < j1 { Side::Forward } else { Side::Backward };
-        let delta = if (ai + i64::from(granularity)) % 360 == a {
-            1
-        } else {
-            -1
+        let degrees = |x: i64| x.rem_euclid(360) as u16;
+        let turn = crate::plan::Action {
+            from: degrees(ai),
+            to: degrees(a),
+            ..Default::default()
         };
-        steps.push((t, Move::new(link, side, delta)));
+        steps.push((t, Move::new(link, side, turn.direction(granularity))));
     }
     steps.sort_by_key(|&(t, _)| t);
     if steps.windows(2).any(|w| w[0].0 == w[1].0) {

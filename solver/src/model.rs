@@ -95,6 +95,35 @@ impl Move {
         }
     }
 
+    /// The joint this move turns — joint 0 is link 1 against the table, joint j
+    /// lies between links j and j+1 at joint point p(j), which is the pivot:
+    /// `link − 1` forward, `link` backward.
+    pub fn joint(self) -> usize {
+        match self.side {
+            Side::Forward => usize::from(self.link) - 1,
+            Side::Backward => usize::from(self.link),
+        }
+    }
+
+    /// How the turned joint's relative angle changes, in steps: a forward move
+    /// opens it by `delta`, a backward move (links 1..J turning) closes it.
+    pub fn joint_change(self) -> i32 {
+        match self.side {
+            Side::Forward => i32::from(self.delta),
+            Side::Backward => -i32::from(self.delta),
+        }
+    }
+
+    /// The joints at the ends of the held and the turned link — those the
+    /// grippers hold still or turn (forward: link−2..=link, backward: link−1..=link+1).
+    pub fn near_joints(self) -> std::ops::RangeInclusive<usize> {
+        let l = usize::from(self.link);
+        match self.side {
+            Side::Forward => l.saturating_sub(2)..=l,
+            Side::Backward => l - 1..=l + 1,
+        }
+    }
+
     /// The 0-based index range of the links this move turns, for an `n`-link object.
     pub fn turned(self, n: usize) -> std::ops::Range<usize> {
         let j = self.link as usize;

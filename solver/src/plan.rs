@@ -68,14 +68,19 @@ impl Action {
         }
     }
 
-    /// The move (link, side, direction) this action makes at `granularity` degrees per step.
-    pub fn to_move(&self, granularity: u16) -> Move {
-        let delta = if (self.from + granularity) % 360 == self.to {
+    /// +1 when the turned link's angle grows by the step (`granularity`
+    /// degrees), −1 when it shrinks.
+    pub fn direction(&self, granularity: u16) -> i8 {
+        if (self.from + granularity) % 360 == self.to {
             1
         } else {
             -1
-        };
-        Move::new(self.link, self.side(), delta)
+        }
+    }
+
+    /// The move (link, side, direction) this action makes at `granularity` degrees per step.
+    pub fn to_move(&self, granularity: u16) -> Move {
+        Move::new(self.link, self.side(), self.direction(granularity))
     }
 }
 
@@ -246,8 +251,11 @@ impl Plan {
                     hold: a.hold,
                 });
             }
-            let increase = (a.from + self.granularity) % 360 == a.to;
-            let name = if increase { "increase_angle" } else { "decrease_angle" };
+            let name = if a.direction(self.granularity) > 0 {
+                "increase_angle"
+            } else {
+                "decrease_angle"
+            };
             let _ = writeln!(out, "({name} link{} angle{} angle{})", a.link, a.from, a.to);
         }
         Ok(out)
@@ -257,15 +265,7 @@ impl Plan {
     /// same link in the same direction with the same held link (and, with
     /// geometry, the same arms) are one grasp and one longer arc.
     pub fn arm_motions(&self) -> usize {
-        let key = |a: &Action| {
-            (
-                a.link,
-                a.hold,
-                (a.from + self.granularity) % 360 == a.to,
-                a.arm_hold,
-                a.arm_turn,
-            )
-        };
+        let key = |a: &Action| (a.link, a.hold, a.direction(self.granularity), a.arm_hold, a.arm_turn);
         self.actions.windows(2).filter(|w| key(&w[0]) != key(&w[1])).count() + usize::from(!self.actions.is_empty())
     }
 

@@ -52,19 +52,9 @@ pub fn validate(problem: &Problem, mode: Mode, plan: &PlanFile) -> Result<Vec<Ve
     for (i, a) in plan.actions.iter().enumerate() {
         let step = i + 1;
         check_action(step, a, n, mode, g, &cfg)?;
-        let delta = if (i32::from(a.from) + g) % 360 == i32::from(a.to) {
-            g
-        } else {
-            -g
-        };
-        let link = usize::from(a.link);
-        let turned = if usize::from(a.hold) + 1 == link {
-            link - 1..n
-        } else {
-            0..link
-        };
-        for angle in &mut cfg[turned] {
-            *angle = (*angle + delta).rem_euclid(360);
+        let mv = a.to_move(g as u16);
+        for angle in &mut cfg[mv.turned(n)] {
+            *angle = (*angle + i32::from(mv.delta) * g).rem_euclid(360);
         }
         visited.push(cfg.iter().map(|&a| a as u16).collect());
     }
@@ -183,28 +173,20 @@ pub fn geometric_step(
     let pts = joint_points(object, base, angles);
     let n = angles.len();
     let link = usize::from(a.link);
-    let forward = usize::from(a.hold) + 1 == link;
-    let (pivot, turned) = if forward {
-        (pts[link - 1], link - 1..n)
-    } else {
-        (pts[link], 0..link)
-    };
-    let sign = if (a.from + granularity) % 360 == a.to {
-        1.0
-    } else {
-        -1.0
-    };
-    let delta = (sign * g).to_radians();
+    let mv = a.to_move(granularity);
+    let (pivot, turned) = (pts[mv.joint()], mv.turned(n));
+    let forward = mv.side == crate::model::Side::Forward;
+    let delta = (f64::from(mv.delta) * g).to_radians();
     if let Some(p) = a.pivot {
         if !close(p, pivot) {
             return Err(format!("the plan's pivot {p:?} is not the joint point {pivot:?}"));
         }
     }
     // Rule 1: the fold at the turned joint must not pass beyond the limit during the turn.
-    let (lo, hi) = if forward { (link - 1, link) } else { (link, link + 1) };
+    let (lo, hi) = (mv.joint(), mv.joint() + 1);
     if lo >= 1 && hi <= n {
         let rel = crate::geometry::relative_deg(f64::from(angles[hi - 1]) - f64::from(angles[lo - 1]));
-        let end = rel + if forward { sign * g } else { -sign * g };
+        let end = rel + f64::from(mv.joint_change()) * g;
         if rel.min(end) < -cell.max_fold_deg - tol::NUM || rel.max(end) > cell.max_fold_deg + tol::NUM {
             return Err(format!(
                 "links {lo} and {hi} fold beyond {}° during the turn",
@@ -268,7 +250,7 @@ pub fn geometric_step(
     // Replay, then rule 4: the state after the action.
     let mut after = angles.to_vec();
     for j in turned {
-        after[j] = ((f64::from(after[j]) + sign * g).rem_euclid(360.0)) as u16;
+        after[j] = ((f64::from(after[j]) + f64::from(mv.delta) * g).rem_euclid(360.0)) as u16;
     }
     let base = if forward {
         base

@@ -844,14 +844,10 @@ fn joints(cfg: &[u16]) -> Vec<u16> {
 /// Classifies a perceived configuration during `action` (from `before` to `after`).
 pub fn intervention(action: &Action, before: &[u16], after: &[u16], seen: &[u16], g: u16) -> Intervention {
     let (jb, ja, js) = (joints(before), joints(after), joints(seen));
-    let forward = action.side() == Side::Forward;
-    let l = usize::from(action.link);
+    let mv = action.to_move(g);
+    let forward = mv.side == Side::Forward;
     // The joint the action turns, and the joints bounding the held and turned links.
-    let (acting, near) = if forward {
-        (l - 1, (l.saturating_sub(2)..=l))
-    } else {
-        (l, (l - 1..=l + 1))
-    };
+    let (acting, near) = (mv.joint(), mv.near_joints());
     let changed: Vec<usize> = (0..js.len())
         .filter(|&j| js[j] != jb[j] && js[j] != ja[j])
         .filter(|&j| forward || j != 0 || js[0] != ja[0]) // a backward move turns joint 0 too
@@ -863,13 +859,8 @@ pub fn intervention(action: &Action, before: &[u16], after: &[u16], seen: &[u16]
     // Not touched: the action still happens; apply it to what is seen if it has not yet.
     let mut predicted = seen.to_vec();
     if js[acting] == jb[acting] {
-        let delta = if (action.from + g) % 360 == action.to {
-            g
-        } else {
-            360 - g
-        };
-        let turned = if forward { l - 1..seen.len() } else { 0..l };
-        for a in &mut predicted[turned] {
+        let delta = (360 + i32::from(mv.delta) * i32::from(g)) as u16;
+        for a in &mut predicted[mv.turned(seen.len())] {
             *a = (*a + delta) % 360;
         }
     }

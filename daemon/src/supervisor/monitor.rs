@@ -75,21 +75,8 @@ impl Monitor {
         speed_deg_s: f64,
     ) -> Self {
         let mv = action.to_move(granularity);
-        let (forward, up) = (mv.side == Side::Forward, mv.delta > 0);
-        let link = usize::from(action.link);
         let g = f64::from(granularity);
-        // Forward: links link..n turn about joint link−1, which opens by +g when link's
-        // angle increases. Backward: links 1..link turn about joint link, which closes.
-        let (acting, travel) = if forward {
-            (link - 1, if up { g } else { -g })
-        } else {
-            (link, if up { -g } else { g })
-        };
-        let near = if forward {
-            link.saturating_sub(2)..=link
-        } else {
-            link - 1..=link + 1
-        };
+        let (acting, travel, near) = (mv.joint(), f64::from(mv.joint_change()) * g, mv.near_joints());
         let start = before.to_vec();
         let before: Vec<f64> = before.iter().map(|&a| f64::from(a)).collect();
         Self {
@@ -97,7 +84,7 @@ impl Monitor {
             before: joints(&before),
             acting,
             travel,
-            turns_joint0: !forward,
+            turns_joint0: mv.side == Side::Backward,
             near,
             granularity: g,
             start,

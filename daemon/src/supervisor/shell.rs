@@ -695,11 +695,7 @@ fn command_check(l: &Loaded, seen: Option<&(Config, [f64; 2])>, a: &artic_solver
         None => return Err(format!("link {link} does not exist")),
     }
     let Some(pivot) = a.pivot else { return Ok(()) };
-    let joint = if usize::from(a.hold) + 1 == link {
-        link - 1
-    } else {
-        link
-    };
+    let joint = a.to_move(l.problem.granularity).joint();
     let pts = artic_solver::geometry::joint_points(&l.object, *base, angles);
     let p = pts[joint];
     let shift = ((p[0] - pivot[0]).powi(2) + (p[1] - pivot[1]).powi(2)).sqrt();
