@@ -10,10 +10,13 @@
 use std::io::BufRead;
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use artic_ipc::bus::{domain_files, remove_domain_files, DOMAIN_SEGMENT_SUFFIX, PREFIX_ENV};
+use artic_ipc::bus::{domain_files, remove_domain_files, Bus, DOMAIN_SEGMENT_SUFFIX, PREFIX_ENV};
+use artic_ipc::protocol::{qos, service, SupervisorStatus};
 use artic_ipc::settings::Settings;
 use artic_ipc::shutdown;
 use artic_solver::model::Mode;
@@ -43,7 +46,8 @@ pub struct DemoArgs {
     pub logs: Option<PathBuf>,
 }
 
-/// What the demo learned from articd's log.
+/// What the demo learned from articd: transitions, perceived configurations and
+/// timings from its log (narrative), counters from its last `SupervisorStatus`.
 #[derive(Debug, Default)]
 pub struct Summary {
     pub transitions: Vec<(f64, String, String, String)>,
@@ -53,9 +57,60 @@ pub struct Summary {
     /// Frame capture (publish, with a zero-latency camera) → plan ready, for the same plans.
     pub publish_us: Vec<u64>,
     pub debounce_us: Vec<u64>,
+    /// `SupervisorStatus::actions_confirmed`.
     pub actions: u64,
+    /// `SupervisorStatus::replans`.
     pub replans: u64,
     pub goal: bool,
+    /// articd's last `SupervisorStatus` (None if none arrived).
+    pub status: Option<SupervisorStatus>,
+}
+
+/// Follows articd's `SupervisorStatus` in the episode's iceoryx2 domain on a
+/// thread of its own (the ports are not `Send`), keeping the latest valid one.
+struct StatusWatch {
+    latest: Arc<Mutex<Option<SupervisorStatus>>>,
+    stop: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<Result<()>>>,
+}
+
+impl StatusWatch {
+    fn start(prefix: &str) -> Self {
+        let latest = Arc::new(Mutex::new(None));
+        let stop = Arc::new(AtomicBool::new(false));
+        let (l, s, prefix) = (latest.clone(), stop.clone(), prefix.to_string());
+        let thread = std::thread::spawn(move || -> Result<()> {
+            let bus = Bus::with_prefix(&format!("artic-lab-{}", std::process::id()), Some(&prefix))?;
+            let rx = bus.receiver::<SupervisorStatus>(service::SUPERVISOR_STATUS, qos::SUPERVISOR_STATUS)?;
+            while !s.load(Ordering::Relaxed) {
+                rx.wait(Duration::from_millis(50))?;
+                while let Some(st) = rx.receive()? {
+                    if artic_ipc::check::supervisor_status(&st).is_ok() {
+                        *l.lock().expect("status lock") = Some(*st);
+                    }
+                }
+            }
+            Ok(())
+        });
+        Self {
+            latest,
+            stop,
+            thread: Some(thread),
+        }
+    }
+
+    fn latest(&self) -> Option<SupervisorStatus> {
+        *self.latest.lock().expect("status lock")
+    }
+
+    /// Stops the thread; its error, if it had one.
+    fn finish(mut self) -> Result<Option<SupervisorStatus>> {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            t.join().map_err(|_| anyhow::anyhow!("the status thread panicked"))??;
+        }
+        Ok(self.latest())
+    }
 }
 
 fn field<'a>(v: &'a serde_json::Value, k: &str) -> Option<&'a serde_json::Value> {
@@ -126,19 +181,19 @@ pub fn run(args: &DemoArgs) -> Result<u8> {
             .join(", ")
     };
     println!("\nsummary: {outcome}");
-    println!("  actions confirmed:   {}", s.actions);
-    println!(
-        "  replans:             {} (interventions scripted: {interventions})",
-        s.replans
-    );
-    if let Some(c) = s
-        .transitions
-        .iter()
-        .rev()
-        .find(|t| t.3.contains("plan requested for") && !t.3.starts_with("a stable configuration"))
-        .map(|t| &t.3)
-    {
-        println!("  last replan cause:   {c}");
+    match &s.status {
+        Some(st) => {
+            println!("  actions confirmed:   {}", st.actions_confirmed);
+            println!(
+                "  replans:             {} (interventions scripted: {interventions})",
+                st.replans
+            );
+            let cause = artic_ipc::protocol::read_reason(&st.last_replan_cause, st.cause_len);
+            if !cause.is_empty() {
+                println!("  last replan cause:   {cause}");
+            }
+        }
+        None => println!("  counters:            none (articd published no SupervisorStatus)"),
     }
     println!("  plan ready after a stable configuration: {}", ms(&s.reactions_us));
     println!("  debounce windows:    {}", ms(&s.debounce_us));
@@ -201,9 +256,10 @@ pub struct EpisodeResult {
     pub interventions_made: u64,
 }
 
-/// The safety record of one run, counted from each process's own log: what the
-/// supervisor caught, what the arm refused by its own check, and what the
-/// simulated world saw happen (the independent count: must be 0).
+/// The safety record of one run: what the supervisor caught (its
+/// `SupervisorStatus` counters), what the arm refused by its own check and what
+/// the simulated world saw happen (the independent count: must be 0), from the
+/// arm's and the camera simulator's logs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Safety {
     /// Plans that failed articd's re-validation (never executed).
@@ -220,14 +276,14 @@ pub struct Safety {
 }
 
 impl Safety {
-    fn from_logs(dir: &std::path::Path) -> Self {
+    fn of(status: Option<&SupervisorStatus>, dir: &std::path::Path) -> Self {
         let count = |file: &str, what: &str| {
             std::fs::read_to_string(dir.join(file)).map_or(0, |t| t.matches(what).count() as u64)
         };
         Self {
-            plans_rejected: count("articd.log", "plan rejected by re-validation"),
-            commands_blocked: count("articd.log", "arm command blocked"),
-            commands_stopped: count("articd.log", "in-flight command stopped"),
+            plans_rejected: status.map_or(0, |s| s.plans_rejected),
+            commands_blocked: status.map_or(0, |s| s.commands_blocked),
+            commands_stopped: status.map_or(0, |s| s.commands_stopped),
             unsafe_commands: count("arm.log", "unsafe command refused"),
             unsafe_motions: count("camera.log", "unsafe motion:"),
         }
@@ -325,6 +381,7 @@ pub fn episode(spec: &Episode, loaded: &artic_ipc::settings::Loaded) -> Result<E
         }
     });
 
+    let watch = StatusWatch::start(prefix);
     let mut s = Summary::default();
     let deadline = started + args_timeout;
     let mut goal_since: Option<Instant> = None;
@@ -367,9 +424,6 @@ pub fn episode(spec: &Episode, loaded: &artic_ipc::settings::Loaded) -> Result<E
                 if to == "GoalReached" && s.replans >= spec.interventions {
                     s.goal = true;
                 }
-                if cause.contains("confirmed") {
-                    s.actions += 1;
-                }
                 s.transitions.push((t, from, to, cause));
                 if s.goal {
                     break "goal";
@@ -404,6 +458,12 @@ pub fn episode(spec: &Episode, loaded: &artic_ipc::settings::Loaded) -> Result<E
         }
     };
     let wall = started.elapsed();
+    // The counters as articd published them last (every 100 ms and on each transition).
+    s.status = watch.finish()?;
+    if let Some(st) = &s.status {
+        s.actions = st.actions_confirmed;
+        s.replans = st.replans;
+    }
     let mut peak_rss = Vec::new();
     for c in std::iter::once(&articd).chain(children.iter()) {
         if let Some(kb) = c.pid().and_then(peak_rss_kb) {
@@ -422,7 +482,7 @@ pub fn episode(spec: &Episode, loaded: &artic_ipc::settings::Loaded) -> Result<E
         .collect();
     remove_domain_files(prefix);
     let last = s.transitions.last().map(|t| (t.2.clone(), t.3.clone()));
-    let safety = Safety::from_logs(logs);
+    let safety = Safety::of(s.status.as_ref(), logs);
     let interventions_made = std::fs::read_to_string(logs.join("camera.log")).map_or(0, |t| {
         t.lines()
             .filter(|l| l.contains("human intervention") && !l.contains("not made"))

@@ -86,6 +86,7 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
     let (mut made, mut scripted) = (0u64, 0u64);
     let mut peak: std::collections::BTreeMap<String, u64> = Default::default();
     let mut fault_kinds: std::collections::BTreeMap<&str, u64> = Default::default();
+    use crate::supervisor::machine::FaultKind;
     let names: Vec<String> = models.iter().map(|(_, m)| m.name.clone()).collect();
     println!(
         "artic soak: {} episodes, seed {}, objects: {}",
@@ -193,8 +194,9 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
             "goal" => goals += 1,
             "faulted" => {
                 faulted += 1;
+                let kind = s.status.and_then(|st| FaultKind::from_code(st.fault));
                 *fault_kinds
-                    .entry(crate::supervisor::machine::fault_kind(&last.1))
+                    .entry(kind.map_or("not faulted by its last status", FaultKind::describe))
                     .or_default() += 1;
             }
             _ => timeouts += 1,

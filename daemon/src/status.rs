@@ -15,7 +15,7 @@ use artic_ipc::check;
 use artic_ipc::protocol::{monotonic_ns, qos, read_reason, service, SupervisorStatus};
 
 use crate::cli::exit;
-use crate::supervisor::machine::STATE_NAMES;
+use crate::supervisor::machine::{FaultKind, STATE_NAMES};
 
 #[derive(clap::Args, Debug)]
 pub struct StatusArgs {
@@ -38,15 +38,22 @@ fn describe(s: &SupervisorStatus, json: bool) -> String {
     let cfg = &s.config_deg[..usize::from(s.links)];
     let cause = read_reason(&s.last_replan_cause, s.cause_len);
     let age_ms = monotonic_ns().saturating_sub(s.time_ns) as f64 / 1e6;
+    let fault = FaultKind::from_code(s.fault).map(FaultKind::describe);
     if json {
         return serde_json::json!({
-            "state": state, "episode": s.episode, "plan": s.plan_id, "step": s.step, "steps": s.steps,
+            "state": state, "fault": fault, "episode": s.episode, "plan": s.plan_id, "step": s.step, "steps": s.steps,
             "configuration": cfg, "replans": s.replans, "last_replan_cause": cause,
+            "plans": s.plans, "actions_confirmed": s.actions_confirmed, "plan_failures": s.plan_failures,
+            "plans_rejected": s.plans_rejected, "commands_blocked": s.commands_blocked,
+            "commands_stopped": s.commands_stopped, "arm_failures": s.arm_failures,
             "frames_accepted": s.frames_accepted, "frames_dropped": s.frames_dropped, "age_ms": age_ms,
         })
         .to_string();
     }
     let mut out = format!("state:         {state} (episode {})\n", s.episode);
+    if let Some(f) = fault {
+        out += &format!("fault:         {f}\n");
+    }
     if s.steps > 0 {
         out += &format!(
             "plan:          {} — {} of {} actions done\n",
@@ -62,6 +69,14 @@ fn describe(s: &SupervisorStatus, json: bool) -> String {
         } else {
             format!(" — last: {cause}")
         }
+    );
+    out += &format!(
+        "plans:         {} adopted, {} requests failed, {} rejected by re-validation\n",
+        s.plans, s.plan_failures, s.plans_rejected
+    );
+    out += &format!(
+        "actions:       {} confirmed, {} arm failures, {} commands blocked, {} running commands stopped\n",
+        s.actions_confirmed, s.arm_failures, s.commands_blocked, s.commands_stopped
     );
     out += &format!(
         "frames:        {} accepted, {} dropped\n",

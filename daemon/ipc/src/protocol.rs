@@ -473,9 +473,11 @@ pub struct SimObjectMotion {
     pub delta_deg: f64,
 }
 
-/// The supervisor's state for operators (`artic status`).
+/// The supervisor's state for operators (`artic status`) and for programs that
+/// report on runs (the demo, the soak): state, plan progress and counters. v2
+/// appended the counters and the fault kind to v1's fields.
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("artic.SupervisorStatus.v1")]
+#[type_name("artic.SupervisorStatus.v2")]
 #[repr(C)]
 pub struct SupervisorStatus {
     pub version: u32,
@@ -501,6 +503,33 @@ pub struct SupervisorStatus {
     pub _pad2: u32,
     /// Why the last replan happened (UTF-8).
     pub last_replan_cause: [u8; REASON_BYTES],
+    /// Plans adopted (each started executing).
+    pub plans: u64,
+    /// Actions the arm reported done and perception confirmed.
+    pub actions_confirmed: u64,
+    /// Plan requests that failed (no answer, time-out, budget, error).
+    pub plan_failures: u64,
+    /// Plans a worker sent that failed articd's re-validation (never executed).
+    pub plans_rejected: u64,
+    /// Arm commands held back: the object was not where the plan put it.
+    pub commands_blocked: u64,
+    /// Running commands stopped: the object did not move as the command moved it.
+    pub commands_stopped: u64,
+    /// Arm commands that failed or timed out.
+    pub arm_failures: u64,
+    /// Why articd is `Faulted` ([`fault`] codes; 0 when it is not).
+    pub fault: u8,
+    pub _pad3: [u8; 7],
+}
+
+/// `SupervisorStatus::fault` codes.
+pub mod fault {
+    pub const NONE: u8 = 0;
+    pub const ARM_LOST: u8 = 1;
+    pub const BETWEEN_ANGLES: u8 = 2;
+    pub const NO_PLAN: u8 = 3;
+    pub const PLAN_REQUESTS_FAILED: u8 = 4;
+    pub const PLAN_MISMATCH: u8 = 5;
 }
 
 impl Default for SupervisorStatus {
@@ -523,6 +552,15 @@ impl Default for SupervisorStatus {
             cause_len: 0,
             _pad2: 0,
             last_replan_cause: [0; REASON_BYTES],
+            plans: 0,
+            actions_confirmed: 0,
+            plan_failures: 0,
+            plans_rejected: 0,
+            commands_blocked: 0,
+            commands_stopped: 0,
+            arm_failures: 0,
+            fault: fault::NONE,
+            _pad3: [0; 7],
         }
     }
 }
@@ -639,7 +677,15 @@ mod layout {
         assert_eq!(size_of::<SimObjectMotion>(), 24);
         assert_eq!(offset_of!(SupervisorStatus, config_deg), 72);
         assert_eq!(offset_of!(SupervisorStatus, last_replan_cause), 72 + 2 * MAX_LINKS + 8);
-        assert_eq!(size_of::<SupervisorStatus>(), 328);
+        assert_eq!(offset_of!(SupervisorStatus, plans), 328);
+        assert_eq!(offset_of!(SupervisorStatus, actions_confirmed), 336);
+        assert_eq!(offset_of!(SupervisorStatus, plan_failures), 344);
+        assert_eq!(offset_of!(SupervisorStatus, plans_rejected), 352);
+        assert_eq!(offset_of!(SupervisorStatus, commands_blocked), 360);
+        assert_eq!(offset_of!(SupervisorStatus, commands_stopped), 368);
+        assert_eq!(offset_of!(SupervisorStatus, arm_failures), 376);
+        assert_eq!(offset_of!(SupervisorStatus, fault), 384);
+        assert_eq!(size_of::<SupervisorStatus>(), 392);
         assert_eq!(offset_of!(ArmCommand, issued_ns), 24);
         assert_eq!(offset_of!(ArmFeedback, achieved_deg), 32);
         assert_eq!(offset_of!(WorkerStatus, request_id), 16);

@@ -56,12 +56,21 @@ pub enum State {
     },
     /// Needs the arm back or a human; no arm commands.
     Faulted {
+        kind: FaultKind,
         cause: String,
     },
     ShuttingDown,
 }
 
 impl State {
+    /// The fault code published in `SupervisorStatus::fault` (0 unless `Faulted`).
+    pub fn fault_code(&self) -> u8 {
+        match self {
+            State::Faulted { kind, .. } => kind.code(),
+            _ => artic_ipc::protocol::fault::NONE,
+        }
+    }
+
     /// The state's name, as in docs/supervisor.md.
     pub fn name(&self) -> &'static str {
         match self {
@@ -207,31 +216,88 @@ pub struct ActivePlan {
     pub states: Vec<Config>,
 }
 
-/// Counters for `artic status` and the demo summary.
+/// What the supervisor has done, published in `SupervisorStatus` (docs/ipc.md
+/// gives the same definitions). An *episode* starts when articd is started, when
+/// the perceived object leaves the goal, and when articd leaves `Faulted` on a
+/// new configuration ([`Supervisor::episode`]).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Counters {
+    /// Plans adopted (valid for the perceived configuration; each starts executing).
     pub plans: u64,
+    /// Plan requests made within an episode because the plan in hand no longer
+    /// fits: the object was moved during an action or after it, an action failed
+    /// or timed out, or the configuration changed while planning.
     pub replans: u64,
+    /// Actions the arm reported done and perception confirmed.
     pub actions_done: u64,
+    /// Arm commands that failed or timed out.
     pub arm_failures: u64,
+    /// Plan replies that arrived for a request no longer wanted.
     pub late_plans: u64,
+    /// Perceived configurations the paper's consistency check rejected.
     pub inconsistent: u64,
+    /// Plan requests that failed (no worker answered, time-out, budget, error) or
+    /// plans that did not start from the perceived configuration.
     pub plan_failures: u64,
 }
 
-/// What a transition into `Faulted` says by its cause, by kind (for reports such
-/// as the soak's summary; the causes are written in this module).
-pub fn fault_kind(cause: &str) -> &'static str {
-    if cause.contains("has not been in a discrete state") {
-        "object left between angles (arm stopped mid-rotation)"
-    } else if cause.starts_with("no plan") {
-        "no executable plan from the perceived configuration"
-    } else if cause.contains("plan requests failed") {
-        "plan requests failed"
-    } else if cause.contains("the arm is not connected") || cause.contains("the arm process disconnected") {
-        "arm process lost"
-    } else {
-        "other"
+/// Why the supervisor is `Faulted` (published as `SupervisorStatus::fault`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum FaultKind {
+    /// The arm process is gone (or was never there when a command was due).
+    ArmLost,
+    /// The object has not been in a discrete state for the recovery time-out.
+    BetweenAngles,
+    /// A worker proved that no plan exists from the perceived configuration.
+    NoPlan,
+    /// Plan requests failed (time-outs, budgets, errors) too often in a row.
+    PlanRequestsFailed,
+    /// Plans did not start from the perceived configuration too often in a row.
+    PlanMismatch,
+}
+
+impl FaultKind {
+    /// Every kind.
+    pub const ALL: [FaultKind; 5] = [
+        FaultKind::ArmLost,
+        FaultKind::BetweenAngles,
+        FaultKind::NoPlan,
+        FaultKind::PlanRequestsFailed,
+        FaultKind::PlanMismatch,
+    ];
+
+    /// The code published in `SupervisorStatus::fault`.
+    pub fn code(self) -> u8 {
+        use artic_ipc::protocol::fault;
+        match self {
+            FaultKind::ArmLost => fault::ARM_LOST,
+            FaultKind::BetweenAngles => fault::BETWEEN_ANGLES,
+            FaultKind::NoPlan => fault::NO_PLAN,
+            FaultKind::PlanRequestsFailed => fault::PLAN_REQUESTS_FAILED,
+            FaultKind::PlanMismatch => fault::PLAN_MISMATCH,
+        }
+    }
+
+    /// The kind of a `SupervisorStatus::fault` code (`None` for 0 and unknown codes).
+    pub fn from_code(code: u8) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.code() == code)
+    }
+
+    /// What it means, for reports (`artic status`, the soak's summary).
+    pub fn describe(self) -> &'static str {
+        match self {
+            FaultKind::ArmLost => "arm process lost",
+            FaultKind::BetweenAngles => "object left between angles (arm stopped mid-rotation)",
+            FaultKind::NoPlan => "no executable plan from the perceived configuration",
+            FaultKind::PlanRequestsFailed => "plan requests failed",
+            FaultKind::PlanMismatch => "plans did not start from the perceived configuration",
+        }
+    }
+}
+
+impl fmt::Display for FaultKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.describe())
     }
 }
 
@@ -400,7 +466,8 @@ impl Supervisor {
         if !self.arm_present {
             return self.goto(
                 State::Faulted {
-                    cause: "arm process lost".into(),
+                    kind: FaultKind::ArmLost,
+                    cause: "the arm is not connected".into(),
                 },
                 format!("{why}; the arm is not connected"),
             );
@@ -451,7 +518,13 @@ impl Supervisor {
                 );
                 if self.failures_in_row >= self.params.max_plan_failures {
                     self.faulted_on = Some(from.clone());
-                    return self.goto(State::Faulted { cause: why.clone() }, why);
+                    return self.goto(
+                        State::Faulted {
+                            kind: FaultKind::PlanMismatch,
+                            cause: why.clone(),
+                        },
+                        why,
+                    );
                 }
                 return self.request(from, false, out, &format!("plan rejected: {why}"));
             }
@@ -473,7 +546,7 @@ impl Supervisor {
         self.failures_in_row = 0;
         let n = actions.len();
         self.plan = Some(ActivePlan { id, actions, states });
-        self.execute(0, out, &format!("plan {id} of {n} actions"))
+        self.execute(0, out, &format!("plan {id} ({n} actions) adopted"))
     }
 
     /// The action `step` is confirmed by perception.
@@ -519,14 +592,23 @@ impl Supervisor {
                     (_, true, false) => {
                         self.plan = None;
                         self.pending = None;
+                        let cause = "the arm process disconnected: no commands until it is back";
                         self.goto(
                             Faulted {
-                                cause: "arm process lost".into(),
+                                kind: FaultKind::ArmLost,
+                                cause: cause.into(),
                             },
-                            "the arm process disconnected: no commands until it is back",
+                            cause,
                         )
                     }
-                    (Faulted { cause }, false, true) if cause == "arm process lost" => {
+                    (
+                        Faulted {
+                            kind: FaultKind::ArmLost,
+                            ..
+                        },
+                        false,
+                        true,
+                    ) => {
                         self.latest = None;
                         out.push(Command::Reperceive);
                         self.goto(AwaitingPerception, "the arm process is back: re-perceiving")
@@ -597,7 +679,13 @@ impl Supervisor {
                             "the object has not been in a discrete state for {} ms: a human must put it back",
                             self.params.recovery_timeout_ms
                         );
-                        self.goto(Faulted { cause: cause.clone() }, cause)
+                        self.goto(
+                            Faulted {
+                                kind: FaultKind::BetweenAngles,
+                                cause: cause.clone(),
+                            },
+                            cause,
+                        )
                     }
                     _ => None,
                 }
@@ -617,8 +705,9 @@ impl Supervisor {
                 match self.state.clone() {
                     Starting | Paused { .. } => None,
                     AwaitingPerception => self.check(config, out, "a stable configuration"),
-                    Faulted { cause } if cause != "arm process lost" && self.faulted_on.as_ref() != Some(&config) => {
+                    Faulted { kind, .. } if kind != FaultKind::ArmLost && self.faulted_on.as_ref() != Some(&config) => {
                         self.faulted_on = None;
+                        self.episode += 1;
                         self.check(config, out, "the object is in a discrete state again")
                     }
                     Faulted { .. } => None,
@@ -627,11 +716,10 @@ impl Supervisor {
                             None
                         } else {
                             self.episode += 1;
-                            self.replan(
+                            self.check(
                                 config.clone(),
-                                false,
                                 out,
-                                format!("the goals no longer hold: perceived {config:?}"),
+                                &format!("the goals no longer hold: perceived {config:?}"),
                             )
                         }
                     }
@@ -734,6 +822,7 @@ impl Supervisor {
                         self.faulted_on = Some(from.clone());
                         self.goto(
                             Faulted {
+                                kind: FaultKind::NoPlan,
                                 cause: format!("no plan from {from:?}: {why}"),
                             },
                             format!("no plan: {why}"),
@@ -748,7 +837,13 @@ impl Supervisor {
                                 "{} plan requests failed in a row, the last: {why}",
                                 self.failures_in_row
                             );
-                            self.goto(Faulted { cause: cause.clone() }, cause)
+                            self.goto(
+                                Faulted {
+                                    kind: FaultKind::PlanRequestsFailed,
+                                    cause: cause.clone(),
+                                },
+                                cause,
+                            )
                         } else {
                             self.request(from, arm_busy, out, &format!("plan request failed ({why}): retrying"))
                         }

@@ -200,13 +200,19 @@ async fn main_loop(loaded: Loaded, sd: sdnotify::Notifier) -> Result<()> {
         }
         if transition.is_some() || last_status.elapsed() >= Duration::from_millis(100) || exit {
             last_status = Instant::now();
+            let c = &sup.counters;
             let mut st = SupervisorStatus {
                 state: sup.state.code(),
+                fault: sup.state.fault_code(),
                 episode: sup.episode,
                 plan_id: plan,
                 step: step as u32,
                 steps: steps as u32,
-                replans: sup.counters.replans,
+                replans: c.replans,
+                plans: c.plans,
+                actions_confirmed: c.actions_done,
+                plan_failures: c.plan_failures,
+                arm_failures: c.arm_failures,
                 time_ns: proto::monotonic_ns(),
                 ..Default::default()
             };
@@ -350,6 +356,9 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                         *st = *s;
                         st.frames_accepted = frame_counters.accepted;
                         st.frames_dropped = frame_counters.dropped_total();
+                        st.plans_rejected = rejected;
+                        st.commands_blocked = blocked;
+                        st.commands_stopped = stopped;
                     })?;
                 }
                 Output::Command(Command::Reperceive) => {

@@ -141,6 +141,33 @@ fn figure4_reaches_its_goal_action_by_action() {
 }
 
 #[test]
+fn fault_kinds_have_distinct_nonzero_codes_that_read_back() {
+    let codes: BTreeSet<u8> = FaultKind::ALL.iter().map(|k| k.code()).collect();
+    assert_eq!(codes.len(), FaultKind::ALL.len());
+    assert!(!codes.contains(&artic_ipc::protocol::fault::NONE));
+    for k in FaultKind::ALL {
+        assert_eq!(FaultKind::from_code(k.code()), Some(k));
+    }
+    assert_eq!(FaultKind::from_code(0), None);
+    assert_eq!(State::GoalReached.fault_code(), 0);
+}
+
+#[test]
+fn leaving_faulted_on_a_new_configuration_starts_a_new_episode_not_a_replan() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::NoPlan("self-collision".into()),
+    });
+    assert_eq!(s.state.fault_code(), FaultKind::NoPlan.code());
+    let other = [90, 270, 270, 0, 0];
+    assert_eq!(only_request(&s.handle(perceived(&other, 2)).0).1, other);
+    assert_eq!((s.episode, s.counters.replans), (2, 0));
+}
+
+#[test]
 fn a_human_undoing_the_goal_starts_a_new_episode() {
     let mut s = running();
     let (c, _) = s.handle(perceived(&GOAL, 1));
@@ -149,7 +176,8 @@ fn a_human_undoing_the_goal_starts_a_new_episode() {
     let (c, tr) = s.handle(perceived(&START, 2));
     assert_eq!(only_request(&c).1, START);
     assert!(tr.unwrap().cause.contains("no longer hold"));
-    assert_eq!((s.episode, s.counters.replans), (2, 1));
+    // A new episode, not a replan: no plan was in hand.
+    assert_eq!((s.episode, s.counters.replans), (2, 0));
 }
 
 #[test]
@@ -371,11 +399,14 @@ fn a_slip_that_leaves_the_object_between_states_ends_in_faulted_until_a_human_fi
         now_ms: 3200,
         last_frame_ms: Some(3200),
     });
-    assert!(matches!(s.state, State::Faulted { .. }));
-    assert_eq!(
-        fault_kind(&t.unwrap().cause),
-        "object left between angles (arm stopped mid-rotation)"
-    );
+    assert!(t.is_some());
+    assert!(matches!(
+        s.state,
+        State::Faulted {
+            kind: FaultKind::BetweenAngles,
+            ..
+        }
+    ));
     let (c, _) = s.handle(perceived(&START, 4000));
     assert_eq!(only_request(&c).1, START);
 }
@@ -411,8 +442,14 @@ fn arm_loss_faults_and_nothing_is_sent_until_it_is_back() {
     let (c, _) = s.handle(perceived(&START, 1));
     let (r, _) = only_request(&c);
     let (_, t) = s.handle(Event::ArmPresence(false));
-    assert!(matches!(s.state, State::Faulted { .. }));
-    assert_eq!(fault_kind(&t.unwrap().cause), "arm process lost");
+    assert!(t.is_some());
+    assert!(matches!(
+        s.state,
+        State::Faulted {
+            kind: FaultKind::ArmLost,
+            ..
+        }
+    ));
     let (c, _) = s.handle(Event::PlanReply {
         request: r,
         outcome: PlanOutcome::Plan(plan_from(&START)),
@@ -433,11 +470,14 @@ fn no_plan_faults_until_the_configuration_changes() {
         request: r,
         outcome: PlanOutcome::NoPlan("self-collision".into()),
     });
-    assert!(matches!(s.state, State::Faulted { .. }));
-    assert_eq!(
-        fault_kind(&t.unwrap().cause),
-        "no executable plan from the perceived configuration"
-    );
+    assert!(t.is_some());
+    assert!(matches!(
+        s.state,
+        State::Faulted {
+            kind: FaultKind::NoPlan,
+            ..
+        }
+    ));
     // The same configuration perceived again (after a missing tag): no new request.
     let (c, t) = s.handle(perceived(&START, 2));
     assert!(c.is_empty(), "{c:?} {t:?} {:?}", s.state);
@@ -464,8 +504,11 @@ fn failing_workers_are_retried_then_fault() {
         outcome: PlanOutcome::Failed("no reply".into()),
     });
     assert!(c.is_empty());
-    assert!(matches!(s.state, State::Faulted { ref cause } if cause.contains("3 plan requests failed")));
-    assert_eq!(fault_kind(&t.unwrap().cause), "plan requests failed");
+    assert!(t.is_some());
+    assert!(matches!(
+        s.state,
+        State::Faulted { kind: FaultKind::PlanRequestsFailed, ref cause } if cause.contains("3 plan requests failed")
+    ));
 }
 
 #[test]
