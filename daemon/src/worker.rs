@@ -139,6 +139,7 @@ impl Worker {
         let req: PlanRequest = **active;
         self.last = req.request_id;
         self.publish(worker::BUSY)?;
+        tracing::info!(worker = self.id, request = req.request_id, "request received");
         let started = Instant::now();
         let answer = match self.counters.record(check::plan_request(&req)) {
             Err(e) => {

@@ -105,17 +105,22 @@ impl<'a> System<'a> {
 
     /// Waits for a status in state `code`; returns it.
     fn wait_state(&self, code: u8, timeout: Duration) -> SupervisorStatus {
+        self.wait_status(timeout, |s| s.state == code)
+            .unwrap_or_else(|| panic!("never in state {code}:\n{}", self.d.log("articd")))
+    }
+
+    /// Waits for a status that satisfies `want`; returns it.
+    fn wait_status(&self, timeout: Duration, want: impl Fn(&SupervisorStatus) -> bool) -> Option<SupervisorStatus> {
         eventually(timeout, || {
             self.status.wait(Duration::from_millis(20)).unwrap();
             let mut hit = None;
             while let Some(s) = self.status.receive().unwrap() {
-                if s.state == code {
+                if want(&s) {
                     hit = Some(*s);
                 }
             }
             hit
         })
-        .unwrap_or_else(|| panic!("never in state {code}:\n{}", self.d.log("articd")))
     }
 }
 
@@ -145,12 +150,21 @@ fn a_person_moving_the_turned_link_mid_rotation_stops_the_arm() {
         .display()
         .to_string();
     let s = System::start_with(&d, &edits, &["--scenario", &scenario], &[], [&[], &[]]);
-    let stopped = eventually(Duration::from_secs(30), || {
-        d.log("articd").contains("in-flight command stopped").then_some(())
-    });
+    let stopped = s.wait_status(Duration::from_secs(30), |st| st.commands_stopped > 0);
     assert!(stopped.is_some(), "{}", d.log("articd"));
-    // What the arm did after the stop has reached the camera by now.
-    std::thread::sleep(Duration::from_secs(2));
+    // The arm has handled the stop (it logs what it achieved; every motion it made
+    // was sent before), and the camera has applied those motions once it has
+    // published a few more frames.
+    let arm_done = eventually(Duration::from_secs(30), || {
+        d.log("arm").contains("achieved_deg").then_some(())
+    });
+    assert!(arm_done.is_some(), "{}", d.log("arm"));
+    let seen = s
+        .wait_status(Duration::from_secs(30), |_| true)
+        .expect("a status")
+        .frames_accepted;
+    let later = s.wait_status(Duration::from_secs(30), |st| st.frames_accepted >= seen + 3);
+    assert!(later.is_some(), "the camera stopped publishing");
     let camera = d.log("camera");
     assert!(
         camera.contains("human intervention") && !camera.contains("not made"),
@@ -265,6 +279,9 @@ fn a_camera_at_ten_times_the_rate_is_kept_up_with() {
     let s = System::start_with(&d, &[], &["--rate-hz", "300"], &[], [&[], &[]]);
     let done = s.wait_state(GOAL_REACHED, Duration::from_secs(60));
     assert!(done.frames_accepted > 300, "{}", done.frames_accepted);
+    // A frame read more than perception.max_frame_age_ms (500 ms) after its capture
+    // is dropped as stale: none dropped means articd never fell that far behind.
+    assert_eq!(done.frames_dropped, 0, "frames dropped (stale: a backlog)");
 }
 
 #[test]

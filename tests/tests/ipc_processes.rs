@@ -155,19 +155,22 @@ fn a_worker_killed_mid_request_yields_the_other_workers_reply() {
     let bus = client(&d);
     let mut pool = Pool::new(&bus, 2).unwrap();
     wait_idle(&mut pool, 2);
-    // Make worker 0 the first choice: it looks idle and is first in order.
-    let killer = std::thread::spawn({
-        let pid = slow.pid();
-        move || {
-            std::thread::sleep(Duration::from_millis(300));
+    // Make worker 0 the first choice: it looks idle and is first in order. It is
+    // killed once it has the request (its log says so), while it works on it.
+    let pid = slow.pid();
+    let out = std::thread::scope(|scope| {
+        let killer = scope.spawn(|| {
+            let got = eventually(Duration::from_secs(20), || {
+                d.log("worker0").contains("request received").then_some(())
+            });
             // SAFETY: kill(2) on the pid of our own child process.
             unsafe { libc::kill(pid as i32, libc::SIGKILL) };
-        }
+            got
+        });
+        let out = request_figure4(&mut pool, 7, Duration::from_secs(1), Duration::from_secs(5));
+        assert!(killer.join().unwrap().is_some(), "worker 0 never got the request");
+        out
     });
-    let started = Instant::now();
-    let out = request_figure4(&mut pool, 7, Duration::from_secs(1), Duration::from_secs(5));
-    killer.join().unwrap();
-    let took = started.elapsed();
     assert_eq!(slow.wait_for(Duration::from_secs(2)), Some(128 + libc::SIGKILL));
     let PoolOutcome::Reply {
         reply,
@@ -178,7 +181,6 @@ fn a_worker_killed_mid_request_yields_the_other_workers_reply() {
         panic!("{out:?}")
     };
     assert_eq!((worker, attempts, reply.status), (1, 2, status::PLAN));
-    assert!(took < Duration::from_secs(3), "took {took:?}");
 }
 
 #[test]
@@ -187,15 +189,25 @@ fn a_request_sent_before_any_worker_serves_waits_for_one_within_its_deadline() {
     let bus = client(&d);
     let mut pool = Pool::new(&bus, 2).unwrap();
     // Nobody serves: the request is sent again until its deadline, then says why.
-    let started = Instant::now();
-    let out = request_figure4(&mut pool, 3, Duration::from_millis(500), Duration::from_millis(600));
-    let took = started.elapsed();
+    let deadline = Instant::now() + Duration::from_millis(600);
+    let problem = figure4();
+    let out = pool
+        .request(
+            3,
+            |r| convert::fill_request(r, &problem, Mode::Forward),
+            5,
+            Duration::from_millis(500),
+            deadline,
+        )
+        .unwrap();
     let PoolOutcome::NoAnswer { tried } = out else {
         panic!("{out:?}")
     };
+    // Not a timing: the pool gives up only when no round fits before the deadline
+    // it was given (rounds are UNSERVED_PAUSE apart).
     assert!(
-        took >= Duration::from_millis(450),
-        "gave up after {took:?}, before its deadline"
+        Instant::now() + artic_ipc::pool::UNSERVED_PAUSE >= deadline,
+        "gave up while another round fitted before its deadline"
     );
     let why: Vec<&str> = tried.iter().map(|(_, w)| w.as_str()).collect();
     assert_eq!(

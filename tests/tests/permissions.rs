@@ -4,8 +4,10 @@
 //! other mode it offers (`dev_permissions`) opens everything to every user. So
 //! a client joins by running as the service's user, not by group membership
 //! (docs/reliability.md). Checked here with two real unprivileged users of the
-//! machine (`daemon` and `nobody`), processes started as each; skipped when the
-//! test does not run as root or the users are missing.
+//! machine (`daemon` and `nobody`), processes started as each. It needs root
+//! (to start processes as those users): ignored by `cargo test`, run explicitly
+//! (`cargo test -p artic-tests --test permissions -- --ignored`) by `.ci/run`,
+//! and then it fails, not skips, when it is not root or a user is missing.
 
 use std::ffi::CString;
 use std::os::unix::fs::{MetadataExt, PermissionsExt};
@@ -13,7 +15,7 @@ use std::os::unix::process::CommandExt;
 use std::time::Duration;
 
 use artic_ipc::bus::{domain_files, remove_domain_files, DOMAIN_SEGMENT_SUFFIX, ROOT_ENV};
-use artic_tests::{Domain, Proc};
+use artic_tests::{eventually, Domain, Proc};
 
 fn user(name: &str) -> Option<(u32, u32)> {
     let c = CString::new(name).ok()?;
@@ -23,15 +25,16 @@ fn user(name: &str) -> Option<(u32, u32)> {
 }
 
 #[test]
+#[ignore = "needs root: starts processes as the users daemon and nobody (run by .ci/run)"]
 fn another_user_can_neither_subscribe_to_nor_publish_on_the_systems_services() {
     // SAFETY: geteuid has no preconditions.
-    if unsafe { libc::geteuid() } != 0 {
-        eprintln!("skipped: running processes as two other users needs root");
-        return;
-    }
+    assert_eq!(
+        unsafe { libc::geteuid() },
+        0,
+        "running processes as two other users needs root"
+    );
     let (Some(owner), Some(other)) = (user("daemon"), user("nobody")) else {
-        eprintln!("skipped: the users `daemon` and `nobody` do not both exist here");
-        return;
+        panic!("the users `daemon` and `nobody` must both exist");
     };
     let d = Domain::new("permissions");
     // A root directory for this domain's iceoryx2 files that both users may enter
@@ -47,7 +50,10 @@ fn another_user_can_neither_subscribe_to_nor_publish_on_the_systems_services() {
     let run = |mut c: std::process::Command| c.status().unwrap().code();
     let mut camera = as_user(owner, "artic-sim", "camera", &["camera", "--rate-hz", "50"]);
     let _camera = Proc::from_child(camera.spawn().unwrap(), "camera");
-    std::thread::sleep(Duration::from_millis(800));
+    let publishing = eventually(Duration::from_secs(20), || {
+        d.log("camera").contains("camera simulator publishing").then_some(())
+    });
+    assert!(publishing.is_some(), "{}", d.log("camera"));
 
     // The owner's own user reads the stream.
     let same = as_user(
