@@ -1,11 +1,13 @@
 //! `articd`: the reactive supervisor daemon.
 //!
 //! - [`machine`]: the pure state machine (states, events, commands), docs/supervisor.md;
+//! - [`perceiver`]: validated frames → `Perceived` / `NotDiscrete` events (debounce, missing tags, camera gaps);
 //! - [`monitor`]: while a command runs, the object may move only as it moves it;
 //! - [`shell`]: the tokio shell and the IPC thread that feed it;
 //! - [`sdnotify`]: systemd readiness, watchdog and status notifications.
 
 pub mod machine;
 pub mod monitor;
+pub mod perceiver;
 pub mod sdnotify;
 pub mod shell;

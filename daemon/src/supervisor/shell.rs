@@ -25,7 +25,6 @@ use artic_ipc::protocol::{
 };
 use artic_ipc::settings::{Backend, Loaded, Settings};
 use artic_solver::model::Problem;
-use artic_solver::perception::{perceive, Debouncer, MissingTags};
 use artic_solver::plan::{Plan, PlanFile};
 use clap::Parser;
 use iceoryx2::prelude::*;
@@ -33,6 +32,7 @@ use tokio::sync::mpsc::UnboundedSender;
 
 use super::machine::{ArmEvent, Command, Config, Event, Params, PlanOutcome, Supervisor};
 use super::monitor::{Monitor, Verdict};
+use super::perceiver::{Perceiver, PerceiverParams, Timing};
 use super::sdnotify;
 
 #[derive(Parser, Debug)]
@@ -244,17 +244,6 @@ async fn main_loop(loaded: Loaded, sd: sdnotify::Notifier) -> Result<()> {
     result
 }
 
-/// When the last stable configuration's first frame and the frame that made it
-/// stable arrived (receive times, CLOCK_MONOTONIC ns; camera latency excluded).
-struct Stable {
-    first_ns: u64,
-    stable_ns: u64,
-    /// The capture time in that frame (the camera's CLOCK_MONOTONIC).
-    capture_ns: u64,
-    /// When the Perceived event went to the machine.
-    emitted_ns: u64,
-}
-
 struct Request {
     flight: InFlight,
     /// The problem the request was made for (start = `from`), for re-validation.
@@ -263,18 +252,6 @@ struct Request {
     base: [f64; 2],
     backend: u8,
     stable: Option<Timing>,
-}
-
-/// When the configuration a request answers was first seen, made stable, and captured (ns).
-#[derive(Clone, Copy)]
-struct Timing {
-    first_ns: u64,
-    stable_ns: u64,
-    capture_ns: u64,
-}
-
-fn ms(ns: u64) -> u64 {
-    ns / 1_000_000
 }
 
 fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Output>) -> Result<()> {
@@ -318,17 +295,17 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
     let mut frame_counters = DropCounters::default();
     let mut frame_lag = artic_ipc::latency::Histogram::default();
     let mut feedback_counters = DropCounters::default();
-    let mut debouncer = Debouncer::new(per.debounce_frames);
-    let mut missing_tags = MissingTags::new(per.missing_tag_frames);
-    let mut candidate: Option<(Config, u64)> = None;
-    let mut stable: Option<Stable> = None;
-    let mut discrete = false;
-    let mut last_frame_ns: Option<u64> = None;
+    let mut perceiver = Perceiver::new(PerceiverParams {
+        object: l.object.clone(),
+        granularity: g,
+        tolerances: tol,
+        debounce_frames: per.debounce_frames,
+        missing_tag_frames: per.missing_tag_frames,
+        camera_timeout_ms: l.settings.supervisor.camera_timeout_ms,
+    });
     let mut request: Option<Request> = None;
     let mut arm_present: Option<bool> = None;
     let mut stop_ids = 1u64 << 62;
-    // The last stable configuration and base point handed to the machine.
-    let mut seen: Option<(Config, [f64; 2])> = None;
     let mut blocked = 0u64;
     let mut stopped = 0u64;
     // While a command runs: the object must move only as the command moves it.
@@ -361,10 +338,7 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                         st.commands_stopped = stopped;
                     })?;
                 }
-                Output::Command(Command::Reperceive) => {
-                    debouncer = Debouncer::new(per.debounce_frames);
-                    candidate = None;
-                }
+                Output::Command(Command::Reperceive) => perceiver.reperceive(),
                 Output::Command(Command::StopArm) => {
                     monitor = None;
                     let id = send_stop(&arm, &mut stop_ids)?;
@@ -376,7 +350,7 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                     action,
                     timeout_ms,
                 }) => {
-                    if let Err(why) = command_check(l, seen.as_ref(), &action) {
+                    if let Err(why) = command_check(l, perceiver.seen(), &action) {
                         blocked += 1;
                         tracing::warn!(command = id, plan, step = action.step, blocked, reason = %why, "arm command blocked");
                         emit(Event::Arm {
@@ -405,7 +379,7 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                         receivers = n,
                         "arm command sent"
                     );
-                    monitor = seen.as_ref().map(|(cfg, _)| {
+                    monitor = perceiver.seen().map(|(cfg, _)| {
                         (
                             Monitor::new(id, &action, cfg, g, tol.angle_deg, l.settings.arm.speed_deg_s),
                             action,
@@ -423,12 +397,7 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                     };
                     // Timed when this request answers the configuration just perceived (also when
                     // the plan is for the configuration predicted after the running action).
-                    let recent = |s: &&Stable| proto::monotonic_ns().saturating_sub(s.emitted_ns) < 50_000_000;
-                    let timing = stable.as_ref().filter(recent).map(|s| Timing {
-                        first_ns: s.first_ns,
-                        stable_ns: s.stable_ns,
-                        capture_ns: s.capture_ns,
-                    });
+                    let timing = perceiver.timing(proto::monotonic_ns(), 50_000_000);
                     request = Some(start_request(&mut pool, l, id, &from, base, backend, timing)?);
                 }
                 Output::Command(Command::CheckMotion {
@@ -436,7 +405,7 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                     action,
                     from,
                 }) => {
-                    let base = seen.as_ref().filter(|(c, _)| *c == from).map(|s| s.1);
+                    let base = perceiver.seen().filter(|(c, _)| *c == from).map(|s| s.1);
                     let verdict = match base {
                         Some(base) => motion_check(l, &action, &from, base),
                         None => Err("the configuration it was asked for is no longer the perceived one".into()),
@@ -473,7 +442,7 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                     // only if the whole move is still safe from the configuration with it.
                     Verdict::Moved { joint, delta } => {
                         let from = m.start_with(joint, delta);
-                        let base = seen.as_ref().map_or(l.cell.object_base, |s| s.1);
+                        let base = perceiver.seen().map_or(l.cell.object_base, |s| s.1);
                         match motion_check(l, action, &from, base) {
                             Ok(()) => {
                                 tracing::info!(command = m.command, joint, delta, now = ?from, "a person turned a joint away from the grippers during the motion; finishing it from there is safe: the arm finishes");
@@ -492,46 +461,8 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                     tracing::warn!(command = id, stop, stopped, reason = %why, "in-flight command stopped: the object does not move as the command moves it");
                 }
             }
-            let received = now;
-            last_frame_ns = Some(now);
-            let perceived = perceive(&tags, &l.object, g, &tol);
-            if missing_tags.pass_over(&perceived) {
-                // Neither a state nor motion: the debounce neither counts nor restarts.
-                continue;
-            }
-            match perceived {
-                Ok(p) => {
-                    discrete = true;
-                    if candidate.as_ref().is_none_or(|(c, _)| *c != p.angles_deg) {
-                        candidate = Some((p.angles_deg.clone(), received));
-                    }
-                    if let Some(cfg) = debouncer.push(Some(&p.angles_deg)) {
-                        let first_ns = candidate.as_ref().map_or(received, |c| c.1);
-                        stable = Some(Stable {
-                            first_ns,
-                            stable_ns: received,
-                            capture_ns: capture,
-                            emitted_ns: proto::monotonic_ns(),
-                        });
-                        seen = Some((cfg.clone(), p.base));
-                        emit(Event::Perceived {
-                            config: cfg,
-                            base: p.base,
-                            at_ms: ms(capture),
-                        })?;
-                    }
-                }
-                Err(why) => {
-                    debouncer.push(None);
-                    candidate = None;
-                    if discrete {
-                        discrete = false;
-                        emit(Event::NotDiscrete {
-                            reason: why.to_string(),
-                            at_ms: ms(capture),
-                        })?;
-                    }
-                }
+            if let Some(e) = perceiver.frame(&tags, capture, now) {
+                emit(e)?;
             }
         }
         // Arm feedback.
@@ -618,18 +549,7 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
         }
         if now >= next_tick {
             next_tick = now + Duration::from_millis(50);
-            let mono = proto::monotonic_ns();
-            // A camera gap resets the debounce: the same configuration is reported again after it.
-            if last_frame_ns
-                .is_some_and(|t| mono.saturating_sub(t) > l.settings.supervisor.camera_timeout_ms * 1_000_000)
-            {
-                debouncer = Debouncer::new(per.debounce_frames);
-                candidate = None;
-            }
-            emit(Event::Tick {
-                now_ms: ms(mono),
-                last_frame_ms: last_frame_ns.map(ms),
-            })?;
+            emit(perceiver.tick(proto::monotonic_ns()))?;
         }
     }
 }
