@@ -356,13 +356,11 @@ fn an_unsafe_plan_is_rejected_and_the_next_worker_plans_a_safe_one() {
         ("planning", "mode", Value::String("forward".into())),
     ];
     let s = System::start_with(&d, &edits, &[], &[], [&["--fault", "unsafe"], &[]]);
-    s.wait_state(GOAL_REACHED, Duration::from_secs(60));
+    let done = s.wait_state(GOAL_REACHED, Duration::from_secs(60));
     let log = d.log("articd");
-    assert!(
-        log.contains("plan rejected by re-validation") && log.contains("geometric re-validation"),
-        "{log}"
-    );
-    assert!(!log.contains("arm command blocked"), "{log}");
+    assert!(done.plans_rejected >= 1, "{log}");
+    assert!(log.contains("geometric re-validation"), "{log}");
+    assert_eq!(done.commands_blocked, 0, "{log}");
     let arm = d.log("arm");
     assert_eq!(
         arm.matches("executing").count(),

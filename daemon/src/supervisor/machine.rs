@@ -152,6 +152,19 @@ pub enum Event {
         command: u64,
         event: ArmEvent,
     },
+    /// The command guard held `command` back (it never reached the arm): the
+    /// object is not where the command's plan put it.
+    CommandBlocked {
+        command: u64,
+        reason: String,
+    },
+    /// The command guard found that the running `command` must stop: the object
+    /// does not move as it moves it, or finishing it from where a person put the
+    /// object is not safe.
+    MotionUnsafe {
+        command: u64,
+        reason: String,
+    },
     /// Whether the arm process is connected.
     ArmPresence(bool),
     /// Time passes; `last_frame_ms` is when the last valid frame arrived.
@@ -176,9 +189,9 @@ pub enum Command {
         timeout_ms: u64,
     },
     StopArm,
-    /// Someone moved links away from the running action before it turned: check that
-    /// finishing it from `from` (the perceived configuration) is still geometrically
-    /// safe, and stop the arm if not (the shell has the object and cell models).
+    /// Someone moved links away from the running action before it turned: have the
+    /// command guard check that finishing it from `from` (the perceived
+    /// configuration) is still geometrically safe (`Event::MotionUnsafe` if not).
     CheckMotion {
         command: u64,
         action: Action,
@@ -239,6 +252,10 @@ pub struct Counters {
     /// Plan requests that failed (no worker answered, time-out, budget, error) or
     /// plans that did not start from the perceived configuration.
     pub plan_failures: u64,
+    /// Arm commands the guard held back (`Event::CommandBlocked`).
+    pub commands_blocked: u64,
+    /// Running commands stopped on the guard's word (`Event::MotionUnsafe`).
+    pub commands_stopped: u64,
 }
 
 /// Why the supervisor is `Faulted` (published as `SupervisorStatus::fault`).
@@ -849,6 +866,34 @@ impl Supervisor {
                         }
                     }
                 }
+            }
+            Event::CommandBlocked { command, reason } => match self.state.clone() {
+                Executing { step, command: c, .. } if c == command => {
+                    self.counters.commands_blocked += 1;
+                    let why = format!("action {} blocked by the supervisor's safety check: {reason}", step + 1);
+                    match self.latest.clone() {
+                        Some(cfg) => self.replan(cfg, false, out, why),
+                        None => {
+                            self.last_replan_cause = why.clone();
+                            self.goto(AwaitingPerception, why)
+                        }
+                    }
+                }
+                _ => None,
+            },
+            Event::MotionUnsafe { command, .. } => {
+                // The command runs (Executing) or is finishing after an intervention
+                // (Replanning); the arm reports the stop, which ends the wait.
+                let running = match self.state {
+                    Executing { command: c, .. } => c == command,
+                    Planning { arm_busy, .. } => arm_busy,
+                    _ => false,
+                };
+                if running {
+                    self.counters.commands_stopped += 1;
+                    out.push(Command::StopArm);
+                }
+                None
             }
             Event::Arm { command, event } => match (self.state.clone(), event) {
                 (Executing { step, command: c, .. }, ArmEvent::Succeeded) if c == command => {

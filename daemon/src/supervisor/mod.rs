@@ -2,10 +2,12 @@
 //!
 //! - [`machine`]: the pure state machine (states, events, commands), docs/supervisor.md;
 //! - [`perceiver`]: validated frames → `Perceived` / `NotDiscrete` events (debounce, missing tags, camera gaps);
-//! - [`monitor`]: while a command runs, the object may move only as it moves it;
+//! - [`guard`]: may an arm command start, must the running one stop (verdicts go to the machine as events);
+//! - [`monitor`]: while a command runs, the object may move only as it moves it (the guard's frame check);
 //! - [`shell`]: the tokio shell and the IPC thread that feed it;
 //! - [`sdnotify`]: systemd readiness, watchdog and status notifications.
 
+pub mod guard;
 pub mod machine;
 pub mod monitor;
 pub mod perceiver;

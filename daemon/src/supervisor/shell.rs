@@ -30,8 +30,8 @@ use clap::Parser;
 use iceoryx2::prelude::*;
 use tokio::sync::mpsc::UnboundedSender;
 
+use super::guard::{FrameVerdict, Guard, GuardParams};
 use super::machine::{ArmEvent, Command, Config, Event, Params, PlanOutcome, Supervisor};
-use super::monitor::{Monitor, Verdict};
 use super::perceiver::{Perceiver, PerceiverParams, Timing};
 use super::sdnotify;
 
@@ -213,6 +213,8 @@ async fn main_loop(loaded: Loaded, sd: sdnotify::Notifier) -> Result<()> {
                 actions_confirmed: c.actions_done,
                 plan_failures: c.plan_failures,
                 arm_failures: c.arm_failures,
+                commands_blocked: c.commands_blocked,
+                commands_stopped: c.commands_stopped,
                 time_ns: proto::monotonic_ns(),
                 ..Default::default()
             };
@@ -306,10 +308,8 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
     let mut request: Option<Request> = None;
     let mut arm_present: Option<bool> = None;
     let mut stop_ids = 1u64 << 62;
-    let mut blocked = 0u64;
-    let mut stopped = 0u64;
     // While a command runs: the object must move only as the command moves it.
-    let mut monitor: Option<(Monitor, artic_solver::plan::Action)> = None;
+    let mut guard = Guard::new(GuardParams::from_settings(l));
     let mut rejected = 0u64;
     let (mut next_tick, mut next_presence) = (Instant::now(), Instant::now());
     loop {
@@ -334,13 +334,11 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                         st.frames_accepted = frame_counters.accepted;
                         st.frames_dropped = frame_counters.dropped_total();
                         st.plans_rejected = rejected;
-                        st.commands_blocked = blocked;
-                        st.commands_stopped = stopped;
                     })?;
                 }
                 Output::Command(Command::Reperceive) => perceiver.reperceive(),
                 Output::Command(Command::StopArm) => {
-                    monitor = None;
+                    guard.stopped();
                     let id = send_stop(&arm, &mut stop_ids)?;
                     tracing::info!(command = id, "stop sent to the arm");
                 }
@@ -350,14 +348,11 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                     action,
                     timeout_ms,
                 }) => {
-                    if let Err(why) = command_check(l, perceiver.seen(), &action) {
-                        blocked += 1;
-                        tracing::warn!(command = id, plan, step = action.step, blocked, reason = %why, "arm command blocked");
-                        emit(Event::Arm {
+                    if let Err(why) = guard.start(id, &action, perceiver.seen()) {
+                        tracing::warn!(command = id, plan, step = action.step, reason = %why, "arm command blocked");
+                        emit(Event::CommandBlocked {
                             command: id,
-                            event: ArmEvent::Failed {
-                                reason: format!("blocked by the supervisor's safety check: {why}"),
-                            },
+                            reason: why,
                         })?;
                         continue;
                     }
@@ -379,12 +374,6 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                         receivers = n,
                         "arm command sent"
                     );
-                    monitor = perceiver.seen().map(|(cfg, _)| {
-                        (
-                            Monitor::new(id, &action, cfg, g, tol.angle_deg, l.settings.arm.speed_deg_s),
-                            action,
-                        )
-                    });
                 }
                 Output::Command(Command::RequestPlan {
                     request: id,
@@ -405,16 +394,12 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                     action,
                     from,
                 }) => {
-                    let base = perceiver.seen().filter(|(c, _)| *c == from).map(|s| s.1);
-                    let verdict = match base {
-                        Some(base) => motion_check(l, &action, &from, base),
-                        None => Err("the configuration it was asked for is no longer the perceived one".into()),
-                    };
-                    if let Err(why) = verdict {
-                        stopped += 1;
-                        monitor = None;
-                        let stop = send_stop(&arm, &mut stop_ids)?;
-                        tracing::warn!(command = id, stop, stopped, reason = %why, "in-flight command stopped: finishing it from the perceived configuration is not safe");
+                    if let Err(why) = guard.check_motion(&action, &from, perceiver.seen()) {
+                        tracing::warn!(command = id, reason = %why, "in-flight command stopped: finishing it from the perceived configuration is not safe");
+                        emit(Event::MotionUnsafe {
+                            command: id,
+                            reason: why,
+                        })?;
                     }
                 }
                 Output::Command(Command::Exit) => {}
@@ -434,31 +419,20 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
             // Capture → received, for every valid frame: a backlog shows as a growing lag.
             frame_lag.record(now.saturating_sub(capture) / 1000);
             drop(f);
-            if let Some((m, action)) = monitor.as_mut() {
-                let why = match m.frame(&tags, capture) {
-                    Verdict::Fine => None,
-                    Verdict::Stop(why) => Some(why),
-                    // A person turned a joint away from the grippers: the command may finish
-                    // only if the whole move is still safe from the configuration with it.
-                    Verdict::Moved { joint, delta } => {
-                        let from = m.start_with(joint, delta);
-                        let base = perceiver.seen().map_or(l.cell.object_base, |s| s.1);
-                        match motion_check(l, action, &from, base) {
-                            Ok(()) => {
-                                tracing::info!(command = m.command, joint, delta, now = ?from, "a person turned a joint away from the grippers during the motion; finishing it from there is safe: the arm finishes");
-                                m.accept(joint, delta);
-                                None
-                            }
-                            Err(e) => Some(format!("a person turned joint {joint} by {delta}° and finishing the move from {from:?} is not safe: {e}")),
-                        }
-                    }
-                };
-                if let Some(why) = why {
-                    let id = m.command;
-                    monitor = None;
-                    stopped += 1;
-                    let stop = send_stop(&arm, &mut stop_ids)?;
-                    tracing::warn!(command = id, stop, stopped, reason = %why, "in-flight command stopped: the object does not move as the command moves it");
+            let base = perceiver.seen().map_or(l.cell.object_base, |s| s.1);
+            match guard.frame(&tags, capture, base) {
+                FrameVerdict::Fine => {}
+                FrameVerdict::Accepted {
+                    command,
+                    joint,
+                    delta,
+                    now,
+                } => {
+                    tracing::info!(command, joint, delta, now = ?now, "a person turned a joint away from the grippers during the motion; finishing it from there is safe: the arm finishes");
+                }
+                FrameVerdict::Stop { command, reason } => {
+                    tracing::warn!(command, reason = %reason, "in-flight command stopped: the object does not move as the command moves it");
+                    emit(Event::MotionUnsafe { command, reason })?;
                 }
             }
             if let Some(e) = perceiver.frame(&tags, capture, now) {
@@ -473,10 +447,8 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                 continue;
             }
             // Progress reports come at the arm's feedback rate: only the end of the command ends the watch.
-            if matches!(f.state, feedback::SUCCEEDED | feedback::FAILED)
-                && monitor.as_ref().is_some_and(|(m, _)| m.command == f.command_id)
-            {
-                monitor = None;
+            if matches!(f.state, feedback::SUCCEEDED | feedback::FAILED) {
+                guard.ended(f.command_id);
             }
             let event = match f.state {
                 feedback::ACCEPTED => ArmEvent::Accepted,
@@ -607,38 +579,6 @@ fn start_request(
     })
 }
 
-/// The last check before an arm command leaves: the object is where the
-/// action's plan put it — the turned link at the action's start angle and, for
-/// plans made with geometry, the pivot joint of the perceived configuration
-/// within `max_base_shift_m` of the plan's pivot. The plan itself (sweeps, table
-/// with edge clearance, reach) was re-validated when it arrived; within this
-/// shift it still holds for the object as it lies.
-fn command_check(l: &Loaded, seen: Option<&(Config, [f64; 2])>, a: &artic_solver::plan::Action) -> Result<(), String> {
-    let Some((angles, base)) = seen else {
-        return Err("no configuration perceived yet".into());
-    };
-    let link = usize::from(a.link);
-    match angles.get(link.wrapping_sub(1)) {
-        Some(&at) if at == a.from => {}
-        Some(&at) => return Err(format!("link {link} is at {at}°, the action starts at {}°", a.from)),
-        None => return Err(format!("link {link} does not exist")),
-    }
-    let Some(pivot) = a.pivot else { return Ok(()) };
-    let joint = a.to_move(l.problem.granularity).joint();
-    let pts = artic_solver::geometry::joint_points(&l.object, *base, angles);
-    let p = pts[joint];
-    let shift = ((p[0] - pivot[0]).powi(2) + (p[1] - pivot[1]).powi(2)).sqrt();
-    let max = l.settings.supervisor.max_base_shift_m;
-    if shift > max {
-        return Err(format!(
-            "the object lies {:.1} mm from where the plan put it (joint {joint}; at most {:.1} mm)",
-            shift * 1e3,
-            max * 1e3
-        ));
-    }
-    Ok(())
-}
-
 /// Sends STOP to the arm under a fresh command id, which it returns.
 fn send_stop(arm: &artic_ipc::bus::Sender<ArmCommand>, ids: &mut u64) -> Result<u64> {
     *ids += 1;
@@ -649,41 +589,6 @@ fn send_stop(arm: &artic_ipc::bus::Sender<ArmCommand>, ids: &mut u64) -> Result<
         c.issued_ns = proto::monotonic_ns();
     })?;
     Ok(id)
-}
-
-/// Finishing `a` from `from` (a configuration someone changed away from the
-/// action's links) at the perceived `base`: the turn's sweep, the fold limit and
-/// the end state against the object and cell models, by the independent
-/// validator. The plan's pivot and grasps are left out (they were computed for
-/// the configuration the action was planned in; the arm checks its own reach).
-/// The table counts as smaller by the cell's edge clearance.
-fn motion_check(l: &Loaded, a: &artic_solver::plan::Action, from: &[u16], base: [f64; 2]) -> Result<(), String> {
-    let g = l.problem.granularity;
-    let link = usize::from(a.link);
-    let start = *from
-        .get(link.wrapping_sub(1))
-        .ok_or_else(|| format!("link {link} does not exist"))?;
-    let action = artic_solver::plan::Action::of_move(a.step, a.to_move(g), start, g);
-    let problem = Problem::from_degrees(g, from, &vec![None; from.len()]).map_err(|e| e.to_string())?;
-    let plan = PlanFile {
-        bases: None,
-        mode: None,
-        granularity: Some(g),
-        length: Some(1),
-        actions: vec![action],
-        states: None,
-    };
-    // The move was not planned from here: every state of it, the start included, must
-    // keep the planner's clearance from the table edge (the object lies where perception
-    // says only to within its noise).
-    let c = l.cell.edge_clearance;
-    let cell = artic_solver::geometry::Cell {
-        table_min: [l.cell.table_min[0] + c, l.cell.table_min[1] + c],
-        table_max: [l.cell.table_max[0] - c, l.cell.table_max[1] - c],
-        edge_clearance: 0.0,
-        ..l.cell.clone()
-    };
-    artic_solver::validate::validate_geometry(&problem, &plan, &l.object, &cell, base).map_err(|e| e.to_string())
 }
 
 /// A pool outcome as the machine sees it; a plan is re-validated first (moves,
@@ -736,115 +641,4 @@ fn plan_outcome(l: &Loaded, r: &Request, out: PoolOutcome) -> Result<PlanOutcome
         }
     }
     Ok(PlanOutcome::Plan(actions))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use artic_solver::model::{Move, Side};
-    use artic_solver::plan::Action;
-
-    /// Against the simulated world as the oracle: over every 90° configuration of
-    /// the 5-link object in the Baxter cell, every single move that is safe from it,
-    /// and every change a person could make to one joint away from the move, a
-    /// continued motion that the world sees self-collide, leave the table or
-    /// over-fold (sampled every degree) must be refused; the safe move from the
-    /// planned configuration is accepted; and such cases exist.
-    #[test]
-    fn finishing_a_move_after_a_person_changed_other_joints_is_refused_when_the_world_says_unsafe() {
-        use artic_sim::world::World;
-        let l = Settings::load(&artic_ipc::settings::default_path()).unwrap();
-        let base = l.cell.object_base;
-        let n = l.problem.links();
-        let (mut unsafe_found, mut accepted) = (0, 0);
-        let action = |link: u16, forward: bool, up: bool, cfg: &[u16]| {
-            super::super::monitor::tests::action(link, forward, cfg[usize::from(link) - 1], up)
-        };
-        // Continuing `a` from `cfg` in the world, one degree at a time.
-        let world_unsafe = |a: &Action, cfg: &[u16]| {
-            let mut w = World::new(l.object.clone(), base, cfg);
-            if !w.violations(&l.cell).is_empty() {
-                return true;
-            }
-            let mv = a.to_move(90);
-            (0..90).any(|_| {
-                w.rotate(a.link, mv.side, f64::from(mv.delta));
-                !w.violations(&l.cell).is_empty()
-            })
-        };
-        for code in 0..4usize.pow(n as u32) {
-            let cfg: Vec<u16> = (0..n).map(|i| (code / 4usize.pow(i as u32) % 4) as u16 * 90).collect();
-            if !World::new(l.object.clone(), base, &cfg).violations(&l.cell).is_empty() {
-                continue;
-            }
-            for link in 2..=n as u16 {
-                for (forward, up) in [(true, true), (true, false)] {
-                    let a = action(link, forward, up, &cfg);
-                    if world_unsafe(&a, &cfg) || motion_check(&l, &a, &cfg, base).is_err() {
-                        continue;
-                    }
-                    accepted += 1;
-                    // A person turns one joint far from the move: joint j of link j+1 (j ≥ 1),
-                    // everything beyond it turning too, by ±90°.
-                    for j in 1..n {
-                        if (usize::from(link) - 1).abs_diff(j) <= 1 {
-                            continue;
-                        }
-                        for delta in [90u16, 270] {
-                            let mut moved = cfg.clone();
-                            for x in &mut moved[j..] {
-                                *x = (*x + delta) % 360;
-                            }
-                            if !World::new(l.object.clone(), base, &moved)
-                                .violations(&l.cell)
-                                .is_empty()
-                            {
-                                continue;
-                            }
-                            let b = action(link, forward, up, &moved);
-                            if world_unsafe(&b, &moved) {
-                                unsafe_found += 1;
-                                assert!(
-                                    motion_check(&l, &b, &moved, base).is_err(),
-                                    "continuing link {link} from {moved:?} (planned from {cfg:?}) is unsafe in the world"
-                                );
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        assert!(accepted > 100, "only {accepted} safe moves accepted");
-        assert!(
-            unsafe_found > 0,
-            "no case where a person's change makes the running move unsafe"
-        );
-    }
-
-    #[test]
-    fn a_command_leaves_only_while_the_object_lies_where_its_plan_put_it() {
-        let l = Settings::load(&artic_ipc::settings::default_path()).unwrap();
-        let angles: Config = vec![90, 180, 180, 270, 270];
-        let base = l.cell.object_base;
-        let pivot = artic_solver::geometry::joint_points(&l.object, base, &angles)[1];
-        let action = Action {
-            pivot: Some(pivot),
-            ..Action::of_move(1, Move::new(2, Side::Forward, 1), 180, 90)
-        };
-        let check = |b: [f64; 2], angles: &Config| command_check(&l, Some(&(angles.clone(), b)), &action);
-        assert_eq!(check(base, &angles), Ok(()));
-        assert_eq!(check([base[0] + 0.005, base[1]], &angles), Ok(()));
-        let far = check([base[0] + 0.006, base[1] - 0.006], &angles).unwrap_err();
-        assert!(far.contains("8.5 mm from where the plan put it"), "{far}");
-        let mut turned = angles.clone();
-        turned[1] = 90;
-        assert!(check(base, &turned).unwrap_err().contains("link 2 is at 90°"));
-        assert!(command_check(&l, None, &action).is_err());
-        // Without geometry (no pivot) only the start angle is checked.
-        let angle_only = Action { pivot: None, ..action };
-        assert_eq!(
-            command_check(&l, Some(&(angles.clone(), [9.0, 9.0])), &angle_only),
-            Ok(())
-        );
-    }
 }

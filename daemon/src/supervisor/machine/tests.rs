@@ -141,6 +141,55 @@ fn figure4_reaches_its_goal_action_by_action() {
 }
 
 #[test]
+fn the_guards_verdicts_go_through_the_machine() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
+    let Some(Command::Execute { command, .. }) = c.first().cloned() else {
+        panic!("{c:?}")
+    };
+    // A stale verdict (another command) changes nothing.
+    let (c, t) = s.handle(Event::MotionUnsafe {
+        command: command + 100,
+        reason: "x".into(),
+    });
+    assert!(c.is_empty() && t.is_none());
+    // The running command must stop: the machine stops the arm and waits for its report.
+    let (c, t) = s.handle(Event::MotionUnsafe {
+        command,
+        reason: "link 3 moved".into(),
+    });
+    assert_eq!(c, vec![Command::StopArm]);
+    assert!(t.is_none() && matches!(s.state, State::Executing { .. }));
+    assert_eq!(s.counters.commands_stopped, 1);
+    // A blocked command never reached the arm: replanned from what is perceived.
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
+    let Some(Command::Execute { command, .. }) = c.first().cloned() else {
+        panic!("{c:?}")
+    };
+    let (c, t) = s.handle(Event::CommandBlocked {
+        command,
+        reason: "link 2 is at 90°".into(),
+    });
+    assert_eq!(only_request(&c).1, START);
+    assert!(t
+        .unwrap()
+        .cause
+        .contains("blocked by the supervisor's safety check: link 2 is at 90°"));
+    assert_eq!((s.counters.commands_blocked, s.counters.arm_failures), (1, 0));
+}
+
+#[test]
 fn fault_kinds_have_distinct_nonzero_codes_that_read_back() {
     let codes: BTreeSet<u8> = FaultKind::ALL.iter().map(|k| k.code()).collect();
     assert_eq!(codes.len(), FaultKind::ALL.len());
@@ -594,6 +643,11 @@ fn arb_event() -> impl Strategy<Value = Event> {
                 _ => ArmEvent::Failed { reason: "x".into() },
             }
         }),
+        1 => (prop::sample::select(vec![0u64, 0, 3]), any::<bool>()).prop_map(|(c, blocked)| if blocked {
+            Event::CommandBlocked { command: c, reason: "moved".into() }
+        } else {
+            Event::MotionUnsafe { command: c, reason: "moved".into() }
+        }),
         2 => prop::sample::select(vec![true, true, true, false]).prop_map(Event::ArmPresence),
         2 => (0u64..12_000, prop::option::of(0u64..12_000)).prop_map(|(n, l)| Event::Tick { now_ms: n, last_frame_ms: l }),
         1 => (0u64..12_000).prop_map(|n| Event::Tick { now_ms: n, last_frame_ms: Some(n) }),
@@ -617,6 +671,20 @@ fn resolve(s: &Supervisor, e: Event) -> Event {
                 }
             }
             _ => Event::PlanReply { request: 0, outcome },
+        },
+        Event::CommandBlocked { command: 0, reason } => match &s.state {
+            State::Executing { command, .. } => Event::CommandBlocked {
+                command: *command,
+                reason,
+            },
+            _ => Event::CommandBlocked { command: 0, reason },
+        },
+        Event::MotionUnsafe { command: 0, reason } => match &s.state {
+            State::Executing { command, .. } => Event::MotionUnsafe {
+                command: *command,
+                reason,
+            },
+            _ => Event::MotionUnsafe { command: 0, reason },
         },
         Event::Arm { command: 0, event } => match &s.state {
             State::Executing { command, .. } => Event::Arm {
