@@ -3,6 +3,7 @@
 //! - [`machine`]: the pure state machine (states, events, commands), docs/supervisor.md;
 //! - [`perceiver`]: validated frames → `Perceived` / `NotDiscrete` events (debounce, missing tags, camera gaps);
 //! - [`guard`]: may an arm command start, must the running one stop (verdicts go to the machine as events);
+//! - [`planning`]: plan requests and what a reply means (re-validation, clingo → native fallback);
 //! - [`monitor`]: while a command runs, the object may move only as it moves it (the guard's frame check);
 //! - [`shell`]: the tokio shell and the IPC thread that feed it;
 //! - [`sdnotify`]: systemd readiness, watchdog and status notifications.
@@ -11,5 +12,6 @@ pub mod guard;
 pub mod machine;
 pub mod monitor;
 pub mod perceiver;
+pub mod planning;
 pub mod sdnotify;
 pub mod shell;

@@ -18,21 +18,19 @@ use artic_ipc::bus::Bus;
 use artic_ipc::check::{self, Counters as DropCounters};
 use artic_ipc::convert;
 use artic_ipc::logging::{self, LogFormat};
-use artic_ipc::pool::{InFlight, Pool, PoolOutcome};
+use artic_ipc::pool::{InFlight, Pool};
 use artic_ipc::protocol::{
-    self as proto, command, failure, feedback, qos, service, status, ArmCommand, ArmFeedback, SupervisorStatus,
-    TagPoseFrame,
+    self as proto, command, failure, feedback, qos, service, ArmCommand, ArmFeedback, SupervisorStatus, TagPoseFrame,
 };
-use artic_ipc::settings::{Backend, Loaded, Settings};
-use artic_solver::model::Problem;
-use artic_solver::plan::{Plan, PlanFile};
+use artic_ipc::settings::{Loaded, Settings};
 use clap::Parser;
 use iceoryx2::prelude::*;
 use tokio::sync::mpsc::UnboundedSender;
 
 use super::guard::{FrameVerdict, Guard, GuardParams};
-use super::machine::{ArmEvent, Command, Config, Event, Params, PlanOutcome, Supervisor};
-use super::perceiver::{Perceiver, PerceiverParams, Timing};
+use super::machine::{ArmEvent, Command, Event, Params, Supervisor};
+use super::perceiver::{Perceiver, PerceiverParams};
+use super::planning::{Decision, Planning, PlanningParams, Send};
 use super::sdnotify;
 
 #[derive(Parser, Debug)]
@@ -246,16 +244,6 @@ async fn main_loop(loaded: Loaded, sd: sdnotify::Notifier) -> Result<()> {
     result
 }
 
-struct Request {
-    flight: InFlight,
-    /// The problem the request was made for (start = `from`), for re-validation.
-    problem: Problem,
-    from: Config,
-    base: [f64; 2],
-    backend: u8,
-    stable: Option<Timing>,
-}
-
 fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Output>) -> Result<()> {
     let emit = |e: Event| {
         ev.send(Input::Event(e))
@@ -305,12 +293,23 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
         missing_tag_frames: per.missing_tag_frames,
         camera_timeout_ms: l.settings.supervisor.camera_timeout_ms,
     });
-    let mut request: Option<Request> = None;
+    let mut planning = Planning::new(PlanningParams::from_settings(l));
+    // The pool's handle of the request in flight.
+    let mut flight: Option<InFlight> = None;
+    let start = |pool: &mut Pool, s: &Send| -> Result<InFlight> {
+        tracing::info!(request = s.id, from = ?s.problem.degrees(&s.problem.initial), backend = ?s.backend, geometry = s.geometry, "plan requested");
+        Ok(pool.start(
+            s.id,
+            |r| s.fill(r),
+            s.problem.links(),
+            s.attempt,
+            Instant::now() + s.within,
+        )?)
+    };
     let mut arm_present: Option<bool> = None;
     let mut stop_ids = 1u64 << 62;
     // While a command runs: the object must move only as the command moves it.
     let mut guard = Guard::new(GuardParams::from_settings(l));
-    let mut rejected = 0u64;
     let (mut next_tick, mut next_presence) = (Instant::now(), Instant::now());
     loop {
         let _ =
@@ -333,7 +332,7 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                         *st = *s;
                         st.frames_accepted = frame_counters.accepted;
                         st.frames_dropped = frame_counters.dropped_total();
-                        st.plans_rejected = rejected;
+                        st.plans_rejected = planning.rejected;
                     })?;
                 }
                 Output::Command(Command::Reperceive) => perceiver.reperceive(),
@@ -380,14 +379,11 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                     from,
                     base,
                 }) => {
-                    let backend = match plan_cfg.backend {
-                        Backend::Native => proto::backend::NATIVE,
-                        Backend::Clingo => proto::backend::CLINGO,
-                    };
                     // Timed when this request answers the configuration just perceived (also when
                     // the plan is for the configuration predicted after the running action).
                     let timing = perceiver.timing(proto::monotonic_ns(), 50_000_000);
-                    request = Some(start_request(&mut pool, l, id, &from, base, backend, timing)?);
+                    let send = planning.request(id, &from, base, timing).map_err(anyhow::Error::msg)?;
+                    flight = Some(start(&mut pool, &send)?);
                 }
                 Output::Command(Command::CheckMotion {
                     command: id,
@@ -464,48 +460,32 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
             })?;
         }
         // Plan replies.
-        if let Some(r) = request.as_mut() {
-            if let Some(outcome) = pool.poll(&mut r.flight)? {
-                let outcome = match plan_outcome(l, r, outcome) {
-                    Ok(o) => o,
-                    // Never executed: the next worker is asked, within the same deadline.
-                    Err((worker, why)) => {
-                        rejected += 1;
-                        tracing::warn!(request = r.flight.request_id(), worker, rejected, reason = %why, "plan rejected by re-validation");
-                        pool.reject(&mut r.flight, worker, why)?;
-                        continue;
+        while let Some(f) = flight.as_mut() {
+            let Some(outcome) = pool.poll(f)? else { break };
+            match planning.reply(outcome) {
+                None => flight = None,
+                // Never executed: the next worker is asked, within the same deadline.
+                Some(Decision::Reject { worker, why }) => {
+                    tracing::warn!(request = f.request_id(), worker, rejected = planning.rejected, reason = %why, "plan rejected by re-validation");
+                    pool.reject(f, worker, why)?;
+                }
+                Some(Decision::Retry(send)) => {
+                    tracing::warn!(request = send.id, "clingo failed: falling back to the native backend");
+                    flight = Some(start(&mut pool, &send)?);
+                }
+                Some(Decision::Reply { event, timing }) => {
+                    flight = None;
+                    if let (Some(t), &Event::PlanReply { request, .. }) = (timing, &event) {
+                        let now = proto::monotonic_ns();
+                        let _ = ev.send(Input::Timing {
+                            request,
+                            reaction_us: now.saturating_sub(t.stable_ns) / 1000,
+                            debounce_us: t.stable_ns.saturating_sub(t.first_ns) / 1000,
+                            publish_us: now.saturating_sub(t.capture_ns) / 1000,
+                        });
                     }
-                };
-                let r = request.take().expect("in flight");
-                let id = r.flight.request_id();
-                // Fall back to the native backend when clingo gave no plan in time.
-                if r.backend == proto::backend::CLINGO && matches!(outcome, PlanOutcome::Failed(_)) {
-                    tracing::warn!(
-                        request = id,
-                        ?outcome,
-                        "clingo failed: falling back to the native backend"
-                    );
-                    request = Some(start_request(
-                        &mut pool,
-                        l,
-                        id,
-                        &r.from,
-                        r.base,
-                        proto::backend::NATIVE,
-                        r.stable,
-                    )?);
-                    continue;
+                    emit(event)?;
                 }
-                if let (Some(t), PlanOutcome::Plan(_)) = (r.stable, &outcome) {
-                    let now = proto::monotonic_ns();
-                    let _ = ev.send(Input::Timing {
-                        request: id,
-                        reaction_us: now.saturating_sub(t.stable_ns) / 1000,
-                        debounce_us: t.stable_ns.saturating_sub(t.first_ns) / 1000,
-                        publish_us: now.saturating_sub(t.capture_ns) / 1000,
-                    });
-                }
-                emit(Event::PlanReply { request: id, outcome })?;
             }
         }
         let now = Instant::now();
@@ -541,44 +521,6 @@ fn failure_text(f: &ArmFeedback) -> String {
     )
 }
 
-fn start_request(
-    pool: &mut Pool,
-    l: &Loaded,
-    id: u64,
-    from: &Config,
-    base: [f64; 2],
-    backend: u8,
-    stable: Option<Timing>,
-) -> Result<Request> {
-    let p = &l.settings.planning;
-    let g = l.problem.granularity;
-    let problem = Problem::from_degrees(g, from, &l.problem.goal_degrees()).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let attempt = Duration::from_millis(p.timeout_ms);
-    let deadline = Instant::now() + attempt * p.workers + Duration::from_millis(100);
-    let geometry = u8::from(p.geometry && backend == proto::backend::NATIVE);
-    let flight = pool.start(
-        id,
-        |r| {
-            convert::fill_request(r, &problem, p.mode);
-            r.backend = backend;
-            r.geometry = geometry;
-            r.base = base;
-        },
-        problem.links(),
-        attempt,
-        deadline,
-    )?;
-    tracing::info!(request = id, from = ?from, backend, geometry, "plan requested");
-    Ok(Request {
-        flight,
-        problem,
-        from: from.clone(),
-        base,
-        backend,
-        stable,
-    })
-}
-
 /// Sends STOP to the arm under a fresh command id, which it returns.
 fn send_stop(arm: &artic_ipc::bus::Sender<ArmCommand>, ids: &mut u64) -> Result<u64> {
     *ids += 1;
@@ -589,56 +531,4 @@ fn send_stop(arm: &artic_ipc::bus::Sender<ArmCommand>, ids: &mut u64) -> Result<
         c.issued_ns = proto::monotonic_ns();
     })?;
     Ok(id)
-}
-
-/// A pool outcome as the machine sees it; a plan is re-validated first (moves,
-/// and with geometry collisions, table and reach) so nothing unchecked is
-/// executed: `Err((worker, why))` when the worker's plan fails it.
-fn plan_outcome(l: &Loaded, r: &Request, out: PoolOutcome) -> Result<PlanOutcome, (u32, String)> {
-    let (reply, worker) = match out {
-        PoolOutcome::NoAnswer { tried } => {
-            let t: Vec<String> = tried.iter().map(|(w, why)| format!("worker {w}: {why}")).collect();
-            return Ok(PlanOutcome::Failed(format!("no valid reply ({})", t.join("; "))));
-        }
-        PoolOutcome::Reply { reply, worker, .. } => (reply, worker),
-    };
-    let reason = proto::read_reason(&reply.reason, reply.reason_len);
-    match reply.status {
-        status::PLAN => {}
-        status::NO_PLAN => return Ok(PlanOutcome::NoPlan(reason)),
-        _ => {
-            return Ok(PlanOutcome::Failed(format!(
-                "worker {}: status {}: {reason}",
-                reply.worker_id, reply.status
-            )))
-        }
-    }
-    let actions = convert::reply_actions(&reply);
-    let g = l.problem.granularity;
-    let mode = l.settings.planning.mode;
-    let problem = &r.problem;
-    let plan = Plan {
-        mode,
-        granularity: g,
-        length: actions.len(),
-        optimal: reply.optimal == 1,
-        actions: actions.clone(),
-        states: Vec::new(),
-        bases: None,
-        motions: None,
-    };
-    if let Err(e) = artic_solver::validate::validate_moves(problem, mode, &plan.moves()) {
-        return Err((worker, format!("the plan failed re-validation: {e}")));
-    }
-    if reply.actions[..reply.length as usize]
-        .iter()
-        .any(|a| a.has_execution == 1)
-    {
-        if let Err(e) =
-            artic_solver::validate::validate_geometry(problem, &PlanFile::from(&plan), &l.object, &l.cell, r.base)
-        {
-            return Err((worker, format!("the plan failed geometric re-validation: {e}")));
-        }
-    }
-    Ok(PlanOutcome::Plan(actions))
 }
