@@ -131,8 +131,8 @@ pub fn run(args: &LoopBenchArgs) -> Result<u8> {
         };
         let r = episode(&spec, &loaded)?;
         let mut s = r.summary;
-        let lag = log_field(&dir.join("articd.log"), "IPC thread stopping", "frame_lag").unwrap_or_default();
-        let accepted = log_field(&dir.join("articd.log"), "IPC thread stopping", "frames").unwrap_or_default();
+        let lag = log_field(&dir.join("articd.log"), "articd stopped", "frame_lag").unwrap_or_default();
+        let accepted = log_field(&dir.join("articd.log"), "articd stopped", "frames").unwrap_or_default();
         let published = log_field(&dir.join("camera.log"), "camera simulator stopped", "frames").unwrap_or_default();
         let debounce = if s.debounce_us.is_empty() {
             "-".into()

@@ -238,8 +238,12 @@ fn articd_killed_and_restarted_carries_on_from_the_perceived_state() {
 fn a_frozen_camera_is_stale_and_pauses() {
     let d = Domain::new("frozen");
     let s = System::start_with(&d, &[], &["--freeze-after", "1.5"], &[], [&[], &[]]);
-    let paused = s.wait_state(PAUSED, Duration::from_secs(30));
-    assert!(paused.frames_dropped > 0, "stale frames are dropped and counted");
+    s.wait_state(PAUSED, Duration::from_secs(30));
+    // Paused, the frozen frames keep coming: dropped as stale and counted.
+    let dropped = s.wait_status(Duration::from_secs(30), |st| {
+        st.state == PAUSED && st.frames_dropped > 0
+    });
+    assert!(dropped.is_some(), "stale frames are dropped and counted");
     assert!(
         d.log("articd").contains("no valid tag poses for"),
         "{}",

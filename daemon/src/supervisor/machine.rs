@@ -5,8 +5,10 @@
 //! state (and the memory it keeps: the plan, the last perceived configuration),
 //! one [`Event`] gives the next state and the [`Command`]s to carry out. No I/O,
 //! no clock (time arrives in events), no threads: it is tested exhaustively
-//! without processes (`tests` below). The async shell (`super::shell`) feeds it
-//! events from the IPC thread and the timers, and carries its commands out.
+//! without processes (`tests` below). The shell's core thread (`super::shell`)
+//! feeds it the events of the perceiver, the guard, planning, the arm and the
+//! timers, and carries its commands out; the perceiver, guard and planning
+//! decide only what they see, the machine what happens next.
 //!
 //! Safety rules it enforces: an arm command is sent only when the arm process is
 //! present and not busy, only in `Executing`, and only for an action of the plan

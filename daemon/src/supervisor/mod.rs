@@ -5,7 +5,7 @@
 //! - [`guard`]: may an arm command start, must the running one stop (verdicts go to the machine as events);
 //! - [`planning`]: plan requests and what a reply means (re-validation, clingo → native fallback);
 //! - [`monitor`]: while a command runs, the object may move only as it moves it (the guard's frame check);
-//! - [`shell`]: the tokio shell and the IPC thread that feed it;
+//! - [`shell`]: I/O only — the core thread (ports, the parts above, the machine) and tokio for signals;
 //! - [`sdnotify`]: systemd readiness, watchdog and status notifications.
 
 pub mod guard;

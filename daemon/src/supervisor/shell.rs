@@ -1,14 +1,19 @@
-//! The async shell around the state machine: events in, commands out.
+//! The shell around the supervisor's pure parts: I/O only.
 //!
-//! Two threads. The **IPC thread** owns every iceoryx2 port (they are not
-//! `Send`): it blocks on one `WaitSet` over the pose, feedback, plan-reply and
-//! wake-up events, validates and perceives each frame, debounces, drives the
-//! worker pool, re-validates every plan before it is used, sends arm commands and
-//! publishes the status, and turns all of it into [`Event`]s. The **main thread**
-//! runs a tokio current-thread runtime: it feeds those events and the signals into
-//! [`Supervisor::handle`], logs each transition with its cause, pings the systemd
-//! watchdog from the same loop, and passes the machine's commands back.
+//! Two threads. The **core thread** owns every iceoryx2 port (they are not
+//! `Send`) and the pure parts — [`Perceiver`], [`Guard`], [`Planning`] and the
+//! machine ([`Supervisor`]). It blocks on one `WaitSet` (tag poses, arm
+//! feedback, plan replies, the wake-up event) and runs, per wake-up,
+//! `for event in poll() { for command in machine.handle(event) { exec(command) } }`:
+//! frames, feedback and replies become events through the pure parts, the
+//! machine decides, and its commands are carried out at once — a perceive → act
+//! cycle never leaves the thread. It also logs every transition, publishes the
+//! status and pings the systemd watchdog, so a stuck loop stops the pings. The
+//! **main thread** runs a tokio current-thread runtime for the signals only: the
+//! first SIGTERM/SIGINT becomes `Event::Shutdown` (through a channel and the
+//! wake-up event), a second exits at once.
 
+use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -25,10 +30,9 @@ use artic_ipc::protocol::{
 use artic_ipc::settings::{Loaded, Settings};
 use clap::Parser;
 use iceoryx2::prelude::*;
-use tokio::sync::mpsc::UnboundedSender;
 
 use super::guard::{FrameVerdict, Guard, GuardParams};
-use super::machine::{ArmEvent, Command, Event, Params, Supervisor};
+use super::machine::{ArmEvent, Command, Event, Params, Supervisor, Transition};
 use super::perceiver::{Perceiver, PerceiverParams};
 use super::planning::{Decision, Planning, PlanningParams, Send};
 use super::sdnotify;
@@ -76,28 +80,6 @@ pub fn main(cli: Cli) -> Result<()> {
     run(loaded)
 }
 
-/// IPC thread → main.
-enum Input {
-    Ready,
-    Event(Event),
-    /// A plan reply for a request made for a newly perceived configuration.
-    Timing {
-        request: u64,
-        reaction_us: u64,
-        debounce_us: u64,
-        /// From the capture time stamped in the frame that made the configuration stable.
-        publish_us: u64,
-    },
-    Fatal(String),
-}
-
-/// Main → IPC thread.
-enum Output {
-    Command(Command),
-    Status(Box<SupervisorStatus>),
-    Stop,
-}
-
 fn wake_name() -> String {
     format!("artic/v1/supervisor/{}/wake", std::process::id())
 }
@@ -105,7 +87,7 @@ fn wake_name() -> String {
 pub fn run(loaded: Loaded) -> Result<()> {
     let sd = sdnotify::Notifier::from_env().context("NOTIFY_SOCKET")?;
     let rt = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
-    rt.block_on(main_loop(loaded, sd))
+    rt.block_on(signals(loaded, sd))
 }
 
 fn params(l: &Loaded) -> Params {
@@ -123,288 +105,319 @@ fn params(l: &Loaded) -> Params {
     }
 }
 
-async fn main_loop(loaded: Loaded, sd: sdnotify::Notifier) -> Result<()> {
+/// The main thread: starts the core thread and turns signals into a shutdown request.
+async fn signals(loaded: Loaded, sd: sdnotify::Notifier) -> Result<()> {
     use tokio::signal::unix::{signal, SignalKind};
-    let (ev_tx, mut ev_rx) = tokio::sync::mpsc::unbounded_channel();
-    let (out_tx, out_rx) = mpsc::channel();
-    let ipc_loaded = loaded.clone();
-    let ipc = std::thread::Builder::new().name("articd-ipc".into()).spawn(move || {
-        let fatal = ev_tx.clone();
-        if let Err(e) = ipc_thread(&ipc_loaded, &ev_tx, out_rx) {
-            let _ = fatal.send(Input::Fatal(format!("{e:#}")));
-        }
-    })?;
+    let (shutdown_tx, shutdown_rx) = mpsc::channel::<()>();
+    let core = std::thread::Builder::new()
+        .name("articd-core".into())
+        .spawn(move || core_thread(&loaded, &sd, &shutdown_rx))?;
+    let mut done = tokio::task::spawn_blocking(move || core.join());
     let wake_bus = Bus::new(&format!("articd-main-{}", std::process::id()))?;
     let wake = wake_bus.event_notifier(&wake_name())?;
-    let send = |o: Output| {
-        let _ = out_tx.send(o);
-        let _ = wake.notify();
-    };
     let mut term = signal(SignalKind::terminate())?;
     let mut int = signal(SignalKind::interrupt())?;
-    let mut watchdog =
-        tokio::time::interval(sdnotify::Notifier::watchdog_interval().unwrap_or(Duration::from_secs(3600)));
-    let watchdog_on = sdnotify::Notifier::watchdog_interval().is_some();
-    let mut sup = Supervisor::new(params(&loaded));
     let mut signals = 0;
-    let mut last_status = Instant::now() - Duration::from_secs(1);
-    tracing::info!(config = %loaded.path.display(), links = loaded.problem.links(), workers = loaded.settings.planning.workers, "articd starting");
-    let result: Result<()> = loop {
-        let event = tokio::select! {
-            input = ev_rx.recv() => match input {
-                None => break Err(anyhow::anyhow!("the IPC thread ended")),
-                Some(Input::Fatal(e)) => break Err(anyhow::anyhow!(e)),
-                Some(Input::Ready) => {
-                    let _ = sd.notify("READY=1\nSTATUS=services up");
-                    Event::Started
-                }
-                Some(Input::Timing { request, reaction_us, debounce_us, publish_us }) => {
-                    tracing::info!(request, reaction_us, debounce_us, publish_to_plan_us = publish_us, "plan ready after a newly perceived configuration");
-                    continue;
-                }
-                Some(Input::Event(e)) => e,
-            },
-            _ = term.recv() => { signals += 1; Event::Shutdown }
-            _ = int.recv() => { signals += 1; Event::Shutdown }
-            _ = watchdog.tick() => {
-                if watchdog_on {
-                    let _ = sd.notify("WATCHDOG=1");
-                }
-                continue;
+    loop {
+        tokio::select! {
+            joined = &mut done => {
+                return match joined {
+                    Ok(Ok(result)) => result,
+                    _ => Err(anyhow::anyhow!("the core thread panicked")),
+                };
             }
-        };
+            _ = term.recv() => signals += 1,
+            _ = int.recv() => signals += 1,
+        }
         if signals >= 2 {
             tracing::warn!("second signal: exiting at once");
             std::process::exit(130);
         }
-        if let Event::Perceived { config, base, .. } = &event {
-            tracing::info!(config = ?config, base_x = base[0], base_y = base[1], "perceived");
-        }
-        let (cmds, transition) = sup.handle(event);
-        let (step, steps) = sup.progress();
-        let plan = sup.plan.as_ref().map_or(0, |p| p.id);
-        if let Some(t) = &transition {
-            let span = tracing::info_span!("supervisor", episode = sup.episode, plan, step);
-            let _e = span.enter();
-            tracing::info!(from = t.from, to = t.to, cause = %t.cause, steps, replans = sup.counters.replans, "transition");
-            let _ = sd.notify(&format!("STATUS={}: {}", t.to, t.cause));
-        }
-        let mut exit = false;
-        for c in cmds {
-            match c {
-                Command::Exit => exit = true,
-                c => send(Output::Command(c)),
-            }
-        }
-        if transition.is_some() || last_status.elapsed() >= Duration::from_millis(100) || exit {
-            last_status = Instant::now();
-            let c = &sup.counters;
-            let mut st = SupervisorStatus {
-                state: sup.state.code(),
-                fault: sup.state.fault_code(),
-                episode: sup.episode,
-                plan_id: plan,
-                step: step as u32,
-                steps: steps as u32,
-                replans: c.replans,
-                plans: c.plans,
-                actions_confirmed: c.actions_done,
-                plan_failures: c.plan_failures,
-                arm_failures: c.arm_failures,
-                commands_blocked: c.commands_blocked,
-                commands_stopped: c.commands_stopped,
-                time_ns: proto::monotonic_ns(),
-                ..Default::default()
-            };
-            if let Some(cfg) = &sup.last_seen {
-                st.links = cfg.len() as u16;
-                st.config_deg[..cfg.len()].copy_from_slice(cfg);
-            }
-            st.cause_len = proto::write_reason(&mut st.last_replan_cause, &sup.last_replan_cause);
-            send(Output::Status(Box::new(st)));
-        }
-        if exit {
-            let _ = sd.notify("STOPPING=1");
-            break Ok(());
-        }
-    };
-    send(Output::Stop);
-    drop(wake);
-    let joined = tokio::task::spawn_blocking(move || ipc.join()).await;
-    if joined.is_err() {
-        tracing::error!("the IPC thread panicked");
+        let _ = shutdown_tx.send(());
+        let _ = wake.notify();
     }
-    tracing::info!(
-        replans = sup.counters.replans,
-        actions = sup.counters.actions_done,
-        plans = sup.counters.plans,
-        late_plans = sup.counters.late_plans,
-        "articd stopped"
-    );
-    result
 }
 
-fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Output>) -> Result<()> {
-    let emit = |e: Event| {
-        ev.send(Input::Event(e))
-            .map_err(|_| anyhow::anyhow!("the main loop ended"))
-    };
-    let g = l.problem.granularity;
-    let links = l.problem.links();
-    let per = &l.settings.perception;
-    let tol = per.tolerances();
-    let limits = per.frame_limits(links);
-    let plan_cfg = &l.settings.planning;
+/// The ports the core thread waits on and writes to (borrowed by its WaitSet).
+struct Ports {
+    poses: artic_ipc::bus::Receiver<TagPoseFrame>,
+    fb: artic_ipc::bus::Receiver<ArmFeedback>,
+    arm: artic_ipc::bus::Sender<ArmCommand>,
+    status_tx: artic_ipc::bus::Sender<SupervisorStatus>,
+    wake: iceoryx2::port::listener::Listener<ipc::Service>,
+    /// Our own listeners on the workers' reply events (the pool keeps its ports).
+    replies: Vec<iceoryx2::port::listener::Listener<ipc::Service>>,
+    /// The node, dropped after its ports.
+    bus: Bus,
+}
 
+/// The core thread's state: the pure parts, the worker pool and the counters of I/O.
+struct Core<'a> {
+    l: &'a Loaded,
+    sd: &'a sdnotify::Notifier,
+    sup: Supervisor,
+    perceiver: Perceiver,
+    guard: Guard,
+    planning: Planning,
+    pool: Pool,
+    /// The pool's handle of the request in flight.
+    flight: Option<InFlight>,
+    frame_counters: DropCounters,
+    frame_lag: artic_ipc::latency::Histogram,
+    feedback_counters: DropCounters,
+    limits: check::FrameLimits,
+    arm_present: Option<bool>,
+    /// STOP commands get ids of their own, far above the machine's.
+    stop_ids: u64,
+    next_tick: Instant,
+    next_presence: Instant,
+    last_status: Instant,
+    watchdog: Option<(Duration, Instant)>,
+    exit: bool,
+}
+
+fn core_thread(l: &Loaded, sd: &sdnotify::Notifier, shutdown: &mpsc::Receiver<()>) -> Result<()> {
+    tracing::info!(config = %l.path.display(), links = l.problem.links(), workers = l.settings.planning.workers, "articd starting");
+    let workers = l.settings.planning.workers;
     let bus = Bus::new("articd").context("starting articd's iceoryx2 node")?;
-    let poses = bus.receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)?;
-    let fb = bus.receiver::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK)?;
-    let arm = bus.sender::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)?;
-    let status_tx = bus.sender::<SupervisorStatus>(service::SUPERVISOR_STATUS, qos::SUPERVISOR_STATUS)?;
-    let mut pool = Pool::new(&bus, plan_cfg.workers)?;
-    let wake = bus.event_listener(&wake_name())?;
-    // Our own listeners on the workers' reply events (the pool keeps its ports).
-    let replies: Vec<_> = (0..plan_cfg.workers)
-        .map(|w| bus.event_listener(&artic_ipc::bus::replies_event(w)))
-        .collect::<Result<_, _>>()?;
+    let ports = Ports {
+        poses: bus.receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)?,
+        fb: bus.receiver::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK)?,
+        arm: bus.sender::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)?,
+        status_tx: bus.sender::<SupervisorStatus>(service::SUPERVISOR_STATUS, qos::SUPERVISOR_STATUS)?,
+        wake: bus.event_listener(&wake_name())?,
+        replies: (0..workers)
+            .map(|w| bus.event_listener(&artic_ipc::bus::replies_event(w)))
+            .collect::<Result<_, _>>()?,
+        bus,
+    };
     let waitset = WaitSetBuilder::new()
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .map_err(|e| anyhow::anyhow!("creating the WaitSet: {e:?}"))?;
     let attach_err = |e| anyhow::anyhow!("attaching to the WaitSet: {e:?}");
-    let mut guards = vec![
-        waitset.attach_notification(poses.listener()).map_err(attach_err)?,
-        waitset.attach_notification(fb.listener()).map_err(attach_err)?,
-        waitset.attach_notification(&wake).map_err(attach_err)?,
+    let mut attached = vec![
+        waitset
+            .attach_notification(ports.poses.listener())
+            .map_err(attach_err)?,
+        waitset.attach_notification(ports.fb.listener()).map_err(attach_err)?,
+        waitset.attach_notification(&ports.wake).map_err(attach_err)?,
     ];
-    for r in &replies {
-        guards.push(waitset.attach_notification(r).map_err(attach_err)?);
+    for r in &ports.replies {
+        attached.push(waitset.attach_notification(r).map_err(attach_err)?);
     }
-    ev.send(Input::Ready).ok();
-
-    let mut frame_counters = DropCounters::default();
-    let mut frame_lag = artic_ipc::latency::Histogram::default();
-    let mut feedback_counters = DropCounters::default();
-    let mut perceiver = Perceiver::new(PerceiverParams {
-        object: l.object.clone(),
-        granularity: g,
-        tolerances: tol,
-        debounce_frames: per.debounce_frames,
-        missing_tag_frames: per.missing_tag_frames,
-        camera_timeout_ms: l.settings.supervisor.camera_timeout_ms,
-    });
-    let mut planning = Planning::new(PlanningParams::from_settings(l));
-    // The pool's handle of the request in flight.
-    let mut flight: Option<InFlight> = None;
-    let start = |pool: &mut Pool, s: &Send| -> Result<InFlight> {
-        tracing::info!(request = s.id, from = ?s.problem.degrees(&s.problem.initial), backend = ?s.backend, geometry = s.geometry, "plan requested");
-        Ok(pool.start(
-            s.id,
-            |r| s.fill(r),
-            s.problem.links(),
-            s.attempt,
-            Instant::now() + s.within,
-        )?)
+    let per = &l.settings.perception;
+    let now = Instant::now();
+    let mut core = Core {
+        l,
+        sd,
+        sup: Supervisor::new(params(l)),
+        perceiver: Perceiver::new(PerceiverParams {
+            object: l.object.clone(),
+            granularity: l.problem.granularity,
+            tolerances: per.tolerances(),
+            debounce_frames: per.debounce_frames,
+            missing_tag_frames: per.missing_tag_frames,
+            camera_timeout_ms: l.settings.supervisor.camera_timeout_ms,
+        }),
+        guard: Guard::new(GuardParams::from_settings(l)),
+        planning: Planning::new(PlanningParams::from_settings(l)),
+        pool: Pool::new(&ports.bus, workers)?,
+        flight: None,
+        frame_counters: DropCounters::default(),
+        frame_lag: artic_ipc::latency::Histogram::default(),
+        feedback_counters: DropCounters::default(),
+        limits: per.frame_limits(l.problem.links()),
+        arm_present: None,
+        stop_ids: 1u64 << 62,
+        next_tick: now,
+        next_presence: now,
+        last_status: now - Duration::from_secs(1),
+        watchdog: sdnotify::Notifier::watchdog_interval().map(|d| (d, now)),
+        exit: false,
     };
-    let mut arm_present: Option<bool> = None;
-    let mut stop_ids = 1u64 << 62;
-    // While a command runs: the object must move only as the command moves it.
-    let mut guard = Guard::new(GuardParams::from_settings(l));
-    let (mut next_tick, mut next_presence) = (Instant::now(), Instant::now());
+    let _ = sd.notify("READY=1\nSTATUS=services up");
+    let mut events = VecDeque::from([Event::Started]);
     loop {
+        if shutdown.try_recv().is_ok() {
+            events.push_back(Event::Shutdown);
+        }
+        core.poll(&ports, &mut events)?;
+        while let Some(event) = events.pop_front() {
+            core.handle(&ports, event, &mut events)?;
+        }
+        core.watchdog();
+        if core.exit {
+            break;
+        }
         let _ =
             waitset.wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, Duration::from_millis(20));
-        poses.clear_events();
-        fb.clear_events();
-        let _ = wake.try_wait(|_| {});
-        for r in &replies {
+        ports.poses.clear_events();
+        ports.fb.clear_events();
+        let _ = ports.wake.try_wait(|_| {});
+        for r in &ports.replies {
             let _ = r.try_wait(|_| {});
         }
-        // Commands from the machine.
-        while let Ok(o) = out.try_recv() {
-            match o {
-                Output::Stop => {
-                    tracing::info!(frames = %frame_counters, feedback = %feedback_counters, frame_lag = %frame_lag, "IPC thread stopping");
+    }
+    let _ = sd.notify("STOPPING=1");
+    let c = &core.sup.counters;
+    tracing::info!(
+        replans = c.replans,
+        actions = c.actions_done,
+        plans = c.plans,
+        late_plans = c.late_plans,
+        frames = %core.frame_counters,
+        feedback = %core.feedback_counters,
+        frame_lag = %core.frame_lag,
+        "articd stopped"
+    );
+    Ok(())
+}
+
+impl Core<'_> {
+    /// One event through the machine; its commands carried out at once (they may
+    /// add events: the guard's verdicts).
+    fn handle(&mut self, ports: &Ports, event: Event, events: &mut VecDeque<Event>) -> Result<()> {
+        if let Event::Perceived { config, base, .. } = &event {
+            tracing::info!(config = ?config, base_x = base[0], base_y = base[1], "perceived");
+        }
+        let (cmds, transition) = self.sup.handle(event);
+        if let Some(t) = &transition {
+            self.log_transition(t);
+        }
+        for c in cmds {
+            self.exec(ports, c, events)?;
+        }
+        if transition.is_some() || self.last_status.elapsed() >= Duration::from_millis(100) || self.exit {
+            self.publish_status(ports)?;
+        }
+        Ok(())
+    }
+
+    fn log_transition(&self, t: &Transition) {
+        let (step, steps) = self.sup.progress();
+        let plan = self.sup.plan.as_ref().map_or(0, |p| p.id);
+        let span = tracing::info_span!("supervisor", episode = self.sup.episode, plan, step);
+        let _e = span.enter();
+        tracing::info!(from = t.from, to = t.to, cause = %t.cause, steps, replans = self.sup.counters.replans, "transition");
+        let _ = self.sd.notify(&format!("STATUS={}: {}", t.to, t.cause));
+    }
+
+    fn publish_status(&mut self, ports: &Ports) -> Result<()> {
+        self.last_status = Instant::now();
+        let sup = &self.sup;
+        let (step, steps) = sup.progress();
+        let c = &sup.counters;
+        let mut st = SupervisorStatus {
+            state: sup.state.code(),
+            fault: sup.state.fault_code(),
+            episode: sup.episode,
+            plan_id: sup.plan.as_ref().map_or(0, |p| p.id),
+            step: step as u32,
+            steps: steps as u32,
+            replans: c.replans,
+            plans: c.plans,
+            actions_confirmed: c.actions_done,
+            plan_failures: c.plan_failures,
+            plans_rejected: self.planning.rejected,
+            arm_failures: c.arm_failures,
+            commands_blocked: c.commands_blocked,
+            commands_stopped: c.commands_stopped,
+            frames_accepted: self.frame_counters.accepted,
+            frames_dropped: self.frame_counters.dropped_total(),
+            time_ns: proto::monotonic_ns(),
+            ..Default::default()
+        };
+        if let Some(cfg) = &sup.last_seen {
+            st.links = cfg.len() as u16;
+            st.config_deg[..cfg.len()].copy_from_slice(cfg);
+        }
+        st.cause_len = proto::write_reason(&mut st.last_replan_cause, &sup.last_replan_cause);
+        ports.status_tx.send_with(|s| *s = st)?;
+        Ok(())
+    }
+
+    /// Carries out one of the machine's commands.
+    fn exec(&mut self, ports: &Ports, c: Command, events: &mut VecDeque<Event>) -> Result<()> {
+        match c {
+            Command::Exit => self.exit = true,
+            Command::Reperceive => self.perceiver.reperceive(),
+            Command::StopArm => {
+                self.guard.stopped();
+                let id = send_stop(&ports.arm, &mut self.stop_ids)?;
+                tracing::info!(command = id, "stop sent to the arm");
+            }
+            Command::Execute {
+                command: id,
+                plan,
+                action,
+                timeout_ms,
+            } => {
+                if let Err(why) = self.guard.start(id, &action, self.perceiver.seen()) {
+                    tracing::warn!(command = id, plan, step = action.step, reason = %why, "arm command blocked");
+                    events.push_back(Event::CommandBlocked {
+                        command: id,
+                        reason: why,
+                    });
                     return Ok(());
                 }
-                Output::Status(s) => {
-                    status_tx.send_with(|st| {
-                        *st = *s;
-                        st.frames_accepted = frame_counters.accepted;
-                        st.frames_dropped = frame_counters.dropped_total();
-                        st.plans_rejected = planning.rejected;
-                    })?;
-                }
-                Output::Command(Command::Reperceive) => perceiver.reperceive(),
-                Output::Command(Command::StopArm) => {
-                    guard.stopped();
-                    let id = send_stop(&arm, &mut stop_ids)?;
-                    tracing::info!(command = id, "stop sent to the arm");
-                }
-                Output::Command(Command::Execute {
-                    command: id,
+                let n = ports.arm.send_with(|c| {
+                    c.kind = command::EXECUTE;
+                    c.command_id = id;
+                    c.plan_id = plan;
+                    c.issued_ns = proto::monotonic_ns();
+                    c.timeout_ms = timeout_ms.min(u64::from(u32::MAX)) as u32;
+                    c.action = convert::record(&action);
+                })?;
+                tracing::info!(
+                    command = id,
                     plan,
-                    action,
-                    timeout_ms,
-                }) => {
-                    if let Err(why) = guard.start(id, &action, perceiver.seen()) {
-                        tracing::warn!(command = id, plan, step = action.step, reason = %why, "arm command blocked");
-                        emit(Event::CommandBlocked {
-                            command: id,
-                            reason: why,
-                        })?;
-                        continue;
-                    }
-                    let n = arm.send_with(|c| {
-                        c.kind = command::EXECUTE;
-                        c.command_id = id;
-                        c.plan_id = plan;
-                        c.issued_ns = proto::monotonic_ns();
-                        c.timeout_ms = timeout_ms.min(u64::from(u32::MAX)) as u32;
-                        c.action = convert::record(&action);
-                    })?;
-                    tracing::info!(
-                        command = id,
-                        plan,
-                        step = action.step,
-                        link = action.link,
-                        from = action.from,
-                        to = action.to,
-                        receivers = n,
-                        "arm command sent"
-                    );
+                    step = action.step,
+                    link = action.link,
+                    from = action.from,
+                    to = action.to,
+                    receivers = n,
+                    "arm command sent"
+                );
+            }
+            Command::RequestPlan {
+                request: id,
+                from,
+                base,
+            } => {
+                // Timed when this request answers the configuration just perceived (also when
+                // the plan is for the configuration predicted after the running action).
+                let timing = self.perceiver.timing(proto::monotonic_ns(), TIMED_WITHIN_NS);
+                let send = self
+                    .planning
+                    .request(id, &from, base, timing)
+                    .map_err(anyhow::Error::msg)?;
+                self.flight = Some(start(&mut self.pool, &send)?);
+            }
+            Command::CheckMotion {
+                command: id,
+                action,
+                from,
+            } => {
+                if let Err(why) = self.guard.check_motion(&action, &from, self.perceiver.seen()) {
+                    tracing::warn!(command = id, reason = %why, "in-flight command stopped: finishing it from the perceived configuration is not safe");
+                    events.push_back(Event::MotionUnsafe {
+                        command: id,
+                        reason: why,
+                    });
                 }
-                Output::Command(Command::RequestPlan {
-                    request: id,
-                    from,
-                    base,
-                }) => {
-                    // Timed when this request answers the configuration just perceived (also when
-                    // the plan is for the configuration predicted after the running action).
-                    let timing = perceiver.timing(proto::monotonic_ns(), 50_000_000);
-                    let send = planning.request(id, &from, base, timing).map_err(anyhow::Error::msg)?;
-                    flight = Some(start(&mut pool, &send)?);
-                }
-                Output::Command(Command::CheckMotion {
-                    command: id,
-                    action,
-                    from,
-                }) => {
-                    if let Err(why) = guard.check_motion(&action, &from, perceiver.seen()) {
-                        tracing::warn!(command = id, reason = %why, "in-flight command stopped: finishing it from the perceived configuration is not safe");
-                        emit(Event::MotionUnsafe {
-                            command: id,
-                            reason: why,
-                        })?;
-                    }
-                }
-                Output::Command(Command::Exit) => {}
             }
         }
+        Ok(())
+    }
+
+    /// Everything that arrived, as events (frames through the guard and the
+    /// perceiver, feedback, plan replies through planning), and the timers.
+    fn poll(&mut self, ports: &Ports, events: &mut VecDeque<Event>) -> Result<()> {
         // Tag poses.
-        while let Some(f) = poses.receive()? {
+        while let Some(f) = ports.poses.receive()? {
             let now = proto::monotonic_ns();
-            let tags = match frame_counters.record(check::frame(&f, &limits, now)) {
+            let tags = match self.frame_counters.record(check::frame(&f, &self.limits, now)) {
                 Ok(t) => t,
                 Err(e) => {
                     tracing::debug!(reason = %e, "frame dropped");
@@ -413,10 +426,10 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
             };
             let capture = f.capture_time_ns;
             // Capture → received, for every valid frame: a backlog shows as a growing lag.
-            frame_lag.record(now.saturating_sub(capture) / 1000);
+            self.frame_lag.record(now.saturating_sub(capture) / 1000);
             drop(f);
-            let base = perceiver.seen().map_or(l.cell.object_base, |s| s.1);
-            match guard.frame(&tags, capture, base) {
+            let base = self.perceiver.seen().map_or(self.l.cell.object_base, |s| s.1);
+            match self.guard.frame(&tags, capture, base) {
                 FrameVerdict::Fine => {}
                 FrameVerdict::Accepted {
                     command,
@@ -428,23 +441,21 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                 }
                 FrameVerdict::Stop { command, reason } => {
                     tracing::warn!(command, reason = %reason, "in-flight command stopped: the object does not move as the command moves it");
-                    emit(Event::MotionUnsafe { command, reason })?;
+                    events.push_back(Event::MotionUnsafe { command, reason });
                 }
             }
-            if let Some(e) = perceiver.frame(&tags, capture, now) {
-                emit(e)?;
-            }
+            events.extend(self.perceiver.frame(&tags, capture, now));
         }
         // Arm feedback.
-        while let Some(f) = fb.receive()? {
+        while let Some(f) = ports.fb.receive()? {
             let f: ArmFeedback = *f;
-            if let Err(e) = feedback_counters.record(check::arm_feedback(&f)) {
+            if let Err(e) = self.feedback_counters.record(check::arm_feedback(&f)) {
                 tracing::warn!(reason = %e, "invalid arm feedback dropped");
                 continue;
             }
             // Progress reports come at the arm's feedback rate: only the end of the command ends the watch.
             if matches!(f.state, feedback::SUCCEEDED | feedback::FAILED) {
-                guard.ended(f.command_id);
+                self.guard.ended(f.command_id);
             }
             let event = match f.state {
                 feedback::ACCEPTED => ArmEvent::Accepted,
@@ -454,56 +465,84 @@ fn ipc_thread(l: &Loaded, ev: &UnboundedSender<Input>, out: mpsc::Receiver<Outpu
                 },
                 _ => continue,
             };
-            emit(Event::Arm {
+            events.push_back(Event::Arm {
                 command: f.command_id,
                 event,
-            })?;
+            });
         }
         // Plan replies.
-        while let Some(f) = flight.as_mut() {
-            let Some(outcome) = pool.poll(f)? else { break };
-            match planning.reply(outcome) {
-                None => flight = None,
+        while let Some(f) = self.flight.as_mut() {
+            let Some(outcome) = self.pool.poll(f)? else { break };
+            match self.planning.reply(outcome) {
+                None => self.flight = None,
                 // Never executed: the next worker is asked, within the same deadline.
                 Some(Decision::Reject { worker, why }) => {
-                    tracing::warn!(request = f.request_id(), worker, rejected = planning.rejected, reason = %why, "plan rejected by re-validation");
-                    pool.reject(f, worker, why)?;
+                    tracing::warn!(request = f.request_id(), worker, rejected = self.planning.rejected, reason = %why, "plan rejected by re-validation");
+                    self.pool.reject(f, worker, why)?;
                 }
                 Some(Decision::Retry(send)) => {
                     tracing::warn!(request = send.id, "clingo failed: falling back to the native backend");
-                    flight = Some(start(&mut pool, &send)?);
+                    self.flight = Some(start(&mut self.pool, &send)?);
                 }
                 Some(Decision::Reply { event, timing }) => {
-                    flight = None;
+                    self.flight = None;
                     if let (Some(t), &Event::PlanReply { request, .. }) = (timing, &event) {
                         let now = proto::monotonic_ns();
-                        let _ = ev.send(Input::Timing {
+                        tracing::info!(
                             request,
-                            reaction_us: now.saturating_sub(t.stable_ns) / 1000,
-                            debounce_us: t.stable_ns.saturating_sub(t.first_ns) / 1000,
-                            publish_us: now.saturating_sub(t.capture_ns) / 1000,
-                        });
+                            reaction_us = now.saturating_sub(t.stable_ns) / 1000,
+                            debounce_us = t.stable_ns.saturating_sub(t.first_ns) / 1000,
+                            publish_to_plan_us = now.saturating_sub(t.capture_ns) / 1000,
+                            "plan ready after a newly perceived configuration"
+                        );
                     }
-                    emit(event)?;
+                    events.push_back(event);
                 }
             }
         }
         let now = Instant::now();
-        if now >= next_presence {
-            next_presence = now + Duration::from_millis(250);
-            bus.cleanup_dead_nodes();
-            let present = arm.receivers() > 0;
-            if arm_present != Some(present) {
-                arm_present = Some(present);
+        if now >= self.next_presence {
+            self.next_presence = now + Duration::from_millis(250);
+            ports.bus.cleanup_dead_nodes();
+            let present = ports.arm.receivers() > 0;
+            if self.arm_present != Some(present) {
+                self.arm_present = Some(present);
                 tracing::info!(present, "arm process presence");
-                emit(Event::ArmPresence(present))?;
+                events.push_back(Event::ArmPresence(present));
             }
         }
-        if now >= next_tick {
-            next_tick = now + Duration::from_millis(50);
-            emit(perceiver.tick(proto::monotonic_ns()))?;
+        if now >= self.next_tick {
+            self.next_tick = now + Duration::from_millis(50);
+            events.push_back(self.perceiver.tick(proto::monotonic_ns()));
+        }
+        Ok(())
+    }
+
+    /// `WATCHDOG=1` every half `$WATCHDOG_USEC`, from this loop: a stuck loop stops the pings.
+    fn watchdog(&mut self) {
+        if let Some((every, last)) = self.watchdog.as_mut() {
+            if last.elapsed() >= *every {
+                *last = Instant::now();
+                let _ = self.sd.notify("WATCHDOG=1");
+            }
         }
     }
+}
+
+/// A plan request is timed (stable configuration → plan ready) when it is made
+/// within this long after the configuration it answers became stable.
+const TIMED_WITHIN_NS: u64 = 50_000_000;
+
+/// Hands a request to the worker pool.
+fn start(pool: &mut Pool, s: &Send) -> Result<InFlight> {
+    tracing::info!(request = s.id, from = ?s.problem.degrees(&s.problem.initial), backend = ?s.backend, geometry = s.geometry, "plan requested");
+    Ok(pool.start(
+        s.id,
+        |r| s.fill(r),
+        s.problem.links(),
+        s.attempt,
+        Instant::now() + s.within,
+    )?)
 }
 
 fn failure_text(f: &ArmFeedback) -> String {
