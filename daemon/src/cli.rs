@@ -1,4 +1,6 @@
-//! The `artic` operator CLI: check, plan, validate, convert, bench and demo.
+//! The `artic` command line: the operator commands (check, plan, validate,
+//! convert, status, logs, poses) and the lab (bench, geobench, scaling,
+//! ipcbench, loopbench, soak, demo).
 //!
 //! Exit codes, the same for every subcommand:
 //! - 0: success (consistent, plan found, plan valid);
@@ -7,8 +9,9 @@
 //! - 3: no plan exists (proven; the reason is printed);
 //! - 4: no plan found within the search budget or time limit (one may exist).
 //!
-//! The CLI only wires the solver library to files and the terminal; all logic
-//! lives in `artic-solver`.
+//! The operator commands wire the solver library to files and the terminal
+//! (planning through [`crate::backend`]); the lab's commands live in their
+//! own modules.
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};

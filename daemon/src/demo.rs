@@ -23,7 +23,7 @@ use artic_solver::model::Mode;
 use artic_solver::plan::Plan;
 
 use crate::cli::exit;
-use crate::procs::{sibling, Child2};
+use crate::procs::{sibling, LabChild};
 
 #[derive(clap::Args, Debug)]
 pub struct DemoArgs {
@@ -340,11 +340,11 @@ pub fn episode(spec: &Episode, loaded: &artic_ipc::settings::Loaded) -> Result<E
     let started = Instant::now();
     let mut children = Vec::new();
     let scenario = spec.scenario.to_string_lossy().into_owned();
-    children.push(Child2::spawn(
+    children.push(LabChild::spawn(
         "camera",
         cmd("artic-sim", "camera")?.args(["--config", &config, "camera", "--scenario", &scenario]),
     )?);
-    children.push(Child2::spawn(
+    children.push(LabChild::spawn(
         "arm",
         cmd("artic-sim", "arm")?
             .args(["--config", &config, "arm"])
@@ -352,7 +352,7 @@ pub fn episode(spec: &Episode, loaded: &artic_ipc::settings::Loaded) -> Result<E
     )?);
     for w in 0..loaded.settings.planning.workers {
         let id = w.to_string();
-        children.push(Child2::spawn(
+        children.push(LabChild::spawn(
             &format!("worker{w}"),
             cmd("artic-solver", &format!("worker{w}"))?.args(["serve", "--id", &id, "--config", &config]),
         )?);
@@ -364,7 +364,7 @@ pub fn episode(spec: &Episode, loaded: &artic_ipc::settings::Loaded) -> Result<E
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::piped());
-    let mut articd = Child2::spawn("articd", &mut articd_cmd)?;
+    let mut articd = LabChild::spawn("articd", &mut articd_cmd)?;
     let stderr = articd.child().and_then(|c| c.stderr.take()).context("articd's log")?;
     let (tx, rx) = std::sync::mpsc::channel::<String>();
     let log_copy = logs.join("articd.log");

@@ -22,7 +22,7 @@ use artic_ipc::settings::Settings;
 use artic_solver::model::Mode;
 
 use crate::cli::exit;
-use crate::procs::{sibling, Child2};
+use crate::procs::{sibling, LabChild};
 
 #[derive(clap::Args, Debug)]
 pub struct IpcBenchArgs {
@@ -39,8 +39,8 @@ pub struct IpcBenchArgs {
     pub requests: u64,
 }
 
-fn spawn(name: &str, args: &[&str], prefix: &str) -> Result<Child2> {
-    Child2::spawn(
+fn spawn(name: &str, args: &[&str], prefix: &str) -> Result<LabChild> {
+    LabChild::spawn(
         name,
         Command::new(sibling(name)?)
             .args(args)

@@ -1,7 +1,9 @@
-//! artic-daemon: the operator CLI `artic` (and, with the supervisor issue, `articd`).
+//! artic-daemon: the operator CLI `artic`, the supervisor `articd`
+//! ([`supervisor`]), the solver worker `artic-solver serve` ([`worker`]) and the
+//! lab (`bench`, `geobench`, `scaling`, `ipcbench`, `loopbench`, `soak`, `demo`).
 //!
-//! `main` only parses the command line and calls [`cli::run`]; tests drive the
-//! same code through the built binary.
+//! Each binary's `main` only parses the command line and calls into this
+//! library; tests drive the same code through the built binaries.
 
 pub mod backend;
 pub mod bench;

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use artic_ipc::bus::Bus;
-use artic_ipc::check::{self, Counters};
+use artic_ipc::check::{self, DropCounters};
 use artic_ipc::protocol::{monotonic_ns, qos, service, TagPoseFrame};
 use artic_ipc::settings::Settings;
 use artic_solver::perception::perceive;
@@ -46,7 +46,7 @@ pub fn run(args: &PosesArgs) -> Result<u8> {
     let g = loaded.problem.granularity;
     let bus = Bus::new(&format!("artic-poses-{}", std::process::id())).context("starting an iceoryx2 node")?;
     let rx = bus.receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)?;
-    let mut counters = Counters::default();
+    let mut counters = DropCounters::default();
     let mut not_discrete = 0u64;
     let mut seen = 0u64;
     let until = Instant::now() + Duration::from_secs_f64(args.seconds);

@@ -63,13 +63,13 @@ pub fn ensure_siblings(names: &[&str]) -> Result<()> {
     Ok(())
 }
 
-/// A child that is stopped when dropped.
-pub struct Child2 {
+/// A child process of the lab (demo, soak, benchmarks), named for its log and stopped when dropped.
+pub struct LabChild {
     pub name: String,
     child: Option<Child>,
 }
 
-impl Child2 {
+impl LabChild {
     /// Starts `cmd`; the child gets SIGTERM if the thread that started it dies
     /// (`PR_SET_PDEATHSIG`), so a parent killed by a signal it cannot handle
     /// (SIGKILL) leaves no simulator or worker behind.
@@ -128,7 +128,7 @@ impl Child2 {
     }
 }
 
-impl Drop for Child2 {
+impl Drop for LabChild {
     fn drop(&mut self) {
         self.stop(Duration::from_secs(2));
     }

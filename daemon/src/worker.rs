@@ -16,12 +16,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use artic_ipc::bus::{ActivePlan, Bus, PlanServer, Sender};
-use artic_ipc::check::{self, Counters};
+use artic_ipc::bus::{ActivePlanRequest, Bus, PlanServer, Sender};
+use artic_ipc::check::{self, DropCounters};
 use artic_ipc::protocol::{self as proto, qos, service, status, worker, PlanRequest, WorkerStatus};
-use artic_ipc::settings::{Loaded, Settings};
+use artic_ipc::settings::{Backend, Loaded, Settings};
 use artic_ipc::{convert, shutdown};
-use artic_solver::model::{Mode, Problem, Side};
+use artic_solver::model::Side;
 use artic_solver::plan::Plan;
 use artic_solver::search::SearchLimits;
 use clap::{Parser, Subcommand, ValueEnum};
@@ -92,7 +92,7 @@ pub fn main(cli: Cli) -> Result<()> {
         served: 0,
         last: 0,
         status: status_tx,
-        counters: Counters::default(),
+        counters: DropCounters::default(),
     };
     w.publish(worker::IDLE)?;
     tracing::info!(worker = args.id, service = %service::plan(args.id), clingo = cfg!(feature = "clingo"), "worker ready");
@@ -118,7 +118,7 @@ struct Worker {
     served: u64,
     last: u64,
     status: Sender<WorkerStatus>,
-    counters: Counters,
+    counters: DropCounters,
 }
 
 impl Worker {
@@ -135,7 +135,13 @@ impl Worker {
         Ok(())
     }
 
-    fn handle(&mut self, server: &PlanServer, active: &ActivePlan, loaded: &Loaded, args: &ServeArgs) -> Result<()> {
+    fn handle(
+        &mut self,
+        server: &PlanServer,
+        active: &ActivePlanRequest,
+        loaded: &Loaded,
+        args: &ServeArgs,
+    ) -> Result<()> {
         let req: PlanRequest = **active;
         self.last = req.request_id;
         self.publish(worker::BUSY)?;
@@ -221,7 +227,7 @@ enum Answer {
 fn unchecked_plan(req: &PlanRequest, loaded: &Loaded) -> Answer {
     use artic_solver::geometry::{hold_grasp, midpoint};
     use artic_solver::motion::ArmSide;
-    let Ok((problem, mode)) = convert::request_problem(req) else {
+    let Ok(convert::PlanQuery { problem, mode, .. }) = convert::plan_query(req) else {
         return Answer::Fail(status::INVALID, "unreadable request".into());
     };
     let moves = match crate::backend::native(&problem, mode, PlannerArg::Exact) {
@@ -263,11 +269,12 @@ fn solve(req: &PlanRequest, loaded: &Loaded) -> Answer {
         );
     }
     let remaining = Duration::from_nanos(req.deadline_ns - now);
-    let (problem, mode) = match convert::request_problem(req) {
-        Ok(pm) => pm,
+    let q = match convert::plan_query(req) {
+        Ok(q) => q,
         Err(why) => return Answer::Fail(status::INVALID, why),
     };
-    if req.geometry == 1 && problem.links() != loaded.object.links() {
+    let problem = &q.problem;
+    if q.geometry && problem.links() != loaded.object.links() {
         return Answer::Fail(
             status::INVALID,
             format!(
@@ -277,15 +284,15 @@ fn solve(req: &PlanRequest, loaded: &Loaded) -> Answer {
             ),
         );
     }
-    if req.backend == proto::backend::NATIVE && req.geometry == 0 {
+    if q.backend == Backend::Native && !q.geometry {
         // The closed form takes microseconds: no second thread, no deadline risk.
-        return run(req, &problem, mode, loaded, remaining);
+        return run(&q, loaded, remaining);
     }
     CANCEL.store(false, Ordering::SeqCst);
     let (tx, rx) = std::sync::mpsc::channel();
     std::thread::scope(|s| {
         s.spawn(|| {
-            let _ = tx.send(run(req, &problem, mode, loaded, remaining));
+            let _ = tx.send(run(&q, loaded, remaining));
         });
         match rx.recv_timeout(remaining) {
             Ok(a) => a,
@@ -297,19 +304,20 @@ fn solve(req: &PlanRequest, loaded: &Loaded) -> Answer {
     })
 }
 
-fn run(req: &PlanRequest, problem: &Problem, mode: Mode, loaded: &Loaded, remaining: Duration) -> Answer {
-    if req.backend == proto::backend::CLINGO {
-        if req.geometry == 1 {
+fn run(q: &convert::PlanQuery, loaded: &Loaded, remaining: Duration) -> Answer {
+    let (problem, mode) = (&q.problem, q.mode);
+    if q.backend == Backend::Clingo {
+        if q.geometry {
             return Answer::Fail(status::INVALID, "clingo plans angles only: send geometry 0".into());
         }
-        return clingo(req, problem, mode, remaining);
+        return clingo(q, remaining);
     }
-    if req.geometry == 1 {
+    if q.geometry {
         let limits = SearchLimits {
             cancel: Some(&CANCEL),
             ..SearchLimits::default()
         };
-        return match crate::backend::geometric_plan(problem, mode, &loaded.object, &loaded.cell, req.base, limits) {
+        return match crate::backend::geometric_plan(problem, mode, &loaded.object, &loaded.cell, q.base, limits) {
             Ok(plan) => Answer::Plan(plan),
             Err((exit::UNREADABLE, why)) => Answer::Fail(status::INVALID, why),
             Err((exit::BUDGET, why)) if CANCEL.load(Ordering::Relaxed) => Answer::Fail(status::TIMEOUT, why),
@@ -324,7 +332,7 @@ fn run(req: &PlanRequest, problem: &Problem, mode: Mode, loaded: &Loaded, remain
 }
 
 #[cfg(not(feature = "clingo"))]
-fn clingo(_: &PlanRequest, _: &Problem, _: Mode, _: Duration) -> Answer {
+fn clingo(_: &convert::PlanQuery, _: Duration) -> Answer {
     Answer::Fail(
         status::ERROR,
         "this worker was built without clingo (--features clingo)".into(),
@@ -332,14 +340,9 @@ fn clingo(_: &PlanRequest, _: &Problem, _: Mode, _: Duration) -> Answer {
 }
 
 #[cfg(feature = "clingo")]
-fn clingo(req: &PlanRequest, problem: &Problem, mode: Mode, remaining: Duration) -> Answer {
-    use artic_solver::asp::{self, AspOptions, AspOutcome, Strategy};
-    let strategy = match req.strategy {
-        0 => Strategy::Incremental,
-        1 => Strategy::Restart,
-        2 => Strategy::Optsat,
-        _ => Strategy::Choice,
-    };
+fn clingo(q: &convert::PlanQuery, remaining: Duration) -> Answer {
+    use artic_solver::asp::{self, AspOptions, AspOutcome};
+    let (problem, mode, strategy) = (&q.problem, q.mode, q.strategy);
     let opts = AspOptions {
         timeout: Some(remaining),
         ..AspOptions::default()

@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use artic_ipc::bus::{Bus, Sender};
-use artic_ipc::check::{self, Counters};
+use artic_ipc::check::{self, DropCounters};
 use artic_ipc::protocol::{
     self as proto, command, failure, feedback, qos, service, ArmCommand, ArmFeedback, SimObjectMotion,
 };
@@ -58,7 +58,7 @@ pub fn run(loaded: &Loaded, driver: &mut dyn ArmDriver) -> Result<()> {
     let commands = bus.receiver::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)?;
     let fb = bus.sender::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK)?;
     let motion = bus.sender::<SimObjectMotion>(service::SIM_OBJECT_MOTION, qos::SIM_OBJECT_MOTION)?;
-    let mut counters = Counters::default();
+    let mut counters = DropCounters::default();
     let mut running: Option<Running> = None;
     let mut unsafe_refused = 0u64;
     let mut last_step = Instant::now();

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use artic_ipc::bus::Bus;
-use artic_ipc::check::{self, Counters};
+use artic_ipc::check::{self, DropCounters};
 use artic_ipc::convert::side_of;
 use artic_ipc::protocol::{self as proto, qos, service, SimObjectMotion, TagPoseFrame, TAG_MISSING, TAG_VALID};
 use artic_ipc::settings::Loaded;
@@ -109,7 +109,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
         Bus::new(&format!("artic-camera-sim-{}", opts.source_id)).context("starting the camera's iceoryx2 node")?;
     let tx = bus.sender::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)?;
     let motions = bus.receiver::<SimObjectMotion>(service::SIM_OBJECT_MOTION, qos::SIM_OBJECT_MOTION)?;
-    let mut counters = Counters::default();
+    let mut counters = DropCounters::default();
     let period = Duration::from_secs_f64(1.0 / rate);
     let started = Instant::now();
     let mut next = started;

@@ -43,37 +43,7 @@ fn exclusive() -> MutexGuard<'static, ()> {
     CLINGO.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
 }
 
-/// How the ASP backend searches for a plan.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Strategy {
-    Incremental,
-    Restart,
-    Optsat,
-    Choice,
-}
-
-impl Strategy {
-    pub const ALL: [Strategy; 4] = [
-        Strategy::Incremental,
-        Strategy::Restart,
-        Strategy::Optsat,
-        Strategy::Choice,
-    ];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Strategy::Incremental => "incremental",
-            Strategy::Restart => "restart",
-            Strategy::Optsat => "optsat",
-            Strategy::Choice => "choice",
-        }
-    }
-
-    /// Are plans of this strategy shortest by construction (when it completes)?
-    pub fn guarantees_shortest(self) -> bool {
-        !matches!(self, Strategy::Choice)
-    }
-}
+pub use crate::model::Strategy;
 
 /// Where the encodings are read from.
 #[derive(Clone, Debug)]

@@ -5,10 +5,13 @@
 //! - [`consistency`]: the Consistency Checking module (§4.2), rules c1a…c14 plus k1…k6;
 //! - [`model`]: configurations, manipulation modes (forward, backward, both) and moves;
 //! - [`exact`]: shortest plans in closed form (the Action Planner, §4.3, without search);
-//! - [`search`]: A* with admissible heuristics and pluggable constraints (for geometry);
+//! - [`search`]: A* with admissible heuristics, budgets and pluggable constraints;
+//! - [`geometry`] and [`motion`]: object and cell models, the one definition of an
+//!   executable state and move (docs/geometry.md), the geometric planner's space;
 //! - [`goal`]: the Goal Checker (§4.4);
 //! - [`plan`] and [`validate`]: plans in JSON/ASP/PDDL and an independent validator;
-//! - [`perception`]: a frame of tag poses → a discrete configuration (assumption A4).
+//! - [`perception`]: a frame of tag poses → a discrete configuration (assumption A4);
+//! - `asp` (feature `clingo`): the paper's encodings on clingo.
 //!
 //! No async, no IPC, no clocks: everything here is testable with plain unit and
 //! property tests.

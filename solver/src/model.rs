@@ -323,6 +323,40 @@ impl Problem {
     }
 }
 
+/// How the ASP backend (`asp`, feature `clingo`) searches for a plan
+/// (docs/encodings.md). Here, not there, so that builds without clingo can
+/// name it (plan requests carry it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Strategy {
+    Incremental,
+    Restart,
+    Optsat,
+    Choice,
+}
+
+impl Strategy {
+    pub const ALL: [Strategy; 4] = [
+        Strategy::Incremental,
+        Strategy::Restart,
+        Strategy::Optsat,
+        Strategy::Choice,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Strategy::Incremental => "incremental",
+            Strategy::Restart => "restart",
+            Strategy::Optsat => "optsat",
+            Strategy::Choice => "choice",
+        }
+    }
+
+    /// Are plans of this strategy shortest by construction (when it completes)?
+    pub fn guarantees_shortest(self) -> bool {
+        !matches!(self, Strategy::Choice)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -124,10 +124,11 @@ impl<'a> System<'a> {
     }
 }
 
-const EXECUTING: u8 = 5;
-const GOAL_REACHED: u8 = 7;
-const PAUSED: u8 = 8;
-const FAULTED: u8 = 9;
+/// A state's code in `SupervisorStatus::state`, by its name in docs/supervisor.md.
+fn code(name: &str) -> u8 {
+    let names = artic_daemon::supervisor::machine::STATE_NAMES;
+    names.iter().position(|n| *n == name).expect("a state name") as u8 + 1
+}
 
 /// A person turns the link the arm is rotating, just after the rotation starts.
 /// Perception cannot see it (the link is between angles), the motion monitor can:
@@ -178,16 +179,16 @@ fn a_person_moving_the_turned_link_mid_rotation_stops_the_arm() {
 fn the_arm_killed_mid_action_faults_then_recovers_when_it_is_back() {
     let d = Domain::new("kill-arm");
     let mut s = System::start(&d);
-    s.wait_state(EXECUTING, Duration::from_secs(30));
+    s.wait_state(code("Executing"), Duration::from_secs(30));
     s.kill("arm");
-    s.wait_state(FAULTED, Duration::from_secs(5));
+    s.wait_state(code("Faulted"), Duration::from_secs(5));
     assert!(
         d.log("articd").contains("the arm process disconnected"),
         "{}",
         d.log("articd")
     );
     s.restart("arm", "artic-sim", &["arm"]);
-    s.wait_state(GOAL_REACHED, Duration::from_secs(60));
+    s.wait_state(code("GoalReached"), Duration::from_secs(60));
     assert!(d.log("articd").contains("the arm process is back: re-perceiving"));
 }
 
@@ -195,9 +196,9 @@ fn the_arm_killed_mid_action_faults_then_recovers_when_it_is_back() {
 fn the_camera_killed_pauses_then_recovers_when_it_is_back() {
     let d = Domain::new("kill-camera");
     let mut s = System::start(&d);
-    s.wait_state(EXECUTING, Duration::from_secs(30));
+    s.wait_state(code("Executing"), Duration::from_secs(30));
     s.kill("camera");
-    let paused = s.wait_state(PAUSED, Duration::from_secs(5));
+    let paused = s.wait_state(code("Paused"), Duration::from_secs(5));
     assert_eq!(paused.steps, 0, "the plan is dropped when paused");
     assert!(
         d.log("articd").contains("no valid tag poses for"),
@@ -207,7 +208,7 @@ fn the_camera_killed_pauses_then_recovers_when_it_is_back() {
     // A restarted camera simulates the object afresh (from the KB's start): the
     // supervisor plans from whatever it perceives.
     s.restart("camera", "artic-sim", &["camera"]);
-    s.wait_state(GOAL_REACHED, Duration::from_secs(60));
+    s.wait_state(code("GoalReached"), Duration::from_secs(60));
     assert!(d.log("articd").contains("tag poses are back: re-perceiving"));
 }
 
@@ -215,11 +216,11 @@ fn the_camera_killed_pauses_then_recovers_when_it_is_back() {
 fn articd_killed_and_restarted_carries_on_from_the_perceived_state() {
     let d = Domain::new("kill-articd");
     let mut s = System::start(&d);
-    s.wait_state(EXECUTING, Duration::from_secs(30));
+    s.wait_state(code("Executing"), Duration::from_secs(30));
     s.kill("articd");
     s.restart("articd", "articd", &[]);
     let log2 = || d.log("articd-2");
-    s.wait_state(GOAL_REACHED, Duration::from_secs(60));
+    s.wait_state(code("GoalReached"), Duration::from_secs(60));
     // It removed the dead articd's iceoryx2 resources, and planned from what it saw
     // (a new plan from request 1), not from the old one.
     assert!(
@@ -238,10 +239,10 @@ fn articd_killed_and_restarted_carries_on_from_the_perceived_state() {
 fn a_frozen_camera_is_stale_and_pauses() {
     let d = Domain::new("frozen");
     let s = System::start_with(&d, &[], &["--freeze-after", "1.5"], &[], [&[], &[]]);
-    s.wait_state(PAUSED, Duration::from_secs(30));
+    s.wait_state(code("Paused"), Duration::from_secs(30));
     // Paused, the frozen frames keep coming: dropped as stale and counted.
     let dropped = s.wait_status(Duration::from_secs(30), |st| {
-        st.state == PAUSED && st.frames_dropped > 0
+        st.state == code("Paused") && st.frames_dropped > 0
     });
     assert!(dropped.is_some(), "stale frames are dropped and counted");
     assert!(
@@ -257,7 +258,7 @@ fn a_tag_missing_from_every_third_frame_is_passed_over_and_the_goal_reached() {
     // satisfied unless frames missing a tag are passed over (perception.missing_tag_frames).
     let d = Domain::new("dropped-tags");
     let s = System::start_with(&d, &[], &["--drop-tag-every", "3"], &[], [&[], &[]]);
-    s.wait_state(GOAL_REACHED, Duration::from_secs(60));
+    s.wait_state(code("GoalReached"), Duration::from_secs(60));
     drop(s);
     // The same camera with none passed over: the object is never stable, nothing is planned.
     let d = Domain::new("dropped-tags-strict");
@@ -281,7 +282,7 @@ fn a_tag_missing_from_every_third_frame_is_passed_over_and_the_goal_reached() {
 fn a_camera_at_ten_times_the_rate_is_kept_up_with() {
     let d = Domain::new("fast-camera");
     let s = System::start_with(&d, &[], &["--rate-hz", "300"], &[], [&[], &[]]);
-    let done = s.wait_state(GOAL_REACHED, Duration::from_secs(60));
+    let done = s.wait_state(code("GoalReached"), Duration::from_secs(60));
     assert!(done.frames_accepted > 300, "{}", done.frames_accepted);
     // A frame read more than perception.max_frame_age_ms (500 ms) after its capture
     // is dropped as stale: none dropped means articd never fell that far behind.
@@ -292,7 +293,7 @@ fn a_camera_at_ten_times_the_rate_is_kept_up_with() {
 fn success_reported_without_motion_is_caught_and_replanned() {
     let d = Domain::new("ghost");
     let s = System::start_with(&d, &[], &[], &["--fault", "ghost@1"], [&[], &[]]);
-    s.wait_state(GOAL_REACHED, Duration::from_secs(60));
+    s.wait_state(code("GoalReached"), Duration::from_secs(60));
     let log = d.log("articd");
     // Caught by the verify timeout (perception still shows the start, or — when a
     // frame with a missing tag came last — no discrete state, so it re-perceives),
@@ -336,11 +337,11 @@ fn a_hung_worker_is_bypassed_and_garbage_workers_fault() {
     let d = Domain::new("hung-worker");
     let edits = [("planning", "timeout_ms", Value::Integer(800))];
     let s = System::start_with(&d, &edits, &[], &[], [&["--fault", "hang"], &[]]);
-    s.wait_state(GOAL_REACHED, Duration::from_secs(60));
+    s.wait_state(code("GoalReached"), Duration::from_secs(60));
     drop(s);
     let d = Domain::new("garbage-workers");
     let s = System::start_with(&d, &edits, &[], &[], [&["--fault", "garbage"], &["--fault", "garbage"]]);
-    s.wait_state(FAULTED, Duration::from_secs(30));
+    s.wait_state(code("Faulted"), Duration::from_secs(30));
     let log = d.log("articd");
     assert!(
         log.contains("plan requests failed in a row") && log.contains("invalid reply"),
@@ -360,7 +361,7 @@ fn an_unsafe_plan_is_rejected_and_the_next_worker_plans_a_safe_one() {
         ("planning", "mode", Value::String("forward".into())),
     ];
     let s = System::start_with(&d, &edits, &[], &[], [&["--fault", "unsafe"], &[]]);
-    let done = s.wait_state(GOAL_REACHED, Duration::from_secs(60));
+    let done = s.wait_state(code("GoalReached"), Duration::from_secs(60));
     let log = d.log("articd");
     assert!(done.plans_rejected >= 1, "{log}");
     assert!(log.contains("geometric re-validation"), "{log}");
@@ -387,9 +388,9 @@ fn a_camera_clock_jump_drops_its_frames_pauses_then_recovers() {
     for (name, jump) in [("clock-ahead", "0:+5000:3"), ("clock-behind", "0:-5000:3")] {
         let d = Domain::new(name);
         let s = System::start_with(&d, &[], &["--clock-jump", jump], &[], [&[], &[]]);
-        let paused = s.wait_state(PAUSED, Duration::from_secs(30));
+        let paused = s.wait_state(code("Paused"), Duration::from_secs(30));
         assert!(paused.frames_dropped > 0, "{name}");
-        s.wait_state(GOAL_REACHED, Duration::from_secs(60));
+        s.wait_state(code("GoalReached"), Duration::from_secs(60));
         let log = d.log("articd");
         assert!(log.contains("no valid tag poses"), "{name}: {log}");
         assert!(log.contains("tag poses are back"), "{name}: {log}");
@@ -416,5 +417,5 @@ fn processes_killed_while_starting_leave_nothing_that_blocks_the_next_start() {
         }
     }
     let s = System::start(&d);
-    s.wait_state(GOAL_REACHED, Duration::from_secs(60));
+    s.wait_state(code("GoalReached"), Duration::from_secs(60));
 }

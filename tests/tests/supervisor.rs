@@ -148,15 +148,17 @@ fn sigterm_to_articd_stops_it_cleanly_within_two_seconds() {
     let rx = bus
         .receiver::<SupervisorStatus>(service::SUPERVISOR_STATUS, qos::SUPERVISOR_STATUS)
         .unwrap();
+    let names = artic_daemon::supervisor::machine::STATE_NAMES;
+    let executing = names.iter().position(|n| *n == "Executing").unwrap() as u8 + 1;
     eventually(Duration::from_secs(30), || {
         rx.wait(Duration::from_millis(50)).unwrap();
-        let mut executing = None;
+        let mut seen = None;
         while let Some(s) = rx.receive().unwrap() {
-            if s.state == 5 {
-                executing = Some(());
+            if s.state == executing {
+                seen = Some(());
             }
         }
-        executing
+        seen
     })
     .unwrap_or_else(|| panic!("never Executing: {}", d.log("articd")));
     // `artic status`, another process, sees it too.

@@ -648,11 +648,11 @@ pub struct PlanServer {
 }
 
 /// A received plan request with the means to answer it.
-pub type ActivePlan =
+pub type ActivePlanRequest =
     iceoryx2::active_request::ActiveRequest<ipc::Service, protocol::PlanRequest, (), protocol::PlanReply, ()>;
 
 impl PlanServer {
-    pub fn receive(&self) -> Result<Option<ActivePlan>, BusError> {
+    pub fn receive(&self) -> Result<Option<ActivePlanRequest>, BusError> {
         self.server.receive().map_err(err("receiving a plan request"))
     }
 
@@ -665,7 +665,7 @@ impl PlanServer {
     /// Answers `request` with a reply written in place by `fill`, and wakes the client.
     pub fn reply_with(
         &self,
-        request: &ActivePlan,
+        request: &ActivePlanRequest,
         fill: impl FnOnce(&mut protocol::PlanReply),
     ) -> Result<(), BusError> {
         let mut reply = request.loan().map_err(err("loaning a plan reply"))?;

@@ -1,6 +1,6 @@
 //! Validation of every received message, before anything else reads it.
 //!
-//! An invalid message is dropped and counted ([`Counters`]) by the receiver; it
+//! An invalid message is dropped and counted ([`DropCounters`]) by the receiver; it
 //! never panics and never reaches the planner. The checks are the protocol's
 //! contract (docs/ipc.md); semantic checks (is this configuration consistent? does
 //! this frame show a discrete state?) come after, in the solver core.
@@ -92,12 +92,12 @@ impl Reject {
 
 /// Accepted and dropped messages of one receiver, by reason.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
-pub struct Counters {
+pub struct DropCounters {
     pub accepted: u64,
     pub dropped: [u64; RejectKind::ALL.len()],
 }
 
-impl Counters {
+impl DropCounters {
     /// Counts one check result and passes it on.
     pub fn record<T>(&mut self, r: Result<T, Reject>) -> Result<T, Reject> {
         match &r {
@@ -116,7 +116,7 @@ impl Counters {
     }
 }
 
-impl fmt::Display for Counters {
+impl fmt::Display for DropCounters {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "accepted {}", self.accepted)?;
         for k in RejectKind::ALL {
@@ -481,7 +481,7 @@ mod tests {
 
     #[test]
     fn counters_count_by_kind() {
-        let mut c = Counters::default();
+        let mut c = DropCounters::default();
         let mut bad = good_frame(5);
         bad.version = 0;
         let _ = c.record(frame(&good_frame(5), &FrameLimits::new(5), NOW));

@@ -1,11 +1,12 @@
 //! Between protocol payloads and the solver core's types. Call only on messages
 //! that passed [`crate::check`].
 
-use artic_solver::model::{Mode, Problem, Side};
+use artic_solver::model::{Mode, Problem, Side, Strategy};
 use artic_solver::motion::ArmSide;
 use artic_solver::plan::{Action, Plan};
 
 use crate::protocol::*;
+use crate::settings::Backend;
 
 pub fn mode_code(m: Mode) -> u8 {
     match m {
@@ -107,13 +108,59 @@ pub fn fill_request(r: &mut PlanRequest, problem: &Problem, mode: Mode) {
     }
 }
 
-/// The problem and mode of a checked request.
-pub fn request_problem(r: &PlanRequest) -> Result<(Problem, Mode), String> {
+/// A plan request in the solver's terms (codes converted here, once).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanQuery {
+    pub problem: Problem,
+    pub mode: Mode,
+    pub backend: Backend,
+    /// Plan with the object and cell models (native backend only).
+    pub geometry: bool,
+    /// For clingo.
+    pub strategy: Strategy,
+    /// The object's base point p(0), metres.
+    pub base: [f64; 2],
+}
+
+/// A checked request as a [`PlanQuery`]; an unknown code is an error, never a default.
+pub fn plan_query(r: &PlanRequest) -> Result<PlanQuery, String> {
     let n = usize::from(r.links);
     let goals: Vec<Option<u16>> = r.goal_deg[..n].iter().map(|&g| (g != NO_GOAL).then_some(g)).collect();
     let problem = Problem::from_degrees(r.granularity, &r.start_deg[..n], &goals).map_err(|e| e.to_string())?;
     let mode = mode_of(r.mode).ok_or_else(|| format!("unknown mode code {}", r.mode))?;
-    Ok((problem, mode))
+    let backend = match r.backend {
+        backend::NATIVE => Backend::Native,
+        backend::CLINGO => Backend::Clingo,
+        c => return Err(format!("unknown backend code {c}")),
+    };
+    let geometry = match r.geometry {
+        0 => false,
+        1 => true,
+        c => return Err(format!("geometry flag {c} (0 or 1)")),
+    };
+    let strategy = match r.strategy {
+        strategy::INCREMENTAL => Strategy::Incremental,
+        strategy::RESTART => Strategy::Restart,
+        strategy::OPTSAT => Strategy::Optsat,
+        strategy::CHOICE => Strategy::Choice,
+        c => return Err(format!("unknown strategy code {c}")),
+    };
+    Ok(PlanQuery {
+        problem,
+        mode,
+        backend,
+        geometry,
+        strategy,
+        base: r.base,
+    })
+}
+
+/// The wire code of a backend.
+pub fn backend_code(b: Backend) -> u8 {
+    match b {
+        Backend::Native => backend::NATIVE,
+        Backend::Clingo => backend::CLINGO,
+    }
 }
 
 /// Writes a plan into a reply (status PLAN). Errors when it does not fit.
@@ -161,7 +208,20 @@ mod tests {
             };
             fill_request(&mut r, &problem, mode);
             assert_eq!(crate::check::plan_request(&r), Ok(()));
-            assert_eq!(request_problem(&r).unwrap(), (problem.clone(), mode));
+            let q = plan_query(&r).unwrap();
+            assert_eq!(
+                (&q.problem, q.mode, q.backend, q.geometry),
+                (&problem, mode, Backend::Native, false)
+            );
+            for bad in [
+                |r: &mut PlanRequest| r.backend = 2,
+                |r: &mut PlanRequest| r.geometry = 2,
+                |r: &mut PlanRequest| r.strategy = 4,
+            ] {
+                let mut b = r;
+                bad(&mut b);
+                assert!(plan_query(&b).is_err());
+            }
             let moves = exact::plan(problem.steps(), &problem.initial, &problem.goals, mode).unwrap();
             let plan = Plan::from_moves(&problem, mode, &moves, true);
             let mut reply = PlanReply::default();

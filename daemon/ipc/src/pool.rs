@@ -6,13 +6,14 @@
 //! request is not failed: it is sent again every [`UNSERVED_PAUSE`] until a worker
 //! serves or the deadline passes.
 //!
-//! Blocking, for the thread that owns the iceoryx2 ports (ports are not `Send`).
+//! Non-blocking ([`Pool::start`], [`Pool::poll`]) for the thread that owns the
+//! iceoryx2 ports (ports are not `Send`); [`Pool::request`] blocks, for tools and tests.
 
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 use crate::bus::{Bus, BusError, PendingPlan, PlanClient, Receiver, NOT_SERVING};
-use crate::check::{self, Counters};
+use crate::check::{self, DropCounters};
 use crate::protocol::{self as proto, qos, service, worker, PlanReply, PlanRequest, WorkerStatus};
 
 /// Pause before a request no worker could take is sent again.
@@ -37,8 +38,8 @@ pub struct Pool {
     status: Receiver<WorkerStatus>,
     /// Last status per worker id.
     pub workers: BTreeMap<u32, WorkerStatus>,
-    pub replies: Counters,
-    pub statuses: Counters,
+    pub replies: DropCounters,
+    pub statuses: DropCounters,
     next: usize,
 }
 
@@ -48,8 +49,8 @@ impl Pool {
             clients: (0..n).map(|i| bus.plan_client(i)).collect::<Result<_, _>>()?,
             status: bus.receiver::<WorkerStatus>(service::WORKER_STATUS, qos::WORKER_STATUS)?,
             workers: BTreeMap::new(),
-            replies: Counters::default(),
-            statuses: Counters::default(),
+            replies: DropCounters::default(),
+            statuses: DropCounters::default(),
             next: 0,
         })
     }

@@ -185,6 +185,14 @@ pub mod backend {
     pub const CLINGO: u8 = 1;
 }
 
+/// `PlanRequest::strategy` codes (clingo; docs/encodings.md).
+pub mod strategy {
+    pub const INCREMENTAL: u8 = 0;
+    pub const RESTART: u8 = 1;
+    pub const OPTSAT: u8 = 2;
+    pub const CHOICE: u8 = 3;
+}
+
 /// A plan request for one configuration.
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
 #[type_name("artic.PlanRequest.v1")]

@@ -336,26 +336,28 @@ impl fmt::Display for Transition {
 
 #[derive(Clone, Debug)]
 pub struct Supervisor {
-    pub state: State,
-    pub params: Params,
+    state: State,
+    params: Params,
     /// The configuration perceived now (None while frames are not a discrete state).
-    pub latest: Option<Config>,
+    latest: Option<Config>,
     /// The last configuration perceived (kept while the object moves), for operators.
-    pub last_seen: Option<Config>,
-    pub base: [f64; 2],
-    pub plan: Option<ActivePlan>,
+    last_seen: Option<Config>,
+    base: [f64; 2],
+    plan: Option<ActivePlan>,
     /// A plan that arrived while the arm was still busy.
     pending: Option<(Config, Vec<Action>)>,
-    pub arm_present: bool,
-    pub counters: Counters,
-    pub last_replan_cause: String,
+    arm_present: bool,
+    counters: Counters,
+    last_replan_cause: String,
     failures_in_row: u32,
     /// The configuration a no-plan or repeated failure faulted on: only another one retries.
     faulted_on: Option<Config>,
     not_discrete_since_ms: Option<u64>,
+    /// Why the last frame was not a discrete state (for the fault's message).
+    not_discrete_reason: Option<String>,
     now_ms: u64,
     next_id: u64,
-    pub episode: u64,
+    episode: u64,
 }
 
 impl Supervisor {
@@ -374,6 +376,7 @@ impl Supervisor {
             failures_in_row: 0,
             faulted_on: None,
             not_discrete_since_ms: None,
+            not_discrete_reason: None,
             now_ms: 0,
             next_id: 0,
             episode: 1,
@@ -383,6 +386,34 @@ impl Supervisor {
     fn id(&mut self) -> u64 {
         self.next_id += 1;
         self.next_id
+    }
+
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// The plan being executed (or last executed), if any.
+    pub fn plan(&self) -> Option<&ActivePlan> {
+        self.plan.as_ref()
+    }
+
+    pub fn counters(&self) -> &Counters {
+        &self.counters
+    }
+
+    /// The episode number (see [`Counters`]).
+    pub fn episode(&self) -> u64 {
+        self.episode
+    }
+
+    /// The last configuration perceived (kept while the object moves), for operators.
+    pub fn last_seen(&self) -> Option<&Config> {
+        self.last_seen.as_ref()
+    }
+
+    /// Why the last replan happened.
+    pub fn last_replan_cause(&self) -> &str {
+        &self.last_replan_cause
     }
 
     /// The step and length of the plan in execution, if any.
@@ -695,8 +726,9 @@ impl Supervisor {
                             .is_some_and(|t| now_ms.saturating_sub(t) > self.params.recovery_timeout_ms) =>
                     {
                         let cause = format!(
-                            "the object has not been in a discrete state for {} ms: a human must put it back",
-                            self.params.recovery_timeout_ms
+                            "the object has not been in a discrete state for {} ms: a human must put it back (last frame: {})",
+                            self.params.recovery_timeout_ms,
+                            self.not_discrete_reason.as_deref().unwrap_or("not a discrete state")
                         );
                         self.goto(
                             Faulted {
@@ -712,7 +744,7 @@ impl Supervisor {
             Event::NotDiscrete { reason, at_ms } => {
                 self.latest = None;
                 self.not_discrete_since_ms.get_or_insert(at_ms);
-                let _ = reason;
+                self.not_discrete_reason = Some(reason);
                 None
             }
             Event::Perceived { config, base, at_ms } => {
@@ -720,6 +752,7 @@ impl Supervisor {
                 self.last_seen = Some(config.clone());
                 self.base = base;
                 self.not_discrete_since_ms = None;
+                self.not_discrete_reason = None;
                 self.now_ms = self.now_ms.max(at_ms);
                 match self.state.clone() {
                     Starting | Paused { .. } => None,

@@ -78,10 +78,7 @@ impl Send {
     /// Writes the request into a wire record.
     pub fn fill(&self, r: &mut proto::PlanRequest) {
         convert::fill_request(r, &self.problem, self.mode);
-        r.backend = match self.backend {
-            Backend::Native => proto::backend::NATIVE,
-            Backend::Clingo => proto::backend::CLINGO,
-        };
+        r.backend = convert::backend_code(self.backend);
         r.geometry = u8::from(self.geometry);
         r.base = self.base;
     }

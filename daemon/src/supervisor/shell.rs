@@ -20,7 +20,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use artic_ipc::bus::Bus;
-use artic_ipc::check::{self, Counters as DropCounters};
+use artic_ipc::check::{self, DropCounters};
 use artic_ipc::convert;
 use artic_ipc::logging::{self, LogFormat};
 use artic_ipc::pool::{InFlight, Pool};
@@ -260,7 +260,7 @@ fn core_thread(l: &Loaded, sd: &sdnotify::Notifier, shutdown: &mpsc::Receiver<()
         }
     }
     let _ = sd.notify("STOPPING=1");
-    let c = &core.sup.counters;
+    let c = core.sup.counters();
     tracing::info!(
         replans = c.replans,
         actions = c.actions_done,
@@ -296,10 +296,10 @@ impl Core<'_> {
 
     fn log_transition(&self, t: &Transition) {
         let (step, steps) = self.sup.progress();
-        let plan = self.sup.plan.as_ref().map_or(0, |p| p.id);
-        let span = tracing::info_span!("supervisor", episode = self.sup.episode, plan, step);
+        let plan = self.sup.plan().map_or(0, |p| p.id);
+        let span = tracing::info_span!("supervisor", episode = self.sup.episode(), plan, step);
         let _e = span.enter();
-        tracing::info!(from = t.from, to = t.to, cause = %t.cause, steps, replans = self.sup.counters.replans, "transition");
+        tracing::info!(from = t.from, to = t.to, cause = %t.cause, steps, replans = self.sup.counters().replans, "transition");
         let _ = self.sd.notify(&format!("STATUS={}: {}", t.to, t.cause));
     }
 
@@ -307,12 +307,12 @@ impl Core<'_> {
         self.last_status = Instant::now();
         let sup = &self.sup;
         let (step, steps) = sup.progress();
-        let c = &sup.counters;
+        let c = sup.counters();
         let mut st = SupervisorStatus {
-            state: sup.state.code(),
-            fault: sup.state.fault_code(),
-            episode: sup.episode,
-            plan_id: sup.plan.as_ref().map_or(0, |p| p.id),
+            state: sup.state().code(),
+            fault: sup.state().fault_code(),
+            episode: sup.episode(),
+            plan_id: sup.plan().map_or(0, |p| p.id),
             step: step as u32,
             steps: steps as u32,
             replans: c.replans,
@@ -328,11 +328,11 @@ impl Core<'_> {
             time_ns: proto::monotonic_ns(),
             ..Default::default()
         };
-        if let Some(cfg) = &sup.last_seen {
+        if let Some(cfg) = sup.last_seen() {
             st.links = cfg.len() as u16;
             st.config_deg[..cfg.len()].copy_from_slice(cfg);
         }
-        st.cause_len = proto::write_reason(&mut st.last_replan_cause, &sup.last_replan_cause);
+        st.cause_len = proto::write_reason(&mut st.last_replan_cause, sup.last_replan_cause());
         ports.status_tx.send_with(|s| *s = st)?;
         Ok(())
     }

@@ -140,18 +140,22 @@ fn figure4_reaches_its_goal_action_by_action() {
     assert!(s.handle(perceived(&GOAL, t + 1)).0.is_empty());
 }
 
-#[test]
-fn the_guards_verdicts_go_through_the_machine() {
+/// A supervisor executing the first action of Figure 4's plan, and that command's id.
+fn executing() -> (Supervisor, u64) {
     let mut s = running();
     let (c, _) = s.handle(perceived(&START, 1));
-    let (r, _) = only_request(&c);
+    let (request, _) = only_request(&c);
     let (c, _) = s.handle(Event::PlanReply {
-        request: r,
+        request,
         outcome: PlanOutcome::Plan(plan_from(&START)),
     });
-    let Some(Command::Execute { command, .. }) = c.first().cloned() else {
-        panic!("{c:?}")
-    };
+    let (command, _) = only_execute(&c);
+    (s, command)
+}
+
+#[test]
+fn the_guards_verdicts_go_through_the_machine() {
+    let (mut s, command) = executing();
     // A stale verdict (another command) changes nothing.
     let (c, t) = s.handle(Event::MotionUnsafe {
         command: command + 100,
@@ -167,16 +171,7 @@ fn the_guards_verdicts_go_through_the_machine() {
     assert!(t.is_none() && matches!(s.state, State::Executing { .. }));
     assert_eq!(s.counters.commands_stopped, 1);
     // A blocked command never reached the arm: replanned from what is perceived.
-    let mut s = running();
-    let (c, _) = s.handle(perceived(&START, 1));
-    let (r, _) = only_request(&c);
-    let (c, _) = s.handle(Event::PlanReply {
-        request: r,
-        outcome: PlanOutcome::Plan(plan_from(&START)),
-    });
-    let Some(Command::Execute { command, .. }) = c.first().cloned() else {
-        panic!("{c:?}")
-    };
+    let (mut s, command) = executing();
     let (c, t) = s.handle(Event::CommandBlocked {
         command,
         reason: "link 2 is at 90°".into(),
