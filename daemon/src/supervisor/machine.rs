@@ -599,6 +599,18 @@ impl Supervisor {
         self.execute(0, out, &format!("plan {id} ({n} actions) adopted"))
     }
 
+    /// The running action did not happen (failed, or blocked before it left):
+    /// replan from what is perceived, or wait for a discrete state.
+    fn action_failed(&mut self, why: String, out: &mut Vec<Command>) -> Option<String> {
+        match self.latest.clone() {
+            Some(cfg) => self.replan(cfg, false, out, why),
+            None => {
+                self.last_replan_cause = why.clone();
+                self.goto(State::AwaitingPerception, why)
+            }
+        }
+    }
+
     /// The action `step` is confirmed by perception.
     fn step_done(&mut self, step: usize, out: &mut Vec<Command>) -> Option<String> {
         self.counters.actions_done += 1;
@@ -906,13 +918,7 @@ impl Supervisor {
                 Executing { step, command: c, .. } if c == command => {
                     self.counters.commands_blocked += 1;
                     let why = format!("action {} blocked by the supervisor's safety check: {reason}", step + 1);
-                    match self.latest.clone() {
-                        Some(cfg) => self.replan(cfg, false, out, why),
-                        None => {
-                            self.last_replan_cause = why.clone();
-                            self.goto(AwaitingPerception, why)
-                        }
-                    }
+                    self.action_failed(why, out)
                 }
                 _ => None,
             },
@@ -946,14 +952,7 @@ impl Supervisor {
                 }
                 (Executing { step, command: c, .. }, ArmEvent::Failed { reason }) if c == command => {
                     self.counters.arm_failures += 1;
-                    let why = format!("action {} failed: {reason}", step + 1);
-                    match self.latest.clone() {
-                        Some(cfg) => self.replan(cfg, false, out, why),
-                        None => {
-                            self.last_replan_cause = why.clone();
-                            self.goto(AwaitingPerception, why)
-                        }
-                    }
+                    self.action_failed(format!("action {} failed: {reason}", step + 1), out)
                 }
                 (
                     Planning {
