@@ -190,6 +190,10 @@ pub struct SupervisorSection {
     /// where its plan placed it (distance of the pivot joint), metres; otherwise it
     /// is blocked and the supervisor replans. At most the cell's `edge_clearance`.
     pub max_base_shift_m: f64,
+    /// Inconsistent frames in a row before the motion monitor stops a running
+    /// command: 1 stops at the first (the arm moves on for no frame period); 2
+    /// tolerates one mis-detected tag, at the cost of one frame period of motion.
+    pub monitor_confirm_frames: u32,
 }
 
 impl Default for SupervisorSection {
@@ -201,6 +205,7 @@ impl Default for SupervisorSection {
             recovery_timeout_ms: 5000,
             max_plan_failures: 3,
             max_base_shift_m: 0.008,
+            monitor_confirm_frames: 1,
         }
     }
 }
@@ -383,6 +388,9 @@ impl Settings {
         }
         if sup.max_plan_failures == 0 {
             return Err(value("supervisor.max_plan_failures", "must be at least 1".into()));
+        }
+        if sup.monitor_confirm_frames == 0 {
+            return Err(value("supervisor.monitor_confirm_frames", "must be at least 1".into()));
         }
         if !(sup.max_base_shift_m.is_finite() && sup.max_base_shift_m > 0.0) {
             return Err(value(

@@ -34,6 +34,8 @@ pub struct GuardParams {
     pub speed_deg_s: f64,
     /// How far the perceived pivot may lie from the plan's, metres.
     pub max_base_shift_m: f64,
+    /// Inconsistent frames in a row before the monitor stops a command.
+    pub confirm_frames: u32,
 }
 
 /// What one frame says about the command the guard watches.
@@ -68,6 +70,7 @@ impl GuardParams {
             tolerance_deg: l.settings.perception.tolerances().angle_deg,
             speed_deg_s: l.settings.arm.speed_deg_s,
             max_base_shift_m: l.settings.supervisor.max_base_shift_m,
+            confirm_frames: l.settings.supervisor.monitor_confirm_frames,
         }
     }
 }
@@ -84,7 +87,7 @@ impl Guard {
         let p = &self.params;
         self.watching = seen.map(|(cfg, _)| {
             (
-                Monitor::new(command, action, cfg, p.granularity, p.tolerance_deg, p.speed_deg_s),
+                Monitor::new(command, action, cfg, p.granularity, p.tolerance_deg, p.speed_deg_s, p.confirm_frames),
                 *action,
             )
         });

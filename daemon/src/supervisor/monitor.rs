@@ -12,7 +12,9 @@
 //! - the turned joint stays on the command's arc and moves no faster than the
 //!   arm turns (plus the tolerance) since the last frame that was consistent.
 //!
-//! Two inconsistent frames in a row (one may be a mis-detected tag) stop the arm.
+//! `confirm` inconsistent frames in a row stop the arm (settings:
+//! `supervisor.monitor_confirm_frames`, default 1: at the first; 2 tolerates one
+//! mis-detected tag, and lets the arm move on for one more frame period).
 //! Pure: the shell feeds it frames and sends the stop.
 
 use artic_solver::model::Side;
@@ -60,6 +62,8 @@ pub struct Monitor {
     /// The last consistent frame: progress along the arc (degrees) and capture time (ns).
     last: Option<(f64, u64)>,
     strikes: u32,
+    /// Inconsistent frames in a row that stop the command (at least 1).
+    confirm: u32,
     tolerance_deg: f64,
     speed_deg_s: f64,
 }
@@ -73,6 +77,7 @@ impl Monitor {
         granularity: u16,
         tolerance_deg: f64,
         speed_deg_s: f64,
+        confirm: u32,
     ) -> Self {
         let mv = action.to_move(granularity);
         let g = f64::from(granularity);
@@ -90,6 +95,7 @@ impl Monitor {
             start,
             last: None,
             strikes: 0,
+            confirm: confirm.max(1),
             tolerance_deg,
             speed_deg_s,
         }
@@ -162,8 +168,8 @@ impl Monitor {
         self.strikes = 0;
     }
 
-    /// One frame of tag poses (a frame missing a tag is not judged). After two
-    /// inconsistent frames in a row: `Stop(why)`, or `Moved` when a person turned
+    /// One frame of tag poses (a frame missing a tag is not judged). After
+    /// `confirm` inconsistent frames in a row: `Stop(why)`, or `Moved` when a person turned
     /// one joint beyond both grippers by whole steps — the caller decides whether
     /// the command may finish with that change ([`Monitor::accept`]) or must stop.
     pub fn frame(&mut self, tags: &[Tag], capture_ns: u64) -> Verdict {
@@ -184,7 +190,7 @@ impl Monitor {
             }
             Ok((progress, Some((joint, delta)))) => {
                 self.strikes += 1;
-                if self.strikes >= 2 {
+                if self.strikes >= self.confirm {
                     self.last = Some((progress, capture_ns));
                     Verdict::Moved { joint, delta }
                 } else {
@@ -193,7 +199,7 @@ impl Monitor {
             }
             Err(why) => {
                 self.strikes += 1;
-                if self.strikes >= 2 {
+                if self.strikes >= self.confirm {
                     Verdict::Stop(why)
                 } else {
                     Verdict::Fine
@@ -237,7 +243,7 @@ pub(super) mod tests {
     proptest! {
         /// Against the simulated world: the command's own motion, frame by frame at
         /// 30 Hz and the arm's speed, is never stopped; a person turning any joint by
-        /// 90° part-way through is stopped within two frames.
+        /// 90° part-way through is stopped within `confirm` frames.
         #[test]
         fn the_commands_own_motion_passes_and_a_persons_turn_is_stopped(
             start in proptest::collection::vec(0u16..4, 5),
@@ -247,6 +253,7 @@ pub(super) mod tests {
             person in 0usize..5,
             person_up in any::<bool>(),
             at in 1usize..14,
+            confirm in 1u32..=2,
         ) {
             let forward = forward || link == 5; // link 5 has no link 6 to hold
             let start: Vec<u16> = start.iter().map(|s| s * 90).collect();
@@ -256,7 +263,7 @@ pub(super) mod tests {
             let speed = 180.0;
             let step = speed / 30.0; // degrees per frame
             // The command alone.
-            let mut m = Monitor::new(1, &a, &start, 90, 10.0, speed);
+            let mut m = Monitor::new(1, &a, &start, 90, 10.0, speed, confirm);
             let mut w = World::new(object(5), [0.5, 0.0], &start);
             let mut t = 0u64;
             for _ in 0..(90.0 / step) as usize {
@@ -266,7 +273,7 @@ pub(super) mod tests {
             }
             // With a person turning one joint by 90° after `at` frames (links from
             // `person + 1` on turn with it, as a forward move of that link would).
-            let mut m = Monitor::new(1, &a, &start, 90, 10.0, speed);
+            let mut m = Monitor::new(1, &a, &start, 90, 10.0, speed, confirm);
             let mut w = World::new(object(5), [0.5, 0.0], &start);
             let mut t = 0u64;
             let mut stopped_after = None;
@@ -285,7 +292,8 @@ pub(super) mod tests {
                     break;
                 }
             }
-            prop_assert!(stopped_after.is_some_and(|f| f <= at + 1), "{stopped_after:?}, person at frame {at}");
+            let last = at + confirm as usize - 1;
+            prop_assert!(stopped_after.is_some_and(|f| f <= last), "{stopped_after:?}, person at frame {at}, confirm {confirm}");
         }
     }
 
@@ -296,7 +304,7 @@ pub(super) mod tests {
         let start = [0u16, 90, 90, 180, 180];
         // Backward: link 4 held, link 3 turned; joint 1 (links 1–2) is before them.
         let a = action(3, false, 90, true);
-        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0);
+        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0, 2);
         let mut w = World::new(object(5), [0.5, 0.0], &start);
         w.rotate(2, Side::Forward, 90.0);
         assert_eq!(m.frame(&w.perception_tags(), 1), Verdict::Fine);
@@ -307,7 +315,7 @@ pub(super) mod tests {
     fn one_bad_frame_is_not_enough_and_a_missing_tag_is_not_judged() {
         let start = [0u16, 90, 90, 180, 180];
         let a = action(3, true, 90, true);
-        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0);
+        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0, 2);
         let w = World::new(object(5), [0.5, 0.0], &start);
         let mut bad = World::new(object(5), [0.5, 0.0], &start);
         bad.rotate(5, Side::Forward, 90.0);
@@ -327,7 +335,7 @@ pub(super) mod tests {
         // At the grippers (joint 2, between the held and the turned link's neighbour): a stop.
         let mut grip = World::new(object(5), [0.5, 0.0], &start);
         grip.rotate(2, Side::Forward, 90.0);
-        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0);
+        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0, 2);
         assert_eq!(m.frame(&grip.perception_tags(), 1), Verdict::Fine);
         let why = m.frame(&grip.perception_tags(), 2);
         assert!(
