@@ -191,8 +191,9 @@ pub struct SupervisorSection {
     /// is blocked and the supervisor replans. At most the cell's `edge_clearance`.
     pub max_base_shift_m: f64,
     /// Inconsistent frames in a row before the motion monitor stops a running
-    /// command: 1 stops at the first (the arm moves on for no frame period); 2
-    /// tolerates one mis-detected tag, at the cost of one frame period of motion.
+    /// command: 2 (default) tolerates one noisy or mis-detected frame, at the cost
+    /// of one frame period of motion; 1 stops at the first (measured in
+    /// docs/reliability.md: it stops on 3–4° noise and can livelock).
     pub monitor_confirm_frames: u32,
 }
 
@@ -205,7 +206,7 @@ impl Default for SupervisorSection {
             recovery_timeout_ms: 5000,
             max_plan_failures: 3,
             max_base_shift_m: 0.008,
-            monitor_confirm_frames: 1,
+            monitor_confirm_frames: 2,
         }
     }
 }

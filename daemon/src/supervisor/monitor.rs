@@ -13,8 +13,9 @@
 //!   arm turns (plus the tolerance) since the last frame that was consistent.
 //!
 //! `confirm` inconsistent frames in a row stop the arm (settings:
-//! `supervisor.monitor_confirm_frames`, default 1: at the first; 2 tolerates one
-//! mis-detected tag, and lets the arm move on for one more frame period).
+//! `supervisor.monitor_confirm_frames`, default 2: one noisy or mis-detected
+//! frame is tolerated, and the arm moves on for one more frame period; 1 stops
+//! at the first, and then stops on perception noise too).
 //! Pure: the shell feeds it frames and sends the stop.
 
 use artic_solver::model::Side;
