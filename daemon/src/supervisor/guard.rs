@@ -87,7 +87,15 @@ impl Guard {
         let p = &self.params;
         self.watching = seen.map(|(cfg, _)| {
             (
-                Monitor::new(command, action, cfg, p.granularity, p.tolerance_deg, p.speed_deg_s, p.confirm_frames),
+                Monitor::new(
+                    command,
+                    action,
+                    cfg,
+                    p.granularity,
+                    p.tolerance_deg,
+                    p.speed_deg_s,
+                    p.confirm_frames,
+                ),
                 *action,
             )
         });
