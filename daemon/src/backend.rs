@@ -82,13 +82,10 @@ pub fn geometric_plan(
             ),
         ));
     }
-    // A cheap argument: a goal configuration that folds the object through itself
-    // or beyond the limit (wherever its base ends up) or, in forward mode where
-    // the base stays put, lies off the table or out of reach, is never executable.
+    // A cheap argument: a goal configuration that is never executable.
     if let Some(goal) = &full_goal {
-        let blocking: Vec<String> = geometry::check_configuration(object, cell, base, &problem.degrees(goal))
+        let blocking: Vec<String> = geometry::goal_never_executable(object, cell, base, &problem.degrees(goal), mode)
             .into_iter()
-            .filter(|v| v.rule == "g1" || v.rule == "g4" || mode == Mode::Forward)
             .map(|v| format!("{} {}", v.rule, v.message))
             .collect();
         if !blocking.is_empty() {

@@ -57,8 +57,6 @@ pub struct Summary {
     /// Frame capture (publish, with a zero-latency camera) → plan ready, for the same plans.
     pub publish_us: Vec<u64>,
     pub debounce_us: Vec<u64>,
-    /// `SupervisorStatus::actions_confirmed`.
-    pub actions: u64,
     /// `SupervisorStatus::replans`.
     pub replans: u64,
     pub goal: bool,
@@ -461,7 +459,6 @@ pub fn episode(spec: &Episode, loaded: &artic_ipc::settings::Loaded) -> Result<E
     // The counters as articd published them last (every 100 ms and on each transition).
     s.status = watch.finish()?;
     if let Some(st) = &s.status {
-        s.actions = st.actions_confirmed;
         s.replans = st.replans;
     }
     let mut peak_rss = Vec::new();

@@ -225,7 +225,6 @@ enum Answer {
 /// [`Fault::Unsafe`]: the angle-only optimum with execution fields filled as a
 /// geometric plan would have them, without checking anything.
 fn unchecked_plan(req: &PlanRequest, loaded: &Loaded) -> Answer {
-    use artic_solver::geometry::{hold_grasp, midpoint};
     use artic_solver::motion::ArmSide;
     let Ok(convert::PlanQuery { problem, mode, .. }) = convert::plan_query(req) else {
         return Answer::Fail(status::INVALID, "unreadable request".into());
@@ -238,20 +237,15 @@ fn unchecked_plan(req: &PlanRequest, loaded: &Loaded) -> Answer {
     let mut base = req.base;
     for (i, a) in plan.actions.iter_mut().enumerate() {
         let pts = artic_solver::geometry::joint_points(&loaded.object, base, &plan.states[i]);
-        let link = usize::from(a.link);
         let mv = a.to_move(problem.granularity);
-        let forward = mv.side == Side::Forward;
         let pivot = pts[mv.joint()];
+        let (turn, hold) = artic_solver::geometry::grasps(&loaded.object, &pts, mv);
         a.pivot = Some(pivot);
         a.arm_turn = Some(ArmSide::Right);
-        a.grasp_turn = Some(midpoint(pts[link - 1], pts[link]));
-        let held = usize::from(a.hold);
-        if held >= 1 && held < pts.len() {
-            let other = if forward { pts[held - 1] } else { pts[held] };
-            a.arm_hold = Some(ArmSide::Left);
-            a.grasp_hold = Some(hold_grasp(pivot, other, loaded.object.lengths[held - 1]));
-        }
-        if !forward {
+        a.grasp_turn = Some(turn);
+        a.arm_hold = hold.map(|_| ArmSide::Left);
+        a.grasp_hold = hold;
+        if mv.side == Side::Backward {
             let phi = (f64::from(mv.delta) * f64::from(problem.granularity)).to_radians();
             base = artic_solver::geometry::rotate_point(base, pivot, phi);
         }

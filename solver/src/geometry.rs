@@ -288,6 +288,23 @@ pub fn hold_grasp(pivot: P2, other: P2, length: f64) -> P2 {
     ]
 }
 
+/// The definition's grasp points of `mv` from the joint points `pts` (rule 5 of
+/// docs/geometry.md): the turned link's middle, and — unless link 1 turns about
+/// the fixed reference — the held link's [`hold_grasp`] from the pivot.
+pub fn grasps(object: &ObjectModel, pts: &[P2], mv: crate::model::Move) -> (P2, Option<P2>) {
+    let link = usize::from(mv.link);
+    let held = usize::from(mv.hold());
+    let turn = midpoint(pts[link - 1], pts[link]);
+    let hold = (1..pts.len()).contains(&held).then(|| {
+        let other = match mv.side {
+            crate::model::Side::Forward => pts[held - 1],
+            crate::model::Side::Backward => pts[held],
+        };
+        hold_grasp(pts[mv.joint()], other, object.lengths[held - 1])
+    });
+    (turn, hold)
+}
+
 /// Do two convex polygons (closed) intersect? Separating axes.
 pub fn intersect(a: &[P2], b: &[P2]) -> bool {
     for poly in [a, b] {
@@ -401,6 +418,23 @@ pub mod tol {
 pub fn check_configuration(object: &ObjectModel, cell: &Cell, base: P2, angles_deg: &[u16]) -> Vec<GeometryViolation> {
     let angles: Vec<f64> = angles_deg.iter().map(|&a| f64::from(a)).collect();
     check_placed(object, cell, &joint_points(object, base, angles_deg), &angles)
+}
+
+/// The violations that keep a goal configuration `angles_deg` from ever being
+/// reached from base point `base` in `mode`: folding through itself or beyond
+/// the limit (g1, g4) wherever its base ends up, and in forward mode, where the
+/// base stays put, every rule at `base`. Empty: the goal may be reachable.
+pub fn goal_never_executable(
+    object: &ObjectModel,
+    cell: &Cell,
+    base: P2,
+    angles_deg: &[u16],
+    mode: crate::model::Mode,
+) -> Vec<GeometryViolation> {
+    check_configuration(object, cell, base, angles_deg)
+        .into_iter()
+        .filter(|v| v.rule == "g1" || v.rule == "g4" || mode == crate::model::Mode::Forward)
+        .collect()
 }
 
 /// Every geometric violation of a placed configuration with any real angles

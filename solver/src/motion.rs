@@ -46,7 +46,7 @@ use rustc_hash::FxHashMap;
 use smallvec::SmallVec;
 
 pub use crate::geometry::HOLD_OFFSET;
-use crate::geometry::{dist, hold_grasp, link_corners, midpoint, shrunk_corners, tol, Cell, ObjectModel, P2};
+use crate::geometry::{dist, link_corners, midpoint, shrunk_corners, tol, Cell, ObjectModel, P2};
 use crate::model::{Mode, Move, Problem, Side};
 use crate::search::{self, Heuristic, SearchError, SearchLimits, SearchSpace};
 
@@ -303,7 +303,7 @@ fn swept_margin(cell: &Cell, corners: &[P2], pivot: P2, delta: f64) -> f64 {
     ];
     corners.iter().fold(f64::MAX, |m, &c| {
         let d = [c[0] - pivot[0], c[1] - pivot[1]];
-        let end = [pivot[0] + cos * d[0] - sin * d[1], pivot[1] + sin * d[0] + cos * d[1]];
+        let end = crate::geometry::rotate_by(c, pivot, (sin, cos));
         let (mut lo, mut hi) = (
             [c[0].min(end[0]), c[1].min(end[1])],
             [c[0].max(end[0]), c[1].max(end[1])],
@@ -320,11 +320,16 @@ fn swept_margin(cell: &Cell, corners: &[P2], pivot: P2, delta: f64) -> f64 {
                 }
             }
         }
-        m.min(cell.table_max[0] - hi[0])
-            .min(lo[0] - cell.table_min[0])
-            .min(cell.table_max[1] - hi[1])
-            .min(lo[1] - cell.table_min[1])
+        m.min(box_margin(cell, lo, hi))
     })
+}
+
+/// The margin of the axis-aligned box `lo`–`hi`: how far inside the table it lies.
+fn box_margin(cell: &Cell, lo: P2, hi: P2) -> f64 {
+    (cell.table_max[0] - hi[0])
+        .min(lo[0] - cell.table_min[0])
+        .min(cell.table_max[1] - hi[1])
+        .min(lo[1] - cell.table_min[1])
 }
 
 /// Do the corners keep a margin of at least `limit` over their arcs? Decided per
@@ -332,10 +337,7 @@ fn swept_margin(cell: &Cell, corners: &[P2], pivot: P2, delta: f64) -> f64 {
 fn keeps_margin(cell: &Cell, corners: impl IntoIterator<Item = P2>, pivot: P2, delta: f64, limit: f64) -> bool {
     corners.into_iter().all(|c| {
         let r = dist(c, pivot);
-        let circle = (cell.table_max[0] - (pivot[0] + r))
-            .min((pivot[0] - r) - cell.table_min[0])
-            .min(cell.table_max[1] - (pivot[1] + r))
-            .min((pivot[1] - r) - cell.table_min[1]);
+        let circle = box_margin(cell, [pivot[0] - r, pivot[1] - r], [pivot[0] + r, pivot[1] + r]);
         circle >= limit || swept_margin(cell, &[c], pivot, delta) >= limit
     })
 }
@@ -467,10 +469,7 @@ impl<'a> GeoSpace<'a> {
     }
 
     fn pivot(pl: &Placed, mv: Move) -> P2 {
-        match mv.side {
-            Side::Forward => pl.pts[mv.link as usize - 1],
-            Side::Backward => pl.pts[mv.link as usize],
-        }
+        pl.pts[mv.joint()]
     }
 
     fn delta(&self, mv: Move) -> f64 {
@@ -534,13 +533,10 @@ impl<'a> GeoSpace<'a> {
         let pivot = Self::pivot(pl, mv);
         let delta = self.delta(mv);
         // Rule 1: the fold at the turned joint must not pass through the limit.
-        let (a, b) = match mv.side {
-            Side::Forward => (mv.link as usize - 1, mv.link as usize),
-            Side::Backward => (mv.link as usize, mv.link as usize + 1),
-        };
+        let (a, b) = (mv.joint(), mv.joint() + 1);
         if a >= 1 && b <= n {
             let rel = pl.theta[b - 1] - pl.theta[a - 1];
-            let signed = if mv.side == Side::Forward { delta } else { -delta };
+            let signed = f64::from(mv.joint_change()) * f64::from(self.problem.granularity).to_radians();
             if !fold_path_ok(rel, signed, self.cell.max_fold_deg) {
                 return None;
             }
@@ -586,17 +582,7 @@ impl<'a> GeoSpace<'a> {
     /// Rule 5: the first assignment (hold left, turn right), then (hold right,
     /// turn left), that reaches and keeps the grippers apart and uncrossed.
     fn assign_arms(&self, pl: &Placed, mv: Move, pivot: P2, delta: f64) -> Option<Execution> {
-        let i = mv.link as usize - 1;
-        let turn0 = midpoint(pl.pts[i], pl.pts[i + 1]);
-        let held = mv.hold() as usize;
-        let hold = (held >= 1 && held <= pl.theta.len()).then(|| {
-            let other = if held < mv.link as usize {
-                pl.pts[held - 1]
-            } else {
-                pl.pts[held]
-            };
-            hold_grasp(pivot, other, self.object.lengths[held - 1])
-        });
+        let (turn0, hold) = crate::geometry::grasps(self.object, &pl.pts, mv);
         let arc = Arc::of(turn0, pivot, delta);
         let arm = |side: ArmSide| match side {
             ArmSide::Left => self.cell.left,

@@ -165,9 +165,7 @@ pub fn geometric_step(
     angles: &[u16],
     a: &Action,
 ) -> Result<([f64; 2], Vec<u16>), String> {
-    use crate::geometry::{
-        check_configuration, hold_grasp, joint_points, midpoint, state_margin, swept_problem, tol, HOLD_OFFSET,
-    };
+    use crate::geometry::{check_configuration, joint_points, state_margin, swept_problem, tol, HOLD_OFFSET};
     use crate::motion::ArmSide;
     let g = f64::from(granularity);
     let pts = joint_points(object, base, angles);
@@ -205,11 +203,7 @@ pub fn geometric_step(
     // use the exact points, so rounding never decides an equality.
     let held = usize::from(a.hold);
     let has_hold = held >= 1 && held <= n;
-    let turn = midpoint(pts[link - 1], pts[link]);
-    let hold = has_hold.then(|| {
-        let other = if forward { pts[held - 1] } else { pts[held] };
-        hold_grasp(pivot, other, object.lengths[held - 1])
-    });
+    let (turn, hold) = crate::geometry::grasps(object, &pts, mv);
     if let Some(grasp) = a.grasp_turn {
         if !close(grasp, turn) {
             return Err(format!(

@@ -126,8 +126,7 @@ impl<'a> System<'a> {
 
 /// A state's code in `SupervisorStatus::state`, by its name in docs/supervisor.md.
 fn code(name: &str) -> u8 {
-    let names = artic_daemon::supervisor::machine::STATE_NAMES;
-    names.iter().position(|n| *n == name).expect("a state name") as u8 + 1
+    artic_daemon::supervisor::machine::state_code(name).expect("a state name")
 }
 
 /// A person turns the link the arm is rotating, just after the rotation starts.

@@ -148,8 +148,7 @@ fn sigterm_to_articd_stops_it_cleanly_within_two_seconds() {
     let rx = bus
         .receiver::<SupervisorStatus>(service::SUPERVISOR_STATUS, qos::SUPERVISOR_STATUS)
         .unwrap();
-    let names = artic_daemon::supervisor::machine::STATE_NAMES;
-    let executing = names.iter().position(|n| *n == "Executing").unwrap() as u8 + 1;
+    let executing = artic_daemon::supervisor::machine::state_code("Executing").unwrap();
     eventually(Duration::from_secs(30), || {
         rx.wait(Duration::from_millis(50)).unwrap();
         let mut seen = None;

@@ -540,39 +540,6 @@ pub mod fault {
     pub const PLAN_MISMATCH: u8 = 5;
 }
 
-impl Default for SupervisorStatus {
-    fn default() -> Self {
-        Self {
-            version: PROTOCOL_VERSION,
-            state: 0,
-            _pad: [0; 3],
-            episode: 0,
-            plan_id: 0,
-            step: 0,
-            steps: 0,
-            replans: 0,
-            frames_accepted: 0,
-            frames_dropped: 0,
-            time_ns: 0,
-            links: 0,
-            _pad1: [0; 6],
-            config_deg: [0; MAX_LINKS],
-            cause_len: 0,
-            _pad2: 0,
-            last_replan_cause: [0; REASON_BYTES],
-            plans: 0,
-            actions_confirmed: 0,
-            plan_failures: 0,
-            plans_rejected: 0,
-            commands_blocked: 0,
-            commands_stopped: 0,
-            arm_failures: 0,
-            fault: fault::NONE,
-            _pad3: [0; 7],
-        }
-    }
-}
-
 /// Payloads whose fields are all zero except `version`.
 macro_rules! versioned_default {
     ($($t:ty),*) => {$(
@@ -588,7 +555,7 @@ macro_rules! versioned_default {
     )*};
 }
 
-versioned_default!(ArmCommand, WorkerStatus, SimObjectMotion);
+versioned_default!(ArmCommand, WorkerStatus, SimObjectMotion, SupervisorStatus);
 
 /// Writes `text` into a reason field, cut at a character boundary; returns the length used.
 pub fn write_reason(buf: &mut [u8; REASON_BYTES], text: &str) -> u32 {

@@ -308,11 +308,10 @@ impl Settings {
                 .map(|v| format!("the start violates {}: {}", v.rule, v.message))
                 .collect();
         if let Some(goal) = problem.goals.iter().copied().collect::<Option<Vec<u16>>>() {
-            let forward = settings.planning.mode == Mode::Forward;
+            let mode = settings.planning.mode;
             invalid.extend(
-                artic_solver::geometry::check_configuration(&object, &cell, base, &problem.degrees(&goal))
+                artic_solver::geometry::goal_never_executable(&object, &cell, base, &problem.degrees(&goal), mode)
                     .into_iter()
-                    .filter(|v| forward || v.rule == "g1" || v.rule == "g4")
                     .map(|v| format!("the goal violates {}: {}", v.rule, v.message)),
             );
         }

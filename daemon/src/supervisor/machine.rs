@@ -91,11 +91,13 @@ impl State {
 
     /// The code published in `SupervisorStatus::state`.
     pub fn code(&self) -> u8 {
-        STATE_NAMES
-            .iter()
-            .position(|n| *n == self.name())
-            .map_or(0, |i| i as u8 + 1)
+        state_code(self.name()).unwrap_or(0)
     }
+}
+
+/// The `SupervisorStatus::state` code of the state named `name` (docs/supervisor.md).
+pub fn state_code(name: &str) -> Option<u8> {
+    STATE_NAMES.iter().position(|n| *n == name).map(|i| i as u8 + 1)
 }
 
 /// Every state name, in code order (code = index + 1).
@@ -453,6 +455,17 @@ impl Supervisor {
         Some(cause.into())
     }
 
+    /// Into `Faulted` of `kind`, the transition saying what the state says.
+    fn fault(&mut self, kind: FaultKind, cause: String) -> Option<String> {
+        self.goto(
+            State::Faulted {
+                kind,
+                cause: cause.clone(),
+            },
+            cause,
+        )
+    }
+
     /// Perceived `cfg` outside a plan: the paper's check → goal check → plan.
     fn check(&mut self, cfg: Config, out: &mut Vec<Command>, why: &str) -> Option<String> {
         let g = self.params.granularity;
@@ -568,13 +581,7 @@ impl Supervisor {
                 );
                 if self.failures_in_row >= self.params.max_plan_failures {
                     self.faulted_on = Some(from.clone());
-                    return self.goto(
-                        State::Faulted {
-                            kind: FaultKind::PlanMismatch,
-                            cause: why.clone(),
-                        },
-                        why,
-                    );
+                    return self.fault(FaultKind::PlanMismatch, why);
                 }
                 return self.request(from, false, out, &format!("plan rejected: {why}"));
             }
@@ -654,13 +661,9 @@ impl Supervisor {
                     (_, true, false) => {
                         self.plan = None;
                         self.pending = None;
-                        let cause = "the arm process disconnected: no commands until it is back";
-                        self.goto(
-                            Faulted {
-                                kind: FaultKind::ArmLost,
-                                cause: cause.into(),
-                            },
-                            cause,
+                        self.fault(
+                            FaultKind::ArmLost,
+                            "the arm process disconnected: no commands until it is back".into(),
                         )
                     }
                     (
@@ -742,13 +745,7 @@ impl Supervisor {
                             self.params.recovery_timeout_ms,
                             self.not_discrete_reason.as_deref().unwrap_or("not a discrete state")
                         );
-                        self.goto(
-                            Faulted {
-                                kind: FaultKind::BetweenAngles,
-                                cause: cause.clone(),
-                            },
-                            cause,
-                        )
+                        self.fault(FaultKind::BetweenAngles, cause)
                     }
                     _ => None,
                 }
@@ -901,13 +898,7 @@ impl Supervisor {
                                 "{} plan requests failed in a row, the last: {why}",
                                 self.failures_in_row
                             );
-                            self.goto(
-                                Faulted {
-                                    kind: FaultKind::PlanRequestsFailed,
-                                    cause: cause.clone(),
-                                },
-                                cause,
-                            )
+                            self.fault(FaultKind::PlanRequestsFailed, cause)
                         } else {
                             self.request(from, arm_busy, out, &format!("plan request failed ({why}): retrying"))
                         }

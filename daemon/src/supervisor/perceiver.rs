@@ -42,6 +42,20 @@ pub struct PerceiverParams {
     pub camera_timeout_ms: u64,
 }
 
+impl PerceiverParams {
+    pub fn from_settings(l: &artic_ipc::settings::Loaded) -> Self {
+        let per = &l.settings.perception;
+        Self {
+            object: l.object.clone(),
+            granularity: l.problem.granularity,
+            tolerances: per.tolerances(),
+            debounce_frames: per.debounce_frames,
+            missing_tag_frames: per.missing_tag_frames,
+            camera_timeout_ms: l.settings.supervisor.camera_timeout_ms,
+        }
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct Perceiver {
     params: PerceiverParams,
@@ -166,12 +180,10 @@ mod tests {
     fn perceiver(debounce: usize, missing: usize) -> (Perceiver, World) {
         let l = Settings::load(&artic_ipc::settings::default_path()).unwrap();
         let params = PerceiverParams {
-            object: l.object.clone(),
-            granularity: l.problem.granularity,
-            tolerances: l.settings.perception.tolerances(),
             debounce_frames: debounce,
             missing_tag_frames: missing,
             camera_timeout_ms: 500,
+            ..PerceiverParams::from_settings(&l)
         };
         let start = l.problem.degrees(&l.problem.initial);
         let world = World::new(l.object.clone(), l.cell.object_base, &start);
