@@ -387,8 +387,14 @@ fn a_camera_clock_jump_drops_its_frames_pauses_then_recovers() {
     for (name, jump) in [("clock-ahead", "0:+5000:3"), ("clock-behind", "0:-5000:3")] {
         let d = Domain::new(name);
         let s = System::start_with(&d, &[], &["--clock-jump", jump], &[], [&[], &[]]);
-        let paused = s.wait_state(code("Paused"), Duration::from_secs(30));
-        assert!(paused.frames_dropped > 0, "{name}");
+        s.wait_state(code("Paused"), Duration::from_secs(30));
+        // Paused (the first status may come before any frame), the jumped frames
+        // are dropped and counted.
+        let paused = code("Paused");
+        let dropped = s.wait_status(Duration::from_secs(30), |st| {
+            st.state == paused && st.frames_dropped > 0
+        });
+        assert!(dropped.is_some(), "{name}");
         s.wait_state(code("GoalReached"), Duration::from_secs(60));
         let log = d.log("articd");
         assert!(log.contains("no valid tag poses"), "{name}: {log}");
