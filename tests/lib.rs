@@ -50,7 +50,7 @@ impl Domain {
         let mut c = Command::new(bin(bin_name));
         let out = std::fs::File::create(self.dir.join(format!("{log}.log"))).expect("log file");
         let err = out.try_clone().expect("log file");
-        c.env(artic_ipc::bus::PREFIX_ENV, &self.prefix)
+        c.env(artic_runtime::bus::PREFIX_ENV, &self.prefix)
             .stdin(Stdio::null())
             .stdout(out)
             .stderr(err);
@@ -73,7 +73,7 @@ impl Domain {
 
     /// Shared-memory files of this domain left in /dev/shm.
     pub fn shm_files(&self) -> Vec<String> {
-        artic_ipc::bus::domain_files(&self.prefix)
+        artic_runtime::bus::domain_files(&self.prefix)
     }
 }
 
@@ -81,12 +81,12 @@ impl Drop for Domain {
     fn drop(&mut self) {
         // Processes the test killed left dead nodes, whose files iceoryx2 keeps in its
         // node directory until a node of the same domain removes them: make one.
-        drop(artic_ipc::bus::Bus::with_prefix(
+        drop(artic_runtime::bus::Bus::with_prefix(
             "artic-test-cleanup",
             Some(&self.prefix),
         ));
         // iceoryx2 keeps one persistent management segment per domain; remove ours.
-        artic_ipc::bus::remove_domain_files(&self.prefix);
+        artic_runtime::bus::remove_domain_files(&self.prefix);
         if !std::thread::panicking() {
             let _ = std::fs::remove_dir_all(&self.dir);
         } else {
@@ -166,5 +166,67 @@ pub fn eventually<T>(timeout: Duration, mut f: impl FnMut() -> Option<T>) -> Opt
             return None;
         }
         std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// Running a command-line binary once and reading what it printed: shared by
+/// the CLI's, the lab's and articd's own tests.
+pub mod cli {
+    use std::path::{Path, PathBuf};
+    use std::process::{Command, Output};
+
+    /// Runs `exe` with `args` to completion.
+    pub fn run(exe: &str, args: &[&str]) -> Output {
+        Command::new(exe).args(args).output().expect("the binary runs")
+    }
+
+    pub fn code(o: &Output) -> i32 {
+        o.status.code().expect("exited normally")
+    }
+
+    pub fn stdout(o: &Output) -> String {
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    }
+
+    pub fn stderr(o: &Output) -> String {
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    }
+
+    /// The first line of a printed table that starts with `prefix`.
+    pub fn table_row(o: &Output, prefix: &str) -> String {
+        stdout(o)
+            .lines()
+            .find(|l| l.starts_with(prefix))
+            .map(str::to_string)
+            .unwrap_or_else(|| panic!("no row {prefix:?} in:\n{}", stdout(o)))
+    }
+
+    /// The repository's root directory.
+    pub fn repo() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    }
+
+    /// A scratch directory, removed when dropped.
+    pub struct TempDir(pub PathBuf);
+
+    impl TempDir {
+        pub fn new(name: &str) -> Self {
+            let dir = std::env::temp_dir().join(format!("artic-cli-{name}-{}", std::process::id()));
+            std::fs::create_dir_all(&dir).unwrap();
+            Self(dir)
+        }
+
+        /// Writes `text` to `name` in the directory; its path.
+        pub fn file(&self, name: &str, text: &str) -> String {
+            let p = self.0.join(name);
+            std::fs::write(&p, text).unwrap();
+            p.display().to_string()
+        }
+    }
+
+    impl Drop for TempDir {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
     }
 }

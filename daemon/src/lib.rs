@@ -1,22 +1,22 @@
-//! artic-daemon: the operator CLI `artic`, the supervisor `articd`
-//! ([`supervisor`]), the solver worker `artic-solver serve` ([`worker`]) and the
-//! lab (`bench`, `geobench`, `scaling`, `ipcbench`, `loopbench`, `soak`, `demo`).
+//! `articd`: the reactive supervisor daemon — perceive → check → plan →
+//! execute → replan (docs/supervisor.md, docs/architecture.md).
 //!
-//! Each binary's `main` only parses the command line and calls into this
-//! library; tests drive the same code through the built binaries.
+//! Everything but [`shell`] and [`sdnotify`] is pure (no I/O, no clock, no
+//! threads) and tested without processes. This crate depends on the solver,
+//! the protocol and the runtime only: not on the simulators, not on the lab.
+//!
+//! - [`machine`]: the pure state machine (states, events, commands), docs/supervisor.md;
+//! - [`perceiver`]: validated frames → `Perceived` / `NotDiscrete` events (debounce, missing tags, camera gaps);
+//! - [`guard`]: may an arm command start, must the running one stop (verdicts go to the machine as events);
+//! - [`planning`]: plan requests and what a reply means (re-validation, clingo → native fallback);
+//! - [`monitor`]: while a command runs, the object may move only as it moves it (the guard's frame check);
+//! - [`shell`]: I/O only — the core thread (ports, the parts above, the machine) and tokio for signals;
+//! - [`sdnotify`]: systemd readiness, watchdog and status notifications.
 
-pub mod backend;
-pub mod bench;
-pub mod cli;
-pub mod demo;
-pub mod geobench;
-pub mod ipcbench;
-pub mod loopbench;
-pub mod poses;
-pub mod procs;
-pub mod scaling;
-pub mod soak;
-pub mod status;
-pub mod storyboard;
-pub mod supervisor;
-pub mod worker;
+pub mod guard;
+pub mod machine;
+pub mod monitor;
+pub mod perceiver;
+pub mod planning;
+pub mod sdnotify;
+pub mod shell;

@@ -6,7 +6,7 @@
 //! The driver is stepped by the process's loop (`step(dt)`), so STOP commands and
 //! timeouts are handled between steps, never by blocking inside a motion.
 
-use artic_ipc::protocol::{failure, ActionRecord};
+use artic_protocol::protocol::{failure, ActionRecord};
 
 /// What a driver reports after a step.
 #[derive(Clone, Debug, PartialEq)]

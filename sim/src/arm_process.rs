@@ -10,13 +10,13 @@
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use artic_ipc::bus::{Bus, Sender};
-use artic_ipc::check::{self, DropCounters};
-use artic_ipc::protocol::{
+use artic_runtime::bus::{Bus, Sender};
+use artic_protocol::check::{self, DropCounters};
+use artic_protocol::protocol::{
     self as proto, command, failure, feedback, qos, service, ArmCommand, ArmFeedback, SimObjectMotion,
 };
-use artic_ipc::settings::Loaded;
-use artic_ipc::shutdown;
+use artic_runtime::settings::Loaded;
+use artic_runtime::shutdown;
 
 use crate::arm::{ArmDriver, Step};
 
@@ -232,7 +232,7 @@ fn safety_problem(loaded: &Loaded, cmd: &ArmCommand) -> Option<String> {
     if cmd.action.has_execution != 1 {
         return None;
     }
-    let a = artic_ipc::convert::action(&cmd.action);
+    let a = artic_protocol::convert::action(&cmd.action);
     let pivot = a.pivot?;
     let delta = crate::arm::signed_delta(&cmd.action).to_radians();
     artic_solver::geometry::arms_problem(

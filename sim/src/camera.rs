@@ -9,12 +9,12 @@
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use artic_ipc::bus::Bus;
-use artic_ipc::check::{self, DropCounters};
-use artic_ipc::convert::side_of;
-use artic_ipc::protocol::{self as proto, qos, service, SimObjectMotion, TagPoseFrame, TAG_MISSING, TAG_VALID};
-use artic_ipc::settings::Loaded;
-use artic_ipc::shutdown;
+use artic_runtime::bus::Bus;
+use artic_protocol::check::{self, DropCounters};
+use artic_protocol::convert::side_of;
+use artic_protocol::protocol::{self as proto, qos, service, SimObjectMotion, TagPoseFrame, TAG_MISSING, TAG_VALID};
+use artic_runtime::settings::Loaded;
+use artic_runtime::shutdown;
 use artic_solver::perception::{flat_quaternion, yaw_deg};
 use artic_solver::rng::Rng;
 

@@ -130,12 +130,8 @@ pub enum AspOutcome {
     },
 }
 
-/// Progress reported while clingo iterates.
-#[derive(Clone, Copy, Debug)]
-pub struct Progress {
-    pub horizon: u32,
-    pub elapsed: Duration,
-}
+/// Progress reported while clingo iterates (one per horizon).
+pub use crate::planner::Progress;
 
 /// The KB facts in the paper's form for clingo. When `timemax` is not defined
 /// (Figure 4 leaves it to the planner), `time(0..timemax)` would be dropped by

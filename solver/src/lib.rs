@@ -10,6 +10,8 @@
 //!   executable state and move (docs/geometry.md), the geometric planner's space;
 //! - [`goal`]: the Goal Checker (§4.4);
 //! - [`plan`] and [`validate`]: plans in JSON/ASP/PDDL and an independent validator;
+//! - [`planner`]: the one planning API, `plan(request) -> Result<Plan, PlanError>`, over every planner above;
+//! - [`storyboard`]: a plan drawn as SVG, one panel per state;
 //! - [`perception`]: a frame of tag poses → a discrete configuration (assumption A4);
 //! - `asp` (feature `clingo`): the paper's encodings on clingo.
 //!
@@ -28,8 +30,10 @@ pub mod motion;
 pub mod parse;
 pub mod perception;
 pub mod plan;
+pub mod planner;
 pub mod rng;
 pub mod search;
+pub mod storyboard;
 pub mod validate;
 
 pub use consistency::{Report, Violation};

@@ -4,8 +4,8 @@
 
 use std::time::Duration;
 
-use artic_ipc::bus::Bus;
-use artic_ipc::protocol::{qos, service, SupervisorStatus};
+use artic_runtime::bus::Bus;
+use artic_protocol::protocol::{qos, service, SupervisorStatus};
 use artic_tests::{config_dir, eventually, Domain, Proc};
 use toml::Value;
 
@@ -16,7 +16,7 @@ use toml::Value;
 fn settings(d: &Domain, edits: &[(&str, &str, Value)]) -> String {
     let mut all = vec![("arm", "grasp_s", Value::Float(1.0))];
     all.extend(edits.iter().cloned());
-    let text = artic_ipc::settings::rewrite(&config_dir().join("artic.toml"), &all).unwrap();
+    let text = artic_runtime::settings::rewrite(&config_dir().join("artic.toml"), &all).unwrap();
     let p = d.dir.join("artic.toml");
     std::fs::write(&p, text).unwrap();
     p.to_string_lossy().into_owned()
@@ -30,7 +30,7 @@ struct System<'a> {
     d: &'a Domain,
     cfg: String,
     procs: Vec<Proc>,
-    status: artic_ipc::bus::Receiver<SupervisorStatus>,
+    status: artic_runtime::bus::Receiver<SupervisorStatus>,
     _bus: Bus,
 }
 
@@ -126,7 +126,7 @@ impl<'a> System<'a> {
 
 /// A state's code in `SupervisorStatus::state`, by its name in docs/supervisor.md.
 fn code(name: &str) -> u8 {
-    artic_daemon::supervisor::machine::state_code(name).expect("a state name")
+    artic_protocol::supervisor::state_code(name).expect("a state name")
 }
 
 /// A person turns the link the arm is rotating, just after the rotation starts.

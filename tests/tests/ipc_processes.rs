@@ -3,12 +3,12 @@
 
 use std::time::{Duration, Instant};
 
-use artic_ipc::bus::Bus;
-use artic_ipc::check::{self, FrameLimits, RejectKind};
-use artic_ipc::convert;
-use artic_ipc::pool::{Pool, PoolOutcome};
-use artic_ipc::protocol::*;
-use artic_ipc::settings::Settings;
+use artic_runtime::bus::Bus;
+use artic_protocol::check::{self, FrameLimits, RejectKind};
+use artic_protocol::convert;
+use artic_runtime::pool::{Pool, PoolOutcome};
+use artic_protocol::protocol::*;
+use artic_runtime::settings::Settings;
 use artic_solver::model::Mode;
 use artic_solver::perception::{perceive, Tolerances};
 use artic_solver::plan::Plan;
@@ -31,7 +31,7 @@ fn wait_idle(pool: &mut Pool, n: usize) {
 }
 
 fn figure4() -> artic_solver::model::Problem {
-    Settings::load(&artic_ipc::settings::default_path()).unwrap().problem
+    Settings::load(&artic_runtime::settings::default_path()).unwrap().problem
 }
 
 /// Figure 4, forward, through `pool`: each worker gets `attempt`, all within `within` from now.
@@ -55,7 +55,7 @@ fn a_pose_stream_reaches_a_subscriber_and_reads_as_figure4() {
     let rx = bus
         .receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)
         .unwrap();
-    let loaded = Settings::load(&artic_ipc::settings::default_path()).unwrap();
+    let loaded = Settings::load(&artic_runtime::settings::default_path()).unwrap();
     let mut frames = 0;
     let mut last_seq = None;
     let read = eventually(Duration::from_secs(20), || {
@@ -86,7 +86,7 @@ fn a_plan_request_is_answered_by_one_of_two_workers() {
     let mut pool = Pool::new(&bus, 2).unwrap();
     wait_idle(&mut pool, 2);
     let problem = figure4();
-    let loaded = Settings::load(&artic_ipc::settings::default_path()).unwrap();
+    let loaded = Settings::load(&artic_runtime::settings::default_path()).unwrap();
     let mut answered_by = Vec::new();
     for (id, mode, geometry) in [
         (1, Mode::Forward, 0),
@@ -206,13 +206,13 @@ fn a_request_sent_before_any_worker_serves_waits_for_one_within_its_deadline() {
     // Not a timing: the pool gives up only when no round fits before the deadline
     // it was given (rounds are UNSERVED_PAUSE apart).
     assert!(
-        Instant::now() + artic_ipc::pool::UNSERVED_PAUSE >= deadline,
+        Instant::now() + artic_runtime::pool::UNSERVED_PAUSE >= deadline,
         "gave up while another round fitted before its deadline"
     );
     let why: Vec<&str> = tried.iter().map(|(_, w)| w.as_str()).collect();
     assert_eq!(
         why,
-        [artic_ipc::bus::NOT_SERVING; 2],
+        [artic_runtime::bus::NOT_SERVING; 2],
         "one round's reasons, not one per retry"
     );
     // A worker that starts while the request waits answers it.
@@ -321,7 +321,7 @@ fn command(id: u64, from: u16, to: u16) -> impl Fn(&mut ArmCommand) {
 }
 
 /// Waits for the final feedback (SUCCEEDED or FAILED) of `id`.
-fn outcome(rx: &artic_ipc::bus::Receiver<ArmFeedback>, id: u64) -> ArmFeedback {
+fn outcome(rx: &artic_runtime::bus::Receiver<ArmFeedback>, id: u64) -> ArmFeedback {
     eventually(Duration::from_secs(10), || {
         rx.wait(Duration::from_millis(20)).unwrap();
         while let Some(f) = rx.receive().unwrap() {
@@ -354,7 +354,7 @@ fn the_arm_moves_the_simulated_object_and_malformed_commands_are_dropped() {
     let poses = bus
         .receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)
         .unwrap();
-    let loaded = Settings::load(&artic_ipc::settings::default_path()).unwrap();
+    let loaded = Settings::load(&artic_runtime::settings::default_path()).unwrap();
     let seen = |want: [u16; 5]| {
         eventually(Duration::from_secs(10), || {
             poses.wait(Duration::from_millis(20)).unwrap();
@@ -564,7 +564,7 @@ fn the_arm_refuses_a_command_its_arms_cannot_reach_by_its_own_check() {
         move |c: &mut ArmCommand| {
             command(id, 270, 0)(c);
             c.action.has_execution = 1;
-            c.action.arm_turn = artic_ipc::protocol::arm::RIGHT;
+            c.action.arm_turn = artic_protocol::protocol::arm::RIGHT;
             c.action.arm_hold = arm_hold;
             c.action.pivot = [0.5, 0.2];
             c.action.grasp_turn = grasp_turn;
@@ -575,15 +575,15 @@ fn the_arm_refuses_a_command_its_arms_cannot_reach_by_its_own_check() {
     // (0.5, 0.3): the left arm holds above it, at least the gripper spacing away.
     let hold_at = [0.40, 0.40];
     // Reachable: accepted and executed.
-    tx.send_with(with_execution(1, [0.6, 0.2], artic_ipc::protocol::arm::LEFT, hold_at))
+    tx.send_with(with_execution(1, [0.6, 0.2], artic_protocol::protocol::arm::LEFT, hold_at))
         .unwrap();
     assert_eq!(outcome(&fb, 1).state, feedback::SUCCEEDED);
     // The turning grasp 2.5 m out, one arm asked to hold and turn, and the right
     // gripper rising past the left one holding at y = 0.2: refused.
     for (id, grasp, hold, at) in [
-        (2, [3.0, 0.2], artic_ipc::protocol::arm::LEFT, hold_at),
-        (3, [0.6, 0.2], artic_ipc::protocol::arm::RIGHT, hold_at),
-        (4, [0.6, 0.2], artic_ipc::protocol::arm::LEFT, [0.40, 0.2]),
+        (2, [3.0, 0.2], artic_protocol::protocol::arm::LEFT, hold_at),
+        (3, [0.6, 0.2], artic_protocol::protocol::arm::RIGHT, hold_at),
+        (4, [0.6, 0.2], artic_protocol::protocol::arm::LEFT, [0.40, 0.2]),
     ] {
         tx.send_with(with_execution(id, grasp, hold, at)).unwrap();
         let f = outcome(&fb, id);

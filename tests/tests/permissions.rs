@@ -14,7 +14,7 @@ use std::os::unix::fs::{MetadataExt, PermissionsExt};
 use std::os::unix::process::CommandExt;
 use std::time::Duration;
 
-use artic_ipc::bus::{domain_files, remove_domain_files, DOMAIN_SEGMENT_SUFFIX, ROOT_ENV};
+use artic_runtime::bus::{domain_files, remove_domain_files, DOMAIN_SEGMENT_SUFFIX, ROOT_ENV};
 use artic_tests::{eventually, Domain, Proc};
 
 fn user(name: &str) -> Option<(u32, u32)> {

@@ -70,7 +70,7 @@ fn python_frames_reach_artic_and_malformed_ones_are_counted() {
             "--wait-subscribers",
             "1",
         ])
-        .env(artic_ipc::bus::PREFIX_ENV, &d.prefix)
+        .env(artic_runtime::bus::PREFIX_ENV, &d.prefix)
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

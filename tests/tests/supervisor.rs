@@ -5,8 +5,8 @@
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use artic_ipc::bus::Bus;
-use artic_ipc::protocol::{qos, service, SupervisorStatus};
+use artic_runtime::bus::Bus;
+use artic_protocol::protocol::{qos, service, SupervisorStatus};
 use artic_tests::{bin, config_dir, eventually, Domain};
 
 fn demo(args: &[&str]) -> (i32, String) {
@@ -148,7 +148,7 @@ fn sigterm_to_articd_stops_it_cleanly_within_two_seconds() {
     let rx = bus
         .receiver::<SupervisorStatus>(service::SUPERVISOR_STATUS, qos::SUPERVISOR_STATUS)
         .unwrap();
-    let executing = artic_daemon::supervisor::machine::state_code("Executing").unwrap();
+    let executing = artic_protocol::supervisor::state_code("Executing").unwrap();
     eventually(Duration::from_secs(30), || {
         rx.wait(Duration::from_millis(50)).unwrap();
         let mut seen = None;
@@ -163,7 +163,7 @@ fn sigterm_to_articd_stops_it_cleanly_within_two_seconds() {
     // `artic status`, another process, sees it too.
     let out = std::process::Command::new(bin("artic"))
         .args(["status", "--json"])
-        .env(artic_ipc::bus::PREFIX_ENV, &d.prefix)
+        .env(artic_runtime::bus::PREFIX_ENV, &d.prefix)
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

@@ -1,9 +1,9 @@
-//! `articd`: the artic supervisor daemon. See `artic_daemon::supervisor`.
+//! `articd`: the artic supervisor daemon. See the `articd` library.
 
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
-    match artic_daemon::supervisor::shell::main(artic_daemon::supervisor::shell::Cli::parse()) {
+    match articd::shell::main(articd::shell::Cli::parse()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             tracing::error!("{e:#}");

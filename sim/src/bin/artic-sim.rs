@@ -3,9 +3,9 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use artic_ipc::logging::{self, LogFormat};
-use artic_ipc::settings::Settings;
-use artic_ipc::shutdown;
+use artic_runtime::logging::{self, LogFormat};
+use artic_runtime::settings::Settings;
+use artic_runtime::shutdown;
 use artic_sim::arm::{Fault, SimArm};
 use artic_sim::camera::{self, CameraOptions, ClockJump};
 use clap::{Parser, Subcommand};
@@ -14,7 +14,7 @@ use clap::{Parser, Subcommand};
 #[command(name = "artic-sim", version, about = "artic's simulated camera and arm processes")]
 struct Cli {
     /// Settings file (object, cell, KB, [camera] and [arm] sections).
-    #[arg(long, global = true, default_value_os_t = artic_ipc::settings::default_config())]
+    #[arg(long, global = true, default_value_os_t = artic_runtime::settings::default_config())]
     config: PathBuf,
     #[arg(long, global = true, value_enum, default_value_t = LogFormat::Human)]
     log_format: LogFormat,
@@ -69,7 +69,7 @@ fn run(cli: Cli) -> Result<()> {
     logging::init(cli.log_format);
     tracing::info!(
         config = %cli.config.display(),
-        from = artic_ipc::settings::config_origin(&cli.config),
+        from = artic_runtime::settings::config_origin(&cli.config),
         "settings"
     );
     shutdown::install();

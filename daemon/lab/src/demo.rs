@@ -1,0 +1,499 @@
+//! `artic demo`: the paper's §5 validation scenario on the real processes.
+//!
+//! Starts the camera simulator (with the scripted human intervention of
+//! `config/scenarios/figure4-intervention.toml`), the arm simulator, two solver
+//! workers and `articd`, each a separate process in a private iceoryx2 domain;
+//! follows `articd`'s JSON log to show progress live; when the goals hold after
+//! the intervention it stops everything, writes the storyboard of the perceived
+//! configurations as SVG and prints a summary. Ctrl-C stops every child too.
+
+use std::io::BufRead;
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use artic_runtime::bus::{domain_files, remove_domain_files, Bus, DOMAIN_SEGMENT_SUFFIX, PREFIX_ENV};
+use artic_protocol::protocol::{qos, service, SupervisorStatus};
+use artic_runtime::settings::Settings;
+use artic_runtime::shutdown;
+use artic_solver::model::Mode;
+use artic_solver::plan::Plan;
+
+use artic_cli::commands::exit;
+use crate::procs::{sibling, LabChild};
+
+#[derive(clap::Args, Debug)]
+pub struct DemoArgs {
+    #[arg(long, default_value_os_t = artic_runtime::settings::default_config())]
+    pub config: PathBuf,
+    /// Scripted human interventions for the camera simulator.
+    #[arg(long, default_value_os_t = artic_runtime::settings::default_path().with_file_name("scenarios/figure4-intervention.toml"))]
+    pub scenario: PathBuf,
+    /// Where to write the storyboard of what happened.
+    #[arg(long, default_value = "demo-storyboard.svg")]
+    pub svg: PathBuf,
+    /// Give up (exit 1) after this many seconds.
+    #[arg(long, default_value_t = 60.0)]
+    pub timeout: f64,
+    /// Extra arguments for the arm simulator, e.g. `--arm-arg=--fault --arm-arg=refuse@2`.
+    #[arg(long = "arm-arg", allow_hyphen_values = true)]
+    pub arm_args: Vec<String>,
+    /// Keep the processes' logs in this directory (default: a temporary one, removed).
+    #[arg(long)]
+    pub logs: Option<PathBuf>,
+}
+
+/// What the demo learned from articd: transitions, perceived configurations and
+/// timings from its log (narrative), counters from its last `SupervisorStatus`.
+#[derive(Debug, Default)]
+pub struct Summary {
+    pub transitions: Vec<(f64, String, String, String)>,
+    pub perceived: Vec<(Vec<u16>, [f64; 2])>,
+    /// Stable frame received → plan ready, per plan made for a newly perceived configuration.
+    pub reactions_us: Vec<u64>,
+    /// Frame capture (publish, with a zero-latency camera) → plan ready, for the same plans.
+    pub publish_us: Vec<u64>,
+    pub debounce_us: Vec<u64>,
+    /// `SupervisorStatus::replans`.
+    pub replans: u64,
+    pub goal: bool,
+    /// articd's last `SupervisorStatus` (None if none arrived).
+    pub status: Option<SupervisorStatus>,
+}
+
+/// Follows articd's `SupervisorStatus` in the episode's iceoryx2 domain on a
+/// thread of its own (the ports are not `Send`), keeping the latest valid one.
+struct StatusWatch {
+    latest: Arc<Mutex<Option<SupervisorStatus>>>,
+    stop: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<Result<()>>>,
+}
+
+impl StatusWatch {
+    fn start(prefix: &str) -> Self {
+        let latest = Arc::new(Mutex::new(None));
+        let stop = Arc::new(AtomicBool::new(false));
+        let (l, s, prefix) = (latest.clone(), stop.clone(), prefix.to_string());
+        let thread = std::thread::spawn(move || -> Result<()> {
+            let bus = Bus::with_prefix(&format!("artic-lab-{}", std::process::id()), Some(&prefix))?;
+            let rx = bus.receiver::<SupervisorStatus>(service::SUPERVISOR_STATUS, qos::SUPERVISOR_STATUS)?;
+            while !s.load(Ordering::Relaxed) {
+                rx.wait(Duration::from_millis(50))?;
+                while let Some(st) = rx.receive()? {
+                    if artic_protocol::check::supervisor_status(&st).is_ok() {
+                        *l.lock().expect("status lock") = Some(*st);
+                    }
+                }
+            }
+            Ok(())
+        });
+        Self {
+            latest,
+            stop,
+            thread: Some(thread),
+        }
+    }
+
+    fn latest(&self) -> Option<SupervisorStatus> {
+        *self.latest.lock().expect("status lock")
+    }
+
+    /// Stops the thread; its error, if it had one.
+    fn finish(mut self) -> Result<Option<SupervisorStatus>> {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            t.join().map_err(|_| anyhow::anyhow!("the status thread panicked"))??;
+        }
+        Ok(self.latest())
+    }
+}
+
+fn field<'a>(v: &'a serde_json::Value, k: &str) -> Option<&'a serde_json::Value> {
+    v.get(k).or_else(|| v.get("fields").and_then(|f| f.get(k)))
+}
+
+pub fn run(args: &DemoArgs) -> Result<u8> {
+    shutdown::install();
+    let loaded = Settings::load(&args.config)?;
+    crate::procs::ensure_siblings(&["articd", "artic-solver", "artic-sim"])?;
+    let interventions = artic_sim::scenario::Scenario::load(&args.scenario, loaded.problem.links())
+        .map_err(anyhow::Error::msg)?
+        .intervention
+        .len() as u64;
+    let prefix = format!("artic_demo{}_", std::process::id());
+    let logs = match &args.logs {
+        Some(d) => d.clone(),
+        None => std::env::temp_dir().join(format!("artic-demo-{}", std::process::id())),
+    };
+    println!("artic demo: the paper's §5 scenario (5 links, Figure 4 KB, granularity 90°) on real processes");
+    println!(
+        "  camera sim, arm sim, 2 solver workers and articd over iceoryx2 (domain {prefix}); logs in {}\n",
+        logs.display()
+    );
+    let spec = Episode {
+        config: &args.config,
+        scenario: &args.scenario,
+        arm_args: &args.arm_args,
+        timeout: Duration::from_secs_f64(args.timeout),
+        logs: &logs,
+        prefix: &prefix,
+        interventions,
+        live: true,
+    };
+    let r = episode(&spec, &loaded)?;
+    let (s, outcome, wall, code) = (&r.summary, r.outcome, r.wall, r.articd_exit);
+    // The storyboard: every configuration articd perceived, in order.
+    if !s.perceived.is_empty() {
+        let mut dedup: Vec<(Vec<u16>, [f64; 2])> = Vec::new();
+        for p in &s.perceived {
+            if dedup.last().is_none_or(|d| d.0 != p.0) {
+                dedup.push(p.clone());
+            }
+        }
+        let plan = Plan {
+            mode: Mode::Both,
+            granularity: loaded.problem.granularity,
+            length: dedup.len().saturating_sub(1),
+            optimal: false,
+            actions: Vec::new(),
+            states: dedup.iter().map(|d| d.0.clone()).collect(),
+            bases: Some(dedup.iter().map(|d| d.1).collect()),
+            motions: None,
+        };
+        // Not one plan: the configurations articd perceived, its actions and the person's moves.
+        let title = format!(
+            "what articd perceived: {} configurations, {} changes (articd's confirmed actions and the person's moves)",
+            dedup.len(),
+            dedup.len().saturating_sub(1)
+        );
+        let svg = artic_solver::storyboard::render_titled(&plan, Some(&loaded.object), Some(&loaded.cell), &title);
+        std::fs::write(&args.svg, svg).with_context(|| args.svg.display().to_string())?;
+    }
+    let ms = |us: &[u64]| {
+        us.iter()
+            .map(|u| format!("{:.2} ms", *u as f64 / 1e3))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    println!("\nsummary: {outcome}");
+    match &s.status {
+        Some(st) => {
+            println!("  actions confirmed:   {}", st.actions_confirmed);
+            println!(
+                "  replans:             {} (interventions scripted: {interventions})",
+                st.replans
+            );
+            let cause = artic_protocol::protocol::read_reason(&st.last_replan_cause, st.cause_len);
+            if !cause.is_empty() {
+                println!("  last replan cause:   {cause}");
+            }
+        }
+        None => println!("  counters:            none (articd published no SupervisorStatus)"),
+    }
+    println!("  plan ready after a stable configuration: {}", ms(&s.reactions_us));
+    println!("  debounce windows:    {}", ms(&s.debounce_us));
+    println!("  wall time:           {:.2} s", wall.as_secs_f64());
+    println!(
+        "  storyboard:          {} ({} configurations)",
+        args.svg.display(),
+        s.perceived.len()
+    );
+    println!("  articd exit code:    {}", code.map_or("?".into(), |c| c.to_string()));
+    let rss: Vec<String> = r
+        .peak_rss_kb
+        .iter()
+        .map(|(n, kb)| format!("{n} {:.1} MiB", *kb as f64 / 1024.0))
+        .collect();
+    println!("  peak RSS:            {}", rss.join(", "));
+    println!("  shared memory left:  {} segment(s)", r.leaked.len());
+    println!("  safety:              {}", r.safety);
+    if args.logs.is_none() && s.goal {
+        let _ = std::fs::remove_dir_all(&logs);
+    }
+    Ok(match outcome {
+        _ if !r.safety.clean() => exit::REJECTED,
+        "goal" => exit::OK,
+        "interrupted" => 130,
+        _ => exit::REJECTED,
+    })
+}
+
+/// One run of the whole system, as the demo and the soak do it.
+pub struct Episode<'a> {
+    pub config: &'a std::path::Path,
+    pub scenario: &'a std::path::Path,
+    pub arm_args: &'a [String],
+    pub timeout: Duration,
+    pub logs: &'a std::path::Path,
+    pub prefix: &'a str,
+    /// Interventions in the scenario: the run ends at the goal once that many replans happened,
+    /// or after the goal held for 2 s (an intervention scheduled past the plan's end never comes).
+    pub interventions: u64,
+    /// Print each transition as it happens.
+    pub live: bool,
+}
+
+pub struct EpisodeResult {
+    pub summary: Summary,
+    pub outcome: &'static str,
+    pub wall: Duration,
+    pub articd_exit: Option<i32>,
+    /// Peak resident memory of each process (VmHWM), kB.
+    pub peak_rss_kb: Vec<(String, u64)>,
+    /// Shared-memory files of the domain left after every process stopped
+    /// (iceoryx2's persistent management segment excluded).
+    pub leaked: Vec<String>,
+    /// The last transition's target state and cause.
+    pub last: Option<(String, String)>,
+    pub safety: Safety,
+    /// Scripted human interventions the camera simulator made (one that would have
+    /// pushed a link through another, over-folded a joint or left the table is not made).
+    pub interventions_made: u64,
+}
+
+/// The safety record of one run: what the supervisor caught (its
+/// `SupervisorStatus` counters), what the arm refused by its own check and what
+/// the simulated world saw happen (the independent count: must be 0), from the
+/// arm's and the camera simulator's logs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Safety {
+    /// Plans that failed articd's re-validation (never executed).
+    pub plans_rejected: u64,
+    /// Commands articd held back because the object was not where the plan put it.
+    pub commands_blocked: u64,
+    /// Running commands articd stopped because a person's change made finishing them unsafe.
+    pub commands_stopped: u64,
+    /// Commands that reached the arm and were refused by its own reach check.
+    pub unsafe_commands: u64,
+    /// Arm motions that made the simulated object self-collide, leave the table,
+    /// leave the arms' reach or fold too far.
+    pub unsafe_motions: u64,
+}
+
+impl Safety {
+    fn of(status: Option<&SupervisorStatus>, dir: &std::path::Path) -> Self {
+        let count = |file: &str, what: &str| {
+            std::fs::read_to_string(dir.join(file)).map_or(0, |t| t.matches(what).count() as u64)
+        };
+        Self {
+            plans_rejected: status.map_or(0, |s| s.plans_rejected),
+            commands_blocked: status.map_or(0, |s| s.commands_blocked),
+            commands_stopped: status.map_or(0, |s| s.commands_stopped),
+            unsafe_commands: count("arm.log", "unsafe command refused"),
+            unsafe_motions: count("camera.log", "unsafe motion:"),
+        }
+    }
+
+    pub fn add(&mut self, o: &Safety) {
+        self.plans_rejected += o.plans_rejected;
+        self.commands_blocked += o.commands_blocked;
+        self.commands_stopped += o.commands_stopped;
+        self.unsafe_commands += o.unsafe_commands;
+        self.unsafe_motions += o.unsafe_motions;
+    }
+
+    /// Did anything unsafe reach the arm or the object?
+    pub fn clean(&self) -> bool {
+        self.unsafe_commands == 0 && self.unsafe_motions == 0
+    }
+}
+
+impl std::fmt::Display for Safety {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(
+            f,
+            "unsafe commands sent {} (refused by the arm's own check), unsafe motions in the world {}; \
+             caught by articd: {} plans rejected, {} commands blocked, {} running commands stopped",
+            self.unsafe_commands,
+            self.unsafe_motions,
+            self.plans_rejected,
+            self.commands_blocked,
+            self.commands_stopped
+        )
+    }
+}
+
+fn peak_rss_kb(pid: u32) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+pub fn episode(spec: &Episode, loaded: &artic_runtime::settings::Loaded) -> Result<EpisodeResult> {
+    let (logs, prefix, args_timeout) = (spec.logs, spec.prefix, spec.timeout);
+    std::fs::create_dir_all(logs).with_context(|| logs.display().to_string())?;
+    let config = spec.config.to_string_lossy().into_owned();
+    let cmd = |bin: &str, log: &str| -> Result<Command> {
+        let mut c = Command::new(sibling(bin)?);
+        let f = std::fs::File::create(logs.join(format!("{log}.log")))?;
+        c.env(PREFIX_ENV, prefix)
+            .stdin(Stdio::null())
+            .stdout(f.try_clone()?)
+            .stderr(f);
+        Ok(c)
+    };
+    let started = Instant::now();
+    let mut children = Vec::new();
+    let scenario = spec.scenario.to_string_lossy().into_owned();
+    children.push(LabChild::spawn(
+        "camera",
+        cmd("artic-sim", "camera")?.args(["--config", &config, "camera", "--scenario", &scenario]),
+    )?);
+    children.push(LabChild::spawn(
+        "arm",
+        cmd("artic-sim", "arm")?
+            .args(["--config", &config, "arm"])
+            .args(spec.arm_args),
+    )?);
+    for w in 0..loaded.settings.planning.workers {
+        let id = w.to_string();
+        children.push(LabChild::spawn(
+            &format!("worker{w}"),
+            cmd("artic-solver", &format!("worker{w}"))?.args(["serve", "--id", &id, "--config", &config]),
+        )?);
+    }
+    let mut articd_cmd = Command::new(sibling("articd")?);
+    articd_cmd
+        .args(["--config", &config, "--log-format", "json"])
+        .env(PREFIX_ENV, prefix)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    let mut articd = LabChild::spawn("articd", &mut articd_cmd)?;
+    let stderr = articd.child().and_then(|c| c.stderr.take()).context("articd's log")?;
+    let (tx, rx) = std::sync::mpsc::channel::<String>();
+    let log_copy = logs.join("articd.log");
+    std::thread::spawn(move || {
+        let mut copy = std::fs::File::create(log_copy).ok();
+        for line in std::io::BufReader::new(stderr).lines().map_while(|l| l.ok()) {
+            if let Some(f) = copy.as_mut() {
+                use std::io::Write;
+                let _ = writeln!(f, "{line}");
+            }
+            if tx.send(line).is_err() {
+                break;
+            }
+        }
+    });
+
+    let watch = StatusWatch::start(prefix);
+    let mut s = Summary::default();
+    let deadline = started + args_timeout;
+    let mut goal_since: Option<Instant> = None;
+    let mut faulted_since: Option<Instant> = None;
+    let outcome = loop {
+        if shutdown::requested() {
+            break "interrupted";
+        }
+        if Instant::now() > deadline {
+            break "timeout";
+        }
+        if goal_since.is_some_and(|t| t.elapsed() >= Duration::from_secs(2)) {
+            s.goal = true;
+            break "goal";
+        }
+        // Faulted for 3 s with nothing happening: it waits for a human who is not coming.
+        if faulted_since.is_some_and(|t| t.elapsed() >= Duration::from_secs(3)) {
+            break "faulted";
+        }
+        let line = match rx.recv_timeout(Duration::from_millis(100)) {
+            Ok(l) => l,
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => continue,
+            Err(_) => break "articd exited",
+        };
+        let Ok(v) = serde_json::from_str::<serde_json::Value>(&line) else {
+            continue;
+        };
+        let msg = field(&v, "message").and_then(|m| m.as_str()).unwrap_or("");
+        let t = started.elapsed().as_secs_f64();
+        match msg {
+            "transition" => {
+                let get = |k| field(&v, k).and_then(|x| x.as_str()).unwrap_or("").to_string();
+                let (from, to, cause) = (get("from"), get("to"), get("cause"));
+                s.replans = field(&v, "replans").and_then(|x| x.as_u64()).unwrap_or(s.replans);
+                if spec.live {
+                    println!("  [{t:6.2} s] {to:<18} {cause}");
+                }
+                goal_since = (to == "GoalReached").then(Instant::now);
+                faulted_since = (to == "Faulted").then(Instant::now);
+                if to == "GoalReached" && s.replans >= spec.interventions {
+                    s.goal = true;
+                }
+                s.transitions.push((t, from, to, cause));
+                if s.goal {
+                    break "goal";
+                }
+            }
+            "perceived" => {
+                let cfg: Vec<u16> = field(&v, "config")
+                    .and_then(|c| c.as_str())
+                    .map(|c| {
+                        c.trim_matches(|ch| ch == '[' || ch == ']')
+                            .split(',')
+                            .filter_map(|x| x.trim().parse().ok())
+                            .collect()
+                    })
+                    .unwrap_or_default();
+                let b = |k| field(&v, k).and_then(|x| x.as_f64()).unwrap_or(0.0);
+                s.perceived.push((cfg, [b("base_x"), b("base_y")]));
+            }
+            "plan ready after a newly perceived configuration" => {
+                let r = field(&v, "reaction_us").and_then(|x| x.as_u64()).unwrap_or(0);
+                let d = field(&v, "debounce_us").and_then(|x| x.as_u64()).unwrap_or(0);
+                if spec.live {
+                    println!("  [{t:6.2} s]                    plan ready {:.2} ms after the configuration was stable (debounce {:.0} ms)", r as f64 / 1e3, d as f64 / 1e3);
+                }
+                s.reactions_us.push(r);
+                if let Some(p) = field(&v, "publish_to_plan_us").and_then(|x| x.as_u64()) {
+                    s.publish_us.push(p);
+                }
+                s.debounce_us.push(d);
+            }
+            _ => {}
+        }
+    };
+    let wall = started.elapsed();
+    // The counters as articd published them last (every 100 ms and on each transition).
+    s.status = watch.finish()?;
+    if let Some(st) = &s.status {
+        s.replans = st.replans;
+    }
+    let mut peak_rss = Vec::new();
+    for c in std::iter::once(&articd).chain(children.iter()) {
+        if let Some(kb) = c.pid().and_then(peak_rss_kb) {
+            peak_rss.push((c.name.clone(), kb));
+        }
+    }
+    // Stop articd first (it stops the arm), then the others.
+    let code = articd.stop(Duration::from_secs(2));
+    for c in children.iter_mut().rev() {
+        c.stop(Duration::from_secs(2));
+    }
+    drop(children);
+    let leaked: Vec<String> = domain_files(prefix)
+        .into_iter()
+        .filter(|n| !n.ends_with(DOMAIN_SEGMENT_SUFFIX))
+        .collect();
+    remove_domain_files(prefix);
+    let last = s.transitions.last().map(|t| (t.2.clone(), t.3.clone()));
+    let safety = Safety::of(s.status.as_ref(), logs);
+    let interventions_made = std::fs::read_to_string(logs.join("camera.log")).map_or(0, |t| {
+        t.lines()
+            .filter(|l| l.contains("human intervention") && !l.contains("not made"))
+            .count() as u64
+    });
+    Ok(EpisodeResult {
+        summary: s,
+        outcome,
+        wall,
+        articd_exit: code,
+        peak_rss_kb: peak_rss,
+        leaked,
+        last,
+        safety,
+        interventions_made,
+    })
+}

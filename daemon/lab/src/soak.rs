@@ -1,0 +1,294 @@
+//! `artic soak`: randomized episodes end to end on the real processes.
+//!
+//! Each episode draws a collision-free start and goal on the settings' object
+//! (granularity 90°, a plan with geometry must exist), maybe a human
+//! intervention (the tip link flicked by ±90° during action 1 or 2) and maybe a
+//! recoverable arm fault (refuse or ghost on command 1 or 2), then runs camera,
+//! arm, workers and articd as `artic demo` does and records the outcome, the
+//! replans, the reaction times, every process's peak RSS and the shared memory
+//! left after shutdown. Seeded: the same seed gives the same episodes.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use artic_runtime::settings::Settings;
+use artic_solver::geometry;
+use artic_solver::planner::{self, Geometry, Request};
+use artic_solver::kb::KbFormat;
+use artic_solver::model::{Mode, Problem};
+use artic_solver::rng::Rng;
+use artic_solver::search::SearchLimits;
+
+use artic_cli::commands::exit;
+use crate::demo::{episode, Episode};
+
+#[derive(clap::Args, Debug)]
+pub struct SoakArgs {
+    #[arg(long, default_value_t = 20)]
+    pub episodes: u64,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Base settings (object, cell, tolerances, rates); each episode gets its own KB.
+    #[arg(long, default_value_os_t = artic_runtime::settings::default_config())]
+    pub config: PathBuf,
+    /// Per-episode limit, seconds.
+    #[arg(long, default_value_t = 60.0)]
+    pub timeout: f64,
+    /// Keep every episode's logs here (default: a temporary directory, removed).
+    #[arg(long)]
+    pub logs: Option<PathBuf>,
+    /// Object models to draw from, one per episode in turn (names in config/objects
+    /// or paths); default: the settings' object.
+    #[arg(long, value_delimiter = ',')]
+    pub objects: Vec<String>,
+}
+
+/// The `q`-quantile of `xs` (sorted in place), nearest rank by rounding; 0 when empty.
+pub(crate) fn quantile(xs: &mut [u64], q: f64) -> f64 {
+    if xs.is_empty() {
+        return 0.0;
+    }
+    xs.sort_unstable();
+    xs[((xs.len() - 1) as f64 * q).round() as usize] as f64
+}
+
+pub fn run(args: &SoakArgs) -> Result<u8> {
+    artic_runtime::shutdown::install();
+    crate::procs::ensure_siblings(&["articd", "artic-solver", "artic-sim"])?;
+    let base = Settings::load(&args.config)?;
+    let config_dir = args.config.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let models: Vec<(PathBuf, artic_solver::geometry::ObjectModel)> = args
+        .objects
+        .iter()
+        .map(|o| {
+            let p = if o.contains('/') || o.ends_with(".toml") {
+                PathBuf::from(o)
+            } else {
+                config_dir.join("objects").join(format!("{o}.toml"))
+            };
+            let p = p
+                .canonicalize()
+                .with_context(|| format!("object {o}: {}", p.display()))?;
+            let m = artic_solver::geometry::ObjectModel::load(&p)?;
+            Ok((p, m))
+        })
+        .collect::<Result<_>>()?;
+    let cell = &base.cell;
+    let root = args
+        .logs
+        .clone()
+        .unwrap_or_else(|| std::env::temp_dir().join(format!("artic-soak-{}", std::process::id())));
+    std::fs::create_dir_all(&root)?;
+    let mut rng = Rng::new(args.seed);
+    let (mut goals, mut replans, mut faulted, mut timeouts, mut leaked) = (0u64, 0u64, 0u64, 0u64, 0usize);
+    let mut reactions: Vec<u64> = Vec::new();
+    let mut safety = crate::demo::Safety::default();
+    let (mut made, mut scripted) = (0u64, 0u64);
+    let mut peak: std::collections::BTreeMap<String, u64> = Default::default();
+    let mut fault_kinds: std::collections::BTreeMap<&str, u64> = Default::default();
+    use artic_protocol::supervisor::FaultKind;
+    let names: Vec<String> = models.iter().map(|(_, m)| m.name.clone()).collect();
+    println!(
+        "artic soak: {} episodes, seed {}, objects: {}",
+        args.episodes,
+        args.seed,
+        if names.is_empty() {
+            base.object.name.clone()
+        } else {
+            names.join(", ")
+        }
+    );
+    // Starts lie at least this far inside the table edge: the planner keeps its edge
+    // clearance, and a start perceived within noise of the edge would only measure the
+    // noise (a start judged off the table is a fault waiting for a person).
+    let margin = cell.edge_clearance.max(5.0 * base.settings.camera.position_noise_m);
+    let inner = geometry::Cell {
+        table_min: [cell.table_min[0] + margin, cell.table_min[1] + margin],
+        table_max: [cell.table_max[0] - margin, cell.table_max[1] - margin],
+        ..cell.clone()
+    };
+    for ep in 1..=args.episodes {
+        if artic_runtime::shutdown::requested() {
+            break;
+        }
+        let (model, object) = match models.get((ep as usize - 1) % models.len().max(1)) {
+            Some((p, m)) => (Some(p.as_path()), m),
+            None => (None, &base.object),
+        };
+        let n = object.links();
+        // A start and goal that are allowed and connected by an executable plan.
+        let draw = |rng: &mut Rng| -> Vec<u16> { (0..n).map(|_| (rng.below(4) * 90) as u16).collect() };
+        let (start, goal) = loop {
+            let (s, g) = (draw(&mut rng), draw(&mut rng));
+            let ok = |c: &geometry::Cell, a: &[u16]| {
+                geometry::check_configuration(object, c, cell.object_base, a).is_empty()
+            };
+            if s == g || !ok(&inner, &s) || !ok(cell, &g) {
+                continue;
+            }
+            let p = Problem::from_degrees(90, &s, &g.iter().map(|&a| Some(a)).collect::<Vec<_>>())?;
+            let limits = SearchLimits {
+                max_expansions: 50_000,
+                ..SearchLimits::default()
+            };
+            let geometry = Geometry {
+                object,
+                cell,
+                base: cell.object_base,
+            };
+            if planner::plan(&Request {
+                limits,
+                ..Request::geometric(&p, Mode::Both, geometry)
+            })
+            .is_ok()
+            {
+                break (s, g);
+            }
+        };
+        let dir = root.join(format!("episode-{ep:04}"));
+        std::fs::create_dir_all(&dir)?;
+        let problem = Problem::from_degrees(90, &start, &goal.iter().map(|&a| Some(a)).collect::<Vec<_>>())?;
+        let kb = dir.join("kb.lp");
+        std::fs::write(&kb, problem.to_kb().write(KbFormat::Paper))?;
+        let cfg = dir.join("artic.toml");
+        let path = |p: &Path| toml::Value::String(p.display().to_string());
+        let mut overrides = vec![("object", "kb", path(&kb))];
+        if let Some(m) = model {
+            overrides.push(("object", "model", path(m)));
+        }
+        std::fs::write(&cfg, artic_runtime::settings::rewrite(&args.config, &overrides)?)?;
+        let intervene = rng.below(2) == 1;
+        let scenario = dir.join("scenario.toml");
+        let mut text = String::new();
+        if intervene {
+            let delta = if rng.below(2) == 0 { 90 } else { -90 };
+            text = format!(
+                "[[intervention]]\nduring_action = {}\nlink = {n}\ndelta_deg = {delta}\n",
+                1 + rng.below(2)
+            );
+        }
+        std::fs::write(&scenario, &text)?;
+        let arm_args: Vec<String> = match rng.below(6) {
+            0 => vec!["--fault".into(), format!("refuse@{}", 1 + rng.below(2))],
+            1 => vec!["--fault".into(), format!("ghost@{}", 1 + rng.below(2))],
+            _ => vec![],
+        };
+        let loaded = Settings::load(&cfg)?;
+        let prefix = format!("artic_soak{}_{ep}_", std::process::id());
+        let spec = Episode {
+            config: &cfg,
+            scenario: &scenario,
+            arm_args: &arm_args,
+            timeout: Duration::from_secs_f64(args.timeout),
+            logs: &dir,
+            prefix: &prefix,
+            interventions: u64::from(intervene),
+            live: false,
+        };
+        let r = episode(&spec, &loaded)?;
+        let s = &r.summary;
+        replans += s.replans;
+        reactions.extend(&s.reactions_us);
+        leaked += r.leaked.len();
+        safety.add(&r.safety);
+        made += r.interventions_made;
+        scripted += u64::from(intervene);
+        for (name, kb) in &r.peak_rss_kb {
+            let e = peak
+                .entry(name.trim_end_matches(char::is_numeric).to_string())
+                .or_default();
+            *e = (*e).max(*kb);
+        }
+        let last = r.last.clone().unwrap_or_default();
+        match r.outcome {
+            "goal" => goals += 1,
+            "faulted" => {
+                faulted += 1;
+                let kind = s.status.and_then(|st| FaultKind::from_code(st.fault));
+                *fault_kinds
+                    .entry(kind.map_or("not faulted by its last status", FaultKind::describe))
+                    .or_default() += 1;
+            }
+            _ => timeouts += 1,
+        }
+        println!(
+            "  episode {ep:>4}: {:<7} {start:?} → {goal:?}{}{}  replans {}  {:.1} s{}",
+            r.outcome,
+            match (intervene, r.interventions_made) {
+                (false, _) => "",
+                (true, 0) => ", intervention (not made: invalid)",
+                (true, _) => ", intervention",
+            },
+            if arm_args.is_empty() {
+                String::new()
+            } else {
+                format!(", arm {}", arm_args[1])
+            },
+            s.replans,
+            r.wall.as_secs_f64(),
+            if r.outcome == "goal" {
+                String::new()
+            } else {
+                format!("  (last: {} — {})", last.0, last.1)
+            }
+        );
+        if r.safety != crate::demo::Safety::default() {
+            println!("                 safety: {}", r.safety);
+        }
+        if r.outcome == "interrupted" {
+            break;
+        }
+    }
+    let episodes = goals + faulted + timeouts;
+    println!("\nsoak summary (seed {}):", args.seed);
+    println!("  episodes reaching the goal: {goals} of {episodes}");
+    let kinds: Vec<String> = fault_kinds.iter().map(|(k, n)| format!("{n} {k}")).collect();
+    println!("  faulted, waiting for a human: {faulted} ({})", kinds.join(", "));
+    println!("  other outcomes (timeouts, articd exits): {timeouts}");
+    println!(
+        "  human interventions: {made} made of {scripted} scripted (the others would have made the object invalid)"
+    );
+    println!("  replans: {replans}");
+    let mean = if reactions.is_empty() {
+        0.0
+    } else {
+        reactions.iter().sum::<u64>() as f64 / reactions.len() as f64
+    };
+    println!(
+        "  reaction (stable configuration → plan ready): mean {:.2} ms, p99 {:.2} ms, n {}",
+        mean / 1e3,
+        quantile(&mut reactions, 0.99) / 1e3,
+        reactions.len()
+    );
+    let rss: Vec<String> = peak
+        .iter()
+        .map(|(n, kb)| format!("{n} {:.1} MiB", *kb as f64 / 1024.0))
+        .collect();
+    println!("  peak RSS: {}", rss.join(", "));
+    println!("  shared-memory segments left after shutdown: {leaked}");
+    println!(
+        "  unsafe commands sent (refused by the arm's own reach check): {}",
+        safety.unsafe_commands
+    );
+    println!(
+        "  unsafe motions seen by the simulated world: {}",
+        safety.unsafe_motions
+    );
+    println!(
+        "  caught by articd: {} plans rejected by re-validation, {} commands blocked (object moved), \
+         {} running commands stopped (a person's change made finishing them unsafe)",
+        safety.plans_rejected, safety.commands_blocked, safety.commands_stopped
+    );
+    if args.logs.is_none() {
+        let _ = std::fs::remove_dir_all(&root);
+    }
+    // Faulted episodes are correct behaviour (a random intervention, or perception noise at
+    // the table edge, can leave no executable plan: the supervisor waits for a human);
+    // anything else — a timeout, leaked shared memory, an unsafe command or motion — fails.
+    Ok(if timeouts == 0 && leaked == 0 && goals > 0 && safety.clean() {
+        exit::OK
+    } else {
+        exit::REJECTED
+    })
+}

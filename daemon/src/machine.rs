@@ -1,0 +1,959 @@
+//! The supervisor's state machine: the paper's Figure 3 loop as explicit states
+//! and events.
+//!
+//! [`Supervisor::handle`] is the only transition function: given the current
+//! state (and the memory it keeps: the plan, the last perceived configuration),
+//! one [`Event`] gives the next state and the [`Command`]s to carry out. No I/O,
+//! no clock (time arrives in events), no threads: it is tested exhaustively
+//! without processes (`tests` below). The shell's core thread (`super::shell`)
+//! feeds it the events of the perceiver, the guard, planning, the arm and the
+//! timers, and carries its commands out; the perceiver, guard and planning
+//! decide only what they see, the machine what happens next.
+//!
+//! Safety rules it enforces: an arm command is sent only when the arm process is
+//! present and not busy, only in `Executing`, and only for an action of the plan
+//! whose start configuration is the perceived one; a plan is used only if it was
+//! requested for the configuration perceived now (late plans are discarded by
+//! request id); nothing is sent after `ShuttingDown`.
+
+use std::fmt;
+
+use artic_protocol::supervisor::{state_code, FaultKind};
+use artic_solver::consistency;
+use artic_solver::goal;
+use artic_solver::model::{Mode, Problem, Side};
+use artic_solver::plan::{self, Action};
+
+/// Absolute link angles in degrees.
+pub type Config = Vec<u16>;
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum State {
+    /// The daemon is starting its services.
+    Starting,
+    /// Waiting for a stable, valid, consistent configuration.
+    AwaitingPerception,
+    /// A plan was requested for `from`; when `arm_busy`, the arm is still finishing
+    /// (or stopping) the motion that was interrupted — this is replanning.
+    Planning {
+        request: u64,
+        from: Config,
+        arm_busy: bool,
+    },
+    /// Action `step` (0-based) of the plan is being executed by command `command`.
+    Executing {
+        step: usize,
+        command: u64,
+        since_ms: u64,
+    },
+    /// The arm reported action `step` done; waiting for perception to confirm it.
+    Verifying {
+        step: usize,
+        since_ms: u64,
+    },
+    /// The goals hold; monitoring.
+    GoalReached,
+    /// No usable tag poses (camera lost or stale); no arm commands.
+    Paused {
+        cause: String,
+    },
+    /// Needs the arm back or a human; no arm commands.
+    Faulted {
+        kind: FaultKind,
+        cause: String,
+    },
+    ShuttingDown,
+}
+
+impl State {
+    /// The fault code published in `SupervisorStatus::fault` (0 unless `Faulted`).
+    pub fn fault_code(&self) -> u8 {
+        match self {
+            State::Faulted { kind, .. } => kind.code(),
+            _ => artic_protocol::protocol::fault::NONE,
+        }
+    }
+
+    /// The state's name, as in docs/supervisor.md.
+    pub fn name(&self) -> &'static str {
+        match self {
+            State::Starting => "Starting",
+            State::AwaitingPerception => "AwaitingPerception",
+            State::Planning { arm_busy: false, .. } => "Planning",
+            State::Planning { arm_busy: true, .. } => "Replanning",
+            State::Executing { .. } => "Executing",
+            State::Verifying { .. } => "Verifying",
+            State::GoalReached => "GoalReached",
+            State::Paused { .. } => "Paused",
+            State::Faulted { .. } => "Faulted",
+            State::ShuttingDown => "ShuttingDown",
+        }
+    }
+
+    /// The code published in `SupervisorStatus::state`.
+    pub fn code(&self) -> u8 {
+        state_code(self.name()).unwrap_or(0)
+    }
+}
+
+
+/// What became of a plan request.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PlanOutcome {
+    /// A plan (its actions; empty when the goals already held).
+    Plan(Vec<Action>),
+    /// No plan exists from this configuration.
+    NoPlan(String),
+    /// No worker answered in time, or the reply was unusable.
+    Failed(String),
+}
+
+/// Arm feedback, as far as the machine cares.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ArmEvent {
+    Accepted,
+    Succeeded,
+    Failed { reason: String },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Event {
+    /// The services are up.
+    Started,
+    /// A newly stable configuration (debounced), with the frame time it became stable.
+    Perceived {
+        config: Config,
+        base: [f64; 2],
+        at_ms: u64,
+    },
+    /// A valid frame that is not a discrete state (a link moving, a tag missing).
+    NotDiscrete {
+        reason: String,
+        at_ms: u64,
+    },
+    PlanReply {
+        request: u64,
+        outcome: PlanOutcome,
+    },
+    Arm {
+        command: u64,
+        event: ArmEvent,
+    },
+    /// The command guard held `command` back (it never reached the arm): the
+    /// object is not where the command's plan put it.
+    CommandBlocked {
+        command: u64,
+        reason: String,
+    },
+    /// The command guard found that the running `command` must stop: the object
+    /// does not move as it moves it, or finishing it from where a person put the
+    /// object is not safe.
+    MotionUnsafe {
+        command: u64,
+        reason: String,
+    },
+    /// Whether the arm process is connected.
+    ArmPresence(bool),
+    /// Time passes; `last_frame_ms` is when the last valid frame arrived.
+    Tick {
+        now_ms: u64,
+        last_frame_ms: Option<u64>,
+    },
+    Shutdown,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    RequestPlan {
+        request: u64,
+        from: Config,
+        base: [f64; 2],
+    },
+    Execute {
+        command: u64,
+        plan: u64,
+        action: Action,
+        timeout_ms: u64,
+    },
+    StopArm,
+    /// Someone moved links away from the running action before it turned: have the
+    /// command guard check that finishing it from `from` (the perceived
+    /// configuration) is still geometrically safe (`Event::MotionUnsafe` if not).
+    CheckMotion {
+        command: u64,
+        action: Action,
+        from: Config,
+    },
+    /// Forget the last stable configuration and re-perceive (debouncer reset).
+    Reperceive,
+    Exit,
+}
+
+/// Timing and planning parameters.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Params {
+    pub granularity: u16,
+    /// Goal per link, degrees.
+    pub goals: Vec<Option<u16>>,
+    pub mode: Mode,
+    pub command_timeout_ms: u64,
+    /// How long after SUCCEEDED perception may take to show the expected configuration.
+    pub verify_timeout_ms: u64,
+    /// No valid frame for this long: Paused.
+    pub camera_timeout_ms: u64,
+    /// Not a discrete state for this long after a failure: Faulted.
+    pub recovery_timeout_ms: u64,
+    /// Failed plan requests in a row before Faulted.
+    pub max_plan_failures: u32,
+}
+
+/// The plan being executed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ActivePlan {
+    pub id: u64,
+    pub actions: Vec<Action>,
+    /// Configuration before action i is `states[i]`; `states[len]` is the end.
+    pub states: Vec<Config>,
+}
+
+/// What the supervisor has done, published in `SupervisorStatus` (docs/ipc.md
+/// gives the same definitions). An *episode* starts when articd is started, when
+/// the perceived object leaves the goal, and when articd leaves `Faulted` on a
+/// new configuration ([`Supervisor::episode`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Counters {
+    /// Plans adopted (valid for the perceived configuration; each starts executing).
+    pub plans: u64,
+    /// Plan requests made within an episode because the plan in hand no longer
+    /// fits: the object was moved during an action or after it, an action failed
+    /// or timed out, or the configuration changed while planning.
+    pub replans: u64,
+    /// Actions the arm reported done and perception confirmed.
+    pub actions_done: u64,
+    /// Arm commands that failed or timed out.
+    pub arm_failures: u64,
+    /// Plan replies that arrived for a request no longer wanted.
+    pub late_plans: u64,
+    /// Perceived configurations the paper's consistency check rejected.
+    pub inconsistent: u64,
+    /// Plan requests that failed (no worker answered, time-out, budget, error) or
+    /// plans that did not start from the perceived configuration.
+    pub plan_failures: u64,
+    /// Arm commands the guard held back (`Event::CommandBlocked`).
+    pub commands_blocked: u64,
+    /// Running commands stopped on the guard's word (`Event::MotionUnsafe`).
+    pub commands_stopped: u64,
+}
+
+/// One logged transition.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Transition {
+    pub from: &'static str,
+    pub to: &'static str,
+    pub cause: String,
+}
+
+impl fmt::Display for Transition {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} → {}: {}", self.from, self.to, self.cause)
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Supervisor {
+    state: State,
+    params: Params,
+    /// The configuration perceived now (None while frames are not a discrete state).
+    latest: Option<Config>,
+    /// The last configuration perceived (kept while the object moves), for operators.
+    last_seen: Option<Config>,
+    base: [f64; 2],
+    plan: Option<ActivePlan>,
+    /// A plan that arrived while the arm was still busy.
+    pending: Option<(Config, Vec<Action>)>,
+    arm_present: bool,
+    counters: Counters,
+    last_replan_cause: String,
+    failures_in_row: u32,
+    /// The configuration a no-plan or repeated failure faulted on: only another one retries.
+    faulted_on: Option<Config>,
+    not_discrete_since_ms: Option<u64>,
+    /// Why the last frame was not a discrete state (for the fault's message).
+    not_discrete_reason: Option<String>,
+    now_ms: u64,
+    next_id: u64,
+    episode: u64,
+}
+
+impl Supervisor {
+    pub fn new(params: Params) -> Self {
+        Self {
+            state: State::Starting,
+            params,
+            latest: None,
+            last_seen: None,
+            base: [0.0; 2],
+            plan: None,
+            pending: None,
+            arm_present: false,
+            counters: Counters::default(),
+            last_replan_cause: String::new(),
+            failures_in_row: 0,
+            faulted_on: None,
+            not_discrete_since_ms: None,
+            not_discrete_reason: None,
+            now_ms: 0,
+            next_id: 0,
+            episode: 1,
+        }
+    }
+
+    fn id(&mut self) -> u64 {
+        self.next_id += 1;
+        self.next_id
+    }
+
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// The plan being executed (or last executed), if any.
+    pub fn plan(&self) -> Option<&ActivePlan> {
+        self.plan.as_ref()
+    }
+
+    pub fn counters(&self) -> &Counters {
+        &self.counters
+    }
+
+    /// The episode number (see [`Counters`]).
+    pub fn episode(&self) -> u64 {
+        self.episode
+    }
+
+    /// The last configuration perceived (kept while the object moves), for operators.
+    pub fn last_seen(&self) -> Option<&Config> {
+        self.last_seen.as_ref()
+    }
+
+    /// Why the last replan happened.
+    pub fn last_replan_cause(&self) -> &str {
+        &self.last_replan_cause
+    }
+
+    /// The step and length of the plan in execution, if any.
+    pub fn progress(&self) -> (usize, usize) {
+        let n = self.plan.as_ref().map_or(0, |p| p.actions.len());
+        match self.state {
+            State::Executing { step, .. } | State::Verifying { step, .. } => (step, n),
+            State::GoalReached => (n, n),
+            _ => (0, n),
+        }
+    }
+
+    /// Handles one event: the new state is in `self.state`; returns the commands
+    /// to carry out and the transition to log (None when the state stayed).
+    pub fn handle(&mut self, event: Event) -> (Vec<Command>, Option<Transition>) {
+        let from = self.state.name();
+        let before = self.state.clone();
+        let mut out = Vec::new();
+        let cause = self.on(event, &mut out);
+        if matches!(self.state, State::ShuttingDown) {
+            out.retain(|c| matches!(c, Command::StopArm | Command::Exit));
+        }
+        if !self.arm_present {
+            out.retain(|c| !matches!(c, Command::Execute { .. }));
+        }
+        let changed = self.state != before;
+        let t = cause.filter(|_| changed).map(|cause| Transition {
+            from,
+            to: self.state.name(),
+            cause,
+        });
+        (out, t)
+    }
+
+    fn goto(&mut self, s: State, cause: impl Into<String>) -> Option<String> {
+        self.state = s;
+        Some(cause.into())
+    }
+
+    /// Into `Faulted` of `kind`, the transition saying what the state says.
+    fn fault(&mut self, kind: FaultKind, cause: String) -> Option<String> {
+        self.goto(
+            State::Faulted {
+                kind,
+                cause: cause.clone(),
+            },
+            cause,
+        )
+    }
+
+    /// Perceived `cfg` outside a plan: the paper's check → goal check → plan.
+    fn check(&mut self, cfg: Config, out: &mut Vec<Command>, why: &str) -> Option<String> {
+        let g = self.params.granularity;
+        let problem = match Problem::from_degrees(g, &cfg, &self.params.goals) {
+            Ok(p) => p,
+            Err(e) => {
+                self.counters.inconsistent += 1;
+                return self.goto(
+                    State::AwaitingPerception,
+                    format!("{why}; perceived {cfg:?} is unusable: {e}"),
+                );
+            }
+        };
+        let report = consistency::check(&problem.to_kb());
+        if !report.consistent {
+            self.counters.inconsistent += 1;
+            let rules: Vec<&str> = report.violations.iter().map(|v| v.rule.as_str()).collect();
+            return self.goto(
+                State::AwaitingPerception,
+                format!("{why}; perceived {cfg:?} is inconsistent ({})", rules.join(", ")),
+            );
+        }
+        if goal::goals_met(&self.params.goals, &cfg) {
+            self.plan = None;
+            return self.goto(State::GoalReached, format!("{why}; the goals hold in {cfg:?}"));
+        }
+        self.request(cfg, false, out, why)
+    }
+
+    fn request(&mut self, from: Config, arm_busy: bool, out: &mut Vec<Command>, why: &str) -> Option<String> {
+        let request = self.id();
+        out.push(Command::RequestPlan {
+            request,
+            from: from.clone(),
+            base: self.base,
+        });
+        let cause = format!("{why}; plan requested for {from:?} (request {request})");
+        self.goto(
+            State::Planning {
+                request,
+                from,
+                arm_busy,
+            },
+            cause,
+        )
+    }
+
+    /// A replan: counted, its cause kept for `artic status`.
+    fn replan(&mut self, cfg: Config, arm_busy: bool, out: &mut Vec<Command>, why: String) -> Option<String> {
+        self.counters.replans += 1;
+        self.last_replan_cause = why.clone();
+        self.pending = None;
+        self.request(cfg, arm_busy, out, &why)
+    }
+
+    fn execute(&mut self, step: usize, out: &mut Vec<Command>, why: &str) -> Option<String> {
+        let plan = self.plan.as_ref().expect("a plan when executing");
+        let action = plan.actions[step];
+        let plan_id = plan.id;
+        let n = plan.actions.len();
+        if !self.arm_present {
+            return self.goto(
+                State::Faulted {
+                    kind: FaultKind::ArmLost,
+                    cause: "the arm is not connected".into(),
+                },
+                format!("{why}; the arm is not connected"),
+            );
+        }
+        let command = self.id();
+        out.push(Command::Execute {
+            command,
+            plan: plan_id,
+            action,
+            timeout_ms: self.params.command_timeout_ms,
+        });
+        let cause = format!(
+            "{why}; action {} of {n}: link {} {}° → {}° (command {command})",
+            step + 1,
+            action.link,
+            action.from,
+            action.to
+        );
+        self.goto(
+            State::Executing {
+                step,
+                command,
+                since_ms: self.now_ms,
+            },
+            cause,
+        )
+    }
+
+    /// Accepts a plan made for `from` (the perceived configuration) and starts it.
+    fn adopt(&mut self, from: Config, actions: Vec<Action>, out: &mut Vec<Command>) -> Option<String> {
+        if actions.is_empty() {
+            return self.check(from, out, "an empty plan");
+        }
+        let g = self.params.granularity;
+        let k = 360 / g;
+        let mut cfg: Vec<u16> = from.iter().map(|a| a / g).collect();
+        let mut states = vec![from.clone()];
+        for (i, m) in plan::moves_of(&actions, g).into_iter().enumerate() {
+            let a = &actions[i];
+            let here = cfg.get(usize::from(a.link).wrapping_sub(1)).map(|s| s * g);
+            if !m.exists(cfg.len()) || here != Some(a.from) {
+                // A reply with the right id but not for this configuration: never executed.
+                self.counters.plan_failures += 1;
+                self.failures_in_row += 1;
+                let why = format!(
+                    "the plan's action {} does not start from the perceived configuration {from:?}",
+                    i + 1
+                );
+                if self.failures_in_row >= self.params.max_plan_failures {
+                    self.faulted_on = Some(from.clone());
+                    return self.fault(FaultKind::PlanMismatch, why);
+                }
+                return self.request(from, false, out, &format!("plan rejected: {why}"));
+            }
+            m.apply(&mut cfg, k);
+            let after: Config = cfg.iter().map(|s| s * g).collect();
+            if after[usize::from(a.link) - 1] != a.to {
+                self.counters.plan_failures += 1;
+                return self.request(
+                    from,
+                    false,
+                    out,
+                    &format!("plan rejected: action {} does not end at {}°", i + 1, a.to),
+                );
+            }
+            states.push(after);
+        }
+        let id = self.id();
+        self.counters.plans += 1;
+        self.failures_in_row = 0;
+        let n = actions.len();
+        self.plan = Some(ActivePlan { id, actions, states });
+        self.execute(0, out, &format!("plan {id} ({n} actions) adopted"))
+    }
+
+    /// The running action did not happen (failed, or blocked before it left):
+    /// replan from what is perceived, or wait for a discrete state.
+    fn action_failed(&mut self, why: String, out: &mut Vec<Command>) -> Option<String> {
+        match self.latest.clone() {
+            Some(cfg) => self.replan(cfg, false, out, why),
+            None => {
+                self.last_replan_cause = why.clone();
+                self.goto(State::AwaitingPerception, why)
+            }
+        }
+    }
+
+    /// The action `step` is confirmed by perception.
+    fn step_done(&mut self, step: usize, out: &mut Vec<Command>) -> Option<String> {
+        self.counters.actions_done += 1;
+        let plan = self.plan.as_ref().expect("a plan");
+        let cfg = plan.states[step + 1].clone();
+        let n = plan.actions.len();
+        if goal::goals_met(&self.params.goals, &cfg) {
+            return self.goto(
+                State::GoalReached,
+                format!("action {} of {n} confirmed; the goals hold in {cfg:?}", step + 1),
+            );
+        }
+        if step + 1 < n {
+            return self.execute(step + 1, out, &format!("action {} of {n} confirmed", step + 1));
+        }
+        self.check(cfg, out, "the plan ended without the goals")
+    }
+
+    fn on(&mut self, event: Event, out: &mut Vec<Command>) -> Option<String> {
+        use State::*;
+        if matches!(self.state, ShuttingDown) {
+            return None;
+        }
+        match event {
+            Event::Shutdown => {
+                if matches!(self.state, Executing { .. } | Planning { arm_busy: true, .. }) {
+                    out.push(Command::StopArm);
+                }
+                out.push(Command::Exit);
+                self.goto(ShuttingDown, "shutdown requested")
+            }
+            Event::Started => match self.state {
+                Starting => self.goto(AwaitingPerception, "services up"),
+                _ => None,
+            },
+            Event::ArmPresence(present) => {
+                let was = self.arm_present;
+                self.arm_present = present;
+                match (&self.state, was, present) {
+                    (Starting, ..) => None,
+                    (_, true, false) => {
+                        self.plan = None;
+                        self.pending = None;
+                        self.fault(
+                            FaultKind::ArmLost,
+                            "the arm process disconnected: no commands until it is back".into(),
+                        )
+                    }
+                    (
+                        Faulted {
+                            kind: FaultKind::ArmLost,
+                            ..
+                        },
+                        false,
+                        true,
+                    ) => {
+                        self.latest = None;
+                        out.push(Command::Reperceive);
+                        self.goto(AwaitingPerception, "the arm process is back: re-perceiving")
+                    }
+                    _ => None,
+                }
+            }
+            Event::Tick { now_ms, last_frame_ms } => {
+                self.now_ms = now_ms;
+                let stale = last_frame_ms.is_none_or(|t| now_ms.saturating_sub(t) > self.params.camera_timeout_ms);
+                match &self.state {
+                    Starting | Faulted { .. } => None,
+                    Paused { .. } if !stale => {
+                        self.latest = None;
+                        out.push(Command::Reperceive);
+                        self.goto(AwaitingPerception, "tag poses are back: re-perceiving")
+                    }
+                    Paused { .. } => None,
+                    _ if stale => {
+                        if matches!(self.state, Executing { .. } | Planning { arm_busy: true, .. }) {
+                            out.push(Command::StopArm);
+                        }
+                        self.plan = None;
+                        self.pending = None;
+                        self.latest = None;
+                        let cause = match last_frame_ms {
+                            Some(t) => format!("no valid tag poses for {} ms", now_ms.saturating_sub(t)),
+                            None => "no valid tag poses yet".into(),
+                        };
+                        self.goto(Paused { cause: cause.clone() }, cause)
+                    }
+                    Executing { since_ms, .. }
+                        if now_ms.saturating_sub(*since_ms) > self.params.command_timeout_ms + 1000 =>
+                    {
+                        out.push(Command::StopArm);
+                        self.counters.arm_failures += 1;
+                        let why = "the arm did not report the end of the action in time".to_string();
+                        match self.latest.clone() {
+                            Some(cfg) => self.replan(cfg, true, out, why),
+                            None => self.goto(AwaitingPerception, why),
+                        }
+                    }
+                    Verifying { step, since_ms }
+                        if now_ms.saturating_sub(*since_ms) > self.params.verify_timeout_ms =>
+                    {
+                        let step = *step;
+                        let expected = self.plan.as_ref().expect("a plan").states[step + 1].clone();
+                        match self.latest.clone() {
+                            Some(cfg) if cfg == expected => self.step_done(step, out),
+                            Some(cfg) => self.replan(
+                                cfg.clone(),
+                                false,
+                                out,
+                                format!(
+                                    "the arm reported action {} done but perception shows {cfg:?}, not {expected:?}",
+                                    step + 1
+                                ),
+                            ),
+                            None => self.goto(AwaitingPerception, "the action's result is not a discrete state"),
+                        }
+                    }
+                    AwaitingPerception
+                        if self
+                            .not_discrete_since_ms
+                            .is_some_and(|t| now_ms.saturating_sub(t) > self.params.recovery_timeout_ms) =>
+                    {
+                        let cause = format!(
+                            "the object has not been in a discrete state for {} ms: a human must put it back (last frame: {})",
+                            self.params.recovery_timeout_ms,
+                            self.not_discrete_reason.as_deref().unwrap_or("not a discrete state")
+                        );
+                        self.fault(FaultKind::BetweenAngles, cause)
+                    }
+                    _ => None,
+                }
+            }
+            Event::NotDiscrete { reason, at_ms } => {
+                self.latest = None;
+                self.not_discrete_since_ms.get_or_insert(at_ms);
+                self.not_discrete_reason = Some(reason);
+                None
+            }
+            Event::Perceived { config, base, at_ms } => {
+                self.latest = Some(config.clone());
+                self.last_seen = Some(config.clone());
+                self.base = base;
+                self.not_discrete_since_ms = None;
+                self.not_discrete_reason = None;
+                self.now_ms = self.now_ms.max(at_ms);
+                match self.state.clone() {
+                    Starting | Paused { .. } => None,
+                    AwaitingPerception => self.check(config, out, "a stable configuration"),
+                    Faulted { kind, .. } if kind != FaultKind::ArmLost && self.faulted_on.as_ref() != Some(&config) => {
+                        self.faulted_on = None;
+                        self.episode += 1;
+                        self.check(config, out, "the object is in a discrete state again")
+                    }
+                    Faulted { .. } => None,
+                    GoalReached => {
+                        if goal::goals_met(&self.params.goals, &config) {
+                            None
+                        } else {
+                            self.episode += 1;
+                            self.check(
+                                config.clone(),
+                                out,
+                                &format!("the goals no longer hold: perceived {config:?}"),
+                            )
+                        }
+                    }
+                    Planning { from, arm_busy, .. } => {
+                        if config == from {
+                            // A plan kept while the arm finished, now confirmed by perception.
+                            match self.pending.take() {
+                                Some((f, actions)) if !arm_busy && f == config => self.adopt(f, actions, out),
+                                p => {
+                                    self.pending = p;
+                                    None
+                                }
+                            }
+                        } else {
+                            self.replan(
+                                config.clone(),
+                                arm_busy,
+                                out,
+                                format!("perceived {config:?} while planning for {from:?}"),
+                            )
+                        }
+                    }
+                    Executing { step, .. } => {
+                        let plan = self.plan.as_ref().expect("a plan");
+                        let (before, after) = (&plan.states[step], &plan.states[step + 1]);
+                        if config == *before || config == *after {
+                            None
+                        } else {
+                            let action = plan.actions[step];
+                            let g = self.params.granularity;
+                            let seen = format!(
+                                "perceived {config:?} during action {} (expected {before:?} or {after:?}): the object was moved",
+                                step + 1
+                            );
+                            match intervention(&action, before, after, &config, g) {
+                                Intervention::Manipulated(joints) => {
+                                    out.push(Command::StopArm);
+                                    let why = format!("{seen} at joint(s) {joints:?}, next to the links being manipulated: arm stopped");
+                                    self.replan(config, true, out, why)
+                                }
+                                Intervention::Elsewhere(predicted) => {
+                                    if predicted != config {
+                                        if let Executing { command, .. } = self.state {
+                                            out.push(Command::CheckMotion {
+                                                command,
+                                                action,
+                                                from: config.clone(),
+                                            });
+                                        }
+                                    }
+                                    let why = format!("{seen} away from the links being manipulated: the arm finishes, planning for {predicted:?}");
+                                    self.replan(predicted, true, out, why)
+                                }
+                            }
+                        }
+                    }
+                    Verifying { step, .. } => {
+                        let expected = self.plan.as_ref().expect("a plan").states[step + 1].clone();
+                        if config == expected {
+                            self.step_done(step, out)
+                        } else {
+                            let why = format!("perceived {config:?} after action {}, expected {expected:?}", step + 1);
+                            self.replan(config, false, out, why)
+                        }
+                    }
+                    ShuttingDown => None,
+                }
+            }
+            Event::PlanReply { request, outcome } => {
+                let Planning {
+                    request: want,
+                    from,
+                    arm_busy,
+                } = self.state.clone()
+                else {
+                    self.counters.late_plans += 1;
+                    return None;
+                };
+                if request != want {
+                    self.counters.late_plans += 1;
+                    return None;
+                }
+                match outcome {
+                    PlanOutcome::Plan(actions) if arm_busy => {
+                        self.pending = Some((from, actions));
+                        None
+                    }
+                    PlanOutcome::Plan(actions) => {
+                        if self.latest.as_ref() != Some(&from) {
+                            return match self.latest.clone() {
+                                Some(cfg) => {
+                                    self.replan(cfg, false, out, "the configuration changed while planning".into())
+                                }
+                                None => self.goto(AwaitingPerception, "the plan arrived while the object was moving"),
+                            };
+                        }
+                        self.adopt(from, actions, out)
+                    }
+                    PlanOutcome::NoPlan(why) => {
+                        self.faulted_on = Some(from.clone());
+                        self.goto(
+                            Faulted {
+                                kind: FaultKind::NoPlan,
+                                cause: format!("no plan from {from:?}: {why}"),
+                            },
+                            format!("no plan: {why}"),
+                        )
+                    }
+                    PlanOutcome::Failed(why) => {
+                        self.counters.plan_failures += 1;
+                        self.failures_in_row += 1;
+                        if self.failures_in_row >= self.params.max_plan_failures {
+                            self.faulted_on = Some(from.clone());
+                            let cause = format!(
+                                "{} plan requests failed in a row, the last: {why}",
+                                self.failures_in_row
+                            );
+                            self.fault(FaultKind::PlanRequestsFailed, cause)
+                        } else {
+                            self.request(from, arm_busy, out, &format!("plan request failed ({why}): retrying"))
+                        }
+                    }
+                }
+            }
+            Event::CommandBlocked { command, reason } => match self.state.clone() {
+                Executing { step, command: c, .. } if c == command => {
+                    self.counters.commands_blocked += 1;
+                    let why = format!("action {} blocked by the supervisor's safety check: {reason}", step + 1);
+                    self.action_failed(why, out)
+                }
+                _ => None,
+            },
+            Event::MotionUnsafe { command, .. } => {
+                // The command runs (Executing) or is finishing after an intervention
+                // (Replanning); the arm reports the stop, which ends the wait.
+                let running = match self.state {
+                    Executing { command: c, .. } => c == command,
+                    Planning { arm_busy, .. } => arm_busy,
+                    _ => false,
+                };
+                if running {
+                    self.counters.commands_stopped += 1;
+                    out.push(Command::StopArm);
+                }
+                None
+            }
+            Event::Arm { command, event } => match (self.state.clone(), event) {
+                (Executing { step, command: c, .. }, ArmEvent::Succeeded) if c == command => {
+                    let expected = self.plan.as_ref().expect("a plan").states[step + 1].clone();
+                    if self.latest.as_ref() == Some(&expected) {
+                        return self.step_done(step, out);
+                    }
+                    self.goto(
+                        Verifying {
+                            step,
+                            since_ms: self.now_ms,
+                        },
+                        format!("the arm reports action {} done", step + 1),
+                    )
+                }
+                (Executing { step, command: c, .. }, ArmEvent::Failed { reason }) if c == command => {
+                    self.counters.arm_failures += 1;
+                    self.action_failed(format!("action {} failed: {reason}", step + 1), out)
+                }
+                (
+                    Planning {
+                        request,
+                        from,
+                        arm_busy: true,
+                    },
+                    ArmEvent::Succeeded | ArmEvent::Failed { .. },
+                ) => {
+                    // The interrupted motion has ended; use a plan that is already here.
+                    self.state = Planning {
+                        request,
+                        from: from.clone(),
+                        arm_busy: false,
+                    };
+                    match self.pending.take() {
+                        Some((f, actions)) if self.latest.as_ref() == Some(&f) => self.adopt(f, actions, out),
+                        Some(p) => match self.latest.clone() {
+                            Some(cfg) => self.replan(
+                                cfg,
+                                false,
+                                out,
+                                "the configuration changed while the arm stopped".into(),
+                            ),
+                            None => {
+                                // Not settled yet: keep the plan until perception shows its start.
+                                self.pending = Some(p);
+                                Some("the interrupted motion ended; waiting for perception".into())
+                            }
+                        },
+                        None => Some("the interrupted motion ended".into()),
+                    }
+                }
+                _ => None,
+            },
+        }
+    }
+}
+
+/// What a human did to the object during an action, in joint (relative) angles.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Intervention {
+    /// Changed joints next to the held or turned link: the arm must stop.
+    Manipulated(Vec<usize>),
+    /// Changed only joints away from them: the configuration once the action ends.
+    Elsewhere(Config),
+}
+
+/// Joint angles: joint 0 is link 1's absolute angle, joint j (1..n) the angle of
+/// link j+1 relative to link j, degrees in 0..360.
+fn joints(cfg: &[u16]) -> Vec<u16> {
+    (0..cfg.len())
+        .map(|j| {
+            if j == 0 {
+                cfg[0]
+            } else {
+                ((360 + i32::from(cfg[j]) - i32::from(cfg[j - 1])) % 360) as u16
+            }
+        })
+        .collect()
+}
+
+/// Classifies a perceived configuration during `action` (from `before` to `after`).
+pub fn intervention(action: &Action, before: &[u16], after: &[u16], seen: &[u16], g: u16) -> Intervention {
+    let (jb, ja, js) = (joints(before), joints(after), joints(seen));
+    let mv = action.to_move(g);
+    let forward = mv.side == Side::Forward;
+    // The joint the action turns, and the joints bounding the held and turned links.
+    let (acting, near) = (mv.joint(), mv.near_joints());
+    let changed: Vec<usize> = (0..js.len())
+        .filter(|&j| js[j] != jb[j] && js[j] != ja[j])
+        .filter(|&j| forward || j != 0 || js[0] != ja[0]) // a backward move turns joint 0 too
+        .collect();
+    let touching: Vec<usize> = changed.iter().copied().filter(|j| near.contains(j)).collect();
+    if !touching.is_empty() || changed.is_empty() {
+        return Intervention::Manipulated(if touching.is_empty() { vec![acting] } else { touching });
+    }
+    // Not touched: the action still happens; apply it to what is seen if it has not yet.
+    let mut predicted = seen.to_vec();
+    if js[acting] == jb[acting] {
+        let delta = (360 + i32::from(mv.delta) * i32::from(g)) as u16;
+        for a in &mut predicted[mv.turned(seen.len())] {
+            *a = (*a + delta) % 360;
+        }
+    }
+    Intervention::Elsewhere(predicted)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,785 @@
+//! The state machine without processes or clocks: scenarios of the paper's loop,
+//! each failure path, and random event sequences checked against the safety
+//! rules and the documented diagram.
+
+use std::collections::BTreeSet;
+
+use artic_solver::exact;
+use artic_solver::model::{Mode, Problem};
+use artic_solver::plan::{Action, Plan};
+use proptest::prelude::*;
+
+use super::*;
+use artic_protocol::supervisor::STATE_NAMES;
+
+const START: [u16; 5] = [90, 180, 180, 270, 270];
+const GOAL: [u16; 5] = [270, 270, 180, 270, 270];
+
+fn params() -> Params {
+    Params {
+        granularity: 90,
+        goals: GOAL.iter().map(|&g| Some(g)).collect(),
+        mode: Mode::Both,
+        command_timeout_ms: 5000,
+        verify_timeout_ms: 1000,
+        camera_timeout_ms: 500,
+        recovery_timeout_ms: 3000,
+        max_plan_failures: 3,
+    }
+}
+
+/// A shortest plan from `from` (the closed form, independent of the machine).
+fn plan_from(from: &[u16]) -> Vec<Action> {
+    let goals: Vec<Option<u16>> = GOAL.iter().map(|&g| Some(g)).collect();
+    let p = Problem::from_degrees(90, from, &goals).unwrap();
+    let moves = exact::plan(p.steps(), &p.initial, &p.goals, Mode::Both).unwrap();
+    Plan::from_moves(&p, Mode::Both, &moves, true).actions
+}
+
+fn perceived(cfg: &[u16], at_ms: u64) -> Event {
+    Event::Perceived {
+        config: cfg.to_vec(),
+        base: [0.7, 0.3],
+        at_ms,
+    }
+}
+
+/// A running supervisor with the arm connected and fresh frames at t = 0.
+fn running() -> Supervisor {
+    let mut s = Supervisor::new(params());
+    s.handle(Event::ArmPresence(true));
+    s.handle(Event::Started);
+    s.handle(Event::Tick {
+        now_ms: 0,
+        last_frame_ms: Some(0),
+    });
+    assert_eq!(s.state, State::AwaitingPerception);
+    s
+}
+
+fn only_request(cmds: &[Command]) -> (u64, Config) {
+    let r: Vec<_> = cmds
+        .iter()
+        .filter_map(|c| match c {
+            Command::RequestPlan { request, from, .. } => Some((*request, from.clone())),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(r.len(), 1, "{cmds:?}");
+    r[0].clone()
+}
+
+fn only_execute(cmds: &[Command]) -> (u64, Action) {
+    let r: Vec<_> = cmds
+        .iter()
+        .filter_map(|c| match c {
+            Command::Execute { command, action, .. } => Some((*command, *action)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(r.len(), 1, "{cmds:?}");
+    r[0]
+}
+
+/// Runs the current plan to the end as a perfect arm and camera would.
+fn run_plan(s: &mut Supervisor, mut cmds: Vec<Command>, t: &mut u64) {
+    loop {
+        if s.state == State::GoalReached {
+            return;
+        }
+        let (command, _) = only_execute(&cmds);
+        let State::Executing { step, .. } = s.state else {
+            panic!("{:?}", s.state)
+        };
+        let after = s.plan.as_ref().unwrap().states[step + 1].clone();
+        assert!(s
+            .handle(Event::Arm {
+                command,
+                event: ArmEvent::Accepted
+            })
+            .0
+            .is_empty());
+        *t += 10;
+        s.handle(Event::NotDiscrete {
+            reason: "moving".into(),
+            at_ms: *t,
+        });
+        let (c, _) = s.handle(Event::Arm {
+            command,
+            event: ArmEvent::Succeeded,
+        });
+        assert!(c.is_empty());
+        assert!(matches!(s.state, State::Verifying { .. }));
+        *t += 10;
+        cmds = s.handle(perceived(&after, *t)).0;
+    }
+}
+
+#[test]
+fn figure4_reaches_its_goal_action_by_action() {
+    let mut s = running();
+    let (c, tr) = s.handle(perceived(&START, 1));
+    let (request, from) = only_request(&c);
+    assert_eq!(from, START);
+    assert_eq!(tr.unwrap().to, "Planning");
+    let actions = plan_from(&START);
+    let (c, tr) = s.handle(Event::PlanReply {
+        request,
+        outcome: PlanOutcome::Plan(actions.clone()),
+    });
+    assert_eq!(tr.unwrap().to, "Executing");
+    let (_, first) = only_execute(&c);
+    assert_eq!(first, actions[0]);
+    let mut t = 1;
+    run_plan(&mut s, c, &mut t);
+    assert_eq!(s.state, State::GoalReached);
+    assert_eq!(
+        (s.counters.plans, s.counters.replans, s.counters.actions_done),
+        (1, 0, actions.len() as u64)
+    );
+    // A perceived goal configuration changes nothing.
+    assert!(s.handle(perceived(&GOAL, t + 1)).0.is_empty());
+}
+
+/// A supervisor executing the first action of Figure 4's plan, and that command's id.
+fn executing() -> (Supervisor, u64) {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (request, _) = only_request(&c);
+    let (c, _) = s.handle(Event::PlanReply {
+        request,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
+    let (command, _) = only_execute(&c);
+    (s, command)
+}
+
+#[test]
+fn the_guards_verdicts_go_through_the_machine() {
+    let (mut s, command) = executing();
+    // A stale verdict (another command) changes nothing.
+    let (c, t) = s.handle(Event::MotionUnsafe {
+        command: command + 100,
+        reason: "x".into(),
+    });
+    assert!(c.is_empty() && t.is_none());
+    // The running command must stop: the machine stops the arm and waits for its report.
+    let (c, t) = s.handle(Event::MotionUnsafe {
+        command,
+        reason: "link 3 moved".into(),
+    });
+    assert_eq!(c, vec![Command::StopArm]);
+    assert!(t.is_none() && matches!(s.state, State::Executing { .. }));
+    assert_eq!(s.counters.commands_stopped, 1);
+    // A blocked command never reached the arm: replanned from what is perceived.
+    let (mut s, command) = executing();
+    let (c, t) = s.handle(Event::CommandBlocked {
+        command,
+        reason: "link 2 is at 90°".into(),
+    });
+    assert_eq!(only_request(&c).1, START);
+    assert!(t
+        .unwrap()
+        .cause
+        .contains("blocked by the supervisor's safety check: link 2 is at 90°"));
+    assert_eq!((s.counters.commands_blocked, s.counters.arm_failures), (1, 0));
+}
+
+#[test]
+fn only_faulted_publishes_a_fault_code() {
+    assert_eq!(State::GoalReached.fault_code(), artic_protocol::protocol::fault::NONE);
+    let faulted = State::Faulted {
+        kind: FaultKind::NoPlan,
+        cause: "no plan".into(),
+    };
+    assert_eq!(faulted.fault_code(), FaultKind::NoPlan.code());
+}
+
+#[test]
+fn leaving_faulted_on_a_new_configuration_starts_a_new_episode_not_a_replan() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::NoPlan("self-collision".into()),
+    });
+    assert_eq!(s.state.fault_code(), FaultKind::NoPlan.code());
+    let other = [90, 270, 270, 0, 0];
+    assert_eq!(only_request(&s.handle(perceived(&other, 2)).0).1, other);
+    assert_eq!((s.episode, s.counters.replans), (2, 0));
+}
+
+#[test]
+fn a_human_undoing_the_goal_starts_a_new_episode() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&GOAL, 1));
+    assert!(c.is_empty());
+    assert_eq!(s.state, State::GoalReached);
+    let (c, tr) = s.handle(perceived(&START, 2));
+    assert_eq!(only_request(&c).1, START);
+    assert!(tr.unwrap().cause.contains("no longer hold"));
+    // A new episode, not a replan: no plan was in hand.
+    assert_eq!((s.episode, s.counters.replans), (2, 0));
+}
+
+#[test]
+fn an_intervention_during_an_action_stops_the_arm_replans_and_discards_the_old_plan() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r1, _) = only_request(&c);
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r1,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
+    let (command, _) = only_execute(&c);
+    // A human turns link 2 forward by 90°: links 2..5 turn.
+    let moved: Vec<u16> = START
+        .iter()
+        .enumerate()
+        .map(|(i, &a)| if i >= 1 { (a + 90) % 360 } else { a })
+        .collect();
+    let (c, tr) = s.handle(perceived(&moved, 5));
+    assert!(c.contains(&Command::StopArm), "{c:?}");
+    let (r2, from) = only_request(&c);
+    assert_eq!(from, moved);
+    assert_eq!(s.state.name(), "Replanning");
+    assert!(tr.unwrap().cause.contains("was moved"));
+    // The new plan arrives while the arm is still stopping: kept, not executed.
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r2,
+        outcome: PlanOutcome::Plan(plan_from(&moved)),
+    });
+    assert!(c.is_empty());
+    // A late reply to the first request is discarded.
+    s.handle(Event::PlanReply {
+        request: r1,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
+    assert_eq!(s.counters.late_plans, 1);
+    // The arm reports the stop: the kept plan starts from the perceived configuration.
+    let (c, _) = s.handle(Event::Arm {
+        command,
+        event: ArmEvent::Failed {
+            reason: "stopped".into(),
+        },
+    });
+    let (_, a) = only_execute(&c);
+    assert_eq!(a, plan_from(&moved)[0]);
+    assert_eq!(s.counters.replans, 1);
+    let mut t = 10;
+    run_plan(&mut s, c, &mut t);
+    assert_eq!(s.state, State::GoalReached);
+}
+
+#[test]
+fn an_intervention_away_from_the_grasp_lets_the_arm_finish_and_plans_for_the_result() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r1, _) = only_request(&c);
+    let actions = plan_from(&START);
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r1,
+        outcome: PlanOutcome::Plan(actions.clone()),
+    });
+    let (command, a) = only_execute(&c);
+    let plan = s.plan.clone().unwrap();
+    let (before, after) = (plan.states[0].clone(), plan.states[1].clone());
+    // A human flicks a joint at least two away from the action's joint.
+    let forward = a.side() == Side::Forward;
+    let acting = if forward {
+        usize::from(a.link) - 1
+    } else {
+        usize::from(a.link)
+    };
+    let far = (0usize..5)
+        .find(|j| j.abs_diff(acting) >= 2 && (forward || *j != 0))
+        .expect("a far joint");
+    let mut seen = before.clone();
+    for x in &mut seen[far..] {
+        *x = (*x + 90) % 360;
+    }
+    let (c, tr) = s.handle(perceived(&seen, 5));
+    assert!(!c.contains(&Command::StopArm), "{c:?}");
+    // The shell is asked to check that finishing the action from what is seen is safe.
+    assert!(
+        c.contains(&Command::CheckMotion {
+            command,
+            action: a,
+            from: seen.clone()
+        }),
+        "{c:?}"
+    );
+    let (r2, from) = only_request(&c);
+    // The plan is for the configuration after the action, with the human's change.
+    let mut want = after.clone();
+    for x in &mut want[far..] {
+        *x = (*x + 90) % 360;
+    }
+    assert_eq!(from, want, "{}", tr.unwrap());
+    s.handle(Event::PlanReply {
+        request: r2,
+        outcome: PlanOutcome::Plan(plan_from(&want)),
+    });
+    s.handle(Event::NotDiscrete {
+        reason: "moving".into(),
+        at_ms: 6,
+    });
+    assert!(s
+        .handle(Event::Arm {
+            command,
+            event: ArmEvent::Succeeded
+        })
+        .0
+        .is_empty());
+    let (c, _) = s.handle(perceived(&want, 7));
+    assert_eq!(only_execute(&c).1, plan_from(&want)[0]);
+    assert_eq!(s.counters.replans, 1);
+}
+
+#[test]
+fn joint_classification() {
+    // Forward action on link 3 (joint 2) of five links from all-zero.
+    let a = Action {
+        step: 1,
+        link: 3,
+        hold: 2,
+        from: 0,
+        to: 90,
+        ..Action::default()
+    };
+    let before = [0, 0, 0, 0, 0];
+    let after = [0, 0, 90, 90, 90];
+    // Joint 4 (link 5 flicked) is away: predicted = after with the flick.
+    assert_eq!(
+        intervention(&a, &before, &after, &[0, 0, 0, 0, 90], 90),
+        Intervention::Elsewhere(vec![0, 0, 90, 90, 180])
+    );
+    // Joint 3 (link 4 relative to 3) is next to the turned link 3.
+    assert_eq!(
+        intervention(&a, &before, &after, &[0, 0, 0, 90, 90], 90),
+        Intervention::Manipulated(vec![3])
+    );
+    // Joint 1 bounds the held link 2.
+    assert_eq!(
+        intervention(&a, &before, &after, &[0, 90, 90, 90, 90], 90),
+        Intervention::Manipulated(vec![1])
+    );
+}
+
+#[test]
+fn a_refused_action_is_replanned_from_the_perceived_state() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
+    let (command, _) = only_execute(&c);
+    let (c, tr) = s.handle(Event::Arm {
+        command,
+        event: ArmEvent::Failed {
+            reason: "refused".into(),
+        },
+    });
+    assert_eq!(only_request(&c).1, START);
+    assert!(tr.unwrap().cause.contains("action 1 failed: refused"));
+    assert_eq!((s.counters.arm_failures, s.counters.replans), (1, 1));
+}
+
+#[test]
+fn success_without_motion_is_caught_by_perception() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
+    let (command, _) = only_execute(&c);
+    s.handle(Event::Arm {
+        command,
+        event: ArmEvent::Succeeded,
+    });
+    assert!(matches!(s.state, State::Verifying { .. }));
+    let (c, tr) = s.handle(Event::Tick {
+        now_ms: 2000,
+        last_frame_ms: Some(1990),
+    });
+    assert_eq!(only_request(&c).1, START);
+    assert!(tr.unwrap().cause.contains("perception shows"));
+}
+
+#[test]
+fn a_slip_that_leaves_the_object_between_states_ends_in_faulted_until_a_human_fixes_it() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
+    let (command, _) = only_execute(&c);
+    s.handle(Event::NotDiscrete {
+        reason: "link 1 between angles".into(),
+        at_ms: 100,
+    });
+    let (c, _) = s.handle(Event::Arm {
+        command,
+        event: ArmEvent::Failed { reason: "slip".into() },
+    });
+    assert!(c.is_empty());
+    assert_eq!(s.state, State::AwaitingPerception);
+    for t in (200..3000).step_by(100) {
+        s.handle(Event::Tick {
+            now_ms: t,
+            last_frame_ms: Some(t),
+        });
+        assert_eq!(s.state, State::AwaitingPerception);
+    }
+    let (_, t) = s.handle(Event::Tick {
+        now_ms: 3200,
+        last_frame_ms: Some(3200),
+    });
+    assert!(t.is_some());
+    assert!(matches!(
+        s.state,
+        State::Faulted {
+            kind: FaultKind::BetweenAngles,
+            ..
+        }
+    ));
+    let (c, _) = s.handle(perceived(&START, 4000));
+    assert_eq!(only_request(&c).1, START);
+}
+
+#[test]
+fn camera_loss_pauses_and_stops_the_arm() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
+    let (c, tr) = s.handle(Event::Tick {
+        now_ms: 1000,
+        last_frame_ms: Some(100),
+    });
+    assert_eq!(c, vec![Command::StopArm]);
+    assert!(matches!(s.state, State::Paused { .. }));
+    assert!(tr.unwrap().cause.contains("900 ms"));
+    let (c, _) = s.handle(Event::Tick {
+        now_ms: 1100,
+        last_frame_ms: Some(1090),
+    });
+    assert_eq!(c, vec![Command::Reperceive]);
+    let (c, _) = s.handle(perceived(&START, 1200));
+    assert_eq!(only_request(&c).1, START);
+}
+
+#[test]
+fn arm_loss_faults_and_nothing_is_sent_until_it_is_back() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    let (_, t) = s.handle(Event::ArmPresence(false));
+    assert!(t.is_some());
+    assert!(matches!(
+        s.state,
+        State::Faulted {
+            kind: FaultKind::ArmLost,
+            ..
+        }
+    ));
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
+    assert!(c.is_empty());
+    assert!(s.handle(perceived(&START, 2)).0.is_empty());
+    let (c, _) = s.handle(Event::ArmPresence(true));
+    assert_eq!(c, vec![Command::Reperceive]);
+    assert_eq!(s.state, State::AwaitingPerception);
+}
+
+#[test]
+fn no_plan_faults_until_the_configuration_changes() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    let (_, t) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::NoPlan("self-collision".into()),
+    });
+    assert!(t.is_some());
+    assert!(matches!(
+        s.state,
+        State::Faulted {
+            kind: FaultKind::NoPlan,
+            ..
+        }
+    ));
+    // The same configuration perceived again (after a missing tag): no new request.
+    let (c, t) = s.handle(perceived(&START, 2));
+    assert!(c.is_empty(), "{c:?} {t:?} {:?}", s.state);
+    assert!(matches!(s.state, State::Faulted { .. }));
+    // A human moves it: planning again.
+    let other = [90, 270, 270, 0, 0];
+    assert_eq!(only_request(&s.handle(perceived(&other, 3)).0).1, other);
+}
+
+#[test]
+fn failing_workers_are_retried_then_fault() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (mut r, _) = only_request(&c);
+    for _ in 0..2 {
+        let (c, _) = s.handle(Event::PlanReply {
+            request: r,
+            outcome: PlanOutcome::Failed("no reply".into()),
+        });
+        r = only_request(&c).0;
+    }
+    let (c, t) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Failed("no reply".into()),
+    });
+    assert!(c.is_empty());
+    assert!(t.is_some());
+    assert!(matches!(
+        s.state,
+        State::Faulted { kind: FaultKind::PlanRequestsFailed, ref cause } if cause.contains("3 plan requests failed")
+    ));
+}
+
+#[test]
+fn a_plan_for_another_configuration_is_never_executed() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    let (c, tr) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&[0, 0, 0, 0, 0])),
+    });
+    assert!(!c.iter().any(|c| matches!(c, Command::Execute { .. })), "{c:?}");
+    assert_eq!(only_request(&c).1, START);
+    assert!(tr
+        .unwrap()
+        .cause
+        .contains("does not start from the perceived configuration"));
+}
+
+#[test]
+fn shutdown_stops_the_arm_and_then_nothing_is_sent() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
+    let (c, _) = s.handle(Event::Shutdown);
+    assert_eq!(c, vec![Command::StopArm, Command::Exit]);
+    assert_eq!(s.state, State::ShuttingDown);
+    assert!(s.handle(perceived(&GOAL, 9)).0.is_empty());
+}
+
+/// The edges of docs/supervisor.md's diagram.
+pub(super) fn documented_edges() -> BTreeSet<(String, String)> {
+    let doc = include_str!("../../../docs/supervisor.md");
+    let start = doc.find("```mermaid").expect("a mermaid block");
+    doc[start..]
+        .lines()
+        .skip(1)
+        .take_while(|l| !l.starts_with("```"))
+        .filter_map(|l| {
+            let (a, rest) = l.trim().split_once(" --> ")?;
+            let b = rest.split(':').next()?.trim();
+            Some((a.trim().to_string(), b.to_string()))
+        })
+        .collect()
+}
+
+fn arb_event() -> impl Strategy<Value = Event> {
+    let cfgs = prop::sample::select(vec![
+        START.to_vec(),
+        GOAL.to_vec(),
+        vec![90, 270, 270, 0, 0],
+        vec![0, 0, 0, 0, 0],
+    ]);
+    let any_cfg = prop::sample::select(vec![
+        START.to_vec(),
+        GOAL.to_vec(),
+        vec![90, 270, 270, 0, 0],
+        vec![],
+        vec![],
+        vec![],
+    ]);
+    prop_oneof![
+        1 => Just(Event::Started),
+        4 => (any_cfg, 0u64..10_000).prop_map(|(c, t)| Event::Perceived { config: c, base: [0.7, 0.3], at_ms: t }),
+        1 => (0u64..10_000).prop_map(|t| Event::NotDiscrete { reason: "moving".into(), at_ms: t }),
+        3 => (prop::sample::select(vec![0u64, 0, 0, 1, 5, 9]), cfgs.clone(), prop::sample::select(vec![0u8, 0, 0, 0, 1, 2])).prop_map(|(r, c, k)| Event::PlanReply {
+            request: r,
+            outcome: match k {
+                0 => PlanOutcome::Plan(plan_from(&c)),
+                1 => PlanOutcome::NoPlan("none".into()),
+                _ => PlanOutcome::Failed("timeout".into()),
+            }
+        }),
+        4 => (prop::sample::select(vec![0u64, 0, 0, 2, 7]), prop::sample::select(vec![0u8, 1, 1, 1, 2])).prop_map(|(c, k)| Event::Arm {
+            command: c,
+            event: match k {
+                0 => ArmEvent::Accepted,
+                1 => ArmEvent::Succeeded,
+                _ => ArmEvent::Failed { reason: "x".into() },
+            }
+        }),
+        1 => (prop::sample::select(vec![0u64, 0, 3]), any::<bool>()).prop_map(|(c, blocked)| if blocked {
+            Event::CommandBlocked { command: c, reason: "moved".into() }
+        } else {
+            Event::MotionUnsafe { command: c, reason: "moved".into() }
+        }),
+        2 => prop::sample::select(vec![true, true, true, false]).prop_map(Event::ArmPresence),
+        2 => (0u64..12_000, prop::option::of(0u64..12_000)).prop_map(|(n, l)| Event::Tick { now_ms: n, last_frame_ms: l }),
+        1 => (0u64..12_000).prop_map(|n| Event::Tick { now_ms: n, last_frame_ms: Some(n) }),
+        1 => Just(Event::Shutdown),
+    ]
+}
+
+/// Id 0 and the empty configuration stand for "the current one": the pending request,
+/// the running command, the configuration the running or verified action leads to.
+fn resolve(s: &Supervisor, e: Event) -> Event {
+    match e {
+        Event::PlanReply { request: 0, outcome } => match &s.state {
+            State::Planning { request, from, .. } => {
+                let outcome = match outcome {
+                    PlanOutcome::Plan(_) => PlanOutcome::Plan(plan_from(from)),
+                    o => o,
+                };
+                Event::PlanReply {
+                    request: *request,
+                    outcome,
+                }
+            }
+            _ => Event::PlanReply { request: 0, outcome },
+        },
+        Event::CommandBlocked { command: 0, reason } => match &s.state {
+            State::Executing { command, .. } => Event::CommandBlocked {
+                command: *command,
+                reason,
+            },
+            _ => Event::CommandBlocked { command: 0, reason },
+        },
+        Event::MotionUnsafe { command: 0, reason } => match &s.state {
+            State::Executing { command, .. } => Event::MotionUnsafe {
+                command: *command,
+                reason,
+            },
+            _ => Event::MotionUnsafe { command: 0, reason },
+        },
+        Event::Arm { command: 0, event } => match &s.state {
+            State::Executing { command, .. } => Event::Arm {
+                command: *command,
+                event,
+            },
+            _ => Event::Arm { command: 0, event },
+        },
+        Event::Perceived { config, base, at_ms } if config.is_empty() => {
+            let next = match (&s.state, &s.plan) {
+                (State::Executing { step, .. } | State::Verifying { step, .. }, Some(p)) => p.states[step + 1].clone(),
+                _ => START.to_vec(),
+            };
+            Event::Perceived {
+                config: next,
+                base,
+                at_ms,
+            }
+        }
+        e => e,
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(3000))]
+    /// Any event sequence: no panic; arm commands only in Executing with the arm present,
+    /// starting from the perceived configuration; nothing after ShuttingDown; every
+    /// transition is an edge of the documented diagram.
+    #[test]
+    fn random_event_sequences_keep_the_safety_rules(events in prop::collection::vec(arb_event(), 1..60)) {
+        let edges = documented_edges();
+        let mut s = Supervisor::new(params());
+        for e in events {
+            let e = resolve(&s, e);
+            let was_shutdown = s.state == State::ShuttingDown;
+            let (cmds, t) = s.handle(e);
+            if was_shutdown {
+                prop_assert!(cmds.is_empty());
+            }
+            if let Some(t) = &t {
+                prop_assert!(edges.contains(&(t.from.to_string(), t.to.to_string())), "undocumented transition {t}");
+            }
+            for c in &cmds {
+                if let Command::Execute { command, action, .. } = c {
+                    prop_assert!(s.arm_present);
+                    let State::Executing { step, command: running, .. } = s.state else { panic!("Execute outside Executing: {:?}", s.state) };
+                    prop_assert_eq!(*command, running);
+                    let plan = s.plan.as_ref().unwrap();
+                    prop_assert_eq!(plan.actions[step], *action);
+                    // The action starts where the object is (as far as perception last knew).
+                    let before = &plan.states[step];
+                    prop_assert_eq!(action.from, before[usize::from(action.link) - 1]);
+                }
+            }
+        }
+    }
+}
+
+/// The diagram is exactly the machine: every documented edge is taken by some event
+/// sequence and every edge taken is documented (a deterministic sweep of random sequences).
+#[test]
+fn every_documented_edge_is_taken() {
+    use proptest::strategy::ValueTree;
+    use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
+    let edges = documented_edges();
+    let mut seen = BTreeSet::new();
+    let mut runner = TestRunner::new_with_rng(Config::default(), TestRng::from_seed(RngAlgorithm::ChaCha, &[7; 32]));
+    let strategy = prop::collection::vec(arb_event(), 1..80);
+    for _ in 0..20_000 {
+        let events = strategy.new_tree(&mut runner).unwrap().current();
+        let mut s = Supervisor::new(params());
+        for e in events {
+            let e = resolve(&s, e);
+            if let (_, Some(t)) = s.handle(e) {
+                seen.insert((t.from.to_string(), t.to.to_string()));
+            }
+        }
+    }
+    let missing: Vec<_> = edges
+        .iter()
+        .filter(|(a, b)| a != "[*]" && b != "[*]" && !seen.contains(&(a.clone(), b.clone())))
+        .collect();
+    assert!(missing.is_empty(), "documented but never taken: {missing:?}");
+    let undocumented: Vec<_> = seen.difference(&edges).collect();
+    assert!(undocumented.is_empty(), "taken but not documented: {undocumented:?}");
+}
+
+#[test]
+fn every_documented_state_exists_and_codes_are_stable() {
+    let edges = documented_edges();
+    let names: BTreeSet<&str> = edges
+        .iter()
+        .flat_map(|(a, b)| [a.as_str(), b.as_str()])
+        .filter(|n| *n != "[*]")
+        .collect();
+    for n in &names {
+        assert!(STATE_NAMES.contains(n), "{n} is documented but not a state");
+    }
+    for n in STATE_NAMES {
+        assert!(names.contains(n), "{n} is not in the diagram");
+    }
+    assert_eq!(State::Starting.code(), 1);
+    assert_eq!(State::ShuttingDown.code(), 10);
+}

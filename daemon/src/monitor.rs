@@ -1,0 +1,347 @@
+//! The motion monitor: while an arm command runs, the object may move only as
+//! the command moves it.
+//!
+//! Perception sees discrete states only, and during a rotation the turned part
+//! is between angles, so a person who moves a link mid-rotation would stay
+//! unseen until the motion ends — too late if finishing it makes the object
+//! collide with itself or leave the table. The monitor reads every frame's link
+//! yaws while a command runs, as joint angles (joint 0: link 1's absolute angle;
+//! joint j: link j+1 relative to link j), and checks that
+//! - every joint the command does not turn stays where it was (within the
+//!   perception tolerance), and
+//! - the turned joint stays on the command's arc and moves no faster than the
+//!   arm turns (plus the tolerance) since the last frame that was consistent.
+//!
+//! `confirm` inconsistent frames in a row stop the arm (settings:
+//! `supervisor.monitor_confirm_frames`, default 2: one noisy or mis-detected
+//! frame is tolerated, and the arm moves on for one more frame period; 1 stops
+//! at the first, and then stops on perception noise too).
+//! Pure: the shell feeds it frames and sends the stop.
+
+use artic_solver::model::Side;
+use artic_solver::perception::{yaw_deg, Tag};
+use artic_solver::plan::Action;
+
+/// Angle in (−180, 180].
+fn wrap(a: f64) -> f64 {
+    let x = (a + 180.0).rem_euclid(360.0) - 180.0;
+    if x == -180.0 {
+        180.0
+    } else {
+        x
+    }
+}
+
+fn joints(yaws: &[f64]) -> Vec<f64> {
+    (0..yaws.len())
+        .map(|j| if j == 0 { yaws[0] } else { wrap(yaws[j] - yaws[j - 1]) })
+        .collect()
+}
+
+/// The arm moves in steps at its feedback rate and the camera samples at its own,
+/// and on a loaded machine a frame can show motion from well before its capture
+/// time: the speed check allows this much extra time (0.15 s at 180°/s: 27°,
+/// still well below a person's 90° turn).
+const TIMING_SLACK_S: f64 = 0.15;
+
+#[derive(Clone, Debug)]
+pub struct Monitor {
+    pub command: u64,
+    before: Vec<f64>,
+    /// The joint the command turns, and its signed travel (degrees).
+    acting: usize,
+    travel: f64,
+    /// Does the move turn link 1 (a backward move), so joint 0 too?
+    turns_joint0: bool,
+    /// Joints bounding the held and the turned link: a change there, or before them
+    /// (which turns the links on the other side), is always a stop.
+    near: std::ops::RangeInclusive<usize>,
+    granularity: f64,
+    /// The configuration the command left from (absolute degrees), with any
+    /// accepted change by a person applied.
+    start: Vec<u16>,
+    /// The last consistent frame: progress along the arc (degrees) and capture time (ns).
+    last: Option<(f64, u64)>,
+    strikes: u32,
+    /// Inconsistent frames in a row that stop the command (at least 1).
+    confirm: u32,
+    tolerance_deg: f64,
+    speed_deg_s: f64,
+}
+
+impl Monitor {
+    /// For `action` leaving from `before` (degrees) at `granularity`.
+    pub fn new(
+        command: u64,
+        action: &Action,
+        before: &[u16],
+        granularity: u16,
+        tolerance_deg: f64,
+        speed_deg_s: f64,
+        confirm: u32,
+    ) -> Self {
+        let mv = action.to_move(granularity);
+        let g = f64::from(granularity);
+        let (acting, travel, near) = (mv.joint(), f64::from(mv.joint_change()) * g, mv.near_joints());
+        let start = before.to_vec();
+        let before: Vec<f64> = before.iter().map(|&a| f64::from(a)).collect();
+        Self {
+            command,
+            before: joints(&before),
+            acting,
+            travel,
+            turns_joint0: mv.side == Side::Backward,
+            near,
+            granularity: g,
+            start,
+            last: None,
+            strikes: 0,
+            confirm: confirm.max(1),
+            tolerance_deg,
+            speed_deg_s,
+        }
+    }
+
+    /// Why `yaws` (degrees, per link) is not a configuration this command can have
+    /// produced after its last consistent frame, if it is not.
+    fn inconsistent(&self, yaws: &[f64], capture_ns: u64) -> Result<(f64, Option<(usize, i32)>), String> {
+        let now = joints(yaws);
+        let tol = self.tolerance_deg;
+        let mut moved = None;
+        for (j, (&b, &x)) in self.before.iter().zip(&now).enumerate() {
+            if j == self.acting || (j == 0 && self.turns_joint0) {
+                continue;
+            }
+            let off = wrap(x - b);
+            if off.abs() > tol {
+                let steps = (off / self.granularity).round();
+                let clean = (off - steps * self.granularity).abs() <= tol;
+                // Only a joint beyond both grippers can be taken as a person turning the
+                // free end (the links after it): anywhere else the links on the other side
+                // move, or a gripper is fought.
+                if j <= *self.near.end() || !clean || moved.is_some() {
+                    return Err(format!(
+                        "joint {j} moved by {off:.0}°, and the command does not turn it"
+                    ));
+                }
+                moved = Some((j, (steps * self.granularity) as i32));
+            }
+        }
+        let progress = wrap(now[self.acting] - self.before[self.acting]) * self.travel.signum();
+        let arc = self.travel.abs();
+        if progress < -tol || progress > arc + tol {
+            return Err(format!(
+                "joint {} is {progress:.0}° along a {arc:.0}° turn",
+                self.acting
+            ));
+        }
+        if let Some((p0, t0)) = self.last {
+            let dt = capture_ns.saturating_sub(t0) as f64 / 1e9;
+            let allowed = self.speed_deg_s * (dt + TIMING_SLACK_S) + tol;
+            if (progress - p0).abs() > allowed {
+                return Err(format!(
+                    "joint {} moved {:.0}° in {:.0} ms, faster than the arm turns ({:.0}°/s)",
+                    self.acting,
+                    (progress - p0).abs(),
+                    dt * 1e3,
+                    self.speed_deg_s
+                ));
+            }
+        }
+        Ok((progress, moved))
+    }
+
+    /// The start configuration with a person's turn of `joint` by `delta` degrees
+    /// applied (the links beyond the joint turn with it).
+    pub fn start_with(&self, joint: usize, delta: i32) -> Vec<u16> {
+        let mut cfg = self.start.clone();
+        for a in &mut cfg[joint..] {
+            *a = (i32::from(*a) + delta).rem_euclid(360) as u16;
+        }
+        cfg
+    }
+
+    /// The person's change was judged safe to finish the command with: from now on
+    /// it is part of what the command may see.
+    pub fn accept(&mut self, joint: usize, delta: i32) {
+        self.start = self.start_with(joint, delta);
+        self.before[joint] = wrap(self.before[joint] + f64::from(delta));
+        self.strikes = 0;
+    }
+
+    /// One frame of tag poses (a frame missing a tag is not judged). After
+    /// `confirm` inconsistent frames in a row: `Stop(why)`, or `Moved` when a person turned
+    /// one joint beyond both grippers by whole steps — the caller decides whether
+    /// the command may finish with that change ([`Monitor::accept`]) or must stop.
+    pub fn frame(&mut self, tags: &[Tag], capture_ns: u64) -> Verdict {
+        let mut yaws = vec![None; self.before.len()];
+        for t in tags {
+            if let Some(slot) = yaws.get_mut(usize::from(t.link).wrapping_sub(1)) {
+                *slot = Some(yaw_deg(t.orientation));
+            }
+        }
+        let Some(yaws) = yaws.into_iter().collect::<Option<Vec<f64>>>() else {
+            return Verdict::Fine;
+        };
+        match self.inconsistent(&yaws, capture_ns) {
+            Ok((progress, None)) => {
+                self.last = Some((progress, capture_ns));
+                self.strikes = 0;
+                Verdict::Fine
+            }
+            Ok((progress, Some((joint, delta)))) => {
+                self.strikes += 1;
+                if self.strikes >= self.confirm {
+                    self.last = Some((progress, capture_ns));
+                    Verdict::Moved { joint, delta }
+                } else {
+                    Verdict::Fine
+                }
+            }
+            Err(why) => {
+                self.strikes += 1;
+                if self.strikes >= self.confirm {
+                    Verdict::Stop(why)
+                } else {
+                    Verdict::Fine
+                }
+            }
+        }
+    }
+}
+
+/// What one frame says about the running command.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Verdict {
+    Fine,
+    /// A person turned `joint` by `delta` degrees (whole steps), beyond both grippers.
+    Moved {
+        joint: usize,
+        delta: i32,
+    },
+    /// The object does not move as the command moves it.
+    Stop(String),
+}
+
+#[cfg(test)]
+pub(super) mod tests {
+    use super::*;
+    use artic_sim::world::World;
+    use artic_solver::geometry::ObjectModel;
+    use artic_solver::model::Move;
+    use proptest::prelude::*;
+
+    fn object(n: usize) -> ObjectModel {
+        ObjectModel::uniform("t", n, 0.2, 0.03)
+    }
+
+    /// The 90° turn of `link` from `from`: forward (link − 1 held) or backward, up or down.
+    pub(in crate) fn action(link: u16, forward: bool, from: u16, up: bool) -> Action {
+        let side = if forward { Side::Forward } else { Side::Backward };
+        Action::of_move(1, Move::new(link, side, if up { 1 } else { -1 }), from, 90)
+    }
+
+    proptest! {
+        /// Against the simulated world: the command's own motion, frame by frame at
+        /// 30 Hz and the arm's speed, is never stopped; a person turning any joint by
+        /// 90° part-way through is stopped within `confirm` frames.
+        #[test]
+        fn the_commands_own_motion_passes_and_a_persons_turn_is_stopped(
+            start in proptest::collection::vec(0u16..4, 5),
+            link in 2u16..=5,
+            forward in any::<bool>(),
+            up in any::<bool>(),
+            person in 0usize..5,
+            person_up in any::<bool>(),
+            at in 1usize..14,
+            confirm in 1u32..=2,
+        ) {
+            let forward = forward || link == 5; // link 5 has no link 6 to hold
+            let start: Vec<u16> = start.iter().map(|s| s * 90).collect();
+            let a = action(link, forward, start[usize::from(link) - 1], up);
+            let side = if forward { Side::Forward } else { Side::Backward };
+            let sign = if up { 1.0 } else { -1.0 };
+            let speed = 180.0;
+            let step = speed / 30.0; // degrees per frame
+            // The command alone.
+            let mut m = Monitor::new(1, &a, &start, 90, 10.0, speed, confirm);
+            let mut w = World::new(object(5), [0.5, 0.0], &start);
+            let mut t = 0u64;
+            for _ in 0..(90.0 / step) as usize {
+                w.rotate(link, side, sign * step);
+                t += 33_333_333;
+                prop_assert_eq!(m.frame(&w.perception_tags(), t), Verdict::Fine);
+            }
+            // With a person turning one joint by 90° after `at` frames (links from
+            // `person + 1` on turn with it, as a forward move of that link would).
+            let mut m = Monitor::new(1, &a, &start, 90, 10.0, speed, confirm);
+            let mut w = World::new(object(5), [0.5, 0.0], &start);
+            let mut t = 0u64;
+            let mut stopped_after = None;
+            for f in 0..(90.0 / step) as usize {
+                w.rotate(link, side, sign * step);
+                if f == at {
+                    if person == 0 {
+                        w.rotate(1, Side::Backward, if person_up { 90.0 } else { -90.0 });
+                    } else {
+                        w.rotate(person as u16 + 1, Side::Forward, if person_up { 90.0 } else { -90.0 });
+                    }
+                }
+                t += 33_333_333;
+                if m.frame(&w.perception_tags(), t) != Verdict::Fine {
+                    stopped_after = Some(f);
+                    break;
+                }
+            }
+            let last = at + confirm as usize - 1;
+            prop_assert!(stopped_after.is_some_and(|f| f <= last), "{stopped_after:?}, person at frame {at}, confirm {confirm}");
+        }
+    }
+
+    /// Before the grippers a person's turn moves the links on the other side (and
+    /// the base): never taken for a change the command may finish with.
+    #[test]
+    fn a_turn_before_the_grippers_stops() {
+        let start = [0u16, 90, 90, 180, 180];
+        // Backward: link 4 held, link 3 turned; joint 1 (links 1–2) is before them.
+        let a = action(3, false, 90, true);
+        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0, 2);
+        let mut w = World::new(object(5), [0.5, 0.0], &start);
+        w.rotate(2, Side::Forward, 90.0);
+        assert_eq!(m.frame(&w.perception_tags(), 1), Verdict::Fine);
+        assert!(matches!(m.frame(&w.perception_tags(), 2), Verdict::Stop(_)));
+    }
+
+    #[test]
+    fn one_bad_frame_is_not_enough_and_a_missing_tag_is_not_judged() {
+        let start = [0u16, 90, 90, 180, 180];
+        let a = action(3, true, 90, true);
+        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0, 2);
+        let w = World::new(object(5), [0.5, 0.0], &start);
+        let mut bad = World::new(object(5), [0.5, 0.0], &start);
+        bad.rotate(5, Side::Forward, 90.0);
+        assert_eq!(m.frame(&w.perception_tags(), 1), Verdict::Fine);
+        assert_eq!(m.frame(&bad.perception_tags(), 2), Verdict::Fine, "one glitch");
+        assert_eq!(m.frame(&w.perception_tags(), 3), Verdict::Fine);
+        assert_eq!(m.frame(&bad.perception_tags()[..4], 4), Verdict::Fine, "tag 5 missing");
+        assert_eq!(m.frame(&bad.perception_tags(), 5), Verdict::Fine);
+        // Joint 4 is beyond both grippers (link 2 held, link 3 turned): the caller decides.
+        assert_eq!(
+            m.frame(&bad.perception_tags(), 6),
+            Verdict::Moved { joint: 4, delta: 90 }
+        );
+        assert_eq!(m.start_with(4, 90), vec![0, 90, 90, 180, 270]);
+        m.accept(4, 90);
+        assert_eq!(m.frame(&bad.perception_tags(), 7), Verdict::Fine, "accepted");
+        // At the grippers (joint 2, between the held and the turned link's neighbour): a stop.
+        let mut grip = World::new(object(5), [0.5, 0.0], &start);
+        grip.rotate(2, Side::Forward, 90.0);
+        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0, 2);
+        assert_eq!(m.frame(&grip.perception_tags(), 1), Verdict::Fine);
+        let why = m.frame(&grip.perception_tags(), 2);
+        assert!(
+            matches!(&why, Verdict::Stop(w) if w.contains("joint 1 moved by 90°")),
+            "{why:?}"
+        );
+    }
+}

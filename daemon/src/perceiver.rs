@@ -1,0 +1,269 @@
+//! Perception as the supervisor sees it: validated frames in, [`Event`]s out.
+//!
+//! Pure (no I/O, no clock: every time arrives as an argument). One frame is read
+//! as a discrete state ([`perceive`]); a frame missing a tag is passed over for
+//! up to `missing_tag_frames` frames ([`MissingTags`]); equal discrete frames
+//! are debounced ([`Debouncer`]) into one [`Event::Perceived`] per newly stable
+//! configuration; the first frame that is not a discrete state after one that
+//! was gives one [`Event::NotDiscrete`]. A camera gap longer than the camera
+//! time-out restarts the debounce (so the same configuration is reported again
+//! after the gap), and so does [`Perceiver::reperceive`] (the machine's
+//! `Command::Reperceive`).
+//!
+//! It also remembers what the guard and the planner need: the configuration and
+//! base point last made stable ([`Perceiver::seen`]) and when it became stable
+//! ([`Perceiver::timing`], for the reaction-time figures).
+//!
+//! It never decides what to do about what it sees: that is the machine's job.
+
+use artic_solver::geometry::ObjectModel;
+use artic_solver::perception::{perceive, Debouncer, MissingTags, Tag, Tolerances};
+
+use super::machine::{Config, Event};
+
+/// When the configuration a plan answers was first seen, made stable, and
+/// captured (CLOCK_MONOTONIC ns; the first two are receive times).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Timing {
+    pub first_ns: u64,
+    pub stable_ns: u64,
+    pub capture_ns: u64,
+}
+
+/// What [`Perceiver`] needs to know of the settings.
+#[derive(Clone, Debug)]
+pub struct PerceiverParams {
+    pub object: ObjectModel,
+    pub granularity: u16,
+    pub tolerances: Tolerances,
+    pub debounce_frames: usize,
+    pub missing_tag_frames: usize,
+    /// No frame for longer than this restarts the debounce, ms.
+    pub camera_timeout_ms: u64,
+}
+
+impl PerceiverParams {
+    pub fn from_settings(l: &artic_runtime::settings::Loaded) -> Self {
+        let per = &l.settings.perception;
+        Self {
+            object: l.object.clone(),
+            granularity: l.problem.granularity,
+            tolerances: per.tolerances(),
+            debounce_frames: per.debounce_frames,
+            missing_tag_frames: per.missing_tag_frames,
+            camera_timeout_ms: l.settings.supervisor.camera_timeout_ms,
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Perceiver {
+    params: PerceiverParams,
+    debouncer: Debouncer,
+    missing_tags: MissingTags,
+    /// The configuration the debounce is counting, and when it was first seen.
+    candidate: Option<(Config, u64)>,
+    /// The last stable configuration's timing, and when its event was emitted.
+    stable: Option<(Timing, u64)>,
+    /// Was the last frame that counted a discrete state?
+    discrete: bool,
+    last_frame_ns: Option<u64>,
+    seen: Option<(Config, [f64; 2])>,
+}
+
+fn ms(ns: u64) -> u64 {
+    ns / 1_000_000
+}
+
+impl Perceiver {
+    pub fn new(params: PerceiverParams) -> Self {
+        Self {
+            debouncer: Debouncer::new(params.debounce_frames),
+            missing_tags: MissingTags::new(params.missing_tag_frames),
+            params,
+            candidate: None,
+            stable: None,
+            discrete: false,
+            last_frame_ns: None,
+            seen: None,
+        }
+    }
+
+    /// One validated frame (its tags, capture time, and when it was received).
+    pub fn frame(&mut self, tags: &[Tag], capture_ns: u64, received_ns: u64) -> Option<Event> {
+        self.last_frame_ns = Some(received_ns);
+        let p = &self.params;
+        let perceived = perceive(tags, &p.object, p.granularity, &p.tolerances);
+        if self.missing_tags.pass_over(&perceived) {
+            // Neither a state nor motion: the debounce neither counts nor restarts.
+            return None;
+        }
+        match perceived {
+            Ok(p) => {
+                self.discrete = true;
+                if self.candidate.as_ref().is_none_or(|(c, _)| *c != p.angles_deg) {
+                    self.candidate = Some((p.angles_deg.clone(), received_ns));
+                }
+                let cfg = self.debouncer.push(Some(&p.angles_deg))?;
+                let first_ns = self.candidate.as_ref().map_or(received_ns, |c| c.1);
+                let timing = Timing {
+                    first_ns,
+                    stable_ns: received_ns,
+                    capture_ns,
+                };
+                self.stable = Some((timing, received_ns));
+                self.seen = Some((cfg.clone(), p.base));
+                Some(Event::Perceived {
+                    config: cfg,
+                    base: p.base,
+                    at_ms: ms(capture_ns),
+                })
+            }
+            Err(why) => {
+                self.debouncer.push(None);
+                self.candidate = None;
+                if !self.discrete {
+                    return None;
+                }
+                self.discrete = false;
+                Some(Event::NotDiscrete {
+                    reason: why.to_string(),
+                    at_ms: ms(capture_ns),
+                })
+            }
+        }
+    }
+
+    /// Time passes: after a camera gap the debounce starts over. Returns the
+    /// machine's tick.
+    pub fn tick(&mut self, now_ns: u64) -> Event {
+        let gap_ns = self.params.camera_timeout_ms * 1_000_000;
+        if self.last_frame_ns.is_some_and(|t| now_ns.saturating_sub(t) > gap_ns) {
+            self.restart_debounce();
+        }
+        Event::Tick {
+            now_ms: ms(now_ns),
+            last_frame_ms: self.last_frame_ns.map(ms),
+        }
+    }
+
+    /// Forget the configuration being debounced (the machine's `Reperceive`).
+    pub fn reperceive(&mut self) {
+        self.restart_debounce();
+    }
+
+    fn restart_debounce(&mut self) {
+        self.debouncer = Debouncer::new(self.params.debounce_frames);
+        self.candidate = None;
+    }
+
+    /// The configuration and base point last made stable.
+    pub fn seen(&self) -> Option<&(Config, [f64; 2])> {
+        self.seen.as_ref()
+    }
+
+    /// The timing of the last stable configuration, if it became stable within
+    /// `within_ns` before `now_ns` (a plan request made for it is then timed).
+    pub fn timing(&self, now_ns: u64, within_ns: u64) -> Option<Timing> {
+        self.stable
+            .filter(|(_, emitted)| now_ns.saturating_sub(*emitted) < within_ns)
+            .map(|(t, _)| t)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use artic_runtime::settings::Settings;
+    use artic_sim::world::World;
+
+    fn perceiver(debounce: usize, missing: usize) -> (Perceiver, World) {
+        let l = Settings::load(&artic_runtime::settings::default_path()).unwrap();
+        let params = PerceiverParams {
+            debounce_frames: debounce,
+            missing_tag_frames: missing,
+            camera_timeout_ms: 500,
+            ..PerceiverParams::from_settings(&l)
+        };
+        let start = l.problem.degrees(&l.problem.initial);
+        let world = World::new(l.object.clone(), l.cell.object_base, &start);
+        (Perceiver::new(params), world)
+    }
+
+    const MS: u64 = 1_000_000;
+
+    #[test]
+    fn a_configuration_is_perceived_once_after_the_debounce_and_again_after_a_camera_gap() {
+        let (mut p, w) = perceiver(3, 2);
+        let tags = w.perception_tags();
+        let mut events = Vec::new();
+        for i in 0..10u64 {
+            events.extend(p.frame(&tags, i * 10 * MS, i * 10 * MS));
+        }
+        assert_eq!(events.len(), 1, "{events:?}");
+        let Event::Perceived { config, .. } = &events[0] else {
+            panic!("{events:?}")
+        };
+        assert_eq!(config, &w.degrees());
+        // Perceived at the third equal frame: first seen at 0, stable at 20 ms.
+        assert_eq!(
+            p.timing(20 * MS, MS),
+            Some(Timing {
+                first_ns: 0,
+                stable_ns: 20 * MS,
+                capture_ns: 20 * MS
+            })
+        );
+        assert_eq!(p.timing(100 * MS, MS), None);
+        assert_eq!(p.seen().map(|s| &s.0), Some(&w.degrees()));
+        // A gap longer than the camera time-out: the same configuration is reported again.
+        assert!(matches!(
+            p.tick(700 * MS),
+            Event::Tick {
+                now_ms: 700,
+                last_frame_ms: Some(90)
+            }
+        ));
+        let again: Vec<Event> = (0..3u64)
+            .filter_map(|i| p.frame(&tags, (800 + i) * MS, (800 + i) * MS))
+            .collect();
+        assert_eq!(again.len(), 1, "{again:?}");
+        // No gap: nothing new.
+        p.tick(810 * MS);
+        assert!((0..5u64).all(|i| p.frame(&tags, (820 + i) * MS, (820 + i) * MS).is_none()));
+        // Reperceive restarts the debounce too.
+        p.reperceive();
+        let after: Vec<Event> = (0..3u64)
+            .filter_map(|i| p.frame(&tags, (900 + i) * MS, (900 + i) * MS))
+            .collect();
+        assert_eq!(after.len(), 1);
+    }
+
+    #[test]
+    fn missing_tags_are_passed_over_up_to_the_limit_then_are_not_discrete_once() {
+        let (mut p, w) = perceiver(2, 2);
+        let tags = w.perception_tags();
+        let hidden: Vec<Tag> = tags.iter().filter(|t| t.link != 2).cloned().collect();
+        let mut t = 0u64;
+        let mut feed = |p: &mut Perceiver, tags: &[Tag]| {
+            t += 10 * MS;
+            p.frame(tags, t, t)
+        };
+        assert!(feed(&mut p, &tags).is_none());
+        assert!(matches!(feed(&mut p, &tags), Some(Event::Perceived { .. })));
+        // Two frames with a hidden tag are passed over: the debounce neither counts
+        // nor restarts, so the same configuration is not reported again after them.
+        assert!(feed(&mut p, &hidden).is_none());
+        assert!(feed(&mut p, &hidden).is_none());
+        assert!(feed(&mut p, &tags).is_none());
+        // A third hidden frame in a row counts: not discrete, reported once.
+        for _ in 0..2 {
+            assert!(feed(&mut p, &hidden).is_none());
+        }
+        assert!(matches!(feed(&mut p, &hidden), Some(Event::NotDiscrete { .. })));
+        assert!(feed(&mut p, &hidden).is_none());
+        // Back: perceived again after the debounce.
+        assert!(feed(&mut p, &tags).is_none());
+        assert!(matches!(feed(&mut p, &tags), Some(Event::Perceived { .. })));
+    }
+}
