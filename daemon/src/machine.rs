@@ -96,7 +96,6 @@ impl State {
     }
 }
 
-
 /// What became of a plan request.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PlanOutcome {

@@ -236,7 +236,7 @@ pub(super) mod tests {
     }
 
     /// The 90° turn of `link` from `from`: forward (link − 1 held) or backward, up or down.
-    pub(in crate) fn action(link: u16, forward: bool, from: u16, up: bool) -> Action {
+    pub(crate) fn action(link: u16, forward: bool, from: u16, up: bool) -> Action {
         let side = if forward { Side::Forward } else { Side::Backward };
         Action::of_move(1, Move::new(link, side, if up { 1 } else { -1 }), from, 90)
     }

@@ -16,8 +16,8 @@
 use std::time::Duration;
 
 use artic_protocol::convert;
-use artic_runtime::pool::PoolOutcome;
 use artic_protocol::protocol::{self as proto, status};
+use artic_runtime::pool::PoolOutcome;
 use artic_runtime::settings::{Backend, Loaded};
 use artic_solver::geometry::{Cell, ObjectModel};
 use artic_solver::model::{Mode, Problem};

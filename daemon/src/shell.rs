@@ -19,14 +19,14 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use artic_runtime::bus::Bus;
 use artic_protocol::check::{self, DropCounters};
 use artic_protocol::convert;
-use artic_runtime::logging::{self, LogFormat};
-use artic_runtime::pool::{InFlight, Pool};
 use artic_protocol::protocol::{
     self as proto, command, failure, feedback, qos, service, ArmCommand, ArmFeedback, SupervisorStatus, TagPoseFrame,
 };
+use artic_runtime::bus::Bus;
+use artic_runtime::logging::{self, LogFormat};
+use artic_runtime::pool::{InFlight, Pool};
 use artic_runtime::settings::{Loaded, Settings};
 use clap::Parser;
 use iceoryx2::prelude::*;

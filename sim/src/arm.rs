@@ -1,40 +1,8 @@
-//! The arm boundary: what executes one action, and a simulated implementation.
-//!
-//! The arm process (`artic-sim arm`) drives an [`ArmDriver`] from the protocol's
-//! arm commands; a real-robot driver would implement the same trait (grasp,
-//! rotate about the pivot, release) and keep the process and protocol as they are.
-//! The driver is stepped by the process's loop (`step(dt)`), so STOP commands and
-//! timeouts are handled between steps, never by blocking inside a motion.
+//! The simulated arm: an [`ArmDriver`] (grasp, rotate at constant speed,
+//! release) with injected faults, run by the arm process of `artic-arm`.
 
-use artic_protocol::protocol::{failure, ActionRecord};
-
-/// What a driver reports after a step.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Step {
-    /// Still moving: fraction done (0..=1).
-    Moving { progress: f64 },
-    /// Finished; the whole rotation was applied (as far as the driver knows).
-    Done,
-    /// Stopped with a [`failure`] code and reason, after `achieved_deg` of rotation.
-    Failed {
-        code: u8,
-        reason: String,
-        achieved_deg: f64,
-    },
-}
-
-/// One arm (or pair of arms) executing one action at a time.
-pub trait ArmDriver {
-    /// Starts `action`; `Err` refuses it with a reason (nothing moves).
-    fn start(&mut self, action: &ActionRecord) -> Result<(), String>;
-    /// Advances the running action by `dt` seconds; `apply` receives each rotation
-    /// increment (link, side code, degrees) as it happens.
-    fn step(&mut self, dt: f64, apply: &mut dyn FnMut(u16, u8, f64)) -> Step;
-    /// Stops the running action now (grasp kept); returns the degrees rotated so far.
-    fn stop(&mut self) -> f64;
-    /// Whether an action is running.
-    fn busy(&self) -> bool;
-}
+use artic_arm::{signed_delta, Action, ArmDriver, Failure, Step};
+use artic_solver::model::Side;
 
 /// Faults the simulated arm injects, each on the command with the given 1-based index.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -84,7 +52,7 @@ pub struct SimArm {
 #[derive(Clone, Debug)]
 struct Motion {
     link: u16,
-    side: u8,
+    side: Side,
     /// Signed total rotation.
     total_deg: f64,
     done_deg: f64,
@@ -115,18 +83,8 @@ impl SimArm {
     }
 }
 
-/// The signed rotation of an action (the short way from `from` to `to`).
-pub fn signed_delta(a: &ActionRecord) -> f64 {
-    let d = (f64::from(a.to_deg) - f64::from(a.from_deg)).rem_euclid(360.0);
-    if d > 180.0 {
-        d - 360.0
-    } else {
-        d
-    }
-}
-
 impl ArmDriver for SimArm {
-    fn start(&mut self, action: &ActionRecord) -> Result<(), String> {
+    fn start(&mut self, action: &Action) -> Result<(), String> {
         if self.active.is_some() {
             return Err("busy with another command".into());
         }
@@ -137,7 +95,7 @@ impl ArmDriver for SimArm {
         }
         self.active = Some(Motion {
             link: action.link,
-            side: action.side,
+            side: action.side(),
             total_deg: signed_delta(action),
             done_deg: 0.0,
             elapsed: 0.0,
@@ -148,7 +106,7 @@ impl ArmDriver for SimArm {
         Ok(())
     }
 
-    fn step(&mut self, dt: f64, apply: &mut dyn FnMut(u16, u8, f64)) -> Step {
+    fn step(&mut self, dt: f64, apply: &mut dyn FnMut(u16, Side, f64)) -> Step {
         let (speed, grasp) = (self.speed_deg_s, self.grasp_s);
         let Some(m) = self.active.as_mut() else {
             return Step::Done;
@@ -176,7 +134,7 @@ impl ArmDriver for SimArm {
             let achieved = m.done_deg;
             self.active = None;
             return Step::Failed {
-                code: failure::SLIP,
+                failure: Failure::Slip,
                 reason: format!("grasp slipped after {achieved:.1}°"),
                 achieved_deg: achieved,
             };
@@ -200,22 +158,47 @@ impl ArmDriver for SimArm {
     }
 }
 
+/// `artic-sim arm`: the arm process of `artic-arm` with the simulated arm; each
+/// rotation increment is published on `artic/v1/sim/object_motion`, where the
+/// camera simulator applies it to the simulated object.
+pub fn serve(loaded: &artic_runtime::settings::Loaded, faults: Vec<Fault>) -> anyhow::Result<()> {
+    use anyhow::Context;
+    use artic_protocol::protocol::{qos, service, SimObjectMotion};
+    let a = &loaded.settings.arm;
+    let mut arm = SimArm::new(a.speed_deg_s, a.grasp_s, faults);
+    let bus = artic_runtime::Bus::new("artic-arm-sim").context("starting the arm's iceoryx2 node")?;
+    let motion = bus.sender::<SimObjectMotion>(service::SIM_OBJECT_MOTION, qos::SIM_OBJECT_MOTION)?;
+    artic_arm::process::run(loaded, &bus, &mut arm, &mut |id, link, side, deg| {
+        motion.send_with(|m| {
+            m.command_id = id;
+            m.link = link;
+            m.side = artic_protocol::convert::side_code_of(side);
+            m.delta_deg = deg;
+        })?;
+        Ok(())
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn action(from: u16, to: u16) -> ActionRecord {
-        ActionRecord {
+    fn action(from: u16, to: u16) -> Action {
+        Action {
             step: 1,
             link: 2,
             hold: 1,
-            from_deg: from,
-            to_deg: to,
-            ..Default::default()
+            from,
+            to,
+            arm_hold: None,
+            arm_turn: None,
+            grasp_hold: None,
+            grasp_turn: None,
+            pivot: None,
         }
     }
 
-    fn run(arm: &mut SimArm, a: &ActionRecord) -> (Step, f64) {
+    fn run(arm: &mut SimArm, a: &Action) -> (Step, f64) {
         arm.start(a).unwrap();
         let mut applied = 0.0;
         loop {
@@ -252,7 +235,7 @@ mod tests {
             matches!(
                 s,
                 Step::Failed {
-                    code: failure::SLIP,
+                    failure: Failure::Slip,
                     ..
                 }
             ),

@@ -9,10 +9,10 @@
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use artic_runtime::bus::Bus;
 use artic_protocol::check::{self, DropCounters};
 use artic_protocol::convert::side_of;
 use artic_protocol::protocol::{self as proto, qos, service, SimObjectMotion, TagPoseFrame, TAG_MISSING, TAG_VALID};
+use artic_runtime::bus::Bus;
 use artic_runtime::settings::Loaded;
 use artic_runtime::shutdown;
 use artic_solver::perception::{flat_quaternion, yaw_deg};

@@ -4,8 +4,8 @@
 
 use std::time::Duration;
 
-use artic_runtime::bus::Bus;
 use artic_protocol::protocol::{qos, service, SupervisorStatus};
+use artic_runtime::bus::Bus;
 use artic_tests::{config_dir, eventually, Domain, Proc};
 use toml::Value;
 

@@ -3,11 +3,11 @@
 
 use std::time::{Duration, Instant};
 
-use artic_runtime::bus::Bus;
 use artic_protocol::check::{self, FrameLimits, RejectKind};
 use artic_protocol::convert;
-use artic_runtime::pool::{Pool, PoolOutcome};
 use artic_protocol::protocol::*;
+use artic_runtime::bus::Bus;
+use artic_runtime::pool::{Pool, PoolOutcome};
 use artic_runtime::settings::Settings;
 use artic_solver::model::Mode;
 use artic_solver::perception::{perceive, Tolerances};
@@ -31,7 +31,9 @@ fn wait_idle(pool: &mut Pool, n: usize) {
 }
 
 fn figure4() -> artic_solver::model::Problem {
-    Settings::load(&artic_runtime::settings::default_path()).unwrap().problem
+    Settings::load(&artic_runtime::settings::default_path())
+        .unwrap()
+        .problem
 }
 
 /// Figure 4, forward, through `pool`: each worker gets `attempt`, all within `within` from now.
@@ -575,8 +577,13 @@ fn the_arm_refuses_a_command_its_arms_cannot_reach_by_its_own_check() {
     // (0.5, 0.3): the left arm holds above it, at least the gripper spacing away.
     let hold_at = [0.40, 0.40];
     // Reachable: accepted and executed.
-    tx.send_with(with_execution(1, [0.6, 0.2], artic_protocol::protocol::arm::LEFT, hold_at))
-        .unwrap();
+    tx.send_with(with_execution(
+        1,
+        [0.6, 0.2],
+        artic_protocol::protocol::arm::LEFT,
+        hold_at,
+    ))
+    .unwrap();
     assert_eq!(outcome(&fb, 1).state, feedback::SUCCEEDED);
     // The turning grasp 2.5 m out, one arm asked to hold and turn, and the right
     // gripper rising past the left one holding at y = 0.2: refused.

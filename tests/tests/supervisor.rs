@@ -5,8 +5,8 @@
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use artic_runtime::bus::Bus;
 use artic_protocol::protocol::{qos, service, SupervisorStatus};
+use artic_runtime::bus::Bus;
 use artic_tests::{bin, config_dir, eventually, Domain};
 
 fn demo(args: &[&str]) -> (i32, String) {

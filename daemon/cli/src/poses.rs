@@ -9,9 +9,9 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use artic_runtime::bus::Bus;
 use artic_protocol::check::{self, DropCounters};
 use artic_protocol::protocol::{monotonic_ns, qos, service, TagPoseFrame};
+use artic_runtime::bus::Bus;
 use artic_runtime::settings::Settings;
 use artic_solver::perception::perceive;
 

@@ -10,9 +10,9 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use artic_runtime::bus::Bus;
 use artic_protocol::check;
 use artic_protocol::protocol::{monotonic_ns, qos, read_reason, service, SupervisorStatus};
+use artic_runtime::bus::Bus;
 
 use crate::exit;
 use artic_protocol::supervisor::{state_name, FaultKind};

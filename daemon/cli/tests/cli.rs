@@ -557,4 +557,3 @@ fn status_without_a_supervisor_exits_3_and_says_why() {
     assert_eq!(out.status.code(), Some(3));
     assert!(String::from_utf8_lossy(&out.stderr).contains("is articd running"));
 }
-

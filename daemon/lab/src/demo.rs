@@ -15,15 +15,15 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use artic_runtime::bus::{domain_files, remove_domain_files, Bus, DOMAIN_SEGMENT_SUFFIX, PREFIX_ENV};
 use artic_protocol::protocol::{qos, service, SupervisorStatus};
+use artic_runtime::bus::{domain_files, remove_domain_files, Bus, DOMAIN_SEGMENT_SUFFIX, PREFIX_ENV};
 use artic_runtime::settings::Settings;
 use artic_runtime::shutdown;
 use artic_solver::model::Mode;
 use artic_solver::plan::Plan;
 
-use artic_cli::commands::exit;
 use crate::procs::{sibling, LabChild};
+use artic_cli::commands::exit;
 
 #[derive(clap::Args, Debug)]
 pub struct DemoArgs {

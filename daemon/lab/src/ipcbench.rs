@@ -14,15 +14,15 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
-use artic_runtime::bus::{remove_domain_files, Bus, PREFIX_ENV};
 use artic_protocol::convert;
-use artic_runtime::pool::{Pool, PoolOutcome};
 use artic_protocol::protocol::{monotonic_ns, qos, service, status, TagPoseFrame};
+use artic_runtime::bus::{remove_domain_files, Bus, PREFIX_ENV};
+use artic_runtime::pool::{Pool, PoolOutcome};
 use artic_runtime::settings::Settings;
 use artic_solver::model::Mode;
 
-use artic_cli::commands::exit;
 use crate::procs::{sibling, LabChild};
+use artic_cli::commands::exit;
 
 #[derive(clap::Args, Debug)]
 pub struct IpcBenchArgs {

@@ -20,9 +20,9 @@ use artic_runtime::settings::Settings;
 use artic_solver::kb::KbFormat;
 use artic_solver::model::Problem;
 
-use artic_cli::commands::exit;
 use crate::demo::{episode, Episode};
 use crate::soak::quantile;
+use artic_cli::commands::exit;
 
 #[derive(clap::Args, Debug)]
 pub struct LoopBenchArgs {

@@ -14,8 +14,8 @@ use artic_solver::geometry::Cell;
 use artic_solver::model::{Mode, Problem};
 use artic_solver::rng::Rng;
 
-use artic_cli::commands::exit;
 use crate::geobench::{measure, Class};
+use artic_cli::commands::exit;
 
 #[derive(clap::Args, Debug)]
 pub struct ScalingArgs {

@@ -14,14 +14,14 @@ use std::time::Duration;
 use anyhow::{Context, Result};
 use artic_runtime::settings::Settings;
 use artic_solver::geometry;
-use artic_solver::planner::{self, Geometry, Request};
 use artic_solver::kb::KbFormat;
 use artic_solver::model::{Mode, Problem};
+use artic_solver::planner::{self, Geometry, Request};
 use artic_solver::rng::Rng;
 use artic_solver::search::SearchLimits;
 
-use artic_cli::commands::exit;
 use crate::demo::{episode, Episode};
+use artic_cli::commands::exit;
 
 #[derive(clap::Args, Debug)]
 pub struct SoakArgs {

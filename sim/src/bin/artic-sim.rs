@@ -6,7 +6,7 @@ use anyhow::Result;
 use artic_runtime::logging::{self, LogFormat};
 use artic_runtime::settings::Settings;
 use artic_runtime::shutdown;
-use artic_sim::arm::{Fault, SimArm};
+use artic_sim::arm::Fault;
 use artic_sim::camera::{self, CameraOptions, ClockJump};
 use clap::{Parser, Subcommand};
 
@@ -105,11 +105,7 @@ fn run(cli: Cli) -> Result<()> {
                 },
             )
         }
-        Command::Arm { faults } => {
-            let a = &loaded.settings.arm;
-            let mut arm = SimArm::new(a.speed_deg_s, a.grasp_s, faults);
-            artic_sim::arm_process::run(&loaded, &mut arm)
-        }
+        Command::Arm { faults } => artic_sim::arm::serve(&loaded, faults),
     }
 }
 

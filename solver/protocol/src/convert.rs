@@ -43,7 +43,12 @@ fn arm_of(code: u8) -> Option<ArmSide> {
 
 /// The side code of an action: forward when the held link is the one before.
 pub fn side_code(a: &Action) -> u8 {
-    match a.side() {
+    side_code_of(a.side())
+}
+
+/// The wire code of a side (0 forward, 1 backward).
+pub fn side_code_of(side: Side) -> u8 {
+    match side {
         Side::Forward => 0,
         Side::Backward => 1,
     }

@@ -85,7 +85,6 @@ impl fmt::Display for FaultKind {
     }
 }
 
-
 /// The name of a `SupervisorStatus::state` code (`None` for 0 and unknown codes).
 pub fn state_name(code: u8) -> Option<&'static str> {
     STATE_NAMES.get(usize::from(code).checked_sub(1)?).copied()

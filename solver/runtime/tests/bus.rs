@@ -3,8 +3,8 @@
 
 use std::time::Duration;
 
-use artic_runtime::bus::Bus;
 use artic_protocol::protocol::*;
+use artic_runtime::bus::Bus;
 use iceoryx2::prelude::ZeroCopySend;
 
 fn prefix(test: &str) -> String {
@@ -144,7 +144,8 @@ fn a_foreign_type_on_our_service_name_is_refused_by_iceoryx2() {
         .unwrap();
     tx.send_with(|f| f.version = 2).unwrap();
     let f = rx.receive().unwrap().unwrap();
-    let e = artic_protocol::check::frame(&f, &artic_protocol::check::FrameLimits::new(5), f.capture_time_ns).unwrap_err();
+    let e =
+        artic_protocol::check::frame(&f, &artic_protocol::check::FrameLimits::new(5), f.capture_time_ns).unwrap_err();
     assert_eq!(e.kind(), artic_protocol::check::RejectKind::Version);
 }
 

@@ -16,11 +16,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use artic_runtime::bus::{ActivePlanRequest, Bus, PlanServer, Sender};
 use artic_protocol::check::{self, DropCounters};
-use artic_protocol::protocol::{self as proto, qos, service, status, worker, PlanRequest, WorkerStatus};
-use artic_runtime::settings::{Backend, Loaded, Settings};
 use artic_protocol::convert;
+use artic_protocol::protocol::{self as proto, qos, service, status, worker, PlanRequest, WorkerStatus};
+use artic_runtime::bus::{ActivePlanRequest, Bus, PlanServer, Sender};
+use artic_runtime::settings::{Backend, Loaded, Settings};
 use artic_runtime::shutdown;
 use artic_solver::model::Side;
 use artic_solver::plan::Plan;

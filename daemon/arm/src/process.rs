@@ -1,24 +1,25 @@
-//! `artic-sim arm`: the arm command process.
+//! The arm command process around an [`ArmDriver`] (`artic-sim arm` runs it
+//! with the simulated arm).
 //!
-//! Receives [`ArmCommand`]s, runs one at a time on an [`ArmDriver`], reports
+//! Receives [`ArmCommand`]s, runs one at a time on the driver, reports
 //! ACCEPTED, PROGRESS (at `feedback_hz`), then SUCCEEDED or FAILED with a code and
 //! reason. A command that runs past its `timeout_ms` is stopped and reported as
 //! FAILED/TIMEOUT. A second EXECUTE while busy is refused; STOP ends the motion.
-//! The simulated driver's rotations are published on `artic/v1/sim/object_motion`
-//! for the camera simulator.
+//! The driver's rotation increments go to the caller's `rotated` (the simulator
+//! publishes them on `artic/v1/sim/object_motion` for the camera simulator).
 
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result};
-use artic_runtime::bus::{Bus, Sender};
+use anyhow::Result;
 use artic_protocol::check::{self, DropCounters};
-use artic_protocol::protocol::{
-    self as proto, command, failure, feedback, qos, service, ArmCommand, ArmFeedback, SimObjectMotion,
-};
+use artic_protocol::convert;
+use artic_protocol::protocol::{self as proto, command, failure, feedback, qos, service, ArmCommand, ArmFeedback};
+use artic_runtime::bus::{Bus, Sender};
 use artic_runtime::settings::Loaded;
 use artic_runtime::shutdown;
+use artic_solver::model::Side;
 
-use crate::arm::{ArmDriver, Step};
+use crate::{signed_delta, ArmDriver, Step};
 
 struct Running {
     command_id: u64,
@@ -51,18 +52,24 @@ fn send(
     Ok(())
 }
 
-pub fn run(loaded: &Loaded, driver: &mut dyn ArmDriver) -> Result<()> {
+/// Serves arm commands on `bus` with `driver` until a shutdown is requested;
+/// every rotation increment also goes to `rotated(command_id, link, side, degrees)`
+/// (an error there ends the process).
+pub fn run(
+    loaded: &Loaded,
+    bus: &Bus,
+    driver: &mut dyn ArmDriver,
+    rotated: &mut dyn FnMut(u64, u16, Side, f64) -> Result<()>,
+) -> Result<()> {
     let links = loaded.problem.links();
     let feedback_period = Duration::from_secs_f64(1.0 / loaded.settings.arm.feedback_hz);
-    let bus = Bus::new("artic-arm-sim").context("starting the arm's iceoryx2 node")?;
     let commands = bus.receiver::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)?;
     let fb = bus.sender::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK)?;
-    let motion = bus.sender::<SimObjectMotion>(service::SIM_OBJECT_MOTION, qos::SIM_OBJECT_MOTION)?;
     let mut counters = DropCounters::default();
     let mut running: Option<Running> = None;
     let mut unsafe_refused = 0u64;
     let mut last_step = Instant::now();
-    tracing::info!(links, "arm simulator ready");
+    tracing::info!(links, "arm process ready");
 
     while !shutdown::requested() {
         let wait = if running.is_some() {
@@ -120,7 +127,7 @@ pub fn run(loaded: &Loaded, driver: &mut dyn ArmDriver) -> Result<()> {
                         &format!("unsafe: {why}"),
                     )?;
                 }
-                _ => match driver.start(&cmd.action) {
+                _ => match driver.start(&convert::action(&cmd.action)) {
                     Err(why) => {
                         tracing::warn!(command = cmd.command_id, reason = %why, "refused");
                         send(&fb, cmd.command_id, feedback::FAILED, failure::REFUSED, 0.0, 0.0, &why)?;
@@ -138,7 +145,7 @@ pub fn run(loaded: &Loaded, driver: &mut dyn ArmDriver) -> Result<()> {
                         let now = Instant::now();
                         running = Some(Running {
                             command_id: cmd.command_id,
-                            total: crate::arm::signed_delta(&cmd.action),
+                            total: signed_delta(&convert::action(&cmd.action)),
                             started: now,
                             timeout: Duration::from_millis(u64::from(cmd.timeout_ms)),
                             achieved: 0.0,
@@ -158,17 +165,12 @@ pub fn run(loaded: &Loaded, driver: &mut dyn ArmDriver) -> Result<()> {
         let mut applied = 0.0;
         let step = driver.step(dt, &mut |link, side, deg| {
             applied += deg;
-            if let Err(e) = motion.send_with(|m| {
-                m.command_id = id;
-                m.link = link;
-                m.side = side;
-                m.delta_deg = deg;
-            }) {
-                publish_err = Some(e);
+            if publish_err.is_none() {
+                publish_err = rotated(id, link, side, deg).err();
             }
         });
         if let Some(e) = publish_err {
-            return Err(e.into());
+            return Err(e);
         }
         r.achieved += applied;
         match step {
@@ -198,12 +200,12 @@ pub fn run(loaded: &Loaded, driver: &mut dyn ArmDriver) -> Result<()> {
                 running = None;
             }
             Step::Failed {
-                code,
+                failure,
                 reason,
                 achieved_deg,
             } => {
-                tracing::warn!(command = id, code, %reason, "failed");
-                send(&fb, id, feedback::FAILED, code, 0.0, achieved_deg, &reason)?;
+                tracing::warn!(command = id, ?failure, %reason, "failed");
+                send(&fb, id, feedback::FAILED, failure.code(), 0.0, achieved_deg, &reason)?;
                 running = None;
             }
         }
@@ -220,7 +222,7 @@ pub fn run(loaded: &Loaded, driver: &mut dyn ArmDriver) -> Result<()> {
             "arm process shutting down",
         )?;
     }
-    tracing::info!(commands = %counters, unsafe_refused, "arm simulator stopped");
+    tracing::info!(commands = %counters, unsafe_refused, "arm process stopped");
     Ok(())
 }
 
@@ -232,9 +234,9 @@ fn safety_problem(loaded: &Loaded, cmd: &ArmCommand) -> Option<String> {
     if cmd.action.has_execution != 1 {
         return None;
     }
-    let a = artic_protocol::convert::action(&cmd.action);
+    let a = convert::action(&cmd.action);
     let pivot = a.pivot?;
-    let delta = crate::arm::signed_delta(&cmd.action).to_radians();
+    let delta = signed_delta(&a).to_radians();
     artic_solver::geometry::arms_problem(
         &loaded.cell,
         a.arm_turn.zip(a.grasp_turn),
