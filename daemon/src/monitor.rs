@@ -12,10 +12,12 @@
 //! - the turned joint stays on the command's arc and moves no faster than the
 //!   arm turns (plus the tolerance) since the last frame that was consistent.
 //!
-//! `confirm` inconsistent frames in a row stop the arm (settings:
+//! A deviation far beyond perception noise (more than [`Monitor::decisive_deg`]:
+//! three times the tolerance, and at least a quarter of a step — a person's
+//! hand, not a noisy tag) is acted on at the first frame. A smaller one must
+//! be seen in `confirm` frames in a row (settings:
 //! `supervisor.monitor_confirm_frames`, default 2: one noisy or mis-detected
-//! frame is tolerated, and the arm moves on for one more frame period; 1 stops
-//! at the first, and then stops on perception noise too).
+//! frame is tolerated; 1 acts at the first, and then stops on perception noise too).
 //! Pure: the shell feeds it frames and sends the stop.
 
 use artic_solver::model::Side;
@@ -102,9 +104,16 @@ impl Monitor {
         }
     }
 
+    /// Deviations larger than this (degrees) are acted on at the first frame:
+    /// three times the perception tolerance, and at least a quarter of a step.
+    pub fn decisive_deg(&self) -> f64 {
+        (3.0 * self.tolerance_deg).max(self.granularity / 4.0)
+    }
+
     /// Why `yaws` (degrees, per link) is not a configuration this command can have
-    /// produced after its last consistent frame, if it is not.
-    fn inconsistent(&self, yaws: &[f64], capture_ns: u64) -> Result<(f64, Option<(usize, i32)>), String> {
+    /// produced after its last consistent frame, if it is not, and by how many
+    /// degrees it is off.
+    fn inconsistent(&self, yaws: &[f64], capture_ns: u64) -> Result<(f64, Option<(usize, i32)>), (String, f64)> {
         let now = joints(yaws);
         let tol = self.tolerance_deg;
         let mut moved = None;
@@ -120,33 +129,39 @@ impl Monitor {
                 // free end (the links after it): anywhere else the links on the other side
                 // move, or a gripper is fought.
                 if j <= *self.near.end() || !clean || moved.is_some() {
-                    return Err(format!(
-                        "joint {j} moved by {off:.0}°, and the command does not turn it"
+                    return Err((
+                        format!("joint {j} moved by {off:.0}°, and the command does not turn it"),
+                        off.abs(),
                     ));
                 }
                 moved = Some((j, (steps * self.granularity) as i32));
             }
         }
         let progress = wrap(now[self.acting] - self.before[self.acting]) * self.travel.signum();
-        let arc = self.travel.abs();
-        if progress < -tol || progress > arc + tol {
-            return Err(format!(
-                "joint {} is {progress:.0}° along a {arc:.0}° turn",
-                self.acting
-            ));
-        }
+        // Speed first: a jump along the arc is judged by its size, not by how far it
+        // happens to end outside the arc.
         if let Some((p0, t0)) = self.last {
             let dt = capture_ns.saturating_sub(t0) as f64 / 1e9;
             let allowed = self.speed_deg_s * (dt + TIMING_SLACK_S) + tol;
             if (progress - p0).abs() > allowed {
-                return Err(format!(
-                    "joint {} moved {:.0}° in {:.0} ms, faster than the arm turns ({:.0}°/s)",
-                    self.acting,
-                    (progress - p0).abs(),
-                    dt * 1e3,
-                    self.speed_deg_s
+                return Err((
+                    format!(
+                        "joint {} moved {:.0}° in {:.0} ms, faster than the arm turns ({:.0}°/s)",
+                        self.acting,
+                        (progress - p0).abs(),
+                        dt * 1e3,
+                        self.speed_deg_s
+                    ),
+                    (progress - p0).abs() - allowed + tol,
                 ));
             }
+        }
+        let arc = self.travel.abs();
+        if progress < -tol || progress > arc + tol {
+            return Err((
+                format!("joint {} is {progress:.0}° along a {arc:.0}° turn", self.acting),
+                if progress < 0.0 { -progress } else { progress - arc },
+            ));
         }
         Ok((progress, moved))
     }
@@ -170,7 +185,8 @@ impl Monitor {
     }
 
     /// One frame of tag poses (a frame missing a tag is not judged). After
-    /// `confirm` inconsistent frames in a row: `Stop(why)`, or `Moved` when a person turned
+    /// `confirm` inconsistent frames in a row, or at once when the frame is off by
+    /// more than [`Monitor::decisive_deg`]: `Stop(why)`, or `Moved` when a person turned
     /// one joint beyond both grippers by whole steps — the caller decides whether
     /// the command may finish with that change ([`Monitor::accept`]) or must stop.
     pub fn frame(&mut self, tags: &[Tag], capture_ns: u64) -> Verdict {
@@ -191,16 +207,16 @@ impl Monitor {
             }
             Ok((progress, Some((joint, delta)))) => {
                 self.strikes += 1;
-                if self.strikes >= self.confirm {
+                if self.strikes >= self.confirm || f64::from(delta.abs()) > self.decisive_deg() {
                     self.last = Some((progress, capture_ns));
                     Verdict::Moved { joint, delta }
                 } else {
                     Verdict::Fine
                 }
             }
-            Err(why) => {
+            Err((why, off)) => {
                 self.strikes += 1;
-                if self.strikes >= self.confirm {
+                if self.strikes >= self.confirm || off > self.decisive_deg() {
                     Verdict::Stop(why)
                 } else {
                     Verdict::Fine
@@ -244,7 +260,7 @@ pub(super) mod tests {
     proptest! {
         /// Against the simulated world: the command's own motion, frame by frame at
         /// 30 Hz and the arm's speed, is never stopped; a person turning any joint by
-        /// 90° part-way through is stopped within `confirm` frames.
+        /// 90° part-way through is acted on at the first frame that shows it, whatever `confirm`.
         #[test]
         fn the_commands_own_motion_passes_and_a_persons_turn_is_stopped(
             start in proptest::collection::vec(0u16..4, 5),
@@ -293,27 +309,51 @@ pub(super) mod tests {
                     break;
                 }
             }
-            let last = at + confirm as usize - 1;
-            prop_assert!(stopped_after.is_some_and(|f| f <= last), "{stopped_after:?}, person at frame {at}, confirm {confirm}");
+            // A 90° turn is far beyond the noise: acted on at the first frame that shows it.
+            prop_assert_eq!(stopped_after, Some(at), "person at frame {}, confirm {}", at, confirm);
         }
     }
 
     /// Before the grippers a person's turn moves the links on the other side (and
     /// the base): never taken for a change the command may finish with.
     #[test]
-    fn a_turn_before_the_grippers_stops() {
+    fn a_turn_before_the_grippers_stops_at_once() {
         let start = [0u16, 90, 90, 180, 180];
         // Backward: link 4 held, link 3 turned; joint 1 (links 1–2) is before them.
         let a = action(3, false, 90, true);
         let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0, 2);
         let mut w = World::new(object(5), [0.5, 0.0], &start);
         w.rotate(2, Side::Forward, 90.0);
-        assert_eq!(m.frame(&w.perception_tags(), 1), Verdict::Fine);
-        assert!(matches!(m.frame(&w.perception_tags(), 2), Verdict::Stop(_)));
+        assert!(matches!(m.frame(&w.perception_tags(), 1), Verdict::Stop(_)));
     }
 
     #[test]
-    fn one_bad_frame_is_not_enough_and_a_missing_tag_is_not_judged() {
+    fn a_small_deviation_must_be_confirmed_and_a_missing_tag_is_not_judged() {
+        let start = [0u16, 90, 90, 180, 180];
+        let a = action(3, true, 90, true);
+        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0, 2);
+        // Off by 20°: beyond the 10° tolerance, below the decisive 30° (3 × tolerance).
+        assert_eq!(m.decisive_deg(), 30.0);
+        let w = World::new(object(5), [0.5, 0.0], &start);
+        let mut bad = World::new(object(5), [0.5, 0.0], &start);
+        bad.rotate(5, Side::Forward, 20.0);
+        assert_eq!(m.frame(&w.perception_tags(), 1), Verdict::Fine);
+        assert_eq!(m.frame(&bad.perception_tags(), 2), Verdict::Fine, "one glitch");
+        assert_eq!(m.frame(&w.perception_tags(), 3), Verdict::Fine);
+        assert_eq!(m.frame(&bad.perception_tags()[..4], 4), Verdict::Fine, "tag 5 missing");
+        assert_eq!(m.frame(&bad.perception_tags(), 5), Verdict::Fine);
+        let why = m.frame(&bad.perception_tags(), 6);
+        assert!(
+            matches!(&why, Verdict::Stop(w) if w.contains("joint 4 moved by 20°")),
+            "{why:?}"
+        );
+        // With confirm 1 the first such frame stops.
+        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0, 1);
+        assert!(matches!(m.frame(&bad.perception_tags(), 1), Verdict::Stop(_)));
+    }
+
+    #[test]
+    fn a_persons_whole_step_turn_is_judged_at_the_first_frame() {
         let start = [0u16, 90, 90, 180, 180];
         let a = action(3, true, 90, true);
         let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0, 2);
@@ -321,24 +361,19 @@ pub(super) mod tests {
         let mut bad = World::new(object(5), [0.5, 0.0], &start);
         bad.rotate(5, Side::Forward, 90.0);
         assert_eq!(m.frame(&w.perception_tags(), 1), Verdict::Fine);
-        assert_eq!(m.frame(&bad.perception_tags(), 2), Verdict::Fine, "one glitch");
-        assert_eq!(m.frame(&w.perception_tags(), 3), Verdict::Fine);
-        assert_eq!(m.frame(&bad.perception_tags()[..4], 4), Verdict::Fine, "tag 5 missing");
-        assert_eq!(m.frame(&bad.perception_tags(), 5), Verdict::Fine);
         // Joint 4 is beyond both grippers (link 2 held, link 3 turned): the caller decides.
         assert_eq!(
-            m.frame(&bad.perception_tags(), 6),
+            m.frame(&bad.perception_tags(), 2),
             Verdict::Moved { joint: 4, delta: 90 }
         );
         assert_eq!(m.start_with(4, 90), vec![0, 90, 90, 180, 270]);
         m.accept(4, 90);
-        assert_eq!(m.frame(&bad.perception_tags(), 7), Verdict::Fine, "accepted");
-        // At the grippers (joint 2, between the held and the turned link's neighbour): a stop.
+        assert_eq!(m.frame(&bad.perception_tags(), 3), Verdict::Fine, "accepted");
+        // At the grippers (joint 1, between the held link and the one before): a stop.
         let mut grip = World::new(object(5), [0.5, 0.0], &start);
         grip.rotate(2, Side::Forward, 90.0);
         let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0, 2);
-        assert_eq!(m.frame(&grip.perception_tags(), 1), Verdict::Fine);
-        let why = m.frame(&grip.perception_tags(), 2);
+        let why = m.frame(&grip.perception_tags(), 1);
         assert!(
             matches!(&why, Verdict::Stop(w) if w.contains("joint 1 moved by 90°")),
             "{why:?}"

@@ -448,6 +448,7 @@ fn clingo_runs(
     modes: &[Mode],
     samples: &[Sample],
 ) -> Result<Vec<ClingoRun>> {
+    crate::procs::ensure_siblings(&["artic"])?;
     let exe = crate::procs::sibling("artic")?;
     let strategy = args
         .strategy

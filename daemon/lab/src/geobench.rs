@@ -320,7 +320,8 @@ fn presets(args: &GeoBenchArgs) -> Result<u8> {
         .clone()
         .unwrap_or_else(|| root.join("config/cells/baxter.toml"));
     let cell = Cell::load(&cell_path)?;
-    let exe = std::env::current_exe()?;
+    crate::procs::ensure_siblings(&["artic"])?;
+    let exe = crate::procs::sibling("artic")?;
     let dir = args
         .keep
         .clone()

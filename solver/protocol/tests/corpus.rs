@@ -4,7 +4,7 @@
 //! - `tests/corpus/frame/<name>.<expect>.bin`: raw frame bytes (shorter files are
 //!   zero-padded, longer ones cut to the payload size); `<expect>` is `accept` or a
 //!   [`RejectKind`] name. Every file is replayed on every test run. Regenerate with
-//!   `cargo test -p artic-ipc --test corpus -- --ignored write_corpus` (it also keeps
+//!   `cargo test -p artic-protocol --test corpus -- --ignored write_corpus` (it also keeps
 //!   one frame for each kind of rejection the mutation fuzzer below reached).
 //! - A structure-aware fuzzer: byte-level mutations of a valid frame (random bytes
 //!   almost never get past the version field). Whatever it produces, the check
