@@ -46,6 +46,9 @@ fn joints(yaws: &[f64]) -> Vec<f64> {
 /// still well below a person's 90° turn).
 const TIMING_SLACK_S: f64 = 0.15;
 
+/// Why a frame is inconsistent, and by how many degrees.
+type Deviation = (String, f64);
+
 #[derive(Clone, Debug)]
 pub struct Monitor {
     pub command: u64,
@@ -113,7 +116,7 @@ impl Monitor {
     /// Why `yaws` (degrees, per link) is not a configuration this command can have
     /// produced after its last consistent frame, if it is not, and by how many
     /// degrees it is off.
-    fn inconsistent(&self, yaws: &[f64], capture_ns: u64) -> Result<(f64, Option<(usize, i32)>), (String, f64)> {
+    fn inconsistent(&self, yaws: &[f64], capture_ns: u64) -> Result<(f64, Option<(usize, i32)>), Deviation> {
         let now = joints(yaws);
         let tol = self.tolerance_deg;
         let mut moved = None;

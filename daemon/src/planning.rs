@@ -16,7 +16,7 @@
 use std::time::Duration;
 
 use artic_protocol::convert;
-use artic_protocol::protocol::{self as proto, status};
+use artic_protocol::protocol as proto;
 use artic_runtime::pool::PoolOutcome;
 use artic_runtime::settings::{Backend, Loaded};
 use artic_solver::geometry::{Cell, ObjectModel};
@@ -196,12 +196,19 @@ fn plan_outcome(p: &PlanningParams, r: &Pending, out: PoolOutcome) -> Result<Pla
         PoolOutcome::Reply { reply, worker, .. } => (reply, worker),
     };
     let reason = proto::read_reason(&reply.reason, reply.reason_len);
-    match reply.status {
-        status::PLAN => {}
-        status::NO_PLAN => return Ok(PlanOutcome::NoPlan(reason)),
-        _ => {
+    match convert::ReplyStatus::of(reply.status) {
+        Some(convert::ReplyStatus::Plan) => {}
+        Some(convert::ReplyStatus::NoPlan) => return Ok(PlanOutcome::NoPlan(reason)),
+        Some(other) => {
             return Ok(PlanOutcome::Failed(format!(
-                "worker {}: status {}: {reason}",
+                "worker {}: {}: {reason}",
+                reply.worker_id,
+                other.name()
+            )))
+        }
+        None => {
+            return Ok(PlanOutcome::Failed(format!(
+                "worker {}: unknown status code {}",
                 reply.worker_id, reply.status
             )))
         }

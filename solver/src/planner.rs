@@ -148,7 +148,7 @@ pub enum PlanError {
 
 /// Why `--backend clingo` cannot run in a build without the clingo feature.
 pub const NO_CLINGO: &str =
-    "this artic was built without the clingo backend: rebuild with `--features clingo` (needs CMake)";
+    "this artic was built without clingo, the ASP backend: rebuild with `--features clingo` (needs CMake)";
 
 /// Plans a request; see [`plan_with_progress`].
 pub fn plan(request: &Request) -> Result<Plan, PlanError> {

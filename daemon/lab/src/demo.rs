@@ -16,6 +16,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use artic_protocol::protocol::{qos, service, SupervisorStatus};
+use artic_protocol::supervisor::state_name;
 use artic_runtime::bus::{domain_files, remove_domain_files, Bus, DOMAIN_SEGMENT_SUFFIX, PREFIX_ENV};
 use artic_runtime::settings::Settings;
 use artic_runtime::shutdown;
@@ -391,70 +392,53 @@ pub fn episode(spec: &Episode, loaded: &artic_runtime::settings::Loaded) -> Resu
         if Instant::now() > deadline {
             break "timeout";
         }
-        if goal_since.is_some_and(|t| t.elapsed() >= Duration::from_secs(2)) {
-            s.goal = true;
-            break "goal";
+        // What articd is doing, from its published status (not from its log).
+        if let Some(st) = watch.latest() {
+            let state = state_name(st.state).unwrap_or("unknown");
+            s.replans = st.replans;
+            match state {
+                "GoalReached" => {
+                    let since = *goal_since.get_or_insert_with(Instant::now);
+                    // Every scripted intervention answered, or the goal held for 2 s.
+                    if st.replans >= spec.interventions || since.elapsed() >= Duration::from_secs(2) {
+                        s.goal = true;
+                        break "goal";
+                    }
+                }
+                _ => goal_since = None,
+            }
+            match state {
+                // Faulted for 3 s with nothing happening: it waits for a human who is not coming.
+                "Faulted" => {
+                    if faulted_since.get_or_insert_with(Instant::now).elapsed() >= Duration::from_secs(3) {
+                        break "faulted";
+                    }
+                }
+                _ => faulted_since = None,
+            }
         }
-        // Faulted for 3 s with nothing happening: it waits for a human who is not coming.
-        if faulted_since.is_some_and(|t| t.elapsed() >= Duration::from_secs(3)) {
-            break "faulted";
-        }
-        let line = match rx.recv_timeout(Duration::from_millis(100)) {
+        let line = match rx.recv_timeout(Duration::from_millis(20)) {
             Ok(l) => l,
             Err(std::sync::mpsc::RecvTimeoutError::Timeout) => continue,
             Err(_) => break "articd exited",
         };
-        let Ok(v) = serde_json::from_str::<serde_json::Value>(&line) else {
-            continue;
-        };
-        let msg = field(&v, "message").and_then(|m| m.as_str()).unwrap_or("");
-        let t = started.elapsed().as_secs_f64();
-        match msg {
-            "transition" => {
-                let get = |k| field(&v, k).and_then(|x| x.as_str()).unwrap_or("").to_string();
-                let (from, to, cause) = (get("from"), get("to"), get("cause"));
-                s.replans = field(&v, "replans").and_then(|x| x.as_u64()).unwrap_or(s.replans);
-                if spec.live {
-                    println!("  [{t:6.2} s] {to:<18} {cause}");
-                }
-                goal_since = (to == "GoalReached").then(Instant::now);
-                faulted_since = (to == "Faulted").then(Instant::now);
-                if to == "GoalReached" && s.replans >= spec.interventions {
-                    s.goal = true;
-                }
-                s.transitions.push((t, from, to, cause));
-                if s.goal {
-                    break "goal";
-                }
-            }
-            "perceived" => {
-                let cfg: Vec<u16> = field(&v, "config")
-                    .and_then(|c| c.as_str())
-                    .map(|c| {
-                        c.trim_matches(|ch| ch == '[' || ch == ']')
-                            .split(',')
-                            .filter_map(|x| x.trim().parse().ok())
-                            .collect()
-                    })
-                    .unwrap_or_default();
-                let b = |k| field(&v, k).and_then(|x| x.as_f64()).unwrap_or(0.0);
-                s.perceived.push((cfg, [b("base_x"), b("base_y")]));
-            }
-            "plan ready after a newly perceived configuration" => {
-                let r = field(&v, "reaction_us").and_then(|x| x.as_u64()).unwrap_or(0);
-                let d = field(&v, "debounce_us").and_then(|x| x.as_u64()).unwrap_or(0);
-                if spec.live {
-                    println!("  [{t:6.2} s]                    plan ready {:.2} ms after the configuration was stable (debounce {:.0} ms)", r as f64 / 1e3, d as f64 / 1e3);
-                }
-                s.reactions_us.push(r);
-                if let Some(p) = field(&v, "publish_to_plan_us").and_then(|x| x.as_u64()) {
-                    s.publish_us.push(p);
-                }
-                s.debounce_us.push(d);
-            }
-            _ => {}
+        if let Ok(v) = serde_json::from_str::<serde_json::Value>(&line) {
+            absorb(&mut s, &v, started.elapsed().as_secs_f64(), spec.live);
         }
     };
+    // The status can show the goal before its log line is read: read up to it, so
+    // the narrative ends where articd is.
+    if outcome == "goal" {
+        let until = Instant::now() + Duration::from_secs(1);
+        while s.transitions.last().is_none_or(|t| t.2 != "GoalReached") {
+            let Ok(line) = rx.recv_timeout(until.saturating_duration_since(Instant::now())) else {
+                break;
+            };
+            if let Ok(v) = serde_json::from_str::<serde_json::Value>(&line) {
+                absorb(&mut s, &v, started.elapsed().as_secs_f64(), spec.live);
+            }
+        }
+    }
     let wall = started.elapsed();
     // The counters as articd published them last (every 100 ms and on each transition).
     s.status = watch.finish()?;
@@ -496,4 +480,46 @@ pub fn episode(spec: &Episode, loaded: &artic_runtime::settings::Loaded) -> Resu
         safety,
         interventions_made,
     })
+}
+
+/// One line of articd's JSON log, for the narrative: transitions, perceived
+/// configurations and reaction times.
+fn absorb(s: &mut Summary, v: &serde_json::Value, t: f64, live: bool) {
+    let msg = field(v, "message").and_then(|m| m.as_str()).unwrap_or("");
+    match msg {
+        "transition" => {
+            let get = |k| field(v, k).and_then(|x| x.as_str()).unwrap_or("").to_string();
+            let (from, to, cause) = (get("from"), get("to"), get("cause"));
+            if live {
+                println!("  [{t:6.2} s] {to:<18} {cause}");
+            }
+            s.transitions.push((t, from, to, cause));
+        }
+        "perceived" => {
+            let cfg: Vec<u16> = field(v, "config")
+                .and_then(|c| c.as_str())
+                .map(|c| {
+                    c.trim_matches(|ch| ch == '[' || ch == ']')
+                        .split(',')
+                        .filter_map(|x| x.trim().parse().ok())
+                        .collect()
+                })
+                .unwrap_or_default();
+            let b = |k| field(v, k).and_then(|x| x.as_f64()).unwrap_or(0.0);
+            s.perceived.push((cfg, [b("base_x"), b("base_y")]));
+        }
+        "plan ready after a newly perceived configuration" => {
+            let r = field(v, "reaction_us").and_then(|x| x.as_u64()).unwrap_or(0);
+            let d = field(v, "debounce_us").and_then(|x| x.as_u64()).unwrap_or(0);
+            if live {
+                println!("  [{t:6.2} s]                    plan ready {:.2} ms after the configuration was stable (debounce {:.0} ms)", r as f64 / 1e3, d as f64 / 1e3);
+            }
+            s.reactions_us.push(r);
+            if let Some(p) = field(v, "publish_to_plan_us").and_then(|x| x.as_u64()) {
+                s.publish_us.push(p);
+            }
+            s.debounce_us.push(d);
+        }
+        _ => {}
+    }
 }

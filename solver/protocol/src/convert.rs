@@ -98,6 +98,51 @@ pub fn action(r: &ActionRecord) -> Action {
     }
 }
 
+/// What a `PlanReply::status` code says (docs/ipc.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReplyStatus {
+    /// `actions[..length]` is a plan.
+    Plan,
+    /// Proven: no plan exists.
+    NoPlan,
+    /// The deadline passed first.
+    Timeout,
+    /// The request was malformed.
+    Invalid,
+    /// The worker failed.
+    Error,
+    /// The search budget ran out; a plan may exist.
+    Budget,
+}
+
+impl ReplyStatus {
+    /// The status of a code (`None` for codes this version does not know; a
+    /// checked reply has none).
+    pub fn of(code: u8) -> Option<Self> {
+        Some(match code {
+            status::PLAN => ReplyStatus::Plan,
+            status::NO_PLAN => ReplyStatus::NoPlan,
+            status::TIMEOUT => ReplyStatus::Timeout,
+            status::INVALID => ReplyStatus::Invalid,
+            status::ERROR => ReplyStatus::Error,
+            status::BUDGET => ReplyStatus::Budget,
+            _ => return None,
+        })
+    }
+
+    /// Its name in docs/ipc.md.
+    pub fn name(self) -> &'static str {
+        match self {
+            ReplyStatus::Plan => "PLAN",
+            ReplyStatus::NoPlan => "NO_PLAN",
+            ReplyStatus::Timeout => "TIMEOUT",
+            ReplyStatus::Invalid => "INVALID",
+            ReplyStatus::Error => "ERROR",
+            ReplyStatus::Budget => "BUDGET",
+        }
+    }
+}
+
 /// Fills a request for `problem` in `mode` (ids, deadline and backend are the caller's).
 pub fn fill_request(r: &mut PlanRequest, problem: &Problem, mode: Mode) {
     let n = problem.links();
