@@ -204,6 +204,9 @@ pub struct Params {
     pub recovery_timeout_ms: u64,
     /// Failed plan requests in a row before Faulted.
     pub max_plan_failures: u32,
+    /// While Faulted with the arm present, the still configuration is planned
+    /// again this often (ms): articd leaves Faulted by itself once a plan exists.
+    pub fault_retry_ms: u64,
 }
 
 /// The plan being executed.
@@ -276,6 +279,8 @@ pub struct Supervisor {
     failures_in_row: u32,
     /// The configuration a no-plan or repeated failure faulted on: only another one retries.
     faulted_on: Option<Config>,
+    /// When articd last entered or re-evaluated `Faulted` (ms).
+    faulted_at_ms: u64,
     not_discrete_since_ms: Option<u64>,
     /// Why the last frame was not a discrete state (for the fault's message).
     not_discrete_reason: Option<String>,
@@ -299,6 +304,7 @@ impl Supervisor {
             last_replan_cause: String::new(),
             failures_in_row: 0,
             faulted_on: None,
+            faulted_at_ms: 0,
             not_discrete_since_ms: None,
             not_discrete_reason: None,
             now_ms: 0,
@@ -364,6 +370,9 @@ impl Supervisor {
             out.retain(|c| !matches!(c, Command::Execute { .. }));
         }
         let changed = self.state != before;
+        if changed && matches!(self.state, State::Faulted { .. }) {
+            self.faulted_at_ms = self.now_ms;
+        }
         let t = cause.filter(|_| changed).map(|cause| Transition {
             from,
             to: self.state.name(),
@@ -528,16 +537,22 @@ impl Supervisor {
         self.execute(0, out, &format!("plan {id} ({n} actions) adopted"))
     }
 
-    /// The running action did not happen (failed, or blocked before it left):
-    /// replan from what is perceived, or wait for a discrete state.
+    /// The running action did not happen as planned (it failed, was stopped,
+    /// or was blocked before it left): a replan, made from what perception
+    /// shows once the object is still — never from the last configuration seen
+    /// before, which the arm or a person may have changed since. Any plan in
+    /// hand or on its way is dropped.
     fn action_failed(&mut self, why: String, out: &mut Vec<Command>) -> Option<String> {
-        match self.latest.clone() {
-            Some(cfg) => self.replan(cfg, false, out, why),
-            None => {
-                self.last_replan_cause = why.clone();
-                self.goto(State::AwaitingPerception, why)
-            }
-        }
+        self.counters.replans += 1;
+        self.last_replan_cause = why.clone();
+        self.plan = None;
+        self.pending = None;
+        self.latest = None;
+        out.push(Command::Reperceive);
+        self.goto(
+            State::AwaitingPerception,
+            format!("{why}: planning from what perception shows once the object is still"),
+        )
     }
 
     /// The action `step` is confirmed by perception.
@@ -607,6 +622,22 @@ impl Supervisor {
                 self.now_ms = now_ms;
                 let stale = last_frame_ms.is_none_or(|t| now_ms.saturating_sub(t) > self.params.camera_timeout_ms);
                 match &self.state {
+                    Faulted { kind, .. }
+                        if *kind != FaultKind::ArmLost
+                            && now_ms.saturating_sub(self.faulted_at_ms) >= self.params.fault_retry_ms =>
+                    {
+                        // Re-evaluated periodically, not only when the configuration
+                        // changes: a plan may exist now (a person moved the object
+                        // and put it back, a worker recovered).
+                        self.faulted_at_ms = now_ms;
+                        match self.latest.clone() {
+                            Some(cfg) => {
+                                self.faulted_on = None;
+                                self.check(cfg, out, "re-evaluating the still configuration")
+                            }
+                            None => None,
+                        }
+                    }
                     Starting | Faulted { .. } => None,
                     Paused { .. } if !stale => {
                         self.latest = None;
@@ -632,11 +663,7 @@ impl Supervisor {
                     {
                         out.push(Command::StopArm);
                         self.counters.arm_failures += 1;
-                        let why = "the arm did not report the end of the action in time".to_string();
-                        match self.latest.clone() {
-                            Some(cfg) => self.replan(cfg, true, out, why),
-                            None => self.goto(AwaitingPerception, why),
-                        }
+                        self.action_failed("the arm did not report the end of the action in time".into(), out)
                     }
                     Verifying { step, since_ms }
                         if now_ms.saturating_sub(*since_ms) > self.params.verify_timeout_ms =>
@@ -675,8 +702,18 @@ impl Supervisor {
             Event::NotDiscrete { reason, at_ms } => {
                 self.latest = None;
                 self.not_discrete_since_ms.get_or_insert(at_ms);
-                self.not_discrete_reason = Some(reason);
-                None
+                self.not_discrete_reason = Some(reason.clone());
+                match self.state {
+                    // No state claims a configuration perception does not show.
+                    GoalReached => {
+                        self.episode += 1;
+                        self.goto(
+                            AwaitingPerception,
+                            format!("the object left its goal configuration ({reason})"),
+                        )
+                    }
+                    _ => None,
+                }
             }
             Event::Perceived { config, base, at_ms } => {
                 self.latest = Some(config.clone());
@@ -867,13 +904,18 @@ impl Supervisor {
                     self.counters.arm_failures += 1;
                     self.action_failed(format!("action {} failed: {reason}", step + 1), out)
                 }
+                (Planning { arm_busy: true, .. }, ArmEvent::Failed { reason }) => {
+                    // Stopped (or failed) part-way: where the object lies now is for
+                    // perception to say; the plan requested while it moved is dropped.
+                    self.action_failed(format!("the interrupted motion ended early ({reason})"), out)
+                }
                 (
                     Planning {
                         request,
                         from,
                         arm_busy: true,
                     },
-                    ArmEvent::Succeeded | ArmEvent::Failed { .. },
+                    ArmEvent::Succeeded,
                 ) => {
                     // The interrupted motion has ended; use a plan that is already here.
                     self.state = Planning {
@@ -888,7 +930,7 @@ impl Supervisor {
                                 cfg,
                                 false,
                                 out,
-                                "the configuration changed while the arm stopped".into(),
+                                "the configuration changed while the arm finished".into(),
                             ),
                             None => {
                                 // Not settled yet: keep the plan until perception shows its start.

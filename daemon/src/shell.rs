@@ -102,6 +102,7 @@ fn params(l: &Loaded) -> Params {
         camera_timeout_ms: s.camera_timeout_ms,
         recovery_timeout_ms: s.recovery_timeout_ms,
         max_plan_failures: s.max_plan_failures,
+        fault_retry_ms: s.fault_retry_ms,
     }
 }
 

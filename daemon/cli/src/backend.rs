@@ -9,7 +9,7 @@ use artic_solver::plan::Plan;
 use artic_solver::planner::{self, ClingoOptions, Geometry, Method, PlanError, Progress, Request};
 use artic_solver::search::SearchLimits;
 
-use crate::commands::{exit, BackendArg, PlannerArg, SolveArgs, StrategyArg};
+use crate::args::{exit, BackendArg, PlannerArg, SolveArgs, StrategyArg};
 
 /// The exit code of a planning error (see [`exit`]).
 pub fn exit_code(e: &PlanError) -> u8 {

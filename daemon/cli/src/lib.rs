@@ -6,9 +6,10 @@
 //! Each binary's `main` only parses the command line and calls into this
 //! library; tests drive the same code through the built binary.
 
+pub mod args;
 pub mod backend;
 pub mod commands;
 pub mod poses;
 pub mod status;
 
-pub use commands::exit;
+pub use args::exit;

@@ -19,7 +19,7 @@ use artic_solver::search::{self, Heuristic, SearchLimits, Unconstrained};
 use artic_solver::{exact, validate};
 use clap::{Args, ValueEnum as _};
 
-use artic_cli::commands::{exit, BackendArg, ModeArg, PlannerArg, StrategyArg};
+use artic_cli::args::{exit, BackendArg, ModeArg, PlannerArg, StrategyArg};
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {

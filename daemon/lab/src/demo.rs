@@ -24,7 +24,7 @@ use artic_solver::model::Mode;
 use artic_solver::plan::Plan;
 
 use crate::procs::{sibling, LabChild};
-use artic_cli::commands::exit;
+use artic_cli::args::exit;
 
 #[derive(clap::Args, Debug)]
 pub struct DemoArgs {

@@ -25,7 +25,7 @@ use artic_solver::motion::{self, GeoSpace, GeoState};
 use artic_solver::search::{SearchError, SearchLimits, SearchSpace};
 use clap::Args;
 
-use artic_cli::commands::{exit, ModeArg};
+use artic_cli::args::{exit, ModeArg};
 
 #[derive(Args, Debug)]
 pub struct GeoBenchArgs {

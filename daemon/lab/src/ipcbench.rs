@@ -22,7 +22,7 @@ use artic_runtime::settings::Settings;
 use artic_solver::model::Mode;
 
 use crate::procs::{sibling, LabChild};
-use artic_cli::commands::exit;
+use artic_cli::args::exit;
 
 #[derive(clap::Args, Debug)]
 pub struct IpcBenchArgs {

@@ -22,7 +22,7 @@ use artic_solver::model::Problem;
 
 use crate::demo::{episode, Episode};
 use crate::soak::quantile;
-use artic_cli::commands::exit;
+use artic_cli::args::exit;
 
 #[derive(clap::Args, Debug)]
 pub struct LoopBenchArgs {

@@ -15,7 +15,7 @@ use artic_solver::model::{Mode, Problem};
 use artic_solver::rng::Rng;
 
 use crate::geobench::{measure, Class};
-use artic_cli::commands::exit;
+use artic_cli::args::exit;
 
 #[derive(clap::Args, Debug)]
 pub struct ScalingArgs {

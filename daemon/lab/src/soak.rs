@@ -21,7 +21,7 @@ use artic_solver::rng::Rng;
 use artic_solver::search::SearchLimits;
 
 use crate::demo::{episode, Episode};
-use artic_cli::commands::exit;
+use artic_cli::args::exit;
 
 #[derive(clap::Args, Debug)]
 pub struct SoakArgs {

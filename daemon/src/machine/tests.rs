@@ -25,6 +25,7 @@ fn params() -> Params {
         camera_timeout_ms: 500,
         recovery_timeout_ms: 3000,
         max_plan_failures: 3,
+        fault_retry_ms: 2000,
     }
 }
 
@@ -177,7 +178,7 @@ fn the_guards_verdicts_go_through_the_machine() {
         command,
         reason: "link 2 is at 90°".into(),
     });
-    assert_eq!(only_request(&c).1, START);
+    assert_eq!(c, vec![Command::Reperceive], "planned from a fresh perception");
     assert!(t
         .unwrap()
         .cause
@@ -257,19 +258,152 @@ fn an_intervention_during_an_action_stops_the_arm_replans_and_discards_the_old_p
         outcome: PlanOutcome::Plan(plan_from(&START)),
     });
     assert_eq!(s.counters.late_plans, 1);
-    // The arm reports the stop: the kept plan starts from the perceived configuration.
-    let (c, _) = s.handle(Event::Arm {
+    // The arm reports the stop: nothing leaves before perception shows where the
+    // object lies now (issue 15: a plan made while it moved is dropped).
+    let (c, tr) = s.handle(Event::Arm {
         command,
         event: ArmEvent::Failed {
             reason: "stopped".into(),
         },
     });
+    assert_eq!(c, vec![Command::Reperceive]);
+    assert_eq!(s.state, State::AwaitingPerception);
+    assert!(tr.unwrap().cause.contains("once the object is still"));
+    // Perceived after the stop: planned from there, and only then executed.
+    let (c, _) = s.handle(perceived(&moved, 8));
+    let (r3, from) = only_request(&c);
+    assert_eq!(from, moved);
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r3,
+        outcome: PlanOutcome::Plan(plan_from(&moved)),
+    });
     let (_, a) = only_execute(&c);
     assert_eq!(a, plan_from(&moved)[0]);
-    assert_eq!(s.counters.replans, 1);
+    assert_eq!(s.counters.replans, 2, "the intervention and the stop");
     let mut t = 10;
     run_plan(&mut s, c, &mut t);
     assert_eq!(s.state, State::GoalReached);
+}
+
+/// Issue 15 §3 (a, b): a stop after a change the arm may have finished is not
+/// followed by a command for the predicted configuration, nor for the last one
+/// seen before the stop.
+#[test]
+fn after_a_stop_no_command_leaves_before_the_object_is_perceived_still() {
+    let (mut s, command) = executing();
+    // A change away from the grasp: the arm would finish; the plan is for the prediction.
+    let far: Vec<u16> = START
+        .iter()
+        .enumerate()
+        .map(|(i, &a)| if i == 4 { (a + 90) % 360 } else { a })
+        .collect();
+    let (c, _) = s.handle(perceived(&far, 5));
+    let (r, predicted) = only_request(&c);
+    assert_ne!(predicted, far);
+    // Then the guard finds finishing unsafe: the arm is stopped.
+    assert_eq!(
+        s.handle(Event::MotionUnsafe {
+            command,
+            reason: "finishing is not safe".into()
+        })
+        .0,
+        vec![Command::StopArm]
+    );
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&predicted)),
+    });
+    assert!(c.is_empty(), "kept while the arm stops: {c:?}");
+    let (c, _) = s.handle(Event::Arm {
+        command,
+        event: ArmEvent::Failed {
+            reason: "stopped by a STOP command".into(),
+        },
+    });
+    assert_eq!(c, vec![Command::Reperceive], "no command for {predicted:?}");
+    // A late reply and an old configuration change nothing until a new stable one.
+    assert!(s
+        .handle(Event::PlanReply {
+            request: r,
+            outcome: PlanOutcome::Plan(plan_from(&predicted)),
+        })
+        .0
+        .is_empty());
+    let (c, _) = s.handle(perceived(&far, 9));
+    assert_eq!(only_request(&c).1, far);
+}
+
+/// Issue 15 §3: no state names a configuration perception does not show.
+#[test]
+fn goal_reached_is_left_as_soon_as_the_object_is_not_a_discrete_state() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&GOAL, 1));
+    assert!(c.is_empty());
+    assert_eq!(s.state, State::GoalReached);
+    let (c, tr) = s.handle(Event::NotDiscrete {
+        reason: "link 3: yaw 47.0° is between discrete angles".into(),
+        at_ms: 5,
+    });
+    assert!(c.is_empty());
+    assert_eq!(s.state, State::AwaitingPerception);
+    assert!(tr.unwrap().cause.contains("left its goal configuration"));
+    assert_eq!(
+        (s.episode, s.counters.replans),
+        (2, 0),
+        "leaving the goal is a new episode"
+    );
+    let (c, _) = s.handle(perceived(&START, 9));
+    assert_eq!(only_request(&c).1, START);
+}
+
+/// Issue 15 §2: Faulted is re-evaluated periodically on the still configuration,
+/// and left by itself once a plan exists.
+#[test]
+fn faulted_is_reevaluated_periodically_and_left_once_a_plan_exists() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    s.handle(Event::Tick {
+        now_ms: 100,
+        last_frame_ms: Some(100),
+    });
+    s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::NoPlan("the worker's budget model said so".into()),
+    });
+    assert_eq!(s.state.fault_code(), FaultKind::NoPlan.code());
+    let episode = s.episode;
+    // Before the retry period: nothing; the same configuration again: nothing.
+    assert!(s
+        .handle(Event::Tick {
+            now_ms: 100 + params().fault_retry_ms - 1,
+            last_frame_ms: Some(2000),
+        })
+        .0
+        .is_empty());
+    assert!(s.handle(perceived(&START, 2050)).0.is_empty());
+    let (c, tr) = s.handle(Event::Tick {
+        now_ms: 100 + params().fault_retry_ms,
+        last_frame_ms: Some(2100),
+    });
+    assert_eq!(only_request(&c).1, START);
+    assert!(tr.unwrap().cause.contains("re-evaluating"));
+    assert_eq!(s.episode, episode, "a re-evaluation is not a new episode");
+    let (r, _) = only_request(&c);
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
+    assert_eq!(only_execute(&c).1, plan_from(&START)[0]);
+    // The arm process gone is not re-evaluated: only its return ends it.
+    let mut s = running();
+    s.handle(perceived(&GOAL, 1));
+    s.handle(Event::ArmPresence(false));
+    let (c, _) = s.handle(Event::Tick {
+        now_ms: 10 * params().fault_retry_ms,
+        last_frame_ms: Some(10 * params().fault_retry_ms),
+    });
+    assert!(c.is_empty() && s.state.fault_code() == FaultKind::ArmLost.code());
 }
 
 #[test]
@@ -383,9 +517,11 @@ fn a_refused_action_is_replanned_from_the_perceived_state() {
             reason: "refused".into(),
         },
     });
-    assert_eq!(only_request(&c).1, START);
+    assert_eq!(c, vec![Command::Reperceive]);
     assert!(tr.unwrap().cause.contains("action 1 failed: refused"));
     assert_eq!((s.counters.arm_failures, s.counters.replans), (1, 1));
+    let (c, _) = s.handle(perceived(&START, 20));
+    assert_eq!(only_request(&c).1, START);
 }
 
 #[test]
@@ -429,7 +565,7 @@ fn a_slip_that_leaves_the_object_between_states_ends_in_faulted_until_a_human_fi
         command,
         event: ArmEvent::Failed { reason: "slip".into() },
     });
-    assert!(c.is_empty());
+    assert_eq!(c, vec![Command::Reperceive]);
     assert_eq!(s.state, State::AwaitingPerception);
     for t in (200..3000).step_by(100) {
         s.handle(Event::Tick {
@@ -602,6 +738,20 @@ pub(super) fn documented_edges() -> BTreeSet<(String, String)> {
         .collect()
 }
 
+/// Marks a generated reply that [`resolve`] turns into a plan one action short.
+const SHORT: Action = Action {
+    step: usize::MAX,
+    link: 1,
+    hold: 0,
+    from: 0,
+    to: 90,
+    arm_hold: None,
+    arm_turn: None,
+    grasp_hold: None,
+    grasp_turn: None,
+    pivot: None,
+};
+
 fn arb_event() -> impl Strategy<Value = Event> {
     let cfgs = prop::sample::select(vec![
         START.to_vec(),
@@ -621,12 +771,13 @@ fn arb_event() -> impl Strategy<Value = Event> {
         1 => Just(Event::Started),
         4 => (any_cfg, 0u64..10_000).prop_map(|(c, t)| Event::Perceived { config: c, base: [0.7, 0.3], at_ms: t }),
         1 => (0u64..10_000).prop_map(|t| Event::NotDiscrete { reason: "moving".into(), at_ms: t }),
-        3 => (prop::sample::select(vec![0u64, 0, 0, 1, 5, 9]), cfgs.clone(), prop::sample::select(vec![0u8, 0, 0, 0, 1, 2])).prop_map(|(r, c, k)| Event::PlanReply {
+        3 => (prop::sample::select(vec![0u64, 0, 0, 1, 5, 9]), cfgs.clone(), prop::sample::select(vec![0u8, 0, 0, 0, 1, 2, 3])).prop_map(|(r, c, k)| Event::PlanReply {
             request: r,
             outcome: match k {
                 0 => PlanOutcome::Plan(plan_from(&c)),
                 1 => PlanOutcome::NoPlan("none".into()),
-                _ => PlanOutcome::Failed("timeout".into()),
+                2 => PlanOutcome::Failed("timeout".into()),
+                _ => PlanOutcome::Plan(vec![SHORT]),
             }
         }),
         4 => (prop::sample::select(vec![0u64, 0, 0, 2, 7]), prop::sample::select(vec![0u8, 1, 1, 1, 2])).prop_map(|(c, k)| Event::Arm {
@@ -656,6 +807,13 @@ fn resolve(s: &Supervisor, e: Event) -> Event {
         Event::PlanReply { request: 0, outcome } => match &s.state {
             State::Planning { request, from, .. } => {
                 let outcome = match outcome {
+                    // A plan that stops one action short of the goals (a worker's bug
+                    // the machine must survive).
+                    PlanOutcome::Plan(a) if a == [SHORT] => {
+                        let mut p = plan_from(from);
+                        p.pop();
+                        PlanOutcome::Plan(p)
+                    }
                     PlanOutcome::Plan(_) => PlanOutcome::Plan(plan_from(from)),
                     o => o,
                 };
@@ -711,8 +869,15 @@ proptest! {
     fn random_event_sequences_keep_the_safety_rules(events in prop::collection::vec(arb_event(), 1..60)) {
         let edges = documented_edges();
         let mut s = Supervisor::new(params());
+        let mut perceived_since_stop = true;
         for e in events {
             let e = resolve(&s, e);
+            match (&e, &s.state) {
+                (Event::Arm { command, event: ArmEvent::Failed { .. } }, State::Executing { command: c, .. }) if command == c => perceived_since_stop = false,
+                (Event::Arm { event: ArmEvent::Failed { .. }, .. }, State::Planning { arm_busy: true, .. }) => perceived_since_stop = false,
+                (Event::Perceived { .. }, _) => perceived_since_stop = true,
+                _ => {}
+            }
             let was_shutdown = s.state == State::ShuttingDown;
             let (cmds, t) = s.handle(e);
             if was_shutdown {
@@ -731,7 +896,15 @@ proptest! {
                     // The action starts where the object is (as far as perception last knew).
                     let before = &plan.states[step];
                     prop_assert_eq!(action.from, before[usize::from(action.link) - 1]);
+                    // Issue 15 §3: it starts from the configuration perceived now,
+                    // perceived after the last stop of the arm.
+                    prop_assert_eq!(s.latest.as_ref(), Some(before));
+                    prop_assert!(perceived_since_stop, "a command before the object was perceived after a stop");
                 }
+            }
+            // No state names a configuration perception does not show.
+            if s.state == State::GoalReached {
+                prop_assert!(s.latest.as_ref().is_some_and(|c| goal::goals_met(&s.params.goals, c)), "GoalReached while perceiving {:?}", s.latest);
             }
         }
     }

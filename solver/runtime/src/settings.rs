@@ -181,14 +181,19 @@ pub struct SupervisorSection {
     pub recovery_timeout_ms: u64,
     /// Failed plan requests in a row before Faulted.
     pub max_plan_failures: u32,
+    /// While Faulted (except with the arm process gone), the still configuration
+    /// is planned again this often, so articd leaves Faulted by itself once a plan
+    /// exists, ms.
+    pub fault_retry_ms: u64,
     /// An arm command leaves only while the perceived object lies within this of
     /// where its plan placed it (distance of the pivot joint), metres; otherwise it
     /// is blocked and the supervisor replans. At most the cell's `edge_clearance`.
     pub max_base_shift_m: f64,
-    /// Inconsistent frames in a row before the motion monitor stops a running
-    /// command: 2 (default) tolerates one noisy or mis-detected frame, at the cost
-    /// of one frame period of motion; 1 stops at the first (measured in
-    /// docs/reliability.md: it stops on 3–4° noise and can livelock).
+    /// Inconsistent frames in a row before the motion monitor acts on a small
+    /// deviation (within 3 × `perception.angle_deg` and a quarter step; larger
+    /// ones are acted on at once): 2 (default) tolerates one noisy frame; 1 acts
+    /// at the first (measured in docs/reliability.md: it stops on 3–4° noise and
+    /// can livelock).
     pub monitor_confirm_frames: u32,
 }
 
@@ -200,6 +205,7 @@ impl Default for SupervisorSection {
             camera_timeout_ms: 1000,
             recovery_timeout_ms: 5000,
             max_plan_failures: 3,
+            fault_retry_ms: 5000,
             max_base_shift_m: 0.008,
             monitor_confirm_frames: 2,
         }
@@ -370,6 +376,7 @@ impl Settings {
             ("supervisor.verify_timeout_ms", sup.verify_timeout_ms),
             ("supervisor.camera_timeout_ms", sup.camera_timeout_ms),
             ("supervisor.recovery_timeout_ms", sup.recovery_timeout_ms),
+            ("supervisor.fault_retry_ms", sup.fault_retry_ms),
         ] {
             if v == 0 {
                 return Err(value(key, "must be at least 1".into()));
