@@ -131,7 +131,11 @@ pub enum AspOutcome {
 }
 
 /// Progress reported while clingo iterates (one per horizon).
-pub use crate::planner::Progress;
+#[derive(Clone, Copy, Debug)]
+pub struct Progress {
+    pub horizon: u32,
+    pub elapsed: Duration,
+}
 
 /// The KB facts in the paper's form for clingo. When `timemax` is not defined
 /// (Figure 4 leaves it to the planner), `time(0..timemax)` would be dropped by

@@ -599,12 +599,12 @@ fn turning(p: P2, pivot: P2, phi: f64) -> (P2, P2) {
 /// every command with it too.
 pub fn arms_problem(
     cell: &Cell,
-    turn: Option<(crate::motion::ArmSide, P2)>,
-    hold: Option<(crate::motion::ArmSide, P2)>,
+    turn: Option<(crate::model::ArmSide, P2)>,
+    hold: Option<(crate::model::ArmSide, P2)>,
     pivot: P2,
     delta: f64,
 ) -> Option<String> {
-    use crate::motion::ArmSide;
+    use crate::model::ArmSide;
     let arm = |side| match side {
         ArmSide::Left => cell.left,
         ArmSide::Right => cell.right,

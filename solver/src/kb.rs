@@ -7,15 +7,14 @@
 //! (JSON/TOML), and written back out in any of them.
 //!
 //! This module never interprets the facts: turning a consistent KB into a
-//! planning problem is [`crate::model::Problem::from_kb`].
+//! planning problem is [`crate::model::Problem::from_kb`]. Reading one from a
+//! file or from ASP text (`KnowledgeBase::load`, `KnowledgeBase::from_asp`) is in
+//! [`crate::parse`], which builds on the types here.
 
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
-use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-
-use crate::parse::{self, ParseError};
 
 /// Upper bound of a `time/1` range as written: a number, or the symbolic
 /// constant `timemax` that the iterative-deepening driver sets (paper §4.3).
@@ -93,46 +92,7 @@ impl KbFormat {
     }
 }
 
-/// Why a KB could not be loaded.
-#[derive(Debug, thiserror::Error)]
-pub enum LoadError {
-    /// The reason is part of the message and not a `source`, so that error
-    /// chains (`anyhow`'s `{:#}`) do not print it twice.
-    #[error("{path}: cannot read: {reason}")]
-    Io { path: String, reason: std::io::Error },
-    #[error(transparent)]
-    Parse(#[from] ParseError),
-    #[error("{path}: {message}")]
-    Serde { path: String, message: String },
-}
-
 impl KnowledgeBase {
-    /// Reads a KB from a file: `.json` and `.toml` by their serde form, anything
-    /// else as ASP facts (paper or CAP variant, told apart per atom).
-    pub fn load(path: &Path) -> Result<Self, LoadError> {
-        let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|reason| LoadError::Io {
-            path: name.clone(),
-            reason,
-        })?;
-        match path.extension().and_then(|e| e.to_str()) {
-            Some("json") => serde_json::from_str(&text).map_err(|e| LoadError::Serde {
-                path: name,
-                message: e.to_string(),
-            }),
-            Some("toml") => toml::from_str(&text).map_err(|e| LoadError::Serde {
-                path: name,
-                message: e.to_string(),
-            }),
-            _ => Ok(parse::parse_kb(&name, &text)?),
-        }
-    }
-
-    /// Parses ASP facts; `origin` names the source in error messages.
-    pub fn from_asp(origin: &str, text: &str) -> Result<Self, ParseError> {
-        parse::parse_kb(origin, text)
-    }
-
     /// Is `t` a time step according to the `time/1` facts?
     pub fn has_time(&self, t: i64) -> bool {
         self.times.iter().any(|r| {

@@ -22,6 +22,14 @@ use crate::kb::{KnowledgeBase, TimeBound, TimeRange};
 /// Absolute link angles in granularity steps; link `i` at index `i - 1`.
 pub type Config = Vec<u16>;
 
+/// Which arm does what in one action.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ArmSide {
+    Left,
+    Right,
+}
+
 /// Which moves a plan may use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]

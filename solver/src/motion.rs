@@ -61,13 +61,7 @@ const GRID: f64 = 1e-8;
 /// either end of the arc counts).
 const ANGLE_SLACK: f64 = 1e-12;
 
-/// Which arm does what in one action.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ArmSide {
-    Left,
-    Right,
-}
+use crate::model::ArmSide;
 
 /// How one action is executed: arms, grasp points (at the start) and pivot.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]

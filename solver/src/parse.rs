@@ -11,6 +11,7 @@
 //! wrong arities are errors, never silently dropped.
 
 use std::collections::HashMap;
+use std::path::Path;
 
 use crate::kb::{KnowledgeBase, TimeBound, TimeRange};
 
@@ -633,6 +634,47 @@ pub fn parse_kb(origin: &str, text: &str) -> Result<KnowledgeBase, ParseError> {
         }
     }
     Ok(kb)
+}
+
+/// Why a KB could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// The reason is part of the message and not a `source`, so that error
+    /// chains (`anyhow`'s `{:#}`) do not print it twice.
+    #[error("{path}: cannot read: {reason}")]
+    Io { path: String, reason: std::io::Error },
+    #[error(transparent)]
+    Parse(#[from] ParseError),
+    #[error("{path}: {message}")]
+    Serde { path: String, message: String },
+}
+
+impl KnowledgeBase {
+    /// Reads a KB from a file: `.json` and `.toml` by their serde form, anything
+    /// else as ASP facts (paper or CAP variant, told apart per atom).
+    pub fn load(path: &Path) -> Result<Self, LoadError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|reason| LoadError::Io {
+            path: name.clone(),
+            reason,
+        })?;
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("json") => serde_json::from_str(&text).map_err(|e| LoadError::Serde {
+                path: name,
+                message: e.to_string(),
+            }),
+            Some("toml") => toml::from_str(&text).map_err(|e| LoadError::Serde {
+                path: name,
+                message: e.to_string(),
+            }),
+            _ => Ok(parse_kb(&name, &text)?),
+        }
+    }
+
+    /// Parses ASP facts; `origin` names the source in error messages.
+    pub fn from_asp(origin: &str, text: &str) -> Result<Self, ParseError> {
+        parse_kb(origin, text)
+    }
 }
 
 #[cfg(test)]

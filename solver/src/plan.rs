@@ -16,8 +16,8 @@ use std::fmt::Write as _;
 
 use serde::{Deserialize, Serialize};
 
+use crate::model::ArmSide;
 use crate::model::{Mode, Move, Problem, Side};
-use crate::motion::ArmSide;
 
 /// One action as written in a plan (angles in degrees; points in metres, robot frame).
 /// The execution fields are present when the plan was made with geometry.

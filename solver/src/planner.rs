@@ -255,8 +255,21 @@ fn clingo(request: &Request, options: &ClingoOptions, progress: &mut dyn FnMut(P
         max_horizon: options.max_horizon,
         ..AspOptions::default()
     };
-    let out = asp::plan(problem, mode, options.strategy, &opts, request.limits.cancel, progress)
-        .map_err(|e| PlanError::Backend(e.to_string()))?;
+    let mut report = |p: asp::Progress| {
+        progress(Progress {
+            horizon: p.horizon,
+            elapsed: p.elapsed,
+        })
+    };
+    let out = asp::plan(
+        problem,
+        mode,
+        options.strategy,
+        &opts,
+        request.limits.cancel,
+        &mut report,
+    )
+    .map_err(|e| PlanError::Backend(e.to_string()))?;
     match out {
         AspOutcome::Plan { moves, optimal, .. } => Ok(Plan::from_moves(problem, mode, &moves, optimal)),
         AspOutcome::NoPlanUpTo { horizon } => Err(PlanError::NoPlan(format!(

@@ -121,7 +121,7 @@ pub fn render_titled(plan: &Plan, object: Option<&ObjectModel>, cell: Option<&Ce
             for (grasp, arm) in [(a.grasp_hold, a.arm_hold), (a.grasp_turn, a.arm_turn)] {
                 if let (Some(p), Some(arm)) = (grasp, arm) {
                     let (x, y) = map(p);
-                    let label = if matches!(arm, crate::motion::ArmSide::Left) {
+                    let label = if matches!(arm, crate::model::ArmSide::Left) {
                         "L"
                     } else {
                         "R"

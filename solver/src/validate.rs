@@ -166,7 +166,7 @@ pub fn geometric_step(
     a: &Action,
 ) -> Result<([f64; 2], Vec<u16>), String> {
     use crate::geometry::{check_configuration, joint_points, state_margin, swept_problem, tol, HOLD_OFFSET};
-    use crate::motion::ArmSide;
+    use crate::model::ArmSide;
     let g = f64::from(granularity);
     let pts = joint_points(object, base, angles);
     let n = angles.len();

@@ -1,8 +1,8 @@
 //! Between protocol payloads and the solver core's types. Call only on messages
 //! that passed [`crate::check`].
 
+use artic_solver::model::ArmSide;
 use artic_solver::model::{Mode, Problem, Side, Strategy};
-use artic_solver::motion::ArmSide;
 use artic_solver::plan::{Action, Plan};
 
 use crate::protocol::*;

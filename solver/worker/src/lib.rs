@@ -226,7 +226,7 @@ enum Answer {
 /// [`Fault::Unsafe`]: the angle-only optimum with execution fields filled as a
 /// geometric plan would have them, without checking anything.
 fn unchecked_plan(req: &PlanRequest, loaded: &Loaded) -> Answer {
-    use artic_solver::motion::ArmSide;
+    use artic_solver::model::ArmSide;
     let Ok(convert::PlanQuery { problem, mode, .. }) = convert::plan_query(req) else {
         return Answer::Fail(status::INVALID, "unreadable request".into());
     };
