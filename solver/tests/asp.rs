@@ -21,6 +21,9 @@ fn opts() -> AspOptions {
     AspOptions::default()
 }
 
+/// How far `clingo_and_native_agree` searches when the closed form says no plan exists.
+const NO_PLAN_HORIZON: u32 = 6;
+
 fn run(p: &Problem, mode: Mode, strategy: Asp) -> AspOutcome {
     asp::plan(p, mode, strategy, &opts(), None, &mut |_| {}).unwrap()
 }
@@ -234,7 +237,13 @@ proptest! {
     fn clingo_and_native_agree(p in small_instance()) {
         for mode in Mode::ALL {
             let native = exact::distance(p.steps(), &p.initial, &p.goals, mode).ok();
-            match run(&p, mode, Asp::Incremental) {
+            // Up to the native optimum when there is one (clingo must find a plan of
+            // exactly that length, and prove none shorter); up to NO_PLAN_HORIZON when
+            // there is none. Proving "no plan" up to the default bound (goal links ×
+            // K/2, 18 for six links at 60°) can take clingo many minutes.
+            let max_horizon = Some(native.map_or(NO_PLAN_HORIZON, |d| d.max(1)));
+            let opts = AspOptions { max_horizon, ..opts() };
+            match asp::plan(&p, mode, Asp::Incremental, &opts, None, &mut |_| {}).unwrap() {
                 AspOutcome::Plan { moves, optimal, .. } => {
                     prop_assert!(optimal);
                     prop_assert_eq!(Some(moves.len() as u32), native, "{} {:?}", mode, p);
