@@ -190,11 +190,7 @@ mod tests {
             hold: 1,
             from,
             to,
-            arm_hold: None,
-            arm_turn: None,
-            grasp_hold: None,
-            grasp_turn: None,
-            pivot: None,
+            ..Action::default()
         }
     }
 

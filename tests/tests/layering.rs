@@ -9,19 +9,25 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-/// Every `src/` directory of the workspace's crates.
-const SOURCES: [&str; 10] = [
-    "solver/src",
-    "solver/protocol/src",
-    "solver/runtime/src",
-    "solver/worker/src",
-    "daemon/src",
-    "daemon/arm/src",
-    "daemon/cli/src",
-    "daemon/lab/src",
-    "sim/src",
-    "tests",
-];
+/// Every workspace member's source directory (`src/`, or the member itself
+/// when its library sits at its root), from the workspace manifest.
+fn sources() -> Vec<PathBuf> {
+    let text = std::fs::read_to_string(root().join("Cargo.toml")).unwrap();
+    let v: toml::Value = toml::from_str(&text).unwrap();
+    let members = v["workspace"]["members"].as_array().expect("workspace members");
+    assert!(members.len() > 1, "{members:?}");
+    members
+        .iter()
+        .map(|m| {
+            let dir = root().join(m.as_str().unwrap());
+            if dir.join("src").is_dir() {
+                dir.join("src")
+            } else {
+                dir
+            }
+        })
+        .collect()
+}
 
 /// The top-level modules of a crate and the ones each refers to (`crate::m`,
 /// `super::m` from a top-level file), outside comments and its `tests` module.
@@ -87,10 +93,10 @@ fn cycle(g: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>> {
 
 #[test]
 fn no_module_imports_another_in_a_circle() {
-    for dir in SOURCES {
-        let g = module_graph(&root().join(dir));
-        assert!(!g.is_empty(), "{dir}: no modules found");
-        assert_eq!(cycle(&g), None, "{dir}: modules in a circle");
+    for dir in sources() {
+        let g = module_graph(&dir);
+        assert!(!g.is_empty(), "{}: no modules found", dir.display());
+        assert_eq!(cycle(&g), None, "{}: modules in a circle", dir.display());
     }
 }
 

@@ -19,7 +19,7 @@ use artic_runtime::settings::Loaded;
 use artic_runtime::shutdown;
 use artic_solver::model::Side;
 
-use crate::{signed_delta, ArmDriver, Step};
+use crate::{signed_delta, Action, ArmDriver, Step};
 
 struct Running {
     command_id: u64,
@@ -85,7 +85,8 @@ pub fn run(
                 tracing::warn!(reason = %e, "invalid arm command dropped");
                 continue;
             }
-            let unsafe_why = safety_problem(loaded, &cmd);
+            let action = convert::action(&cmd.action);
+            let unsafe_why = safety_problem(loaded, &action);
             match cmd.kind {
                 command::STOP => {
                     if let Some(r) = running.take() {
@@ -127,7 +128,7 @@ pub fn run(
                         &format!("unsafe: {why}"),
                     )?;
                 }
-                _ => match driver.start(&convert::action(&cmd.action)) {
+                _ => match driver.start(&action) {
                     Err(why) => {
                         tracing::warn!(command = cmd.command_id, reason = %why, "refused");
                         send(&fb, cmd.command_id, feedback::FAILED, failure::REFUSED, 0.0, 0.0, &why)?;
@@ -145,7 +146,7 @@ pub fn run(
                         let now = Instant::now();
                         running = Some(Running {
                             command_id: cmd.command_id,
-                            total: signed_delta(&convert::action(&cmd.action)),
+                            total: signed_delta(&action),
                             started: now,
                             timeout: Duration::from_millis(u64::from(cmd.timeout_ms)),
                             achieved: 0.0,
@@ -229,14 +230,11 @@ pub fn run(
 /// The arm's own check of a command, independent of the supervisor: with
 /// execution fields, the named arms must reach their grasps (the turning one
 /// all along the arc about the pivot) and be two different arms.
-/// (`artic_solver::geometry::arms_problem`; the action alone suffices.)
-fn safety_problem(loaded: &Loaded, cmd: &ArmCommand) -> Option<String> {
-    if cmd.action.has_execution != 1 {
-        return None;
-    }
-    let a = convert::action(&cmd.action);
+/// (`artic_solver::geometry::arms_problem`; the action alone suffices; an action
+/// without execution fields has no pivot and is not checked.)
+fn safety_problem(loaded: &Loaded, a: &Action) -> Option<String> {
     let pivot = a.pivot?;
-    let delta = signed_delta(&a).to_radians();
+    let delta = signed_delta(a).to_radians();
     artic_solver::geometry::arms_problem(
         &loaded.cell,
         a.arm_turn.zip(a.grasp_turn),

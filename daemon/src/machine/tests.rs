@@ -739,18 +739,12 @@ pub(super) fn documented_edges() -> BTreeSet<(String, String)> {
 }
 
 /// Marks a generated reply that [`resolve`] turns into a plan one action short.
-const SHORT: Action = Action {
-    step: usize::MAX,
-    link: 1,
-    hold: 0,
-    from: 0,
-    to: 90,
-    arm_hold: None,
-    arm_turn: None,
-    grasp_hold: None,
-    grasp_turn: None,
-    pivot: None,
-};
+fn short_marker() -> Action {
+    Action {
+        step: usize::MAX,
+        ..Action::default()
+    }
+}
 
 fn arb_event() -> impl Strategy<Value = Event> {
     let cfgs = prop::sample::select(vec![
@@ -777,7 +771,7 @@ fn arb_event() -> impl Strategy<Value = Event> {
                 0 => PlanOutcome::Plan(plan_from(&c)),
                 1 => PlanOutcome::NoPlan("none".into()),
                 2 => PlanOutcome::Failed("timeout".into()),
-                _ => PlanOutcome::Plan(vec![SHORT]),
+                _ => PlanOutcome::Plan(vec![short_marker()]),
             }
         }),
         4 => (prop::sample::select(vec![0u64, 0, 0, 2, 7]), prop::sample::select(vec![0u8, 1, 1, 1, 2])).prop_map(|(c, k)| Event::Arm {
@@ -809,7 +803,7 @@ fn resolve(s: &Supervisor, e: Event) -> Event {
                 let outcome = match outcome {
                     // A plan that stops one action short of the goals (a worker's bug
                     // the machine must survive).
-                    PlanOutcome::Plan(a) if a == [SHORT] => {
+                    PlanOutcome::Plan(a) if a == [short_marker()] => {
                         let mut p = plan_from(from);
                         p.pop();
                         PlanOutcome::Plan(p)

@@ -232,7 +232,7 @@ fn unchecked_plan(req: &PlanRequest, loaded: &Loaded) -> Answer {
     };
     let mut plan = match planner::plan(&Request::exact(&problem, mode)) {
         Ok(plan) => plan,
-        Err(why) => return Answer::Fail(status::NO_PLAN, why.to_string()),
+        Err(why) => return Answer::Fail(reply_status(&why), why.to_string()),
     };
     let mut base = req.base;
     for (i, a) in plan.actions.iter_mut().enumerate() {
