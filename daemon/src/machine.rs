@@ -502,7 +502,7 @@ impl Supervisor {
         for (i, m) in plan::moves_of(&actions, g).into_iter().enumerate() {
             let a = &actions[i];
             let here = cfg.get(usize::from(a.link).wrapping_sub(1)).map(|s| s * g);
-            if !m.exists(cfg.len()) || here != Some(a.from) {
+            if !m.exists(cfg.len()) || here.is_none_or(|here| here != a.from) {
                 // A reply with the right id but not for this configuration: never executed.
                 self.counters.plan_failures += 1;
                 self.failures_in_row += 1;

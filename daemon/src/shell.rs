@@ -347,6 +347,17 @@ impl Core<'_> {
                 action,
                 timeout_ms,
             } => {
+                let record = match convert::record(&action) {
+                    Ok(record) => record,
+                    Err(why) => {
+                        tracing::warn!(command = id, plan, step = action.step, reason = %why, "arm command blocked");
+                        events.push_back(Event::CommandBlocked {
+                            command: id,
+                            reason: why,
+                        });
+                        return Ok(());
+                    }
+                };
                 if let Err(why) = self.guard.start(id, &action, self.perceiver.seen()) {
                     tracing::warn!(command = id, plan, step = action.step, reason = %why, "arm command blocked");
                     events.push_back(Event::CommandBlocked {
@@ -361,15 +372,15 @@ impl Core<'_> {
                     c.plan_id = plan;
                     c.issued_ns = proto::monotonic_ns();
                     c.timeout_ms = timeout_ms.min(u64::from(u32::MAX)) as u32;
-                    c.action = convert::record(&action);
+                    c.action = record;
                 })?;
                 tracing::info!(
                     command = id,
                     plan,
                     step = action.step,
                     link = action.link,
-                    from = action.from,
-                    to = action.to,
+                    from = %action.from,
+                    to = %action.to,
                     receivers = n,
                     "arm command sent"
                 );

@@ -188,8 +188,8 @@ mod tests {
             step: 1,
             link: 2,
             hold: 1,
-            from,
-            to,
+            from: from.into(),
+            to: to.into(),
             ..Action::default()
         }
     }

@@ -262,8 +262,8 @@ fn moves_of(atoms: &[Symbol], granularity: u16) -> Result<Vec<Move>, AspError> {
         let side = if j2 < j1 { Side::Forward } else { Side::Backward };
         let degrees = |x: i64| x.rem_euclid(360) as u16;
         let turn = crate::plan::Action {
-            from: degrees(ai),
-            to: degrees(a),
+            from: degrees(ai).into(),
+            to: degrees(a).into(),
             ..Default::default()
         };
         steps.push((t, Move::new(link, side, turn.direction(granularity))));
@@ -503,6 +503,7 @@ pub fn unmet_goals(problem: &Problem, observed: &[u16], opts: &AspOptions) -> Re
     let encoding = Encodings::read(&opts.encodings.path("goal.lp"))?;
     let observed_problem = Problem {
         initial: observed.to_vec(),
+        off_grid: None,
         ..problem.clone()
     };
     let mut out = Vec::new();

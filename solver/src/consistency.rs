@@ -134,6 +134,15 @@ pub fn check(kb: &KnowledgeBase) -> Report {
             );
         }
     }
+    for &(j, a) in &kb.off_grid {
+        if !kb.joints.contains(&j) {
+            add(
+                "c3a",
+                vec![format!("hasAngle({j},{a},0)")],
+                format!("hasAngle gives an angle to {j}, which is not a joint."),
+            );
+        }
+    }
     for &(j, a, t) in &kb.has_angle {
         if !kb.has_time(t) {
             add(
@@ -180,6 +189,12 @@ pub fn check(kb: &KnowledgeBase) -> Report {
             .iter()
             .filter(|&&(jj, _, t)| jj == j && t == 0)
             .map(|&(jj, a, t)| has(jj, a, t))
+            .chain(
+                kb.off_grid
+                    .iter()
+                    .filter(|&&(jj, _)| jj == j)
+                    .map(|(jj, a)| format!("hasAngle({jj},{a},0)")),
+            )
             .collect();
         if starts.len() != 1 {
             let message = if starts.is_empty() {

@@ -232,12 +232,13 @@ pub const HOLD_OFFSET: f64 = 0.05;
 pub type P2 = [f64; 2];
 
 /// The joint points p(0..=n) of a configuration: base point plus absolute angles (degrees).
-pub fn joint_points(object: &ObjectModel, base: P2, angles_deg: &[u16]) -> Vec<P2> {
+/// Angles are grid degrees (`u16`), exact angles ([`crate::model::Deg`]) or any real degrees.
+pub fn joint_points<A: Copy + Into<f64>>(object: &ObjectModel, base: P2, angles_deg: &[A]) -> Vec<P2> {
     let mut pts = Vec::with_capacity(angles_deg.len() + 1);
     let mut p = base;
     pts.push(p);
     for (&len, &a) in object.lengths.iter().zip(angles_deg) {
-        let t = f64::from(a).to_radians();
+        let t = a.into().to_radians();
         p = [p[0] + len * t.cos(), p[1] + len * t.sin()];
         pts.push(p);
     }
@@ -415,8 +416,13 @@ pub mod tol {
 }
 
 /// Every geometric violation of the configuration `angles_deg` with base point `base`.
-pub fn check_configuration(object: &ObjectModel, cell: &Cell, base: P2, angles_deg: &[u16]) -> Vec<GeometryViolation> {
-    let angles: Vec<f64> = angles_deg.iter().map(|&a| f64::from(a)).collect();
+pub fn check_configuration<A: Copy + Into<f64>>(
+    object: &ObjectModel,
+    cell: &Cell,
+    base: P2,
+    angles_deg: &[A],
+) -> Vec<GeometryViolation> {
+    let angles: Vec<f64> = angles_deg.iter().map(|&a| a.into()).collect();
     check_placed(object, cell, &joint_points(object, base, angles_deg), &angles)
 }
 

@@ -62,6 +62,11 @@ pub struct KnowledgeBase {
     /// `hasAngle(J,A,T)` atoms.
     #[serde(default)]
     pub has_angle: BTreeSet<(i64, i64, i64)>,
+    /// `hasAngle(J,A,0)` atoms whose angle is written with decimals (`37.5`):
+    /// an off-grid start (docs/geometry.md). Any millidegree; the granularity
+    /// still defines the grid.
+    #[serde(default, skip_serializing_if = "BTreeSet::is_empty")]
+    pub off_grid: BTreeSet<(i64, crate::model::Deg)>,
     /// `goal(J,A)` atoms (`:- not hasAngle(J,A,timemax).` in the CAP instances).
     #[serde(default)]
     pub goals: BTreeSet<(i64, i64)>,
@@ -152,6 +157,15 @@ impl KnowledgeBase {
         }
         for (j, a, t) in &self.has_angle {
             let _ = writeln!(out, "hasAngle({j},{a},{t}).");
+        }
+        for (j, a) in &self.off_grid {
+            // Always with a decimal point, so that it reads back as off-grid.
+            let a = if a.as_whole().is_some() {
+                format!("{a}.0")
+            } else {
+                a.to_string()
+            };
+            let _ = writeln!(out, "hasAngle({j},{a},0).");
         }
         for (a, b) in &self.links {
             let _ = writeln!(out, "isLinked({a},{b}).");

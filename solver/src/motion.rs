@@ -47,7 +47,8 @@ use smallvec::SmallVec;
 
 pub use crate::geometry::HOLD_OFFSET;
 use crate::geometry::{dist, link_corners, midpoint, shrunk_corners, tol, Cell, ObjectModel, P2};
-use crate::model::{Mode, Move, Problem, Side};
+use crate::model::{Deg, Mode, Move, Problem, Side};
+use crate::offgrid::Angles;
 use crate::search::{self, Heuristic, SearchError, SearchLimits, SearchSpace};
 
 /// parry's broad phase hands a pair to the exact test unless it is this far apart, metres.
@@ -91,14 +92,15 @@ pub fn cuboid(length: f64, width: f64, margin: f64) -> Cuboid {
     ))
 }
 
-/// A geometric state: angles (steps) and the exact base point. Two states are
-/// the same state when their angles are equal and their base points fall in
-/// the same cell of a 10 nm grid (the search's duplicate detection); every
-/// check uses the exact base point, which a plan's replay reproduces.
+/// A geometric state: angles (grid steps, plus exact offsets off the grid —
+/// [`crate::offgrid`]) and the exact base point. Two states are the same state
+/// when their angles are equal and their base points fall in the same cell of
+/// a 10 nm grid (the search's duplicate detection); every check uses the exact
+/// base point, which a plan's replay reproduces.
 #[derive(Clone, Debug)]
 pub struct GeoState {
     /// Inline up to 8 links.
-    pub angles: SmallVec<[u16; 8]>,
+    pub angles: Angles,
     cell: [i64; 2],
     base: P2,
 }
@@ -119,9 +121,15 @@ impl std::hash::Hash for GeoState {
 }
 
 impl GeoState {
+    /// A state on the grid: angles in steps.
     pub fn new(angles: impl Into<SmallVec<[u16; 8]>>, base: P2) -> Self {
+        Self::at(Angles::grid(&angles.into()), base)
+    }
+
+    /// A state with any angles of the off-grid model.
+    pub fn at(angles: Angles, base: P2) -> Self {
         Self {
-            angles: angles.into(),
+            angles,
             cell: [(base[0] / GRID).round() as i64, (base[1] / GRID).round() as i64],
             base,
         }
@@ -153,6 +161,17 @@ pub struct GeoSpace<'a> {
     trig: Vec<(f64, f64)>,
     /// (sin, cos) of a move's turn, for `delta` −1 and +1.
     turn: [(f64, f64); 2],
+}
+
+/// One move's turn from a state (see [`GeoSpace::turn_of`]).
+#[derive(Clone, Copy)]
+struct Turn {
+    /// Radians, signed as the move's direction.
+    delta: f64,
+    /// (sin, cos) of `delta`.
+    trig: (f64, f64),
+    /// A full grid step (not a partial move from off the grid).
+    full: bool,
 }
 
 struct Placed {
@@ -437,37 +456,74 @@ impl<'a> GeoSpace<'a> {
         (f64::from(steps) * f64::from(self.problem.granularity)).to_radians()
     }
 
-    fn place(&self, angles: &[u16], base: P2) -> Placed {
-        let mut pts = Vec::with_capacity(angles.len() + 1);
+    fn place(&self, angles: &Angles, base: P2) -> Placed {
+        let n = angles.links();
+        let mut pts = Vec::with_capacity(n + 1);
         pts.push(base);
         let mut p = base;
-        for (len, &a) in self.object.lengths.iter().zip(angles) {
-            p = self.next_joint(p, *len, a);
+        for (i, len) in self.object.lengths.iter().enumerate().take(n) {
+            p = self.next_joint(p, *len, angles, i);
             pts.push(p);
         }
         Placed {
             pts,
-            theta: angles.iter().map(|&a| self.rad(a)).collect(),
+            theta: (0..n).map(|i| self.theta(angles, i)).collect(),
         }
     }
 
-    /// The end of a link of `len` at `angle` (steps) that starts at `p`.
-    fn next_joint(&self, p: P2, len: f64, angle: u16) -> P2 {
-        let (cos, sin) = self.trig[usize::from(angle)];
+    /// Link `i`'s (0-based) absolute angle, radians: from the grid's tables on
+    /// the grid, as [`Deg::radians`] (the validator's conversion) off it.
+    fn theta(&self, angles: &Angles, i: usize) -> f64 {
+        match angles.offset(i) {
+            0 => self.rad(angles.steps[i]),
+            _ => angles.deg(i, self.problem.granularity).radians(),
+        }
+    }
+
+    /// The end of link `i` (0-based, of `len`) that starts at `p`.
+    fn next_joint(&self, p: P2, len: f64, angles: &Angles, i: usize) -> P2 {
+        let (cos, sin) = match angles.offset(i) {
+            0 => self.trig[usize::from(angles.steps[i])],
+            _ => {
+                let t = self.theta(angles, i);
+                (t.cos(), t.sin())
+            }
+        };
         [p[0] + len * cos, p[1] + len * sin]
     }
 
     /// Joint point p(`j`) of the state (as [`Self::place`] computes it).
     fn joint(&self, s: &GeoState, j: usize) -> P2 {
-        (s.angles[..j].iter().zip(&self.object.lengths)).fold(s.base(), |p, (&a, len)| self.next_joint(p, *len, a))
+        (0..j).fold(s.base(), |p, i| {
+            self.next_joint(p, self.object.lengths[i], &s.angles, i)
+        })
     }
 
     fn pivot(pl: &Placed, mv: Move) -> P2 {
         pl.pts[mv.joint()]
     }
 
-    fn delta(&self, mv: Move) -> f64 {
-        f64::from(mv.delta) * f64::from(self.problem.granularity).to_radians()
+    /// How far `mv` turns from `angles` (radians, signed as `mv.delta`), and
+    /// (sin, cos) of it; `None` when the off-grid model does not allow it.
+    fn turn_of(&self, angles: &Angles, mv: Move) -> Option<Turn> {
+        if angles.on_grid() {
+            return Some(Turn {
+                delta: f64::from(mv.delta) * f64::from(self.problem.granularity).to_radians(),
+                trig: self.turn_trig(mv),
+                full: true,
+            });
+        }
+        let (milli, _) = angles.turn(mv, self.problem.granularity)?;
+        let full = milli.unsigned_abs() == crate::offgrid::grid_milli(self.problem.granularity);
+        let delta = match full {
+            true => f64::from(mv.delta) * f64::from(self.problem.granularity).to_radians(),
+            false => (f64::from(milli) / f64::from(Deg::MILLI)).to_radians(),
+        };
+        let trig = match full {
+            true => self.turn_trig(mv),
+            false => delta.sin_cos(),
+        };
+        Some(Turn { delta, trig, full })
     }
 
     /// `count` angles (steps) packed into 128 bits, when they fit.
@@ -481,8 +537,12 @@ impl<'a> GeoSpace<'a> {
         self.pack(angles.len(), angles.iter().copied())
     }
 
-    /// The object's shape (joint angles relative to link 1), packed.
-    fn shape_key(&self, angles: &[u16]) -> Option<u128> {
+    /// The object's shape (joint angles relative to link 1), packed (on the grid only).
+    fn shape_key(&self, angles: &Angles) -> Option<u128> {
+        if !angles.on_grid() {
+            return None;
+        }
+        let angles = &angles.steps[..];
         let k = self.problem.steps();
         let rel = angles[1..].iter().map(|&a| (a + k - angles[0]) % k);
         self.pack(angles.len() - 1, rel)
@@ -521,16 +581,21 @@ impl<'a> GeoSpace<'a> {
 
     /// The checks of `mv` from `pl` (rules 1–5 of docs/geometry.md, the end
     /// state's reach included); `None` when not executable. `angles` are `pl`'s.
-    fn motion_ok(&self, angles: &[u16], pl: &Placed, mv: Move) -> Option<Execution> {
+    fn motion_ok(&self, angles: &Angles, pl: &Placed, mv: Move) -> Option<Execution> {
         let n = pl.theta.len();
         let turned = mv.turned(n);
         let pivot = Self::pivot(pl, mv);
-        let delta = self.delta(mv);
+        let turn = self.turn_of(angles, mv)?;
+        let delta = turn.delta;
         // Rule 1: the fold at the turned joint must not pass through the limit.
         let (a, b) = (mv.joint(), mv.joint() + 1);
         if a >= 1 && b <= n {
             let rel = pl.theta[b - 1] - pl.theta[a - 1];
-            let signed = f64::from(mv.joint_change()) * f64::from(self.problem.granularity).to_radians();
+            let signed = match (turn.full, mv.side) {
+                (true, _) => f64::from(mv.joint_change()) * f64::from(self.problem.granularity).to_radians(),
+                (false, Side::Forward) => delta,
+                (false, Side::Backward) => -delta,
+            };
             if !fold_path_ok(rel, signed, self.cell.max_fold_deg) {
                 return None;
             }
@@ -545,7 +610,7 @@ impl<'a> GeoSpace<'a> {
         // Rule 4: the moved links' middles stay within reach (the rest of the end
         // state is covered by rules 1–3 and the start state).
         for i in turned.clone() {
-            let mid = crate::geometry::rotate_by(midpoint(pl.pts[i], pl.pts[i + 1]), pivot, self.turn_trig(mv));
+            let mid = crate::geometry::rotate_by(midpoint(pl.pts[i], pl.pts[i + 1]), pivot, turn.trig);
             if !crate::geometry::reachable(self.cell, mid) {
                 return None;
             }
@@ -614,14 +679,21 @@ impl<'a> GeoSpace<'a> {
 
     /// The state after `mv` (backward moves keep p(J) and move the base);
     /// `pivot` is p(J) for backward moves (unused for forward ones).
-    fn apply(&self, s: &GeoState, pivot: impl FnOnce() -> P2, mv: Move) -> GeoState {
-        let mut angles = s.angles.clone();
-        mv.apply(&mut angles, self.problem.steps());
+    /// `None` when the off-grid model does not allow `mv` from `s`.
+    fn apply(&self, s: &GeoState, pivot: impl FnOnce() -> P2, mv: Move) -> Option<GeoState> {
+        let (angles, trig) = if s.angles.on_grid() {
+            let mut angles = s.angles.clone();
+            mv.apply(&mut angles.steps, self.problem.steps());
+            (angles, self.turn_trig(mv))
+        } else {
+            let turn = self.turn_of(&s.angles, mv)?;
+            (s.angles.turn(mv, self.problem.granularity)?.1, turn.trig)
+        };
         let base = match mv.side {
             Side::Forward => s.base(),
-            Side::Backward => crate::geometry::rotate_by(s.base(), pivot(), self.turn_trig(mv)),
+            Side::Backward => crate::geometry::rotate_by(s.base(), pivot(), trig),
         };
-        GeoState::new(angles, base)
+        Some(GeoState::at(angles, base))
     }
 
     /// Is the state executable (rules g1–g4)? Decided by the validator's own
@@ -629,8 +701,13 @@ impl<'a> GeoSpace<'a> {
     /// accepted exactly when the validator accepts it; planned states are
     /// covered by the move checks.
     pub fn valid(&self, s: &GeoState) -> bool {
-        crate::geometry::check_configuration(self.object, self.cell, s.base(), &self.problem.degrees(&s.angles))
-            .is_empty()
+        crate::geometry::check_configuration(
+            self.object,
+            self.cell,
+            s.base(),
+            &s.angles.degrees(self.problem.granularity),
+        )
+        .is_empty()
     }
 
     /// How each move of a plan is executed, replayed from `start`; `None` if a move is not executable.
@@ -640,7 +717,7 @@ impl<'a> GeoSpace<'a> {
         for &mv in moves {
             let pl = self.place(&s.angles, s.base());
             let ex = self.motion_ok(&s.angles, &pl, mv)?;
-            s = self.apply(&s, || pl.pts[mv.link as usize], mv);
+            s = self.apply(&s, || pl.pts[mv.link as usize], mv)?;
             out.push((ex, s.clone()));
         }
         Some(out)
@@ -660,7 +737,9 @@ impl SearchSpace for GeoSpace<'_> {
     fn successors(&self, s: &GeoState, out: &mut Vec<(Move, GeoState)>) {
         let pl = self.place(&s.angles, s.base());
         for &mv in &self.moves {
-            out.push((mv, self.apply(s, || pl.pts[mv.link as usize], mv)));
+            if let Some(next) = self.apply(s, || pl.pts[mv.link as usize], mv) {
+                out.push((mv, next));
+            }
         }
     }
 
@@ -670,26 +749,59 @@ impl SearchSpace for GeoSpace<'_> {
 
     fn successor(&self, s: &GeoState, mv: Move) -> GeoState {
         self.apply(s, || self.joint(s, mv.link as usize), mv)
+            .expect("the move was generated from this state")
     }
 
     fn edge_ok(&self, from: &GeoState, mv: Move, _to: &GeoState) -> bool {
         self.executable(from, mv)
     }
 
-    /// The heuristic depends on the angles alone: cached per (packed) angles, since
-    /// both-mode search meets the same angles at many base points.
+    /// The heuristic depends on the angles alone: cached per (packed) angles on
+    /// the grid, since both-mode search meets the same angles at many base
+    /// points. Off the grid: 0 in the prefix of partial moves (a handful of
+    /// states), after it the same bound with the joints left off the grid
+    /// frozen (they never turn again) and no plan when a goal link is off the
+    /// grid (its offset never changes again) — see [`crate::offgrid`].
     fn heuristic(&self, s: &GeoState) -> Option<u32> {
+        if !s.angles.on_grid() {
+            if s.angles.prefix {
+                return Some(0);
+            }
+            if !s.angles.goals_possible(&self.problem.goals) {
+                return None;
+            }
+            return match self.heuristic {
+                Heuristic::Exact => {
+                    let mut limits = self.turn_limits.clone();
+                    for j in s.angles.off_grid_joints(self.problem.granularity) {
+                        // Joint 0 stays circular in the bound: a relaxation.
+                        if j >= 1 {
+                            limits[j] = -1;
+                        }
+                    }
+                    crate::exact::distance_folded(
+                        self.problem.steps(),
+                        &s.angles.steps,
+                        &self.problem.goals,
+                        self.mode,
+                        &limits,
+                    )
+                }
+                _ => Some(0),
+            };
+        }
+        let steps = &s.angles.steps[..];
         let compute = || match self.heuristic {
             Heuristic::Exact => crate::exact::distance_folded(
                 self.problem.steps(),
-                &s.angles,
+                steps,
                 &self.problem.goals,
                 self.mode,
                 &self.turn_limits,
             ),
-            h => search::lower_bound(self.problem, self.mode, h, &s.angles),
+            h => search::lower_bound(self.problem, self.mode, h, steps),
         };
-        let Some(key) = self.angles_key(&s.angles) else {
+        let Some(key) = self.angles_key(steps) else {
             return compute();
         };
         if let Some(&h) = self.bounds.borrow().get(&key) {
@@ -704,7 +816,7 @@ impl SearchSpace for GeoSpace<'_> {
     }
 
     fn is_goal(&self, s: &GeoState) -> bool {
-        crate::goal::goals_met(&self.problem.goals, &s.angles)
+        s.angles.meets(&self.problem.goals)
     }
 }
 
@@ -712,7 +824,7 @@ impl SearchSpace for GeoSpace<'_> {
 /// and how each action is executed. Shortest among executable plans: A* with an
 /// admissible, consistent heuristic.
 pub fn plan(space: &GeoSpace, base: P2, limits: SearchLimits) -> Result<Vec<(Move, Execution, GeoState)>, SearchError> {
-    let start = GeoState::new(space.problem.initial.clone(), base);
+    let start = GeoState::at(crate::offgrid::start_of(space.problem), base);
     if !space.valid(&start) {
         return Err(SearchError::StartRejected);
     }
@@ -866,11 +978,14 @@ mod tests {
         let s = GeoState::new(vec![0, 0], [0.0, 0.0]);
         let mv = Move::new(1, Side::Backward, 1);
         let next = space.successor(&s, mv);
-        assert_eq!(next, space.apply(&s, || space.place(&s.angles, s.base()).pts[1], mv));
+        assert_eq!(
+            next,
+            space.apply(&s, || space.place(&s.angles, s.base()).pts[1], mv).unwrap()
+        );
         // Link 1 turns about p(1) = (0.2, 0): p(0) goes to (0.2, -0.2).
         let b = next.base();
         assert!((b[0] - 0.2).abs() < 1e-9 && (b[1] + 0.2).abs() < 1e-9, "{b:?}");
-        assert_eq!(next.angles[..], [1, 0]);
+        assert_eq!(next.angles.steps[..], [1, 0]);
     }
 
     #[test]

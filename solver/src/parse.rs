@@ -30,6 +30,8 @@ enum Tok {
     Ident(String),
     Variable(String),
     Int(i64),
+    /// A number with a fractional part, as written (`37.5`).
+    Decimal(String),
     LParen,
     RParen,
     Comma,
@@ -47,6 +49,7 @@ impl Tok {
             Tok::Ident(s) => format!("name `{s}`"),
             Tok::Variable(s) => format!("variable `{s}`"),
             Tok::Int(i) => format!("number `{i}`"),
+            Tok::Decimal(d) => format!("number `{d}`"),
             Tok::LParen => "`(`".into(),
             Tok::RParen => "`)`".into(),
             Tok::Comma => "`,`".into(),
@@ -149,10 +152,28 @@ impl<'a> Lexer<'a> {
                         self.bump();
                     }
                     let digits = &self.text[start..end];
-                    let value = digits
-                        .parse::<i64>()
-                        .map_err(|_| (pos, format!("number `{digits}` is out of range")))?;
-                    Tok::Int(value)
+                    // `37.5`: a '.' followed by a digit continues the number
+                    // (`1..5` and a fact's closing `.` do not).
+                    let mut ahead = self.chars.clone();
+                    let decimal = matches!(ahead.next(), Some((_, '.')))
+                        && ahead.next().is_some_and(|(_, ch)| ch.is_ascii_digit());
+                    if decimal {
+                        self.bump();
+                        let mut end = end + 1;
+                        while let Some(&(i, ch)) = self.chars.peek() {
+                            if !ch.is_ascii_digit() {
+                                break;
+                            }
+                            end = i + 1;
+                            self.bump();
+                        }
+                        Tok::Decimal(self.text[start..end].to_string())
+                    } else {
+                        let value = digits
+                            .parse::<i64>()
+                            .map_err(|_| (pos, format!("number `{digits}` is out of range")))?;
+                        Tok::Int(value)
+                    }
                 }
             } else if c.is_alphabetic() || c == '_' {
                 let mut word = String::new();
@@ -212,6 +233,7 @@ impl<'a> Lexer<'a> {
 #[derive(Clone, Debug)]
 enum Term {
     Int(i64),
+    Decimal(String, Pos),
     Const(String, Pos),
     Range(Box<Term>, Box<Term>),
 }
@@ -387,6 +409,10 @@ impl Parser<'_> {
                 self.i += 1;
                 Ok(Term::Int(v))
             }
+            Some((Tok::Decimal(d), p)) => {
+                self.i += 1;
+                Ok(Term::Decimal(d, p))
+            }
             Some((Tok::Ident(n), p)) => {
                 self.i += 1;
                 Ok(Term::Const(n, p))
@@ -445,6 +471,13 @@ impl Evaluator<'_> {
                 ),
             },
             Term::Range(..) => self.err(pos, "expected a single value, found a range"),
+            Term::Decimal(d, p) => self.err(
+                *p,
+                format!(
+                    "decimal number `{d}`: only the angle of `hasAngle(J,A,0)` may have decimals \
+                     (an off-grid start); everything else is an integer"
+                ),
+            ),
         }
     }
 
@@ -534,9 +567,28 @@ impl Evaluator<'_> {
             "hasAngle" => {
                 self.arity(atom, 3, "hasAngle(J,A,T)")?;
                 let j = self.int(&atom.args[0].0, atom.args[0].1)?;
-                let a = self.int(&atom.args[1].0, atom.args[1].1)?;
                 let t = self.int(&atom.args[2].0, atom.args[2].1)?;
-                kb.has_angle.insert((j, a, t));
+                if let (Term::Decimal(d, p), _) = &atom.args[1] {
+                    // An off-grid start: the angle exactly (docs/geometry.md).
+                    if t != 0 {
+                        return self.err(
+                            *p,
+                            format!(
+                                "hasAngle({j},{d},{t}): an angle with decimals is an off-grid start, at time 0 only"
+                            ),
+                        );
+                    }
+                    let a = crate::model::Deg::parse(d).map_err(|m| ParseError {
+                        origin: self.origin.to_string(),
+                        line: p.line,
+                        column: p.column,
+                        message: m,
+                    })?;
+                    kb.off_grid.insert((j, a));
+                } else {
+                    let a = self.int(&atom.args[1].0, atom.args[1].1)?;
+                    kb.has_angle.insert((j, a, t));
+                }
             }
             "goal" => {
                 self.arity(atom, 2, "goal(J,A)")?;

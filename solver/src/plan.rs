@@ -17,7 +17,7 @@ use std::fmt::Write as _;
 use serde::{Deserialize, Serialize};
 
 use crate::model::ArmSide;
-use crate::model::{Mode, Move, Problem, Side};
+use crate::model::{Deg, Mode, Move, Problem, Side};
 
 /// One action as written in a plan (angles in degrees; points in metres, robot frame).
 /// The execution fields are present when the plan was made with geometry.
@@ -27,8 +27,10 @@ pub struct Action {
     pub step: usize,
     pub link: u16,
     pub hold: u16,
-    pub from: u16,
-    pub to: u16,
+    /// The turned link's angle before and after: whole grid degrees, except for
+    /// a partial move from an off-grid start (less than one step, onto the grid).
+    pub from: Deg,
+    pub to: Deg,
     /// The arm holding the held link (absent when link 1 turns about the fixed reference).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub arm_hold: Option<ArmSide>,
@@ -45,18 +47,40 @@ pub struct Action {
 }
 
 impl Action {
-    /// Step `step`: the move `mv` made from the turned link's angle `from` at
-    /// granularity `g` (no arms, grasps or pivot).
+    /// Step `step`: the grid move `mv` made from the turned link's angle
+    /// `from` (whole degrees) at granularity `g` (no arms, grasps or pivot).
     pub fn of_move(step: usize, mv: Move, from: u16, g: u16) -> Self {
-        let to = (i32::from(from) + i32::from(mv.delta) * i32::from(g)).rem_euclid(360) as u16;
+        let amount = i32::from(mv.delta) * crate::offgrid::grid_milli(g) as i32;
+        Self::of_turn(step, mv, Deg::whole(from), amount)
+    }
+
+    /// Step `step`: the move `mv` turning link `mv.link` from `from` by
+    /// `amount` millidegrees — a grid step or a partial move (no arms, grasps or pivot).
+    pub fn of_turn(step: usize, mv: Move, from: Deg, amount: i32) -> Self {
         Self {
             step,
             link: mv.link,
             hold: mv.hold(),
             from,
-            to,
+            to: Deg::from_milli(i64::from(from.milli()) + i64::from(amount)),
             ..Self::default()
         }
+    }
+
+    /// How far the turned link turns, millidegrees in (−180°, 180°].
+    pub fn turned_milli(&self) -> i32 {
+        let turn = Deg::TURN as i32;
+        let d = (self.to.milli() as i32 - self.from.milli() as i32).rem_euclid(turn);
+        if 2 * d > turn {
+            d - turn
+        } else {
+            d
+        }
+    }
+
+    /// Is this a partial move (less than one step of `granularity` degrees)?
+    pub fn is_partial(&self, granularity: u16) -> bool {
+        self.turned_milli().unsigned_abs() != crate::offgrid::grid_milli(granularity)
     }
 
     /// Forward when the held link is the one before the turned link.
@@ -68,10 +92,10 @@ impl Action {
         }
     }
 
-    /// +1 when the turned link's angle grows by the step (`granularity`
-    /// degrees), −1 when it shrinks.
-    pub fn direction(&self, granularity: u16) -> i8 {
-        if (self.from + granularity) % 360 == self.to {
+    /// +1 when the turned link's angle grows (by the step, or by a partial
+    /// move's amount), −1 when it shrinks.
+    pub fn direction(&self, _granularity: u16) -> i8 {
+        if self.turned_milli() > 0 {
             1
         } else {
             -1
@@ -94,7 +118,7 @@ pub struct Plan {
     pub optimal: bool,
     pub actions: Vec<Action>,
     /// `length + 1` rows of absolute angles (degrees) of links 1..n.
-    pub states: Vec<Vec<u16>>,
+    pub states: Vec<Vec<Deg>>,
     /// With geometry: the base point p(0) of each state (metres).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bases: Option<Vec<[f64; 2]>>,
@@ -111,7 +135,7 @@ pub struct PlanFile {
     pub granularity: Option<u16>,
     pub length: Option<usize>,
     pub actions: Vec<Action>,
-    pub states: Option<Vec<Vec<u16>>>,
+    pub states: Option<Vec<Vec<Deg>>>,
 }
 
 impl From<&Plan> for PlanFile {
@@ -151,6 +175,8 @@ impl PlanFormat {
 pub enum PlanError {
     #[error("step {step} is a backward move (link {link} holding {hold}); the PDDL domain joint_bar has forward moves only: use --format json or asp")]
     NoPddlBackward { step: usize, link: u16, hold: u16 },
+    #[error("step {step} is a partial move from an off-grid start; the PDDL domain joint_bar has whole steps only: use --format json or asp")]
+    NoPddlPartial { step: usize },
     #[error("line {line}: {message}")]
     Syntax { line: usize, message: String },
     #[error("{0}")]
@@ -158,17 +184,21 @@ pub enum PlanError {
 }
 
 impl Plan {
-    /// The plan of `moves` from the problem's initial configuration.
+    /// The plan of `moves` from the problem's start (on the grid or not, under
+    /// the model of [`crate::offgrid`]).
+    ///
+    /// # Panics
+    /// When the model does not allow a move: planners only make allowed ones.
     pub fn from_moves(problem: &Problem, mode: Mode, moves: &[Move], optimal: bool) -> Self {
-        let k = problem.steps();
-        let mut cfg = problem.initial.clone();
-        let mut states = vec![problem.degrees(&cfg)];
+        let g = problem.granularity;
+        let start = crate::offgrid::start_of(problem);
+        let steps = crate::offgrid::replay(&start, moves, g).expect("planned moves are allowed by the model");
+        let mut states = vec![start.degrees(g)];
         let mut actions = Vec::with_capacity(moves.len());
-        for (i, &mv) in moves.iter().enumerate() {
-            let from = cfg[mv.link as usize - 1] * problem.granularity;
-            mv.apply(&mut cfg, k);
-            actions.push(Action::of_move(i + 1, mv, from, problem.granularity));
-            states.push(problem.degrees(&cfg));
+        for (i, (&mv, (amount, next))) in moves.iter().zip(steps).enumerate() {
+            let from = states[i][usize::from(mv.link) - 1];
+            actions.push(Action::of_turn(i + 1, mv, from, amount));
+            states.push(next.degrees(g));
         }
         Plan {
             mode,
@@ -251,6 +281,9 @@ impl Plan {
                     hold: a.hold,
                 });
             }
+            if a.is_partial(self.granularity) {
+                return Err(PlanError::NoPddlPartial { step: a.step });
+            }
             let name = if a.direction(self.granularity) > 0 {
                 "increase_angle"
             } else {
@@ -307,25 +340,24 @@ fn read_asp(text: &str) -> Result<PlanFile, PlanError> {
                     message: "unclosed `changeAngle(`".into(),
                 });
             };
-            let args: Result<Vec<i64>, _> = rest[args_start..args_start + close]
-                .split(',')
-                .map(|s| s.trim().parse::<i64>())
-                .collect();
-            let args = match args {
-                Ok(a) if a.len() == 5 && a.iter().all(|&v| (0..=u16::MAX as i64).contains(&v)) => a,
-                _ => {
-                    return Err(PlanError::Syntax {
-                        line: lineno + 1,
-                        message: "expected `changeAngle(J1,J2,A,Ai,T)` with five non-negative integers".into(),
-                    })
-                }
+            let words: Vec<&str> = rest[args_start..args_start + close].split(',').map(str::trim).collect();
+            let bad = || PlanError::Syntax {
+                line: lineno + 1,
+                message: "expected `changeAngle(J1,J2,A,Ai,T)`: links and step non-negative integers, \
+                          angles in degrees (decimals only for a partial move)"
+                    .into(),
             };
+            if words.len() != 5 {
+                return Err(bad());
+            }
+            let int = |w: &str| w.parse::<u16>().map_err(|_| bad());
+            let angle = |w: &str| Deg::parse(w).map_err(|_| bad());
             actions.push(Action {
-                step: args[4] as usize,
-                link: args[0] as u16,
-                hold: args[1] as u16,
-                to: args[2] as u16,
-                from: args[3] as u16,
+                step: usize::from(int(words[4])?),
+                link: int(words[0])?,
+                hold: int(words[1])?,
+                to: angle(words[2])?,
+                from: angle(words[3])?,
                 ..Action::default()
             });
             rest = &rest[args_start + close..];
@@ -390,7 +422,7 @@ fn read_pddl(text: &str) -> Result<PlanFile, PlanError> {
             )));
         }
         let link = num(&words[1], "link")?;
-        let (from, to) = (num(&words[2], "angle")?, num(&words[3], "angle")?);
+        let (from, to) = (Deg::from(num(&words[2], "angle")?), Deg::from(num(&words[3], "angle")?));
         actions.push(Action {
             step: actions.len() + 1,
             link,
@@ -474,8 +506,8 @@ mod tests {
                 step: 1,
                 link: 2,
                 hold: 1,
-                from: 0,
-                to: 90,
+                from: Deg::whole(0),
+                to: Deg::whole(90),
                 ..Action::default()
             }]
         );

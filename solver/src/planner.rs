@@ -19,7 +19,7 @@ use crate::consistency::Report;
 use crate::exact;
 use crate::geometry::{self, Cell, ObjectModel};
 use crate::kb::KnowledgeBase;
-use crate::model::{Mode, Problem, Strategy};
+use crate::model::{Deg, Mode, Problem, Strategy};
 use crate::motion::{self, GeoSpace};
 use crate::plan::Plan;
 use crate::search::{self, Heuristic, SearchError, SearchLimits, Unconstrained};
@@ -160,6 +160,12 @@ pub fn plan_with_progress(request: &Request, progress: &mut dyn FnMut(Progress))
     let (problem, mode) = (request.problem, request.mode);
     let k = problem.steps();
     match &request.method {
+        Method::Exact | Method::Astar if problem.off_grid.is_some() => off_grid(problem, mode, request.limits),
+        Method::Clingo(_) if problem.off_grid.is_some() => Err(PlanError::Invalid(
+            "the start is off the grid, and the paper's encodings have no partial moves: plan it with \
+             the native backend (docs/geometry.md, \"Off-grid starts\")"
+                .into(),
+        )),
         Method::Exact => exact::plan(k, &problem.initial, &problem.goals, mode)
             .map(|moves| Plan::from_moves(problem, mode, &moves, true))
             .map_err(|e| PlanError::NoPlan(e.to_string())),
@@ -180,6 +186,24 @@ pub fn plan_with_progress(request: &Request, progress: &mut dyn FnMut(Progress))
     }
 }
 
+/// A shortest plan of the angle-only model from an off-grid start (A* over
+/// [`crate::offgrid::AngleSpace`]); `NoPlan` only when every reachable
+/// configuration of the model was searched.
+fn off_grid(problem: &Problem, mode: Mode, limits: SearchLimits) -> Result<Plan, PlanError> {
+    crate::offgrid::plan(problem, mode, limits)
+        .map(|moves| Plan::from_moves(problem, mode, &moves, true))
+        .map_err(|e| match e {
+            SearchError::Exhausted { expanded } => PlanError::NoPlan(format!(
+                "no plan in {mode} mode from this off-grid start: all {expanded} reachable configurations \
+                 of the model were searched (a joint left off the grid never turns again, so links beyond \
+                 it keep their offsets; docs/geometry.md, \"Off-grid starts\")"
+            )),
+            SearchError::Cancelled { .. } => PlanError::Stopped(e.to_string()),
+            SearchError::StartRejected => PlanError::Rejected(e.to_string()),
+            SearchError::LimitReached { .. } => PlanError::Budget(e.to_string()),
+        })
+}
+
 /// A shortest executable plan (A* over angles and base point), with how each
 /// action is executed. `Rejected` when the start (and, with a full goal, the
 /// goal) violates g1–g4 — every violated rule of both is listed; `NoPlan` only
@@ -190,15 +214,18 @@ fn geometric(problem: &Problem, mode: Mode, g: &Geometry, limits: SearchLimits) 
     let Geometry { object, cell, base } = *g;
     object.fits(problem.links()).map_err(PlanError::Invalid)?;
     let full_goal = problem.goals.iter().copied().collect::<Option<Vec<u16>>>();
-    let violations = |which: &str, angles: &[u16]| -> Vec<String> {
-        geometry::check_configuration(object, cell, base, &problem.degrees(angles))
+    let violations = |which: &str, angles_deg: &[Deg]| -> Vec<String> {
+        geometry::check_configuration(object, cell, base, angles_deg)
             .into_iter()
             .map(|v| format!("{which}: {} {}", v.rule, v.message))
             .collect()
     };
-    let start = violations("start", &problem.initial);
+    let start = violations("start", &problem.start_deg());
     if !start.is_empty() {
-        let goal = full_goal.as_deref().map_or_else(Vec::new, |g| violations("goal", g));
+        let goal_deg = |g: &[u16]| -> Vec<Deg> { problem.degrees(g).into_iter().map(Deg::whole).collect() };
+        let goal = full_goal
+            .as_deref()
+            .map_or_else(Vec::new, |g| violations("goal", &goal_deg(g)));
         return Err(PlanError::Rejected(format!(
             "the initial configuration cannot be manipulated: {}",
             start.into_iter().chain(goal).collect::<Vec<_>>().join(" ")

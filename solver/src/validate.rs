@@ -6,7 +6,7 @@
 //! not call [`crate::model::Move::apply`]), so that a bug in the planners' move
 //! code cannot hide itself here.
 
-use crate::model::{Mode, Move, Problem};
+use crate::model::{Deg, Mode, Move, Problem};
 use crate::plan::{Action, Plan, PlanFile};
 
 /// Where and why a plan is invalid; `step` is `None` for whole-plan errors.
@@ -31,8 +31,8 @@ fn whole(message: String) -> ValidationError {
 /// Replays `plan` in `mode` from the initial configuration of `problem`.
 /// Returns the visited configurations (degrees) when every action is legal and
 /// the goals hold at the end.
-pub fn validate(problem: &Problem, mode: Mode, plan: &PlanFile) -> Result<Vec<Vec<u16>>, ValidationError> {
-    let g = i32::from(problem.granularity);
+pub fn validate(problem: &Problem, mode: Mode, plan: &PlanFile) -> Result<Vec<Vec<Deg>>, ValidationError> {
+    let g = problem.granularity;
     if let Some(pg) = plan.granularity {
         if pg != problem.granularity {
             return Err(whole(format!("the plan is for granularity {pg}° but the KB has {g}°")));
@@ -47,16 +47,16 @@ pub fn validate(problem: &Problem, mode: Mode, plan: &PlanFile) -> Result<Vec<Ve
         }
     }
     let n = problem.links();
-    let mut cfg: Vec<i32> = problem.initial.iter().map(|&a| i32::from(a) * g).collect();
-    let mut visited = vec![cfg.iter().map(|&a| a as u16).collect::<Vec<u16>>()];
+    let mut replay = Replay {
+        g: i64::from(g) * i64::from(Deg::MILLI),
+        cfg: problem.start_deg().iter().map(|d| i64::from(d.milli())).collect(),
+        prefix: true,
+    };
+    let mut visited = vec![replay.state()];
     for (i, a) in plan.actions.iter().enumerate() {
         let step = i + 1;
-        check_action(step, a, n, mode, g, &cfg)?;
-        let mv = a.to_move(g as u16);
-        for angle in &mut cfg[mv.turned(n)] {
-            *angle = (*angle + i32::from(mv.delta) * g).rem_euclid(360);
-        }
-        visited.push(cfg.iter().map(|&a| a as u16).collect());
+        check_action(step, a, n, mode, &mut replay)?;
+        visited.push(replay.state());
     }
     if let Some(states) = &plan.states {
         if states.len() != visited.len() {
@@ -69,8 +69,9 @@ pub fn validate(problem: &Problem, mode: Mode, plan: &PlanFile) -> Result<Vec<Ve
         }
         if let Some((i, _)) = states.iter().zip(&visited).enumerate().find(|(_, (s, v))| s != v) {
             return Err(whole(format!(
-                "state {i} of the plan is {:?} but replaying the actions gives {:?}",
-                states[i], visited[i]
+                "state {i} of the plan is {} but replaying the actions gives {}",
+                written(&states[i]),
+                written(&visited[i])
             )));
         }
     }
@@ -80,8 +81,9 @@ pub fn validate(problem: &Problem, mode: Mode, plan: &PlanFile) -> Result<Vec<Ve
         .enumerate()
         .filter_map(|(i, goal)| {
             goal.and_then(|goal| {
-                let want = i32::from(goal) * g;
-                (cfg[i] != want).then(|| format!("link {} is at {}° (goal {want}°)", i + 1, cfg[i]))
+                let want = Deg::whole(goal * problem.granularity);
+                let at = visited.last().expect("the start is visited")[i];
+                (at != want).then(|| format!("link {} is at {at}° (goal {want}°)", i + 1))
             })
         })
         .collect();
@@ -94,9 +96,41 @@ pub fn validate(problem: &Problem, mode: Mode, plan: &PlanFile) -> Result<Vec<Ve
     Ok(visited)
 }
 
+/// `[90, 37.5, 180]`.
+fn written(state: &[Deg]) -> String {
+    let items: Vec<String> = state.iter().map(Deg::to_string).collect();
+    format!("[{}]", items.join(", "))
+}
+
+/// The validator's own replay (millidegrees, exact), written from
+/// docs/geometry.md's off-grid model: partial moves onto the grid while no full
+/// step has been made, full steps about joints on the grid.
+struct Replay {
+    /// One step, millidegrees.
+    g: i64,
+    cfg: Vec<i64>,
+    /// No full step yet.
+    prefix: bool,
+}
+
+impl Replay {
+    fn state(&self) -> Vec<Deg> {
+        self.cfg.iter().map(|&m| Deg::from_milli(m)).collect()
+    }
+
+    /// The absolute angle of link `i` (1-based; 0 is the fixed reference at 0°).
+    fn angle(&self, i: usize) -> i64 {
+        if i == 0 {
+            0
+        } else {
+            self.cfg[i - 1]
+        }
+    }
+}
+
 /// Validates a planner's moves as the plan they are written as (actions and
 /// states in degrees), in the plan's own mode.
-pub fn validate_moves(problem: &Problem, mode: Mode, moves: &[Move]) -> Result<Vec<Vec<u16>>, ValidationError> {
+pub fn validate_moves(problem: &Problem, mode: Mode, moves: &[Move]) -> Result<Vec<Vec<Deg>>, ValidationError> {
     validate(
         problem,
         mode,
@@ -123,7 +157,7 @@ pub fn validate_geometry(
 ) -> Result<(), ValidationError> {
     use crate::geometry::check_configuration;
     object.fits(problem.links()).map_err(whole)?;
-    let mut angles: Vec<u16> = problem.degrees(&problem.initial);
+    let mut angles: Vec<Deg> = problem.start_deg();
     let mut base = base;
     if let Some(v) = check_configuration(object, cell, base, &angles).first() {
         return Err(whole(format!(
@@ -162,19 +196,20 @@ pub fn geometric_step(
     object: &crate::geometry::ObjectModel,
     cell: &crate::geometry::Cell,
     base: [f64; 2],
-    angles: &[u16],
+    angles: &[Deg],
     a: &Action,
-) -> Result<([f64; 2], Vec<u16>), String> {
+) -> Result<([f64; 2], Vec<Deg>), String> {
     use crate::geometry::{check_configuration, joint_points, state_margin, swept_problem, tol, HOLD_OFFSET};
     use crate::model::ArmSide;
-    let g = f64::from(granularity);
     let pts = joint_points(object, base, angles);
     let n = angles.len();
     let link = usize::from(a.link);
     let mv = a.to_move(granularity);
     let (pivot, turned) = (pts[mv.joint()], mv.turned(n));
     let forward = mv.side == crate::model::Side::Forward;
-    let delta = (f64::from(mv.delta) * g).to_radians();
+    // The turn as written (validate checked it: one step, or a partial move onto the grid).
+    let turned_deg = f64::from(a.turned_milli()) / f64::from(Deg::MILLI);
+    let delta = turned_deg.to_radians();
     if let Some(p) = a.pivot {
         if !close(p, pivot) {
             return Err(format!("the plan's pivot {p:?} is not the joint point {pivot:?}"));
@@ -183,8 +218,8 @@ pub fn geometric_step(
     // Rule 1: the fold at the turned joint must not pass beyond the limit during the turn.
     let (lo, hi) = (mv.joint(), mv.joint() + 1);
     if lo >= 1 && hi <= n {
-        let rel = crate::geometry::relative_deg(f64::from(angles[hi - 1]) - f64::from(angles[lo - 1]));
-        let end = rel + f64::from(mv.joint_change()) * g;
+        let rel = crate::geometry::relative_deg(angles[hi - 1].degrees() - angles[lo - 1].degrees());
+        let end = rel + if forward { turned_deg } else { -turned_deg };
         if rel.min(end) < -cell.max_fold_deg - tol::NUM || rel.max(end) > cell.max_fold_deg + tol::NUM {
             return Err(format!(
                 "links {lo} and {hi} fold beyond {}° during the turn",
@@ -244,7 +279,7 @@ pub fn geometric_step(
     // Replay, then rule 4: the state after the action.
     let mut after = angles.to_vec();
     for j in turned {
-        after[j] = ((f64::from(after[j]) + f64::from(mv.delta) * g).rem_euclid(360.0)) as u16;
+        after[j] = Deg::from_milli(i64::from(after[j].milli()) + i64::from(a.turned_milli()));
     }
     let base = if forward {
         base
@@ -260,7 +295,7 @@ pub fn geometric_step(
     Ok((base, after))
 }
 
-fn check_action(step: usize, a: &Action, n: usize, mode: Mode, g: i32, cfg: &[i32]) -> Result<(), ValidationError> {
+fn check_action(step: usize, a: &Action, n: usize, mode: Mode, r: &mut Replay) -> Result<(), ValidationError> {
     if a.step != step {
         return Err(at(step, format!("the action is numbered {} (expected {step})", a.step)));
     }
@@ -296,18 +331,68 @@ fn check_action(step: usize, a: &Action, n: usize, mode: Mode, g: i32, cfg: &[i3
             format!("a {kind} move (link {link} holding {hold}) is not allowed in {mode} mode"),
         ));
     }
-    let current = cfg[link - 1];
-    if i32::from(a.from) != current {
+    let current = Deg::from_milli(r.angle(link));
+    if a.from != current {
         return Err(at(
             step,
             format!("link {link} is at {current}°, not at {}° as the action says", a.from),
         ));
     }
-    let (from, to) = (i32::from(a.from), i32::from(a.to));
-    if (from + g) % 360 != to && (from - g).rem_euclid(360) != to {
+    // The turn, in (−180°, 180°].
+    let turn = i64::from(Deg::TURN);
+    let mut amount = (i64::from(a.to.milli()) - i64::from(a.from.milli())).rem_euclid(turn);
+    if 2 * amount > turn {
+        amount -= turn;
+    }
+    // The joint between the turned and the held link, and whether it is on the grid.
+    let joint_angle = |r: &Replay| (r.angle(link) - r.angle(hold)).rem_euclid(r.g);
+    let on_grid = joint_angle(r) == 0;
+    let g = r.g;
+    let deg = |m: i64| Deg::from_milli(m);
+    if amount.abs() == g {
+        if !on_grid {
+            return Err(at(
+                step,
+                format!(
+                    "links {} and {} meet off the grid ({}° above it): the first turn there must be a partial move onto the grid",
+                    link.min(hold),
+                    link.max(hold),
+                    deg(joint_angle(r))
+                ),
+            ));
+        }
+        r.prefix = false;
+    } else {
+        let whole_step = deg(g);
+        if on_grid || !r.prefix || amount == 0 || amount.abs() > g {
+            let why = if amount == 0 || amount.abs() > g {
+                format!("which is not one step of {whole_step}°")
+            } else if on_grid {
+                format!(
+                    "less than one step of {whole_step}°, but links {} and {} meet on the grid",
+                    link.min(hold),
+                    link.max(hold)
+                )
+            } else {
+                "a partial move after a full step: partial moves come first".to_string()
+            };
+            return Err(at(
+                step,
+                format!("link {link} turns from {}° to {}°, {why}", a.from, a.to),
+            ));
+        }
+    }
+    let turned = if forward { link..=n } else { 1..=link };
+    for i in turned {
+        r.cfg[i - 1] = (r.cfg[i - 1] + amount).rem_euclid(turn);
+    }
+    if amount.abs() != g && joint_angle(r) != 0 {
         return Err(at(
             step,
-            format!("link {link} turns from {from}° to {to}°, which is not one step of {g}°"),
+            format!(
+                "link {link} turns from {}° to {}°, a partial move that does not end on the grid",
+                a.from, a.to
+            ),
         ));
     }
     Ok(())

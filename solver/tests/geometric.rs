@@ -27,7 +27,7 @@ use artic_solver::geometry::{
     check_configuration, dist, hold_grasp, joint_points, link_corners, margin, midpoint, required_margin, Cell,
     ObjectModel, P2,
 };
-use artic_solver::model::{Mode, Problem};
+use artic_solver::model::{Deg, Mode, Problem};
 use artic_solver::motion::{self, GeoSpace};
 use artic_solver::plan::{Action, PlanFile};
 use artic_solver::rng::Rng;
@@ -78,11 +78,19 @@ fn step(inst: &Instance, base: P2, angles: &[u16], (link, hold, dir): (u16, u16,
         step: 1,
         link,
         hold,
-        from,
-        to,
+        from: from.into(),
+        to: to.into(),
         ..Action::default()
     };
-    geometric_step(inst.g, &inst.object, &inst.cell, base, angles, &action).ok()
+    let deg: Vec<Deg> = angles.iter().map(|&a| a.into()).collect();
+    let (base, after) = geometric_step(inst.g, &inst.object, &inst.cell, base, &deg, &action).ok()?;
+    Some((
+        base,
+        after
+            .iter()
+            .map(|a| a.as_whole().expect("grid steps stay whole"))
+            .collect(),
+    ))
 }
 
 fn key(base: P2, angles: &[u16]) -> (Vec<u16>, [i64; 2]) {
@@ -262,7 +270,7 @@ fn check(inst: &Instance) -> Result<&'static str, String> {
                     .edge_clearance
                     .min(state_margin(&inst.object, &inst.cell, inst.base, &inst.start));
             for (i, (_, _, s)) in steps.iter().enumerate() {
-                let m = state_margin(&inst.object, &inst.cell, s.base(), &p.degrees(&s.angles));
+                let m = state_margin(&inst.object, &inst.cell, s.base(), &p.degrees(&s.angles.steps));
                 if m < required - 1e-9 {
                     return Err(format!("state {} has margin {m}, below {required}", i + 1));
                 }

@@ -44,7 +44,7 @@ fn angle_optimum_self_collides_and_the_geometric_plan_does_not() {
     let steps = motion::plan(&space, base, SearchLimits::default()).unwrap();
     assert!(steps.len() > optimal.len(), "{} vs {}", steps.len(), optimal.len());
     for (_, _, s) in &steps {
-        assert!(check_configuration(&o, &c, s.base(), &p.degrees(&s.angles)).is_empty());
+        assert!(check_configuration(&o, &c, s.base(), &p.degrees(&s.angles.steps)).is_empty());
     }
     let moves: Vec<Move> = steps.iter().map(|(m, _, _)| *m).collect();
     validate_moves(&p, Mode::Forward, &moves).unwrap();

@@ -5,6 +5,7 @@
 use std::collections::BTreeSet;
 
 use artic_solver::kb::{KbFormat, KnowledgeBase, TimeBound, TimeRange};
+use artic_solver::model::Deg;
 use proptest::prelude::*;
 
 fn small() -> impl Strategy<Value = i64> {
@@ -21,9 +22,14 @@ fn kb() -> impl Strategy<Value = KnowledgeBase> {
         prop::collection::btree_set((-2i64..5, prop::option::of(-2i64..9)), 0..3),
         prop::collection::btree_set((small(), small(), -1i64..4), 0..6),
         prop::collection::btree_set((small(), small()), 0..5),
+        // Off-grid starts: any millidegree, whole degrees included (written `90.0`).
+        prop::collection::btree_set(
+            (small(), prop_oneof![0u32..360_000, (0u32..360).prop_map(|d| d * 1000)]),
+            0..3,
+        ),
     )
         .prop_map(
-            |(granularity, timemax, joints, angles, links, times, has_angle, goals)| KnowledgeBase {
+            |(granularity, timemax, joints, angles, links, times, has_angle, goals, off_grid)| KnowledgeBase {
                 granularity,
                 timemax,
                 joints,
@@ -37,6 +43,10 @@ fn kb() -> impl Strategy<Value = KnowledgeBase> {
                     })
                     .collect::<BTreeSet<_>>(),
                 has_angle,
+                off_grid: off_grid
+                    .into_iter()
+                    .map(|(j, m)| (j, Deg::from_milli(i64::from(m))))
+                    .collect(),
                 goals,
             },
         )

@@ -20,7 +20,7 @@ use artic_protocol::supervisor::state_name;
 use artic_runtime::bus::{domain_files, remove_domain_files, Bus, DOMAIN_SEGMENT_SUFFIX, PREFIX_ENV};
 use artic_runtime::settings::Settings;
 use artic_runtime::shutdown;
-use artic_solver::model::Mode;
+use artic_solver::model::{Deg, Mode};
 use artic_solver::plan::Plan;
 
 use crate::procs::{sibling, LabChild};
@@ -160,7 +160,10 @@ pub fn run(args: &DemoArgs) -> Result<u8> {
             length: dedup.len().saturating_sub(1),
             optimal: false,
             actions: Vec::new(),
-            states: dedup.iter().map(|d| d.0.clone()).collect(),
+            states: dedup
+                .iter()
+                .map(|d| d.0.iter().map(|&a| Deg::whole(a)).collect())
+                .collect(),
             bases: Some(dedup.iter().map(|d| d.1).collect()),
             motions: None,
         };

@@ -208,8 +208,8 @@ pub fn measure(class: &Class, cell: Option<&Cell>, baxter: &Cell, rng: &mut Rng)
         let degrees = |a: &[u16]| a.iter().map(|x| x * g).collect::<Vec<u16>>();
         let problem = Problem::from_degrees(
             g,
-            &degrees(&start.angles),
-            &degrees(&goal.angles).into_iter().map(Some).collect::<Vec<_>>(),
+            &degrees(&start.angles.steps),
+            &degrees(&goal.angles.steps).into_iter().map(Some).collect::<Vec<_>>(),
         )?;
         let space = GeoSpace::new(&problem, mode, &object, &cell);
         // A watchdog thread cancels the search at the pair's deadline.

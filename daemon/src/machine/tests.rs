@@ -478,8 +478,8 @@ fn joint_classification() {
         step: 1,
         link: 3,
         hold: 2,
-        from: 0,
-        to: 90,
+        from: 0.into(),
+        to: 90.into(),
         ..Action::default()
     };
     let before = [0, 0, 0, 0, 0];

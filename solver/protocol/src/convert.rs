@@ -2,7 +2,7 @@
 //! that passed [`crate::check`].
 
 use artic_solver::model::ArmSide;
-use artic_solver::model::{Mode, Problem, Side, Strategy};
+use artic_solver::model::{Deg, Mode, Problem, Side, Strategy};
 use artic_solver::plan::{Action, Plan};
 
 use crate::protocol::*;
@@ -62,14 +62,24 @@ pub fn side_of(code: u8) -> Side {
     }
 }
 
-/// One plan action as a protocol record.
-pub fn record(a: &Action) -> ActionRecord {
-    ActionRecord {
+/// One plan action as a protocol record; an error for a partial move (its
+/// angles are not whole degrees, and this protocol version carries whole degrees).
+pub fn record(a: &Action) -> Result<ActionRecord, String> {
+    let whole = |d: Deg| {
+        d.as_whole().ok_or_else(|| {
+            format!(
+                "step {}: link {} turns from {}° to {}°, a partial move from off the grid, which protocol \
+                 version {PROTOCOL_VERSION} (whole degrees) cannot carry",
+                a.step, a.link, a.from, a.to
+            )
+        })
+    };
+    Ok(ActionRecord {
         step: a.step as u16,
         link: a.link,
         hold: a.hold,
-        from_deg: a.from,
-        to_deg: a.to,
+        from_deg: whole(a.from)?,
+        to_deg: whole(a.to)?,
         side: side_code(a),
         has_execution: u8::from(a.arm_turn.is_some()),
         arm_hold: arm_code(a.arm_hold),
@@ -78,7 +88,7 @@ pub fn record(a: &Action) -> ActionRecord {
         grasp_hold: a.grasp_hold.unwrap_or_default(),
         grasp_turn: a.grasp_turn.unwrap_or_default(),
         pivot: a.pivot.unwrap_or_default(),
-    }
+    })
 }
 
 /// A protocol record as a plan action.
@@ -88,8 +98,8 @@ pub fn action(r: &ActionRecord) -> Action {
         step: usize::from(r.step),
         link: r.link,
         hold: r.hold,
-        from: r.from_deg,
-        to: r.to_deg,
+        from: r.from_deg.into(),
+        to: r.to_deg.into(),
         arm_hold: if exec { arm_of(r.arm_hold) } else { None },
         arm_turn: if exec { arm_of(r.arm_turn) } else { None },
         grasp_hold: (exec && r.arm_hold != arm::NONE).then_some(r.grasp_hold),
@@ -227,7 +237,7 @@ pub fn fill_reply(reply: &mut PlanReply, plan: &Plan) -> Result<(), String> {
     reply.length = plan.actions.len() as u32;
     reply.motions = plan.arm_motions() as u32;
     for (slot, a) in reply.actions.iter_mut().zip(&plan.actions) {
-        *slot = record(a);
+        *slot = record(a)?;
     }
     Ok(())
 }
@@ -293,15 +303,15 @@ mod tests {
             step: 1,
             link: 3,
             hold: 2,
-            from: 0,
-            to: 90,
+            from: 0.into(),
+            to: 90.into(),
             arm_hold: Some(ArmSide::Left),
             arm_turn: Some(ArmSide::Right),
             grasp_hold: Some([0.1, 0.2]),
             grasp_turn: Some([0.3, 0.4]),
             pivot: Some([0.5, 0.6]),
         };
-        assert_eq!(action(&record(&a)), a);
+        assert_eq!(action(&record(&a).unwrap()), a);
         let link1 = Action {
             hold: 0,
             link: 1,
@@ -309,6 +319,6 @@ mod tests {
             grasp_hold: None,
             ..a
         };
-        assert_eq!(action(&record(&link1)), link1);
+        assert_eq!(action(&record(&link1).unwrap()), link1);
     }
 }
