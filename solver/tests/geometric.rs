@@ -20,6 +20,8 @@
 //! walk's first move ends with, or its fold limit to exactly a fold the start
 //! has. Grippers at equal y and folds at the limit come with grid angles.
 
+mod common;
+
 use std::collections::{HashSet, VecDeque};
 use std::path::Path;
 
@@ -50,8 +52,8 @@ struct Instance {
     cell: Cell,
     g: u16,
     mode: Mode,
-    /// Degrees.
-    start: Vec<u16>,
+    /// Degrees, exact (off the grid for the off-grid runs).
+    start: Vec<Deg>,
     base: P2,
     goals: Vec<Option<u16>>,
 }
@@ -70,35 +72,41 @@ fn oracle_moves(mode: Mode, n: u16) -> Vec<(u16, u16, i8)> {
     out
 }
 
-/// One move as a written action, checked and applied by the validator.
-fn step(inst: &Instance, base: P2, angles: &[u16], (link, hold, dir): (u16, u16, i8)) -> Option<(P2, Vec<u16>)> {
+/// A state of the search: base point, angles, and "a full step has been made".
+type State = (P2, Vec<Deg>, bool);
+
+/// One move as a written action — a step, or a partial move onto the grid
+/// (common::turn) — checked and applied by the validator.
+fn step(inst: &Instance, (base, angles, stepped): &State, (link, hold, dir): (u16, u16, i8)) -> Option<State> {
+    let milli: Vec<i64> = angles.iter().map(|a| i64::from(a.milli())).collect();
+    let g = i64::from(inst.g) * 1000;
+    let (amount, full) = common::turn(
+        g,
+        &milli,
+        usize::from(link),
+        usize::from(hold),
+        i64::from(dir),
+        *stepped,
+    )?;
     let from = angles[usize::from(link) - 1];
-    let to = (i32::from(from) + i32::from(dir) * i32::from(inst.g)).rem_euclid(360) as u16;
     let action = Action {
         step: 1,
         link,
         hold,
-        from: from.into(),
-        to: to.into(),
+        from,
+        to: Deg::from_milli(i64::from(from.milli()) + amount),
         ..Action::default()
     };
-    let deg: Vec<Deg> = angles.iter().map(|&a| a.into()).collect();
-    let (base, after) = geometric_step(inst.g, &inst.object, &inst.cell, base, &deg, &action).ok()?;
-    Some((
-        base,
-        after
-            .iter()
-            .map(|a| a.as_whole().expect("grid steps stay whole"))
-            .collect(),
-    ))
+    let (base, after) = geometric_step(inst.g, &inst.object, &inst.cell, *base, angles, &action).ok()?;
+    Some((base, after, *stepped || full))
 }
 
-fn key(base: P2, angles: &[u16]) -> (Vec<u16>, [i64; 2]) {
-    (angles.to_vec(), base.map(|x| (x * 1e7).round() as i64))
+fn key((base, angles, stepped): &State) -> (Vec<Deg>, bool, [i64; 2]) {
+    (angles.clone(), *stepped, base.map(|x| (x * 1e7).round() as i64))
 }
 
-fn goal_met(goals: &[Option<u16>], angles: &[u16]) -> bool {
-    goals.iter().zip(angles).all(|(g, a)| g.is_none_or(|g| g == *a))
+fn goal_met(goals: &[Option<u16>], angles: &[Deg]) -> bool {
+    goals.iter().zip(angles).all(|(g, a)| g.is_none_or(|g| *a == g))
 }
 
 #[derive(Debug, PartialEq)]
@@ -114,11 +122,12 @@ fn bfs(inst: &Instance, max_depth: usize, budget: usize) -> Oracle {
     let moves = oracle_moves(inst.mode, inst.start.len() as u16);
     let mut seen = HashSet::new();
     let mut queue = VecDeque::new();
-    seen.insert(key(inst.base, &inst.start));
-    queue.push_back((inst.base, inst.start.clone(), 0usize));
+    let first: State = (inst.base, inst.start.clone(), false);
+    seen.insert(key(&first));
+    queue.push_back((first, 0usize));
     let mut cut = false;
-    while let Some((base, angles, d)) = queue.pop_front() {
-        if goal_met(&inst.goals, &angles) {
+    while let Some((s, d)) = queue.pop_front() {
+        if goal_met(&inst.goals, &s.1) {
             return Oracle::Length(d);
         }
         if d == max_depth {
@@ -126,12 +135,12 @@ fn bfs(inst: &Instance, max_depth: usize, budget: usize) -> Oracle {
             continue;
         }
         for &mv in &moves {
-            if let Some((b, a)) = step(inst, base, &angles, mv) {
-                if seen.insert(key(b, &a)) {
+            if let Some(next) = step(inst, &s, mv) {
+                if seen.insert(key(&next)) {
                     if seen.len() > budget {
                         return Oracle::Undecided;
                     }
-                    queue.push_back((b, a, d + 1));
+                    queue.push_back((next, d + 1));
                 }
             }
         }
@@ -143,7 +152,7 @@ fn bfs(inst: &Instance, max_depth: usize, budget: usize) -> Oracle {
     }
 }
 
-fn state_margin(o: &ObjectModel, c: &Cell, base: P2, deg: &[u16]) -> f64 {
+fn state_margin(o: &ObjectModel, c: &Cell, base: P2, deg: &[Deg]) -> f64 {
     let pts = joint_points(o, base, deg);
     let rects: Vec<[P2; 4]> = pts.windows(2).map(|w| link_corners(w[0], w[1], o.thickness)).collect();
     margin(c, rects.iter().flatten())
@@ -151,7 +160,7 @@ fn state_margin(o: &ObjectModel, c: &Cell, base: P2, deg: &[u16]) -> f64 {
 
 /// Moves `base` so that the state's margin to table edge `edge` (0: x min, 1: x max,
 /// 2: y min, 3: y max) is exactly `m`.
-fn at_margin(o: &ObjectModel, c: &Cell, base: P2, deg: &[u16], edge: usize, m: f64) -> P2 {
+fn at_margin(o: &ObjectModel, c: &Cell, base: P2, deg: &[Deg], edge: usize, m: f64) -> P2 {
     let pts = joint_points(o, base, deg);
     let corners: Vec<P2> = pts
         .windows(2)
@@ -169,13 +178,36 @@ fn at_margin(o: &ObjectModel, c: &Cell, base: P2, deg: &[u16], edge: usize, m: f
     b
 }
 
-fn generate(rng: &mut Rng, object: &ObjectModel, g: u16, mode: Mode) -> Option<Instance> {
+/// A person's turn of a random link about its joint (link 1: the whole object),
+/// by an arbitrary amount: 1 m°, half a step, one m° short of a step, or uniform.
+fn disturb(rng: &mut Rng, start: &mut [Deg], g: u16) {
+    let g = i64::from(g) * 1000;
+    let sign = if rng.below(2) == 0 { 1 } else { -1 };
+    let amount = sign
+        * match rng.below(4) {
+            0 => 1,
+            1 => g / 2,
+            2 => g - 1,
+            _ => 1 + rng.below((g - 1) as usize) as i64,
+        };
+    let k = rng.below(start.len());
+    for a in &mut start[k..] {
+        *a = Deg::from_milli(i64::from(a.milli()) + amount);
+    }
+}
+
+fn generate(rng: &mut Rng, object: &ObjectModel, g: u16, mode: Mode, off_grid: bool) -> Option<Instance> {
     let mut cell = baxter();
     let n = object.links();
     let k = 360 / g;
     let (lo, hi) = (cell.table_min, cell.table_max);
     let (start, mut base) = (0..2000).find_map(|_| {
-        let start: Vec<u16> = (0..n).map(|_| rng.below(usize::from(k)) as u16 * g).collect();
+        let mut start: Vec<Deg> = (0..n)
+            .map(|_| Deg::whole(rng.below(usize::from(k)) as u16 * g))
+            .collect();
+        if off_grid {
+            disturb(rng, &mut start, g);
+        }
         let base = [
             lo[0] + rng.uniform() * (hi[0] - lo[0]),
             lo[1] + rng.uniform() * (hi[1] - lo[1]),
@@ -204,33 +236,35 @@ fn generate(rng: &mut Rng, object: &ObjectModel, g: u16, mode: Mode) -> Option<I
     // The goal: a short random walk of moves the validator accepts.
     let length = 1 + rng.below(if n >= 7 { 2 } else { 3 });
     let moves = oracle_moves(mode, n as u16);
-    let (mut b, mut a) = (base, start.clone());
+    let mut s: State = (base, start.clone(), false);
     for i in 0..length {
         let next: Vec<_> = moves
             .iter()
-            .filter_map(|&mv| step(&inst, b, &a, mv).map(|s| (mv, s)))
+            .filter_map(|&mv| step(&inst, &s, mv).map(|s| (mv, s)))
             .collect();
         if next.is_empty() {
             break;
         }
-        let (mv, s) = next[rng.below(next.len())].clone();
+        let (mv, after) = next[rng.below(next.len())].clone();
+        let s_after = after;
         if i == 0 && rng.below(8) == 0 && mv.1 >= 1 && usize::from(mv.1) <= n {
             // Gripper spacing exactly as the first move ends it (hold grasp to turn grasp).
             let (link, hold) = (usize::from(mv.0), usize::from(mv.1));
-            let pts = joint_points(object, s.0, &s.1);
+            let pts = joint_points(object, s_after.0, &s_after.1);
             let pivot = if hold < link { pts[link - 1] } else { pts[link] };
             let other = if hold < link { pts[hold - 1] } else { pts[hold] };
             let h = hold_grasp(pivot, other, object.lengths[hold - 1]);
             cell.min_gripper_spacing = dist(midpoint(pts[link - 1], pts[link]), h);
         }
-        (b, a) = s;
+        s = s_after;
     }
+    let a = s.1;
     if rng.below(8) == 0 && n >= 2 {
         // The fold limit exactly at the start's largest fold (if below 180°).
         let fold = (1..n)
             .map(|i| {
-                let d = (i32::from(start[i]) - i32::from(start[i - 1])).rem_euclid(360);
-                f64::from(d.min(360 - d))
+                let d = (start[i].degrees() - start[i - 1].degrees()).rem_euclid(360.0);
+                d.min(360.0 - d)
             })
             .fold(0.0, f64::max);
         if fold > 0.0 && fold < 180.0 {
@@ -239,19 +273,27 @@ fn generate(rng: &mut Rng, object: &ObjectModel, g: u16, mode: Mode) -> Option<I
     }
     inst.cell = cell;
     let partial = rng.below(3) == 0;
+    // Goals on grid angles only (a walk that leaves a link off the grid sets no goal there).
+    let on_grid = |x: Deg| x.as_whole().filter(|d| d % g == 0);
     inst.goals = a
         .iter()
-        .map(|&x| (!partial || rng.below(2) == 0).then_some(x))
+        .map(|&x| on_grid(x).filter(|_| !partial || rng.below(2) == 0))
         .collect();
     if inst.goals.iter().all(Option::is_none) {
-        inst.goals[n - 1] = Some(a[n - 1]);
+        // The walk left every link off the grid: the last link to the grid angle below it.
+        let below = (a[n - 1].milli() / (u32::from(g) * 1000)) as u16 * g;
+        inst.goals[n - 1] = Some(below);
     }
     Some(inst)
 }
 
 /// Plans one instance and holds the answer against the oracle; the outcome's name.
 fn check(inst: &Instance) -> Result<&'static str, String> {
-    let p = Problem::from_degrees(inst.g, &inst.start, &inst.goals).unwrap();
+    let n = inst.start.len();
+    let p = Problem::from_degrees(inst.g, &vec![0; n], &inst.goals)
+        .unwrap()
+        .with_start(&inst.start)
+        .unwrap();
     let space = GeoSpace::new(&p, inst.mode, &inst.object, &inst.cell);
     let limits = SearchLimits {
         max_expansions: 200_000,
@@ -270,7 +312,7 @@ fn check(inst: &Instance) -> Result<&'static str, String> {
                     .edge_clearance
                     .min(state_margin(&inst.object, &inst.cell, inst.base, &inst.start));
             for (i, (_, _, s)) in steps.iter().enumerate() {
-                let m = state_margin(&inst.object, &inst.cell, s.base(), &p.degrees(&s.angles.steps));
+                let m = state_margin(&inst.object, &inst.cell, s.base(), &s.angles.degrees(inst.g));
                 if m < required - 1e-9 {
                     return Err(format!("state {} has margin {m}, below {required}", i + 1));
                 }
@@ -302,7 +344,7 @@ fn check(inst: &Instance) -> Result<&'static str, String> {
 }
 
 /// `instances` per object × granularity × mode; panics with every disagreement.
-fn run(objects: &[&str], instances: usize, seed: u64) {
+fn run(objects: &[&str], instances: usize, seed: u64, off_grid: bool) {
     let mut rng = Rng::new(seed);
     let mut outcomes: std::collections::BTreeMap<&str, usize> = Default::default();
     let mut failures = Vec::new();
@@ -311,7 +353,7 @@ fn run(objects: &[&str], instances: usize, seed: u64) {
         for g in [90, 45, 30] {
             for mode in Mode::ALL {
                 for _ in 0..instances {
-                    let Some(inst) = generate(&mut rng, &object, g, mode) else {
+                    let Some(inst) = generate(&mut rng, &object, g, mode, off_grid) else {
                         *outcomes.entry("no valid start generated").or_default() += 1;
                         continue;
                     };
@@ -335,28 +377,48 @@ fn run(objects: &[&str], instances: usize, seed: u64) {
     );
     let compared = outcomes.get("same length").copied().unwrap_or(0);
     let total: usize = outcomes.values().sum();
+    // Off the grid, goals of walks that end off the grid are often out of reach:
+    // fewer lengths to compare, but each "no plan" confirmed by the oracle.
+    let confirmed = outcomes.get("no plan, confirmed").copied().unwrap_or(0);
+    let (share, decided) = if off_grid { (5, 9) } else { (7, 0) };
     assert!(
-        compared * 10 >= total * 7,
+        compared * 10 >= total * share && (compared + confirmed) * 10 >= total * decided,
         "too few instances compared on length: {outcomes:?}"
     );
 }
 
 #[test]
 fn three_by_forty_plans_are_shortest() {
-    run(&["3x40"], 60, 1);
+    run(&["3x40"], 60, 1, false);
 }
 
 #[test]
 fn four_link_plans_are_shortest() {
-    run(&["4x25"], 60, 2);
+    run(&["4x25"], 60, 2, false);
 }
 
 #[test]
 fn five_link_plans_are_shortest() {
-    run(&["5-link"], 60, 3);
+    run(&["5-link"], 60, 3, false);
 }
 
 #[test]
 fn seven_link_plans_are_shortest() {
-    run(&["7x20"], 40, 4);
+    run(&["7x20"], 40, 4, false);
+}
+
+/// Issue 15 §1: starts a person left off the grid, plans with partial moves.
+#[test]
+fn off_grid_three_by_forty_plans_are_shortest() {
+    run(&["3x40"], 60, 11, true);
+}
+
+#[test]
+fn off_grid_four_link_plans_are_shortest() {
+    run(&["4x25"], 60, 12, true);
+}
+
+#[test]
+fn off_grid_five_link_plans_are_shortest() {
+    run(&["5-link"], 40, 13, true);
 }
