@@ -540,7 +540,7 @@ const TIMED_WITHIN_NS: u64 = 50_000_000;
 
 /// Hands a request to the worker pool.
 fn start(pool: &mut Pool, s: &Send) -> Result<InFlight> {
-    tracing::info!(request = s.id, from = ?s.problem.degrees(&s.problem.initial), backend = ?s.backend, geometry = s.geometry, "plan requested");
+    tracing::info!(request = s.id, from = ?s.problem.start_deg().iter().map(ToString::to_string).collect::<Vec<_>>(), backend = ?s.backend, geometry = s.geometry, "plan requested");
     Ok(pool.start(
         s.id,
         |r| s.fill(r),

@@ -84,8 +84,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
     let cam = &loaded.settings.camera;
     let rate = opts.rate_hz.unwrap_or(cam.rate_hz);
     anyhow::ensure!(rate.is_finite() && rate > 0.0, "--rate-hz must be positive, got {rate}");
-    let g = loaded.problem.granularity;
-    let start: Vec<u16> = loaded.problem.initial.iter().map(|s| s * g).collect();
+    let start = loaded.problem.start_deg();
     let mut world = World::new(loaded.object.clone(), loaded.cell.object_base, &start);
     let scenario = match &cam.scenario {
         Some(p) => Scenario::load(p, world.angles.len()).map_err(anyhow::Error::msg)?,

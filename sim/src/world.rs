@@ -19,11 +19,12 @@ pub struct World {
 }
 
 impl World {
-    pub fn new(object: ObjectModel, base: P2, angles_deg: &[u16]) -> Self {
+    /// Angles in degrees: grid degrees (`u16`), exact ones (`Deg`) or any real.
+    pub fn new<A: Copy + Into<f64>>(object: ObjectModel, base: P2, angles_deg: &[A]) -> Self {
         Self {
             object,
             base,
-            angles: angles_deg.iter().map(|&a| f64::from(a)).collect(),
+            angles: angles_deg.iter().map(|&a| a.into()).collect(),
         }
     }
 

@@ -135,13 +135,15 @@ pub fn render_titled(plan: &Plan, object: Option<&ObjectModel>, cell: Option<&Ce
                 }
             }
             let dir = if a.direction(plan.granularity) > 0 { "+" } else { "−" };
+            // The turn as made: one step, or a partial move onto the grid.
+            let amount = crate::model::Deg::from_milli(i64::from(a.turned_milli().unsigned_abs()));
+            let partial = if a.is_partial(plan.granularity) { " (onto the grid)" } else { "" };
             let below = map(lo).1.min(oy + PANEL + 6.0) + 14.0;
             let _ = writeln!(
                 s,
-                r#"<text x="{:.1}" y="{below:.1}">next: link {} {dir}{}° holding {}</text>"#,
+                r#"<text x="{:.1}" y="{below:.1}">next: link {} {dir}{amount}° holding {}{partial}</text>"#,
                 ox + PAD,
                 a.link,
-                plan.granularity,
                 a.hold
             );
         }

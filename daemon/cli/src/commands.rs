@@ -21,7 +21,7 @@ use anyhow::{Context, Result};
 use artic_solver::consistency::{self, Report, Violation};
 use artic_solver::geometry::{self, Cell, ObjectModel};
 use artic_solver::kb::{KbFormat, KnowledgeBase};
-use artic_solver::model::{Mode, Problem};
+use artic_solver::model::{Deg, Mode, Problem};
 use artic_solver::plan::{read_plan, PlanFormat};
 use artic_solver::validate;
 use clap::{Parser, Subcommand};
@@ -265,9 +265,9 @@ fn load_geometry(args: &GeometryArgs) -> Result<(ObjectModel, Cell, [f64; 2])> {
 fn geometric_violations(problem: &Problem, args: &GeometryArgs) -> Result<Vec<Violation>> {
     let (object, cell, base) = load_geometry(args)?;
     object.fits(problem.links()).map_err(anyhow::Error::msg)?;
-    let mut configurations = vec![("initial", problem.degrees(&problem.initial))];
+    let mut configurations = vec![("initial", problem.start_deg())];
     if let Some(goal) = problem.goals.iter().copied().collect::<Option<Vec<u16>>>() {
-        configurations.push(("goal", problem.degrees(&goal)));
+        configurations.push(("goal", problem.degrees(&goal).into_iter().map(Deg::whole).collect()));
     }
     let mut out = Vec::new();
     for (which, angles) in configurations {

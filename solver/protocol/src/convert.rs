@@ -157,6 +157,10 @@ impl ReplyStatus {
 pub fn fill_request(r: &mut PlanRequest, problem: &Problem, mode: Mode) {
     let n = problem.links();
     assert!(n <= MAX_LINKS, "{n} links exceed the protocol's {MAX_LINKS}");
+    assert!(
+        problem.off_grid.is_none(),
+        "protocol version {PROTOCOL_VERSION} carries starts on the grid only"
+    );
     r.version = PROTOCOL_VERSION;
     r.mode = mode_code(mode);
     r.granularity = problem.granularity;

@@ -304,7 +304,7 @@ impl Settings {
         // forward mode, where the base stays put, every rule at that base).
         let base = cell.object_base;
         let mut invalid: Vec<String> =
-            artic_solver::geometry::check_configuration(&object, &cell, base, &problem.degrees(&problem.initial))
+            artic_solver::geometry::check_configuration(&object, &cell, base, &problem.start_deg())
                 .into_iter()
                 .map(|v| format!("the start violates {}: {}", v.rule, v.message))
                 .collect();
