@@ -66,7 +66,7 @@ pub struct KnowledgeBase {
     /// an off-grid start (docs/geometry.md). Any millidegree; the granularity
     /// still defines the grid.
     #[serde(default, skip_serializing_if = "BTreeSet::is_empty")]
-    pub off_grid: BTreeSet<(i64, crate::model::Deg)>,
+    pub off_grid: BTreeSet<(i64, crate::angle::Deg)>,
     /// `goal(J,A)` atoms (`:- not hasAngle(J,A,timemax).` in the CAP instances).
     #[serde(default)]
     pub goals: BTreeSet<(i64, i64)>,

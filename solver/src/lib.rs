@@ -3,6 +3,7 @@
 //! - [`kb`] and [`parse`]: the Knowledge Base (paper §4.1), read and written in the
 //!   paper's ASP fact format, the CAP benchmark variant, JSON and TOML;
 //! - [`consistency`]: the Consistency Checking module (§4.2), rules c1a…c14 plus k1…k6;
+//! - [`angle`]: exact angles (millidegrees), the lowest layer;
 //! - [`model`]: configurations, manipulation modes (forward, backward, both) and moves;
 //! - [`exact`]: shortest plans in closed form (the Action Planner, §4.3, without search);
 //! - [`search`]: A* with admissible heuristics, budgets and pluggable constraints;
@@ -19,6 +20,7 @@
 //! No async, no IPC, no clocks: everything here is testable with plain unit and
 //! property tests.
 
+pub mod angle;
 #[cfg(feature = "clingo")]
 pub mod asp;
 pub mod consistency;

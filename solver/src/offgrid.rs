@@ -30,6 +30,7 @@
 
 use smallvec::SmallVec;
 
+pub use crate::angle::grid_milli;
 use crate::model::{Deg, Mode, Move, Problem};
 use crate::search::{SearchError, SearchLimits, SearchSpace};
 
@@ -169,11 +170,6 @@ impl Angles {
                 .enumerate()
                 .all(|(i, goal)| goal.is_none() || self.offset(i) == 0)
     }
-}
-
-/// One grid step, millidegrees.
-pub fn grid_milli(g: u16) -> u32 {
-    u32::from(g) * Deg::MILLI
 }
 
 /// The start of `problem` in the off-grid model: its off-grid angles, or its grid start.

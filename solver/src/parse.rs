@@ -578,7 +578,7 @@ impl Evaluator<'_> {
                             ),
                         );
                     }
-                    let a = crate::model::Deg::parse(d).map_err(|m| ParseError {
+                    let a = crate::angle::Deg::parse(d).map_err(|m| ParseError {
                         origin: self.origin.to_string(),
                         line: p.line,
                         column: p.column,

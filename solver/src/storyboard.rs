@@ -137,7 +137,11 @@ pub fn render_titled(plan: &Plan, object: Option<&ObjectModel>, cell: Option<&Ce
             let dir = if a.direction(plan.granularity) > 0 { "+" } else { "−" };
             // The turn as made: one step, or a partial move onto the grid.
             let amount = crate::model::Deg::from_milli(i64::from(a.turned_milli().unsigned_abs()));
-            let partial = if a.is_partial(plan.granularity) { " (onto the grid)" } else { "" };
+            let partial = if a.is_partial(plan.granularity) {
+                " (onto the grid)"
+            } else {
+                ""
+            };
             let below = map(lo).1.min(oy + PANEL + 6.0) + 14.0;
             let _ = writeln!(
                 s,
