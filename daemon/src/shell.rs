@@ -324,7 +324,9 @@ impl Core<'_> {
         };
         if let Some(cfg) = sup.last_seen() {
             st.links = cfg.len() as u16;
-            st.config_deg[..cfg.len()].copy_from_slice(cfg);
+            for (slot, a) in st.config_mdeg.iter_mut().zip(cfg) {
+                *slot = u32::from(*a) * 1000;
+            }
         }
         st.cause_len = proto::write_reason(&mut st.last_replan_cause, sup.last_replan_cause());
         ports.status_tx.send_with(|s| *s = st)?;
@@ -347,17 +349,6 @@ impl Core<'_> {
                 action,
                 timeout_ms,
             } => {
-                let record = match convert::record(&action) {
-                    Ok(record) => record,
-                    Err(why) => {
-                        tracing::warn!(command = id, plan, step = action.step, reason = %why, "arm command blocked");
-                        events.push_back(Event::CommandBlocked {
-                            command: id,
-                            reason: why,
-                        });
-                        return Ok(());
-                    }
-                };
                 if let Err(why) = self.guard.start(id, &action, self.perceiver.seen()) {
                     tracing::warn!(command = id, plan, step = action.step, reason = %why, "arm command blocked");
                     events.push_back(Event::CommandBlocked {
@@ -372,7 +363,7 @@ impl Core<'_> {
                     c.plan_id = plan;
                     c.issued_ns = proto::monotonic_ns();
                     c.timeout_ms = timeout_ms.min(u64::from(u32::MAX)) as u32;
-                    c.action = record;
+                    c.action = convert::record(&action);
                 })?;
                 tracing::info!(
                     command = id,

@@ -3,7 +3,7 @@
 
 A camera node written in Python does what this example does: open the
 `artic/v1/tag_poses` service with artic's payload type (a ctypes mirror of
-`artic.TagPoseFrame.v1`, layout in docs/ipc.md), loan a sample in shared memory,
+`artic.TagPoseFrame.v2`, layout in docs/ipc.md), loan a sample in shared memory,
 write the frame in place, send it, and notify the service's event so the
 supervisor wakes at once.
 
@@ -23,7 +23,7 @@ import time
 
 import iceoryx2 as iox2
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
 MAX_LINKS = 64
 SERVICE = "artic/v1/tag_poses"
 
@@ -39,7 +39,7 @@ class TagPose(ctypes.Structure):
 
     @staticmethod
     def type_name() -> str:
-        return "artic.TagPose.v1"
+        return "artic.TagPose.v2"
 
 
 class TagPoseFrame(ctypes.Structure):
@@ -54,7 +54,7 @@ class TagPoseFrame(ctypes.Structure):
 
     @staticmethod
     def type_name() -> str:
-        return "artic.TagPoseFrame.v1"
+        return "artic.TagPoseFrame.v2"
 
 
 assert ctypes.sizeof(TagPose) == 64 and ctypes.alignment(TagPose) == 8
@@ -76,7 +76,7 @@ def chain(base, yaws_deg, length=0.20, thickness=0.03):
 
 # Each malformed kind artic must drop (and count), as an edit of a valid frame.
 MALFORMED = {
-    "version": lambda f: setattr(f, "version", 2),
+    "version": lambda f: setattr(f, "version", 1),
     "count": lambda f: setattr(f, "count", MAX_LINKS + 1),
     "non_finite": lambda f: f.tags[1].position.__setitem__(0, float("nan")),
     "quaternion": lambda f: f.tags[0].orientation.__setitem__(3, 2.0),

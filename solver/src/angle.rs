@@ -16,8 +16,16 @@ pub fn grid_milli(g: u16) -> u32 {
 /// ([`crate::offgrid`]) and the partial moves from it carry any millidegree.
 /// Written (JSON, KB) as an integer when whole (`270`), else as a decimal
 /// number with at most three decimals (`37.5`), so grid plans read as before.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Clone, Copy, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Deg(u32);
+
+/// As written (`270`, `37.5`): logs and messages print configurations as
+/// `[90, 180, 217.5]`, the same text as for grid degrees.
+impl fmt::Debug for Deg {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Display::fmt(self, f)
+    }
+}
 
 impl Deg {
     /// Millidegrees per degree.
@@ -46,9 +54,7 @@ impl Deg {
 
     /// The angle in whole degrees, when it is one.
     pub fn as_whole(self) -> Option<u16> {
-        self.0
-            .is_multiple_of(Self::MILLI)
-            .then(|| (self.0 / Self::MILLI) as u16)
+        self.0.is_multiple_of(Self::MILLI).then_some((self.0 / Self::MILLI) as u16)
     }
 
     pub fn degrees(self) -> f64 {

@@ -263,11 +263,11 @@ fn malformed_plan_requests_are_answered_invalid_and_counted() {
     wait_idle(&mut pool, 1);
     let problem = figure4();
     let cases: Vec<(&str, Edit<PlanRequest>)> = vec![
-        ("version", Box::new(|r| r.version = 2)),
+        ("version", Box::new(|r| r.version = 1)),
         ("mode", Box::new(|r| r.mode = 9)),
         ("granularity", Box::new(|r| r.granularity = 7)),
         ("capacity", Box::new(|r| r.links = 65)),
-        ("start_deg", Box::new(|r| r.start_deg[0] = 45)),
+        ("start_mdeg", Box::new(|r| r.start_mdeg[0] = 360_000)),
         ("base", Box::new(|r| r.base[0] = f64::NAN)),
     ];
     for (i, (what, edit)) in cases.iter().enumerate() {
@@ -315,8 +315,8 @@ fn command(id: u64, from: u16, to: u16) -> impl Fn(&mut ArmCommand) {
             step: 1,
             link: 4,
             hold: 3,
-            from_deg: from,
-            to_deg: to,
+            from_mdeg: u32::from(from) * 1000,
+            to_mdeg: u32::from(to) * 1000,
             ..Default::default()
         };
     }

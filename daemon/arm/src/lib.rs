@@ -72,10 +72,5 @@ pub trait ArmDriver {
 
 /// The signed rotation of an action (the short way from `from` to `to`), degrees.
 pub fn signed_delta(a: &Action) -> f64 {
-    let d = (f64::from(a.to) - f64::from(a.from)).rem_euclid(360.0);
-    if d > 180.0 {
-        d - 360.0
-    } else {
-        d
-    }
+    f64::from(a.turned_milli()) / f64::from(artic_solver::model::Deg::MILLI)
 }

@@ -138,8 +138,8 @@ pub fn run(
                             command = cmd.command_id,
                             step = cmd.action.step,
                             link = cmd.action.link,
-                            from = cmd.action.from_deg,
-                            to = cmd.action.to_deg,
+                            from = %action.from,
+                            to = %action.to,
                             "executing"
                         );
                         send(&fb, cmd.command_id, feedback::ACCEPTED, failure::NONE, 0.0, 0.0, "")?;

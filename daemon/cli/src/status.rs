@@ -13,6 +13,7 @@ use anyhow::{Context, Result};
 use artic_protocol::check;
 use artic_protocol::protocol::{monotonic_ns, qos, read_reason, service, SupervisorStatus};
 use artic_runtime::bus::Bus;
+use artic_solver::model::Deg;
 
 use crate::exit;
 use artic_protocol::supervisor::{state_name, FaultKind};
@@ -32,7 +33,10 @@ pub struct StatusArgs {
 
 fn describe(s: &SupervisorStatus, json: bool) -> String {
     let state = state_name(s.state).unwrap_or("unknown");
-    let cfg = &s.config_deg[..usize::from(s.links)];
+    let cfg: Vec<Deg> = s.config_mdeg[..usize::from(s.links)]
+        .iter()
+        .map(|&m| Deg::from_milli(i64::from(m)))
+        .collect();
     let cause = read_reason(&s.last_replan_cause, s.cause_len);
     let age_ms = monotonic_ns().saturating_sub(s.time_ns) as f64 / 1e6;
     let fault = FaultKind::from_code(s.fault).map(FaultKind::describe);
@@ -95,7 +99,7 @@ pub fn status(args: &StatusArgs) -> Result<u8> {
         while let Some(s) = rx.receive()? {
             if check::supervisor_status(&s).is_ok() {
                 let changed = last.is_none_or(|l| {
-                    (l.state, l.step, l.replans, l.config_deg) != (s.state, s.step, s.replans, s.config_deg)
+                    (l.state, l.step, l.replans, l.config_mdeg) != (s.state, s.step, s.replans, s.config_mdeg)
                 });
                 if args.watch && changed {
                     println!("{}\n", describe(&s, args.json));

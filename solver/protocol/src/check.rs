@@ -276,7 +276,10 @@ pub fn plan_request(r: &PlanRequest) -> Result<(), Reject> {
         format!("{g} does not divide 360")
     })?;
     for i in 0..n {
-        angle("start_deg", i, r.start_deg[i], g)?;
+        let m = r.start_mdeg[i];
+        field(m < 360_000, "start_mdeg", || {
+            format!("link {}: {m} m° is not below 360 000 (360°)", i + 1)
+        })?;
         if r.goal_deg[i] != NO_GOAL {
             angle("goal_deg", i, r.goal_deg[i], g)?;
         }
@@ -292,8 +295,8 @@ fn action(a: &ActionRecord, index: usize, links: usize) -> Result<(), Reject> {
     field(a.side <= 1, "action.side", || {
         format!("action {index}: side code {}", a.side)
     })?;
-    field(a.from_deg < 360 && a.to_deg < 360, "action.angle", || {
-        format!("action {index}: angle ≥ 360")
+    field(a.from_mdeg < 360_000 && a.to_mdeg < 360_000, "action.angle", || {
+        format!("action {index}: angle ≥ 360°")
     })?;
     field(a.has_execution <= 1, "action.has_execution", || {
         format!("action {index}: flag {}", a.has_execution)
@@ -449,7 +452,7 @@ mod tests {
     fn each_malformed_frame_is_named() {
         assert_eq!(frame(&good_frame(5), &FrameLimits::new(5), NOW).unwrap().len(), 5);
         let cases: Vec<(RejectKind, Edit<TagPoseFrame>)> = vec![
-            (RejectKind::Version, Box::new(|f| f.version = 2)),
+            (RejectKind::Version, Box::new(|f| f.version = 1)),
             (RejectKind::Count, Box::new(|f| f.count = 65)),
             (RejectKind::NonFinite, Box::new(|f| f.tags[1].position[0] = f64::NAN)),
             (
@@ -501,7 +504,8 @@ mod tests {
             links: 2,
             ..Default::default()
         };
-        r.start_deg[..2].copy_from_slice(&[90, 180]);
+        // Link 2 off the grid: any millidegree is a start.
+        r.start_mdeg[..2].copy_from_slice(&[90_000, 217_500]);
         r
     }
 
@@ -519,7 +523,7 @@ mod tests {
             ("count", Box::new(|r| r.links = 0)),
             ("count", Box::new(|r| r.links = 65)),
             ("granularity", Box::new(|r| r.granularity = 7)),
-            ("start_deg", Box::new(|r| r.start_deg[1] = 45)),
+            ("start_mdeg", Box::new(|r| r.start_mdeg[1] = 360_000)),
             ("goal_deg", Box::new(|r| r.goal_deg[0] = 360)),
             ("base", Box::new(|r| r.base[1] = f64::NAN)),
         ];
@@ -543,7 +547,7 @@ mod tests {
             step: 1,
             link: 2,
             hold: 1,
-            to_deg: 90,
+            to_mdeg: 90_000,
             ..Default::default()
         };
         assert_eq!(plan_reply(&reply, 2), Ok(()));
@@ -618,7 +622,7 @@ mod tests {
         #![proptest_config(ProptestConfig::with_cases(500))]
         /// Random bytes in any payload: the checks return, never panic.
         #[test]
-        fn random_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 17000)) {
+        fn random_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 19000)) {
             let _ = frame(&bytes_of::<TagPoseFrame>(&bytes), &FrameLimits::new(64), NOW);
             let _ = plan_request(&bytes_of::<PlanRequest>(&bytes));
             let _ = plan_reply(&bytes_of::<PlanReply>(&bytes), 64);

@@ -62,33 +62,23 @@ pub fn side_of(code: u8) -> Side {
     }
 }
 
-/// One plan action as a protocol record; an error for a partial move (its
-/// angles are not whole degrees, and this protocol version carries whole degrees).
-pub fn record(a: &Action) -> Result<ActionRecord, String> {
-    let whole = |d: Deg| {
-        d.as_whole().ok_or_else(|| {
-            format!(
-                "step {}: link {} turns from {}° to {}°, a partial move from off the grid, which protocol \
-                 version {PROTOCOL_VERSION} (whole degrees) cannot carry",
-                a.step, a.link, a.from, a.to
-            )
-        })
-    };
-    Ok(ActionRecord {
+/// One plan action as a protocol record (angles exact, in millidegrees).
+pub fn record(a: &Action) -> ActionRecord {
+    ActionRecord {
         step: a.step as u16,
         link: a.link,
         hold: a.hold,
-        from_deg: whole(a.from)?,
-        to_deg: whole(a.to)?,
+        from_mdeg: a.from.milli(),
+        to_mdeg: a.to.milli(),
         side: side_code(a),
         has_execution: u8::from(a.arm_turn.is_some()),
         arm_hold: arm_code(a.arm_hold),
         arm_turn: arm_code(a.arm_turn),
-        _pad: [0; 2],
+        _pad: [0; 6],
         grasp_hold: a.grasp_hold.unwrap_or_default(),
         grasp_turn: a.grasp_turn.unwrap_or_default(),
         pivot: a.pivot.unwrap_or_default(),
-    })
+    }
 }
 
 /// A protocol record as a plan action.
@@ -98,8 +88,8 @@ pub fn action(r: &ActionRecord) -> Action {
         step: usize::from(r.step),
         link: r.link,
         hold: r.hold,
-        from: r.from_deg.into(),
-        to: r.to_deg.into(),
+        from: Deg::from_milli(i64::from(r.from_mdeg)),
+        to: Deg::from_milli(i64::from(r.to_mdeg)),
         arm_hold: if exec { arm_of(r.arm_hold) } else { None },
         arm_turn: if exec { arm_of(r.arm_turn) } else { None },
         grasp_hold: (exec && r.arm_hold != arm::NONE).then_some(r.grasp_hold),
@@ -157,17 +147,14 @@ impl ReplyStatus {
 pub fn fill_request(r: &mut PlanRequest, problem: &Problem, mode: Mode) {
     let n = problem.links();
     assert!(n <= MAX_LINKS, "{n} links exceed the protocol's {MAX_LINKS}");
-    assert!(
-        problem.off_grid.is_none(),
-        "protocol version {PROTOCOL_VERSION} carries starts on the grid only"
-    );
     r.version = PROTOCOL_VERSION;
     r.mode = mode_code(mode);
     r.granularity = problem.granularity;
     r.links = n as u16;
     let g = problem.granularity;
+    let start = problem.start_deg();
     for i in 0..MAX_LINKS {
-        r.start_deg[i] = problem.initial.get(i).map_or(0, |&s| s * g);
+        r.start_mdeg[i] = start.get(i).map_or(0, |d| d.milli());
         r.goal_deg[i] = problem.goals.get(i).copied().flatten().map_or(NO_GOAL, |s| s * g);
     }
 }
@@ -190,7 +177,13 @@ pub struct PlanQuery {
 pub fn plan_query(r: &PlanRequest) -> Result<PlanQuery, String> {
     let n = usize::from(r.links);
     let goals: Vec<Option<u16>> = r.goal_deg[..n].iter().map(|&g| (g != NO_GOAL).then_some(g)).collect();
-    let problem = Problem::from_degrees(r.granularity, &r.start_deg[..n], &goals).map_err(|e| e.to_string())?;
+    let start: Vec<Deg> = r.start_mdeg[..n]
+        .iter()
+        .map(|&m| Deg::from_milli(i64::from(m)))
+        .collect();
+    let problem = Problem::from_degrees(r.granularity, &vec![0; n], &goals)
+        .and_then(|p| p.with_start(&start))
+        .map_err(|e| e.to_string())?;
     let mode = mode_of(r.mode).ok_or_else(|| format!("unknown mode code {}", r.mode))?;
     let backend = match r.backend {
         backend::NATIVE => Backend::Native,
@@ -241,7 +234,7 @@ pub fn fill_reply(reply: &mut PlanReply, plan: &Plan) -> Result<(), String> {
     reply.length = plan.actions.len() as u32;
     reply.motions = plan.arm_motions() as u32;
     for (slot, a) in reply.actions.iter_mut().zip(&plan.actions) {
-        *slot = record(a)?;
+        *slot = record(a);
     }
     Ok(())
 }
@@ -315,7 +308,7 @@ mod tests {
             grasp_turn: Some([0.3, 0.4]),
             pivot: Some([0.5, 0.6]),
         };
-        assert_eq!(action(&record(&a).unwrap()), a);
+        assert_eq!(action(&record(&a)), a);
         let link1 = Action {
             hold: 0,
             link: 1,
@@ -323,6 +316,6 @@ mod tests {
             grasp_hold: None,
             ..a
         };
-        assert_eq!(action(&record(&link1).unwrap()), link1);
+        assert_eq!(action(&record(&link1)), link1);
     }
 }

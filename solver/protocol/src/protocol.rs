@@ -1,4 +1,9 @@
-//! The artic IPC protocol, version 1: every payload, service name and QoS setting.
+//! The artic IPC protocol, version 2: every payload, service name and QoS setting.
+//!
+//! Version 2 carries exact angles where a configuration may lie off the grid
+//! (millidegrees: `PlanRequest::start_mdeg`, `ActionRecord::from_mdeg`/`to_mdeg`,
+//! `SupervisorStatus::config_mdeg`); every type name ends in `.v2`
+//! (`SupervisorStatus`, whose version 1 had already grown once, in `.v3`).
 //!
 //! This module is the single source of truth; `docs/ipc.md` describes the same
 //! layout for C, C++ and Python clients, and a test (`layout` below, plus the
@@ -23,7 +28,7 @@
 use iceoryx2::prelude::ZeroCopySend;
 
 /// The protocol version carried in every payload and in every type name.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 /// Links per object a frame, request or status can carry.
 pub const MAX_LINKS: usize = 64;
 /// Actions a plan reply can carry.
@@ -126,7 +131,7 @@ pub const TAG_MISSING: u8 = 0;
 /// A link's tag is centred on the link, its x axis along the link from the
 /// link's first joint to its second.
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("artic.TagPose.v1")]
+#[type_name("artic.TagPose.v2")]
 #[repr(C)]
 pub struct TagPose {
     /// Link id, 1-based as in the knowledge base.
@@ -142,7 +147,7 @@ pub struct TagPose {
 
 /// One camera frame of tag poses.
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("artic.TagPoseFrame.v1")]
+#[type_name("artic.TagPoseFrame.v2")]
 #[repr(C)]
 pub struct TagPoseFrame {
     pub version: u32,
@@ -195,7 +200,7 @@ pub mod strategy {
 
 /// A plan request for one configuration.
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("artic.PlanRequest.v1")]
+#[type_name("artic.PlanRequest.v2")]
 #[repr(C)]
 pub struct PlanRequest {
     pub version: u32,
@@ -213,13 +218,14 @@ pub struct PlanRequest {
     pub deadline_ns: u64,
     /// Degrees per step; divides 360.
     pub granularity: u16,
-    /// Links in the chain (entries used in `start_deg` / `goal_deg`).
+    /// Links in the chain (entries used in `start_mdeg` / `goal_deg`).
     pub links: u16,
     pub _pad: [u8; 4],
     /// Joint 0 (the first joint of link 1) on the table, metres (geometry only).
     pub base: [f64; 2],
-    /// Absolute link angles at time 0, degrees, multiples of `granularity`.
-    pub start_deg: [u16; MAX_LINKS],
+    /// Absolute link angles at time 0, millidegrees (0..360 000): multiples of
+    /// `granularity` on the grid, any value for an off-grid start.
+    pub start_mdeg: [u32; MAX_LINKS],
     /// Goal angle per link, degrees, or [`NO_GOAL`].
     pub goal_deg: [u16; MAX_LINKS],
 }
@@ -238,7 +244,7 @@ impl Default for PlanRequest {
             links: 0,
             _pad: [0; 4],
             base: [0.0; 2],
-            start_deg: [0; MAX_LINKS],
+            start_mdeg: [0; MAX_LINKS],
             goal_deg: [NO_GOAL; MAX_LINKS],
         }
     }
@@ -253,7 +259,7 @@ pub mod arm {
 
 /// One action of a plan, as the geometry planner compiled it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("artic.ActionRecord.v1")]
+#[type_name("artic.ActionRecord.v2")]
 #[repr(C)]
 pub struct ActionRecord {
     /// 1-based position in the plan.
@@ -262,17 +268,18 @@ pub struct ActionRecord {
     pub link: u16,
     /// The held link (0: the fixed reference, joint 0).
     pub hold: u16,
-    /// Angle of `link` before and after, degrees.
-    pub from_deg: u16,
-    pub to_deg: u16,
     /// 0 forward (turn links link..=n), 1 backward (turn links 1..=link).
     pub side: u8,
     /// 1 when the execution fields below are filled (plans made with geometry).
     pub has_execution: u8,
+    /// Angle of `link` before and after, millidegrees (0..360 000): one
+    /// granularity step apart, or less for a partial move onto the grid.
+    pub from_mdeg: u32,
+    pub to_mdeg: u32,
     /// [`arm`] codes.
     pub arm_hold: u8,
     pub arm_turn: u8,
-    pub _pad: [u8; 2],
+    pub _pad: [u8; 6],
     /// Grasp point on the held link, metres (when `arm_hold` != NONE).
     pub grasp_hold: [f64; 2],
     /// Grasp point on the turned link at the start of the action, metres.
@@ -300,7 +307,7 @@ pub mod status {
 
 /// The reply to a [`PlanRequest`].
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("artic.PlanReply.v1")]
+#[type_name("artic.PlanReply.v2")]
 #[repr(C)]
 pub struct PlanReply {
     pub version: u32,
@@ -357,7 +364,7 @@ pub mod command {
 
 /// One command to the arm process.
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("artic.ArmCommand.v1")]
+#[type_name("artic.ArmCommand.v2")]
 #[repr(C)]
 pub struct ArmCommand {
     pub version: u32,
@@ -399,7 +406,7 @@ pub mod failure {
 
 /// Feedback from the arm process about one command.
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("artic.ArmFeedback.v1")]
+#[type_name("artic.ArmFeedback.v2")]
 #[repr(C)]
 pub struct ArmFeedback {
     pub version: u32,
@@ -447,7 +454,7 @@ pub mod worker {
 
 /// A solver worker's state, published on every change and once a second.
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("artic.WorkerStatus.v1")]
+#[type_name("artic.WorkerStatus.v2")]
 #[repr(C)]
 pub struct WorkerStatus {
     pub version: u32,
@@ -468,7 +475,7 @@ pub struct WorkerStatus {
 
 /// A rotation the simulated arm applied to the simulated object (simulation only).
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("artic.SimObjectMotion.v1")]
+#[type_name("artic.SimObjectMotion.v2")]
 #[repr(C)]
 pub struct SimObjectMotion {
     pub version: u32,
@@ -483,9 +490,10 @@ pub struct SimObjectMotion {
 
 /// The supervisor's state for operators (`artic status`) and for programs that
 /// report on runs (the demo, the soak): state, plan progress and counters. v2
-/// appended the counters and the fault kind to v1's fields.
+/// appended the counters and the fault kind to v1's fields; v3 (protocol 2)
+/// carries the configuration in millidegrees.
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("artic.SupervisorStatus.v2")]
+#[type_name("artic.SupervisorStatus.v3")]
 #[repr(C)]
 pub struct SupervisorStatus {
     pub version: u32,
@@ -502,11 +510,11 @@ pub struct SupervisorStatus {
     pub frames_dropped: u64,
     /// `CLOCK_MONOTONIC` ns.
     pub time_ns: u64,
-    /// Links used in `config_deg`.
+    /// Links used in `config_mdeg`.
     pub links: u16,
     pub _pad1: [u8; 6],
-    /// The last configuration perceived (kept while the object moves), degrees.
-    pub config_deg: [u16; MAX_LINKS],
+    /// The last configuration perceived (kept while the object moves), millidegrees.
+    pub config_mdeg: [u32; MAX_LINKS],
     pub cause_len: u32,
     pub _pad2: u32,
     /// Why the last replan happened (UTF-8).
@@ -606,9 +614,9 @@ mod layout {
         assert_eq!(offset_of!(PlanRequest, deadline_ns), 16);
         assert_eq!(offset_of!(PlanRequest, granularity), 24);
         assert_eq!(offset_of!(PlanRequest, base), 32);
-        assert_eq!(offset_of!(PlanRequest, start_deg), 48);
-        assert_eq!(offset_of!(PlanRequest, goal_deg), 48 + 2 * MAX_LINKS);
-        assert_eq!(size_of::<PlanRequest>(), 304);
+        assert_eq!(offset_of!(PlanRequest, start_mdeg), 48);
+        assert_eq!(offset_of!(PlanRequest, goal_deg), 48 + 4 * MAX_LINKS);
+        assert_eq!(size_of::<PlanRequest>(), 432);
         assert_eq!(
             (
                 offset_of!(PlanRequest, mode),
@@ -625,16 +633,19 @@ mod layout {
             ),
             (20, 32, 36)
         );
-        assert_eq!((size_of::<ActionRecord>(), align_of::<ActionRecord>()), (64, 8));
-        assert_eq!(offset_of!(ActionRecord, side), 10);
-        assert_eq!(offset_of!(ActionRecord, grasp_hold), 16);
-        assert_eq!(offset_of!(ActionRecord, pivot), 48);
+        assert_eq!((size_of::<ActionRecord>(), align_of::<ActionRecord>()), (72, 8));
+        assert_eq!(offset_of!(ActionRecord, side), 6);
+        assert_eq!(offset_of!(ActionRecord, from_mdeg), 8);
+        assert_eq!(offset_of!(ActionRecord, to_mdeg), 12);
+        assert_eq!(offset_of!(ActionRecord, arm_hold), 16);
+        assert_eq!(offset_of!(ActionRecord, grasp_hold), 24);
+        assert_eq!(offset_of!(ActionRecord, pivot), 56);
         assert_eq!(offset_of!(PlanReply, request_id), 8);
         assert_eq!(offset_of!(PlanReply, worker_id), 16);
         assert_eq!(offset_of!(PlanReply, solve_time_ns), 24);
         assert_eq!(offset_of!(PlanReply, reason), 40);
         assert_eq!(offset_of!(PlanReply, actions), 160);
-        assert_eq!(size_of::<PlanReply>(), 160 + 64 * MAX_ACTIONS);
+        assert_eq!(size_of::<PlanReply>(), 160 + 72 * MAX_ACTIONS);
     }
 
     #[test]
@@ -642,7 +653,7 @@ mod layout {
         assert_eq!(offset_of!(ArmCommand, command_id), 8);
         assert_eq!(offset_of!(ArmCommand, timeout_ms), 32);
         assert_eq!(offset_of!(ArmCommand, action), 40);
-        assert_eq!(size_of::<ArmCommand>(), 104);
+        assert_eq!(size_of::<ArmCommand>(), 112);
         assert_eq!(offset_of!(ArmFeedback, progress), 24);
         assert_eq!(offset_of!(ArmFeedback, reason), 48);
         assert_eq!(size_of::<ArmFeedback>(), 168);
@@ -650,17 +661,17 @@ mod layout {
         assert_eq!(offset_of!(WorkerStatus, time_ns), 32);
         assert_eq!(size_of::<WorkerStatus>(), 40);
         assert_eq!(size_of::<SimObjectMotion>(), 24);
-        assert_eq!(offset_of!(SupervisorStatus, config_deg), 72);
-        assert_eq!(offset_of!(SupervisorStatus, last_replan_cause), 72 + 2 * MAX_LINKS + 8);
-        assert_eq!(offset_of!(SupervisorStatus, plans), 328);
-        assert_eq!(offset_of!(SupervisorStatus, actions_confirmed), 336);
-        assert_eq!(offset_of!(SupervisorStatus, plan_failures), 344);
-        assert_eq!(offset_of!(SupervisorStatus, plans_rejected), 352);
-        assert_eq!(offset_of!(SupervisorStatus, commands_blocked), 360);
-        assert_eq!(offset_of!(SupervisorStatus, commands_stopped), 368);
-        assert_eq!(offset_of!(SupervisorStatus, arm_failures), 376);
-        assert_eq!(offset_of!(SupervisorStatus, fault), 384);
-        assert_eq!(size_of::<SupervisorStatus>(), 392);
+        assert_eq!(offset_of!(SupervisorStatus, config_mdeg), 72);
+        assert_eq!(offset_of!(SupervisorStatus, last_replan_cause), 72 + 4 * MAX_LINKS + 8);
+        assert_eq!(offset_of!(SupervisorStatus, plans), 456);
+        assert_eq!(offset_of!(SupervisorStatus, actions_confirmed), 464);
+        assert_eq!(offset_of!(SupervisorStatus, plan_failures), 472);
+        assert_eq!(offset_of!(SupervisorStatus, plans_rejected), 480);
+        assert_eq!(offset_of!(SupervisorStatus, commands_blocked), 488);
+        assert_eq!(offset_of!(SupervisorStatus, commands_stopped), 496);
+        assert_eq!(offset_of!(SupervisorStatus, arm_failures), 504);
+        assert_eq!(offset_of!(SupervisorStatus, fault), 512);
+        assert_eq!(size_of::<SupervisorStatus>(), 520);
         assert_eq!(offset_of!(ArmCommand, issued_ns), 24);
         assert_eq!(offset_of!(ArmFeedback, achieved_deg), 32);
         assert_eq!(offset_of!(WorkerStatus, request_id), 16);

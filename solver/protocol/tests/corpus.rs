@@ -156,14 +156,15 @@ fn write_corpus() {
     let dir = corpus_dir();
     std::fs::create_dir_all(&dir).unwrap();
     type Edit = fn(&mut TagPoseFrame);
-    let cases: [(&str, Edit); 14] = [
+    let cases: [(&str, Edit); 15] = [
         ("valid", |_| {}),
         ("one-tag-missing", |f| f.tags[2].valid = TAG_MISSING),
         ("nan-missing-tag-ignored", |f| {
             f.tags[2].valid = TAG_MISSING;
             f.tags[2].position[0] = f64::NAN;
         }),
-        ("version-2", |f| f.version = 2),
+        ("version-1", |f| f.version = 1),
+        ("version-3", |f| f.version = 3),
         ("count-65", |f| f.count = 65),
         ("count-u32-max", |f| f.count = u32::MAX),
         ("nan-position", |f| f.tags[1].position[1] = f64::NAN),
