@@ -15,7 +15,8 @@
 //! validator).
 
 use artic_solver::geometry::{Cell, ObjectModel};
-use artic_solver::model::Problem;
+use artic_solver::model::{Deg, Problem};
+use artic_solver::perception::within;
 use artic_solver::perception::Tag;
 use artic_solver::plan::{Action, PlanFile};
 
@@ -154,10 +155,11 @@ impl Guard {
     pub fn check_motion(
         &mut self,
         action: &Action,
-        from: &[u16],
+        from: &[Deg],
         seen: Option<&(Config, [f64; 2])>,
     ) -> Result<(), String> {
-        let verdict = match seen.filter(|(c, _)| c == from) {
+        let tol = Deg::nearest(self.params.tolerance_deg);
+        let verdict = match seen.filter(|(c, _)| within(c, from, tol)) {
             Some((_, base)) => motion_check(&self.params, action, from, *base),
             None => Err("the configuration it was asked for is no longer the perceived one".into()),
         };
@@ -179,8 +181,10 @@ fn command_check(p: &GuardParams, seen: Option<&(Config, [f64; 2])>, a: &Action)
         return Err("no configuration perceived yet".into());
     };
     let link = usize::from(a.link);
+    // Off the grid perception is noisy: within its tolerance is where the plan put it.
+    let tol = Deg::nearest(p.tolerance_deg);
     match angles.get(link.wrapping_sub(1)) {
-        Some(&at) if at == a.from => {}
+        Some(&at) if within(&[at], &[a.from], tol) => {}
         Some(&at) => return Err(format!("link {link} is at {at}°, the action starts at {}°", a.from)),
         None => return Err(format!("link {link} does not exist")),
     }
@@ -205,14 +209,17 @@ fn command_check(p: &GuardParams, seen: Option<&(Config, [f64; 2])>, a: &Action)
 /// validator. The plan's pivot and grasps are left out (they were computed for
 /// the configuration the action was planned in; the arm checks its own reach).
 /// The table counts as smaller by the cell's edge clearance.
-fn motion_check(p: &GuardParams, a: &Action, from: &[u16], base: [f64; 2]) -> Result<(), String> {
+fn motion_check(p: &GuardParams, a: &Action, from: &[Deg], base: [f64; 2]) -> Result<(), String> {
     let g = p.granularity;
     let link = usize::from(a.link);
     let start = *from
         .get(link.wrapping_sub(1))
         .ok_or_else(|| format!("link {link} does not exist"))?;
-    let action = Action::of_move(a.step, a.to_move(g), start, g);
-    let problem = Problem::from_degrees(g, from, &vec![None; from.len()]).map_err(|e| e.to_string())?;
+    // The same turn (a step, or the partial move's amount) from where the link is now.
+    let action = Action::of_turn(a.step, a.to_move(g), start, a.turned_milli());
+    let problem = Problem::from_degrees(g, &vec![0; from.len()], &vec![None; from.len()])
+        .and_then(|problem| problem.with_start(from))
+        .map_err(|e| e.to_string())?;
     let plan = PlanFile {
         bases: None,
         mode: None,
@@ -237,6 +244,7 @@ fn motion_check(p: &GuardParams, a: &Action, from: &[u16], base: [f64; 2]) -> Re
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::monitor::tests::deg;
     use artic_runtime::settings::Settings;
     use artic_solver::model::{Move, Side};
 
@@ -277,7 +285,7 @@ mod tests {
             for link in 2..=n as u16 {
                 for (forward, up) in [(true, true), (true, false)] {
                     let a = action(link, forward, up, &cfg);
-                    if world_unsafe(&a, &cfg) || motion_check(&p, &a, &cfg, base).is_err() {
+                    if world_unsafe(&a, &cfg) || motion_check(&p, &a, &deg(&cfg), base).is_err() {
                         continue;
                     }
                     accepted += 1;
@@ -302,7 +310,7 @@ mod tests {
                             if world_unsafe(&b, &moved) {
                                 unsafe_found += 1;
                                 assert!(
-                                    motion_check(&p, &b, &moved, base).is_err(),
+                                    motion_check(&p, &b, &deg(&moved), base).is_err(),
                                     "continuing link {link} from {moved:?} (planned from {cfg:?}) is unsafe in the world"
                                 );
                             }
@@ -322,7 +330,7 @@ mod tests {
     fn a_command_leaves_only_while_the_object_lies_where_its_plan_put_it() {
         let l = Settings::load(&artic_runtime::settings::default_path()).unwrap();
         let p = GuardParams::from_settings(&l);
-        let angles: Config = vec![90, 180, 180, 270, 270];
+        let angles: Config = deg(&[90, 180, 180, 270, 270]);
         let base = l.cell.object_base;
         let pivot = artic_solver::geometry::joint_points(&l.object, base, &angles)[1];
         let action = Action {
@@ -335,7 +343,7 @@ mod tests {
         let far = check([base[0] + 0.006, base[1] - 0.006], &angles).unwrap_err();
         assert!(far.contains("8.5 mm from where the plan put it"), "{far}");
         let mut turned = angles.clone();
-        turned[1] = 90;
+        turned[1] = 90.into();
         assert!(check(base, &turned).unwrap_err().contains("link 2 is at 90°"));
         assert!(command_check(&p, None, &action).is_err());
         // Without geometry (no pivot) only the start angle is checked.

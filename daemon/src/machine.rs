@@ -21,11 +21,13 @@ use std::fmt;
 use artic_protocol::supervisor::{state_code, FaultKind};
 use artic_solver::consistency;
 use artic_solver::goal;
-use artic_solver::model::{Mode, Problem, Side};
+use artic_solver::model::{Deg, Mode, Problem, Side};
+use artic_solver::offgrid::Angles;
+use artic_solver::perception::within;
 use artic_solver::plan::{self, Action};
 
-/// Absolute link angles in degrees.
-pub type Config = Vec<u16>;
+/// Absolute link angles, exact: grid angles, or off the grid (docs/geometry.md).
+pub type Config = Vec<Deg>;
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum State {
@@ -192,6 +194,9 @@ pub enum Command {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Params {
     pub granularity: u16,
+    /// Perception's angle tolerance: a perceived configuration this close to
+    /// one articd knows (a plan state, the one planned from) is that one.
+    pub tolerance: Deg,
     /// Goal per link, degrees.
     pub goals: Vec<Option<u16>>,
     pub mode: Mode,
@@ -397,19 +402,46 @@ impl Supervisor {
         )
     }
 
+    /// A perceived configuration within perception's tolerance of one articd
+    /// knows — a state of the plan in hand, the one being planned or kept, the
+    /// last one perceived — is that one exactly: off the grid, noise must not
+    /// make a still object look moved. Grid readings are snapped already.
+    fn canonical(&self, config: Config) -> Config {
+        let planning = match &self.state {
+            State::Planning { from, .. } => Some(from),
+            _ => None,
+        };
+        let known = self
+            .plan
+            .iter()
+            .flat_map(|p| p.states.iter())
+            .chain(planning)
+            .chain(self.pending.iter().map(|(f, _)| f))
+            .chain(&self.latest)
+            .chain(&self.last_seen)
+            .chain(&self.faulted_on);
+        let tol = self.params.tolerance;
+        known
+            .into_iter()
+            .find(|k| within(k, &config, tol))
+            .cloned()
+            .unwrap_or(config)
+    }
+
     /// Perceived `cfg` outside a plan: the paper's check → goal check → plan.
     fn check(&mut self, cfg: Config, out: &mut Vec<Command>, why: &str) -> Option<String> {
         let g = self.params.granularity;
-        let problem = match Problem::from_degrees(g, &cfg, &self.params.goals) {
-            Ok(p) => p,
-            Err(e) => {
-                self.counters.inconsistent += 1;
-                return self.goto(
-                    State::AwaitingPerception,
-                    format!("{why}; perceived {cfg:?} is unusable: {e}"),
-                );
-            }
-        };
+        let problem =
+            match Problem::from_degrees(g, &vec![0; cfg.len()], &self.params.goals).and_then(|p| p.with_start(&cfg)) {
+                Ok(p) => p,
+                Err(e) => {
+                    self.counters.inconsistent += 1;
+                    return self.goto(
+                        State::AwaitingPerception,
+                        format!("{why}; perceived {cfg:?} is unusable: {e}"),
+                    );
+                }
+            };
         let report = consistency::check(&problem.to_kb());
         if !report.consistent {
             self.counters.inconsistent += 1;
@@ -496,13 +528,18 @@ impl Supervisor {
             return self.check(from, out, "an empty plan");
         }
         let g = self.params.granularity;
-        let k = 360 / g;
-        let mut cfg: Vec<u16> = from.iter().map(|a| a / g).collect();
+        // Replayed under the off-grid model (partial moves onto the grid first).
+        let mut at = Angles::start(&from, g);
         let mut states = vec![from.clone()];
         for (i, m) in plan::moves_of(&actions, g).into_iter().enumerate() {
             let a = &actions[i];
-            let here = cfg.get(usize::from(a.link).wrapping_sub(1)).map(|s| s * g);
-            if !m.exists(cfg.len()) || here.is_none_or(|here| here != a.from) {
+            let here = from
+                .get(usize::from(a.link).wrapping_sub(1))
+                .map(|_| at.deg(usize::from(a.link) - 1, g));
+            let next = (m.exists(from.len()) && here == Some(a.from))
+                .then(|| at.turn(m, g))
+                .flatten();
+            let Some((_, next)) = next else {
                 // A reply with the right id but not for this configuration: never executed.
                 self.counters.plan_failures += 1;
                 self.failures_in_row += 1;
@@ -515,9 +552,8 @@ impl Supervisor {
                     return self.fault(FaultKind::PlanMismatch, why);
                 }
                 return self.request(from, false, out, &format!("plan rejected: {why}"));
-            }
-            m.apply(&mut cfg, k);
-            let after: Config = cfg.iter().map(|s| s * g).collect();
+            };
+            let after: Config = next.degrees(g);
             if after[usize::from(a.link) - 1] != a.to {
                 self.counters.plan_failures += 1;
                 return self.request(
@@ -527,6 +563,7 @@ impl Supervisor {
                     &format!("plan rejected: action {} does not end at {}°", i + 1, a.to),
                 );
             }
+            at = next;
             states.push(after);
         }
         let id = self.id();
@@ -681,7 +718,7 @@ impl Supervisor {
                                     step + 1
                                 ),
                             ),
-                            None => self.goto(AwaitingPerception, "the action's result is not a discrete state"),
+                            None => self.goto(AwaitingPerception, "the action's result is not a valid configuration"),
                         }
                     }
                     AwaitingPerception
@@ -690,11 +727,11 @@ impl Supervisor {
                             .is_some_and(|t| now_ms.saturating_sub(t) > self.params.recovery_timeout_ms) =>
                     {
                         let cause = format!(
-                            "the object has not been in a discrete state for {} ms: a human must put it back (last frame: {})",
+                            "the object has not been a valid configuration for {} ms: a person must put it back on the table with every tag in view (last frame: {})",
                             self.params.recovery_timeout_ms,
-                            self.not_discrete_reason.as_deref().unwrap_or("not a discrete state")
+                            self.not_discrete_reason.as_deref().unwrap_or("not a valid configuration")
                         );
-                        self.fault(FaultKind::BetweenAngles, cause)
+                        self.fault(FaultKind::NotValid, cause)
                     }
                     _ => None,
                 }
@@ -716,6 +753,7 @@ impl Supervisor {
                 }
             }
             Event::Perceived { config, base, at_ms } => {
+                let config = self.canonical(config);
                 self.latest = Some(config.clone());
                 self.last_seen = Some(config.clone());
                 self.base = base;
@@ -728,7 +766,7 @@ impl Supervisor {
                     Faulted { kind, .. } if kind != FaultKind::ArmLost && self.faulted_on.as_ref() != Some(&config) => {
                         self.faulted_on = None;
                         self.episode += 1;
-                        self.check(config, out, "the object is in a discrete state again")
+                        self.check(config, out, "the object is a valid configuration again")
                     }
                     Faulted { .. } => None,
                     GoalReached => {
@@ -765,16 +803,18 @@ impl Supervisor {
                     Executing { step, .. } => {
                         let plan = self.plan.as_ref().expect("a plan");
                         let (before, after) = (&plan.states[step], &plan.states[step + 1]);
-                        if config == *before || config == *after {
+                        let (g, tol) = (self.params.granularity, self.params.tolerance);
+                        if config == *before || config == *after || on_arc(&plan.actions[step], before, &config, g, tol)
+                        {
+                            // Still, or on the way: the motion monitor watches the motion itself.
                             None
                         } else {
                             let action = plan.actions[step];
-                            let g = self.params.granularity;
                             let seen = format!(
                                 "perceived {config:?} during action {} (expected {before:?} or {after:?}): the object was moved",
                                 step + 1
                             );
-                            match intervention(&action, before, after, &config, g) {
+                            match intervention(&action, before, after, &config, g, tol) {
                                 Intervention::Manipulated(joints) => {
                                     out.push(Command::StopArm);
                                     let why = format!("{seen} at joint(s) {joints:?}, next to the links being manipulated: arm stopped");
@@ -957,29 +997,66 @@ pub enum Intervention {
 }
 
 /// Joint angles: joint 0 is link 1's absolute angle, joint j (1..n) the angle of
-/// link j+1 relative to link j, degrees in 0..360.
-fn joints(cfg: &[u16]) -> Vec<u16> {
+/// link j+1 relative to link j, exact.
+fn joints(cfg: &[Deg]) -> Vec<Deg> {
     (0..cfg.len())
-        .map(|j| {
-            if j == 0 {
-                cfg[0]
-            } else {
-                ((360 + i32::from(cfg[j]) - i32::from(cfg[j - 1])) % 360) as u16
-            }
+        .map(|j| match j {
+            0 => cfg[0],
+            _ => Deg::from_milli(i64::from(cfg[j].milli()) - i64::from(cfg[j - 1].milli())),
         })
         .collect()
 }
 
-/// Classifies a perceived configuration during `action` (from `before` to `after`).
-pub fn intervention(action: &Action, before: &[u16], after: &[u16], seen: &[u16], g: u16) -> Intervention {
+/// Is `seen` a configuration `action` passes through on its way from `before`
+/// (a slow arm seen still by perception): every joint it does not turn within
+/// `tolerance` of `before`, the turned one on the arc? Off the grid, a turn
+/// in progress is a valid configuration, and must not count as a person's move.
+pub fn on_arc(action: &Action, before: &[Deg], seen: &[Deg], g: u16, tolerance: Deg) -> bool {
+    let (jb, js) = (joints(before), joints(seen));
+    let mv = action.to_move(g);
+    let acting = mv.joint();
+    let tol = i64::from(tolerance.milli());
+    let turn = i64::from(Deg::TURN);
+    let signed = |d: i64| {
+        let d = d.rem_euclid(turn);
+        if 2 * d > turn {
+            d - turn
+        } else {
+            d
+        }
+    };
+    let others_still = (0..js.len())
+        .filter(|&j| j != acting && (mv.side == Side::Forward || j != 0))
+        .all(|j| signed(i64::from(js[j].milli()) - i64::from(jb[j].milli())).abs() <= tol);
+    // The turned joint changes by the turn (forward) or against it (backward).
+    let travel = match mv.side {
+        Side::Forward => i64::from(action.turned_milli()),
+        Side::Backward => -i64::from(action.turned_milli()),
+    };
+    let progress = signed(i64::from(js[acting].milli()) - i64::from(jb[acting].milli())) * travel.signum();
+    others_still && progress >= -tol && progress <= travel.abs() + tol
+}
+
+/// Classifies a perceived configuration during `action` (from `before` to
+/// `after`); a joint counts as changed when it is more than `tolerance` from
+/// both its angle before and after the action.
+pub fn intervention(
+    action: &Action,
+    before: &[Deg],
+    after: &[Deg],
+    seen: &[Deg],
+    g: u16,
+    tolerance: Deg,
+) -> Intervention {
     let (jb, ja, js) = (joints(before), joints(after), joints(seen));
+    let close = |a: Deg, b: Deg| within(&[a], &[b], tolerance);
     let mv = action.to_move(g);
     let forward = mv.side == Side::Forward;
     // The joint the action turns, and the joints bounding the held and turned links.
     let (acting, near) = (mv.joint(), mv.near_joints());
     let changed: Vec<usize> = (0..js.len())
-        .filter(|&j| js[j] != jb[j] && js[j] != ja[j])
-        .filter(|&j| forward || j != 0 || js[0] != ja[0]) // a backward move turns joint 0 too
+        .filter(|&j| !close(js[j], jb[j]) && !close(js[j], ja[j]))
+        .filter(|&j| forward || j != 0 || !close(js[0], ja[0])) // a backward move turns joint 0 too
         .collect();
     let touching: Vec<usize> = changed.iter().copied().filter(|j| near.contains(j)).collect();
     if !touching.is_empty() || changed.is_empty() {
@@ -987,10 +1064,9 @@ pub fn intervention(action: &Action, before: &[u16], after: &[u16], seen: &[u16]
     }
     // Not touched: the action still happens; apply it to what is seen if it has not yet.
     let mut predicted = seen.to_vec();
-    if js[acting] == jb[acting] {
-        let delta = (360 + i32::from(mv.delta) * i32::from(g)) as u16;
+    if close(js[acting], jb[acting]) {
         for a in &mut predicted[mv.turned(seen.len())] {
-            *a = (*a + delta) % 360;
+            *a = Deg::from_milli(i64::from(a.milli()) + i64::from(action.turned_milli()));
         }
     }
     Intervention::Elsewhere(predicted)

@@ -20,7 +20,7 @@
 //! frame is tolerated; 1 acts at the first, and then stops on perception noise too).
 //! Pure: the shell feeds it frames and sends the stop.
 
-use artic_solver::model::Side;
+use artic_solver::model::{Deg, Side};
 use artic_solver::perception::{yaw_deg, Tag};
 use artic_solver::plan::Action;
 
@@ -64,7 +64,7 @@ pub struct Monitor {
     granularity: f64,
     /// The configuration the command left from (absolute degrees), with any
     /// accepted change by a person applied.
-    start: Vec<u16>,
+    start: Vec<Deg>,
     /// The last consistent frame: progress along the arc (degrees) and capture time (ns).
     last: Option<(f64, u64)>,
     strikes: u32,
@@ -79,7 +79,7 @@ impl Monitor {
     pub fn new(
         command: u64,
         action: &Action,
-        before: &[u16],
+        before: &[Deg],
         granularity: u16,
         tolerance_deg: f64,
         speed_deg_s: f64,
@@ -87,9 +87,13 @@ impl Monitor {
     ) -> Self {
         let mv = action.to_move(granularity);
         let g = f64::from(granularity);
-        let (acting, travel, near) = (mv.joint(), f64::from(mv.joint_change()) * g, mv.near_joints());
+        // The turned joint's travel: one step, or a partial move's amount (the
+        // turned links rotate by it; a backward move closes the joint by it).
+        let turned = f64::from(action.turned_milli()) / f64::from(Deg::MILLI);
+        let travel = if mv.side == Side::Forward { turned } else { -turned };
+        let (acting, near) = (mv.joint(), mv.near_joints());
         let start = before.to_vec();
-        let before: Vec<f64> = before.iter().map(|&a| f64::from(a)).collect();
+        let before: Vec<f64> = before.iter().map(|&a| a.degrees()).collect();
         Self {
             command,
             before: joints(&before),
@@ -171,10 +175,10 @@ impl Monitor {
 
     /// The start configuration with a person's turn of `joint` by `delta` degrees
     /// applied (the links beyond the joint turn with it).
-    pub fn start_with(&self, joint: usize, delta: i32) -> Vec<u16> {
+    pub fn start_with(&self, joint: usize, delta: i32) -> Vec<Deg> {
         let mut cfg = self.start.clone();
         for a in &mut cfg[joint..] {
-            *a = (i32::from(*a) + delta).rem_euclid(360) as u16;
+            *a = Deg::from_milli(i64::from(a.milli()) + i64::from(delta) * i64::from(Deg::MILLI));
         }
         cfg
     }
@@ -255,6 +259,11 @@ pub(super) mod tests {
     }
 
     /// The 90° turn of `link` from `from`: forward (link − 1 held) or backward, up or down.
+    /// Whole degrees as exact angles.
+    pub(crate) fn deg(a: &[u16]) -> Vec<Deg> {
+        a.iter().map(|&x| Deg::whole(x)).collect()
+    }
+
     pub(crate) fn action(link: u16, forward: bool, from: u16, up: bool) -> Action {
         let side = if forward { Side::Forward } else { Side::Backward };
         Action::of_move(1, Move::new(link, side, if up { 1 } else { -1 }), from, 90)
@@ -283,7 +292,7 @@ pub(super) mod tests {
             let speed = 180.0;
             let step = speed / 30.0; // degrees per frame
             // The command alone.
-            let mut m = Monitor::new(1, &a, &start, 90, 10.0, speed, confirm);
+            let mut m = Monitor::new(1, &a, &deg(&start), 90, 10.0, speed, confirm);
             let mut w = World::new(object(5), [0.5, 0.0], &start);
             let mut t = 0u64;
             for _ in 0..(90.0 / step) as usize {
@@ -293,7 +302,7 @@ pub(super) mod tests {
             }
             // With a person turning one joint by 90° after `at` frames (links from
             // `person + 1` on turn with it, as a forward move of that link would).
-            let mut m = Monitor::new(1, &a, &start, 90, 10.0, speed, confirm);
+            let mut m = Monitor::new(1, &a, &deg(&start), 90, 10.0, speed, confirm);
             let mut w = World::new(object(5), [0.5, 0.0], &start);
             let mut t = 0u64;
             let mut stopped_after = None;
@@ -324,7 +333,7 @@ pub(super) mod tests {
         let start = [0u16, 90, 90, 180, 180];
         // Backward: link 4 held, link 3 turned; joint 1 (links 1–2) is before them.
         let a = action(3, false, 90, true);
-        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0, 2);
+        let mut m = Monitor::new(1, &a, &deg(&start), 90, 10.0, 180.0, 2);
         let mut w = World::new(object(5), [0.5, 0.0], &start);
         w.rotate(2, Side::Forward, 90.0);
         assert!(matches!(m.frame(&w.perception_tags(), 1), Verdict::Stop(_)));
@@ -334,7 +343,7 @@ pub(super) mod tests {
     fn a_small_deviation_must_be_confirmed_and_a_missing_tag_is_not_judged() {
         let start = [0u16, 90, 90, 180, 180];
         let a = action(3, true, 90, true);
-        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0, 2);
+        let mut m = Monitor::new(1, &a, &deg(&start), 90, 10.0, 180.0, 2);
         // Off by 20°: beyond the 10° tolerance, below the decisive 30° (3 × tolerance).
         assert_eq!(m.decisive_deg(), 30.0);
         let w = World::new(object(5), [0.5, 0.0], &start);
@@ -351,7 +360,7 @@ pub(super) mod tests {
             "{why:?}"
         );
         // With confirm 1 the first such frame stops.
-        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0, 1);
+        let mut m = Monitor::new(1, &a, &deg(&start), 90, 10.0, 180.0, 1);
         assert!(matches!(m.frame(&bad.perception_tags(), 1), Verdict::Stop(_)));
     }
 
@@ -359,7 +368,7 @@ pub(super) mod tests {
     fn a_persons_whole_step_turn_is_judged_at_the_first_frame() {
         let start = [0u16, 90, 90, 180, 180];
         let a = action(3, true, 90, true);
-        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0, 2);
+        let mut m = Monitor::new(1, &a, &deg(&start), 90, 10.0, 180.0, 2);
         let w = World::new(object(5), [0.5, 0.0], &start);
         let mut bad = World::new(object(5), [0.5, 0.0], &start);
         bad.rotate(5, Side::Forward, 90.0);
@@ -375,7 +384,7 @@ pub(super) mod tests {
         // At the grippers (joint 1, between the held link and the one before): a stop.
         let mut grip = World::new(object(5), [0.5, 0.0], &start);
         grip.rotate(2, Side::Forward, 90.0);
-        let mut m = Monitor::new(1, &a, &start, 90, 10.0, 180.0, 2);
+        let mut m = Monitor::new(1, &a, &deg(&start), 90, 10.0, 180.0, 2);
         let why = m.frame(&grip.perception_tags(), 1);
         assert!(
             matches!(&why, Verdict::Stop(w) if w.contains("joint 1 moved by 90°")),

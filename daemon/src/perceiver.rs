@@ -17,7 +17,8 @@
 //! It never decides what to do about what it sees: that is the machine's job.
 
 use artic_solver::geometry::ObjectModel;
-use artic_solver::perception::{perceive, Debouncer, MissingTags, Tag, Tolerances};
+use artic_solver::model::Deg;
+use artic_solver::perception::{perceive, within, Debouncer, MissingTags, Tag, Tolerances};
 
 use super::machine::{Config, Event};
 
@@ -37,6 +38,8 @@ pub struct PerceiverParams {
     pub granularity: u16,
     pub tolerances: Tolerances,
     pub debounce_frames: usize,
+    /// A configuration must also hold this long (ms) to be still, whatever the camera rate.
+    pub still_ms: u64,
     pub missing_tag_frames: usize,
     /// No frame for longer than this restarts the debounce, ms.
     pub camera_timeout_ms: u64,
@@ -50,6 +53,7 @@ impl PerceiverParams {
             granularity: l.problem.granularity,
             tolerances: per.tolerances(),
             debounce_frames: per.debounce_frames,
+            still_ms: per.still_ms,
             missing_tag_frames: per.missing_tag_frames,
             camera_timeout_ms: l.settings.supervisor.camera_timeout_ms,
         }
@@ -78,7 +82,11 @@ fn ms(ns: u64) -> u64 {
 impl Perceiver {
     pub fn new(params: PerceiverParams) -> Self {
         Self {
-            debouncer: Debouncer::new(params.debounce_frames),
+            debouncer: Debouncer::new(
+                params.debounce_frames,
+                Deg::nearest(params.tolerances.angle_deg),
+                params.still_ms * 1_000_000,
+            ),
             missing_tags: MissingTags::new(params.missing_tag_frames),
             params,
             candidate: None,
@@ -101,10 +109,11 @@ impl Perceiver {
         match perceived {
             Ok(p) => {
                 self.discrete = true;
-                if self.candidate.as_ref().is_none_or(|(c, _)| *c != p.angles_deg) {
-                    self.candidate = Some((p.angles_deg.clone(), received_ns));
+                let tol = Deg::nearest(self.params.tolerances.angle_deg);
+                if self.candidate.as_ref().is_none_or(|(c, _)| !within(c, &p.angles, tol)) {
+                    self.candidate = Some((p.angles.clone(), received_ns));
                 }
-                let cfg = self.debouncer.push(Some(&p.angles_deg))?;
+                let cfg = self.debouncer.push(Some(&p.angles), received_ns)?;
                 let first_ns = self.candidate.as_ref().map_or(received_ns, |c| c.1);
                 let timing = Timing {
                     first_ns,
@@ -120,7 +129,7 @@ impl Perceiver {
                 })
             }
             Err(why) => {
-                self.debouncer.push(None);
+                self.debouncer.push(None, received_ns);
                 self.candidate = None;
                 if !self.discrete {
                     return None;
@@ -153,7 +162,11 @@ impl Perceiver {
     }
 
     fn restart_debounce(&mut self) {
-        self.debouncer = Debouncer::new(self.params.debounce_frames);
+        self.debouncer = Debouncer::new(
+            self.params.debounce_frames,
+            Deg::nearest(self.params.tolerances.angle_deg),
+            self.params.still_ms * 1_000_000,
+        );
         self.candidate = None;
     }
 
@@ -183,6 +196,8 @@ mod tests {
             debounce_frames: debounce,
             missing_tag_frames: missing,
             camera_timeout_ms: 500,
+            // These tests count frames; the still time has its own test (perception.rs).
+            still_ms: 0,
             ..PerceiverParams::from_settings(&l)
         };
         let start = l.problem.degrees(&l.problem.initial);
@@ -215,7 +230,10 @@ mod tests {
             })
         );
         assert_eq!(p.timing(100 * MS, MS), None);
-        assert_eq!(p.seen().map(|s| &s.0), Some(&w.degrees()));
+        assert_eq!(
+            p.seen().map(|s| s.0.clone()),
+            Some(crate::monitor::tests::deg(&w.degrees()))
+        );
         // A gap longer than the camera time-out: the same configuration is reported again.
         assert!(matches!(
             p.tick(700 * MS),

@@ -126,7 +126,9 @@ impl Planning {
     /// configuration it answers, when timed. Replaces any request in flight.
     pub fn request(&mut self, id: u64, from: &Config, base: [f64; 2], timing: Option<Timing>) -> Result<Send, String> {
         let p = &self.params;
-        let problem = Problem::from_degrees(p.granularity, from, &p.goals).map_err(|e| e.to_string())?;
+        let problem = Problem::from_degrees(p.granularity, &vec![0; from.len()], &p.goals)
+            .and_then(|problem| problem.with_start(from))
+            .map_err(|e| e.to_string())?;
         let send = self.send(id, &problem, base, p.backend);
         self.pending = Some(Pending {
             problem,
@@ -280,7 +282,7 @@ mod tests {
     #[test]
     fn a_valid_plan_is_replied_with_its_timing_and_one_for_another_start_is_rejected() {
         let (mut p, l) = planning(Backend::Native);
-        let start = l.problem.degrees(&l.problem.initial);
+        let start = l.problem.start_deg();
         let send = p.request(4, &start, l.cell.object_base, Some(TIMING)).unwrap();
         assert_eq!(
             (send.id, send.backend, send.problem.initial.clone()),
@@ -314,7 +316,7 @@ mod tests {
     #[test]
     fn clingo_without_a_plan_falls_back_to_native_and_no_answer_is_a_failed_request() {
         let (mut p, l) = planning(Backend::Clingo);
-        let start = l.problem.degrees(&l.problem.initial);
+        let start = l.problem.start_deg();
         let send = p.request(9, &start, l.cell.object_base, Some(TIMING)).unwrap();
         assert_eq!(send.backend, Backend::Clingo);
         let none = || PoolOutcome::NoAnswer {

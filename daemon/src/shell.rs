@@ -28,6 +28,7 @@ use artic_runtime::bus::Bus;
 use artic_runtime::logging::{self, LogFormat};
 use artic_runtime::pool::{InFlight, Pool};
 use artic_runtime::settings::{Loaded, Settings};
+use artic_solver::model::Deg;
 use clap::Parser;
 use iceoryx2::prelude::*;
 
@@ -95,6 +96,7 @@ fn params(l: &Loaded) -> Params {
     let s = &l.settings.supervisor;
     Params {
         granularity: g,
+        tolerance: Deg::nearest(l.settings.perception.tolerances().angle_deg),
         goals: l.problem.goal_degrees(),
         mode: l.settings.planning.mode,
         command_timeout_ms: s.command_timeout_ms,
@@ -325,7 +327,7 @@ impl Core<'_> {
         if let Some(cfg) = sup.last_seen() {
             st.links = cfg.len() as u16;
             for (slot, a) in st.config_mdeg.iter_mut().zip(cfg) {
-                *slot = u32::from(*a) * 1000;
+                *slot = a.milli();
             }
         }
         st.cause_len = proto::write_reason(&mut st.last_replan_cause, sup.last_replan_cause());

@@ -117,7 +117,10 @@ mod tests {
     fn read(w: &World, g: u16) -> Vec<u16> {
         perceive(&w.perception_tags(), &w.object, g, &Tolerances::default())
             .unwrap()
-            .angles_deg
+            .angles
+            .iter()
+            .map(|a| a.as_whole().expect("whole steps stay on the grid"))
+            .collect()
     }
 
     proptest! {

@@ -54,7 +54,9 @@ impl Deg {
 
     /// The angle in whole degrees, when it is one.
     pub fn as_whole(self) -> Option<u16> {
-        self.0.is_multiple_of(Self::MILLI).then_some((self.0 / Self::MILLI) as u16)
+        self.0
+            .is_multiple_of(Self::MILLI)
+            .then_some((self.0 / Self::MILLI) as u16)
     }
 
     pub fn degrees(self) -> f64 {

@@ -6,9 +6,10 @@
 
 use crate::model::Move;
 
-/// Rule r15: every goal link has its goal angle.
-pub fn goals_met(goals: &[Option<u16>], cfg: &[u16]) -> bool {
-    goals.len() == cfg.len() && goals.iter().zip(cfg).all(|(g, a)| g.is_none_or(|g| g == *a))
+/// Rule r15: every goal link has its goal angle (in the goals' unit: steps or
+/// degrees; exact angles ([`crate::model::Deg`]) equal a goal in whole degrees only).
+pub fn goals_met<A: PartialEq<u16>>(goals: &[Option<u16>], cfg: &[A]) -> bool {
+    goals.len() == cfg.len() && goals.iter().zip(cfg).all(|(g, a)| g.is_none_or(|g| *a == g))
 }
 
 /// The 1-based links whose goal does not hold in `cfg`.

@@ -1,11 +1,17 @@
-//! Perception to knowledge base: one frame of tag poses → a discrete configuration.
+//! Perception to knowledge base: one frame of tag poses → a configuration.
 //!
-//! This is the paper's assumption A4 ("the perceived configuration is one of the
-//! discrete states") made concrete and checkable. A frame is a *valid discrete
-//! state* when every link's tag is present, lies flat on the table, the links
-//! join up at their joints, and each link's yaw is within a tolerance of a
-//! multiple of the granularity. Otherwise the frame is rejected with the reason
-//! (an operator reads it in the log), and the planner never sees it.
+//! The paper's assumption A4 ("the perceived configuration is one of the
+//! discrete states") made concrete, and widened to off-grid starts
+//! ([`crate::offgrid`]). A frame is a *valid configuration* when every link's
+//! tag is present, lies flat on the table and the links join up at their
+//! joints; otherwise it is rejected with the reason (an operator reads it in
+//! the log), and the planner never sees it. A valid frame is read as
+//! - a **grid** configuration when each link's yaw is within `angle_deg` of a
+//!   multiple of the granularity (as the paper's discrete states), else
+//! - an **off-grid** one, joint by joint: each joint's angle (joint 0: link 1's
+//!   yaw; joint j: link j+1's yaw minus link j's) within `angle_deg` of the grid
+//!   snaps to it, any other is kept exactly (to the millidegree) — so a person
+//!   turning one link leaves one joint off the grid, not every link after it.
 //!
 //! Tag convention (docs/ipc.md): one tag per link, at the link's centre (the
 //! midpoint of its two joints, at the height of the link's axis, `thickness / 2`
@@ -17,6 +23,7 @@
 
 use std::fmt;
 
+use crate::angle::Deg;
 use crate::geometry::{ObjectModel, P2};
 
 /// One observed tag: link id (1-based), centre (m) and unit quaternion x, y, z, w.
@@ -31,12 +38,12 @@ pub struct Tag {
 #[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Tolerances {
-    /// Largest |yaw − nearest multiple of the granularity|, degrees. Kept tight (3°,
-    /// six standard deviations of a typical tag's yaw noise): plans are made for
-    /// grid angles, and an object a few degrees off its grid (an arm stopped
-    /// mid-rotation) is displaced centimetres at the tip of a long object, more than
-    /// the planner's edge clearance. Such an object is not a discrete state: the
-    /// supervisor waits for a person to put it back rather than move it.
+    /// Largest |yaw − nearest multiple of the granularity| read as that grid
+    /// angle, degrees (and, off the grid, the same for each joint). Kept tight
+    /// (3°, six standard deviations of a typical tag's yaw noise): a link a few
+    /// degrees off its grid angle is displaced centimetres at the tip of a long
+    /// object, so anything further off is read as it is — an off-grid
+    /// configuration, planned from exactly.
     pub angle_deg: f64,
     /// Largest tilt of a tag's z axis from the table normal, degrees.
     pub tilt_deg: f64,
@@ -80,15 +87,24 @@ impl Tolerances {
     }
 }
 
-/// A frame read as a discrete state.
+/// A frame read as a configuration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Perceived {
-    /// Absolute link angles, degrees, multiples of the granularity.
-    pub angles_deg: Vec<u16>,
+    /// Absolute link angles: grid angles, or exact ones off the grid.
+    pub angles: Vec<Deg>,
     /// Joint 0 on the table, metres (from link 1's tag).
     pub base: P2,
-    /// Largest yaw error over the links, degrees.
+    /// Largest error of what was snapped to the grid (yaws, or joints off the grid), degrees.
     pub max_angle_error_deg: f64,
+}
+
+impl Perceived {
+    /// Is every angle on the grid of `granularity` degrees?
+    pub fn on_grid(&self, granularity: u16) -> bool {
+        self.angles
+            .iter()
+            .all(|a| a.milli() % crate::angle::grid_milli(granularity) == 0)
+    }
 }
 
 /// Why a frame is not a valid discrete state.
@@ -102,8 +118,6 @@ pub enum NotDiscrete {
     OutOfPlane { link: u16, tilt_deg: f64 },
     /// The link is above (lifted) or below the table plane.
     OffTable { link: u16, height_m: f64 },
-    /// The yaw is not within tolerance of a multiple of the granularity.
-    BetweenAngles { link: u16, yaw_deg: f64, nearest_deg: u16 },
     /// Link `link` and link `link + 1` do not meet at their joint.
     Disconnected { link: u16, gap_m: f64 },
 }
@@ -119,14 +133,6 @@ impl fmt::Display for NotDiscrete {
             NotDiscrete::OffTable { link, height_m } => {
                 write!(f, "link {link}: {:.1} cm off the table plane", height_m * 100.0)
             }
-            NotDiscrete::BetweenAngles {
-                link,
-                yaw_deg,
-                nearest_deg,
-            } => write!(
-                f,
-                "link {link}: yaw {yaw_deg:.1}° is between discrete angles (nearest {nearest_deg}°)"
-            ),
             NotDiscrete::Disconnected { link, gap_m } => {
                 write!(f, "links {link} and {}: joint gap {:.1} cm", link + 1, gap_m * 100.0)
             }
@@ -170,9 +176,7 @@ pub fn perceive(
         }
     }
     let g = f64::from(granularity);
-    let mut angles = Vec::with_capacity(n);
-    let mut yaws = Vec::with_capacity(n);
-    let mut max_err: f64 = 0.0;
+    let mut yaws_deg = Vec::with_capacity(n);
     for (i, slot) in by_link.iter().enumerate() {
         let link = i as u16 + 1;
         let t = slot.ok_or(NotDiscrete::Missing { link })?;
@@ -184,21 +188,47 @@ pub fn perceive(
         if height.abs() > tol.height_m {
             return Err(NotDiscrete::OffTable { link, height_m: height });
         }
-        let yaw = yaw_deg(t.orientation);
-        let steps = (yaw / g).round();
-        let nearest = ((steps * g) as u32 % 360) as u16;
-        let err = (yaw - steps * g).abs();
-        if err > tol.angle_deg {
-            return Err(NotDiscrete::BetweenAngles {
-                link,
-                yaw_deg: yaw,
-                nearest_deg: nearest,
-            });
-        }
-        max_err = max_err.max(err);
-        angles.push(nearest);
-        yaws.push(yaw.to_radians());
+        yaws_deg.push(yaw_deg(t.orientation));
     }
+    // The grid angle nearest to `x` degrees and the error, when within the tolerance.
+    let snap = |x: f64| {
+        let steps = (x / g).round();
+        let err = (x - steps * g).abs();
+        (err <= tol.angle_deg).then_some((steps * g, err))
+    };
+    let mut max_err: f64 = 0.0;
+    let angles: Vec<Deg> = match yaws_deg.iter().map(|&y| snap(y)).collect::<Option<Vec<_>>>() {
+        Some(grid) => grid
+            .into_iter()
+            .map(|(a, err)| {
+                max_err = max_err.max(err);
+                Deg::nearest(a)
+            })
+            .collect(),
+        None => {
+            // Off the grid: joint by joint, each snapped when within the tolerance.
+            let mut out = Vec::with_capacity(n);
+            let mut abs = 0.0;
+            for i in 0..n {
+                let joint = if i == 0 {
+                    yaws_deg[0]
+                } else {
+                    yaws_deg[i] - yaws_deg[i - 1]
+                };
+                let joint = match snap(joint) {
+                    Some((a, err)) => {
+                        max_err = max_err.max(err);
+                        a
+                    }
+                    None => joint,
+                };
+                abs += joint;
+                out.push(Deg::nearest(abs));
+            }
+            out
+        }
+    };
+    let yaws: Vec<f64> = yaws_deg.iter().map(|y| y.to_radians()).collect();
     // Joint points from the measured poses: each link's two ends.
     let ends: Vec<(P2, P2)> = by_link
         .iter()
@@ -220,48 +250,80 @@ pub fn perceive(
         }
     }
     Ok(Perceived {
-        angles_deg: angles,
+        angles,
         base: ends[0].0,
         max_angle_error_deg: max_err,
     })
 }
 
-/// Accepts a configuration only after `frames` consecutive frames agree on it.
+/// Accepts a configuration only after `frames` consecutive frames agree on it
+/// over at least `still_ns`.
 ///
-/// Counts frames, not time, so it stays pure; the supervisor reports the
-/// debounce window in time (frames / pose rate).
+/// Frames agree when every link's angle is within `tolerance` of the first
+/// frame of the run (the noise of an off-grid reading; grid readings are
+/// snapped, so they agree only when equal), and the configuration reported is
+/// that first frame's, so a still object is one configuration however its tags
+/// flicker. The time makes "still" independent of the camera rate: a link
+/// turning faster than `tolerance` per `still_ns` is never still, however many
+/// frames a fast camera takes of it. Pure: times arrive as arguments.
 #[derive(Clone, Debug)]
 pub struct Debouncer {
     frames: usize,
-    candidate: Option<Vec<u16>>,
+    tolerance: Deg,
+    still_ns: u64,
+    /// The run's first frame and when it arrived; frames counted; reported yet?
+    candidate: Option<(Vec<Deg>, u64)>,
     seen: usize,
+    reported: bool,
+}
+
+/// Are `a` and `b` within `tolerance` of each other, link by link (the short way round)?
+pub fn within(a: &[Deg], b: &[Deg], tolerance: Deg) -> bool {
+    let turn = i64::from(Deg::TURN);
+    a.len() == b.len()
+        && a.iter().zip(b).all(|(x, y)| {
+            let d = (i64::from(x.milli()) - i64::from(y.milli())).rem_euclid(turn);
+            d.min(turn - d) <= i64::from(tolerance.milli())
+        })
 }
 
 impl Debouncer {
-    /// `frames` ≥ 1; 1 accepts every valid frame at once.
-    pub fn new(frames: usize) -> Self {
+    /// `frames` ≥ 1; 1 frame and 0 ns accept every valid frame at once.
+    pub fn new(frames: usize, tolerance: Deg, still_ns: u64) -> Self {
         Self {
             frames: frames.max(1),
+            tolerance,
+            still_ns,
             candidate: None,
             seen: 0,
+            reported: false,
         }
     }
 
-    /// Feeds one frame's result; returns the configuration on the frame that makes it stable.
-    /// An invalid frame resets the count (a moving link is not a state).
-    pub fn push(&mut self, frame: Option<&[u16]>) -> Option<Vec<u16>> {
+    /// Feeds one frame's result (received at `now_ns`); returns the
+    /// configuration on the frame that makes it stable. An invalid frame resets
+    /// the count (a moving link is not a state).
+    pub fn push(&mut self, frame: Option<&[Deg]>, now_ns: u64) -> Option<Vec<Deg>> {
         let Some(cfg) = frame else {
             self.candidate = None;
             self.seen = 0;
             return None;
         };
-        if self.candidate.as_deref() == Some(cfg) {
-            self.seen += 1;
-        } else {
-            self.candidate = Some(cfg.to_vec());
-            self.seen = 1;
+        match &self.candidate {
+            Some((c, _)) if within(c, cfg, self.tolerance) => self.seen += 1,
+            _ => {
+                self.candidate = Some((cfg.to_vec(), now_ns));
+                self.seen = 1;
+                self.reported = false;
+            }
         }
-        (self.seen == self.frames).then(|| cfg.to_vec())
+        let (c, since) = self.candidate.as_ref().expect("a candidate");
+        let stable = self.seen >= self.frames && now_ns.saturating_sub(*since) >= self.still_ns;
+        if stable && !self.reported {
+            self.reported = true;
+            return Some(c.clone());
+        }
+        None
     }
 
     /// Frames the debounce needs.
@@ -309,11 +371,7 @@ mod tests {
     #[test]
     fn short_runs_of_missing_tags_are_passed_over_and_long_ones_are_not() {
         let missing: Result<(), NotDiscrete> = Err(NotDiscrete::Missing { link: 2 });
-        let between: Result<(), NotDiscrete> = Err(NotDiscrete::BetweenAngles {
-            link: 2,
-            yaw_deg: 45.0,
-            nearest_deg: 90,
-        });
+        let between: Result<(), NotDiscrete> = Err(NotDiscrete::OffTable { link: 2, height_m: 0.1 });
         let mut m = MissingTags::new(2);
         // Two in a row are passed over, the third is not, nor any after it.
         let run: Vec<bool> = (0..4).map(|_| m.pass_over(&missing)).collect();
@@ -354,7 +412,8 @@ mod tests {
         let obj = object(5);
         let t = tags(&obj, [0.7, 0.3], &[90.0, 180.0, 180.0, 270.0, 270.0]);
         let p = perceive(&t, &obj, 90, &Tolerances::default()).unwrap();
-        assert_eq!(p.angles_deg, [90, 180, 180, 270, 270]);
+        assert_eq!(p.angles, [90, 180, 180, 270, 270]);
+        assert!(p.on_grid(90));
         assert!((p.base[0] - 0.7).abs() < 1e-9 && (p.base[1] - 0.3).abs() < 1e-9);
     }
 
@@ -393,12 +452,6 @@ mod tests {
             Err(NotDiscrete::OffTable { link: 2, .. })
         ));
 
-        let between = tags(&obj, [0.5, 0.0], &[0.0, 45.0, 90.0]);
-        assert!(matches!(
-            perceive(&between, &obj, 90, &tol),
-            Err(NotDiscrete::BetweenAngles { link: 2, .. })
-        ));
-
         let mut apart = good.clone();
         apart[2].position[0] += 0.1;
         assert!(matches!(
@@ -419,18 +472,72 @@ mod tests {
         assert!(bad.check(90).unwrap_err().contains("height_m"));
     }
 
+    fn deg(a: &[f64]) -> Vec<Deg> {
+        a.iter().map(|&d| Deg::nearest(d)).collect()
+    }
+
     #[test]
-    fn debounce_needs_consecutive_equal_frames() {
-        let mut d = Debouncer::new(3);
-        assert_eq!(d.push(Some(&[1, 2])), None);
-        assert_eq!(d.push(Some(&[1, 2])), None);
-        assert_eq!(d.push(None), None);
-        assert_eq!(d.push(Some(&[1, 2])), None);
-        assert_eq!(d.push(Some(&[1, 3])), None);
-        assert_eq!(d.push(Some(&[1, 3])), None);
-        assert_eq!(d.push(Some(&[1, 3])), Some(vec![1, 3]));
+    fn debounce_needs_consecutive_agreeing_frames() {
+        let tol = Deg::nearest(3.0);
+        let mut d = Debouncer::new(3, tol, 0);
+        let (a, b) = (deg(&[90.0, 180.0]), deg(&[90.0, 270.0]));
+        assert_eq!(d.push(Some(&a), 0), None);
+        assert_eq!(d.push(Some(&a), 0), None);
+        assert_eq!(d.push(None, 0), None);
+        assert_eq!(d.push(Some(&a), 0), None);
+        assert_eq!(d.push(Some(&b), 0), None);
+        assert_eq!(d.push(Some(&b), 0), None);
+        assert_eq!(d.push(Some(&b), 0), Some(b.clone()));
         // Stable already: no second report until it changes.
-        assert_eq!(d.push(Some(&[1, 3])), None);
+        assert_eq!(d.push(Some(&b), 0), None);
+        // Off the grid, noise within the tolerance is one configuration: the first frame's.
+        let mut d = Debouncer::new(3, tol, 0);
+        let noisy = [deg(&[90.0, 217.5]), deg(&[90.0, 219.9]), deg(&[90.0, 215.1])];
+        assert_eq!(d.push(Some(&noisy[0]), 0), None);
+        assert_eq!(d.push(Some(&noisy[1]), 0), None);
+        assert_eq!(d.push(Some(&noisy[2]), 0), Some(noisy[0].clone()));
+        // 3.1° away from the first frame: a new run.
+        let mut d = Debouncer::new(2, tol, 0);
+        assert_eq!(d.push(Some(&deg(&[0.0, 217.5])), 0), None);
+        assert_eq!(d.push(Some(&deg(&[0.0, 220.6])), 0), None);
+        assert_eq!(d.push(Some(&deg(&[0.0, 220.6])), 0), Some(deg(&[0.0, 220.6])));
+        // A fast camera on a slowly turning link (0.2° a frame): enough frames agree,
+        // but never for 60 ms, so it is never still; once it stops, it is.
+        let ms = 1_000_000;
+        let mut d = Debouncer::new(3, tol, 60 * ms);
+        for i in 0..200u64 {
+            let turning = deg(&[0.0, 200.0 + 0.2 * i as f64]);
+            assert_eq!(d.push(Some(&turning), i * ms), None, "frame {i}");
+        }
+        let stopped = deg(&[0.0, 240.0]);
+        let reports: Vec<(u64, Vec<Deg>)> = (200..300u64)
+            .filter_map(|i| d.push(Some(&stopped), i * ms).map(|c| (i, c)))
+            .collect();
+        // One report, within the tolerance of where it stopped (the run may have
+        // begun in the last 3° of the turn), 60 ms after that run began.
+        assert_eq!(reports.len(), 1, "{reports:?}");
+        assert!(
+            reports[0].0 <= 260 && within(&reports[0].1, &stopped, tol),
+            "{reports:?}"
+        );
+        assert!(within(&deg(&[359.0]), &deg(&[1.0]), Deg::nearest(2.0)));
+        assert!(!within(&deg(&[359.0]), &deg(&[1.0]), Deg::nearest(1.9)));
+    }
+
+    #[test]
+    fn an_off_grid_frame_is_read_joint_by_joint() {
+        let obj = object(4);
+        let tol = Tolerances::default();
+        // A person turned link 2 by 37.5° (joint 1); link 4's tag reads 1° off its
+        // joint's grid angle, link 1's 2° off the table's: both snap.
+        let t = tags(&obj, [0.5, 0.0], &[2.0, 39.5, 39.5, 130.5]);
+        let p = perceive(&t, &obj, 90, &tol).unwrap();
+        assert_eq!(p.angles, deg(&[0.0, 37.5, 37.5, 127.5]));
+        assert!(!p.on_grid(90));
+        assert!((p.max_angle_error_deg - 2.0).abs() < 1e-9, "{}", p.max_angle_error_deg);
+        // Within the tolerance of the grid everywhere: a grid configuration, as the paper's.
+        let t = tags(&obj, [0.5, 0.0], &[2.5, 87.5, 92.0, 180.0]);
+        assert_eq!(perceive(&t, &obj, 90, &tol).unwrap().angles, [0, 90, 90, 180]);
     }
 
     proptest! {
@@ -447,7 +554,7 @@ mod tests {
             let angles: Vec<u16> = raw.iter().map(|a| a / g * g).collect();
             let yaws: Vec<f64> = angles.iter().zip(&noise).map(|(&a, &e)| f64::from(a) + e * tol.angle_deg * 0.9).collect();
             let p = perceive(&tags(&obj, [bx, by], &yaws), &obj, g, &tol).unwrap();
-            prop_assert_eq!(p.angles_deg, angles);
+            prop_assert_eq!(p.angles, angles);
             prop_assert!(p.max_angle_error_deg <= tol.angle_deg);
         }
     }

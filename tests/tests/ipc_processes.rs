@@ -70,7 +70,7 @@ fn a_pose_stream_reaches_a_subscriber_and_reads_as_figure4() {
                 check::frame(&f, &FrameLimits::new(5), monotonic_ns()).expect("the simulator's frames are valid");
             if let Ok(p) = perceive(&tags, &loaded.object, 90, &Tolerances::default()) {
                 if frames >= 10 {
-                    return Some(p.angles_deg);
+                    return Some(p.angles);
                 }
             }
         }
@@ -364,7 +364,7 @@ fn the_arm_moves_the_simulated_object_and_malformed_commands_are_dropped() {
             while let Some(f) = poses.receive().unwrap() {
                 let tags = check::frame(&f, &FrameLimits::new(5), monotonic_ns()).unwrap();
                 if let Ok(p) = perceive(&tags, &loaded.object, 90, &Tolerances::default()) {
-                    if p.angles_deg == want {
+                    if p.angles == want {
                         hit = Some(());
                     }
                 }

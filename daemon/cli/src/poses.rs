@@ -58,10 +58,11 @@ pub fn run(args: &PosesArgs) -> Result<u8> {
             let (verdict, detail) = match counters.record(check::frame(&f, &limits, monotonic_ns())) {
                 Err(e) => (format!("dropped ({})", e.kind().name()), e.to_string()),
                 Ok(tags) => match perceive(&tags, &loaded.object, g, &tol) {
-                    Ok(p) => ("ok".to_string(), format!("{:?}", p.angles_deg)),
+                    Ok(p) if p.on_grid(g) => ("ok".to_string(), format!("{:?}", p.angles)),
+                    Ok(p) => ("ok, off the grid".to_string(), format!("{:?}", p.angles)),
                     Err(why) => {
                         not_discrete += 1;
-                        ("not a discrete state".to_string(), why.to_string())
+                        ("not a valid configuration".to_string(), why.to_string())
                     }
                 },
             };

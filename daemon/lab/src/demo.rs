@@ -52,7 +52,7 @@ pub struct DemoArgs {
 #[derive(Debug, Default)]
 pub struct Summary {
     pub transitions: Vec<(f64, String, String, String)>,
-    pub perceived: Vec<(Vec<u16>, [f64; 2])>,
+    pub perceived: Vec<(Vec<Deg>, [f64; 2])>,
     /// Stable frame received → plan ready, per plan made for a newly perceived configuration.
     pub reactions_us: Vec<u64>,
     /// Frame capture (publish, with a zero-latency camera) → plan ready, for the same plans.
@@ -148,7 +148,7 @@ pub fn run(args: &DemoArgs) -> Result<u8> {
     let (s, outcome, wall, code) = (&r.summary, r.outcome, r.wall, r.articd_exit);
     // The storyboard: every configuration articd perceived, in order.
     if !s.perceived.is_empty() {
-        let mut dedup: Vec<(Vec<u16>, [f64; 2])> = Vec::new();
+        let mut dedup: Vec<(Vec<Deg>, [f64; 2])> = Vec::new();
         for p in &s.perceived {
             if dedup.last().is_none_or(|d| d.0 != p.0) {
                 dedup.push(p.clone());
@@ -160,10 +160,7 @@ pub fn run(args: &DemoArgs) -> Result<u8> {
             length: dedup.len().saturating_sub(1),
             optimal: false,
             actions: Vec::new(),
-            states: dedup
-                .iter()
-                .map(|d| d.0.iter().map(|&a| Deg::whole(a)).collect())
-                .collect(),
+            states: dedup.iter().map(|d| d.0.clone()).collect(),
             bases: Some(dedup.iter().map(|d| d.1).collect()),
             motions: None,
         };
@@ -499,13 +496,14 @@ fn absorb(s: &mut Summary, v: &serde_json::Value, t: f64, live: bool) {
             s.transitions.push((t, from, to, cause));
         }
         "perceived" => {
-            let cfg: Vec<u16> = field(v, "config")
+            // `[90, 180, 217.5]`: every entry an angle, or the line is not used.
+            let cfg: Vec<Deg> = field(v, "config")
                 .and_then(|c| c.as_str())
-                .map(|c| {
+                .and_then(|c| {
                     c.trim_matches(|ch| ch == '[' || ch == ']')
                         .split(',')
-                        .filter_map(|x| x.trim().parse().ok())
-                        .collect()
+                        .map(|x| Deg::parse(x.trim()).ok())
+                        .collect::<Option<Vec<Deg>>>()
                 })
                 .unwrap_or_default();
             let b = |k| field(v, k).and_then(|x| x.as_f64()).unwrap_or(0.0);

@@ -5,7 +5,7 @@
 use std::collections::BTreeSet;
 
 use artic_solver::exact;
-use artic_solver::model::{Mode, Problem};
+use artic_solver::model::{Deg, Mode, Problem};
 use artic_solver::plan::{Action, Plan};
 use proptest::prelude::*;
 
@@ -18,6 +18,7 @@ const GOAL: [u16; 5] = [270, 270, 180, 270, 270];
 fn params() -> Params {
     Params {
         granularity: 90,
+        tolerance: Deg::nearest(3.0),
         goals: GOAL.iter().map(|&g| Some(g)).collect(),
         mode: Mode::Both,
         command_timeout_ms: 5000,
@@ -29,17 +30,23 @@ fn params() -> Params {
     }
 }
 
+/// Exact angles of whole degrees (or exact already).
+fn c<A: Copy + Into<Deg>>(a: &[A]) -> Config {
+    a.iter().map(|&x| x.into()).collect()
+}
+
 /// A shortest plan from `from` (the closed form, independent of the machine).
-fn plan_from(from: &[u16]) -> Vec<Action> {
+fn plan_from<A: Copy + Into<Deg>>(from: &[A]) -> Vec<Action> {
     let goals: Vec<Option<u16>> = GOAL.iter().map(|&g| Some(g)).collect();
-    let p = Problem::from_degrees(90, from, &goals).unwrap();
+    let from: Vec<u16> = c(from).iter().map(|d| d.as_whole().expect("grid degrees")).collect();
+    let p = Problem::from_degrees(90, &from, &goals).unwrap();
     let moves = exact::plan(p.steps(), &p.initial, &p.goals, Mode::Both).unwrap();
     Plan::from_moves(&p, Mode::Both, &moves, true).actions
 }
 
-fn perceived(cfg: &[u16], at_ms: u64) -> Event {
+fn perceived<A: Copy + Into<Deg>>(cfg: &[A], at_ms: u64) -> Event {
     Event::Perceived {
-        config: cfg.to_vec(),
+        config: c(cfg),
         base: [0.7, 0.3],
         at_ms,
     }
@@ -431,7 +438,7 @@ fn an_intervention_away_from_the_grasp_lets_the_arm_finish_and_plans_for_the_res
         .expect("a far joint");
     let mut seen = before.clone();
     for x in &mut seen[far..] {
-        *x = (*x + 90) % 360;
+        *x = Deg::from_milli(i64::from(x.milli()) + 90_000);
     }
     let (c, tr) = s.handle(perceived(&seen, 5));
     assert!(!c.contains(&Command::StopArm), "{c:?}");
@@ -448,7 +455,7 @@ fn an_intervention_away_from_the_grasp_lets_the_arm_finish_and_plans_for_the_res
     // The plan is for the configuration after the action, with the human's change.
     let mut want = after.clone();
     for x in &mut want[far..] {
-        *x = (*x + 90) % 360;
+        *x = Deg::from_milli(i64::from(x.milli()) + 90_000);
     }
     assert_eq!(from, want, "{}", tr.unwrap());
     s.handle(Event::PlanReply {
@@ -482,21 +489,60 @@ fn joint_classification() {
         to: 90.into(),
         ..Action::default()
     };
-    let before = [0, 0, 0, 0, 0];
-    let after = [0, 0, 90, 90, 90];
+    let before = c(&[0u16, 0, 0, 0, 0]);
+    let after = c(&[0u16, 0, 90, 90, 90]);
+    let tol = Deg::nearest(3.0);
     // Joint 4 (link 5 flicked) is away: predicted = after with the flick.
     assert_eq!(
-        intervention(&a, &before, &after, &[0, 0, 0, 0, 90], 90),
-        Intervention::Elsewhere(vec![0, 0, 90, 90, 180])
+        intervention(&a, &before, &after, &c(&[0u16, 0, 0, 0, 90]), 90, tol),
+        Intervention::Elsewhere(c(&[0u16, 0, 90, 90, 180]))
     );
     // Joint 3 (link 4 relative to 3) is next to the turned link 3.
     assert_eq!(
-        intervention(&a, &before, &after, &[0, 0, 0, 90, 90], 90),
+        intervention(&a, &before, &after, &c(&[0u16, 0, 0, 90, 90]), 90, tol),
         Intervention::Manipulated(vec![3])
     );
+    // Off the grid, perception noise within the tolerance changes no joint: the reading
+    // counts as the turned joint on its way, like any reading between before and after;
+    // a person's turn of link 5 by 37.5° is a change away from the action.
+    let noisy = c(&[
+        Deg::nearest(0.0),
+        Deg::nearest(2.9),
+        Deg::nearest(2.9),
+        Deg::nearest(2.9),
+        Deg::nearest(2.9),
+    ]);
+    assert_eq!(
+        intervention(&a, &before, &after, &noisy, 90, tol),
+        Intervention::Manipulated(vec![2])
+    );
+    let moved = c(&[
+        Deg::nearest(0.0),
+        Deg::nearest(0.0),
+        Deg::nearest(0.0),
+        Deg::nearest(0.0),
+        Deg::nearest(37.5),
+    ]);
+    assert_eq!(
+        intervention(&a, &before, &after, &moved, 90, tol),
+        Intervention::Elsewhere(c(&[
+            Deg::nearest(0.0),
+            Deg::nearest(0.0),
+            Deg::nearest(90.0),
+            Deg::nearest(90.0),
+            Deg::nearest(127.5)
+        ]))
+    );
+    // A slow arm seen still half-way: on the arc, not a person's move; off it, it is.
+    let d = |a: &[f64]| -> Config { a.iter().map(|&x| Deg::nearest(x)).collect() };
+    assert!(on_arc(&a, &before, &d(&[0.0, 0.0, 45.0, 45.0, 45.0]), 90, tol));
+    assert!(on_arc(&a, &before, &d(&[1.0, 0.0, 92.5, 92.5, 92.5]), 90, tol));
+    assert!(!on_arc(&a, &before, &d(&[0.0, 0.0, 45.0, 45.0, 90.0]), 90, tol));
+    assert!(!on_arc(&a, &before, &d(&[0.0, 0.0, 350.0, 350.0, 350.0]), 90, tol));
+    assert!(!on_arc(&a, &before, &d(&[0.0, 0.0, 100.0, 100.0, 100.0]), 90, tol));
     // Joint 1 bounds the held link 2.
     assert_eq!(
-        intervention(&a, &before, &after, &[0, 90, 90, 90, 90], 90),
+        intervention(&a, &before, &after, &c(&[0u16, 90, 90, 90, 90]), 90, tol),
         Intervention::Manipulated(vec![1])
     );
 }
@@ -582,7 +628,7 @@ fn a_slip_that_leaves_the_object_between_states_ends_in_faulted_until_a_human_fi
     assert!(matches!(
         s.state,
         State::Faulted {
-            kind: FaultKind::BetweenAngles,
+            kind: FaultKind::NotValid,
             ..
         }
     ));
@@ -754,9 +800,9 @@ fn arb_event() -> impl Strategy<Value = Event> {
         vec![0, 0, 0, 0, 0],
     ]);
     let any_cfg = prop::sample::select(vec![
-        START.to_vec(),
-        GOAL.to_vec(),
-        vec![90, 270, 270, 0, 0],
+        c(&START),
+        c(&GOAL),
+        c(&[90u16, 270, 270, 0, 0]),
         vec![],
         vec![],
         vec![],
@@ -842,7 +888,7 @@ fn resolve(s: &Supervisor, e: Event) -> Event {
         Event::Perceived { config, base, at_ms } if config.is_empty() => {
             let next = match (&s.state, &s.plan) {
                 (State::Executing { step, .. } | State::Verifying { step, .. }, Some(p)) => p.states[step + 1].clone(),
-                _ => START.to_vec(),
+                _ => c(&START),
             };
             Event::Perceived {
                 config: next,

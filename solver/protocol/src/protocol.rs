@@ -542,7 +542,8 @@ pub struct SupervisorStatus {
 pub mod fault {
     pub const NONE: u8 = 0;
     pub const ARM_LOST: u8 = 1;
-    pub const BETWEEN_ANGLES: u8 = 2;
+    /// The object is not a valid configuration (protocol 1: "between angles").
+    pub const NOT_VALID: u8 = 2;
     pub const NO_PLAN: u8 = 3;
     pub const PLAN_REQUESTS_FAILED: u8 = 4;
     pub const PLAN_MISMATCH: u8 = 5;

@@ -31,8 +31,10 @@ pub const STATE_NAMES: [&str; 10] = [
 pub enum FaultKind {
     /// The arm process is gone (or was never there when a command was due).
     ArmLost,
-    /// The object has not been in a discrete state for the recovery time-out.
-    BetweenAngles,
+    /// The object has not been a valid configuration (every tag seen, flat on
+    /// the table, links joined) for the recovery time-out: a person must put it
+    /// back. (Off the grid is valid since protocol 2: articd plans from there.)
+    NotValid,
     /// A worker proved that no plan exists from the perceived configuration.
     NoPlan,
     /// Plan requests failed (time-outs, budgets, errors) too often in a row.
@@ -45,7 +47,7 @@ impl FaultKind {
     /// Every kind.
     pub const ALL: [FaultKind; 5] = [
         FaultKind::ArmLost,
-        FaultKind::BetweenAngles,
+        FaultKind::NotValid,
         FaultKind::NoPlan,
         FaultKind::PlanRequestsFailed,
         FaultKind::PlanMismatch,
@@ -55,7 +57,7 @@ impl FaultKind {
     pub fn code(self) -> u8 {
         match self {
             FaultKind::ArmLost => fault::ARM_LOST,
-            FaultKind::BetweenAngles => fault::BETWEEN_ANGLES,
+            FaultKind::NotValid => fault::NOT_VALID,
             FaultKind::NoPlan => fault::NO_PLAN,
             FaultKind::PlanRequestsFailed => fault::PLAN_REQUESTS_FAILED,
             FaultKind::PlanMismatch => fault::PLAN_MISMATCH,
@@ -71,7 +73,7 @@ impl FaultKind {
     pub fn describe(self) -> &'static str {
         match self {
             FaultKind::ArmLost => "arm process lost",
-            FaultKind::BetweenAngles => "object left between angles (arm stopped mid-rotation)",
+            FaultKind::NotValid => "object not a valid configuration (a tag missing, a link lifted or off the table, links apart): a person must put it back",
             FaultKind::NoPlan => "no executable plan from the perceived configuration",
             FaultKind::PlanRequestsFailed => "plan requests failed",
             FaultKind::PlanMismatch => "plans did not start from the perceived configuration",

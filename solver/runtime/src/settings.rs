@@ -47,6 +47,11 @@ pub struct PerceptionSection {
     pub joint_gap_m: f64,
     /// Consecutive frames that must agree before a configuration is accepted.
     pub debounce_frames: usize,
+    /// And for at least this long, ms: a configuration is still only when it
+    /// holds within `angle_deg` this long, whatever the camera rate (a link
+    /// turning faster than angle_deg per still_ms, 50°/s by default, is never
+    /// taken for a configuration). 0: frames alone decide.
+    pub still_ms: u64,
     /// Consecutive frames missing a tag (occlusion, a dropped detection) that
     /// are passed over as "nothing new"; one more counts as not discrete (a hand
     /// moving a link covers its tag). 0: every missing tag counts at once.
@@ -64,6 +69,7 @@ impl Default for PerceptionSection {
             height_m: t.height_m,
             joint_gap_m: t.joint_gap_m,
             debounce_frames: 3,
+            still_ms: 60,
             missing_tag_frames: 2,
             max_frame_age_ms: 500,
         }
