@@ -295,39 +295,64 @@ fn success_reported_without_motion_is_caught_and_replanned() {
     s.wait_state(code("GoalReached"), Duration::from_secs(60));
     let log = d.log("articd");
     // Caught by the verify timeout (perception still shows the start, or — when a
-    // frame with a missing tag came last — no discrete state, so it re-perceives),
+    // frame with a missing tag came last — no valid configuration, so it re-perceives),
     // or by a re-perceived configuration that is still the action's start; never
     // confirmed.
     assert!(
         log.contains("the arm reported action 1 done but perception shows")
             || log.contains("after action 1, expected")
-            || log.contains("the action's result is not a discrete state"),
+            || log.contains("the action's result is not a valid configuration"),
         "{log}"
     );
     // The ghost action was not taken for done: a second plan request followed it.
     assert!(log.matches("plan requested request=").count() >= 2, "{log}");
 }
 
+/// Issue 15 §2: an arm stopped mid-rotation (a stall caught by the command
+/// time-out, a slipped grasp) leaves the object off the grid; once it is still
+/// articd plans from where it lies — a partial move onto the grid first — and
+/// reaches the goal with no person, and the world never sees an unsafe motion.
 #[test]
-fn a_stalled_or_slipped_action_leaves_the_object_between_states_and_faults() {
+fn a_stalled_or_slipped_action_is_planned_from_where_it_stopped_and_the_goal_reached() {
     for (name, fault) in [("stall", "stall@1"), ("slip", "slip@1")] {
         let d = Domain::new(name);
         let edits = [
             ("supervisor", "command_timeout_ms", Value::Integer(2500)),
             ("supervisor", "recovery_timeout_ms", Value::Integer(1500)),
         ];
-        let _s = System::start_with(&d, &edits, &[], &["--fault", fault], [&[], &[]]);
-        // The transition to Faulted for this cause (an earlier Faulted is possible:
-        // articd's first plan can be ready before the arm process is up — "the arm is
-        // not connected" — and it carries on when the arm appears).
-        let faulted = eventually(Duration::from_secs(30), || {
-            let log = d.log("articd");
-            log.lines()
-                .any(|l| l.contains("to=\"Faulted\" cause=the object has not been in a discrete state"))
-                .then_some(log)
-        });
-        let log = faulted.unwrap_or_else(|| panic!("{name}: never faulted for the object: {}", d.log("articd")));
+        let s = System::start_with(&d, &edits, &[], &["--fault", fault], [&[], &[]]);
+        let done = s.wait_state(code("GoalReached"), Duration::from_secs(60));
+        let log = d.log("articd");
         assert!(log.contains("action 1 failed"), "{name}: {log}");
+        assert!(done.arm_failures >= 1, "{name}: {log}");
+        // A plan requested for an off-grid configuration (an angle with decimals),
+        // whose first command is a partial move (from an angle with decimals).
+        let off_grid = |l: &&str| {
+            l.split("from=")
+                .nth(1)
+                .is_some_and(|f| f.split(' ').next().is_some_and(|f| f.contains('.')))
+        };
+        assert!(
+            log.lines()
+                .filter(|l| l.contains("plan requested request="))
+                .any(|l| off_grid(&l)),
+            "{name}: no plan from off the grid:\n{log}"
+        );
+        assert!(
+            log.lines()
+                .filter(|l| l.contains("arm command sent"))
+                .any(|l| off_grid(&l)),
+            "{name}: no partial move:\n{log}"
+        );
+        // (An earlier Faulted is possible — the first plan ready before the arm
+        // process is up — but never one that waits for a person.)
+        assert!(
+            !log.contains("cause=the object has not been a valid configuration"),
+            "{name}: {log}"
+        );
+        drop(s);
+        let camera = d.log("camera");
+        assert!(camera.contains("unsafe_motions=0"), "{name}: {camera}");
     }
 }
 

@@ -137,12 +137,12 @@ fn a_foreign_type_on_our_service_name_is_refused_by_iceoryx2() {
         .publish_subscribe::<Impostor>()
         .open_or_create();
     assert!(open(wrong_layout.map(|_| ())).contains("IncompatibleTypes"));
-    // Our type under the right name, but a peer writing version 2: the version check drops it.
+    // Our type under the right name, but a peer writing version 1: the version check drops it.
     let tx = bus.sender::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES).unwrap();
     let rx = bus
         .receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)
         .unwrap();
-    tx.send_with(|f| f.version = 2).unwrap();
+    tx.send_with(|f| f.version = 1).unwrap();
     let f = rx.receive().unwrap().unwrap();
     let e =
         artic_protocol::check::frame(&f, &artic_protocol::check::FrameLimits::new(5), f.capture_time_ns).unwrap_err();
