@@ -200,7 +200,7 @@ pub fn run(cli: Cli) -> ExitCode {
 /// (built first when this `artic` runs from the checkout's `target/`).
 fn lab(command: &str, args: LabArgs) -> Result<u8> {
     use std::os::unix::process::CommandExt;
-    artic_runtime::siblings::ensure(&["artic-lab"]).map_err(anyhow::Error::msg)?;
+    artic_runtime::siblings::ensure_fresh(&["artic-lab"]).map_err(anyhow::Error::msg)?;
     let bin = artic_runtime::siblings::sibling("artic-lab").map_err(anyhow::Error::msg)?;
     let err = std::process::Command::new(&bin).arg(command).args(args.args).exec();
     Err(anyhow::anyhow!("cannot run {}: {err}", bin.display()))

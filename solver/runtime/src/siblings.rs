@@ -27,13 +27,30 @@ pub fn sibling(name: &str) -> Result<PathBuf, String> {
 /// `cargo run --bin artic`, which builds only `artic`), builds every binary of
 /// the workspace with cargo in the same profile; elsewhere, says what to install.
 pub fn ensure(names: &[&str]) -> Result<(), String> {
+    build_if_needed(names, false)
+}
+
+/// [`ensure`], and under cargo (`cargo run --bin artic -- demo`, which builds
+/// only `artic`) also brings the other binaries of this checkout up to date —
+/// otherwise they are whatever an older build left (a no-op build when they
+/// are fresh). Once per run: the processes started afterwards inherit
+/// [`FRESH`] and skip it.
+pub fn ensure_fresh(names: &[&str]) -> Result<(), String> {
+    build_if_needed(names, true)
+}
+
+/// Set once the binaries were brought up to date in this run.
+pub const FRESH: &str = "ARTIC_BINARIES_FRESH";
+
+fn build_if_needed(names: &[&str], refresh: bool) -> Result<(), String> {
     let exe = std::env::current_exe().map_err(|e| format!("cannot find the running binary: {e}"))?;
     let missing: Vec<&str> = names
         .iter()
         .copied()
         .filter(|n| !exe.with_file_name(n).exists())
         .collect();
-    if missing.is_empty() {
+    let fresh = std::env::var_os("CARGO").is_some() && std::env::var_os(FRESH).is_none();
+    if missing.is_empty() && !(refresh && fresh) {
         return Ok(());
     }
     let checkout = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
@@ -44,6 +61,9 @@ pub fn ensure(names: &[&str]) -> Result<(), String> {
         .ok()
         .is_some_and(|t| dir.starts_with(&t));
     if !in_checkout {
+        if missing.is_empty() {
+            return Ok(());
+        }
         return Err(format!(
             "{} not found next to {} (install the artic binaries together: {})",
             missing.join(", "),
@@ -52,7 +72,11 @@ pub fn ensure(names: &[&str]) -> Result<(), String> {
         ));
     }
     let release = dir.file_name().is_some_and(|n| n == "release");
-    eprintln!("artic: building {} (first run)…", missing.join(", "));
+    if missing.is_empty() {
+        eprintln!("artic: bringing the other artic binaries up to date…");
+    } else {
+        eprintln!("artic: building {} (first run)…", missing.join(", "));
+    }
     let mut cmd = Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()));
     cmd.current_dir(&checkout).args(["build", "--workspace", "--bins"]);
     if release {
@@ -62,7 +86,9 @@ pub fn ensure(names: &[&str]) -> Result<(), String> {
         .status()
         .map_err(|e| format!("running cargo to build the other artic binaries: {e}"))?;
     if !status.success() {
-        return Err(format!("building {} failed", missing.join(", ")));
+        return Err(format!("building {} failed", ALL.join(", ")));
     }
+    // The processes started from here need not build again.
+    std::env::set_var(FRESH, "1");
     Ok(())
 }
