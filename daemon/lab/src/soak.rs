@@ -80,6 +80,10 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
         .clone()
         .unwrap_or_else(|| std::env::temp_dir().join(format!("artic-soak-{}", std::process::id())));
     std::fs::create_dir_all(&root)?;
+    // Absolute: each episode's settings name its KB by this path, resolved from their own directory.
+    let root = root
+        .canonicalize()
+        .with_context(|| format!("--logs {}", root.display()))?;
     let mut rng = Rng::new(args.seed);
     let (mut goals, mut replans, mut faulted, mut timeouts, mut leaked) = (0u64, 0u64, 0u64, 0u64, 0usize);
     let mut reactions: Vec<u64> = Vec::new();
