@@ -117,6 +117,9 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
     // The world's own safety record: arm motions that made a physically valid object invalid.
     let mut unsafe_commands: Vec<u64> = Vec::new();
     let mut last: Option<TagPoseFrame> = None;
+    // Links whose tags a person's hand covers, until the frame with this sequence number.
+    let mut hidden: Vec<usize> = Vec::new();
+    let mut hidden_until = 0u64;
     tracing::info!(rate_hz = rate, links = world.angles.len(), start = ?world.degrees(), interventions = pending.len(), "camera simulator publishing");
 
     while !shutdown::requested() && opts.frames.is_none_or(|n| sequence < n) {
@@ -160,7 +163,14 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                     }
                     _ => {
                         world = moved;
-                        tracing::info!(link = iv.link, side = ?iv.side, delta_deg = iv.delta_deg, now = ?world.degrees(), "human intervention");
+                        if iv.hide_frames > 0 {
+                            let n = world.angles.len();
+                            let k = usize::from(iv.link);
+                            let turned = if iv.side == artic_solver::model::Side::Forward { k - 1..n } else { 0..k };
+                            hidden.extend(turned);
+                            hidden_until = hidden_until.max(sequence + iv.hide_frames);
+                        }
+                        tracing::info!(link = iv.link, side = ?iv.side, delta_deg = iv.delta_deg, hide_frames = iv.hide_frames, now = ?world.degrees(), "human intervention");
                     }
                 }
             }
@@ -189,6 +199,9 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                 0
             }
         });
+        if sequence >= hidden_until {
+            hidden.clear();
+        }
         let mut sent = None;
         tx.send_with(|f| {
             f.sequence = sequence;
@@ -202,7 +215,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                 .map(|n| ((sequence + 1) / n) as usize % tags.len());
             for (i, (slot, (pos, q))) in f.tags.iter_mut().zip(&tags).enumerate() {
                 slot.link = i as u16 + 1;
-                if dropped == Some(i) || rng.uniform() < p_missing {
+                if dropped == Some(i) || hidden.contains(&i) || rng.uniform() < p_missing {
                     slot.valid = TAG_MISSING;
                     continue;
                 }

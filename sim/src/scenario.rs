@@ -6,8 +6,12 @@
 //! # during_action = 2   # when the arm starts moving for its 2nd command
 //! link = 3
 //! side = "forward"      # forward (links 3..=n turn about joint 2) or backward
-//! delta_deg = 90
+//! delta_deg = 90        # any angle: 37.5 leaves the object off the grid
+//! hide_frames = 2       # optional: the hand covers the turned links' tags this many frames
 //! ```
+//!
+//! Interventions due at the same frame are made together (several links
+//! changed in one frame).
 
 use std::path::Path;
 
@@ -25,6 +29,10 @@ pub struct Intervention {
     #[serde(default = "forward")]
     pub side: Side,
     pub delta_deg: f64,
+    /// Frames after the move in which the tags of the links it turned are
+    /// missing (the person's hand over them), 0 by default.
+    #[serde(default)]
+    pub hide_frames: u64,
 }
 
 fn forward() -> Side {
@@ -92,6 +100,12 @@ mod tests {
             .contains("link 6"));
         assert!(load("[[intervention]]\nat_s = 1\nlink = 5\nside = \"backward\"\ndelta_deg = 90\n").is_err());
         assert!(load("[[intervention]]\nat_s = 1\nlink = 2\ndelta = 90\n").is_err());
+        let hidden = load("[[intervention]]\nat_s = 1\nlink = 1\ndelta_deg = -37.5\nhide_frames = 2\n").unwrap();
+        assert_eq!(
+            (hidden.intervention[0].hide_frames, hidden.intervention[0].delta_deg),
+            (2, -37.5)
+        );
+        assert_eq!(ok.intervention[0].hide_frames, 0);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

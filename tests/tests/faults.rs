@@ -174,6 +174,44 @@ fn a_person_moving_the_turned_link_mid_rotation_stops_the_arm() {
     drop(s);
 }
 
+/// Issue 15 §2–3 on the real processes: a person undoing action 1 while a hand
+/// hides the tags, a link left between grid angles, two links changed in one
+/// frame. Each time articd plans from what it perceives once the object is still
+/// (off the grid too) and reaches the goal with no person, and the simulated
+/// world sees no unsafe motion.
+#[test]
+fn a_persons_moves_hidden_or_off_the_grid_are_planned_from_what_is_perceived() {
+    for (name, file, stopped) in [
+        ("undo-hidden", "undo-hidden.toml", true),
+        ("off-grid-turn", "off-grid-turn.toml", false),
+        ("two-links", "two-links-one-frame.toml", false),
+    ] {
+        let d = Domain::new(name);
+        let scenario = config_dir().join("scenarios").join(file).display().to_string();
+        let s = System::start_with(&d, &[], &["--scenario", &scenario], &[], [&[], &[]]);
+        let done = s.wait_state(code("GoalReached"), Duration::from_secs(60));
+        let log = d.log("articd");
+        assert!(done.replans >= 1, "{name}: {log}");
+        if stopped {
+            assert!(
+                done.commands_stopped >= 1 || log.contains("arm stopped"),
+                "{name}: {log}"
+            );
+        }
+        assert!(
+            !log.contains("cause=the object has not been a valid configuration"),
+            "{name}: {log}"
+        );
+        drop(s);
+        let camera = d.log("camera");
+        assert!(
+            camera.contains("human intervention") && !camera.contains("not made"),
+            "{name}: {camera}"
+        );
+        assert!(camera.contains("unsafe_motions=0"), "{name}: {camera}");
+    }
+}
+
 #[test]
 fn the_arm_killed_mid_action_faults_then_recovers_when_it_is_back() {
     let d = Domain::new("kill-arm");
