@@ -42,6 +42,51 @@ pub struct SoakArgs {
     /// or paths); default: the settings' object.
     #[arg(long, value_delimiter = ',')]
     pub objects: Vec<String>,
+    /// The person's moves: `any` (default) — the tip flicked by ±90°, one link
+    /// turned about its joint by an arbitrary angle, or the whole object turned
+    /// by one, with a hand hiding the turned links' tags for 0–3 frames; `grid`
+    /// — only the tip by ±90° (the generator of the soaks before issue 15).
+    #[arg(long, value_enum, default_value_t = Interventions::Any)]
+    pub interventions: Interventions,
+}
+
+/// Which moves a soak's person makes (see [`SoakArgs::interventions`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Interventions {
+    Any,
+    Grid,
+}
+
+/// One scripted move of the person: link, signed angle (degrees), frames its
+/// tags are hidden, during which action; and its TOML and a short description.
+fn intervention(rng: &mut Rng, n: usize, kinds: Interventions) -> (String, String) {
+    let during = 1 + rng.below(2);
+    // ±(5°..175°) to a tenth of a degree: off the grid for any granularity ≥ 1° almost surely.
+    let any_angle = |rng: &mut Rng| {
+        let a = 5.0 + (rng.below(1701) as f64) / 10.0;
+        if rng.below(2) == 0 {
+            a
+        } else {
+            -a
+        }
+    };
+    let kind = match kinds {
+        Interventions::Grid => 0,
+        Interventions::Any => rng.below(3),
+    };
+    let (link, delta, hide, what) = match kind {
+        0 => {
+            let d = if rng.below(2) == 0 { 90.0 } else { -90.0 };
+            (n, d, 0, "tip")
+        }
+        1 => (1 + rng.below(n), any_angle(rng), rng.below(4), "link"),
+        _ => (1, any_angle(rng), rng.below(4), "whole object"),
+    };
+    let toml = format!(
+        "[[intervention]]\nduring_action = {during}\nlink = {link}\ndelta_deg = {delta}\nhide_frames = {hide}\n"
+    );
+    let text = format!("{what}: link {link} {delta:+}° during action {during}, tags hidden {hide} frame(s)");
+    (toml, text)
 }
 
 /// The `q`-quantile of `xs` (sorted in place), nearest rank by rounding; 0 when empty.
@@ -94,9 +139,10 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
     use artic_protocol::supervisor::FaultKind;
     let names: Vec<String> = models.iter().map(|(_, m)| m.name.clone()).collect();
     println!(
-        "artic soak: {} episodes, seed {}, objects: {}",
+        "artic soak: {} episodes, seed {}, interventions {:?}, objects: {}",
         args.episodes,
         args.seed,
+        args.interventions,
         if names.is_empty() {
             base.object.name.clone()
         } else {
@@ -164,14 +210,11 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
         std::fs::write(&cfg, artic_runtime::settings::rewrite(&args.config, &overrides)?)?;
         let intervene = rng.below(2) == 1;
         let scenario = dir.join("scenario.toml");
-        let mut text = String::new();
-        if intervene {
-            let delta = if rng.below(2) == 0 { 90 } else { -90 };
-            text = format!(
-                "[[intervention]]\nduring_action = {}\nlink = {n}\ndelta_deg = {delta}\n",
-                1 + rng.below(2)
-            );
-        }
+        let (text, what) = if intervene {
+            intervention(&mut rng, n, args.interventions)
+        } else {
+            (String::new(), String::new())
+        };
         std::fs::write(&scenario, &text)?;
         let arm_args: Vec<String> = match rng.below(6) {
             0 => vec!["--fault".into(), format!("refuse@{}", 1 + rng.below(2))],
@@ -220,9 +263,9 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
             "  episode {ep:>4}: {:<7} {start:?} → {goal:?}{}{}  replans {}  {:.1} s{}",
             r.outcome,
             match (intervene, r.interventions_made) {
-                (false, _) => "",
-                (true, 0) => ", intervention (not made: invalid)",
-                (true, _) => ", intervention",
+                (false, _) => String::new(),
+                (true, 0) => format!(", intervention not made (invalid): {what}"),
+                (true, _) => format!(", intervention: {what}"),
             },
             if arm_args.is_empty() {
                 String::new()
