@@ -65,8 +65,9 @@ pub struct Perceiver {
     params: PerceiverParams,
     debouncer: Debouncer,
     missing_tags: MissingTags,
-    /// The configuration the debounce is counting, and when it was first seen.
-    candidate: Option<(Config, u64)>,
+    /// The configuration the debounce is counting, when it was first seen, and
+    /// the sum of the base points of its frames and their number.
+    candidate: Option<(Config, u64, [f64; 2], u32)>,
     /// The last stable configuration's timing, and when its event was emitted.
     stable: Option<(Timing, u64)>,
     /// Was the last frame that counted a discrete state?
@@ -110,21 +111,31 @@ impl Perceiver {
             Ok(p) => {
                 self.discrete = true;
                 let tol = Deg::nearest(self.params.tolerances.angle_deg);
-                if self.candidate.as_ref().is_none_or(|(c, _)| !within(c, &p.angles, tol)) {
-                    self.candidate = Some((p.angles.clone(), received_ns));
+                if self.candidate.as_ref().is_none_or(|(c, ..)| !within(c, &p.angles, tol)) {
+                    self.candidate = Some((p.angles.clone(), received_ns, [0.0; 2], 0));
+                }
+                if let Some((_, _, sum, count)) = self.candidate.as_mut() {
+                    *sum = [sum[0] + p.base[0], sum[1] + p.base[1]];
+                    *count += 1;
                 }
                 let cfg = self.debouncer.push(Some(&p.angles), received_ns)?;
                 let first_ns = self.candidate.as_ref().map_or(received_ns, |c| c.1);
+                // The base point averaged over the frames that made the configuration
+                // stable: one frame's is as noisy as its tags (σ of millimetres).
+                let base = self
+                    .candidate
+                    .as_ref()
+                    .map_or(p.base, |(_, _, sum, count)| sum.map(|x| x / f64::from(*count)));
                 let timing = Timing {
                     first_ns,
                     stable_ns: received_ns,
                     capture_ns,
                 };
                 self.stable = Some((timing, received_ns));
-                self.seen = Some((cfg.clone(), p.base));
+                self.seen = Some((cfg.clone(), base));
                 Some(Event::Perceived {
                     config: cfg,
-                    base: p.base,
+                    base,
                     at_ms: ms(capture_ns),
                 })
             }
@@ -206,6 +217,35 @@ mod tests {
     }
 
     const MS: u64 = 1_000_000;
+
+    #[test]
+    fn the_base_point_is_averaged_over_the_frames_that_made_the_configuration_stable() {
+        let (mut p, w) = perceiver(3, 2);
+        let tags = w.perception_tags();
+        // The whole object seen 3 mm, 0 and −1.5 mm along y in three frames (tag noise).
+        let shifted = |dy: f64| -> Vec<Tag> {
+            tags.iter()
+                .map(|t| Tag {
+                    position: [t.position[0], t.position[1] + dy, t.position[2]],
+                    ..*t
+                })
+                .collect()
+        };
+        let events: Vec<Event> = [0.003, 0.0, -0.0015]
+            .iter()
+            .enumerate()
+            .filter_map(|(i, &dy)| p.frame(&shifted(dy), i as u64 * 10 * MS, i as u64 * 10 * MS))
+            .collect();
+        let [Event::Perceived { base, .. }] = events.as_slice() else {
+            panic!("{events:?}")
+        };
+        let want = [w.base[0], w.base[1] + 0.0005];
+        assert!(
+            (base[0] - want[0]).abs() < 1e-9 && (base[1] - want[1]).abs() < 1e-9,
+            "{base:?} vs {want:?}"
+        );
+        assert_eq!(p.seen().map(|s| s.1), Some(*base));
+    }
 
     #[test]
     fn a_configuration_is_perceived_once_after_the_debounce_and_again_after_a_camera_gap() {
