@@ -4,7 +4,7 @@
 
 use std::time::Duration;
 
-use artic_protocol::protocol::{qos, service, SupervisorStatus};
+use artic_protocol::protocol::{qos, service, SupervisorStatus, WorkerStatus};
 use artic_runtime::bus::Bus;
 use artic_tests::{config_dir, eventually, Domain, Proc};
 use toml::Value;
@@ -55,7 +55,11 @@ impl<'a> System<'a> {
             let a: Vec<&str> = args.iter().map(String::as_str).collect();
             d.spawn(bin, log, &a)
         };
-        let procs = vec![
+        let bus = Bus::with_prefix("faults-test", Some(&d.prefix)).unwrap();
+        let workers_rx = bus
+            .receiver::<WorkerStatus>(service::WORKER_STATUS, qos::WORKER_STATUS)
+            .unwrap();
+        let mut procs = vec![
             spawn("artic-sim", "camera", with(&["--config", &cfg, "camera"], cam)),
             spawn("artic-sim", "arm", with(&["--config", &cfg, "arm"], arm)),
             spawn(
@@ -68,9 +72,19 @@ impl<'a> System<'a> {
                 "worker1",
                 with(&["serve", "--id", "1", "--config", &cfg], workers[1]),
             ),
-            d.spawn("articd", "articd", &["--config", &cfg]),
         ];
-        let bus = Bus::with_prefix("faults-test", Some(&d.prefix)).unwrap();
+        // articd starts once both workers are serving, so its first request goes to
+        // worker 0 (idle workers first, lowest id first), as the tests script it.
+        let mut seen = std::collections::BTreeSet::new();
+        let up = eventually(Duration::from_secs(30), || {
+            workers_rx.wait(Duration::from_millis(20)).unwrap();
+            while let Some(w) = workers_rx.receive().unwrap() {
+                seen.insert(w.worker_id);
+            }
+            (seen.len() == 2).then_some(())
+        });
+        assert!(up.is_some(), "workers never reported their status: {seen:?}");
+        procs.push(d.spawn("articd", "articd", &["--config", &cfg]));
         let status = bus
             .receiver::<SupervisorStatus>(service::SUPERVISOR_STATUS, qos::SUPERVISOR_STATUS)
             .unwrap();
