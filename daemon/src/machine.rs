@@ -1033,8 +1033,12 @@ pub fn on_arc(action: &Action, before: &[Deg], seen: &[Deg], g: u16, tolerance: 
         Side::Forward => i64::from(action.turned_milli()),
         Side::Backward => -i64::from(action.turned_milli()),
     };
-    let progress = signed(i64::from(js[acting].milli()) - i64::from(jb[acting].milli())) * travel.signum();
-    others_still && progress >= -tol && progress <= travel.abs() + tol
+    let moved = signed(i64::from(js[acting].milli()) - i64::from(jb[acting].milli()));
+    // A backward move turns link 1 with it: joint 0 by as much as the acting joint closes.
+    let joint0_with_it =
+        mv.side == Side::Forward || signed(i64::from(js[0].milli()) - i64::from(jb[0].milli()) + moved).abs() <= tol;
+    let progress = moved * travel.signum();
+    others_still && joint0_with_it && progress >= -tol && progress <= travel.abs() + tol
 }
 
 /// Classifies a perceived configuration during `action` (from `before` to

@@ -144,7 +144,20 @@ impl Monitor {
                 moved = Some((j, (steps * self.granularity) as i32));
             }
         }
-        let progress = wrap(now[self.acting] - self.before[self.acting]) * self.travel.signum();
+        let turned = wrap(now[self.acting] - self.before[self.acting]);
+        if self.turns_joint0 {
+            // A backward move turns link 1 with the links it turns: joint 0 turns by
+            // as much as the acting joint closes, no more (a person turning the whole
+            // object during it moves the pivot, and the arm would push on from there).
+            let off = wrap(now[0] - self.before[0] + turned);
+            if off.abs() > tol {
+                return Err((
+                    format!("joint 0 moved by {off:.0}° more than the command turns it"),
+                    off.abs(),
+                ));
+            }
+        }
+        let progress = turned * self.travel.signum();
         // Speed first: a jump along the arc is judged by its size, not by how far it
         // happens to end outside the arc.
         if let Some((p0, t0)) = self.last {
@@ -267,6 +280,40 @@ pub(super) mod tests {
     pub(crate) fn action(link: u16, forward: bool, from: u16, up: bool) -> Action {
         let side = if forward { Side::Forward } else { Side::Backward };
         Action::of_move(1, Move::new(link, side, if up { 1 } else { -1 }), from, 90)
+    }
+
+    /// Soak seed 2026 (`--interventions any`), episode 120: while the arm turns link 1
+    /// of the 3 × 40 cm object from 180° to 270° holding link 2, a person turns the
+    /// whole object back by 44.5° and a hand hides every tag for one frame. The
+    /// acting joint does not change, so only joint 0 shows it — which the monitor
+    /// did not check for backward moves (they turn link 1): the arm pushed link 1
+    /// off the table from the moved pivot. The monitor must stop it.
+    #[test]
+    fn a_person_turning_the_whole_object_during_a_backward_move_behind_a_hand_is_stopped() {
+        // Link 1 turns from 180° to 270° holding link 2 (about p(1)).
+        let a = action(1, false, 180, true);
+        let start: Vec<u16> = vec![180, 270, 0];
+        let obj = ObjectModel::uniform("3x40", 3, 0.4, 0.03);
+        let mut m = Monitor::new(1, &a, &deg(&start), 90, 3.0, 180.0, 2);
+        let mut w = World::new(obj, [0.5, 0.0], &start);
+        let step = 180.0 / 30.0;
+        let mut t = 0u64;
+        let mut verdicts = Vec::new();
+        // The arm grasps for 0.2 s (six frames) before it turns.
+        for f in 0..20 {
+            if f >= 6 {
+                w.rotate(1, Side::Backward, step);
+            }
+            t += 33_333_333;
+            if f == 6 {
+                w.rotate(1, Side::Forward, -44.5);
+                verdicts.push(m.frame(&[], t));
+                continue;
+            }
+            verdicts.push(m.frame(&w.perception_tags(), t));
+        }
+        let stop = verdicts.iter().position(|v| matches!(v, Verdict::Stop(_)));
+        assert!(stop.is_some_and(|f| f <= 9), "{verdicts:?}");
     }
 
     proptest! {

@@ -102,6 +102,18 @@ impl<'a> Lexer<'a> {
         self.chars.peek().map(|&(_, c)| c)
     }
 
+    /// Consumes a run of digits; the byte offset after it (`end` when there is none).
+    fn digits(&mut self, mut end: usize) -> usize {
+        while let Some(&(i, ch)) = self.chars.peek() {
+            if !ch.is_ascii_digit() {
+                break;
+            }
+            end = i + 1;
+            self.bump();
+        }
+        end
+    }
+
     fn pos(&self) -> Pos {
         Pos {
             line: self.line,
@@ -143,14 +155,7 @@ impl<'a> Lexer<'a> {
                 if c == '-' && !self.peek().is_some_and(|ch| ch.is_ascii_digit()) {
                     Tok::Other('-')
                 } else {
-                    let mut end = start + 1;
-                    while let Some(&(i, ch)) = self.chars.peek() {
-                        if !ch.is_ascii_digit() {
-                            break;
-                        }
-                        end = i + 1;
-                        self.bump();
-                    }
+                    let end = self.digits(start + 1);
                     let digits = &self.text[start..end];
                     // `37.5`: a '.' followed by a digit continues the number
                     // (`1..5` and a fact's closing `.` do not).
@@ -159,14 +164,7 @@ impl<'a> Lexer<'a> {
                         && ahead.next().is_some_and(|(_, ch)| ch.is_ascii_digit());
                     if decimal {
                         self.bump();
-                        let mut end = end + 1;
-                        while let Some(&(i, ch)) = self.chars.peek() {
-                            if !ch.is_ascii_digit() {
-                                break;
-                            }
-                            end = i + 1;
-                            self.bump();
-                        }
+                        let end = self.digits(end + 1);
                         Tok::Decimal(self.text[start..end].to_string())
                     } else {
                         let value = digits

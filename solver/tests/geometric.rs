@@ -58,41 +58,20 @@ struct Instance {
     goals: Vec<Option<u16>>,
 }
 
-/// The oracle's own move list: (link, held link, direction).
-fn oracle_moves(mode: Mode, n: u16) -> Vec<(u16, u16, i8)> {
-    let mut out = Vec::new();
-    for dir in [1, -1] {
-        if mode != Mode::Backward {
-            out.extend((1..=n).map(|j| (j, j - 1, dir)));
-        }
-        if mode != Mode::Forward {
-            out.extend((1..n).map(|j| (j, j + 1, dir)));
-        }
-    }
-    out
-}
-
 /// A state of the search: base point, angles, and "a full step has been made".
 type State = (P2, Vec<Deg>, bool);
 
 /// One move as a written action — a step, or a partial move onto the grid
 /// (common::turn) — checked and applied by the validator.
-fn step(inst: &Instance, (base, angles, stepped): &State, (link, hold, dir): (u16, u16, i8)) -> Option<State> {
+fn step(inst: &Instance, (base, angles, stepped): &State, (link, hold, dir): (usize, usize, i64)) -> Option<State> {
     let milli: Vec<i64> = angles.iter().map(|a| i64::from(a.milli())).collect();
     let g = i64::from(inst.g) * 1000;
-    let (amount, full) = common::turn(
-        g,
-        &milli,
-        usize::from(link),
-        usize::from(hold),
-        i64::from(dir),
-        *stepped,
-    )?;
-    let from = angles[usize::from(link) - 1];
+    let (amount, full) = common::turn(g, &milli, link, hold, dir, *stepped)?;
+    let from = angles[link - 1];
     let action = Action {
         step: 1,
-        link,
-        hold,
+        link: link as u16,
+        hold: hold as u16,
         from,
         to: Deg::from_milli(i64::from(from.milli()) + amount),
         ..Action::default()
@@ -119,7 +98,7 @@ enum Oracle {
 
 /// Breadth-first search up to `max_depth` actions and `budget` states.
 fn bfs(inst: &Instance, max_depth: usize, budget: usize) -> Oracle {
-    let moves = oracle_moves(inst.mode, inst.start.len() as u16);
+    let moves = common::actions(inst.mode, inst.start.len());
     let mut seen = HashSet::new();
     let mut queue = VecDeque::new();
     let first: State = (inst.base, inst.start.clone(), false);
@@ -235,7 +214,7 @@ fn generate(rng: &mut Rng, object: &ObjectModel, g: u16, mode: Mode, off_grid: b
     };
     // The goal: a short random walk of moves the validator accepts.
     let length = 1 + rng.below(if n >= 7 { 2 } else { 3 });
-    let moves = oracle_moves(mode, n as u16);
+    let moves = common::actions(mode, n);
     let mut s: State = (base, start.clone(), false);
     for i in 0..length {
         let next: Vec<_> = moves
@@ -247,9 +226,9 @@ fn generate(rng: &mut Rng, object: &ObjectModel, g: u16, mode: Mode, off_grid: b
         }
         let (mv, after) = next[rng.below(next.len())].clone();
         let s_after = after;
-        if i == 0 && rng.below(8) == 0 && mv.1 >= 1 && usize::from(mv.1) <= n {
+        if i == 0 && rng.below(8) == 0 && mv.1 >= 1 && mv.1 <= n {
             // Gripper spacing exactly as the first move ends it (hold grasp to turn grasp).
-            let (link, hold) = (usize::from(mv.0), usize::from(mv.1));
+            let (link, hold) = (mv.0, mv.1);
             let pts = joint_points(object, s_after.0, &s_after.1);
             let pivot = if hold < link { pts[link - 1] } else { pts[link] };
             let other = if hold < link { pts[hold - 1] } else { pts[hold] };

@@ -34,20 +34,6 @@ use artic_solver::validate::validate;
 
 const TURN: i64 = 360_000;
 
-/// The oracle's actions: (turned link, held link, direction), 1-based, hold 0 = the table.
-fn actions(mode: Mode, n: usize) -> Vec<(usize, usize, i64)> {
-    let mut out = Vec::new();
-    for dir in [1, -1] {
-        if mode != Mode::Backward {
-            out.extend((1..=n).map(|j| (j, j - 1, dir)));
-        }
-        if mode != Mode::Forward {
-            out.extend((1..n).map(|j| (j, j + 1, dir)));
-        }
-    }
-    out
-}
-
 /// A state: absolute angles (millidegrees) and "a full step has been made".
 type State = (Vec<i64>, bool);
 
@@ -67,7 +53,7 @@ enum Oracle {
 }
 
 fn bfs(g: i64, start: &[i64], goals: &[Option<i64>], mode: Mode) -> Oracle {
-    let moves = actions(mode, start.len());
+    let moves = common::actions(mode, start.len());
     let is_goal = |a: &[i64]| goals.iter().zip(a).all(|(goal, a)| goal.is_none_or(|goal| goal == *a));
     let first: State = (start.to_vec(), false);
     let mut seen: HashSet<State> = HashSet::from([first.clone()]);

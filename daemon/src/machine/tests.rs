@@ -7,6 +7,7 @@ use std::collections::BTreeSet;
 use artic_solver::exact;
 use artic_solver::model::{Deg, Mode, Problem};
 use artic_solver::plan::{Action, Plan};
+use artic_solver::planner;
 use proptest::prelude::*;
 
 use super::*;
@@ -35,13 +36,29 @@ fn c<A: Copy + Into<Deg>>(a: &[A]) -> Config {
     a.iter().map(|&x| x.into()).collect()
 }
 
-/// A shortest plan from `from` (the closed form, independent of the machine).
+/// A shortest plan from `from` (independent of the machine: the closed form on
+/// the grid, the off-grid planner from anywhere else).
 fn plan_from<A: Copy + Into<Deg>>(from: &[A]) -> Vec<Action> {
     let goals: Vec<Option<u16>> = GOAL.iter().map(|&g| Some(g)).collect();
-    let from: Vec<u16> = c(from).iter().map(|d| d.as_whole().expect("grid degrees")).collect();
-    let p = Problem::from_degrees(90, &from, &goals).unwrap();
+    let from = c(from);
+    let p = Problem::from_degrees(90, &vec![0; from.len()], &goals)
+        .unwrap()
+        .with_start(&from)
+        .unwrap();
+    if p.off_grid.is_some() {
+        return planner::plan(&planner::Request::exact(&p, Mode::Both)).unwrap().actions;
+    }
     let moves = exact::plan(p.steps(), &p.initial, &p.goals, Mode::Both).unwrap();
     Plan::from_moves(&p, Mode::Both, &moves, true).actions
+}
+
+/// Figure 4 after a person turned link 3 by +37.5° (config/kb/off-grid.lp), and
+/// the same read with 1.4° of noise on links 3–5 (within the tolerance).
+fn off_grid(noise: f64) -> Config {
+    [90.0, 180.0, 217.5 + noise, 307.5 + noise, 307.5 + noise]
+        .iter()
+        .map(|&d| Deg::nearest(d))
+        .collect()
 }
 
 fn perceived<A: Copy + Into<Deg>>(cfg: &[A], at_ms: u64) -> Event {
@@ -540,6 +557,13 @@ fn joint_classification() {
     assert!(!on_arc(&a, &before, &d(&[0.0, 0.0, 45.0, 45.0, 90.0]), 90, tol));
     assert!(!on_arc(&a, &before, &d(&[0.0, 0.0, 350.0, 350.0, 350.0]), 90, tol));
     assert!(!on_arc(&a, &before, &d(&[0.0, 0.0, 100.0, 100.0, 100.0]), 90, tol));
+    // Backward (link 3 holding link 4): links 1..3 turn, joint 0 with them.
+    let back = Action { hold: 4, ..a };
+    let after_back = d(&[90.0, 90.0, 90.0, 0.0, 0.0]);
+    assert!(on_arc(&back, &before, &d(&[45.0, 45.0, 45.0, 0.0, 0.0]), 90, tol));
+    assert!(on_arc(&back, &before, &after_back, 90, tol));
+    // The whole object turned as well: joint 0 moved more than the move turns it.
+    assert!(!on_arc(&back, &before, &d(&[85.0, 85.0, 85.0, 40.0, 40.0]), 90, tol));
     // Joint 1 bounds the held link 2.
     assert_eq!(
         intervention(&a, &before, &after, &c(&[0u16, 90, 90, 90, 90]), 90, tol),
@@ -794,15 +818,18 @@ fn short_marker() -> Action {
 
 fn arb_event() -> impl Strategy<Value = Event> {
     let cfgs = prop::sample::select(vec![
-        START.to_vec(),
-        GOAL.to_vec(),
-        vec![90, 270, 270, 0, 0],
-        vec![0, 0, 0, 0, 0],
+        c(&START),
+        c(&GOAL),
+        c(&[90u16, 270, 270, 0, 0]),
+        c(&[0u16, 0, 0, 0, 0]),
+        off_grid(0.0),
     ]);
     let any_cfg = prop::sample::select(vec![
         c(&START),
         c(&GOAL),
         c(&[90u16, 270, 270, 0, 0]),
+        off_grid(0.0),
+        off_grid(1.4),
         vec![],
         vec![],
         vec![],
@@ -960,7 +987,9 @@ fn every_documented_edge_is_taken() {
     let mut seen = BTreeSet::new();
     let mut runner = TestRunner::new_with_rng(Config::default(), TestRng::from_seed(RngAlgorithm::ChaCha, &[7; 32]));
     let strategy = prop::collection::vec(arb_event(), 1..80);
-    for _ in 0..20_000 {
+    // (30 000: with the off-grid configurations among the events, 20 000 left the
+    // rarest edge, a short plan ending without the goals, untaken.)
+    for _ in 0..30_000 {
         let events = strategy.new_tree(&mut runner).unwrap().current();
         let mut s = Supervisor::new(params());
         for e in events {

@@ -2,6 +2,24 @@
 //! `geometric.rs` write it, from docs/geometry.md ("Off-grid starts") and not
 //! from `artic_solver::offgrid`.
 
+use artic_solver::model::Mode;
+
+/// The oracles' own action list for `mode` and `n` links: (turned link, held
+/// link, direction), 1-based, held link 0 being the table — forward link J
+/// holds J−1, backward link J (J < n) holds J+1.
+pub fn actions(mode: Mode, n: usize) -> Vec<(usize, usize, i64)> {
+    let mut out = Vec::new();
+    for dir in [1, -1] {
+        if mode != Mode::Backward {
+            out.extend((1..=n).map(|j| (j, j - 1, dir)));
+        }
+        if mode != Mode::Forward {
+            out.extend((1..n).map(|j| (j, j + 1, dir)));
+        }
+    }
+    out
+}
+
 /// How far an action turns its links, millidegrees, and whether it is a full
 /// step; `None` when the model has no such action.
 ///
