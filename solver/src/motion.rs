@@ -507,23 +507,33 @@ impl<'a> GeoSpace<'a> {
     /// (sin, cos) of it; `None` when the off-grid model does not allow it.
     fn turn_of(&self, angles: &Angles, mv: Move) -> Option<Turn> {
         if angles.on_grid() {
-            return Some(Turn {
-                delta: f64::from(mv.delta) * f64::from(self.problem.granularity).to_radians(),
-                trig: self.turn_trig(mv),
-                full: true,
-            });
+            return Some(self.full_turn(mv));
         }
         let (milli, _) = angles.turn(mv, self.problem.granularity)?;
-        let full = milli.unsigned_abs() == crate::offgrid::grid_milli(self.problem.granularity);
-        let delta = match full {
-            true => f64::from(mv.delta) * f64::from(self.problem.granularity).to_radians(),
-            false => (f64::from(milli) / f64::from(Deg::MILLI)).to_radians(),
-        };
-        let trig = match full {
-            true => self.turn_trig(mv),
-            false => delta.sin_cos(),
-        };
-        Some(Turn { delta, trig, full })
+        Some(self.turn_by(mv, milli))
+    }
+
+    /// A full grid step of `mv`, from the tables.
+    fn full_turn(&self, mv: Move) -> Turn {
+        Turn {
+            delta: f64::from(mv.delta) * f64::from(self.problem.granularity).to_radians(),
+            trig: self.turn_trig(mv),
+            full: true,
+        }
+    }
+
+    /// `mv` turning its links by `milli` millidegrees: a full step as [`Self::full_turn`],
+    /// a partial move computed.
+    fn turn_by(&self, mv: Move, milli: i32) -> Turn {
+        if milli.unsigned_abs() == crate::offgrid::grid_milli(self.problem.granularity) {
+            return self.full_turn(mv);
+        }
+        let delta = (f64::from(milli) / f64::from(Deg::MILLI)).to_radians();
+        Turn {
+            delta,
+            trig: delta.sin_cos(),
+            full: false,
+        }
     }
 
     /// `count` angles (steps) packed into 128 bits, when they fit.
@@ -686,8 +696,8 @@ impl<'a> GeoSpace<'a> {
             mv.apply(&mut angles.steps, self.problem.steps());
             (angles, self.turn_trig(mv))
         } else {
-            let turn = self.turn_of(&s.angles, mv)?;
-            (s.angles.turn(mv, self.problem.granularity)?.1, turn.trig)
+            let (milli, next) = s.angles.turn(mv, self.problem.granularity)?;
+            (next, self.turn_by(mv, milli).trig)
         };
         let base = match mv.side {
             Side::Forward => s.base(),
