@@ -18,7 +18,7 @@
 
 use artic_solver::geometry::ObjectModel;
 use artic_solver::model::Deg;
-use artic_solver::perception::{perceive, within, Debouncer, MissingTags, Tag, Tolerances};
+use artic_solver::perception::{perceive, Debouncer, MissingTags, Tag, Tolerances};
 
 use super::machine::{Config, Event};
 
@@ -65,9 +65,8 @@ pub struct Perceiver {
     params: PerceiverParams,
     debouncer: Debouncer,
     missing_tags: MissingTags,
-    /// The configuration the debounce is counting, when it was first seen, and
-    /// the sum of the base points of its frames and their number.
-    candidate: Option<(Config, u64, [f64; 2], u32)>,
+    /// The sum of the base points of the debouncer's current run of frames.
+    base_sum: [f64; 2],
     /// The last stable configuration's timing, and when its event was emitted.
     stable: Option<(Timing, u64)>,
     /// Was the last frame that counted a discrete state?
@@ -90,7 +89,7 @@ impl Perceiver {
             ),
             missing_tags: MissingTags::new(params.missing_tag_frames),
             params,
-            candidate: None,
+            base_sum: [0.0; 2],
             stable: None,
             discrete: false,
             last_frame_ns: None,
@@ -110,22 +109,16 @@ impl Perceiver {
         match perceived {
             Ok(p) => {
                 self.discrete = true;
-                let tol = Deg::nearest(self.params.tolerances.angle_deg);
-                if self.candidate.as_ref().is_none_or(|(c, ..)| !within(c, &p.angles, tol)) {
-                    self.candidate = Some((p.angles.clone(), received_ns, [0.0; 2], 0));
+                let stable = self.debouncer.push(Some(&p.angles), received_ns);
+                let (first_ns, frames) = self.debouncer.run().expect("a run after a valid frame");
+                if frames == 1 {
+                    self.base_sum = [0.0; 2];
                 }
-                if let Some((_, _, sum, count)) = self.candidate.as_mut() {
-                    *sum = [sum[0] + p.base[0], sum[1] + p.base[1]];
-                    *count += 1;
-                }
-                let cfg = self.debouncer.push(Some(&p.angles), received_ns)?;
-                let first_ns = self.candidate.as_ref().map_or(received_ns, |c| c.1);
+                self.base_sum = [self.base_sum[0] + p.base[0], self.base_sum[1] + p.base[1]];
+                let cfg = stable?;
                 // The base point averaged over the frames that made the configuration
                 // stable: one frame's is as noisy as its tags (σ of millimetres).
-                let base = self
-                    .candidate
-                    .as_ref()
-                    .map_or(p.base, |(_, _, sum, count)| sum.map(|x| x / f64::from(*count)));
+                let base = self.base_sum.map(|x| x / frames as f64);
                 let timing = Timing {
                     first_ns,
                     stable_ns: received_ns,
@@ -141,7 +134,6 @@ impl Perceiver {
             }
             Err(why) => {
                 self.debouncer.push(None, received_ns);
-                self.candidate = None;
                 if !self.discrete {
                     return None;
                 }
@@ -178,7 +170,6 @@ impl Perceiver {
             Deg::nearest(self.params.tolerances.angle_deg),
             self.params.still_ms * 1_000_000,
         );
-        self.candidate = None;
     }
 
     /// The configuration and base point last made stable.

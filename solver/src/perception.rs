@@ -330,6 +330,12 @@ impl Debouncer {
     pub fn frames(&self) -> usize {
         self.frames
     }
+
+    /// The current run of agreeing frames: when its first frame arrived, and how
+    /// many frames it has (this one included); `None` after an invalid frame.
+    pub fn run(&self) -> Option<(u64, usize)> {
+        self.candidate.as_ref().map(|(_, since)| (*since, self.seen))
+    }
 }
 
 /// Lets short runs of frames that miss a tag (a detection dropped, a tag
