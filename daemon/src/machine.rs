@@ -1016,15 +1016,7 @@ pub fn on_arc(action: &Action, before: &[Deg], seen: &[Deg], g: u16, tolerance: 
     let mv = action.to_move(g);
     let acting = mv.joint();
     let tol = i64::from(tolerance.milli());
-    let turn = i64::from(Deg::TURN);
-    let signed = |d: i64| {
-        let d = d.rem_euclid(turn);
-        if 2 * d > turn {
-            d - turn
-        } else {
-            d
-        }
-    };
+    let signed = artic_solver::angle::short_way;
     let others_still = (0..js.len())
         .filter(|&j| j != acting && (mv.side == Side::Forward || j != 0))
         .all(|j| signed(i64::from(js[j].milli()) - i64::from(jb[j].milli())).abs() <= tol);

@@ -6,6 +6,17 @@ use std::fmt;
 
 use serde::{Deserialize, Serialize};
 
+/// A turn of `milli` millidegrees the short way round: in (−180°, 180°].
+pub fn short_way(milli: i64) -> i64 {
+    let turn = i64::from(Deg::TURN);
+    let d = milli.rem_euclid(turn);
+    if 2 * d > turn {
+        d - turn
+    } else {
+        d
+    }
+}
+
 /// One grid step of `g` degrees, millidegrees.
 pub fn grid_milli(g: u16) -> u32 {
     u32::from(g) * Deg::MILLI

@@ -279,11 +279,9 @@ pub struct Debouncer {
 
 /// Are `a` and `b` within `tolerance` of each other, link by link (the short way round)?
 pub fn within(a: &[Deg], b: &[Deg], tolerance: Deg) -> bool {
-    let turn = i64::from(Deg::TURN);
     a.len() == b.len()
         && a.iter().zip(b).all(|(x, y)| {
-            let d = (i64::from(x.milli()) - i64::from(y.milli())).rem_euclid(turn);
-            d.min(turn - d) <= i64::from(tolerance.milli())
+            crate::angle::short_way(i64::from(x.milli()) - i64::from(y.milli())).abs() <= i64::from(tolerance.milli())
         })
 }
 

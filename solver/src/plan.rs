@@ -69,13 +69,7 @@ impl Action {
 
     /// How far the turned link turns, millidegrees in (−180°, 180°].
     pub fn turned_milli(&self) -> i32 {
-        let turn = Deg::TURN as i32;
-        let d = (self.to.milli() as i32 - self.from.milli() as i32).rem_euclid(turn);
-        if 2 * d > turn {
-            d - turn
-        } else {
-            d
-        }
+        crate::angle::short_way(i64::from(self.to.milli()) - i64::from(self.from.milli())) as i32
     }
 
     /// Is this a partial move (less than one step of `granularity` degrees)?
