@@ -44,6 +44,12 @@ pub struct GuardParams {
 pub enum FrameVerdict {
     /// Nothing to do (also when no command is watched).
     Fine,
+    /// The frame misses a tag: `command` cannot be watched, its motion must
+    /// hold (reported once, at the first such frame).
+    Blind { command: u64 },
+    /// The first complete frame after `Blind` shows the object moving as the
+    /// command moves it: the held motion may resume.
+    Seen { command: u64 },
     /// A person turned `joint` by `delta`° away from the grippers, and finishing
     /// the command from `now` is safe: it carries on.
     Accepted {
@@ -51,6 +57,8 @@ pub enum FrameVerdict {
         joint: usize,
         delta: i32,
         now: Config,
+        /// The motion was held (a frame before was `Blind`): it resumes.
+        resumes: bool,
     },
     /// The command must stop (the guard stops watching it).
     Stop { command: u64, reason: String },
@@ -60,6 +68,8 @@ pub enum FrameVerdict {
 pub struct Guard {
     params: GuardParams,
     watching: Option<(Monitor, Action)>,
+    /// The watched command was reported `Blind` and not yet `Seen`.
+    blind: bool,
 }
 
 impl GuardParams {
@@ -78,13 +88,18 @@ impl GuardParams {
 
 impl Guard {
     pub fn new(params: GuardParams) -> Self {
-        Self { params, watching: None }
+        Self {
+            params,
+            watching: None,
+            blind: false,
+        }
     }
 
     /// May `command` (`action`) leave now, with `seen` the configuration and base
     /// point perceived last? `Ok`: it may, and the guard watches it from `seen`.
     pub fn start(&mut self, command: u64, action: &Action, seen: Option<&(Config, [f64; 2])>) -> Result<(), String> {
         command_check(&self.params, seen, action)?;
+        self.blind = false;
         let p = &self.params;
         self.watching = seen.map(|(cfg, _)| {
             (
@@ -122,7 +137,18 @@ impl Guard {
             return FrameVerdict::Fine;
         };
         let command = m.command;
-        let reason = match m.frame(tags, capture_ns) {
+        let verdict = m.frame(tags, capture_ns);
+        let resumes = self.blind && verdict != Verdict::Blind;
+        let reason = match verdict {
+            Verdict::Blind if self.blind => return FrameVerdict::Fine,
+            Verdict::Blind => {
+                self.blind = true;
+                return FrameVerdict::Blind { command };
+            }
+            Verdict::Fine if resumes => {
+                self.blind = false;
+                return FrameVerdict::Seen { command };
+            }
             Verdict::Fine => return FrameVerdict::Fine,
             Verdict::Stop(why) => why,
             // A person turned a joint away from the grippers: the command may finish
@@ -132,11 +158,13 @@ impl Guard {
                 match motion_check(&self.params, action, &now, base) {
                     Ok(()) => {
                         m.accept(joint, delta);
+                        self.blind = false;
                         return FrameVerdict::Accepted {
                             command,
                             joint,
                             delta,
                             now,
+                            resumes,
                         };
                     }
                     Err(e) => format!(

@@ -153,6 +153,16 @@ pub enum Event {
         command: u64,
         reason: String,
     },
+    /// The command guard cannot watch the running `command`: a frame misses a
+    /// tag (a hand over the object, or a detection dropped). The motion holds.
+    Blind {
+        command: u64,
+    },
+    /// The first complete frame after `Blind` shows the object as the command
+    /// moves it: the held motion resumes.
+    Seen {
+        command: u64,
+    },
     /// Whether the arm process is connected.
     ArmPresence(bool),
     /// Time passes; `last_frame_ms` is when the last valid frame arrived.
@@ -177,6 +187,9 @@ pub enum Command {
         timeout_ms: u64,
     },
     StopArm,
+    /// Hold the running motion where it is (grasps kept) until `ResumeArm` or `StopArm`.
+    HoldArm,
+    ResumeArm,
     /// Someone moved links away from the running action before it turned: have the
     /// command guard check that finishing it from `from` (the perceived
     /// configuration) is still geometrically safe (`Event::MotionUnsafe` if not).
@@ -212,6 +225,9 @@ pub struct Params {
     /// While Faulted with the arm present, the still configuration is planned
     /// again this often (ms): articd leaves Faulted by itself once a plan exists.
     pub fault_retry_ms: u64,
+    /// A motion held because the object cannot be seen (`Event::Blind`) is
+    /// stopped after this long (ms); the plan is then made from what perception shows.
+    pub blind_stop_ms: u64,
 }
 
 /// The plan being executed.
@@ -248,8 +264,11 @@ pub struct Counters {
     pub plan_failures: u64,
     /// Arm commands the guard held back (`Event::CommandBlocked`).
     pub commands_blocked: u64,
-    /// Running commands stopped on the guard's word (`Event::MotionUnsafe`).
+    /// Running commands stopped on the guard's word (`Event::MotionUnsafe`), or
+    /// held blind for longer than `blind_stop_ms`.
     pub commands_stopped: u64,
+    /// Running motions held because a frame did not show every tag (`Event::Blind`).
+    pub holds: u64,
 }
 
 /// One logged transition.
@@ -279,6 +298,8 @@ pub struct Supervisor {
     /// A plan that arrived while the arm was still busy.
     pending: Option<(Config, Vec<Action>)>,
     arm_present: bool,
+    /// The running motion is held (`Command::HoldArm`) since (ms).
+    held_since_ms: Option<u64>,
     counters: Counters,
     last_replan_cause: String,
     failures_in_row: u32,
@@ -305,6 +326,7 @@ impl Supervisor {
             plan: None,
             pending: None,
             arm_present: false,
+            held_since_ms: None,
             counters: Counters::default(),
             last_replan_cause: String::new(),
             failures_in_row: 0,
@@ -374,6 +396,19 @@ impl Supervisor {
         if !self.arm_present {
             out.retain(|c| !matches!(c, Command::Execute { .. }));
         }
+        // A hold belongs to the running motion: it ends with it (a stop, a new
+        // command, or a state where no motion runs).
+        let motion = matches!(
+            self.state,
+            State::Executing { .. } | State::Planning { arm_busy: true, .. }
+        );
+        if !motion
+            || out
+                .iter()
+                .any(|c| matches!(c, Command::StopArm | Command::Execute { .. }))
+        {
+            self.held_since_ms = None;
+        }
         let changed = self.state != before;
         if changed && matches!(self.state, State::Faulted { .. }) {
             self.faulted_at_ms = self.now_ms;
@@ -384,6 +419,16 @@ impl Supervisor {
             cause,
         });
         (out, t)
+    }
+
+    /// Does `command` run now: `Executing` it, or finishing after an
+    /// intervention (`Replanning`, the arm busy)?
+    fn running(&self, command: u64) -> bool {
+        match self.state {
+            State::Executing { command: c, .. } => c == command,
+            State::Planning { arm_busy, .. } => arm_busy,
+            _ => false,
+        }
     }
 
     fn goto(&mut self, s: State, cause: impl Into<String>) -> Option<String> {
@@ -657,6 +702,17 @@ impl Supervisor {
             }
             Event::Tick { now_ms, last_frame_ms } => {
                 self.now_ms = now_ms;
+                if self
+                    .held_since_ms
+                    .is_some_and(|t| now_ms.saturating_sub(t) > self.params.blind_stop_ms)
+                {
+                    // Blind for too long: the motion ends where it is held, and the plan
+                    // is made from what perception shows once it sees the object again.
+                    self.held_since_ms = None;
+                    self.counters.commands_stopped += 1;
+                    out.push(Command::StopArm);
+                    return None;
+                }
                 let stale = last_frame_ms.is_none_or(|t| now_ms.saturating_sub(t) > self.params.camera_timeout_ms);
                 match &self.state {
                     Faulted { kind, .. }
@@ -913,16 +969,29 @@ impl Supervisor {
                 _ => None,
             },
             Event::MotionUnsafe { command, .. } => {
-                // The command runs (Executing) or is finishing after an intervention
-                // (Replanning); the arm reports the stop, which ends the wait.
-                let running = match self.state {
-                    Executing { command: c, .. } => c == command,
-                    Planning { arm_busy, .. } => arm_busy,
-                    _ => false,
-                };
-                if running {
+                // The arm reports the stop, which ends the wait.
+                if self.running(command) {
                     self.counters.commands_stopped += 1;
                     out.push(Command::StopArm);
+                }
+                None
+            }
+            Event::Blind { command } => {
+                if self.running(command) && self.held_since_ms.is_none() {
+                    self.held_since_ms = Some(self.now_ms);
+                    self.counters.holds += 1;
+                    out.push(Command::HoldArm);
+                }
+                None
+            }
+            Event::Seen { command } => {
+                if let Some(t) = self.held_since_ms.filter(|_| self.running(command)) {
+                    self.held_since_ms = None;
+                    // The held time does not count against the command (the arm pauses its timeout too).
+                    if let Executing { since_ms, .. } = &mut self.state {
+                        *since_ms += self.now_ms.saturating_sub(t);
+                    }
+                    out.push(Command::ResumeArm);
                 }
                 None
             }

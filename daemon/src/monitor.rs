@@ -18,6 +18,10 @@
 //! be seen in `confirm` frames in a row (settings:
 //! `supervisor.monitor_confirm_frames`, default 2: one noisy or mis-detected
 //! frame is tolerated; 1 acts at the first, and then stops on perception noise too).
+//! A frame that does not show every tag cannot be judged: it is
+//! [`Verdict::Blind`], and the arm holds until a frame shows the object again
+//! (a hand over the tags may be moving links; a person's change behind it is
+//! then judged at the first complete frame, before the arm has moved on).
 //! Pure: the shell feeds it frames and sends the stop.
 
 use artic_solver::model::{Deg, Side};
@@ -204,7 +208,7 @@ impl Monitor {
         self.strikes = 0;
     }
 
-    /// One frame of tag poses (a frame missing a tag is not judged). After
+    /// One frame of tag poses (a frame missing a tag is not judged: `Blind`). After
     /// `confirm` inconsistent frames in a row, or at once when the frame is off by
     /// more than [`Monitor::decisive_deg`]: `Stop(why)`, or `Moved` when a person turned
     /// one joint beyond both grippers by whole steps — the caller decides whether
@@ -217,7 +221,7 @@ impl Monitor {
             }
         }
         let Some(yaws) = yaws.into_iter().collect::<Option<Vec<f64>>>() else {
-            return Verdict::Fine;
+            return Verdict::Blind;
         };
         match self.inconsistent(&yaws, capture_ns) {
             Ok((progress, None)) => {
@@ -250,6 +254,8 @@ impl Monitor {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Verdict {
     Fine,
+    /// A tag is missing: the motion cannot be watched (the arm must hold).
+    Blind,
     /// A person turned `joint` by `delta` degrees (whole steps), beyond both grippers.
     Moved {
         joint: usize,
@@ -399,7 +405,11 @@ pub(super) mod tests {
         assert_eq!(m.frame(&w.perception_tags(), 1), Verdict::Fine);
         assert_eq!(m.frame(&bad.perception_tags(), 2), Verdict::Fine, "one glitch");
         assert_eq!(m.frame(&w.perception_tags(), 3), Verdict::Fine);
-        assert_eq!(m.frame(&bad.perception_tags()[..4], 4), Verdict::Fine, "tag 5 missing");
+        assert_eq!(
+            m.frame(&bad.perception_tags()[..4], 4),
+            Verdict::Blind,
+            "tag 5 missing: not judged"
+        );
         assert_eq!(m.frame(&bad.perception_tags(), 5), Verdict::Fine);
         let why = m.frame(&bad.perception_tags(), 6);
         assert!(

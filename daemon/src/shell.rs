@@ -105,6 +105,7 @@ fn params(l: &Loaded) -> Params {
         recovery_timeout_ms: s.recovery_timeout_ms,
         max_plan_failures: s.max_plan_failures,
         fault_retry_ms: s.fault_retry_ms,
+        blind_stop_ms: s.blind_stop_ms,
     }
 }
 
@@ -342,8 +343,19 @@ impl Core<'_> {
             Command::Reperceive => self.perceiver.reperceive(),
             Command::StopArm => {
                 self.guard.stopped();
-                let id = send_stop(&ports.arm, &mut self.stop_ids)?;
+                let id = send_kind(&ports.arm, &mut self.stop_ids, command::STOP)?;
                 tracing::info!(command = id, "stop sent to the arm");
+            }
+            Command::HoldArm => {
+                let id = send_kind(&ports.arm, &mut self.stop_ids, command::HOLD)?;
+                tracing::info!(command = id, "hold sent to the arm: a frame does not show every tag");
+            }
+            Command::ResumeArm => {
+                let id = send_kind(&ports.arm, &mut self.stop_ids, command::RESUME)?;
+                tracing::info!(
+                    command = id,
+                    "resume sent to the arm: the object is in view and moves as commanded"
+                );
             }
             Command::Execute {
                 command: id,
@@ -429,13 +441,25 @@ impl Core<'_> {
             let base = self.perceiver.seen().map_or(self.l.cell.object_base, |s| s.1);
             match self.guard.frame(&tags, capture, base) {
                 FrameVerdict::Fine => {}
+                FrameVerdict::Blind { command } => {
+                    tracing::info!(
+                        command,
+                        "a frame misses a tag during the motion: it cannot be watched, the arm holds"
+                    );
+                    events.push_back(Event::Blind { command });
+                }
+                FrameVerdict::Seen { command } => events.push_back(Event::Seen { command }),
                 FrameVerdict::Accepted {
                     command,
                     joint,
                     delta,
                     now,
+                    resumes,
                 } => {
                     tracing::info!(command, joint, delta, now = ?now, "a person turned a joint away from the grippers during the motion; finishing it from there is safe: the arm finishes");
+                    if resumes {
+                        events.push_back(Event::Seen { command });
+                    }
                 }
                 FrameVerdict::Stop { command, reason } => {
                     tracing::warn!(command, reason = %reason, "in-flight command stopped: the object does not move as the command moves it");
@@ -558,12 +582,13 @@ fn failure_text(f: &ArmFeedback) -> String {
     )
 }
 
-/// Sends STOP to the arm under a fresh command id, which it returns.
-fn send_stop(arm: &artic_runtime::bus::Sender<ArmCommand>, ids: &mut u64) -> Result<u64> {
+/// Sends STOP, HOLD or RESUME (`kind`, about the running motion) to the arm
+/// under a fresh command id, which it returns.
+fn send_kind(arm: &artic_runtime::bus::Sender<ArmCommand>, ids: &mut u64, kind: u8) -> Result<u64> {
     *ids += 1;
     let id = *ids;
     arm.send_with(|c| {
-        c.kind = command::STOP;
+        c.kind = kind;
         c.command_id = id;
         c.issued_ns = proto::monotonic_ns();
     })?;

@@ -429,6 +429,81 @@ fn the_arm_moves_the_simulated_object_and_malformed_commands_are_dropped() {
     assert_eq!(log.matches("invalid arm command dropped").count(), 5, "{log}");
 }
 
+/// HOLD pauses a running motion where it is (the simulated object stops turning,
+/// and the held time does not count against the timeout); RESUME finishes it.
+#[test]
+fn a_held_motion_stands_still_and_resumes_to_the_end() {
+    let d = Domain::new("hold");
+    let _cam = d.spawn("artic-sim", "camera", &["camera", "--rate-hz", "100", "--ideal"]);
+    let _arm = d.spawn("artic-sim", "arm", &["arm"]);
+    let bus = client(&d);
+    let tx = bus
+        .sender::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)
+        .unwrap();
+    let fb = bus
+        .receiver::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK)
+        .unwrap();
+    let poses = bus
+        .receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)
+        .unwrap();
+    // Link 4's yaw in each new frame.
+    let yaws = |n: usize| -> Vec<f64> {
+        let mut out = Vec::new();
+        while out.len() < n {
+            poses.wait(Duration::from_millis(20)).unwrap();
+            while let Some(f) = poses.receive().unwrap() {
+                let tags = check::frame(&f, &FrameLimits::new(5), monotonic_ns()).unwrap();
+                out.push(artic_solver::perception::yaw_deg(tags[3].orientation).rem_euclid(360.0));
+            }
+        }
+        out
+    };
+    eventually(Duration::from_secs(20), || {
+        (tx.send_with(|c| c.command_id = 0).unwrap() > 0).then_some(())
+    })
+    .expect("the arm subscribes");
+    // 0.9 s of motion (grasp, 90° at 180°/s, release) with a 1.2 s timeout.
+    tx.send_with(|c| {
+        command(1, 270, 0)(c);
+        c.timeout_ms = 1200;
+    })
+    .unwrap();
+    // Once link 4 is on its way (270° → 360°), hold.
+    eventually(Duration::from_secs(10), || {
+        yaws(1).into_iter().any(|y| (280.0..350.0).contains(&y)).then_some(())
+    })
+    .expect("link 4 turning");
+    tx.send_with(|c| {
+        c.kind = command::HOLD;
+        c.command_id = 2;
+    })
+    .unwrap();
+    // Frames in flight may still show motion; then 150 frames (1.5 s at 100 Hz, more
+    // than the timeout) of a still link.
+    let _ = yaws(5);
+    let held = yaws(150);
+    let (lo, hi) = held
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &y| (a.min(y), b.max(y)));
+    assert!(hi - lo < 1e-6, "link 4 moved while held: {lo:.2}°..{hi:.2}°");
+    assert!((280.0..350.0).contains(&lo), "held mid-turn: {lo:.2}°");
+    assert!(fb.receive().unwrap().into_iter().all(|f| f.state != feedback::FAILED));
+    tx.send_with(|c| {
+        c.kind = command::RESUME;
+        c.command_id = 3;
+    })
+    .unwrap();
+    let done = outcome(&fb, 1);
+    assert_eq!(
+        (done.state, done.achieved_deg),
+        (feedback::SUCCEEDED, 90.0),
+        "{}",
+        read_reason(&done.reason, done.reason_len)
+    );
+    let log = d.log("arm");
+    assert!(log.contains("held") && log.contains("resumed"), "{log}");
+}
+
 #[test]
 fn a_past_deadline_is_answered_timeout_and_busy_is_reported() {
     let d = Domain::new("deadline");

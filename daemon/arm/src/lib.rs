@@ -1,7 +1,7 @@
 //! artic-arm: where a robot plugs in. The [`ArmDriver`] trait is what executes
 //! one action (grasp, rotate about the pivot, release) on real or simulated
 //! arms; [`process::run`] is the arm process around any driver — arm commands
-//! in, feedback out, its own safety check, time-outs and STOP — exactly as
+//! in, feedback out, its own safety check, time-outs, HOLD/RESUME and STOP — exactly as
 //! docs/ipc.md specifies it. A real-robot driver implements the trait and
 //! calls `process::run`; `artic-sim arm` does the same with the simulated arm.
 //!
@@ -56,7 +56,9 @@ pub enum Step {
 
 /// One arm (or pair of arms) executing one action at a time. The process
 /// steps it (`step(dt)`), so STOP commands and time-outs are handled between
-/// steps, never by blocking inside a motion.
+/// steps, never by blocking inside a motion. The arm moves only when stepped:
+/// a HOLD command stops stepping it (the motion pauses where it is, grasps
+/// kept) until RESUME.
 pub trait ArmDriver {
     /// Starts `action` (its execution fields say which arm grasps where and the
     /// pivot); `Err` refuses it with a reason (nothing moves).

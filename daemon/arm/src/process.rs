@@ -29,6 +29,8 @@ struct Running {
     timeout: Duration,
     achieved: f64,
     last_feedback: Instant,
+    /// Held (HOLD) since: the driver is not stepped, and the timeout is paused.
+    held_since: Option<Instant>,
 }
 
 fn send(
@@ -88,6 +90,23 @@ pub fn run(
             let action = convert::action(&cmd.action);
             let unsafe_why = safety_problem(loaded, &action);
             match cmd.kind {
+                command::HOLD => {
+                    if let Some(r) = running.as_mut().filter(|r| r.held_since.is_none()) {
+                        r.held_since = Some(Instant::now());
+                        tracing::info!(command = r.command_id, "held");
+                    }
+                }
+                command::RESUME => {
+                    if let Some(r) = running.as_mut() {
+                        if let Some(since) = r.held_since.take() {
+                            // The held time does not count against the command's timeout.
+                            let held = since.elapsed();
+                            r.started += held;
+                            last_step = Instant::now();
+                            tracing::info!(command = r.command_id, held_ms = held.as_millis() as u64, "resumed");
+                        }
+                    }
+                }
                 command::STOP => {
                     if let Some(r) = running.take() {
                         let achieved = driver.stop();
@@ -151,6 +170,7 @@ pub fn run(
                             timeout: Duration::from_millis(u64::from(cmd.timeout_ms)),
                             achieved: 0.0,
                             last_feedback: now,
+                            held_since: None,
                         });
                         last_step = now;
                     }
@@ -159,6 +179,11 @@ pub fn run(
         }
         let Some(r) = running.as_mut() else { continue };
         let now = Instant::now();
+        if r.held_since.is_some() {
+            // Held: the arm does not move (the driver moves only when stepped).
+            last_step = now;
+            continue;
+        }
         let dt = (now - last_step).as_secs_f64();
         last_step = now;
         let id = r.command_id;

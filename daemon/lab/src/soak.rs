@@ -29,6 +29,10 @@ pub struct SoakArgs {
     pub episodes: u64,
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Run the episodes from this one on (1-based): the earlier ones are drawn
+    /// and skipped, so `--first K --episodes 1` reruns episode K of a seed.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    pub first: u64,
     /// Base settings (object, cell, tolerances, rates); each episode gets its own KB.
     #[arg(long, default_value_os_t = artic_runtime::settings::default_config())]
     pub config: PathBuf,
@@ -139,8 +143,13 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
     use artic_protocol::supervisor::FaultKind;
     let names: Vec<String> = models.iter().map(|(_, m)| m.name.clone()).collect();
     println!(
-        "artic soak: {} episodes, seed {}, interventions {:?}, objects: {}",
+        "artic soak: {} episodes{}, seed {}, interventions {:?}, objects: {}",
         args.episodes,
+        if args.first > 1 {
+            format!(" from episode {}", args.first)
+        } else {
+            String::new()
+        },
         args.seed,
         args.interventions,
         if names.is_empty() {
@@ -158,7 +167,7 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
         table_max: [cell.table_max[0] - margin, cell.table_max[1] - margin],
         ..cell.clone()
     };
-    for ep in 1..=args.episodes {
+    for ep in 1..args.first + args.episodes {
         if artic_runtime::shutdown::requested() {
             break;
         }
@@ -221,6 +230,11 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
             1 => vec!["--fault".into(), format!("ghost@{}", 1 + rng.below(2))],
             _ => vec![],
         };
+        if ep < args.first {
+            // Drawn (the same random stream), not run.
+            std::fs::remove_dir_all(&dir)?;
+            continue;
+        }
         let loaded = Settings::load(&cfg)?;
         let prefix = format!("artic_soak{}_{ep}_", std::process::id());
         let spec = Episode {

@@ -28,6 +28,7 @@ fn params() -> Params {
         recovery_timeout_ms: 3000,
         max_plan_failures: 3,
         fault_retry_ms: 2000,
+        blind_stop_ms: 400,
     }
 }
 
@@ -208,6 +209,69 @@ fn the_guards_verdicts_go_through_the_machine() {
         .cause
         .contains("blocked by the supervisor's safety check: link 2 is at 90°"));
     assert_eq!((s.counters.commands_blocked, s.counters.arm_failures), (1, 0));
+}
+
+/// Issue 15 §3 (soak seed 2026, episodes 63, 73 and 125 of cc9e50b): a hand hides
+/// the tags while a person moves links during a motion; the arm must not move on
+/// unwatched. It holds at the first frame that misses a tag, resumes when a
+/// complete frame is consistent, and is stopped when blind for `blind_stop_ms`.
+#[test]
+fn a_motion_holds_while_the_object_cannot_be_seen() {
+    let (mut s, command) = executing();
+    // Another command's verdict changes nothing.
+    assert!(s.handle(Event::Blind { command: command + 1 }).0.is_empty());
+    assert_eq!(s.handle(Event::Blind { command }).0, vec![Command::HoldArm]);
+    assert!(s.handle(Event::Blind { command }).0.is_empty(), "held once");
+    assert_eq!(s.counters.holds, 1);
+    // 300 ms held: the machine's own command deadline moves by as much.
+    s.handle(Event::Tick {
+        now_ms: 300,
+        last_frame_ms: Some(300),
+    });
+    assert_eq!(s.handle(Event::Seen { command }).0, vec![Command::ResumeArm]);
+    assert!(
+        matches!(s.state, State::Executing { since_ms: 300, .. }),
+        "{:?}",
+        s.state
+    );
+    assert!(s.handle(Event::Seen { command }).0.is_empty(), "resumed once");
+    // Blind for longer than blind_stop_ms: stopped, and planned from what is perceived.
+    assert_eq!(s.handle(Event::Blind { command }).0, vec![Command::HoldArm]);
+    let quiet = s.handle(Event::Tick {
+        now_ms: 300 + params().blind_stop_ms,
+        last_frame_ms: Some(300),
+    });
+    assert!(quiet.0.is_empty(), "{quiet:?}");
+    let (c, _) = s.handle(Event::Tick {
+        now_ms: 301 + params().blind_stop_ms,
+        last_frame_ms: Some(300),
+    });
+    assert_eq!(c, vec![Command::StopArm]);
+    assert_eq!(s.counters.commands_stopped, 1);
+    assert!(
+        s.handle(Event::Seen { command }).0.is_empty(),
+        "nothing to resume after the stop"
+    );
+    let (c, t) = s.handle(Event::Arm {
+        command,
+        event: ArmEvent::Failed {
+            reason: "stopped".into(),
+        },
+    });
+    assert_eq!(c, vec![Command::Reperceive]);
+    assert_eq!(t.unwrap().to, "AwaitingPerception");
+    // A hold ends with its motion: the next command starts unheld.
+    let (mut s, command) = executing();
+    s.handle(Event::Blind { command });
+    let after = s.plan.as_ref().unwrap().states[1].clone();
+    s.handle(perceived(&after, 10));
+    let (c, _) = s.handle(Event::Arm {
+        command,
+        event: ArmEvent::Succeeded,
+    });
+    let (next, _) = only_execute(&c);
+    assert_eq!(s.held_since_ms, None);
+    assert_eq!(s.handle(Event::Blind { command: next }).0, vec![Command::HoldArm]);
 }
 
 #[test]
@@ -855,10 +919,12 @@ fn arb_event() -> impl Strategy<Value = Event> {
                 _ => ArmEvent::Failed { reason: "x".into() },
             }
         }),
-        1 => (prop::sample::select(vec![0u64, 0, 3]), any::<bool>()).prop_map(|(c, blocked)| if blocked {
-            Event::CommandBlocked { command: c, reason: "moved".into() }
-        } else {
-            Event::MotionUnsafe { command: c, reason: "moved".into() }
+        // The guard's verdicts (one branch: the edge sweep below is sensitive to the weights).
+        1 => (prop::sample::select(vec![0u64, 0, 3]), 0u8..4).prop_map(|(c, k)| match k {
+            0 => Event::CommandBlocked { command: c, reason: "moved".into() },
+            1 => Event::MotionUnsafe { command: c, reason: "moved".into() },
+            2 => Event::Blind { command: c },
+            _ => Event::Seen { command: c },
         }),
         2 => prop::sample::select(vec![true, true, true, false]).prop_map(Event::ArmPresence),
         2 => (0u64..12_000, prop::option::of(0u64..12_000)).prop_map(|(n, l)| Event::Tick { now_ms: n, last_frame_ms: l }),
@@ -905,6 +971,14 @@ fn resolve(s: &Supervisor, e: Event) -> Event {
             },
             _ => Event::MotionUnsafe { command: 0, reason },
         },
+        Event::Blind { command: 0 } => match &s.state {
+            State::Executing { command, .. } => Event::Blind { command: *command },
+            _ => Event::Blind { command: 0 },
+        },
+        Event::Seen { command: 0 } => match &s.state {
+            State::Executing { command, .. } => Event::Seen { command: *command },
+            _ => Event::Seen { command: 0 },
+        },
         Event::Arm { command: 0, event } => match &s.state {
             State::Executing { command, .. } => Event::Arm {
                 command: *command,
@@ -937,8 +1011,10 @@ proptest! {
         let edges = documented_edges();
         let mut s = Supervisor::new(params());
         let mut perceived_since_stop = true;
+        let mut held = false;
         for e in events {
             let e = resolve(&s, e);
+            let blind_running = matches!((&e, &s.state), (Event::Blind { command }, State::Executing { command: c, .. }) if command == c);
             match (&e, &s.state) {
                 (Event::Arm { command, event: ArmEvent::Failed { .. } }, State::Executing { command: c, .. }) if command == c => perceived_since_stop = false,
                 (Event::Arm { event: ArmEvent::Failed { .. }, .. }, State::Planning { arm_busy: true, .. }) => perceived_since_stop = false,
@@ -952,6 +1028,24 @@ proptest! {
             }
             if let Some(t) = &t {
                 prop_assert!(edges.contains(&(t.from.to_string(), t.to.to_string())), "undocumented transition {t}");
+            }
+            // A motion holds at the first blind frame and resumes only if held.
+            for c in &cmds {
+                match c {
+                    Command::HoldArm => held = true,
+                    Command::ResumeArm => {
+                        prop_assert!(held, "resume without a hold");
+                        held = false;
+                    }
+                    Command::StopArm | Command::Execute { .. } => held = false,
+                    _ => {}
+                }
+            }
+            if !matches!(s.state, State::Executing { .. } | State::Planning { arm_busy: true, .. }) {
+                held = false;
+            }
+            if blind_running && matches!(s.state, State::Executing { .. }) {
+                prop_assert!(held, "a blind frame during the motion did not hold it");
             }
             for c in &cmds {
                 if let Command::Execute { command, action, .. } = c {

@@ -345,7 +345,7 @@ pub fn arm_command(c: &ArmCommand, links: usize) -> Result<(), Reject> {
     version(c.version)?;
     field(c.command_id != 0, "command_id", || "0 is reserved".into())?;
     match c.kind {
-        command::STOP => Ok(()),
+        command::STOP | command::HOLD | command::RESUME => Ok(()),
         command::EXECUTE => {
             field(c.timeout_ms > 0, "timeout_ms", || {
                 "0: every motion needs a timeout".into()

@@ -360,6 +360,13 @@ pub mod command {
     pub const EXECUTE: u8 = 1;
     /// Stop the current motion now, keep the grasp, report `failed` with code `STOPPED`.
     pub const STOP: u8 = 2;
+    /// Hold the running motion where it is (keep the grasp, do not move, the
+    /// command's timeout paused) until RESUME or STOP; no feedback of its own,
+    /// ignored when no motion runs. The supervisor holds while it cannot see the
+    /// object.
+    pub const HOLD: u8 = 3;
+    /// Carry on with a held motion; ignored when none is held.
+    pub const RESUME: u8 = 4;
 }
 
 /// One command to the arm process.

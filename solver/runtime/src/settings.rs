@@ -201,6 +201,10 @@ pub struct SupervisorSection {
     /// at the first (measured in docs/reliability.md: it stops on 3–4° noise and
     /// can livelock).
     pub monitor_confirm_frames: u32,
+    /// A running motion holds while frames do not show every tag (a hand over
+    /// the object); held this long, it is stopped and the plan made from what
+    /// perception shows, ms.
+    pub blind_stop_ms: u64,
 }
 
 impl Default for SupervisorSection {
@@ -214,6 +218,7 @@ impl Default for SupervisorSection {
             fault_retry_ms: 5000,
             max_base_shift_m: 0.008,
             monitor_confirm_frames: 2,
+            blind_stop_ms: 500,
         }
     }
 }
@@ -383,6 +388,7 @@ impl Settings {
             ("supervisor.camera_timeout_ms", sup.camera_timeout_ms),
             ("supervisor.recovery_timeout_ms", sup.recovery_timeout_ms),
             ("supervisor.fault_retry_ms", sup.fault_retry_ms),
+            ("supervisor.blind_stop_ms", sup.blind_stop_ms),
         ] {
             if v == 0 {
                 return Err(value(key, "must be at least 1".into()));
