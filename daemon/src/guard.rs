@@ -243,8 +243,17 @@ fn motion_check(p: &GuardParams, a: &Action, from: &[Deg], base: [f64; 2]) -> Re
     let start = *from
         .get(link.wrapping_sub(1))
         .ok_or_else(|| format!("link {link} does not exist"))?;
-    // The same turn (a step, or the partial move's amount) from where the link is now.
-    let action = Action::of_turn(a.step, a.to_move(g), start, a.turned_milli());
+    // The same turn (a step, or the partial move's amount; each action of a merged
+    // motion) from where the link is now.
+    let shift = i64::from(start.milli()) - i64::from(a.from.milli());
+    let actions: Vec<Action> = a
+        .split(g)
+        .iter()
+        .map(|s| {
+            let from = Deg::from_milli(i64::from(s.from.milli()) + shift);
+            Action::of_turn(s.step, s.to_move(g), from, s.turned_milli())
+        })
+        .collect();
     let problem = Problem::from_degrees(g, &vec![0; from.len()], &vec![None; from.len()])
         .and_then(|problem| problem.with_start(from))
         .map_err(|e| e.to_string())?;
@@ -252,8 +261,8 @@ fn motion_check(p: &GuardParams, a: &Action, from: &[Deg], base: [f64; 2]) -> Re
         bases: None,
         mode: None,
         granularity: Some(g),
-        length: Some(1),
-        actions: vec![action],
+        length: Some(actions.len()),
+        actions,
         states: None,
     };
     // The move was not planned from here: every state of it, the start included, must

@@ -42,15 +42,21 @@ pub enum State {
         from: Config,
         arm_busy: bool,
     },
-    /// Action `step` (0-based) of the plan is being executed by command `command`.
+    /// Actions `step..=last` (0-based) of the plan are being executed as one arm
+    /// motion ([`plan::merge`]) by command `command`; perception has shown the
+    /// first `seen` of them done (for the operator: the arm is on its way).
     Executing {
         step: usize,
+        last: usize,
+        seen: usize,
         command: u64,
         since_ms: u64,
     },
-    /// The arm reported action `step` done; waiting for perception to confirm it.
+    /// The arm reported actions `step..=last` done; waiting for perception to
+    /// confirm the configuration after `last`.
     Verifying {
         step: usize,
+        last: usize,
         since_ms: u64,
     },
     /// The goals hold; monitoring.
@@ -373,11 +379,13 @@ impl Supervisor {
         &self.last_replan_cause
     }
 
-    /// The step and length of the plan in execution, if any.
+    /// The step (0-based: the plan action under way, or being confirmed) and
+    /// length of the plan in execution, if any.
     pub fn progress(&self) -> (usize, usize) {
         let n = self.plan.as_ref().map_or(0, |p| p.actions.len());
         match self.state {
-            State::Executing { step, .. } | State::Verifying { step, .. } => (step, n),
+            State::Executing { step, seen, .. } => (step + seen, n),
+            State::Verifying { last, .. } => (last, n),
             State::GoalReached => (n, n),
             _ => (0, n),
         }
@@ -529,9 +537,17 @@ impl Supervisor {
         self.request(cfg, arm_busy, out, &why)
     }
 
+    /// The arm motion the plan's actions from `step` on begin with (one
+    /// action, or several merged), and the index of its last action.
+    fn motion(&self, step: usize) -> (Action, usize) {
+        let plan = self.plan.as_ref().expect("a plan");
+        let motion = plan::merge(&plan.actions[step..])[0];
+        (motion, step + motion.steps() - 1)
+    }
+
     fn execute(&mut self, step: usize, out: &mut Vec<Command>, why: &str) -> Option<String> {
+        let (action, last) = self.motion(step);
         let plan = self.plan.as_ref().expect("a plan when executing");
-        let action = plan.actions[step];
         let plan_id = plan.id;
         let n = plan.actions.len();
         if !self.arm_present {
@@ -550,16 +566,20 @@ impl Supervisor {
             action,
             timeout_ms: self.params.command_timeout_ms,
         });
+        let which = if last > step {
+            format!("actions {}–{} of {n} as one motion", step + 1, last + 1)
+        } else {
+            format!("action {} of {n}", step + 1)
+        };
         let cause = format!(
-            "{why}; action {} of {n}: link {} {}° → {}° (command {command})",
-            step + 1,
-            action.link,
-            action.from,
-            action.to
+            "{why}; {which}: link {} {}° → {}° (command {command})",
+            action.link, action.from, action.to
         );
         self.goto(
             State::Executing {
                 step,
+                last,
+                seen: 0,
                 command,
                 since_ms: self.now_ms,
             },
@@ -637,20 +657,25 @@ impl Supervisor {
         )
     }
 
-    /// The action `step` is confirmed by perception.
-    fn step_done(&mut self, step: usize, out: &mut Vec<Command>) -> Option<String> {
-        self.counters.actions_done += 1;
+    /// Actions `step..=last` (one arm motion) are confirmed by perception.
+    fn step_done(&mut self, step: usize, last: usize, out: &mut Vec<Command>) -> Option<String> {
+        self.counters.actions_done += (last + 1 - step) as u64;
         let plan = self.plan.as_ref().expect("a plan");
-        let cfg = plan.states[step + 1].clone();
+        let cfg = plan.states[last + 1].clone();
         let n = plan.actions.len();
+        let which = if last > step {
+            format!("actions {}–{} of {n}", step + 1, last + 1)
+        } else {
+            format!("action {} of {n}", step + 1)
+        };
         if goal::goals_met(&self.params.goals, &cfg) {
             return self.goto(
                 State::GoalReached,
-                format!("action {} of {n} confirmed; the goals hold in {cfg:?}", step + 1),
+                format!("{which} confirmed; the goals hold in {cfg:?}"),
             );
         }
-        if step + 1 < n {
-            return self.execute(step + 1, out, &format!("action {} of {n} confirmed", step + 1));
+        if last + 1 < n {
+            return self.execute(last + 1, out, &format!("{which} confirmed"));
         }
         self.check(cfg, out, "the plan ended without the goals")
     }
@@ -758,20 +783,20 @@ impl Supervisor {
                         self.counters.arm_failures += 1;
                         self.action_failed("the arm did not report the end of the action in time".into(), out)
                     }
-                    Verifying { step, since_ms }
+                    Verifying { step, last, since_ms }
                         if now_ms.saturating_sub(*since_ms) > self.params.verify_timeout_ms =>
                     {
-                        let step = *step;
-                        let expected = self.plan.as_ref().expect("a plan").states[step + 1].clone();
+                        let (step, last) = (*step, *last);
+                        let expected = self.plan.as_ref().expect("a plan").states[last + 1].clone();
                         match self.latest.clone() {
-                            Some(cfg) if cfg == expected => self.step_done(step, out),
+                            Some(cfg) if cfg == expected => self.step_done(step, last, out),
                             Some(cfg) => self.replan(
                                 cfg.clone(),
                                 false,
                                 out,
                                 format!(
                                     "the arm reported action {} done but perception shows {cfg:?}, not {expected:?}",
-                                    step + 1
+                                    last + 1
                                 ),
                             ),
                             None => self.goto(AwaitingPerception, "the action's result is not a valid configuration"),
@@ -856,16 +881,21 @@ impl Supervisor {
                             )
                         }
                     }
-                    Executing { step, .. } => {
+                    Executing { step, last, .. } => {
+                        let (action, _) = self.motion(step);
                         let plan = self.plan.as_ref().expect("a plan");
-                        let (before, after) = (&plan.states[step], &plan.states[step + 1]);
+                        let (before, after) = (&plan.states[step], &plan.states[last + 1]);
                         let (g, tol) = (self.params.granularity, self.params.tolerance);
-                        if config == *before || config == *after || on_arc(&plan.actions[step], before, &config, g, tol)
-                        {
-                            // Still, or on the way: the motion monitor watches the motion itself.
+                        if config == *before || config == *after || on_arc(&action, before, &config, g, tol) {
+                            // Still, or on the way: the motion monitor watches the motion
+                            // itself. A plan state on the way is progress for the operator.
+                            if let Some(k) = (step + 1..=last).find(|&k| plan.states[k] == config) {
+                                if let Executing { seen, .. } = &mut self.state {
+                                    *seen = (*seen).max(k - step);
+                                }
+                            }
                             None
                         } else {
-                            let action = plan.actions[step];
                             let seen = format!(
                                 "perceived {config:?} during action {} (expected {before:?} or {after:?}): the object was moved",
                                 step + 1
@@ -892,12 +922,12 @@ impl Supervisor {
                             }
                         }
                     }
-                    Verifying { step, .. } => {
-                        let expected = self.plan.as_ref().expect("a plan").states[step + 1].clone();
+                    Verifying { step, last, .. } => {
+                        let expected = self.plan.as_ref().expect("a plan").states[last + 1].clone();
                         if config == expected {
-                            self.step_done(step, out)
+                            self.step_done(step, last, out)
                         } else {
-                            let why = format!("perceived {config:?} after action {}, expected {expected:?}", step + 1);
+                            let why = format!("perceived {config:?} after action {}, expected {expected:?}", last + 1);
                             self.replan(config, false, out, why)
                         }
                     }
@@ -996,17 +1026,23 @@ impl Supervisor {
                 None
             }
             Event::Arm { command, event } => match (self.state.clone(), event) {
-                (Executing { step, command: c, .. }, ArmEvent::Succeeded) if c == command => {
-                    let expected = self.plan.as_ref().expect("a plan").states[step + 1].clone();
+                (
+                    Executing {
+                        step, last, command: c, ..
+                    },
+                    ArmEvent::Succeeded,
+                ) if c == command => {
+                    let expected = self.plan.as_ref().expect("a plan").states[last + 1].clone();
                     if self.latest.as_ref() == Some(&expected) {
-                        return self.step_done(step, out);
+                        return self.step_done(step, last, out);
                     }
                     self.goto(
                         Verifying {
                             step,
+                            last,
                             since_ms: self.now_ms,
                         },
-                        format!("the arm reports action {} done", step + 1),
+                        format!("the arm reports action {} done", last + 1),
                     )
                 }
                 (Executing { step, command: c, .. }, ArmEvent::Failed { reason }) if c == command => {
@@ -1098,8 +1134,12 @@ pub fn on_arc(action: &Action, before: &[Deg], seen: &[Deg], g: u16, tolerance: 
     // A backward move turns link 1 with it: joint 0 by as much as the acting joint closes.
     let joint0_with_it =
         mv.side == Side::Forward || signed(i64::from(js[0].milli()) - i64::from(jb[0].milli()) + moved).abs() <= tol;
-    let progress = moved * travel.signum();
-    others_still && joint0_with_it && progress >= -tol && progress <= travel.abs() + tol
+    // How far along the turn's direction (a merged motion may turn more than 180°),
+    // up to the tolerance behind its start.
+    let full = 360 * i64::from(Deg::MILLI);
+    let ahead = (moved * travel.signum()).rem_euclid(full);
+    let progress = if ahead > full - tol { ahead - full } else { ahead };
+    others_still && joint0_with_it && progress <= travel.abs() + tol
 }
 
 /// Classifies a perceived configuration during `action` (from `before` to

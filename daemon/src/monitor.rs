@@ -161,7 +161,16 @@ impl Monitor {
                 ));
             }
         }
-        let progress = turned * self.travel.signum();
+        // How far along the arc, in the turn's direction: a merged motion may turn
+        // more than 180°, so not the short way; up to half the rest of the circle
+        // behind the start counts as behind it.
+        let arc = self.travel.abs();
+        let ahead = (turned * self.travel.signum()).rem_euclid(360.0);
+        let progress = if ahead > (arc + 360.0) / 2.0 {
+            ahead - 360.0
+        } else {
+            ahead
+        };
         // Speed first: a jump along the arc is judged by its size, not by how far it
         // happens to end outside the arc.
         if let Some((p0, t0)) = self.last {
@@ -180,7 +189,6 @@ impl Monitor {
                 ));
             }
         }
-        let arc = self.travel.abs();
         if progress < -tol || progress > arc + tol {
             return Err((
                 format!("joint {} is {progress:.0}° along a {arc:.0}° turn", self.acting),
@@ -283,6 +291,22 @@ pub(super) mod tests {
         a.iter().map(|&x| Deg::whole(x)).collect()
     }
 
+    /// `a` as the first of `steps` equal steps merged into one motion.
+    fn merged(a: Action, steps: i32) -> Action {
+        if steps == 1 {
+            return a;
+        }
+        let turn = a.turned_milli() * steps;
+        Action {
+            to: Deg::from_milli(i64::from(a.from.milli()) + i64::from(turn)),
+            merged: Some(artic_solver::plan::Merged {
+                steps: steps as u16,
+                turn_milli: turn,
+            }),
+            ..a
+        }
+    }
+
     pub(crate) fn action(link: u16, forward: bool, from: u16, up: bool) -> Action {
         let side = if forward { Side::Forward } else { Side::Backward };
         Action::of_move(1, Move::new(link, side, if up { 1 } else { -1 }), from, 90)
@@ -336,19 +360,22 @@ pub(super) mod tests {
             person_up in any::<bool>(),
             at in 1usize..14,
             confirm in 1u32..=2,
+            steps in 1i32..=3,
         ) {
             let forward = forward || link == 5; // link 5 has no link 6 to hold
             let start: Vec<u16> = start.iter().map(|s| s * 90).collect();
-            let a = action(link, forward, start[usize::from(link) - 1], up);
+            // One step, or a merged motion of 2–3 steps (180°, 270°: not the short way).
+            let a = merged(action(link, forward, start[usize::from(link) - 1], up), steps);
             let side = if forward { Side::Forward } else { Side::Backward };
             let sign = if up { 1.0 } else { -1.0 };
             let speed = 180.0;
             let step = speed / 30.0; // degrees per frame
+            let arc = 90.0 * f64::from(steps);
             // The command alone.
             let mut m = Monitor::new(1, &a, &deg(&start), 90, 10.0, speed, confirm);
             let mut w = World::new(object(5), [0.5, 0.0], &start);
             let mut t = 0u64;
-            for _ in 0..(90.0 / step) as usize {
+            for _ in 0..(arc / step) as usize {
                 w.rotate(link, side, sign * step);
                 t += 33_333_333;
                 prop_assert_eq!(m.frame(&w.perception_tags(), t), Verdict::Fine);
@@ -359,7 +386,7 @@ pub(super) mod tests {
             let mut w = World::new(object(5), [0.5, 0.0], &start);
             let mut t = 0u64;
             let mut stopped_after = None;
-            for f in 0..(90.0 / step) as usize {
+            for f in 0..(arc / step) as usize {
                 w.rotate(link, side, sign * step);
                 if f == at {
                     if person == 0 {

@@ -383,6 +383,7 @@ impl Core<'_> {
                     command = id,
                     plan,
                     step = action.step,
+                    steps = action.steps(),
                     link = action.link,
                     from = %action.from,
                     to = %action.to,

@@ -44,6 +44,20 @@ pub struct Action {
     /// The joint point the turned links rotate about.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pivot: Option<[f64; 2]>,
+    /// Set when this is one arm motion for several consecutive plan actions
+    /// ([`merge`]): one grasp, one longer arc. Plans never contain it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub merged: Option<Merged>,
+}
+
+/// An arm motion made of `steps` (≥ 2) consecutive plan actions, from the
+/// first's `step` on: the turned links rotate by `turn_milli` millidegrees in
+/// all (signed; it may exceed 180°, so it is not the short way from `from` to `to`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Merged {
+    pub steps: u16,
+    pub turn_milli: i32,
 }
 
 impl Action {
@@ -67,14 +81,52 @@ impl Action {
         }
     }
 
-    /// How far the turned link turns, millidegrees in (−180°, 180°].
+    /// How far the turned link turns, millidegrees: the short way, in
+    /// (−180°, 180°], or a merged motion's whole turn.
     pub fn turned_milli(&self) -> i32 {
-        crate::angle::short_way(i64::from(self.to.milli()) - i64::from(self.from.milli())) as i32
+        match self.merged {
+            Some(m) => m.turn_milli,
+            None => crate::angle::short_way(i64::from(self.to.milli()) - i64::from(self.from.milli())) as i32,
+        }
+    }
+
+    /// The plan actions this arm motion makes: 1, or a merged motion's steps.
+    pub fn steps(&self) -> usize {
+        self.merged.map_or(1, |m| usize::from(m.steps))
     }
 
     /// Is this a partial move (less than one step of `granularity` degrees)?
     pub fn is_partial(&self, granularity: u16) -> bool {
-        self.turned_milli().unsigned_abs() != crate::offgrid::grid_milli(granularity)
+        self.merged.is_none() && self.turned_milli().unsigned_abs() != crate::offgrid::grid_milli(granularity)
+    }
+
+    /// The plan actions of a merged motion (itself when not merged): a partial
+    /// first move if its turn is not whole steps, then whole steps; execution
+    /// fields from the first (the turning arm's grasp at each start is not
+    /// recomputed: use [`Action::merged`] only for what the arm executes).
+    pub fn split(&self, granularity: u16) -> Vec<Action> {
+        let Some(m) = self.merged else { return vec![*self] };
+        let grid = crate::offgrid::grid_milli(granularity) as i32;
+        let sign = self.turned_milli().signum();
+        let full = (i32::from(m.steps) - 1) * grid;
+        let first = m.turn_milli - sign * full;
+        let mut out = Vec::with_capacity(usize::from(m.steps));
+        let mut from = self.from;
+        for (k, amount) in std::iter::once(first)
+            .chain(std::iter::repeat_n(sign * grid, usize::from(m.steps) - 1))
+            .enumerate()
+        {
+            let a = Action {
+                step: self.step + k,
+                to: Deg::from_milli(i64::from(from.milli()) + i64::from(amount)),
+                from,
+                merged: None,
+                ..*self
+            };
+            from = a.to;
+            out.push(a);
+        }
+        out
     }
 
     /// Forward when the held link is the one before the turned link.
@@ -288,18 +340,65 @@ impl Plan {
         Ok(out)
     }
 
-    /// Arm motions after execution-level merging: consecutive actions turning the
-    /// same link in the same direction with the same held link (and, with
-    /// geometry, the same arms) are one grasp and one longer arc.
+    /// Arm motions after execution-level merging ([`merge`]).
     pub fn arm_motions(&self) -> usize {
-        let key = |a: &Action| (a.link, a.hold, a.direction(self.granularity), a.arm_hold, a.arm_turn);
-        self.actions.windows(2).filter(|w| key(&w[0]) != key(&w[1])).count() + usize::from(!self.actions.is_empty())
+        merge(&self.actions).len()
     }
 
     /// The plan's moves (link, side, direction), as the supervisor replays them.
     pub fn moves(&self) -> Vec<Move> {
         moves_of(&self.actions, self.granularity)
     }
+}
+
+/// Can `b` follow `a` in one arm motion? The same link turning in the same
+/// direction about the same joint, held by the same link (and, with geometry,
+/// the same arms, the same pivot and the same grasp on the held link): one
+/// grasp and one longer arc. The turned link's grasp (its middle) turns with it.
+fn continues(a: &Action, b: &Action) -> bool {
+    let same = |p: Option<[f64; 2]>, q: Option<[f64; 2]>| match (p, q) {
+        (Some(p), Some(q)) => (p[0] - q[0]).abs() <= 1e-9 && (p[1] - q[1]).abs() <= 1e-9,
+        (p, q) => p.is_none() && q.is_none(),
+    };
+    a.merged.is_none()
+        && b.merged.is_none()
+        && (a.link, a.hold, a.arm_hold, a.arm_turn) == (b.link, b.hold, b.arm_hold, b.arm_turn)
+        && a.turned_milli().signum() == b.turned_milli().signum()
+        && a.to == b.from
+        && same(a.pivot, b.pivot)
+        && same(a.grasp_hold, b.grasp_hold)
+}
+
+/// The arm motions of `actions` (a plan, or its rest): runs of actions that
+/// [`continue`](continues) one another become one merged action (from the
+/// first's start to the last's end, the first's execution fields); a run of
+/// one is the action itself. Regrasping dominates robot time: the plan's
+/// `motions` count these, and articd sends one arm command per motion.
+pub fn merge(actions: &[Action]) -> Vec<Action> {
+    let mut out: Vec<Action> = Vec::new();
+    let mut i = 0;
+    while i < actions.len() {
+        let mut j = i + 1;
+        while j < actions.len() && continues(&actions[j - 1], &actions[j]) {
+            j += 1;
+        }
+        let first = actions[i];
+        out.push(if j - i == 1 {
+            first
+        } else {
+            let turn: i32 = actions[i..j].iter().map(Action::turned_milli).sum();
+            Action {
+                to: actions[j - 1].to,
+                merged: Some(Merged {
+                    steps: (j - i) as u16,
+                    turn_milli: turn,
+                }),
+                ..first
+            }
+        });
+        i = j;
+    }
+    out
 }
 
 /// The moves (link, side, direction) of `actions` at `granularity` degrees per step.

@@ -285,6 +285,7 @@ fn check(inst: &Instance) -> Result<&'static str, String> {
             validate(&p, inst.mode, &file).map_err(|e| format!("angle validator: {e}"))?;
             validate_geometry(&p, &file, &inst.object, &inst.cell, inst.base)
                 .map_err(|e| format!("geometric validator: {e}"))?;
+            merged_motions_are_one_grasp(&plan.actions, &inst.cell)?;
             // Every state keeps min(clearance, the margin of the state before it).
             let mut required =
                 inst.cell
@@ -320,6 +321,42 @@ fn check(inst: &Instance) -> Result<&'static str, String> {
         Err(SearchError::LimitReached { .. }) => Ok("budget reached"),
         Err(e) => Err(format!("planner: {e}")),
     }
+}
+
+/// Issue 15 §4: every arm motion articd sends for a plan (`plan::merge`) is one
+/// grasp — each later action's grasp on the turned link is the first's, turned
+/// with it about the same pivot — and the arm process's own reach check
+/// (`arms_problem`, over the whole arc) accepts it.
+fn merged_motions_are_one_grasp(actions: &[Action], cell: &Cell) -> Result<(), String> {
+    let mut i = 0;
+    for m in artic_solver::plan::merge(actions) {
+        let run = &actions[i..i + m.steps()];
+        i += m.steps();
+        let (Some(pivot), Some(grasp)) = (m.pivot, m.grasp_turn) else {
+            continue;
+        };
+        let mut turned = 0i64;
+        for a in run {
+            let at = artic_solver::geometry::rotate_point(grasp, pivot, (turned as f64 / 1000.0).to_radians());
+            let g = a.grasp_turn.ok_or("an action without its grasp")?;
+            let p = a.pivot.ok_or("an action without its pivot")?;
+            if (at[0] - g[0]).hypot(at[1] - g[1]) > 1e-9 || (p[0] - pivot[0]).hypot(p[1] - pivot[1]) > 1e-9 {
+                return Err(format!("motion {m:?}: action {} grasps at {g:?}, not {at:?}", a.step));
+            }
+            turned += i64::from(a.turned_milli());
+        }
+        let delta = (f64::from(m.turned_milli()) / 1000.0).to_radians();
+        if let Some(why) = artic_solver::geometry::arms_problem(
+            cell,
+            m.arm_turn.zip(m.grasp_turn),
+            m.arm_hold.zip(m.grasp_hold),
+            pivot,
+            delta,
+        ) {
+            return Err(format!("motion {m:?} refused by the arm's check: {why}"));
+        }
+    }
+    Ok(())
 }
 
 /// `instances` per object × granularity × mode; panics with every disagreement.

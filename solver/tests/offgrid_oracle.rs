@@ -26,7 +26,7 @@ mod common;
 use std::collections::{HashSet, VecDeque};
 
 use artic_solver::model::{Deg, Mode, Problem};
-use artic_solver::plan::{read_plan, Plan, PlanFile};
+use artic_solver::plan::{read_plan, Action, Plan, PlanFile};
 use artic_solver::planner::{self, Method, PlanError, Request};
 use artic_solver::rng::Rng;
 use artic_solver::search::SearchLimits;
@@ -119,7 +119,7 @@ fn check_plan(p: &Problem, mode: Mode, plan: &Plan) {
 #[test]
 fn off_grid_plans_are_as_short_as_breadth_first_search() {
     let mut rng = Rng::new(15);
-    let (mut plans, mut none, mut partial_first) = (0, 0, 0);
+    let (mut plans, mut none, mut partial_first, mut partial_merged) = (0, 0, 0, 0);
     for case in 0..3000 {
         let g: u16 = [90, 60, 45][case % 3];
         let n = if g == 45 { 2 + rng.below(2) } else { 2 + rng.below(3) };
@@ -150,6 +150,7 @@ fn off_grid_plans_are_as_short_as_breadth_first_search() {
                 check_plan(&p, mode, &plan);
                 plans += 1;
                 partial_first += usize::from(plan.actions.first().is_some_and(|a| a.is_partial(g)));
+                partial_merged += check_motions(&plan.actions, g, &what);
             }
             (Oracle::None, Err(PlanError::NoPlan(_))) => none += 1,
             (Oracle::Length(d), other) => {
@@ -158,12 +159,51 @@ fn off_grid_plans_are_as_short_as_breadth_first_search() {
             (Oracle::None, other) => panic!("{what}: no plan exists, the planner says {other:?}"),
         }
     }
-    eprintln!("{plans} plans, {none} none, {partial_first} partial first");
-    // The generator reaches both outcomes, and plans that begin with a partial move.
+    eprintln!("{plans} plans, {none} none, {partial_first} partial first, {partial_merged} partial moves merged with full steps");
+    // The generator reaches both outcomes, plans that begin with a partial move,
+    // and partial moves executed in one motion with the full steps after them.
     assert!(
-        plans > 1000 && none > 50 && partial_first > 500,
-        "{plans} plans, {none} none, {partial_first} partial first"
+        plans > 1000 && none > 50 && partial_first > 500 && partial_merged > 100,
+        "{plans} plans, {none} none, {partial_first} partial first, {partial_merged} merged"
     );
+}
+
+/// Issue 15 §4: the arm motions of a plan (`plan::merge`) against a count
+/// written here from the rule (consecutive actions of one link, the same held
+/// link, the same sense, each starting where the last ended): as many motions,
+/// each the sum of its actions' turns, split back into exactly the plan.
+/// Returns how many motions merge a partial move with full steps.
+fn check_motions(actions: &[Action], g: u16, what: &str) -> usize {
+    let turn = |a: &Action| {
+        let d = (i64::from(a.to.milli()) - i64::from(a.from.milli())).rem_euclid(360_000);
+        if d > 180_000 {
+            d - 360_000
+        } else {
+            d
+        }
+    };
+    let joins = actions
+        .windows(2)
+        .filter(|w| {
+            (w[0].link, w[0].hold) == (w[1].link, w[1].hold)
+                && turn(&w[0]).signum() == turn(&w[1]).signum()
+                && w[0].to == w[1].from
+        })
+        .count();
+    let motions = artic_solver::plan::merge(actions);
+    assert_eq!(motions.len(), actions.len() - joins, "{what}: {actions:?}");
+    let mut i = 0;
+    let mut partial_merged = 0;
+    for m in &motions {
+        let n = m.steps();
+        let sum: i64 = actions[i..i + n].iter().map(turn).sum();
+        assert_eq!(i64::from(m.turned_milli()), sum, "{what}: motion {m:?}");
+        assert_eq!(m.split(g), actions[i..i + n].to_vec(), "{what}: motion {m:?}");
+        partial_merged += usize::from(n > 1 && actions[i].is_partial(g));
+        i += n;
+    }
+    assert_eq!(i, actions.len());
+    partial_merged
 }
 
 #[test]

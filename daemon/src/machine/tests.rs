@@ -114,10 +114,10 @@ fn run_plan(s: &mut Supervisor, mut cmds: Vec<Command>, t: &mut u64) {
             return;
         }
         let (command, _) = only_execute(&cmds);
-        let State::Executing { step, .. } = s.state else {
+        let State::Executing { last, .. } = s.state else {
             panic!("{:?}", s.state)
         };
-        let after = s.plan.as_ref().unwrap().states[step + 1].clone();
+        let after = s.plan.as_ref().unwrap().states[last + 1].clone();
         assert!(s
             .handle(Event::Arm {
                 command,
@@ -988,7 +988,7 @@ fn resolve(s: &Supervisor, e: Event) -> Event {
         },
         Event::Perceived { config, base, at_ms } if config.is_empty() => {
             let next = match (&s.state, &s.plan) {
-                (State::Executing { step, .. } | State::Verifying { step, .. }, Some(p)) => p.states[step + 1].clone(),
+                (State::Executing { last, .. } | State::Verifying { last, .. }, Some(p)) => p.states[last + 1].clone(),
                 _ => c(&START),
             };
             Event::Perceived {
@@ -1050,10 +1050,12 @@ proptest! {
             for c in &cmds {
                 if let Command::Execute { command, action, .. } = c {
                     prop_assert!(s.arm_present);
-                    let State::Executing { step, command: running, .. } = s.state else { panic!("Execute outside Executing: {:?}", s.state) };
+                    let State::Executing { step, last, command: running, .. } = s.state else { panic!("Execute outside Executing: {:?}", s.state) };
                     prop_assert_eq!(*command, running);
                     let plan = s.plan.as_ref().unwrap();
-                    prop_assert_eq!(plan.actions[step], *action);
+                    // One command per arm motion: the plan's actions step..=last, merged.
+                    prop_assert_eq!(plan::merge(&plan.actions[step..])[0], *action);
+                    prop_assert_eq!(action.split(s.params.granularity), plan.actions[step..=last].to_vec());
                     // The action starts where the object is (as far as perception last knew).
                     let before = &plan.states[step];
                     prop_assert_eq!(action.from, before[usize::from(action.link) - 1]);

@@ -306,6 +306,24 @@ fn action(a: &ActionRecord, index: usize, links: usize) -> Result<(), Reject> {
         "action.arm",
         || format!("action {index}: unknown arm code"),
     )?;
+    if a.steps <= 1 {
+        field(a.turn_mdeg == 0, "action.turn_mdeg", || {
+            format!(
+                "action {index}: a turn of {} m° on a single action (0: the short way)",
+                a.turn_mdeg
+            )
+        })?;
+    } else {
+        let turn = i64::from(a.turn_mdeg);
+        field(turn != 0 && turn.abs() < 360_000, "action.turn_mdeg", || {
+            format!("action {index}: merged turn {turn} m° (0 < |turn| < 360 000)")
+        })?;
+        field(
+            (i64::from(a.from_mdeg) + turn).rem_euclid(360_000) == i64::from(a.to_mdeg),
+            "action.turn_mdeg",
+            || format!("action {index}: {} + {turn} m° is not {}", a.from_mdeg, a.to_mdeg),
+        )?;
+    }
     finite(
         || format!("actions[{index}] points"),
         &[a.grasp_hold, a.grasp_turn, a.pivot].concat(),
@@ -334,6 +352,9 @@ pub fn plan_reply(r: &PlanReply, links: usize) -> Result<(), Reject> {
     for (i, a) in r.actions[..r.length as usize].iter().enumerate() {
         field(usize::from(a.step) == i + 1, "action.step", || {
             format!("action {i}: step {}", a.step)
+        })?;
+        field(a.steps <= 1, "action.steps", || {
+            format!("action {i}: a merged motion of {} steps in a plan", a.steps)
         })?;
         action(a, i, links)?;
     }

@@ -74,7 +74,8 @@ pub fn record(a: &Action) -> ActionRecord {
         has_execution: u8::from(a.arm_turn.is_some()),
         arm_hold: arm_code(a.arm_hold),
         arm_turn: arm_code(a.arm_turn),
-        _pad: [0; 6],
+        steps: a.merged.map_or(0, |m| m.steps),
+        turn_mdeg: a.merged.map_or(0, |m| m.turn_milli),
         grasp_hold: a.grasp_hold.unwrap_or_default(),
         grasp_turn: a.grasp_turn.unwrap_or_default(),
         pivot: a.pivot.unwrap_or_default(),
@@ -95,6 +96,10 @@ pub fn action(r: &ActionRecord) -> Action {
         grasp_hold: (exec && r.arm_hold != arm::NONE).then_some(r.grasp_hold),
         grasp_turn: exec.then_some(r.grasp_turn),
         pivot: exec.then_some(r.pivot),
+        merged: (r.steps >= 2).then_some(artic_solver::plan::Merged {
+            steps: r.steps,
+            turn_milli: r.turn_mdeg,
+        }),
     }
 }
 

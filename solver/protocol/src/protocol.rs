@@ -279,7 +279,13 @@ pub struct ActionRecord {
     /// [`arm`] codes.
     pub arm_hold: u8,
     pub arm_turn: u8,
-    pub _pad: [u8; 6],
+    /// Plan actions this record makes: 0 or 1 — one (the turn is the short way
+    /// from `from_mdeg` to `to_mdeg`); ≥ 2 — an arm command's merged motion of
+    /// that many consecutive actions from `step` on (never in a plan reply).
+    pub steps: u16,
+    /// A merged motion's signed turn, millidegrees (|turn| < 360°; `to_mdeg` is
+    /// `from_mdeg` + turn, modulo 360°); 0 when `steps` ≤ 1.
+    pub turn_mdeg: i32,
     /// Grasp point on the held link, metres (when `arm_hold` != NONE).
     pub grasp_hold: [f64; 2],
     /// Grasp point on the turned link at the start of the action, metres.
@@ -646,6 +652,8 @@ mod layout {
         assert_eq!(offset_of!(ActionRecord, from_mdeg), 8);
         assert_eq!(offset_of!(ActionRecord, to_mdeg), 12);
         assert_eq!(offset_of!(ActionRecord, arm_hold), 16);
+        assert_eq!(offset_of!(ActionRecord, steps), 18);
+        assert_eq!(offset_of!(ActionRecord, turn_mdeg), 20);
         assert_eq!(offset_of!(ActionRecord, grasp_hold), 24);
         assert_eq!(offset_of!(ActionRecord, pivot), 56);
         assert_eq!(offset_of!(PlanReply, request_id), 8);
