@@ -312,8 +312,57 @@ mod tests {
             grasp_hold: Some([0.1, 0.2]),
             grasp_turn: Some([0.3, 0.4]),
             pivot: Some([0.5, 0.6]),
+            merged: None,
         };
         assert_eq!(action(&record(&a)), a);
+        // A merged motion of three steps turning 270°: beyond the short way.
+        let long = Action {
+            to: 270.into(),
+            merged: Some(artic_solver::plan::Merged {
+                steps: 3,
+                turn_milli: 270_000,
+            }),
+            ..a
+        };
+        let r = record(&long);
+        assert_eq!((r.steps, r.turn_mdeg), (3, 270_000));
+        assert_eq!(
+            crate::check::arm_command(
+                &ArmCommand {
+                    action: r,
+                    command_id: 1,
+                    kind: 1,
+                    timeout_ms: 1,
+                    ..Default::default()
+                },
+                5
+            ),
+            Ok(())
+        );
+        assert_eq!(action(&r), long);
+        assert_eq!(action(&r).turned_milli(), 270_000);
+        // The turn must end at `to`, and a plan reply never carries merged motions.
+        let bad = ActionRecord {
+            turn_mdeg: -90_000,
+            ..r
+        };
+        assert!(crate::check::arm_command(
+            &ArmCommand {
+                action: bad,
+                command_id: 1,
+                kind: 1,
+                timeout_ms: 1,
+                ..Default::default()
+            },
+            5
+        )
+        .is_err());
+        let mut reply = PlanReply {
+            length: 1,
+            ..Default::default()
+        };
+        reply.actions[0] = r;
+        assert!(crate::check::plan_reply(&reply, 5).is_err());
         let link1 = Action {
             hold: 0,
             link: 1,
