@@ -343,7 +343,7 @@ mod tests {
         assert_eq!(action(&r).turned_milli(), 270_000);
         // The turn must end at `to`, and a plan reply never carries merged motions.
         let bad = ActionRecord {
-            turn_mdeg: -90_000,
+            turn_mdeg: 180_000,
             ..r
         };
         assert!(crate::check::arm_command(
