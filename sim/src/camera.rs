@@ -11,7 +11,9 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, Result};
 use artic_protocol::check::{self, DropCounters};
 use artic_protocol::convert::side_of;
-use artic_protocol::protocol::{self as proto, qos, service, SimObjectMotion, TagPoseFrame, TAG_MISSING, TAG_VALID};
+use artic_protocol::protocol::{
+    self as proto, qos, service, SimObjectMotion, SupervisorStatus, TagPoseFrame, TAG_MISSING, TAG_VALID,
+};
 use artic_runtime::bus::Bus;
 use artic_runtime::settings::Loaded;
 use artic_runtime::shutdown;
@@ -108,6 +110,11 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
         Bus::new(&format!("artic-camera-sim-{}", opts.source_id)).context("starting the camera's iceoryx2 node")?;
     let tx = bus.sender::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)?;
     let motions = bus.receiver::<SimObjectMotion>(service::SIM_OBJECT_MOTION, qos::SIM_OBJECT_MOTION)?;
+    // articd's published state, for interventions due `in_state`.
+    let status = bus.receiver::<SupervisorStatus>(service::SUPERVISOR_STATUS, qos::SUPERVISOR_STATUS)?;
+    let mut state: Option<&'static str> = None;
+    // What each arm command turned (command, link, side, degrees), for `undo`.
+    let mut turned: Vec<(u64, u16, artic_solver::model::Side, f64)> = Vec::new();
     let mut counters = DropCounters::default();
     let period = Duration::from_secs_f64(1.0 / rate);
     let started = Instant::now();
@@ -129,6 +136,10 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                 if !commands_seen.contains(&m.command_id) {
                     commands_seen.push(m.command_id);
                 }
+                match turned.last_mut() {
+                    Some(t) if t.0 == m.command_id => t.3 += m.delta_deg,
+                    _ => turned.push((m.command_id, m.link, side_of(m.side), m.delta_deg)),
+                }
                 let was_valid = world.violations(&loaded.cell).is_empty();
                 world.rotate(m.link, side_of(m.side), m.delta_deg);
                 if was_valid && !unsafe_commands.contains(&m.command_id) {
@@ -146,12 +157,36 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                 }
             }
         }
+        while let Some(st) = status.receive()? {
+            state = artic_protocol::supervisor::state_name(st.state);
+        }
         // What the human does.
         let t = started.elapsed().as_secs_f64();
         let actions = commands_seen.len() as u64;
         pending.retain(|iv| {
-            let due = iv.at_s.is_some_and(|at| t >= at) || iv.during_action.is_some_and(|n| actions >= n);
+            let due = iv.at_s.is_some_and(|at| t >= at)
+                || iv.during_action.is_some_and(|n| actions >= n)
+                || iv.in_state.as_deref().is_some_and(|s| state == Some(s));
             if due {
+                // Undo: the arm's last finished command turned back (during action N:
+                // command N − 1; otherwise the last one).
+                let iv = &if iv.undo {
+                    let back = if iv.during_action.is_some() { 2 } else { 1 };
+                    match turned.len().checked_sub(back).map(|i| turned[i]) {
+                        Some((_, link, side, deg)) => Intervention {
+                            link,
+                            side,
+                            delta_deg: -deg,
+                            ..iv.clone()
+                        },
+                        None => {
+                            tracing::warn!("human intervention not made: no finished arm command to undo");
+                            return false;
+                        }
+                    }
+                } else {
+                    iv.clone()
+                };
                 // A person cannot push one link through another or bend a joint past its
                 // limit, and does not put the object off the table: such a scripted move is
                 // not made.
@@ -170,7 +205,10 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                             hidden.extend(turned);
                             hidden_until = hidden_until.max(sequence + iv.hide_frames);
                         }
-                        tracing::info!(link = iv.link, side = ?iv.side, delta_deg = iv.delta_deg, hide_frames = iv.hide_frames, now = ?world.degrees(), "human intervention");
+                        // The exact configuration and base point, for the soak's reachability check.
+                        let now_mdeg: Vec<i64> =
+                            world.angles.iter().map(|a| (a.rem_euclid(360.0) * 1000.0).round() as i64 % 360_000).collect();
+                        tracing::info!(link = iv.link, side = ?iv.side, delta_deg = iv.delta_deg, undo = iv.undo, hide_frames = iv.hide_frames, now = ?world.degrees(), now_mdeg = ?now_mdeg, base = ?world.base, "human intervention");
                     }
                 }
             }

@@ -3,10 +3,13 @@
 //! ```toml
 //! [[intervention]]
 //! at_s = 2.5            # seconds after the camera starts, or:
-//! # during_action = 2   # when the arm starts moving for its 2nd command
+//! # during_action = 2   # when the arm starts moving for its 2nd command, or:
+//! # in_state = "GoalReached"   # when articd's published state is this one
 //! link = 3
 //! side = "forward"      # forward (links 3..=n turn about joint 2) or backward
 //! delta_deg = 90        # any angle: 37.5 leaves the object off the grid
+//! # undo = true         # instead of link/side/delta_deg: the person turns back
+//! #                     # what the arm's last finished command turned
 //! hide_frames = 2       # optional: the hand covers the turned links' tags this many frames
 //! ```
 //!
@@ -25,9 +28,17 @@ pub struct Intervention {
     pub at_s: Option<f64>,
     #[serde(default)]
     pub during_action: Option<u64>,
+    /// Due when articd publishes this state (docs/supervisor.md names).
+    #[serde(default)]
+    pub in_state: Option<String>,
+    /// Turn back the last command the arm finished (link, side, delta from it).
+    #[serde(default)]
+    pub undo: bool,
+    #[serde(default)]
     pub link: u16,
     #[serde(default = "forward")]
     pub side: Side,
+    #[serde(default)]
     pub delta_deg: f64,
     /// Frames after the move in which the tags of the links it turned are
     /// missing (the person's hand over them), 0 by default.
@@ -53,14 +64,32 @@ impl Scenario {
         let s: Scenario = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
         for (i, iv) in s.intervention.iter().enumerate() {
             let at = format!("{}: intervention {}", path.display(), i + 1);
-            match (iv.at_s, iv.during_action) {
-                (Some(t), None) if t.is_finite() && t >= 0.0 => {}
-                (None, Some(n)) if n >= 1 => {}
-                _ => {
+            match (iv.at_s, iv.during_action, iv.in_state.as_deref()) {
+                (Some(t), None, None) if t.is_finite() && t >= 0.0 => {}
+                (None, Some(n), None) if n >= 1 => {}
+                (None, None, Some(s)) if artic_protocol::supervisor::STATE_NAMES.contains(&s) => {}
+                (None, None, Some(s)) => {
                     return Err(format!(
-                        "{at}: give exactly one of at_s (seconds ≥ 0) or during_action (≥ 1)"
+                        "{at}: in_state {s:?} is not a state of articd ({})",
+                        artic_protocol::supervisor::STATE_NAMES.join(", ")
                     ))
                 }
+                _ => {
+                    return Err(format!(
+                        "{at}: give exactly one of at_s (seconds ≥ 0), during_action (≥ 1) or in_state"
+                    ))
+                }
+            }
+            if iv.undo {
+                if iv.link != 0 || iv.delta_deg != 0.0 || iv.side != Side::Forward {
+                    return Err(format!(
+                        "{at}: undo turns back the arm's last command: give no link, side or delta_deg"
+                    ));
+                }
+                if iv.during_action == Some(1) {
+                    return Err(format!("{at}: during action 1 there is no finished command to undo"));
+                }
+                continue;
             }
             if iv.link == 0 || usize::from(iv.link) > links {
                 return Err(format!("{at}: link {} not in 1..={links}", iv.link));
@@ -106,6 +135,26 @@ mod tests {
             (2, -37.5)
         );
         assert_eq!(ok.intervention[0].hide_frames, 0);
+        let undo = load("[[intervention]]\nduring_action = 2\nundo = true\nhide_frames = 2\n").unwrap();
+        assert!(undo.intervention[0].undo);
+        assert!(load("[[intervention]]\nduring_action = 2\nundo = true\nlink = 3\n")
+            .unwrap_err()
+            .contains("no link"));
+        assert!(load("[[intervention]]\nduring_action = 1\nundo = true\n").is_err());
+        let at_goal = load("[[intervention]]\nin_state = \"GoalReached\"\nlink = 2\ndelta_deg = 40\n").unwrap();
+        assert_eq!(at_goal.intervention[0].in_state.as_deref(), Some("GoalReached"));
+        assert!(
+            load("[[intervention]]\nin_state = \"Goal\"\nlink = 2\ndelta_deg = 40\n")
+                .unwrap_err()
+                .contains("not a state")
+        );
+        assert!(
+            load("[[intervention]]\nlink = 2\ndelta_deg = 40\n").is_err(),
+            "a link needs a trigger"
+        );
+        assert!(load("[[intervention]]\nat_s = 1\ndelta_deg = 40\n")
+            .unwrap_err()
+            .contains("link 0"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -5,6 +5,7 @@
 use std::time::Duration;
 
 use artic_protocol::protocol::{qos, service, SupervisorStatus, WorkerStatus};
+use artic_protocol::supervisor::FaultKind;
 use artic_runtime::bus::Bus;
 use artic_tests::{config_dir, eventually, Domain, Proc};
 use toml::Value;
@@ -222,6 +223,57 @@ fn a_persons_moves_hidden_or_off_the_grid_are_planned_from_what_is_perceived() {
             camera.contains("human intervention") && !camera.contains("not made"),
             "{name}: {camera}"
         );
+        assert!(camera.contains("unsafe_motions=0"), "{name}: {camera}");
+    }
+}
+
+/// Issue 15 §5: the intervention kinds of the soak, each scripted once
+/// (config/scenarios/): a person undoing the last action while a hand hides its
+/// tags; a person moving a link off the grid once articd is at its goal; tags
+/// hidden until articd faults and a second move while it is Faulted. articd
+/// reaches the goal each time without a person's help, and the world sees no
+/// unsafe motion.
+#[test]
+fn undo_at_the_goal_and_while_faulted_are_planned_from_what_is_perceived() {
+    let goal = code("GoalReached");
+    for name in ["undo-last-action", "at-goal", "while-faulted"] {
+        let d = Domain::new(name);
+        let scenario = config_dir()
+            .join(format!("scenarios/{name}.toml"))
+            .display()
+            .to_string();
+        let s = System::start_with(&d, &[], &["--scenario", &scenario], &[], [&[], &[]]);
+        let done = match name {
+            // A second episode: the object left its goal and came back.
+            "at-goal" => s.wait_status(Duration::from_secs(60), |st| st.state == goal && st.episode >= 2),
+            // Faulted (the tags hidden for good, as far as articd can tell), then the goal.
+            "while-faulted" => {
+                let faulted = s.wait_state(code("Faulted"), Duration::from_secs(60));
+                assert_eq!(
+                    FaultKind::from_code(faulted.fault),
+                    Some(FaultKind::NotValid),
+                    "{}",
+                    d.log("articd")
+                );
+                s.wait_status(Duration::from_secs(60), |st| st.state == goal)
+            }
+            _ => s.wait_status(Duration::from_secs(60), |st| st.state == goal),
+        }
+        .unwrap_or_else(|| panic!("{name}: no goal\n{}", d.log("articd")));
+        if name == "undo-last-action" {
+            assert!(done.replans >= 1, "{name}: {}", d.log("articd"));
+        }
+        drop(s);
+        let camera = d.log("camera");
+        let made = camera
+            .lines()
+            .filter(|l| l.contains("human intervention") && !l.contains("not made"))
+            .count();
+        let scripted = if name == "while-faulted" { 2 } else { 1 };
+        assert_eq!(made, scripted, "{name}: {camera}");
+        if name == "undo-last-action" {
+            assert!(camera.contains("undo=true"), "{camera}");
+        }
         assert!(camera.contains("unsafe_motions=0"), "{name}: {camera}");
     }
 }

@@ -142,6 +142,7 @@ pub fn run(args: &DemoArgs) -> Result<u8> {
         logs: &logs,
         prefix: &prefix,
         interventions,
+        wait_at_goal: false,
         live: true,
     };
     let r = episode(&spec, &loaded)?;
@@ -233,6 +234,9 @@ pub struct Episode<'a> {
     /// Interventions in the scenario: the run ends at the goal once that many replans happened,
     /// or after the goal held for 2 s (an intervention scheduled past the plan's end never comes).
     pub interventions: u64,
+    /// A scripted move comes once articd is at the goal: the run ends only after
+    /// the goal held for 2 s (reached again after it, or the move was not made).
+    pub wait_at_goal: bool,
     /// Print each transition as it happens.
     pub live: bool,
 }
@@ -400,7 +404,9 @@ pub fn episode(spec: &Episode, loaded: &artic_runtime::settings::Loaded) -> Resu
                 "GoalReached" => {
                     let since = *goal_since.get_or_insert_with(Instant::now);
                     // Every scripted intervention answered, or the goal held for 2 s.
-                    if st.replans >= spec.interventions || since.elapsed() >= Duration::from_secs(2) {
+                    if (st.replans >= spec.interventions && !spec.wait_at_goal)
+                        || since.elapsed() >= Duration::from_secs(2)
+                    {
                         s.goal = true;
                         break "goal";
                     }

@@ -127,6 +127,7 @@ pub fn run(args: &LoopBenchArgs) -> Result<u8> {
             logs: &dir,
             prefix: &prefix,
             interventions: args.interventions as u64,
+            wait_at_goal: false,
             live: false,
         };
         let r = episode(&spec, &loaded)?;

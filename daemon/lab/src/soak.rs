@@ -16,6 +16,7 @@ use artic_runtime::settings::Settings;
 use artic_solver::geometry;
 use artic_solver::kb::KbFormat;
 use artic_solver::model::{Mode, Problem};
+use artic_solver::plan::{self, Action};
 use artic_solver::planner::{self, Geometry, Request};
 use artic_solver::rng::Rng;
 use artic_solver::search::SearchLimits;
@@ -61,9 +62,25 @@ pub enum Interventions {
     Grid,
 }
 
-/// One scripted move of the person: link, signed angle (degrees), frames its
-/// tags are hidden, during which action; and its TOML and a short description.
-fn intervention(rng: &mut Rng, n: usize, kinds: Interventions) -> (String, String) {
+/// The person's part of one episode: the scenario's TOML, a short description,
+/// how many moves it scripts, and whether one comes once articd is at the goal.
+struct Script {
+    toml: String,
+    what: String,
+    moves: u64,
+    at_goal: bool,
+}
+
+/// Frames a hand covers the tags for so long that articd faults (more than
+/// `supervisor.recovery_timeout_ms` at the camera's rate, plus the blind stop).
+fn long_hide(settings: &Settings) -> u64 {
+    let s = &settings.supervisor;
+    let ms = (s.recovery_timeout_ms + s.blind_stop_ms + 1000) as f64;
+    (ms / 1000.0 * settings.camera.rate_hz).ceil() as u64
+}
+
+/// The person's moves for one episode of an `n`-link object (see [`SoakArgs::interventions`]).
+fn script(rng: &mut Rng, n: usize, kinds: Interventions, settings: &Settings) -> Script {
     let during = 1 + rng.below(2);
     // ±(5°..175°) to a tenth of a degree: off the grid for any granularity ≥ 1° almost surely.
     let any_angle = |rng: &mut Rng| {
@@ -74,23 +91,141 @@ fn intervention(rng: &mut Rng, n: usize, kinds: Interventions) -> (String, Strin
             -a
         }
     };
+    let turn = |trigger: &str, link: usize, delta: f64, hide: usize| {
+        format!("[[intervention]]\n{trigger}\nlink = {link}\ndelta_deg = {delta}\nhide_frames = {hide}\n")
+    };
+    let one = |toml: String, what: String| Script {
+        toml,
+        what,
+        moves: 1,
+        at_goal: false,
+    };
     let kind = match kinds {
         Interventions::Grid => 0,
-        Interventions::Any => rng.below(3),
+        Interventions::Any => rng.below(6),
     };
-    let (link, delta, hide, what) = match kind {
+    let action = format!("during_action = {during}");
+    match kind {
         0 => {
             let d = if rng.below(2) == 0 { 90.0 } else { -90.0 };
-            (n, d, 0, "tip")
+            one(
+                turn(&action, n, d, 0),
+                format!("tip: link {n} {d:+}° during action {during}"),
+            )
         }
-        1 => (1 + rng.below(n), any_angle(rng), rng.below(4), "link"),
-        _ => (1, any_angle(rng), rng.below(4), "whole object"),
+        1 | 2 => {
+            let (link, delta, hide) = (
+                if kind == 1 { 1 + rng.below(n) } else { 1 },
+                any_angle(rng),
+                rng.below(4),
+            );
+            let what = if kind == 1 { "link" } else { "whole object" };
+            one(
+                turn(&action, link, delta, hide),
+                format!("{what}: link {link} {delta:+}° during action {during}, tags hidden {hide} frame(s)"),
+            )
+        }
+        3 => {
+            let hide = rng.below(4);
+            one(
+                format!("[[intervention]]\nduring_action = 2\nundo = true\nhide_frames = {hide}\n"),
+                format!("undo: action 1 turned back during action 2, tags hidden {hide} frame(s)"),
+            )
+        }
+        4 => {
+            let (link, delta, hide) = (1 + rng.below(n), any_angle(rng), rng.below(4));
+            Script {
+                toml: turn("in_state = \"GoalReached\"", link, delta, hide),
+                what: format!("at the goal: link {link} {delta:+}°, tags hidden {hide} frame(s)"),
+                moves: 1,
+                at_goal: true,
+            }
+        }
+        _ => {
+            // Tags covered until articd faults, and a second move while it is Faulted.
+            let (link, delta, hide) = (1 + rng.below(n), any_angle(rng), long_hide(settings) as usize);
+            let (link2, delta2) = (1 + rng.below(n), any_angle(rng));
+            Script {
+                toml: turn(&action, link, delta, hide) + &turn("in_state = \"Faulted\"", link2, delta2, 0),
+                what: format!(
+                    "hidden: link {link} {delta:+}° during action {during}, tags hidden {hide} frames; while Faulted: link {link2} {delta2:+}°"
+                ),
+                moves: 2,
+                at_goal: false,
+            }
+        }
+    }
+}
+
+/// Seconds the simulated arm takes for `commands` (grasp, turn at the arm's
+/// speed, release: `artic_sim::arm::SimArm::duration`).
+fn execution_s(commands: &[Action], arm: &artic_runtime::settings::ArmSection) -> f64 {
+    let sim = artic_sim::arm::SimArm::new(arm.speed_deg_s, arm.grasp_s, Vec::new());
+    commands
+        .iter()
+        .map(|a| sim.duration(f64::from(a.turned_milli()) / 1000.0))
+        .sum()
+}
+
+/// Can the goal still be reached after the person's moves?
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Reach {
+    /// No move was made.
+    NoMove,
+    Reachable,
+    /// Proven: no executable plan from there.
+    Unreachable,
+    /// The search budget ran out.
+    Undecided,
+}
+
+/// From the simulated world's exact configuration and base point after the
+/// person's last move (as its camera logged them — not what articd perceived),
+/// the geometric planner with a large budget: is there an executable plan to
+/// `goal`? (Moves are reversible, so later arm motions do not change the
+/// answer, except that a partial move off the grid cannot be undone.)
+fn reachability(dir: &Path, object: &geometry::ObjectModel, cell: &geometry::Cell, goal: &[u16], mode: Mode) -> Reach {
+    let log = std::fs::read_to_string(dir.join("camera.log")).unwrap_or_default();
+    let Some(line) = log
+        .lines()
+        .rev()
+        .find(|l| l.contains("human intervention") && !l.contains("not made"))
+    else {
+        return Reach::NoMove;
     };
-    let toml = format!(
-        "[[intervention]]\nduring_action = {during}\nlink = {link}\ndelta_deg = {delta}\nhide_frames = {hide}\n"
-    );
-    let text = format!("{what}: link {link} {delta:+}° during action {during}, tags hidden {hide} frame(s)");
-    (toml, text)
+    let list = |key: &str| -> Option<Vec<f64>> {
+        let rest = &line[line.find(key)? + key.len()..];
+        let body = &rest[..rest.find(']')?];
+        body.split(',').map(|x| x.trim().parse().ok()).collect()
+    };
+    let (Some(now), Some(base)) = (list("now_mdeg=["), list("base=[")) else {
+        return Reach::Undecided;
+    };
+    let start: Vec<artic_solver::model::Deg> = now
+        .iter()
+        .map(|&m| artic_solver::model::Deg::from_milli(m as i64))
+        .collect();
+    let goals: Vec<Option<u16>> = goal.iter().map(|&a| Some(a)).collect();
+    let Ok(p) = Problem::from_degrees(90, &vec![0; goal.len()], &goals).and_then(|p| p.with_start(&start)) else {
+        return Reach::Undecided;
+    };
+    let geometry = Geometry {
+        object,
+        cell,
+        base: [base[0], base[1]],
+    };
+    let limits = SearchLimits {
+        max_expansions: 200_000,
+        ..SearchLimits::default()
+    };
+    match planner::plan(&Request {
+        limits,
+        ..Request::geometric(&p, mode, geometry)
+    }) {
+        Ok(_) => Reach::Reachable,
+        Err(planner::PlanError::NoPlan(_) | planner::PlanError::Rejected(_)) => Reach::Unreachable,
+        Err(_) => Reach::Undecided,
+    }
 }
 
 /// The `q`-quantile of `xs` (sorted in place), nearest rank by rounding; 0 when empty.
@@ -136,6 +271,9 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
     let mut rng = Rng::new(args.seed);
     let (mut goals, mut replans, mut faulted, mut timeouts, mut leaked) = (0u64, 0u64, 0u64, 0u64, 0usize);
     let mut reactions: Vec<u64> = Vec::new();
+    let mut reactions_by_object: std::collections::BTreeMap<String, Vec<u64>> = Default::default();
+    let (mut exec_single, mut exec_merged) = (0.0f64, 0.0f64);
+    let (mut unreachable, mut undecided): (Vec<u64>, Vec<u64>) = (Vec::new(), Vec::new());
     let mut safety = crate::demo::Safety::default();
     let (mut made, mut scripted) = (0u64, 0u64);
     let mut peak: std::collections::BTreeMap<String, u64> = Default::default();
@@ -178,7 +316,7 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
         let n = object.links();
         // A start and goal that are allowed and connected by an executable plan.
         let draw = |rng: &mut Rng| -> Vec<u16> { (0..n).map(|_| (rng.below(4) * 90) as u16).collect() };
-        let (start, goal) = loop {
+        let (start, goal, first_plan) = loop {
             let (s, g) = (draw(&mut rng), draw(&mut rng));
             let ok = |c: &geometry::Cell, a: &[u16]| {
                 geometry::check_configuration(object, c, cell.object_base, a).is_empty()
@@ -196,13 +334,11 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
                 cell,
                 base: cell.object_base,
             };
-            if planner::plan(&Request {
+            if let Ok(plan) = planner::plan(&Request {
                 limits,
                 ..Request::geometric(&p, Mode::Both, geometry)
-            })
-            .is_ok()
-            {
-                break (s, g);
+            }) {
+                break (s, g, plan);
             }
         };
         let dir = root.join(format!("episode-{ep:04}"));
@@ -219,12 +355,17 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
         std::fs::write(&cfg, artic_runtime::settings::rewrite(&args.config, &overrides)?)?;
         let intervene = rng.below(2) == 1;
         let scenario = dir.join("scenario.toml");
-        let (text, what) = if intervene {
-            intervention(&mut rng, n, args.interventions)
+        let person = if intervene {
+            script(&mut rng, n, args.interventions, &base.settings)
         } else {
-            (String::new(), String::new())
+            Script {
+                toml: String::new(),
+                what: String::new(),
+                moves: 0,
+                at_goal: false,
+            }
         };
-        std::fs::write(&scenario, &text)?;
+        std::fs::write(&scenario, &person.toml)?;
         let arm_args: Vec<String> = match rng.below(6) {
             0 => vec!["--fault".into(), format!("refuse@{}", 1 + rng.below(2))],
             1 => vec!["--fault".into(), format!("ghost@{}", 1 + rng.below(2))],
@@ -244,17 +385,34 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
             timeout: Duration::from_secs_f64(args.timeout),
             logs: &dir,
             prefix: &prefix,
-            interventions: u64::from(intervene),
+            interventions: person.moves,
+            wait_at_goal: person.at_goal,
             live: false,
         };
         let r = episode(&spec, &loaded)?;
+        let what = &person.what;
+        // The drawn start's plan, executed one command per action or per merged motion.
+        let arm = &base.settings.arm;
+        exec_single += execution_s(&first_plan.actions, arm);
+        exec_merged += execution_s(&plan::merge(&first_plan.actions), arm);
+        // After the person's last move: can the goal still be reached from where
+        // the simulated world says the object lies?
+        let reach = if r.interventions_made > 0 {
+            reachability(&dir, object, cell, &goal, base.settings.planning.mode)
+        } else {
+            Reach::NoMove
+        };
         let s = &r.summary;
         replans += s.replans;
         reactions.extend(&s.reactions_us);
+        reactions_by_object
+            .entry(object.name.clone())
+            .or_default()
+            .extend(&s.reactions_us);
         leaked += r.leaked.len();
         safety.add(&r.safety);
         made += r.interventions_made;
-        scripted += u64::from(intervene);
+        scripted += person.moves;
         for (name, kb) in &r.peak_rss_kb {
             let e = peak
                 .entry(name.trim_end_matches(char::is_numeric).to_string())
@@ -262,6 +420,12 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
             *e = (*e).max(*kb);
         }
         let last = r.last.clone().unwrap_or_default();
+        if reach == Reach::Unreachable && r.outcome != "goal" {
+            unreachable.push(ep);
+        }
+        if reach == Reach::Undecided {
+            undecided.push(ep);
+        }
         match r.outcome {
             "goal" => goals += 1,
             "faulted" => {
@@ -294,6 +458,15 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
                 format!("  (last: {} — {})", last.0, last.1)
             }
         );
+        match reach {
+            Reach::Unreachable => {
+                println!("                 the goal is unreachable from where the person left the object")
+            }
+            Reach::Undecided => println!(
+                "                 reachability of the goal after the person's move undecided within the budget"
+            ),
+            _ => {}
+        }
         if r.safety != crate::demo::Safety::default() {
             println!("                 safety: {}", r.safety);
         }
@@ -304,6 +477,17 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
     let episodes = goals + faulted + timeouts;
     println!("\nsoak summary (seed {}):", args.seed);
     println!("  episodes reaching the goal: {goals} of {episodes}");
+    let reachable = episodes - unreachable.len() as u64;
+    println!(
+        "  goal unreachable after the person's move (no plan, proven from the simulated world's configuration): {} {:?}; \
+         of the other {reachable}, {goals} reach the goal ({:.1} %)",
+        unreachable.len(),
+        unreachable,
+        if reachable == 0 { 0.0 } else { 100.0 * goals as f64 / reachable as f64 }
+    );
+    if !undecided.is_empty() {
+        println!("  reachability undecided within the budget: {undecided:?}");
+    }
     let kinds: Vec<String> = fault_kinds.iter().map(|(k, n)| format!("{n} {k}")).collect();
     println!("  faulted, waiting for a human: {faulted} ({})", kinds.join(", "));
     println!("  other outcomes (timeouts, articd exits): {timeouts}");
@@ -321,6 +505,25 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
         mean / 1e3,
         quantile(&mut reactions, 0.99) / 1e3,
         reactions.len()
+    );
+    for (name, xs) in &mut reactions_by_object {
+        println!(
+            "    {name}: mean {:.2} ms, p99 {:.2} ms, n {}",
+            xs.iter().sum::<u64>() as f64 / xs.len().max(1) as f64 / 1e3,
+            quantile(xs, 0.99) / 1e3,
+            xs.len()
+        );
+    }
+    println!(
+        "  execution time of the drawn plans (arm model: {} s grasp and release each, {}°/s): \
+         one command per action {exec_single:.1} s, one per merged motion {exec_merged:.1} s ({:.1} % less)",
+        base.settings.arm.grasp_s,
+        base.settings.arm.speed_deg_s,
+        if exec_single > 0.0 {
+            100.0 * (1.0 - exec_merged / exec_single)
+        } else {
+            0.0
+        }
     );
     let rss: Vec<String> = peak
         .iter()
