@@ -213,9 +213,13 @@ pub enum Command {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Params {
     pub granularity: u16,
-    /// Perception's angle tolerance: a perceived configuration this close to
-    /// one articd knows (a plan state, the one planned from) is that one.
+    /// Perception's angle tolerance (motion: the arc test, a person's change).
     pub tolerance: Deg,
+    /// Perception's grid tolerance: a perceived configuration this close to one
+    /// articd knows (a plan state, the one planned from) is that one — no closer
+    /// than perception reads the grid, so it never hides a real offset that
+    /// perception shows.
+    pub same: Deg,
     /// Goal per link, degrees.
     pub goals: Vec<Option<u16>>,
     pub mode: Mode,
@@ -473,7 +477,7 @@ impl Supervisor {
             .chain(&self.latest)
             .chain(&self.last_seen)
             .chain(&self.faulted_on);
-        let tol = self.params.tolerance;
+        let tol = self.params.same;
         known
             .into_iter()
             .find(|k| within(k, &config, tol))

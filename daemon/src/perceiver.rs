@@ -18,7 +18,7 @@
 
 use artic_solver::geometry::ObjectModel;
 use artic_solver::model::Deg;
-use artic_solver::perception::{perceive, Debouncer, MissingTags, Tag, Tolerances};
+use artic_solver::perception::{flat_quaternion, perceive, yaw_deg, Debouncer, MissingTags, Tag, Tolerances};
 
 use super::machine::{Config, Event};
 
@@ -65,8 +65,9 @@ pub struct Perceiver {
     params: PerceiverParams,
     debouncer: Debouncer,
     missing_tags: MissingTags,
-    /// The sum of the base points of the debouncer's current run of frames.
-    base_sum: [f64; 2],
+    /// Per link, the sums over the debouncer's current run of frames of its tag's
+    /// position and of its yaw's cosine and sine: the run's mean frame.
+    run_sum: Vec<[f64; 5]>,
     /// The last stable configuration's timing, and when its event was emitted.
     stable: Option<(Timing, u64)>,
     /// Was the last frame that counted a discrete state?
@@ -89,7 +90,7 @@ impl Perceiver {
             ),
             missing_tags: MissingTags::new(params.missing_tag_frames),
             params,
-            base_sum: [0.0; 2],
+            run_sum: Vec::new(),
             stable: None,
             discrete: false,
             last_frame_ns: None,
@@ -107,18 +108,47 @@ impl Perceiver {
             return None;
         }
         match perceived {
-            Ok(p) => {
+            Ok(frame) => {
                 self.discrete = true;
-                let stable = self.debouncer.push(Some(&p.angles), received_ns);
+                let stable = self.debouncer.push(Some(&frame.angles), received_ns);
                 let (first_ns, frames) = self.debouncer.run().expect("a run after a valid frame");
                 if frames == 1 {
-                    self.base_sum = [0.0; 2];
+                    self.run_sum = vec![[0.0; 5]; tags.len()];
                 }
-                self.base_sum = [self.base_sum[0] + p.base[0], self.base_sum[1] + p.base[1]];
-                let cfg = stable?;
-                // The base point averaged over the frames that made the configuration
-                // stable: one frame's is as noisy as its tags (σ of millimetres).
-                let base = self.base_sum.map(|x| x / frames as f64);
+                for t in tags {
+                    if let Some(s) = self.run_sum.get_mut(usize::from(t.link).wrapping_sub(1)) {
+                        let yaw = yaw_deg(t.orientation).to_radians();
+                        let add = [t.position[0], t.position[1], t.position[2], yaw.cos(), yaw.sin()];
+                        for (a, b) in s.iter_mut().zip(add) {
+                            *a += b;
+                        }
+                    }
+                }
+                stable?;
+                // Read from the run's mean frame (tag positions and yaws averaged over
+                // the frames that made the configuration stable): one frame's is as
+                // noisy as its tags (σ of 0.5° and 2 mm), and a joint's angle is the
+                // difference of two yaws.
+                let n = frames as f64;
+                let mean: Vec<Tag> = self
+                    .run_sum
+                    .iter()
+                    .enumerate()
+                    .map(|(i, s)| Tag {
+                        link: i as u16 + 1,
+                        position: [s[0] / n, s[1] / n, s[2] / n],
+                        orientation: flat_quaternion(s[4].atan2(s[3]).to_degrees()),
+                    })
+                    .collect();
+                let p = &self.params;
+                let (cfg, base) = match perceive(&mean, &p.object, p.granularity, &p.tolerances) {
+                    Ok(m) => (m.angles, m.base),
+                    Err(why) => {
+                        // Every frame of the run was valid; its mean is too, up to rounding.
+                        tracing::debug!(reason = %why, "the run's mean frame is not valid: its last frame is read");
+                        (frame.angles, frame.base)
+                    }
+                };
                 let timing = Timing {
                     first_ns,
                     stable_ns: received_ns,

@@ -97,6 +97,7 @@ fn params(l: &Loaded) -> Params {
     Params {
         granularity: g,
         tolerance: Deg::nearest(l.settings.perception.tolerances().angle_deg),
+        same: Deg::nearest(l.settings.perception.tolerances().grid_deg),
         goals: l.problem.goal_degrees(),
         mode: l.settings.planning.mode,
         command_timeout_ms: s.command_timeout_ms,

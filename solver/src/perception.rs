@@ -6,12 +6,18 @@
 //! tag is present, lies flat on the table and the links join up at their
 //! joints; otherwise it is rejected with the reason (an operator reads it in
 //! the log), and the planner never sees it. A valid frame is read as
-//! - a **grid** configuration when each link's yaw is within `angle_deg` of a
+//! - a **grid** configuration when each link's yaw is within `grid_deg` of a
 //!   multiple of the granularity (as the paper's discrete states), else
 //! - an **off-grid** one, joint by joint: each joint's angle (joint 0: link 1's
-//!   yaw; joint j: link j+1's yaw minus link j's) within `angle_deg` of the grid
+//!   yaw; joint j: link j+1's yaw minus link j's) within `grid_deg` of the grid
 //!   snaps to it, any other is kept exactly (to the millidegree) — so a person
 //!   turning one link leaves one joint off the grid, not every link after it.
+//!
+//! `grid_deg` is half of `angle_deg`, the tolerance of everything that watches
+//! motion (the debounce, the motion monitor): a real offset the grid reading
+//! hides (an arm stopped 2° into a turn) plus tag noise must stay within what
+//! the monitor accepts, or every command from there would be stopped as a
+//! person's move.
 //!
 //! Tag convention (docs/ipc.md): one tag per link, at the link's centre (the
 //! midpoint of its two joints, at the height of the link's axis, `thickness / 2`
@@ -45,6 +51,9 @@ pub struct Tolerances {
     /// object, so anything further off is read as it is — an off-grid
     /// configuration, planned from exactly.
     pub angle_deg: f64,
+    /// Largest |angle − grid angle| read as on the grid, degrees (at most half
+    /// of `angle_deg`): closer than this, a yaw (or a joint) is that grid angle.
+    pub grid_deg: f64,
     /// Largest tilt of a tag's z axis from the table normal, degrees.
     pub tilt_deg: f64,
     /// Largest |z − thickness/2| of a tag centre, metres.
@@ -57,6 +66,7 @@ impl Default for Tolerances {
     fn default() -> Self {
         Self {
             angle_deg: 3.0,
+            grid_deg: 1.5,
             tilt_deg: 10.0,
             height_m: 0.03,
             joint_gap_m: 0.03,
@@ -69,6 +79,7 @@ impl Tolerances {
     pub fn check(&self, granularity: u16) -> Result<(), String> {
         for (name, v) in [
             ("angle_deg", self.angle_deg),
+            ("grid_deg", self.grid_deg),
             ("tilt_deg", self.tilt_deg),
             ("height_m", self.height_m),
             ("joint_gap_m", self.joint_gap_m),
@@ -76,6 +87,12 @@ impl Tolerances {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("{name} must be a positive number, got {v}"));
             }
+        }
+        if self.grid_deg * 2.0 > self.angle_deg {
+            return Err(format!(
+                "grid_deg {} must be at most half of angle_deg ({}): an offset the grid reading hides, plus noise, must stay within what the motion monitor accepts",
+                self.grid_deg, self.angle_deg
+            ));
         }
         if self.angle_deg * 2.0 >= f64::from(granularity) {
             return Err(format!(
@@ -194,7 +211,7 @@ pub fn perceive(
     let snap = |x: f64| {
         let steps = (x / g).round();
         let err = (x - steps * g).abs();
-        (err <= tol.angle_deg).then_some((steps * g, err))
+        (err <= tol.grid_deg).then_some((steps * g, err))
     };
     let mut max_err: f64 = 0.0;
     let angles: Vec<Deg> = match yaws_deg.iter().map(|&y| snap(y)).collect::<Option<Vec<_>>>() {
@@ -533,15 +550,27 @@ mod tests {
         let obj = object(4);
         let tol = Tolerances::default();
         // A person turned link 2 by 37.5° (joint 1); link 4's tag reads 1° off its
-        // joint's grid angle, link 1's 2° off the table's: both snap.
-        let t = tags(&obj, [0.5, 0.0], &[2.0, 39.5, 39.5, 130.5]);
+        // joint's grid angle, link 1's 1.4° off the table's: both snap.
+        let t = tags(&obj, [0.5, 0.0], &[1.4, 38.9, 38.9, 129.9]);
         let p = perceive(&t, &obj, 90, &tol).unwrap();
         assert_eq!(p.angles, deg(&[0.0, 37.5, 37.5, 127.5]));
         assert!(!p.on_grid(90));
-        assert!((p.max_angle_error_deg - 2.0).abs() < 1e-9, "{}", p.max_angle_error_deg);
-        // Within the tolerance of the grid everywhere: a grid configuration, as the paper's.
-        let t = tags(&obj, [0.5, 0.0], &[2.5, 87.5, 92.0, 180.0]);
+        assert!((p.max_angle_error_deg - 1.4).abs() < 1e-9, "{}", p.max_angle_error_deg);
+        // Within grid_deg of the grid everywhere: a grid configuration, as the paper's.
+        let t = tags(&obj, [0.5, 0.0], &[1.4, 88.6, 91.0, 180.0]);
         assert_eq!(perceive(&t, &obj, 90, &tol).unwrap().angles, [0, 90, 90, 180]);
+        // An arm stopped 2.2° into a turn of link 1 (soak seed 2026, episode 116 of
+        // 117c761: read on the grid, the 7 × 20 cm object's far end was 5 cm from
+        // where the plan put it): read as it lies.
+        let t = tags(&obj, [0.5, 0.0], &[2.2, 92.2, 92.2, 182.2]);
+        assert_eq!(
+            perceive(&t, &obj, 90, &tol).unwrap().angles,
+            deg(&[2.2, 92.2, 92.2, 182.2])
+        );
+        assert!(Tolerances { grid_deg: 1.6, ..tol }
+            .check(90)
+            .unwrap_err()
+            .contains("half of angle_deg"));
     }
 
     proptest! {
@@ -554,12 +583,12 @@ mod tests {
             bx in -1.0f64..1.0, by in -1.0f64..1.0,
         ) {
             let obj = object(raw.len());
-            let tol = Tolerances { angle_deg: f64::from(g) * 0.4, ..Tolerances::default() };
+            let tol = Tolerances { angle_deg: f64::from(g) * 0.4, grid_deg: f64::from(g) * 0.2, ..Tolerances::default() };
             let angles: Vec<u16> = raw.iter().map(|a| a / g * g).collect();
-            let yaws: Vec<f64> = angles.iter().zip(&noise).map(|(&a, &e)| f64::from(a) + e * tol.angle_deg * 0.9).collect();
+            let yaws: Vec<f64> = angles.iter().zip(&noise).map(|(&a, &e)| f64::from(a) + e * tol.grid_deg * 0.9).collect();
             let p = perceive(&tags(&obj, [bx, by], &yaws), &obj, g, &tol).unwrap();
             prop_assert_eq!(p.angles, angles);
-            prop_assert!(p.max_angle_error_deg <= tol.angle_deg);
+            prop_assert!(p.max_angle_error_deg <= tol.grid_deg);
         }
     }
 }

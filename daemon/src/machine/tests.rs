@@ -20,6 +20,7 @@ fn params() -> Params {
     Params {
         granularity: 90,
         tolerance: Deg::nearest(3.0),
+        same: Deg::nearest(1.5),
         goals: GOAL.iter().map(|&g| Some(g)).collect(),
         mode: Mode::Both,
         command_timeout_ms: 5000,

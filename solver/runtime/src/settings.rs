@@ -40,8 +40,9 @@ pub struct ObjectSection {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PerceptionSection {
-    /// See [`Tolerances`] for the four tolerances.
+    /// See [`Tolerances`] for the five tolerances.
     pub angle_deg: f64,
+    pub grid_deg: f64,
     pub tilt_deg: f64,
     pub height_m: f64,
     pub joint_gap_m: f64,
@@ -65,6 +66,7 @@ impl Default for PerceptionSection {
         let t = Tolerances::default();
         Self {
             angle_deg: t.angle_deg,
+            grid_deg: t.grid_deg,
             tilt_deg: t.tilt_deg,
             height_m: t.height_m,
             joint_gap_m: t.joint_gap_m,
@@ -88,6 +90,7 @@ impl PerceptionSection {
     pub fn tolerances(&self) -> Tolerances {
         Tolerances {
             angle_deg: self.angle_deg,
+            grid_deg: self.grid_deg,
             tilt_deg: self.tilt_deg,
             height_m: self.height_m,
             joint_gap_m: self.joint_gap_m,
