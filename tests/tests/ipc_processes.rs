@@ -306,6 +306,30 @@ fn malformed_plan_requests_are_answered_invalid_and_counted() {
     assert!(log.contains("worker stopped"), "{log}");
 }
 
+/// The arm command sender and feedback receiver of a client.
+fn arm_ports(
+    bus: &Bus,
+) -> (
+    artic_runtime::bus::Sender<ArmCommand>,
+    artic_runtime::bus::Receiver<ArmFeedback>,
+) {
+    let tx = bus
+        .sender::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)
+        .unwrap();
+    let fb = bus
+        .receiver::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK)
+        .unwrap();
+    (tx, fb)
+}
+
+/// Until the arm process subscribes (a zero-id probe, which it drops as invalid, reaches it).
+fn wait_for_arm(tx: &artic_runtime::bus::Sender<ArmCommand>) {
+    eventually(Duration::from_secs(20), || {
+        (tx.send_with(|c| c.command_id = 0).unwrap() > 0).then_some(())
+    })
+    .expect("the arm subscribes");
+}
+
 fn command(id: u64, from: u16, to: u16) -> impl Fn(&mut ArmCommand) {
     move |c| {
         c.kind = command::EXECUTE;
@@ -347,12 +371,7 @@ fn the_arm_moves_the_simulated_object_and_malformed_commands_are_dropped() {
         &["arm", "--fault", "slip@2", "--fault", "refuse@3", "--fault", "stall@4"],
     );
     let bus = client(&d);
-    let tx = bus
-        .sender::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)
-        .unwrap();
-    let fb = bus
-        .receiver::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK)
-        .unwrap();
+    let (tx, fb) = arm_ports(&bus);
     let poses = bus
         .receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)
         .unwrap();
@@ -374,10 +393,7 @@ fn the_arm_moves_the_simulated_object_and_malformed_commands_are_dropped() {
     };
     seen(FIG4_START).expect("the start configuration");
     // Wait until the arm is connected, then send malformed commands of each kind.
-    eventually(Duration::from_secs(20), || {
-        (tx.send_with(|c| c.command_id = 0).unwrap() > 0).then_some(())
-    })
-    .expect("the arm subscribes");
+    wait_for_arm(&tx);
     let malformed: Vec<Edit<ArmCommand>> = vec![
         Box::new(|c| {
             command(51, 270, 0)(c);
@@ -437,12 +453,7 @@ fn a_held_motion_stands_still_and_resumes_to_the_end() {
     let _cam = d.spawn("artic-sim", "camera", &["camera", "--rate-hz", "100", "--ideal"]);
     let _arm = d.spawn("artic-sim", "arm", &["arm"]);
     let bus = client(&d);
-    let tx = bus
-        .sender::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)
-        .unwrap();
-    let fb = bus
-        .receiver::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK)
-        .unwrap();
+    let (tx, fb) = arm_ports(&bus);
     let poses = bus
         .receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)
         .unwrap();
@@ -458,10 +469,7 @@ fn a_held_motion_stands_still_and_resumes_to_the_end() {
         }
         out
     };
-    eventually(Duration::from_secs(20), || {
-        (tx.send_with(|c| c.command_id = 0).unwrap() > 0).then_some(())
-    })
-    .expect("the arm subscribes");
+    wait_for_arm(&tx);
     // 0.9 s of motion (grasp, 90° at 180°/s, release) with a 1.2 s timeout.
     tx.send_with(|c| {
         command(1, 270, 0)(c);
@@ -627,16 +635,8 @@ fn the_arm_refuses_a_command_its_arms_cannot_reach_by_its_own_check() {
     let d = Domain::new("arm-safety");
     let _arm = d.spawn("artic-sim", "arm", &["arm"]);
     let bus = client(&d);
-    let tx = bus
-        .sender::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)
-        .unwrap();
-    let fb = bus
-        .receiver::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK)
-        .unwrap();
-    eventually(Duration::from_secs(20), || {
-        (tx.send_with(|c| c.command_id = 0).unwrap() > 0).then_some(())
-    })
-    .expect("the arm subscribes");
+    let (tx, fb) = arm_ports(&bus);
+    wait_for_arm(&tx);
     let with_execution = |id: u64, grasp_turn: [f64; 2], arm_hold: u8, hold_at: [f64; 2]| {
         move |c: &mut ArmCommand| {
             command(id, 270, 0)(c);
