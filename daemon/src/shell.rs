@@ -33,7 +33,7 @@ use clap::Parser;
 use iceoryx2::prelude::*;
 
 use super::guard::{FrameVerdict, Guard, GuardParams};
-use super::machine::{ArmEvent, Command, Event, Params, Supervisor, Transition};
+use super::machine::{ArmEvent, Command, Event, Params, PlanOutcome, Supervisor, Transition};
 use super::perceiver::{Perceiver, PerceiverParams};
 use super::planning::{Decision, Planning, PlanningParams, Send};
 use super::sdnotify;
@@ -519,6 +519,15 @@ impl Core<'_> {
                             publish_to_plan_us = now.saturating_sub(t.capture_ns) / 1000,
                             "plan ready after a newly perceived configuration"
                         );
+                    }
+                    if let Event::PlanReply {
+                        request,
+                        outcome: PlanOutcome::Failed(why),
+                    } = &event
+                    {
+                        // An operator must see it: no worker answered (none serving, all
+                        // busy, ids articd does not ask) or every reply was unusable.
+                        tracing::warn!(request, reason = %why, "plan request failed");
                     }
                     events.push_back(event);
                 }

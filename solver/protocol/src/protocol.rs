@@ -581,11 +581,25 @@ versioned_default!(ArmCommand, WorkerStatus, SimObjectMotion, SupervisorStatus);
 
 /// Writes `text` into a reason field, cut at a character boundary; returns the length used.
 pub fn write_reason(buf: &mut [u8; REASON_BYTES], text: &str) -> u32 {
-    let mut end = text.len().min(REASON_BYTES);
-    while !text.is_char_boundary(end) {
-        end -= 1;
-    }
-    buf[..end].copy_from_slice(&text.as_bytes()[..end]);
+    let cut;
+    let text = if text.len() <= REASON_BYTES {
+        text
+    } else {
+        // Too long: cut after a whole word (unless that loses more than half) and
+        // end in "…", so a reader never sees a word cut in two.
+        const MORE: &str = "…";
+        let mut end = REASON_BYTES - MORE.len();
+        while !text.is_char_boundary(end) {
+            end -= 1;
+        }
+        if let Some(space) = text[..end].rfind(' ').filter(|&s| s >= end / 2) {
+            end = space;
+        }
+        cut = format!("{}{MORE}", text[..end].trim_end());
+        &cut
+    };
+    let end = text.len();
+    buf[..end].copy_from_slice(text.as_bytes());
     buf[end..].fill(0);
     end as u32
 }
@@ -736,13 +750,29 @@ mod layout {
         }
     }
 
+    /// Issue 17 §3: `last_replan_cause` was cut at 120 bytes in mid-word.
+    #[test]
+    fn long_reasons_end_after_a_whole_word() {
+        let mut buf = [0u8; REASON_BYTES];
+        let text = "perceived [180, 270, 180, 270, 0] during action 2 (expected [180, 270, 270, 0, 0] or [180, 270, 180, 270, 270]): the object was moved";
+        assert!(text.len() > REASON_BYTES);
+        let n = write_reason(&mut buf, text);
+        let got = read_reason(&buf, n);
+        assert!(n as usize <= REASON_BYTES, "{n}");
+        let kept = got.strip_suffix('…').expect("marked as cut");
+        assert!(text.starts_with(kept) && text[kept.len()..].starts_with(' '), "{got:?}");
+        // A short one is kept whole.
+        let n = write_reason(&mut buf, "stopped");
+        assert_eq!(read_reason(&buf, n), "stopped");
+    }
+
     #[test]
     fn reasons_cut_at_char_boundaries() {
         let mut buf = [0u8; REASON_BYTES];
         let text = "é".repeat(100);
         let n = write_reason(&mut buf, &text);
-        assert!(n as usize <= REASON_BYTES && n.is_multiple_of(2));
-        assert_eq!(read_reason(&buf, n), "é".repeat(n as usize / 2));
+        assert!(n as usize <= REASON_BYTES);
+        assert_eq!(read_reason(&buf, n), "é".repeat(58) + "…");
         assert_eq!(
             read_reason(&buf, 9999).len(),
             REASON_BYTES.min(n as usize) + (REASON_BYTES - n as usize)

@@ -59,6 +59,16 @@ impl Pool {
     pub fn poll_status(&mut self) -> Result<(), BusError> {
         while let Some(s) = self.status.receive()? {
             if self.statuses.record(check::worker_status(&s)).is_ok() {
+                let n = self.clients.len();
+                if s.worker_id as usize >= n && !self.workers.contains_key(&s.worker_id) {
+                    // Said once per worker: it serves, but is never asked.
+                    tracing::warn!(
+                        worker = s.worker_id,
+                        asked = n,
+                        "a worker publishes its status whose id this pool never asks: it asks ids 0..{} (planning.workers = {n})",
+                        n.saturating_sub(1)
+                    );
+                }
                 self.workers.insert(s.worker_id, *s);
             }
         }
