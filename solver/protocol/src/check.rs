@@ -208,6 +208,13 @@ pub fn frame(
     let mut seen = [false; MAX_LINKS + 1];
     let mut out = Vec::with_capacity(f.count as usize);
     for (index, t) in f.tags[..f.count as usize].iter().enumerate() {
+        field(t.valid <= TAG_VALID, "tags.valid", || {
+            format!("tag {index}: flag {} is not 0 or 1", t.valid)
+        })?;
+        if t.valid == TAG_MISSING && t.link == 0 {
+            // An unused slot: it names no link, so it says nothing.
+            continue;
+        }
         if t.link == 0 || usize::from(t.link) > limits.links {
             return Err(Reject::UnknownLink {
                 index,
@@ -220,9 +227,6 @@ pub fn frame(
             return Err(Reject::DuplicateLink { link: t.link });
         }
         *slot = true;
-        field(t.valid <= TAG_VALID, "tags.valid", || {
-            format!("tag {index}: flag {} is not 0 or 1", t.valid)
-        })?;
         if t.valid == TAG_MISSING {
             continue;
         }
@@ -501,6 +505,18 @@ mod tests {
         f.tags[2].valid = TAG_MISSING;
         f.tags[2].position[0] = f64::NAN;
         assert_eq!(frame(&f, &FrameLimits::new(5), NOW).unwrap().len(), 4);
+        // Issue 17 §3: an unused slot (missing, link 0) inside `count` names no link
+        // and is ignored; a valid tag of link 0 is still unknown.
+        let mut f = good_frame(5);
+        f.count = 6;
+        f.tags[5] = TagPose {
+            link: 0,
+            valid: TAG_MISSING,
+            ..Default::default()
+        };
+        assert_eq!(frame(&f, &FrameLimits::new(5), NOW).unwrap().len(), 5);
+        f.tags[5].valid = TAG_VALID;
+        assert_eq!(kind_of(&f), Some(RejectKind::UnknownLink));
     }
 
     #[test]
