@@ -545,8 +545,17 @@ impl Supervisor {
     /// action, or several merged), and the index of its last action.
     fn motion(&self, step: usize) -> (Action, usize) {
         let plan = self.plan.as_ref().expect("a plan");
-        let motion = plan::merge(&plan.actions[step..])[0];
+        let motion = plan::first_motion(&plan.actions[step..]).expect("an action at step");
         (motion, step + motion.steps() - 1)
+    }
+
+    /// "action 3 of 7", or "actions 3–5 of 7" for a merged motion.
+    fn which(step: usize, last: usize, n: usize) -> String {
+        if last > step {
+            format!("actions {}–{} of {n}", step + 1, last + 1)
+        } else {
+            format!("action {} of {n}", step + 1)
+        }
     }
 
     fn execute(&mut self, step: usize, out: &mut Vec<Command>, why: &str) -> Option<String> {
@@ -570,11 +579,7 @@ impl Supervisor {
             action,
             timeout_ms: self.params.command_timeout_ms,
         });
-        let which = if last > step {
-            format!("actions {}–{} of {n} as one motion", step + 1, last + 1)
-        } else {
-            format!("action {} of {n}", step + 1)
-        };
+        let which = Self::which(step, last, n) + if last > step { " as one motion" } else { "" };
         let cause = format!(
             "{why}; {which}: link {} {}° → {}° (command {command})",
             action.link, action.from, action.to
@@ -667,11 +672,7 @@ impl Supervisor {
         let plan = self.plan.as_ref().expect("a plan");
         let cfg = plan.states[last + 1].clone();
         let n = plan.actions.len();
-        let which = if last > step {
-            format!("actions {}–{} of {n}", step + 1, last + 1)
-        } else {
-            format!("action {} of {n}", step + 1)
-        };
+        let which = Self::which(step, last, n);
         if goal::goals_met(&self.params.goals, &cfg) {
             return self.goto(
                 State::GoalReached,

@@ -291,20 +291,15 @@ pub(super) mod tests {
         a.iter().map(|&x| Deg::whole(x)).collect()
     }
 
-    /// `a` as the first of `steps` equal steps merged into one motion.
-    fn merged(a: Action, steps: i32) -> Action {
-        if steps == 1 {
-            return a;
-        }
-        let turn = a.turned_milli() * steps;
-        Action {
-            to: Deg::from_milli(i64::from(a.from.milli()) + i64::from(turn)),
-            merged: Some(artic_solver::plan::Merged {
-                steps: steps as u16,
-                turn_milli: turn,
-            }),
-            ..a
-        }
+    /// `steps` equal turns of `link` from `from`, as the one arm motion articd sends.
+    fn merged(link: u16, forward: bool, from: u16, up: bool, steps: u16) -> Action {
+        let step = |k: u16| {
+            let at = (if up { from + 90 * k } else { from + 360 - 90 * k }) % 360;
+            action(link, forward, at, up)
+        };
+        let motion = artic_solver::plan::first_motion(&(0..steps).map(step).collect::<Vec<_>>()).unwrap();
+        assert_eq!(motion.steps(), usize::from(steps));
+        motion
     }
 
     pub(crate) fn action(link: u16, forward: bool, from: u16, up: bool) -> Action {
@@ -360,12 +355,12 @@ pub(super) mod tests {
             person_up in any::<bool>(),
             at in 1usize..14,
             confirm in 1u32..=2,
-            steps in 1i32..=3,
+            steps in 1u16..=3,
         ) {
             let forward = forward || link == 5; // link 5 has no link 6 to hold
             let start: Vec<u16> = start.iter().map(|s| s * 90).collect();
             // One step, or a merged motion of 2–3 steps (180°, 270°: not the short way).
-            let a = merged(action(link, forward, start[usize::from(link) - 1], up), steps);
+            let a = merged(link, forward, start[usize::from(link) - 1], up, steps);
             let side = if forward { Side::Forward } else { Side::Backward };
             let sign = if up { 1.0 } else { -1.0 };
             let speed = 180.0;

@@ -206,8 +206,11 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                             hidden_until = hidden_until.max(sequence + iv.hide_frames);
                         }
                         // The exact configuration and base point, for the soak's reachability check.
-                        let now_mdeg: Vec<i64> =
-                            world.angles.iter().map(|a| (a.rem_euclid(360.0) * 1000.0).round() as i64 % 360_000).collect();
+                        let now_mdeg: Vec<u32> = world
+                            .angles
+                            .iter()
+                            .map(|&a| artic_solver::model::Deg::nearest(a).milli())
+                            .collect();
                         tracing::info!(link = iv.link, side = ?iv.side, delta_deg = iv.delta_deg, undo = iv.undo, hide_frames = iv.hide_frames, now = ?world.degrees(), now_mdeg = ?now_mdeg, base = ?world.base, "human intervention");
                     }
                 }

@@ -376,29 +376,31 @@ fn continues(a: &Action, b: &Action) -> bool {
 /// `motions` count these, and articd sends one arm command per motion.
 pub fn merge(actions: &[Action]) -> Vec<Action> {
     let mut out: Vec<Action> = Vec::new();
-    let mut i = 0;
-    while i < actions.len() {
-        let mut j = i + 1;
-        while j < actions.len() && continues(&actions[j - 1], &actions[j]) {
-            j += 1;
-        }
-        let first = actions[i];
-        out.push(if j - i == 1 {
-            first
-        } else {
-            let turn: i32 = actions[i..j].iter().map(Action::turned_milli).sum();
-            Action {
-                to: actions[j - 1].to,
-                merged: Some(Merged {
-                    steps: (j - i) as u16,
-                    turn_milli: turn,
-                }),
-                ..first
-            }
-        });
-        i = j;
+    let mut rest = actions;
+    while let Some(m) = first_motion(rest) {
+        rest = &rest[m.steps()..];
+        out.push(m);
     }
     out
+}
+
+/// The first arm motion of `actions` (the first of [`merge`]), without
+/// merging the rest; `None` when there are no actions.
+pub fn first_motion(actions: &[Action]) -> Option<Action> {
+    let first = *actions.first()?;
+    let n = 1 + actions.windows(2).take_while(|w| continues(&w[0], &w[1])).count();
+    if n == 1 {
+        return Some(first);
+    }
+    let turn: i32 = actions[..n].iter().map(Action::turned_milli).sum();
+    Some(Action {
+        to: actions[n - 1].to,
+        merged: Some(Merged {
+            steps: n as u16,
+            turn_milli: turn,
+        }),
+        ..first
+    })
 }
 
 /// The moves (link, side, direction) of `actions` at `granularity` degrees per step.
