@@ -1,0 +1,346 @@
+"""`artic-camera`: artic's camera node (docs/camera.md).
+
+    artic-camera run --source video:cell.mp4          # detect, publish on artic/v1/tag_poses
+    artic-camera run --source synthetic               # rendered from `artic-sim camera --truth`
+    artic-camera calibrate-table IMAGE...             # camera → table from the reference tags
+    artic-camera render --angles 90,180,180,270,270 --out DIR   # synthetic images of a configuration
+    artic-camera accuracy                             # detection error on rendered images, per distance and tilt
+
+Exit codes: 0 done, 1 a check failed (accuracy limits, no reference tag seen),
+2 bad input (a calibration file, a source, an argument), 130 stopped by a signal
+before any frame.
+"""
+
+import argparse
+import json
+import logging
+import math
+import signal
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+REPO_CONFIG = Path(__file__).resolve().parents[3] / "config"
+
+
+def _default(rel):
+    return str(REPO_CONFIG / rel)
+
+
+class _JsonFormatter(logging.Formatter):
+    def format(self, record):
+        return json.dumps({
+            "timestamp": time.strftime("%Y-%m-%dT%H:%M:%S", time.gmtime(record.created)) + f".{int(record.msecs):03d}Z",
+            "level": record.levelname, "target": record.name, "fields": {"message": record.getMessage()},
+        })
+
+
+def _logging(fmt):
+    h = logging.StreamHandler(sys.stderr)
+    if fmt == "json":
+        h.setFormatter(_JsonFormatter())
+    else:
+        h.setFormatter(logging.Formatter("%(asctime)s.%(msecs)03dZ %(levelname)5s %(name)s: %(message)s", "%Y-%m-%dT%H:%M:%S"))
+        logging.Formatter.converter = time.gmtime
+    logging.basicConfig(level=logging.INFO, handlers=[h], force=True)
+
+
+def _common(p):
+    p.add_argument("--tags", default=_default("objects/5-link.tags.toml"), help="tag → link map (config/objects/<object>.tags.toml)")
+    p.add_argument("--intrinsics", default=_default("camera/sim-head-1280x720.yaml"), help="ROS camera_info or OpenCV calibration YAML")
+    p.add_argument("--extrinsics", default=_default("camera/sim-head-table.yaml"), help="camera → table (artic-camera calibrate-table)")
+    p.add_argument("--cell", default=_default("cells/baxter.toml"), help="the cell (table extents) for the synthetic camera")
+    p.add_argument("--seed", type=int, default=1, help="synthetic camera: noise seed")
+    p.add_argument("--noise", type=float, default=2.0, help="synthetic camera: sensor noise σ, grey levels")
+    p.add_argument("--blur", type=float, default=0.6, help="synthetic camera: Gaussian blur σ, pixels")
+    p.add_argument("--position", choices=["plane", "pnp"], default="plane",
+                   help="a tag's position: its centre's ray on the plane of a flat link's top face (default), or PnP's")
+    p.add_argument("--log-format", choices=["human", "json"], default="human")
+
+
+def _angles(text):
+    try:
+        return [float(x) for x in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated degrees, got {text!r}") from None
+
+
+def parser():
+    ap = argparse.ArgumentParser(prog="artic-camera", description=__doc__.splitlines()[0],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog="\n".join(__doc__.splitlines()[2:]))
+    sub = ap.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="detect tags in a source's images and publish link poses")
+    _common(r)
+    r.add_argument("--source", required=True, help="v4l2:/dev/videoN, video:PATH, images:DIR or synthetic")
+    r.add_argument("--rate-hz", type=float, help="replay rate of a video or image folder (default: the video's, or 30)")
+    r.add_argument("--loop", action="store_true", help="replay a video or image folder forever")
+    r.add_argument("--frames", type=int, help="stop after publishing this many frames")
+    r.add_argument("--source-id", type=int, default=2, help="source_id of every frame (docs/ipc.md)")
+    r.add_argument("--max-reprojection-px", type=float, default=2.0, help="a tag pose whose RMS corner reprojection error exceeds this is dropped")
+    r.add_argument("--stats-every", type=float, default=5.0, help="seconds between diagnostics lines")
+    r.add_argument("--wait-subscribers", type=int, default=0, help="first wait (up to 20 s) until this many subscribers are connected")
+    r.add_argument("--record", help="also write each frame's detections as JSON lines to this file")
+    c = sub.add_parser("calibrate-table", help="camera → table from images of the reference tags")
+    _common(c)
+    c.add_argument("images", nargs="+")
+    c.add_argument("--references", default=_default("camera/reference-tags.toml"))
+    c.add_argument("--out", required=True, help="camera → table YAML to write")
+    g = sub.add_parser("render", help="synthetic images of the object at a configuration")
+    _common(g)
+    g.add_argument("--angles", type=_angles, required=True, help="absolute link angles, degrees")
+    g.add_argument("--base", type=_angles, help="link 1's first joint x,y (default: the cell's object_base)")
+    g.add_argument("--frames", type=int, default=1)
+    g.add_argument("--hide", type=int, action="append", default=[], help="a hand over this link's tag")
+    g.add_argument("--references", help="also draw these reference tags (config/camera/reference-tags.toml)")
+    g.add_argument("--out", required=True, help="directory for PNG files, or a .avi/.mp4 file")
+    a = sub.add_parser("accuracy", help="pose error on rendered images against ground truth")
+    _common(a)
+    a.add_argument("--samples", type=int, default=40, help="poses per distance and tilt class")
+    a.add_argument("--json", action="store_true")
+    a.add_argument("--max-position-mm", type=float, help="fail (exit 1) if any class's p95 position error exceeds this")
+    a.add_argument("--max-yaw-deg", type=float, help="fail (exit 1) if any class's p95 yaw error exceeds this")
+    a.add_argument("--min-detected", type=float, help="fail (exit 1) if any class detects fewer than this share of tags")
+    return ap
+
+
+def _load(args, need_tags=True):
+    from . import calib
+
+    intr = calib.load_intrinsics(args.intrinsics)
+    ext = calib.load_table_from_camera(args.extrinsics) if getattr(args, "extrinsics", None) else None
+    tags = calib.load_tag_map(args.tags) if need_tags else None
+    return intr, ext, tags
+
+
+def _cell(path):
+    from .calib import CalibrationError
+
+    try:
+        d = tomllib.loads(Path(path).read_text())
+        return d["table_min"], d["table_max"], d["object_base"]
+    except (OSError, KeyError, tomllib.TOMLDecodeError) as e:
+        raise CalibrationError(f"{path}: not a cell file with table_min, table_max, object_base ({e})") from None
+
+
+def _scene(args, tags, intr, ext, extra=()):
+    from .synthetic import Scene
+
+    tmin, tmax, _ = _cell(args.cell)
+    return Scene(tags, intr, ext, tmin, tmax, seed=args.seed, noise_sigma=args.noise, blur_sigma=args.blur, extra_tags=extra)
+
+
+def cmd_run(args, stop):
+    from . import node, sources
+    from .detect import Detector
+
+    log = logging.getLogger("artic-camera")
+    intr, ext, tags = _load(args)
+    kind, arg = sources.parse(args.source)
+    publish = node.Publisher(args.source_id, tags.links)
+    scene = None
+    if kind == "synthetic":
+        from . import protocol
+
+        scene = _scene(args, tags, intr, ext)
+        truth_service, truth_event = protocol.tag_pose_service(publish.iox2, publish.node, protocol.SIM_TAG_TRUTH)
+        sub = truth_service.subscriber_builder().create()
+        listener = truth_event.listener_builder().create()
+
+        def wait():
+            listener.timed_wait_all(lambda _id: None, publish.iox2.Duration.from_millis(100))
+
+        captures = sources.synthetic(scene, sub, wait, stop)
+    elif kind == "video":
+        captures = sources.video(arg, args.rate_hz, args.loop)
+    elif kind == "images":
+        captures = sources.images(arg, args.rate_hz or 30.0, args.loop)
+    else:
+        captures = sources.v4l2(arg, intr.width, intr.height)
+    deadline = time.monotonic() + 20
+    while publish.service.dynamic_config.number_of_subscribers < args.wait_subscribers:
+        if time.monotonic() > deadline or stop():
+            log.error("no %d subscriber(s) on %s within 20 s", args.wait_subscribers, "artic/v1/tag_poses")
+            return 1
+        time.sleep(0.01)  # polling a count iceoryx2 offers no event for
+    record = open(args.record, "w") if args.record else None
+
+    def on_frame(cap, result):
+        if record is not None:
+            record.write(json.dumps({
+                "label": cap.label, "time_ns": cap.time_ns,
+                "detections": [{"id": o.id, "reprojection_px": round(o.reprojection_px, 4)} for o in result.observations],
+                "links": {str(k): {"x": float(t[0, 3]), "y": float(t[1, 3]), "z": float(t[2, 3]),
+                                   "yaw_deg": _yaw(t)} for k, t in sorted(result.links.items())},
+                "drops": dict(result.drops),
+            }) + "\n")
+            record.flush()
+
+    log.info("camera node publishing: source %s, %s, intrinsics %s, tags %s (%d links), camera → table %s",
+             args.source, f"{intr.width}×{intr.height}", intr.source, tags.source, tags.links, args.extrinsics)
+    from .detect import Detector as _D  # noqa: F401  (import errors surface before the loop)
+
+    stats = node.run(captures, Detector(intr, tags.family), tags, ext, publish, args.max_reprojection_px,
+                     args.stats_every, args.frames, stop, on_frame, args.position)
+    if record is not None:
+        record.close()
+    if scene is not None:
+        scene.close()
+    return 0 if stats.published or not stop() else 130
+
+
+def _yaw(t):
+    from . import geometry
+
+    return round(geometry.yaw_deg(t[:3, :3]), 4)
+
+
+def _references(path):
+    from . import geometry
+    from .calib import CalibrationError
+
+    try:
+        d = tomllib.loads(Path(path).read_text())
+        out = []
+        for t in d["tag"]:
+            x, y = t["position"]
+            out.append((int(t["id"]), float(t["size"]), geometry.pose(geometry.rot_z(float(t.get("yaw_deg", 0.0))), [x, y, 0.0])))
+        return d.get("family", "tag36h11"), out
+    except (OSError, KeyError, ValueError, TypeError, tomllib.TOMLDecodeError) as e:
+        raise CalibrationError(f"{path}: not a reference-tag file ([[tag]] id, size, position, yaw_deg): {e}") from None
+
+
+def cmd_calibrate(args):
+    import cv2
+    import numpy as np
+
+    from . import calib, geometry
+    from .detect import Detector, square_points
+
+    log = logging.getLogger("artic-camera")
+    intr = calib.load_intrinsics(args.intrinsics)
+    family, refs = _references(args.references)
+    det = Detector(intr, family)
+    obj, img = [], []
+    for path in args.images:
+        image = cv2.imread(path, cv2.IMREAD_COLOR)
+        if image is None:
+            raise calib.CalibrationError(f"{path}: cannot read as an image")
+        found = dict(det.markers(image))
+        for tid, size, t_table_tag in refs:
+            if tid in found:
+                pts = square_points(size)
+                obj.extend((t_table_tag @ np.c_[pts, np.ones(4)].T).T[:, :3])
+                img.extend(found[tid])
+        log.info("%s: reference tags seen %s", path, sorted(t for t, _, _ in refs if t in found))
+    if not obj:
+        log.error("no reference tag (%s) in any image", ", ".join(str(t) for t, _, _ in refs))
+        return 1
+    obj, img = np.array(obj), np.array(img)
+    ok, rvec, tvec = cv2.solvePnP(obj, img, intr.matrix, intr.distortion, flags=cv2.SOLVEPNP_SQPNP)
+    if ok:
+        ok, rvec, tvec = cv2.solvePnP(obj, img, intr.matrix, intr.distortion, rvec, tvec, True, cv2.SOLVEPNP_ITERATIVE)
+    if not ok:
+        log.error("PnP failed on %d reference corners", len(obj))
+        return 1
+    projected, _ = cv2.projectPoints(obj, rvec, tvec, intr.matrix, intr.distortion)
+    err = float(np.sqrt(np.mean(np.sum((projected.reshape(-1, 2) - img) ** 2, axis=1))))
+    r, _ = cv2.Rodrigues(rvec)
+    t_table_camera = geometry.inverse(geometry.pose(r, tvec.reshape(3)))
+    calib.write_table_from_camera(args.out, t_table_camera,
+                                  f"{len(obj) // 4} reference tag view(s) of {args.references}, RMS reprojection {err:.3f} px")
+    p = t_table_camera[:3, 3]
+    print(f"camera at ({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) m in the table frame; {len(obj) // 4} tag view(s), "
+          f"RMS reprojection error {err:.3f} px; written to {args.out}")
+    return 0
+
+
+def cmd_render(args):
+    import cv2
+
+    from .synthetic import chain
+
+    intr, ext, tags = _load(args)
+    _, _, base = _cell(args.cell)
+    if len(args.angles) != tags.links:
+        raise SystemExit(f"artic-camera: --angles has {len(args.angles)} angles, the object {tags.links} links")
+    extra = _references(args.references)[1] if args.references else ()
+    scene = _scene(args, tags, intr, ext, extra)
+    links = chain(args.base or base, args.angles, tags.lengths, tags.thickness)
+    out = Path(args.out)
+    writer = None
+    if out.suffix in (".avi", ".mp4"):
+        fourcc = cv2.VideoWriter_fourcc(*("MJPG" if out.suffix == ".avi" else "mp4v"))
+        writer = cv2.VideoWriter(str(out), fourcc, 30.0, (intr.width, intr.height))
+        if not writer.isOpened():
+            raise SystemExit(f"artic-camera: cannot write the video {out}")
+    else:
+        out.mkdir(parents=True, exist_ok=True)
+    for i in range(args.frames):
+        img = scene.render(links, set(args.hide))
+        if writer is not None:
+            writer.write(img)
+        else:
+            cv2.imwrite(str(out / f"frame{i:05d}.png"), img)
+    if writer is not None:
+        writer.release()
+    scene.close()
+    print(f"wrote {args.frames} frame(s) to {out}")
+    return 0
+
+
+def cmd_accuracy(args):
+    from .accuracy import run as accuracy_run
+
+    intr, ext, tags = _load(args)
+    tmin, tmax, _ = _cell(args.cell)
+    rows = accuracy_run(tags, intr, ext, tmin, tmax, args.samples, args.seed, args.noise, args.blur, args.position)
+    if args.json:
+        print(json.dumps(rows, indent=1))
+    else:
+        print(f"| distance to camera m | tilt ° | tags | detected | position mm median | p95 | max | yaw ° median | p95 | max |")
+        print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+        for r in rows:
+            print(f"| {r['distance']} | {r['tilt']} | {r['tags']} | {100 * r['detected']:.1f} % | {r['pos_median_mm']:.2f} | "
+                  f"{r['pos_p95_mm']:.2f} | {r['pos_max_mm']:.2f} | {r['yaw_median_deg']:.3f} | {r['yaw_p95_deg']:.3f} | {r['yaw_max_deg']:.3f} |")
+    bad = []
+    for r in rows:
+        if args.max_position_mm is not None and r["pos_p95_mm"] > args.max_position_mm:
+            bad.append(f"{r['distance']} m, tilt {r['tilt']}°: position p95 {r['pos_p95_mm']:.2f} mm > {args.max_position_mm}")
+        if args.max_yaw_deg is not None and r["yaw_p95_deg"] > args.max_yaw_deg:
+            bad.append(f"{r['distance']} m, tilt {r['tilt']}°: yaw p95 {r['yaw_p95_deg']:.3f}° > {args.max_yaw_deg}")
+        if args.min_detected is not None and r["detected"] < args.min_detected:
+            bad.append(f"{r['distance']} m, tilt {r['tilt']}°: detected {r['detected']:.3f} < {args.min_detected}")
+    for b in bad:
+        print(f"artic-camera accuracy: {b}", file=sys.stderr)
+    return 1 if bad else 0
+
+
+def main(argv=None):
+    args = parser().parse_args(argv)
+    _logging(args.log_format)
+    stopping = []
+
+    def on_signal(signum, _frame):
+        stopping.append(signum)
+
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
+    from .calib import CalibrationError
+    from .sources import SourceError
+
+    try:
+        if args.command == "run":
+            return cmd_run(args, lambda: bool(stopping))
+        if args.command == "calibrate-table":
+            return cmd_calibrate(args)
+        if args.command == "render":
+            return cmd_render(args)
+        return cmd_accuracy(args)
+    except (CalibrationError, SourceError) as e:
+        print(f"artic-camera: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
