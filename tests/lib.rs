@@ -47,7 +47,12 @@ impl Domain {
 
     /// A command for `bin` in this domain; stdout and stderr go to `<dir>/<log>.log`.
     pub fn command(&self, bin_name: &str, log: &str) -> Command {
-        let mut c = Command::new(bin(bin_name));
+        self.program(&bin(bin_name), log)
+    }
+
+    /// A command for any program (an interpreter, a script) in this domain, logging as [`Self::command`].
+    pub fn program(&self, program: &Path, log: &str) -> Command {
+        let mut c = Command::new(program);
         let out = std::fs::File::create(self.dir.join(format!("{log}.log"))).expect("log file");
         let err = out.try_clone().expect("log file");
         c.env(artic_runtime::bus::PREFIX_ENV, &self.prefix)

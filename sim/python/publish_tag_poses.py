@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Publish tag poses into artic from Python, with the official iceoryx2 package.
 
-A camera node written in Python does what this example does: open the
-`artic/v1/tag_poses` service with artic's payload type (a ctypes mirror of
-`artic.TagPoseFrame.v2`, layout in docs/ipc.md), loan a sample in shared memory,
+A camera node written in Python does what this example does (the real one,
+`artic-camera` in daemon/camera, too): open the `artic/v1/tag_poses` service
+with artic's payload type (a ctypes mirror of `artic.TagPoseFrame.v2`, layout
+in docs/ipc.md: daemon/camera/artic_camera/protocol.py), loan a sample in shared memory,
 write the frame in place, send it, and notify the service's event so the
 supervisor wakes at once.
 
@@ -18,47 +19,16 @@ for the artic processes.
 import argparse
 import ctypes
 import math
-import os
+import sys
 import time
+from pathlib import Path
 
 import iceoryx2 as iox2
 
-PROTOCOL_VERSION = 2
-MAX_LINKS = 64
-SERVICE = "artic/v1/tag_poses"
-
-
-class TagPose(ctypes.Structure):
-    _fields_ = [
-        ("link", ctypes.c_uint16),
-        ("valid", ctypes.c_uint8),
-        ("_pad", ctypes.c_uint8 * 5),
-        ("position", ctypes.c_double * 3),
-        ("orientation", ctypes.c_double * 4),
-    ]
-
-    @staticmethod
-    def type_name() -> str:
-        return "artic.TagPose.v2"
-
-
-class TagPoseFrame(ctypes.Structure):
-    _fields_ = [
-        ("version", ctypes.c_uint32),
-        ("count", ctypes.c_uint32),
-        ("sequence", ctypes.c_uint64),
-        ("capture_time_ns", ctypes.c_uint64),
-        ("source_id", ctypes.c_uint64),
-        ("tags", TagPose * MAX_LINKS),
-    ]
-
-    @staticmethod
-    def type_name() -> str:
-        return "artic.TagPoseFrame.v2"
-
-
-assert ctypes.sizeof(TagPose) == 64 and ctypes.alignment(TagPose) == 8
-assert ctypes.sizeof(TagPoseFrame) == 32 + 64 * MAX_LINKS
+# The ctypes mirror of artic.TagPoseFrame.v2 and the service's QoS, shared with
+# the camera node (daemon/camera/artic_camera/protocol.py: needs only iceoryx2).
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "daemon" / "camera"))
+from artic_camera.protocol import MAX_LINKS, PROTOCOL_VERSION, TAG_POSES as SERVICE, TagPoseFrame, node, tag_pose_service  # noqa: E402
 
 
 def chain(base, yaws_deg, length=0.20, thickness=0.03):
@@ -111,21 +81,9 @@ def main():
     ap.add_argument("--wait-subscribers", type=int, default=0, help="first wait (up to 20 s) until this many subscribers are connected")
     args = ap.parse_args()
 
-    config = iox2.config.default()
-    config.global_cfg.prefix = iox2.FileName.new(os.environ.get("ARTIC_IPC_PREFIX", "iox2_"))
-    node = iox2.NodeBuilder.new().config(config).create(iox2.ServiceType.Ipc)
-    name = iox2.ServiceName.new(SERVICE)
-    service = (
-        node.service_builder(name)
-        .publish_subscribe(TagPoseFrame)
-        .history_size(1)
-        .subscriber_max_buffer_size(8)
-        .max_publishers(4)
-        .max_subscribers(8)
-        .open_or_create()
-    )
+    service, event = tag_pose_service(iox2, node(iox2))
     publisher = service.publisher_builder().create()
-    notifier = node.service_builder(name).event().open_or_create().notifier_builder().create()
+    notifier = event.notifier_builder().create()
 
     deadline = time.monotonic() + 20
     while service.dynamic_config.number_of_subscribers < args.wait_subscribers:

@@ -43,6 +43,10 @@ pub struct CameraOptions {
     /// Fault injection: every Nth frame misses one tag (an occluded or dropped
     /// detection), the link taking turns.
     pub drop_tag_every: Option<u64>,
+    /// Publish the exact poses on `artic/v1/sim/tag_truth` instead of `tag_poses`, for a
+    /// synthetic camera to render: no noise and no random misses (`ideal`), and a link
+    /// whose tag a person's hand covers keeps its pose with `valid` 0 (the hand is drawn over it).
+    pub truth: bool,
 }
 
 /// A jump of the camera's clock (see [`CameraOptions::clock_jump`]).
@@ -94,7 +98,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
     };
     let mut pending: Vec<Intervention> = scenario.intervention;
     let mut rng = Rng::new(opts.seed.unwrap_or(cam.seed));
-    let (pos_sigma, yaw_sigma, p_missing) = if opts.ideal {
+    let (pos_sigma, yaw_sigma, p_missing) = if opts.ideal || opts.truth {
         (0.0, 0.0, 0.0)
     } else {
         (cam.position_noise_m, cam.yaw_noise_deg, cam.missing_probability)
@@ -108,7 +112,12 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
 
     let bus =
         Bus::new(&format!("artic-camera-sim-{}", opts.source_id)).context("starting the camera's iceoryx2 node")?;
-    let tx = bus.sender::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)?;
+    let topic = if opts.truth {
+        service::SIM_TAG_TRUTH
+    } else {
+        service::TAG_POSES
+    };
+    let tx = bus.sender::<TagPoseFrame>(topic, qos::TAG_POSES)?;
     let motions = bus.receiver::<SimObjectMotion>(service::SIM_OBJECT_MOTION, qos::SIM_OBJECT_MOTION)?;
     // articd's published state, for interventions due `in_state`.
     let status = bus.receiver::<SupervisorStatus>(service::SUPERVISOR_STATUS, qos::SUPERVISOR_STATUS)?;
@@ -256,11 +265,11 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                 .map(|n| ((sequence + 1) / n) as usize % tags.len());
             for (i, (slot, (pos, q))) in f.tags.iter_mut().zip(&tags).enumerate() {
                 slot.link = i as u16 + 1;
-                if dropped == Some(i) || hidden.contains(&i) || rng.uniform() < p_missing {
-                    slot.valid = TAG_MISSING;
+                let missing = dropped == Some(i) || hidden.contains(&i) || rng.uniform() < p_missing;
+                slot.valid = if missing { TAG_MISSING } else { TAG_VALID };
+                if missing && !opts.truth {
                     continue;
                 }
-                slot.valid = TAG_VALID;
                 slot.position = [
                     pos[0] + rng.gaussian(pos_sigma),
                     pos[1] + rng.gaussian(pos_sigma),

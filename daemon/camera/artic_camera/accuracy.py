@@ -36,7 +36,7 @@ def run(tag_map, intrinsics, t_table_camera, table_min, table_max, samples, seed
     rows = []
     for lo, hi in DISTANCES:
         for tilt in TILTS:
-            pos_err, yaw_err, seen, drawn = [], [], 0, 0
+            pos_err, yaw_err, tilt_err, seen, drawn = [], [], [], 0, 0
             while drawn < samples:
                 x = rng.uniform(table_min[0] + half, table_max[0] - half)
                 y = rng.uniform(table_min[1] + half, table_max[1] - half)
@@ -55,12 +55,15 @@ def run(tag_map, intrinsics, t_table_camera, table_min, table_max, samples, seed
                 seen += 1
                 pos_err.append(1000 * float(np.linalg.norm(got[:2, 3] - t_link[:2, 3])))
                 yaw_err.append(abs(geometry.angle_diff_deg(geometry.yaw_deg(got[:3, :3]), yaw)))
+                tilt_err.append(abs(geometry.tilt_deg(got[:3, :3]) - tilt))
             pe = np.array(pos_err) if pos_err else np.array([math.inf])
             ye = np.array(yaw_err) if yaw_err else np.array([math.inf])
+            te = np.array(tilt_err) if tilt_err else np.array([math.inf])
             rows.append({
                 "distance": f"{lo:.2f}–{hi:.2f}", "tilt": tilt, "tags": drawn, "detected": seen / drawn,
                 "pos_median_mm": float(np.median(pe)), "pos_p95_mm": float(np.percentile(pe, 95)), "pos_max_mm": float(pe.max()),
                 "yaw_median_deg": float(np.median(ye)), "yaw_p95_deg": float(np.percentile(ye, 95)), "yaw_max_deg": float(ye.max()),
+                "tilt_median_deg": float(np.median(te)), "tilt_p95_deg": float(np.percentile(te, 95)), "tilt_max_deg": float(te.max()),
             })
     scene.close()
     return rows

@@ -148,7 +148,7 @@ def cmd_run(args, stop):
         listener = truth_event.listener_builder().create()
 
         def wait():
-            listener.timed_wait_all(lambda _id: None, publish.iox2.Duration.from_millis(100))
+            listener.timed_wait(publish.iox2.Duration.from_millis(100))
 
         captures = sources.synthetic(scene, sub, wait, stop)
     elif kind == "video":
@@ -298,11 +298,12 @@ def cmd_accuracy(args):
     if args.json:
         print(json.dumps(rows, indent=1))
     else:
-        print(f"| distance to camera m | tilt ° | tags | detected | position mm median | p95 | max | yaw ° median | p95 | max |")
-        print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+        print("| distance to camera m | tilt ° | tags | detected | position mm median | p95 | max | yaw ° median | p95 | max | tilt ° median | p95 | max |")
+        print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
         for r in rows:
             print(f"| {r['distance']} | {r['tilt']} | {r['tags']} | {100 * r['detected']:.1f} % | {r['pos_median_mm']:.2f} | "
-                  f"{r['pos_p95_mm']:.2f} | {r['pos_max_mm']:.2f} | {r['yaw_median_deg']:.3f} | {r['yaw_p95_deg']:.3f} | {r['yaw_max_deg']:.3f} |")
+                  f"{r['pos_p95_mm']:.2f} | {r['pos_max_mm']:.2f} | {r['yaw_median_deg']:.3f} | {r['yaw_p95_deg']:.3f} | {r['yaw_max_deg']:.3f} | "
+                  f"{r['tilt_median_deg']:.2f} | {r['tilt_p95_deg']:.2f} | {r['tilt_max_deg']:.2f} |")
     bad = []
     for r in rows:
         if args.max_position_mm is not None and r["pos_p95_mm"] > args.max_position_mm:

@@ -85,7 +85,7 @@ class Scene:
         for tid, size, t_tag in extra_tags:
             half = size * CARD / 2
             p = t_tag[:3, 3]
-            bodies.append(f'<geom type="box" pos="{p[0]} {p[1]} {p[2] - 0.0005}" quat="{_mj_quat(t_tag[:3, :3])}" '
+            bodies.append(f'<geom type="box" pos="{p[0]} {p[1]} {p[2] + 0.0005}" quat="{_mj_quat(t_tag[:3, :3])}" '
                           f'size="{half} {half} 0.0005" material="m{tid}"/>')
         cx, cy = (table_min[0] + table_max[0]) / 2, (table_min[1] + table_max[1]) / 2
         sx, sy = (table_max[0] - table_min[0]) / 2, (table_max[1] - table_min[1]) / 2

@@ -56,6 +56,10 @@ enum Command {
         /// Scripted human interventions (default: [camera] scenario).
         #[arg(long)]
         scenario: Option<PathBuf>,
+        /// Publish the exact poses on artic/v1/sim/tag_truth for a synthetic camera
+        /// (artic-camera --source synthetic) instead of tag poses; a hidden tag keeps its pose, valid 0.
+        #[arg(long)]
+        truth: bool,
     },
     /// Execute arm commands on the simulated object until SIGINT/SIGTERM.
     Arm {
@@ -86,6 +90,7 @@ fn run(cli: Cli) -> Result<()> {
             clock_jump,
             drop_tag_every,
             scenario,
+            truth,
         } => {
             if scenario.is_some() {
                 loaded.settings.camera.scenario = scenario;
@@ -102,6 +107,7 @@ fn run(cli: Cli) -> Result<()> {
                     freeze_after_s: freeze_after,
                     clock_jump,
                     drop_tag_every,
+                    truth,
                 },
             )
         }

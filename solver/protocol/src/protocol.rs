@@ -54,6 +54,9 @@ pub mod service {
     pub const SUPERVISOR_STATUS: &str = "artic/v1/supervisor_status";
     /// Simulation only: rotations the simulated arm applied to the simulated object.
     pub const SIM_OBJECT_MOTION: &str = "artic/v1/sim/object_motion";
+    /// Simulation only: the simulated object's exact link poses (`artic-sim camera --truth`),
+    /// for a synthetic camera to render (`artic-camera --source synthetic`).
+    pub const SIM_TAG_TRUTH: &str = "artic/v1/sim/tag_truth";
 
     /// The plan request-response service of worker `id`.
     pub fn plan(id: u32) -> String {

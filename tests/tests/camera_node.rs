@@ -1,0 +1,344 @@
+//! The camera node (`artic-camera`, daemon/camera) on real images: rendered by
+//! its synthetic camera (MuJoCo, headless EGL), detected with OpenCV's ArUco
+//! module, published over iceoryx2 to the real artic processes.
+//!
+//! These need the node's Python packages (`pip install ./daemon/camera[synthetic]`
+//! into `target/py`) and Mesa's EGL (Debian `libegl1 libegl-mesa0 libgl1-mesa-dri libopengl0`):
+//! `.ci/run` installs both and runs them with `--ignored`. Run by hand:
+//! `cargo test -p artic-tests --test camera_node -- --ignored`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::Duration;
+
+use artic_protocol::protocol::{qos, service, SupervisorStatus};
+use artic_runtime::bus::Bus;
+use artic_tests::{bin, config_dir, eventually, Domain};
+
+/// target/py's interpreter, which must have the node's packages (a missing one fails the test).
+fn python() -> PathBuf {
+    let py = bin("artic")
+        .parent()
+        .and_then(Path::parent)
+        .expect("target dir")
+        .join("py/bin/python");
+    let ok = Command::new(&py)
+        .args(["-c", "import cv2, mujoco, yaml, iceoryx2, numpy"])
+        .status()
+        .is_ok_and(|s| s.success());
+    assert!(
+        ok,
+        "{} lacks the camera node's packages: {}/bin/pip install './daemon/camera[synthetic]'",
+        py.display(),
+        py.parent().and_then(Path::parent).unwrap().display()
+    );
+    py
+}
+
+fn camera_dir() -> PathBuf {
+    config_dir().join("../daemon/camera")
+}
+
+/// target/py's interpreter with the node's package on its path, in domain `d`.
+fn py(d: &Domain, log: &str) -> Command {
+    let mut c = d.program(&python(), log);
+    c.current_dir(camera_dir())
+        .env("PYTHONPATH", camera_dir())
+        .env("LP_NUM_THREADS", "1");
+    c
+}
+
+/// `artic-camera ARGS` from the checkout, in domain `d`.
+fn camera(d: &Domain, log: &str) -> Command {
+    let mut c = py(d, log);
+    c.args(["-m", "artic_camera"]);
+    c
+}
+
+fn run(c: &mut Command) -> Output {
+    c.stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .expect("python runs")
+}
+
+fn text(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
+}
+
+fn cfg(rel: &str) -> String {
+    config_dir().join(rel).to_string_lossy().into_owned()
+}
+
+/// Figure 4 with a person's move, every perception from rendered images: the
+/// camera simulator publishes the world's exact poses on `sim/tag_truth`, the
+/// synthetic camera renders them, the node detects the tags and publishes
+/// `tag_poses`; articd replans after link 5 is flicked and reaches the goal.
+#[test]
+#[ignore = "needs the camera node's Python packages and Mesa EGL (.ci/run installs them)"]
+fn rendered_images_bring_figure4_to_its_goal_after_a_persons_move() {
+    let d = Domain::new("camera-e2e");
+    let c = cfg("artic.toml");
+    let scenario = cfg("scenarios/figure4-intervention.toml");
+    let _truth = d.spawn(
+        "artic-sim",
+        "truth",
+        &["--config", &c, "camera", "--truth", "--scenario", &scenario],
+    );
+    let _arm = d.spawn("artic-sim", "arm", &["--config", &c, "arm"]);
+    let _w0 = d.spawn("artic-solver", "worker0", &["serve", "--id", "0", "--config", &c]);
+    let _w1 = d.spawn("artic-solver", "worker1", &["serve", "--id", "1", "--config", &c]);
+    let mut node = artic_tests::Proc::from_child(
+        camera(&d, "node")
+            .args(["run", "--source", "synthetic", "--stats-every", "1"])
+            .spawn()
+            .expect("the camera node starts"),
+        "node",
+    );
+    let _sup = d.spawn("articd", "articd", &["--config", &c]);
+    let bus = Bus::with_prefix("test", Some(&d.prefix)).unwrap();
+    let rx = bus
+        .receiver::<SupervisorStatus>(service::SUPERVISOR_STATUS, qos::SUPERVISOR_STATUS)
+        .unwrap();
+    let goal = artic_protocol::supervisor::state_code("GoalReached").unwrap();
+    let reached = eventually(Duration::from_secs(120), || {
+        rx.wait(Duration::from_millis(100)).unwrap();
+        let mut hit = None;
+        while let Some(s) = rx.receive().unwrap() {
+            if s.state == goal && s.replans >= 1 {
+                hit = Some(s);
+            }
+        }
+        hit
+    });
+    let log = d.log("articd");
+    let s = reached.unwrap_or_else(|| panic!("no GoalReached after a replan:\n{log}\n{}", d.log("node")));
+    let cfg_deg: Vec<u32> = s.config_mdeg[..5].iter().map(|m| m / 1000).collect();
+    assert_eq!(cfg_deg, [270, 270, 180, 270, 270], "{log}");
+    // Link 5 flicked from 270° to 0° was perceived from the images and planned from.
+    assert!(
+        log.contains("plan requested for [180, 270, 180, 270, 0]"),
+        "the person's move was perceived from images:\n{log}"
+    );
+    // Every published frame came from a detection (no frame without the node's log line).
+    node.signal(libc::SIGTERM);
+    assert_eq!(node.wait_for(Duration::from_secs(30)), Some(0), "{}", d.log("node"));
+    let node_log = d.log("node");
+    assert!(node_log.contains("camera stopped: frames="), "{node_log}");
+    assert!(!node_log.contains("published=0 "), "{node_log}");
+}
+
+/// Detection accuracy against the renderer's ground truth, 1280×720: flat tags
+/// (what articd accepts) within 2 mm and 0.5° at the 95th percentile, every tag
+/// found at every distance and tilt.
+#[test]
+#[ignore = "needs the camera node's Python packages and Mesa EGL (.ci/run installs them)"]
+fn poses_from_rendered_images_match_the_ground_truth() {
+    let d = Domain::new("camera-accuracy");
+    let out = run(camera(&d, "accuracy").args(["accuracy", "--samples", "20", "--json"]));
+    assert!(out.status.success(), "{}", text(&out));
+    let rows: Vec<serde_json::Value> = serde_json::from_slice(&out.stdout).expect("JSON rows");
+    assert_eq!(rows.len(), 9, "3 distances × 3 tilts");
+    for r in &rows {
+        assert_eq!(r["detected"], 1.0, "{r}");
+        if r["tilt"] == 0.0 {
+            assert!(r["pos_p95_mm"].as_f64().unwrap() < 2.0, "{r}");
+            assert!(r["yaw_p95_deg"].as_f64().unwrap() < 0.5, "{r}");
+            assert!(r["tilt_p95_deg"].as_f64().unwrap() < 5.0, "{r}");
+        }
+    }
+}
+
+/// The camera → table transform computed from rendered reference tags matches
+/// the one the images were rendered with.
+#[test]
+#[ignore = "needs the camera node's Python packages and Mesa EGL (.ci/run installs them)"]
+fn calibrate_table_recovers_the_camera_pose() {
+    let d = Domain::new("camera-calib");
+    let dir = d.dir.join("refs");
+    let out = run(camera(&d, "render").args([
+        "render",
+        "--angles",
+        "90,180,180,270,270",
+        "--references",
+        &cfg("camera/reference-tags.toml"),
+        "--frames",
+        "2",
+        "--out",
+        dir.to_str().unwrap(),
+    ]));
+    assert!(out.status.success(), "{}", text(&out));
+    let written = d.dir.join("table.yaml");
+    let out = run(camera(&d, "calib").args([
+        "calibrate-table",
+        dir.join("frame00000.png").to_str().unwrap(),
+        dir.join("frame00001.png").to_str().unwrap(),
+        "--out",
+        written.to_str().unwrap(),
+    ]));
+    assert!(out.status.success(), "{}", text(&out));
+    let yaml = std::fs::read_to_string(&written).unwrap();
+    let translation: Vec<f64> = yaml
+        .lines()
+        .find_map(|l| l.strip_prefix("translation: ["))
+        .and_then(|l| l.split(']').next())
+        .expect("a translation line")
+        .split(',')
+        .map(|x| x.trim().parse().unwrap())
+        .collect();
+    let truth = [0.30, 0.0, 1.25]; // config/camera/sim-head-table.yaml
+    for (got, want) in translation.iter().zip(truth) {
+        assert!(
+            (got - want).abs() < 0.01,
+            "camera at {translation:?}, rendered at {truth:?}:\n{yaml}"
+        );
+    }
+}
+
+/// A video file replayed through the node reads as Figure 4's start in
+/// `artic poses` (a separate Rust process); the reference tags in view are ids
+/// the tag map does not know: counted, never published.
+#[test]
+#[ignore = "needs the camera node's Python packages and Mesa EGL (.ci/run installs them)"]
+fn a_video_file_is_read_as_the_configuration_it_shows() {
+    let d = Domain::new("camera-video");
+    let video = d.dir.join("fig4.avi");
+    let out = run(camera(&d, "render").args([
+        "render",
+        "--angles",
+        "90,180,180,270,270",
+        "--references",
+        &cfg("camera/reference-tags.toml"),
+        "--frames",
+        "12",
+        "--out",
+        video.to_str().unwrap(),
+    ]));
+    assert!(out.status.success(), "{}", text(&out));
+    let mut watcher = d.spawn(
+        "artic",
+        "poses",
+        &["poses", "--frames", "10", "--seconds", "60", "--json"],
+    );
+    let record = d.dir.join("record.jsonl");
+    let out = run(camera(&d, "node").args([
+        "run",
+        "--source",
+        &format!("video:{}", video.display()),
+        "--rate-hz",
+        "30",
+        "--wait-subscribers",
+        "1",
+        "--record",
+        record.to_str().unwrap(),
+    ]));
+    assert!(out.status.success(), "{}", text(&out));
+    assert_eq!(watcher.wait_for(Duration::from_secs(30)), Some(0), "{}", d.log("poses"));
+    let log = d.log("poses");
+    let ok: Vec<serde_json::Value> = log
+        .lines()
+        .filter(|l| l.starts_with('{'))
+        .map(|l| serde_json::from_str(l).unwrap())
+        .filter(|l: &serde_json::Value| l["verdict"] == "ok")
+        .collect();
+    assert!(ok.len() >= 10, "{log}");
+    assert!(
+        ok.iter()
+            .all(|l| l["detail"] == "[90, 180, 180, 270, 270]" && l["source"] == 2),
+        "{log}"
+    );
+    let node = text(&out);
+    assert!(node.contains("frames=12 published=12"), "{node}");
+    assert!(
+        node.contains("unknown_tag 24"),
+        "two reference tags in each of 12 frames: {node}"
+    );
+    assert!(node.contains("tag id 0 is not in the tag map"), "{node}");
+    assert_eq!(std::fs::read_to_string(&record).unwrap().lines().count(), 12);
+}
+
+/// Bad input: a calibration file without a key is exit 2 naming the key; an
+/// unreadable image is counted and publishes nothing; an image showing one id
+/// twice publishes that link as missing, never a pose of either copy.
+#[test]
+#[ignore = "needs the camera node's Python packages and Mesa EGL (.ci/run installs them)"]
+fn bad_input_is_an_error_or_a_counted_drop_never_a_wrong_pose() {
+    let d = Domain::new("camera-bad");
+    // A camera_info without its camera matrix.
+    let info = std::fs::read_to_string(cfg("camera/sim-head-1280x720.yaml")).unwrap();
+    let broken = d.dir.join("no-matrix.yaml");
+    let lines: Vec<&str> = info.lines().collect();
+    let at = lines
+        .iter()
+        .position(|l| *l == "camera_matrix:")
+        .expect("a camera_matrix block");
+    let cut = [&lines[..at], &lines[at + 4..]].concat().join("\n");
+    assert!(!cut.contains("camera_matrix"), "{cut}");
+    std::fs::write(&broken, cut).unwrap();
+    let out =
+        run(camera(&d, "broken").args(["run", "--source", "synthetic", "--intrinsics", broken.to_str().unwrap()]));
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(text(&out).contains("missing key `camera_matrix`"), "{}", text(&out));
+    // An unknown source kind.
+    let out = run(camera(&d, "source").args(["run", "--source", "ftp:x"]));
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    // A folder: a good frame, a corrupt file, and a frame with tag 3 pasted twice.
+    let frames = d.dir.join("frames");
+    let out = run(camera(&d, "render").args([
+        "render",
+        "--angles",
+        "90,180,180,270,270",
+        "--out",
+        frames.to_str().unwrap(),
+    ]));
+    assert!(out.status.success(), "{}", text(&out));
+    std::fs::write(frames.join("frame00001.png"), b"not a PNG").unwrap();
+    let paste = r#"
+import sys, cv2
+from artic_camera import calib, detect
+img = cv2.imread(sys.argv[1])
+det = detect.Detector(calib.load_intrinsics(sys.argv[3]))
+(c,) = [c for i, c in det.markers(img) if i == 3]
+x0, y0 = c.min(axis=0).astype(int) - 6
+x1, y1 = c.max(axis=0).astype(int) + 6
+patch = img[y0:y1, x0:x1].copy()
+img[40:40 + patch.shape[0], 40:40 + patch.shape[1]] = patch
+cv2.imwrite(sys.argv[2], img)
+"#;
+    let out = run(py(&d, "paste").args([
+        "-c",
+        paste,
+        frames.join("frame00000.png").to_str().unwrap(),
+        frames.join("frame00002.png").to_str().unwrap(),
+        &cfg("camera/sim-head-1280x720.yaml"),
+    ]));
+    assert!(out.status.success(), "{}", text(&out));
+    let record = d.dir.join("record.jsonl");
+    let out = run(camera(&d, "node").args([
+        "run",
+        "--source",
+        &format!("images:{}", frames.display()),
+        "--record",
+        record.to_str().unwrap(),
+    ]));
+    assert!(out.status.success(), "{}", text(&out));
+    let node = text(&out);
+    assert!(node.contains("frames=3 published=2"), "{node}");
+    assert!(
+        node.contains("unreadable_image 1") && node.contains("duplicate_id 2"),
+        "{node}"
+    );
+    assert!(
+        node.contains("tag id 3 seen 2 times: link 3 published as missing"),
+        "{node}"
+    );
+    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&record)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 2);
+    let links = |i: usize| -> Vec<String> { lines[i]["links"].as_object().unwrap().keys().cloned().collect() };
+    assert_eq!(links(0), ["1", "2", "3", "4", "5"]);
+    assert_eq!(links(1), ["1", "2", "4", "5"], "link 3 missing in the doubled frame");
+}
