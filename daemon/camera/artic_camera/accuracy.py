@@ -67,3 +67,34 @@ def run(tag_map, intrinsics, t_table_camera, table_min, table_max, samples, seed
             })
     scene.close()
     return rows
+
+
+def latency(tag_map, intrinsics, t_table_camera, table_min, table_max, base, angles, frames, seed, noise, blur, position="plane"):
+    """Per-frame detection + pose time (ms) on `frames` renders of one configuration,
+    and the render time, each as (median, p99, max); the image is rendered anew each
+    frame (fresh noise), only `link_poses` is timed for detection."""
+    import time
+
+    from .synthetic import chain
+
+    scene = Scene(tag_map, intrinsics, t_table_camera, table_min, table_max, seed=seed, noise_sigma=noise, blur_sigma=blur)
+    det = Detector(intrinsics, tag_map.family)
+    links = chain(base, angles, tag_map.lengths, tag_map.thickness)
+    render, detect, found = [], [], []
+    for _ in range(frames):
+        t0 = time.perf_counter()
+        img = scene.render(links)
+        t1 = time.perf_counter()
+        got = link_poses(det, img, tag_map, t_table_camera, 2.0, position)
+        t2 = time.perf_counter()
+        render.append((t1 - t0) * 1000)
+        detect.append((t2 - t1) * 1000)
+        found.append(len(got.links))
+    scene.close()
+
+    def q(xs):
+        a = np.array(xs)
+        return float(np.median(a)), float(np.percentile(a, 99)), float(a.max())
+
+    return {"frames": frames, "width": intrinsics.width, "height": intrinsics.height, "detect_ms": q(detect),
+            "render_ms": q(render), "links_found_min": int(min(found)), "links": tag_map.links}

@@ -5,6 +5,7 @@
     artic-camera calibrate-table IMAGE...             # camera → table from the reference tags
     artic-camera render --angles 90,180,180,270,270 --out DIR   # synthetic images of a configuration
     artic-camera accuracy                             # detection error on rendered images, per distance and tilt
+    artic-camera bench --frames 300                   # detection + pose time per frame
 
 Exit codes: 0 done, 1 a check failed (accuracy limits, no reference tag seen),
 2 bad input (a calibration file, a source, an argument), 130 stopped by a signal
@@ -101,6 +102,11 @@ def parser():
     a.add_argument("--max-position-mm", type=float, help="fail (exit 1) if any class's p95 position error exceeds this")
     a.add_argument("--max-yaw-deg", type=float, help="fail (exit 1) if any class's p95 yaw error exceeds this")
     a.add_argument("--min-detected", type=float, help="fail (exit 1) if any class detects fewer than this share of tags")
+    b = sub.add_parser("bench", help="detection + pose time per frame on rendered images of one configuration")
+    _common(b)
+    b.add_argument("--frames", type=int, default=300)
+    b.add_argument("--angles", type=_angles, default=[90.0, 180.0, 180.0, 270.0, 270.0], help="default: Figure 4's start")
+    b.add_argument("--json", action="store_true")
     return ap
 
 
@@ -271,7 +277,7 @@ def cmd_render(args):
     writer = None
     if out.suffix in (".avi", ".mp4"):
         fourcc = cv2.VideoWriter_fourcc(*("MJPG" if out.suffix == ".avi" else "mp4v"))
-        writer = cv2.VideoWriter(str(out), fourcc, 30.0, (intr.width, intr.height))
+        writer = cv2.VideoWriter(str(out), fourcc, 30.0, (intr.width, intr.height), isColor=False)
         if not writer.isOpened():
             raise SystemExit(f"artic-camera: cannot write the video {out}")
     else:
@@ -317,6 +323,21 @@ def cmd_accuracy(args):
     return 1 if bad else 0
 
 
+def cmd_bench(args):
+    from .accuracy import latency
+
+    intr, ext, tags = _load(args)
+    tmin, tmax, base = _cell(args.cell)
+    r = latency(tags, intr, ext, tmin, tmax, base, args.angles, args.frames, args.seed, args.noise, args.blur, args.position)
+    if args.json:
+        print(json.dumps(r))
+    else:
+        d, g = r["detect_ms"], r["render_ms"]
+        print(f"{r['width']}×{r['height']}, {r['frames']} frames, {r['links']} tags: detection + pose ms median {d[0]:.2f} / p99 {d[1]:.2f} / max {d[2]:.2f}; "
+              f"render ms median {g[0]:.2f} / p99 {g[1]:.2f}; every tag found in every frame: {r['links_found_min'] == r['links']}")
+    return 0 if r["links_found_min"] == r["links"] else 1
+
+
 def main(argv=None):
     args = parser().parse_args(argv)
     _logging(args.log_format)
@@ -337,6 +358,8 @@ def main(argv=None):
             return cmd_calibrate(args)
         if args.command == "render":
             return cmd_render(args)
+        if args.command == "bench":
+            return cmd_bench(args)
         return cmd_accuracy(args)
     except (CalibrationError, SourceError) as e:
         print(f"artic-camera: {e}", file=sys.stderr)

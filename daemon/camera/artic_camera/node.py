@@ -30,16 +30,22 @@ class Stats:
         self.detections = 0
         self.reprojection = []
         self.detect_ms = []
+        self.render_ms = []
+        self.latency_ms = []  # capture → published
         self.drops = Counter()
 
     def line(self):
         n = max(self.frames, 1)
         rep = np.array(self.reprojection) if self.reprojection else np.zeros(1)
         ms = np.array(self.detect_ms) if self.detect_ms else np.zeros(1)
+        lat = np.array(self.latency_ms) if self.latency_ms else np.zeros(1)
         drops = ", ".join(f"{k} {v}" for k, v in sorted(self.drops.items())) or "none"
+        render = f"render_ms_mean={np.mean(self.render_ms):.2f} " if self.render_ms else ""
         return (f"frames={self.frames} published={self.published} detections_per_frame={self.detections / n:.2f} "
                 f"reprojection_px_mean={rep.mean():.3f} reprojection_px_max={rep.max():.3f} "
-                f"detect_ms_mean={ms.mean():.2f} detect_ms_max={ms.max():.2f} drops=[{drops}]")
+                f"detect_ms_mean={ms.mean():.2f} detect_ms_p99={np.percentile(ms, 99):.2f} {render}"
+                f"capture_to_publish_ms_p50={np.percentile(lat, 50):.2f} capture_to_publish_ms_p99={np.percentile(lat, 99):.2f} "
+                f"drops=[{drops}]")
 
 
 def fill_frame(frame, sequence, capture_time_ns, source_id, links, n_links):
@@ -94,6 +100,9 @@ def run(captures, detector, tag_map, t_table_camera, publish, max_reprojection_p
             log.warning("%s: tag id %d seen %d times: link %d published as missing", cap.label, tid,
                         sum(1 for o in result.observations if o.id == tid), tag_map.tags[tid].link)
         publish(sequence, cap.time_ns, result.links)
+        stats.latency_ms.append((time.monotonic_ns() - cap.time_ns) / 1e6)
+        if cap.render_ms:
+            stats.render_ms.append(cap.render_ms)
         if on_frame is not None:
             on_frame(cap, result)
         sequence += 1

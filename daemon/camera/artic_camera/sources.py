@@ -29,11 +29,12 @@ class SourceError(Exception):
 
 @dataclass
 class Capture:
-    image: object  # BGR numpy array, or None when unreadable
+    image: object  # numpy array (BGR or grey levels), or None when unreadable
     time_ns: int
     label: str
     error: str = ""
     hidden: frozenset = frozenset()  # synthetic only: links a hand covers in this frame
+    render_ms: float = 0.0  # synthetic only: time spent rendering the image
 
 
 def _paced(rate_hz):
@@ -131,7 +132,10 @@ def synthetic(scene, truth_subscriber, wait, stop):
             continue
         last = latest[0]
         links, hidden = latest[1]
-        yield Capture(scene.render(links, hidden), latest[2], f"truth#{last}", hidden=frozenset(hidden))
+        t0 = time.perf_counter()
+        image = scene.render(links, hidden)
+        ms = (time.perf_counter() - t0) * 1000
+        yield Capture(image, latest[2], f"truth#{last}", hidden=frozenset(hidden), render_ms=ms)
 
 
 def parse(spec):

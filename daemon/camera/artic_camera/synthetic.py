@@ -9,7 +9,8 @@ white border) on a card on the link's top face as the tag map places it, a
 person's hand (a box above a link) over every link whose tag the truth frame
 marks hidden, and a pinhole camera with the calibration's intrinsics at the
 calibration's camera → table pose. Per frame: light intensity, sensor noise and
-blur, from a seeded generator. The renderer draws an ideal pinhole (no lens
+blur, from a seeded generator; the image is grey-level (a monochrome camera).
+The renderer draws an ideal pinhole (no lens
 distortion), so the intrinsics must be a centred pinhole without distortion.
 """
 
@@ -115,7 +116,7 @@ class Scene:
         return self.model.body_mocapid[body]
 
     def render(self, links, hidden=()):
-        """A BGR image with each link at its T_table_link (`links`: link → 4×4; a link not
+        """A grey-level image with each link at its T_table_link (`links`: link → 4×4; a link not
         given is put out of view), a hand over every link in `hidden`."""
         for k in range(1, self.tag_map.links + 1):
             m, hm = self._mocap(f"link{k}"), self._mocap(f"hand{k}")
@@ -138,11 +139,16 @@ class Scene:
         self.mujoco.mj_forward(self.model, self.data)
         self.renderer.update_scene(self.data, camera="cam")
         rgb = self.renderer.render()
-        img = cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR)
+        # A monochrome camera, as many machine-vision cameras are (the detector reads grey levels).
+        img = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
         if self.blur_sigma > 0:
             img = cv2.GaussianBlur(img, (0, 0), self.blur_sigma)
         if self.noise_sigma > 0:
-            img = np.clip(img + self.rng.normal(0, self.noise_sigma, img.shape), 0, 255).astype(np.uint8)
+            # OpenCV's generator (seeded from ours): numpy's float noise costs 30 ms a 1280×720 frame.
+            cv2.setRNGSeed(int(self.rng.integers(1 << 31)))
+            noise = np.empty(img.shape, np.int16)
+            cv2.randn(noise, 0, self.noise_sigma)
+            img = cv2.add(img, noise, dtype=cv2.CV_8U)
         return img
 
     def close(self):

@@ -144,6 +144,7 @@ pub fn run(args: &DemoArgs) -> Result<u8> {
         interventions,
         wait_at_goal: false,
         live: true,
+        camera_node: None,
     };
     let r = episode(&spec, &loaded)?;
     let (s, outcome, wall, code) = (&r.summary, r.outcome, r.wall, r.articd_exit);
@@ -239,6 +240,10 @@ pub struct Episode<'a> {
     pub wait_at_goal: bool,
     /// Print each transition as it happens.
     pub live: bool,
+    /// Perceive through the camera node on rendered images, run by this Python
+    /// interpreter (`artic-camera run --source synthetic`, daemon/camera): the camera
+    /// simulator publishes the world's exact poses for it to render (`--truth`).
+    pub camera_node: Option<&'a std::path::Path>,
 }
 
 pub struct EpisodeResult {
@@ -321,6 +326,39 @@ impl std::fmt::Display for Safety {
     }
 }
 
+/// The camera node on the synthetic camera, with the settings' object's tag map
+/// (`<model>.tags.toml` next to the object model) and cell; its log is `camera-node.log`.
+fn camera_node(
+    python: &std::path::Path,
+    loaded: &artic_runtime::settings::Loaded,
+    logs: &std::path::Path,
+    prefix: &str,
+) -> Result<LabChild> {
+    let dir = loaded.path.parent().unwrap_or(std::path::Path::new("."));
+    let model = dir.join(&loaded.settings.object.model);
+    let tags = model.with_extension("tags.toml");
+    anyhow::ensure!(
+        tags.is_file(),
+        "{}: no tag map for the camera node (daemon/camera, docs/camera.md)",
+        tags.display()
+    );
+    let package = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../camera");
+    let f = std::fs::File::create(logs.join("camera-node.log"))?;
+    LabChild::spawn(
+        "camera-node",
+        Command::new(python)
+            .args(["-m", "artic_camera", "run", "--source", "synthetic", "--tags"])
+            .arg(&tags)
+            .arg("--cell")
+            .arg(dir.join(&loaded.settings.object.cell))
+            .env("PYTHONPATH", package)
+            .env(PREFIX_ENV, prefix)
+            .stdin(Stdio::null())
+            .stdout(f.try_clone()?)
+            .stderr(f),
+    )
+}
+
 fn peak_rss_kb(pid: u32) -> Option<u64> {
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
@@ -343,10 +381,16 @@ pub fn episode(spec: &Episode, loaded: &artic_runtime::settings::Loaded) -> Resu
     let started = Instant::now();
     let mut children = Vec::new();
     let scenario = spec.scenario.to_string_lossy().into_owned();
+    let truth: &[&str] = if spec.camera_node.is_some() { &["--truth"] } else { &[] };
     children.push(LabChild::spawn(
         "camera",
-        cmd("artic-sim", "camera")?.args(["--config", &config, "camera", "--scenario", &scenario]),
+        cmd("artic-sim", "camera")?
+            .args(["--config", &config, "camera", "--scenario", &scenario])
+            .args(truth),
     )?);
+    if let Some(python) = spec.camera_node {
+        children.push(camera_node(python, loaded, logs, prefix)?);
+    }
     children.push(LabChild::spawn(
         "arm",
         cmd("artic-sim", "arm")?

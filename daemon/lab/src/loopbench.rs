@@ -40,6 +40,11 @@ pub struct LoopBenchArgs {
     /// Keep the processes' logs here (default: a temporary directory, removed).
     #[arg(long)]
     pub logs: Option<PathBuf>,
+    /// Perceive through the camera node (daemon/camera) on rendered images, run by
+    /// this Python interpreter (one with `pip install './daemon/camera[synthetic]'`):
+    /// capture → plan ready then includes rendering, detection and pose estimation.
+    #[arg(long)]
+    pub camera_node: Option<PathBuf>,
 }
 
 /// `p50 / p99 / max` of microsecond samples, in ms.
@@ -129,12 +134,18 @@ pub fn run(args: &LoopBenchArgs) -> Result<u8> {
             interventions: args.interventions as u64,
             wait_at_goal: false,
             live: false,
+            camera_node: args.camera_node.as_deref(),
         };
         let r = episode(&spec, &loaded)?;
         let mut s = r.summary;
         let lag = log_field(&dir.join("articd.log"), "articd stopped", "frame_lag").unwrap_or_default();
         let accepted = log_field(&dir.join("articd.log"), "articd stopped", "frames").unwrap_or_default();
-        let published = log_field(&dir.join("camera.log"), "camera simulator stopped", "frames").unwrap_or_default();
+        let published = if args.camera_node.is_some() {
+            // The node's closing line: "camera stopped: frames=N published=M …".
+            log_field(&dir.join("camera-node.log"), "camera stopped", "published").unwrap_or_default()
+        } else {
+            log_field(&dir.join("camera.log"), "camera simulator stopped", "frames").unwrap_or_default()
+        };
         let debounce = if s.debounce_us.is_empty() {
             "-".into()
         } else {

@@ -388,6 +388,7 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
             interventions: person.moves,
             wait_at_goal: person.at_goal,
             live: false,
+            camera_node: None,
         };
         let r = episode(&spec, &loaded)?;
         let what = &person.what;
