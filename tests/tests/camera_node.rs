@@ -128,9 +128,10 @@ fn rendered_images_bring_figure4_to_its_goal_after_a_persons_move() {
     assert!(!node_log.contains("published=0 "), "{node_log}");
 }
 
-/// Detection accuracy against the renderer's ground truth, 1280×720: flat tags
-/// (what articd accepts) within 2 mm and 0.5° at the 95th percentile, every tag
-/// found at every distance and tilt.
+/// Detection accuracy against the renderer's ground truth, 1280×720, 6 cm tags
+/// 1.15–1.75 m from the camera, flat and tilted up to 10°: every tag found, the
+/// link's position within 2 mm, its yaw within 0.75° and its tilt within 5° at the
+/// 95th percentile (docs/camera.md has the measured table).
 #[test]
 #[ignore = "needs the camera node's Python packages and Mesa EGL (.ci/run installs them)"]
 fn poses_from_rendered_images_match_the_ground_truth() {
@@ -141,11 +142,9 @@ fn poses_from_rendered_images_match_the_ground_truth() {
     assert_eq!(rows.len(), 9, "3 distances × 3 tilts");
     for r in &rows {
         assert_eq!(r["detected"], 1.0, "{r}");
-        if r["tilt"] == 0.0 {
-            assert!(r["pos_p95_mm"].as_f64().unwrap() < 2.0, "{r}");
-            assert!(r["yaw_p95_deg"].as_f64().unwrap() < 0.5, "{r}");
-            assert!(r["tilt_p95_deg"].as_f64().unwrap() < 5.0, "{r}");
-        }
+        assert!(r["pos_p95_mm"].as_f64().unwrap() < 2.0, "{r}");
+        assert!(r["yaw_p95_deg"].as_f64().unwrap() < 0.75, "{r}");
+        assert!(r["tilt_p95_deg"].as_f64().unwrap() < 5.0, "{r}");
     }
 }
 

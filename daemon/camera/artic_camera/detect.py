@@ -131,22 +131,12 @@ def marker_centre(corners):
 
 
 def plane_pose(detector, o, t_table_camera, height):
-    """The tag's pose from its corners on the plane z = `height`: its centre there, its
-    yaw from the four edges there (x: top and bottom edges, y: the sides turned by
-    −90°, averaged), its tilt (normal) from PnP. None when a ray misses the plane."""
-    pts = on_plane(detector, np.vstack([o.corners, marker_centre(o.corners)]), t_table_camera, height)
+    """The tag's pose with its centre where the centre's ray meets the plane
+    z = `height` and PnP's rotation. None when the ray misses the plane."""
+    pts = on_plane(detector, marker_centre(o.corners)[None, :], t_table_camera, height)
     if pts is None:
         return None
-    c0, c1, c2, c3, centre = pts
-    ex = (c1 - c0) + (c2 - c3)  # along the marker's x (to its right)
-    ey = (c0 - c3) + (c1 - c2)  # along its y (up the printed marker)
-    d = ex / np.linalg.norm(ex) + np.array([ey[1], -ey[0], 0.0]) / np.linalg.norm(ey)
-    d[2] = 0.0
-    d /= np.linalg.norm(d)
-    n = (t_table_camera @ o.t_camera_tag)[:3, 2]
-    x = d - d.dot(n) * n
-    x /= np.linalg.norm(x)
-    return geometry.pose(np.column_stack([x, np.cross(n, x), n]), centre)
+    return geometry.pose((t_table_camera @ o.t_camera_tag)[:3, :3], pts[0])
 
 
 POSITION_MODES = ("plane", "pnp")
@@ -155,9 +145,9 @@ POSITION_MODES = ("plane", "pnp")
 def link_poses(detector, image, tag_map, t_table_camera, max_reprojection_px, position="plane"):
     """Every link whose tag was seen once, with a pose within the reprojection limit.
 
-    `position`: "plane" (default) — the tag's centre and yaw from its corners'
-    rays on the plane of a flat link's top face (z = thickness), its tilt from
-    PnP (`plane_pose`); "pnp" —
+    `position`: "plane" (default) — the tag's centre where its ray meets the
+    plane of a flat link's top face (z = thickness), its rotation PnP's
+    (`plane_pose`); "pnp" —
     PnP's whole pose. A square marker's PnP depth is its weakest coordinate (a
     6 cm tag 1.5 m away: 1–2.5 cm along the ray, measured by `artic-camera
     accuracy`), while the ray of its centre is good to a pixel; the plane is
