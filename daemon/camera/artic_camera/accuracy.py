@@ -26,10 +26,10 @@ def _rot_x(deg):
     return np.array([[1.0, 0, 0], [0, c, -s], [0, s, c]])
 
 
-def run(tag_map, intrinsics, t_table_camera, table_min, table_max, samples, seed, noise, blur, position="plane"):
+def run(tag_map, intrinsics, t_table_camera, table_min, table_max, samples, seed, noise, blur, position="plane", detector=None):
     rng = np.random.default_rng(seed)
     scene = Scene(tag_map, intrinsics, t_table_camera, table_min, table_max, seed=seed, noise_sigma=noise, blur_sigma=blur)
-    det = Detector(intrinsics, tag_map.family)
+    det = detector or Detector(intrinsics, tag_map.family)
     cam = t_table_camera[:3, 3]
     tag = tag_map.by_link(1)
     half = tag_map.lengths[0] / 2
@@ -69,7 +69,8 @@ def run(tag_map, intrinsics, t_table_camera, table_min, table_max, samples, seed
     return rows
 
 
-def latency(tag_map, intrinsics, t_table_camera, table_min, table_max, base, angles, frames, seed, noise, blur, position="plane"):
+def latency(tag_map, intrinsics, t_table_camera, table_min, table_max, base, angles, frames, seed, noise, blur, position="plane",
+            detector=None):
     """Per-frame detection + pose time (ms) on `frames` renders of one configuration,
     and the render time, each as (median, p99, max); the image is rendered anew each
     frame (fresh noise), only `link_poses` is timed for detection."""
@@ -78,7 +79,7 @@ def latency(tag_map, intrinsics, t_table_camera, table_min, table_max, base, ang
     from .synthetic import chain
 
     scene = Scene(tag_map, intrinsics, t_table_camera, table_min, table_max, seed=seed, noise_sigma=noise, blur_sigma=blur)
-    det = Detector(intrinsics, tag_map.family)
+    det = detector or Detector(intrinsics, tag_map.family)
     links = chain(base, angles, tag_map.lengths, tag_map.thickness)
     render, detect, found = [], [], []
     for _ in range(frames):

@@ -57,6 +57,10 @@ def _common(p):
     p.add_argument("--blur", type=float, default=0.6, help="synthetic camera: Gaussian blur σ, pixels")
     p.add_argument("--position", choices=["plane", "pnp"], default="plane",
                    help="a tag's position: its centre's ray on the plane of a flat link's top face (default), or PnP's")
+    p.add_argument("--corners", choices=["contour", "apriltag", "subpix"], default="contour",
+                   help="OpenCV's corner refinement (docs/camera.md compares them)")
+    p.add_argument("--ambiguity", choices=["table", "off"], default="table",
+                   help="a square's two PnP poses, when the image cannot tell them apart: the one facing the table's normal (default), or the better reprojection")
     p.add_argument("--log-format", choices=["human", "json"], default="human")
 
 
@@ -119,6 +123,12 @@ def _load(args, need_tags=True):
     return intr, ext, tags
 
 
+def _detector(args, intr, tags):
+    from .detect import Detector
+
+    return Detector(intr, tags.family, args.corners, args.ambiguity == "table")
+
+
 def _cell(path):
     from .calib import CalibrationError
 
@@ -138,7 +148,6 @@ def _scene(args, tags, intr, ext, extra=()):
 
 def cmd_run(args, stop):
     from . import node, sources
-    from .detect import Detector
 
     log = logging.getLogger("artic-camera")
     intr, ext, tags = _load(args)
@@ -184,9 +193,7 @@ def cmd_run(args, stop):
 
     log.info("camera node publishing: source %s, %s, intrinsics %s, tags %s (%d links), camera → table %s",
              args.source, f"{intr.width}×{intr.height}", intr.source, tags.source, tags.links, args.extrinsics)
-    from .detect import Detector as _D  # noqa: F401  (import errors surface before the loop)
-
-    stats = node.run(captures, Detector(intr, tags.family), tags, ext, publish, args.max_reprojection_px,
+    stats = node.run(captures, _detector(args, intr, tags), tags, ext, publish, args.max_reprojection_px,
                      args.stats_every, args.frames, stop, on_frame, args.position)
     if record is not None:
         record.close()
@@ -226,7 +233,7 @@ def cmd_calibrate(args):
     log = logging.getLogger("artic-camera")
     intr = calib.load_intrinsics(args.intrinsics)
     family, refs = _references(args.references)
-    det = Detector(intr, family)
+    det = Detector(intr, family, args.corners)
     obj, img = [], []
     for path in args.images:
         image = cv2.imread(path, cv2.IMREAD_COLOR)
@@ -300,7 +307,7 @@ def cmd_accuracy(args):
 
     intr, ext, tags = _load(args)
     tmin, tmax, _ = _cell(args.cell)
-    rows = accuracy_run(tags, intr, ext, tmin, tmax, args.samples, args.seed, args.noise, args.blur, args.position)
+    rows = accuracy_run(tags, intr, ext, tmin, tmax, args.samples, args.seed, args.noise, args.blur, args.position, _detector(args, intr, tags))
     if args.json:
         print(json.dumps(rows, indent=1))
     else:
@@ -328,7 +335,8 @@ def cmd_bench(args):
 
     intr, ext, tags = _load(args)
     tmin, tmax, base = _cell(args.cell)
-    r = latency(tags, intr, ext, tmin, tmax, base, args.angles, args.frames, args.seed, args.noise, args.blur, args.position)
+    r = latency(tags, intr, ext, tmin, tmax, base, args.angles, args.frames, args.seed, args.noise, args.blur, args.position,
+                _detector(args, intr, tags))
     if args.json:
         print(json.dumps(r))
     else:

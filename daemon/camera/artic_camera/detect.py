@@ -44,12 +44,21 @@ def square_points(size):
     return np.array([[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])
 
 
+# OpenCV's corner refinements (docs/camera.md compares them); contour measured best.
+CORNERS = {
+    "contour": cv2.aruco.CORNER_REFINE_CONTOUR,
+    "apriltag": cv2.aruco.CORNER_REFINE_APRILTAG,
+    "subpix": cv2.aruco.CORNER_REFINE_SUBPIX,
+}
+
+
 class Detector:
-    def __init__(self, intrinsics, family="tag36h11"):
+    def __init__(self, intrinsics, family="tag36h11", corners="contour", disambiguate=True):
         self.intrinsics = intrinsics
+        self.disambiguate = disambiguate
         dictionary = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, FAMILIES[family]))
         params = cv2.aruco.DetectorParameters()
-        params.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_CONTOUR
+        params.cornerRefinementMethod = CORNERS[corners]
         self.detector = cv2.aruco.ArucoDetector(dictionary, params)
 
     def markers(self, image):
@@ -75,7 +84,7 @@ class Detector:
         if n == 0:
             return None, float("inf")
         best = int(np.argmin(errs.reshape(-1)))
-        if up is not None and n > 1:
+        if up is not None and n > 1 and self.disambiguate:
             e = errs.reshape(-1)
             alt = 1 - best
             if e[alt] <= max(AMBIGUITY * e[best], AMBIGUITY_PX):
