@@ -168,9 +168,13 @@ pub fn remove_domain_files(prefix: &str) {
 }
 
 /// iceoryx2's configuration for the domain `prefix` (or iceoryx2's default), with
-/// the root directory from [`ROOT_ENV`] if set.
+/// the root directory from [`ROOT_ENV`] if set. Built in code from iceoryx2's
+/// defaults: every artic process uses the same values and reads no iceoryx2
+/// config file (`Config::global_config()` would look for one in the user's and the
+/// system's config directories and warn at every start that there is none).
+/// docs/ipc.md, "Conventions", lists what differs from the defaults.
 fn domain_config(prefix: Option<&str>) -> Result<Config, BusError> {
-    let mut config = Config::global_config().clone();
+    let mut config = Config::default();
     if let Some(p) = prefix {
         config.global.prefix = FileName::new(p.as_bytes()).map_err(err(format!("iceoryx2 prefix {p:?}")))?;
     }
