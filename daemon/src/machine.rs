@@ -364,6 +364,12 @@ impl Supervisor {
         self.plan.as_ref()
     }
 
+    /// A new plan is here, waiting for the interrupted motion to end (or for
+    /// perception to show its start) before it is adopted.
+    pub fn plan_ready(&self) -> bool {
+        self.pending.is_some() && matches!(self.state, State::Planning { .. })
+    }
+
     pub fn counters(&self) -> &Counters {
         &self.counters
     }

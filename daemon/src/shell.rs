@@ -311,6 +311,7 @@ impl Core<'_> {
             fault: sup.state().fault_code(),
             episode: sup.episode(),
             plan_id: sup.plan().map_or(0, |p| p.id),
+            plan_ready: u8::from(sup.plan_ready()),
             step: step as u32,
             steps: steps as u32,
             replans: c.replans,

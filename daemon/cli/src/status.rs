@@ -42,7 +42,8 @@ fn describe(s: &SupervisorStatus, json: bool) -> String {
     let fault = FaultKind::from_code(s.fault).map(FaultKind::describe);
     if json {
         return serde_json::json!({
-            "state": state, "fault": fault, "episode": s.episode, "plan": s.plan_id, "step": s.step, "steps": s.steps,
+            "state": state, "fault": fault, "episode": s.episode, "plan": s.plan_id, "plan_ready": s.plan_ready == 1,
+            "step": s.step, "steps": s.steps,
             "configuration": cfg, "replans": s.replans, "last_replan_cause": cause,
             "plans": s.plans, "actions_confirmed": s.actions_confirmed, "plan_failures": s.plan_failures,
             "plans_rejected": s.plans_rejected, "commands_blocked": s.commands_blocked,
@@ -60,6 +61,9 @@ fn describe(s: &SupervisorStatus, json: bool) -> String {
             "plan:          {} — {} of {} actions done\n",
             s.plan_id, s.step, s.steps
         );
+    }
+    if s.plan_ready == 1 {
+        out += "next plan:     ready, adopted when the interrupted motion ends\n";
     }
     out += &format!("configuration: {cfg:?}\n");
     out += &format!(

@@ -335,12 +335,15 @@ fn an_intervention_during_an_action_stops_the_arm_replans_and_discards_the_old_p
     assert_eq!(from, moved);
     assert_eq!(s.state.name(), "Replanning");
     assert!(tr.unwrap().cause.contains("was moved"));
-    // The new plan arrives while the arm is still stopping: kept, not executed.
+    // The new plan arrives while the arm is still stopping: kept, not executed,
+    // and shown as ready (the status's plan_ready) while plan_id is the old plan's.
+    assert!(!s.plan_ready());
     let (c, _) = s.handle(Event::PlanReply {
         request: r2,
         outcome: PlanOutcome::Plan(plan_from(&moved)),
     });
     assert!(c.is_empty());
+    assert!(s.plan_ready());
     // A late reply to the first request is discarded.
     s.handle(Event::PlanReply {
         request: r1,
@@ -358,6 +361,7 @@ fn an_intervention_during_an_action_stops_the_arm_replans_and_discards_the_old_p
     assert_eq!(c, vec![Command::Reperceive]);
     assert_eq!(s.state, State::AwaitingPerception);
     assert!(tr.unwrap().cause.contains("once the object is still"));
+    assert!(!s.plan_ready(), "the plan made while the arm stopped is dropped");
     // Perceived after the stop: planned from there, and only then executed.
     let (c, _) = s.handle(perceived(&moved, 8));
     let (r3, from) = only_request(&c);
@@ -1048,6 +1052,8 @@ proptest! {
             if blind_running && matches!(s.state, State::Executing { .. }) {
                 prop_assert!(held, "a blind frame during the motion did not hold it");
             }
+            // A plan waits (the status's plan_ready) only while planning.
+            prop_assert!(!s.plan_ready() || matches!(s.state, State::Planning { .. }), "plan ready in {:?}", s.state);
             for c in &cmds {
                 if let Command::Execute { command, action, .. } = c {
                     prop_assert!(s.arm_present);

@@ -551,7 +551,11 @@ pub struct SupervisorStatus {
     pub arm_failures: u64,
     /// Why articd is `Faulted` ([`fault`] codes; 0 when it is not).
     pub fault: u8,
-    pub _pad3: [u8; 7],
+    /// 1 while a new plan is ready and waits, in `Replanning`, for the interrupted
+    /// motion to end (or, just after, for perception to show its start): `plan_id`
+    /// is still the interrupted plan's until it is adopted. 0 otherwise.
+    pub plan_ready: u8,
+    pub _pad3: [u8; 6],
 }
 
 /// `SupervisorStatus::fault` codes.
