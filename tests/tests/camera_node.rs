@@ -70,6 +70,26 @@ fn cfg(rel: &str) -> String {
     config_dir().join(rel).to_string_lossy().into_owned()
 }
 
+/// `artic-camera render` of Figure 4's start: `frames` images into `out` (a folder,
+/// or a .avi file), with the table's reference tags in view when `references`.
+fn render_figure4(d: &Domain, out: &Path, frames: u32, references: bool) {
+    let mut c = camera(d, "render");
+    c.args([
+        "render",
+        "--angles",
+        "90,180,180,270,270",
+        "--frames",
+        &frames.to_string(),
+        "--out",
+    ])
+    .arg(out);
+    if references {
+        c.args(["--references", &cfg("camera/reference-tags.toml")]);
+    }
+    let o = run(&mut c);
+    assert!(o.status.success(), "{}", text(&o));
+}
+
 /// Figure 4 with a person's move, every perception from rendered images: the
 /// camera simulator publishes the world's exact poses on `sim/tag_truth`, the
 /// synthetic camera renders them, the node detects the tags and publishes
@@ -155,18 +175,7 @@ fn poses_from_rendered_images_match_the_ground_truth() {
 fn calibrate_table_recovers_the_camera_pose() {
     let d = Domain::new("camera-calib");
     let dir = d.dir.join("refs");
-    let out = run(camera(&d, "render").args([
-        "render",
-        "--angles",
-        "90,180,180,270,270",
-        "--references",
-        &cfg("camera/reference-tags.toml"),
-        "--frames",
-        "2",
-        "--out",
-        dir.to_str().unwrap(),
-    ]));
-    assert!(out.status.success(), "{}", text(&out));
+    render_figure4(&d, &dir, 2, true);
     let written = d.dir.join("table.yaml");
     let out = run(camera(&d, "calib").args([
         "calibrate-table",
@@ -202,18 +211,7 @@ fn calibrate_table_recovers_the_camera_pose() {
 fn a_video_file_is_read_as_the_configuration_it_shows() {
     let d = Domain::new("camera-video");
     let video = d.dir.join("fig4.avi");
-    let out = run(camera(&d, "render").args([
-        "render",
-        "--angles",
-        "90,180,180,270,270",
-        "--references",
-        &cfg("camera/reference-tags.toml"),
-        "--frames",
-        "12",
-        "--out",
-        video.to_str().unwrap(),
-    ]));
-    assert!(out.status.success(), "{}", text(&out));
+    render_figure4(&d, &video, 12, true);
     let mut watcher = d.spawn(
         "artic",
         "poses",
@@ -283,14 +281,7 @@ fn bad_input_is_an_error_or_a_counted_drop_never_a_wrong_pose() {
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     // A folder: a good frame, a corrupt file, and a frame with tag 3 pasted twice.
     let frames = d.dir.join("frames");
-    let out = run(camera(&d, "render").args([
-        "render",
-        "--angles",
-        "90,180,180,270,270",
-        "--out",
-        frames.to_str().unwrap(),
-    ]));
-    assert!(out.status.success(), "{}", text(&out));
+    render_figure4(&d, &frames, 1, false);
     std::fs::write(frames.join("frame00001.png"), b"not a PNG").unwrap();
     let paste = r#"
 import sys, cv2

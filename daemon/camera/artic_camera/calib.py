@@ -40,6 +40,18 @@ class Intrinsics:
         return float(self.matrix[0, 0])
 
 
+def _read(path, parse, kind):
+    """`parse(text)` of the file at `path`; unreadable or malformed is a CalibrationError."""
+    try:
+        text = Path(path).read_text()
+    except OSError as e:
+        raise CalibrationError(f"{path}: cannot read: {e.strerror}") from None
+    try:
+        return parse(text)
+    except (yaml.YAMLError, tomllib.TOMLDecodeError) as e:
+        raise CalibrationError(f"{path}: not {kind}: {e}") from None
+
+
 def _need(d, key, path, kind=None):
     if not isinstance(d, dict) or key not in d:
         raise CalibrationError(f"{path}: missing key `{key}`")
@@ -69,16 +81,10 @@ def _check_intrinsics(k, dist, width, height, path):
 def load_intrinsics(path):
     """Camera intrinsics from a ROS camera_info YAML or an OpenCV calibration YAML."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise CalibrationError(f"{path}: cannot read: {e.strerror}") from None
+    text = _read(path, str, "text")
     if text.lstrip().startswith("%YAML"):
         return _load_opencv(path)
-    try:
-        d = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        raise CalibrationError(f"{path}: not YAML: {e}") from None
+    d = _read(path, yaml.safe_load, "YAML")
     width = _need(d, "image_width", path, int)
     height = _need(d, "image_height", path, int)
     k = _matrix(d, "camera_matrix", path, 3, 3)
@@ -125,12 +131,7 @@ def _load_opencv(path):
 def load_table_from_camera(path):
     """T_table_camera: the pose of the camera's optical frame in the table frame."""
     path = Path(path)
-    try:
-        d = yaml.safe_load(path.read_text())
-    except OSError as e:
-        raise CalibrationError(f"{path}: cannot read: {e.strerror}") from None
-    except yaml.YAMLError as e:
-        raise CalibrationError(f"{path}: not YAML: {e}") from None
+    d = _read(path, yaml.safe_load, "YAML")
     if not isinstance(d, dict):
         raise CalibrationError(f"{path}: expected a mapping with `translation` and `rotation`")
     unknown = set(d) - {"translation", "rotation", "frame", "reference"}
@@ -187,20 +188,12 @@ FAMILIES = {"tag36h11": "DICT_APRILTAG_36h11"}
 def load_tag_map(path):
     """The tag → link map; its `object` key names the object model (lengths, thickness)."""
     path = Path(path)
-    try:
-        d = tomllib.loads(path.read_text())
-    except OSError as e:
-        raise CalibrationError(f"{path}: cannot read: {e.strerror}") from None
-    except tomllib.TOMLDecodeError as e:
-        raise CalibrationError(f"{path}: not TOML: {e}") from None
+    d = _read(path, tomllib.loads, "TOML")
     unknown = set(d) - {"object", "family", "size", "tag"}
     if unknown:
         raise CalibrationError(f"{path}: unknown key(s) {', '.join(sorted(unknown))}")
     obj_path = path.parent / _need(d, "object", path, str)
-    try:
-        obj = tomllib.loads(obj_path.read_text())
-    except OSError as e:
-        raise CalibrationError(f"{path}: object model {obj_path}: cannot read: {e.strerror}") from None
+    obj = _read(obj_path, tomllib.loads, "TOML")
     lengths = _need(obj, "lengths", obj_path, list)
     thickness = float(_need(obj, "thickness", obj_path, (int, float)))
     family = _need(d, "family", path, str)

@@ -163,7 +163,12 @@ def cmd_run(args, stop):
         listener = truth_event.listener_builder().create()
 
         def wait():
-            listener.timed_wait(publish.iox2.Duration.from_millis(100))
+            try:
+                listener.timed_wait(publish.iox2.Duration.from_millis(100))
+            except publish.iox2.ListenerWaitError:
+                # A signal interrupted the wait (SIGTERM, SIGINT): the loop checks stop()
+                # next (Python runs the handler after the call returns); anything else waits again.
+                pass
 
         captures = sources.synthetic(scene, sub, wait, stop)
     elif kind == "video":
