@@ -332,3 +332,41 @@ cv2.imwrite(sys.argv[2], img)
     assert_eq!(links(0), ["1", "2", "3", "4", "5"]);
     assert_eq!(links(1), ["1", "2", "4", "5"], "link 3 missing in the doubled frame");
 }
+
+/// The synthetic camera's hand over link 3's tag: the node publishes link 3 as
+/// missing (docs/ipc.md: `valid = 0`), the others with their poses.
+#[test]
+#[ignore = "needs the camera node's Python packages and Mesa EGL (.ci/run installs them)"]
+fn a_hand_over_a_tag_publishes_its_link_as_missing() {
+    let d = Domain::new("camera-hand");
+    let frames = d.dir.join("hand");
+    let o = run(camera(&d, "render").args([
+        "render",
+        "--angles",
+        "90,180,180,270,270",
+        "--hide",
+        "3",
+        "--out",
+        frames.to_str().unwrap(),
+    ]));
+    assert!(o.status.success(), "{}", text(&o));
+    let record = d.dir.join("record.jsonl");
+    let o = run(camera(&d, "node").args([
+        "run",
+        "--source",
+        &format!("images:{}", frames.display()),
+        "--record",
+        record.to_str().unwrap(),
+    ]));
+    assert!(o.status.success(), "{}", text(&o));
+    let line: serde_json::Value = serde_json::from_str(
+        std::fs::read_to_string(&record)
+            .unwrap()
+            .lines()
+            .next()
+            .expect("a frame"),
+    )
+    .unwrap();
+    let links: Vec<&String> = line["links"].as_object().unwrap().keys().collect();
+    assert_eq!(links, ["1", "2", "4", "5"], "{line}");
+}
