@@ -235,3 +235,42 @@ pub mod cli {
         }
     }
 }
+
+/// A Python interpreter with the official `iceoryx2` package: `$ARTIC_PYTHON`, else
+/// `target/py` (a venv), made and the package installed from PyPI when missing.
+pub fn python_with_iceoryx2() -> PathBuf {
+    if let Ok(p) = std::env::var("ARTIC_PYTHON") {
+        return p.into();
+    }
+    let target = bin("artic")
+        .parent()
+        .and_then(|p| p.parent())
+        .expect("target dir")
+        .to_path_buf();
+    let venv = target.join("py");
+    let py = venv.join("bin/python");
+    let has = |py: &PathBuf| {
+        Command::new(py)
+            .args(["-c", "import iceoryx2"])
+            .status()
+            .is_ok_and(|s| s.success())
+    };
+    if !has(&py) {
+        let ok = Command::new("python3")
+            .arg("-m")
+            .arg("venv")
+            .arg(&venv)
+            .status()
+            .is_ok_and(|s| s.success())
+            && Command::new(&py)
+                .args(["-m", "pip", "install", "--quiet", "iceoryx2==0.10.0"])
+                .status()
+                .is_ok_and(|s| s.success());
+        assert!(
+            ok && has(&py),
+            "could not install the iceoryx2 Python package into {}",
+            venv.display()
+        );
+    }
+    py
+}

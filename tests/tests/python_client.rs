@@ -4,7 +4,8 @@
 //! frame of each malformed kind is dropped and counted under its reason.
 //!
 //! The test installs the package into `target/py` (a venv) when it is missing;
-//! `ARTIC_PYTHON` names another interpreter that has it.
+//! `ARTIC_PYTHON` names another interpreter that has it
+//! ([`artic_tests::python_with_iceoryx2`]).
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -12,46 +13,9 @@ use std::time::Duration;
 
 use artic_tests::{bin, Domain};
 
-fn python() -> PathBuf {
-    if let Ok(p) = std::env::var("ARTIC_PYTHON") {
-        return p.into();
-    }
-    let target = bin("artic")
-        .parent()
-        .and_then(|p| p.parent())
-        .expect("target dir")
-        .to_path_buf();
-    let venv = target.join("py");
-    let py = venv.join("bin/python");
-    let has = |py: &PathBuf| {
-        Command::new(py)
-            .args(["-c", "import iceoryx2"])
-            .status()
-            .is_ok_and(|s| s.success())
-    };
-    if !has(&py) {
-        let ok = Command::new("python3")
-            .arg("-m")
-            .arg("venv")
-            .arg(&venv)
-            .status()
-            .is_ok_and(|s| s.success())
-            && Command::new(&py)
-                .args(["-m", "pip", "install", "--quiet", "iceoryx2==0.10.0"])
-                .status()
-                .is_ok_and(|s| s.success());
-        assert!(
-            ok && has(&py),
-            "could not install the iceoryx2 Python package into {}",
-            venv.display()
-        );
-    }
-    py
-}
-
 #[test]
 fn python_frames_reach_artic_and_malformed_ones_are_counted() {
-    let py = python();
+    let py = artic_tests::python_with_iceoryx2();
     let d = Domain::new("python");
     let mut watcher = d.spawn(
         "artic",
