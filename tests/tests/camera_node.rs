@@ -370,3 +370,58 @@ fn a_hand_over_a_tag_publishes_its_link_as_missing() {
     let links: Vec<&String> = line["links"].as_object().unwrap().keys().collect();
     assert_eq!(links, ["1", "2", "4", "5"], "{line}");
 }
+
+/// The same intrinsics as an OpenCV calibration file (`cv::FileStorage` YAML, as
+/// `calibrateCamera`'s samples write) give the same link poses as the ROS
+/// `camera_info` file.
+#[test]
+#[ignore = "needs the camera node's Python packages and Mesa EGL (.ci/run installs them)"]
+fn an_opencv_calibration_file_reads_as_the_ros_camera_info() {
+    let d = Domain::new("camera-opencv");
+    let frames = d.dir.join("frames");
+    render_figure4(&d, &frames, 1, false);
+    let opencv = d.dir.join("opencv.yaml");
+    let write = r#"
+import sys, cv2
+from artic_camera import calib
+i = calib.load_intrinsics(sys.argv[1])
+fs = cv2.FileStorage(sys.argv[2], cv2.FILE_STORAGE_WRITE)
+fs.write("image_width", i.width)
+fs.write("image_height", i.height)
+fs.write("camera_matrix", i.matrix)
+fs.write("distortion_coefficients", i.distortion.reshape(1, -1))
+fs.release()
+"#;
+    let o = run(py(&d, "write").args([
+        "-c",
+        write,
+        &cfg("camera/sim-head-1280x720.yaml"),
+        opencv.to_str().unwrap(),
+    ]));
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(std::fs::read_to_string(&opencv).unwrap().starts_with("%YAML"));
+    let poses = |intrinsics: &str, name: &str| -> serde_json::Value {
+        let record = d.dir.join(format!("{name}.jsonl"));
+        let o = run(camera(&d, name).args([
+            "run",
+            "--source",
+            &format!("images:{}", frames.display()),
+            "--intrinsics",
+            intrinsics,
+            "--record",
+            record.to_str().unwrap(),
+        ]));
+        assert!(o.status.success(), "{}", text(&o));
+        assert!(text(&o).contains(if name == "opencv" {
+            "(OpenCV calibration)"
+        } else {
+            "(ROS camera_info)"
+        }));
+        let line = std::fs::read_to_string(&record).unwrap();
+        serde_json::from_str::<serde_json::Value>(line.lines().next().expect("a frame")).unwrap()["links"].clone()
+    };
+    let ros = poses(&cfg("camera/sim-head-1280x720.yaml"), "ros");
+    let ocv = poses(opencv.to_str().unwrap(), "opencv");
+    assert_eq!(ros.as_object().unwrap().len(), 5, "{ros}");
+    assert_eq!(ros, ocv);
+}
