@@ -7,11 +7,10 @@
 //! `ARTIC_PYTHON` names another interpreter that has it
 //! ([`artic_tests::python_with_iceoryx2`]).
 
-use std::path::PathBuf;
 use std::process::Command;
 use std::time::Duration;
 
-use artic_tests::{bin, Domain};
+use artic_tests::Domain;
 
 #[test]
 fn python_frames_reach_artic_and_malformed_ones_are_counted() {
