@@ -15,7 +15,6 @@ before any frame.
 import argparse
 import json
 import logging
-import math
 import signal
 import sys
 import time
@@ -55,7 +54,9 @@ def _common(p):
     p.add_argument("--seed", type=int, default=1, help="synthetic camera: noise seed")
     p.add_argument("--noise", type=float, default=2.0, help="synthetic camera: sensor noise σ, grey levels")
     p.add_argument("--blur", type=float, default=0.6, help="synthetic camera: Gaussian blur σ, pixels")
-    p.add_argument("--position", choices=["plane", "pnp"], default="plane",
+    from .detect import POSITION_MODES
+
+    p.add_argument("--position", choices=POSITION_MODES, default="plane",
                    help="a tag's position: its centre's ray on the plane of a flat link's top face (default), or PnP's")
     p.add_argument("--corners", choices=["contour", "apriltag", "subpix"], default="contour",
                    help="OpenCV's corner refinement (docs/camera.md compares them)")
@@ -114,12 +115,12 @@ def parser():
     return ap
 
 
-def _load(args, need_tags=True):
+def _load(args):
     from . import calib
 
     intr = calib.load_intrinsics(args.intrinsics)
     ext = calib.load_table_from_camera(args.extrinsics) if getattr(args, "extrinsics", None) else None
-    tags = calib.load_tag_map(args.tags) if need_tags else None
+    tags = calib.load_tag_map(args.tags)
     return intr, ext, tags
 
 

@@ -64,10 +64,7 @@ class Scene:
         self._dir = tempfile.TemporaryDirectory(prefix="artic-camera-synthetic-")
         d = Path(self._dir.name)
         assets, bodies = [], []
-        for tid, tag in sorted(tag_map.tags.items()):
-            marker_png(tag_map.family, tid, d / f"tag{tid}.png")
-            assets.append(f'<texture name="t{tid}" type="2d" file="{d}/tag{tid}.png"/><material name="m{tid}" texture="t{tid}"/>')
-        for tid, size, _ in extra_tags:
+        for tid in sorted(tag_map.tags) + [tid for tid, _, _ in extra_tags]:
             marker_png(tag_map.family, tid, d / f"tag{tid}.png")
             assets.append(f'<texture name="t{tid}" type="2d" file="{d}/tag{tid}.png"/><material name="m{tid}" texture="t{tid}"/>')
         t = tag_map.thickness
@@ -109,17 +106,17 @@ class Scene:
         self.data = mujoco.MjData(self.model)
         self.renderer = mujoco.Renderer(self.model, h, w)
         self._light = self.model.light_diffuse.copy()
-        self._bodies = {mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, f"link{k}"): k for k in range(1, tag_map.links + 1)}
 
-    def _mocap(self, name):
-        body = self.mujoco.mj_name2id(self.model, self.mujoco.mjtObj.mjOBJ_BODY, name)
-        return self.model.body_mocapid[body]
+        def mocap(name):
+            return self.model.body_mocapid[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)]
+
+        # Each link's mocap index and its hand's, looked up once (render runs per frame).
+        self._mocaps = {k: (mocap(f"link{k}"), mocap(f"hand{k}")) for k in range(1, tag_map.links + 1)}
 
     def render(self, links, hidden=()):
         """A grey-level image with each link at its T_table_link (`links`: link → 4×4; a link not
         given is put out of view), a hand over every link in `hidden`."""
-        for k in range(1, self.tag_map.links + 1):
-            m, hm = self._mocap(f"link{k}"), self._mocap(f"hand{k}")
+        for k, (m, hm) in self._mocaps.items():
             t = links.get(k)
             if t is None:
                 self.data.mocap_pos[m] = [0, 0, -5]
