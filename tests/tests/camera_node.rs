@@ -71,8 +71,8 @@ fn cfg(rel: &str) -> String {
 }
 
 /// `artic-camera render` of Figure 4's start: `frames` images into `out` (a folder,
-/// or a .avi file), with the table's reference tags in view when `references`.
-fn render_figure4(d: &Domain, out: &Path, frames: u32, references: bool) {
+/// or a .avi file), with `extra` render options (`--references FILE`, `--hide K`).
+fn render_figure4(d: &Domain, out: &Path, frames: u32, extra: &[&str]) {
     let mut c = camera(d, "render");
     c.args([
         "render",
@@ -82,12 +82,27 @@ fn render_figure4(d: &Domain, out: &Path, frames: u32, references: bool) {
         &frames.to_string(),
         "--out",
     ])
-    .arg(out);
-    if references {
-        c.args(["--references", &cfg("camera/reference-tags.toml")]);
-    }
+    .arg(out)
+    .args(extra);
     let o = run(&mut c);
     assert!(o.status.success(), "{}", text(&o));
+}
+
+/// `artic-camera run` (log `log`) on the image folder `frames` with `extra` options,
+/// which must succeed: its output, and the frames it recorded (`--record`, JSON lines).
+fn run_on_folder(d: &Domain, log: &str, frames: &Path, extra: &[&str]) -> (String, Vec<serde_json::Value>) {
+    let record = d.dir.join(format!("{log}.jsonl"));
+    let o = run(camera(d, log)
+        .args(["run", "--source", &format!("images:{}", frames.display()), "--record"])
+        .arg(&record)
+        .args(extra));
+    assert!(o.status.success(), "{}", text(&o));
+    let lines = std::fs::read_to_string(&record)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    (text(&o), lines)
 }
 
 /// Figure 4 with a person's move, every perception from rendered images: the
@@ -175,7 +190,7 @@ fn poses_from_rendered_images_match_the_ground_truth() {
 fn calibrate_table_recovers_the_camera_pose() {
     let d = Domain::new("camera-calib");
     let dir = d.dir.join("refs");
-    render_figure4(&d, &dir, 2, true);
+    render_figure4(&d, &dir, 2, &["--references", &cfg("camera/reference-tags.toml")]);
     let written = d.dir.join("table.yaml");
     let out = run(camera(&d, "calib").args([
         "calibrate-table",
@@ -211,7 +226,7 @@ fn calibrate_table_recovers_the_camera_pose() {
 fn a_video_file_is_read_as_the_configuration_it_shows() {
     let d = Domain::new("camera-video");
     let video = d.dir.join("fig4.avi");
-    render_figure4(&d, &video, 12, true);
+    render_figure4(&d, &video, 12, &["--references", &cfg("camera/reference-tags.toml")]);
     let mut watcher = d.spawn(
         "artic",
         "poses",
@@ -281,7 +296,7 @@ fn bad_input_is_an_error_or_a_counted_drop_never_a_wrong_pose() {
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     // A folder: a good frame, a corrupt file, and a frame with tag 3 pasted twice.
     let frames = d.dir.join("frames");
-    render_figure4(&d, &frames, 1, false);
+    render_figure4(&d, &frames, 1, &[]);
     std::fs::write(frames.join("frame00001.png"), b"not a PNG").unwrap();
     let paste = r#"
 import sys, cv2
@@ -303,16 +318,7 @@ cv2.imwrite(sys.argv[2], img)
         &cfg("camera/sim-head-1280x720.yaml"),
     ]));
     assert!(out.status.success(), "{}", text(&out));
-    let record = d.dir.join("record.jsonl");
-    let out = run(camera(&d, "node").args([
-        "run",
-        "--source",
-        &format!("images:{}", frames.display()),
-        "--record",
-        record.to_str().unwrap(),
-    ]));
-    assert!(out.status.success(), "{}", text(&out));
-    let node = text(&out);
+    let (node, lines) = run_on_folder(&d, "node", &frames, &[]);
     assert!(node.contains("frames=3 published=2"), "{node}");
     assert!(
         node.contains("unreadable_image 1") && node.contains("duplicate_id 2"),
@@ -322,11 +328,6 @@ cv2.imwrite(sys.argv[2], img)
         node.contains("tag id 3 seen 2 times: link 3 published as missing"),
         "{node}"
     );
-    let lines: Vec<serde_json::Value> = std::fs::read_to_string(&record)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
     assert_eq!(lines.len(), 2);
     let links = |i: usize| -> Vec<String> { lines[i]["links"].as_object().unwrap().keys().cloned().collect() };
     assert_eq!(links(0), ["1", "2", "3", "4", "5"]);
@@ -340,33 +341,9 @@ cv2.imwrite(sys.argv[2], img)
 fn a_hand_over_a_tag_publishes_its_link_as_missing() {
     let d = Domain::new("camera-hand");
     let frames = d.dir.join("hand");
-    let o = run(camera(&d, "render").args([
-        "render",
-        "--angles",
-        "90,180,180,270,270",
-        "--hide",
-        "3",
-        "--out",
-        frames.to_str().unwrap(),
-    ]));
-    assert!(o.status.success(), "{}", text(&o));
-    let record = d.dir.join("record.jsonl");
-    let o = run(camera(&d, "node").args([
-        "run",
-        "--source",
-        &format!("images:{}", frames.display()),
-        "--record",
-        record.to_str().unwrap(),
-    ]));
-    assert!(o.status.success(), "{}", text(&o));
-    let line: serde_json::Value = serde_json::from_str(
-        std::fs::read_to_string(&record)
-            .unwrap()
-            .lines()
-            .next()
-            .expect("a frame"),
-    )
-    .unwrap();
+    render_figure4(&d, &frames, 1, &["--hide", "3"]);
+    let (_, lines) = run_on_folder(&d, "node", &frames, &[]);
+    let line = lines.first().expect("a frame");
     let links: Vec<&String> = line["links"].as_object().unwrap().keys().collect();
     assert_eq!(links, ["1", "2", "4", "5"], "{line}");
 }
@@ -379,7 +356,7 @@ fn a_hand_over_a_tag_publishes_its_link_as_missing() {
 fn an_opencv_calibration_file_reads_as_the_ros_camera_info() {
     let d = Domain::new("camera-opencv");
     let frames = d.dir.join("frames");
-    render_figure4(&d, &frames, 1, false);
+    render_figure4(&d, &frames, 1, &[]);
     let opencv = d.dir.join("opencv.yaml");
     let write = r#"
 import sys, cv2
@@ -401,24 +378,13 @@ fs.release()
     assert!(o.status.success(), "{}", text(&o));
     assert!(std::fs::read_to_string(&opencv).unwrap().starts_with("%YAML"));
     let poses = |intrinsics: &str, name: &str| -> serde_json::Value {
-        let record = d.dir.join(format!("{name}.jsonl"));
-        let o = run(camera(&d, name).args([
-            "run",
-            "--source",
-            &format!("images:{}", frames.display()),
-            "--intrinsics",
-            intrinsics,
-            "--record",
-            record.to_str().unwrap(),
-        ]));
-        assert!(o.status.success(), "{}", text(&o));
-        assert!(text(&o).contains(if name == "opencv" {
+        let (out, lines) = run_on_folder(&d, name, &frames, &["--intrinsics", intrinsics]);
+        assert!(out.contains(if name == "opencv" {
             "(OpenCV calibration)"
         } else {
             "(ROS camera_info)"
         }));
-        let line = std::fs::read_to_string(&record).unwrap();
-        serde_json::from_str::<serde_json::Value>(line.lines().next().expect("a frame")).unwrap()["links"].clone()
+        lines.first().expect("a frame")["links"].clone()
     };
     let ros = poses(&cfg("camera/sim-head-1280x720.yaml"), "ros");
     let ocv = poses(opencv.to_str().unwrap(), "opencv");
