@@ -236,18 +236,22 @@ pub mod cli {
     }
 }
 
+/// The tests' Python virtual environment, `target/py` (`.ci/run` installs into it).
+pub fn py_venv() -> PathBuf {
+    bin("artic")
+        .parent()
+        .and_then(|p| p.parent())
+        .expect("target dir")
+        .join("py")
+}
+
 /// A Python interpreter with the official `iceoryx2` package: `$ARTIC_PYTHON`, else
 /// `target/py` (a venv), made and the package installed from PyPI when missing.
 pub fn python_with_iceoryx2() -> PathBuf {
     if let Ok(p) = std::env::var("ARTIC_PYTHON") {
         return p.into();
     }
-    let target = bin("artic")
-        .parent()
-        .and_then(|p| p.parent())
-        .expect("target dir")
-        .to_path_buf();
-    let venv = target.join("py");
+    let venv = py_venv();
     let py = venv.join("bin/python");
     let has = |py: &PathBuf| {
         Command::new(py)

@@ -13,15 +13,11 @@ use std::time::Duration;
 
 use artic_protocol::protocol::{qos, service, SupervisorStatus};
 use artic_runtime::bus::Bus;
-use artic_tests::{bin, config_dir, eventually, Domain};
+use artic_tests::{config_dir, eventually, Domain};
 
 /// target/py's interpreter, which must have the node's packages (a missing one fails the test).
 fn python() -> PathBuf {
-    let py = bin("artic")
-        .parent()
-        .and_then(Path::parent)
-        .expect("target dir")
-        .join("py/bin/python");
+    let py = artic_tests::py_venv().join("bin/python");
     let ok = Command::new(&py)
         .args(["-c", "import cv2, mujoco, yaml, iceoryx2, numpy"])
         .status()
@@ -30,7 +26,7 @@ fn python() -> PathBuf {
         ok,
         "{} lacks the camera node's packages: {}/bin/pip install './daemon/camera[synthetic]'",
         py.display(),
-        py.parent().and_then(Path::parent).unwrap().display()
+        artic_tests::py_venv().display()
     );
     py
 }
