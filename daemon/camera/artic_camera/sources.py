@@ -125,8 +125,8 @@ def synthetic(scene, truth_subscriber, wait, stop):
             sample = truth_subscriber.receive()
             if sample is None:
                 break
-            latest = (sample.payload().contents.sequence, link_poses_from_frame(sample.payload().contents),
-                      sample.payload().contents.capture_time_ns)
+            frame = sample.payload().contents  # read before the sample is released
+            latest = (frame.sequence, link_poses_from_frame(frame), frame.capture_time_ns)
         if latest is None or latest[0] == last:
             wait()
             continue
