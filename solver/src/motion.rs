@@ -49,7 +49,7 @@ pub use crate::geometry::HOLD_OFFSET;
 use crate::geometry::{dist, link_corners, midpoint, shrunk_corners, tol, Cell, ObjectModel, P2};
 use crate::model::{Deg, Mode, Move, Problem, Side};
 use crate::offgrid::Angles;
-use crate::search::{self, Heuristic, SearchError, SearchLimits, SearchSpace};
+use crate::search::{self, Heuristic, LazySpace, SearchError, SearchLimits, SearchSpace};
 
 /// parry's broad phase hands a pair to the exact test unless it is this far apart, metres.
 pub const BROAD_SLACK: f64 = 1e-5;
@@ -174,11 +174,15 @@ struct Turn {
     full: bool,
 }
 
-struct Placed {
+/// A state placed on the table: what the move checks need of it, computed
+/// once per expanded state ([`LazySpace::prepare`]).
+pub struct Placed {
     /// Joint points p(0..=n).
-    pts: Vec<P2>,
+    pts: SmallVec<[P2; 9]>,
     /// Absolute angle of each link, radians.
-    theta: Vec<f64>,
+    theta: SmallVec<[f64; 8]>,
+    /// The margin the moving links must keep (rule 3): min(clearance, the state's own margin).
+    required: f64,
 }
 
 /// The joints' turn limits of [`GeoSpace::turn_limits`]: the largest fold k
@@ -458,16 +462,20 @@ impl<'a> GeoSpace<'a> {
 
     fn place(&self, angles: &Angles, base: P2) -> Placed {
         let n = angles.links();
-        let mut pts = Vec::with_capacity(n + 1);
+        let mut pts = SmallVec::with_capacity(n + 1);
         pts.push(base);
         let mut p = base;
         for (i, len) in self.object.lengths.iter().enumerate().take(n) {
             p = self.next_joint(p, *len, angles, i);
             pts.push(p);
         }
+        let w = self.object.thickness;
+        let corners: SmallVec<[P2; 32]> = pts.windows(2).flat_map(|j| link_corners(j[0], j[1], w)).collect();
+        let margin = crate::geometry::margin(self.cell, &corners);
         Placed {
-            pts,
             theta: (0..n).map(|i| self.theta(angles, i)).collect(),
+            pts,
+            required: crate::geometry::required_margin(self.cell, margin),
         }
     }
 
@@ -490,13 +498,6 @@ impl<'a> GeoSpace<'a> {
             }
         };
         [p[0] + len * cos, p[1] + len * sin]
-    }
-
-    /// Joint point p(`j`) of the state (as [`Self::place`] computes it).
-    fn joint(&self, s: &GeoState, j: usize) -> P2 {
-        (0..j).fold(s.base(), |p, i| {
-            self.next_joint(p, self.object.lengths[i], &s.angles, i)
-        })
     }
 
     fn pivot(pl: &Placed, mv: Move) -> P2 {
@@ -589,6 +590,22 @@ impl<'a> GeoSpace<'a> {
         true
     }
 
+    /// Rule 3's most frequent refusal, decided cheaply: does a joint point of
+    /// the links `mv` turns end inside the required margin? Every link's
+    /// corners lie on both sides of its joint points, so a corner then ends at
+    /// least as far out; with NUM of slack this refuses only what the arcs of
+    /// [`keeps_margin`] refuse. The search applies it to candidate edges
+    /// before they are queued.
+    fn ends_off_table(&self, pl: &Placed, mv: Move, turn: Turn) -> bool {
+        let turned = mv.turned(pl.theta.len());
+        let pivot = Self::pivot(pl, mv);
+        let limit = pl.required - 2.0 * tol::NUM;
+        (turned.start..=turned.end).any(|j| {
+            let p = crate::geometry::rotate_by(pl.pts[j], pivot, turn.trig);
+            box_margin(self.cell, p, p) < limit
+        })
+    }
+
     /// The checks of `mv` from `pl` (rules 1–5 of docs/geometry.md, the end
     /// state's reach included); `None` when not executable. `angles` are `pl`'s.
     fn motion_ok(&self, angles: &Angles, pl: &Placed, mv: Move) -> Option<Execution> {
@@ -597,6 +614,9 @@ impl<'a> GeoSpace<'a> {
         let pivot = Self::pivot(pl, mv);
         let turn = self.turn_of(angles, mv)?;
         let delta = turn.delta;
+        if self.ends_off_table(pl, mv, turn) {
+            return None;
+        }
         // Rule 1: the fold at the turned joint must not pass through the limit.
         let (a, b) = (mv.joint(), mv.joint() + 1);
         if a >= 1 && b <= n {
@@ -629,11 +649,8 @@ impl<'a> GeoSpace<'a> {
         let ex = self.assign_arms(pl, mv, pivot, delta)?;
         // Rule 3: the moving links keep min(clearance, the state's margin).
         let w = self.object.thickness;
-        let rects: Vec<[P2; 4]> = (0..n).map(|i| link_corners(pl.pts[i], pl.pts[i + 1], w)).collect();
-        let margin = crate::geometry::margin(self.cell, rects.iter().flatten());
-        let required = crate::geometry::required_margin(self.cell, margin);
-        let moving = turned.clone().flat_map(|i| rects[i]);
-        if !keeps_margin(self.cell, moving, pivot, delta, required - tol::NUM) {
+        let moving = turned.clone().flat_map(|i| link_corners(pl.pts[i], pl.pts[i + 1], w));
+        if !keeps_margin(self.cell, moving, pivot, delta, pl.required - tol::NUM) {
             return None;
         }
         // Rule 2, computed once per shape and move.
@@ -743,27 +760,14 @@ impl<'a> GeoSpace<'a> {
 impl SearchSpace for GeoSpace<'_> {
     type State = GeoState;
 
-    /// Candidates only: every move's end state, unchecked ([`Self::edge_ok`] checks).
+    /// The executable moves (the planner searches lazily: [`LazySpace`]).
     fn successors(&self, s: &GeoState, out: &mut Vec<(Move, GeoState)>) {
         let pl = self.place(&s.angles, s.base());
         for &mv in &self.moves {
-            if let Some(next) = self.apply(s, || pl.pts[mv.link as usize], mv) {
-                out.push((mv, next));
+            if self.motion_ok(&s.angles, &pl, mv).is_some() {
+                out.extend(self.apply(s, || pl.pts[mv.link as usize], mv).map(|next| (mv, next)));
             }
         }
-    }
-
-    fn lazy(&self) -> bool {
-        true
-    }
-
-    fn successor(&self, s: &GeoState, mv: Move) -> GeoState {
-        self.apply(s, || self.joint(s, mv.link as usize), mv)
-            .expect("the move was generated from this state")
-    }
-
-    fn edge_ok(&self, from: &GeoState, mv: Move, _to: &GeoState) -> bool {
-        self.executable(from, mv)
     }
 
     /// The heuristic depends on the angles alone: cached per (packed) angles on
@@ -830,6 +834,39 @@ impl SearchSpace for GeoSpace<'_> {
     }
 }
 
+impl LazySpace for GeoSpace<'_> {
+    type Prepared = Placed;
+
+    fn prepare(&self, s: &GeoState) -> Placed {
+        self.place(&s.angles, s.base())
+    }
+
+    /// Every move's end state, checked only by [`Self::ends_off_table`]
+    /// ([`LazySpace::edge_ok`] checks the rest).
+    fn candidates(&self, s: &GeoState, pl: &Placed, out: &mut Vec<(Move, GeoState)>) {
+        for &mv in &self.moves {
+            if self
+                .turn_of(&s.angles, mv)
+                .is_some_and(|turn| self.ends_off_table(pl, mv, turn))
+            {
+                continue;
+            }
+            if let Some(next) = self.apply(s, || pl.pts[mv.link as usize], mv) {
+                out.push((mv, next));
+            }
+        }
+    }
+
+    fn successor(&self, s: &GeoState, pl: &Placed, mv: Move) -> GeoState {
+        self.apply(s, || pl.pts[mv.link as usize], mv)
+            .expect("the move was generated from this state")
+    }
+
+    fn edge_ok(&self, from: &GeoState, pl: &Placed, mv: Move) -> bool {
+        self.motion_ok(&from.angles, pl, mv).is_some()
+    }
+}
+
 /// A shortest executable plan from the problem's initial angles with base point `base`,
 /// and how each action is executed. Shortest among executable plans: A* with an
 /// admissible, consistent heuristic.
@@ -838,7 +875,7 @@ pub fn plan(space: &GeoSpace, base: P2, limits: SearchLimits) -> Result<Vec<(Mov
     if !space.valid(&start) {
         return Err(SearchError::StartRejected);
     }
-    let found = search::astar(space, start.clone(), limits)?;
+    let found = search::astar_lazy(space, start.clone(), limits)?;
     let executions = space
         .executions(&start, &found.moves)
         .expect("every move A* kept is executable");
@@ -987,7 +1024,7 @@ mod tests {
         let space = GeoSpace::new(&p, Mode::Both, &o, &c);
         let s = GeoState::new(vec![0, 0], [0.0, 0.0]);
         let mv = Move::new(1, Side::Backward, 1);
-        let next = space.successor(&s, mv);
+        let next = space.successor(&s, &space.prepare(&s), mv);
         assert_eq!(
             next,
             space.apply(&s, || space.place(&s.angles, s.base()).pts[1], mv).unwrap()

@@ -35,28 +35,26 @@ pub trait SearchSpace {
     /// A lower bound on the remaining moves; `None` when no plan exists from `s`.
     fn heuristic(&self, s: &Self::State) -> Option<u32>;
     fn is_goal(&self, s: &Self::State) -> bool;
-    /// A lazy space returns cheap candidate successors and has each edge checked
-    /// by [`SearchSpace::edge_ok`] only when the search is about to expand its end
-    /// state. Plans stay shortest: a rejected edge is just dropped, and every other
-    /// way into the same state stays in the queue.
-    fn lazy(&self) -> bool {
-        false
-    }
-    /// For lazy spaces: may `mv` be made from `from` (arriving at `to`)?
-    fn edge_ok(&self, _from: &Self::State, _mv: Move, _to: &Self::State) -> bool {
-        true
-    }
-    /// The candidate successor of `s` by `mv` (lazy spaces: the search stores
-    /// only the move of a generated edge and recomputes its end state when the
-    /// edge is popped). The default looks it up in [`SearchSpace::successors`].
-    fn successor(&self, s: &Self::State, mv: Move) -> Self::State {
-        let mut out = Vec::new();
-        self.successors(s, &mut out);
-        out.into_iter()
-            .find(|(m, _)| *m == mv)
-            .map(|(_, next)| next)
-            .expect("the move was generated from this state")
-    }
+}
+
+/// A space searched lazily ([`astar_lazy`]): cheap candidate successors, each
+/// edge checked by [`LazySpace::edge_ok`] only when the search is about to
+/// expand its end state. Plans stay shortest: a rejected edge is just dropped,
+/// and every other way into the same state stays in the queue. The search
+/// stores only the move of a generated edge and recomputes its end state by
+/// [`LazySpace::successor`] when the edge is popped.
+pub trait LazySpace: SearchSpace {
+    /// What the edge checks need of an expanded state (its placement, say),
+    /// computed once by [`LazySpace::prepare`] when it is expanded and kept
+    /// with it.
+    type Prepared;
+    fn prepare(&self, s: &Self::State) -> Self::Prepared;
+    /// Appends `(move, candidate successor)` for every move the space may allow from `s`, unchecked.
+    fn candidates(&self, s: &Self::State, prep: &Self::Prepared, out: &mut Vec<(Move, Self::State)>);
+    /// The candidate successor of `s` by `mv`.
+    fn successor(&self, s: &Self::State, prep: &Self::Prepared, mv: Move) -> Self::State;
+    /// May `mv` be made from `from`?
+    fn edge_ok(&self, from: &Self::State, prep: &Self::Prepared, mv: Move) -> bool;
 }
 
 /// Extra restrictions on the angle-only model (geometry adds collision and reach).
@@ -270,9 +268,6 @@ struct Node<S> {
 
 /// A* from `start`; returns a shortest plan when the heuristic is admissible and consistent.
 pub fn astar<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -> Result<Found, SearchError> {
-    if space.lazy() {
-        return astar_lazy(space, start, limits);
-    }
     let mut nodes: Vec<Node<S::State>> = Vec::new();
     let mut index: FxHashMap<S::State, u32> = FxHashMap::default();
     // Lowest f first, then lowest h (deepest), then first pushed.
@@ -375,27 +370,32 @@ struct Edge {
 }
 
 /// A* over a lazy space: edges are checked when their end state is about to be
-/// expanded; only expanded states are stored (once in `closed`, once as keys
-/// of `index`), generated edges as 12 bytes each (and 4 in the open list).
-/// Open edges are not merged
+/// expanded; only expanded states are stored (once in `closed` with what
+/// [`LazySpace::prepare`] made of them, once as keys of `index`), generated
+/// edges as 12 bytes each (and 4 in the open list). Open edges are not merged
 /// per state: an edge into an expanded state is skipped when popped, and the
-/// first edge into a state that passes [`SearchSpace::edge_ok`] expands it —
+/// first edge into a state that passes [`LazySpace::edge_ok`] expands it —
 /// with a consistent heuristic, at its shortest distance.
-fn astar_lazy<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -> Result<Found, SearchError> {
-    // Expanded states, with the edge that reached them (u32::MAX for the start).
-    let mut closed: Vec<(S::State, u32)> = Vec::new();
+pub fn astar_lazy<S: LazySpace>(space: &S, start: S::State, limits: SearchLimits) -> Result<Found, SearchError> {
+    struct Closed<S, P> {
+        state: S,
+        prep: P,
+        /// The edge that reached it (u32::MAX for the start).
+        via: u32,
+    }
+    let mut closed: Vec<Closed<S::State, S::Prepared>> = Vec::new();
     let mut index: FxHashMap<S::State, u32> = FxHashMap::default();
     let mut edges: Vec<Edge> = Vec::new();
     let mut open = Open::default();
     if space.heuristic(&start).is_none() {
         return Err(SearchError::Exhausted { expanded: 0 });
     }
-    let path = |closed: &[(S::State, u32)], edges: &[Edge], mut edge: u32| {
+    let path = |closed: &[Closed<S::State, S::Prepared>], edges: &[Edge], mut edge: u32| {
         let mut moves = Vec::new();
         while edge != u32::MAX {
             let e = &edges[edge as usize];
             moves.push(e.mv);
-            edge = closed[e.from as usize].1;
+            edge = closed[e.from as usize].via;
         }
         moves.reverse();
         moves
@@ -415,9 +415,10 @@ fn astar_lazy<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) 
             check_budget(&limits, closed.len(), edges.len())?;
             let id = closed.len() as u32;
             index.insert(state.clone(), id);
+            let prep = space.prepare(&state);
             succ.clear();
-            space.successors(&state, &mut succ);
-            closed.push((state, via));
+            space.candidates(&state, &prep, &mut succ);
+            closed.push(Closed { state, prep, via });
             for (mv, next) in succ.drain(..) {
                 if index.contains_key(&next) {
                     continue;
@@ -431,9 +432,9 @@ fn astar_lazy<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) 
             return Err(SearchError::Exhausted { expanded: closed.len() });
         };
         let edge = &edges[e as usize];
-        let from = &closed[edge.from as usize].0;
-        let next = space.successor(from, edge.mv);
-        if index.contains_key(&next) || !space.edge_ok(from, edge.mv, &next) {
+        let from = &closed[edge.from as usize];
+        let next = space.successor(&from.state, &from.prep, edge.mv);
+        if index.contains_key(&next) || !space.edge_ok(&from.state, &from.prep, edge.mv) {
             continue;
         }
         if space.is_goal(&next) {
@@ -547,11 +548,8 @@ mod tests {
         impl SearchSpace for Lazy<'_> {
             type State = Config;
             fn successors(&self, s: &Config, out: &mut Vec<(Move, Config)>) {
-                for &mv in &self.0.moves {
-                    let mut next = s.clone();
-                    mv.apply(&mut next, self.0.problem.steps());
-                    out.push((mv, next));
-                }
+                self.0.successors(s, out);
+                out.retain(|(mv, next)| Forbid.move_ok(s, *mv, next));
             }
             fn heuristic(&self, s: &Config) -> Option<u32> {
                 self.0.heuristic(s)
@@ -559,18 +557,28 @@ mod tests {
             fn is_goal(&self, s: &Config) -> bool {
                 self.0.is_goal(s)
             }
-            fn lazy(&self) -> bool {
-                true
+        }
+        impl LazySpace for Lazy<'_> {
+            type Prepared = ();
+            fn prepare(&self, _: &Config) {}
+            fn candidates(&self, s: &Config, _: &(), out: &mut Vec<(Move, Config)>) {
+                self.0.successors(s, out);
             }
-            fn edge_ok(&self, from: &Config, mv: Move, to: &Config) -> bool {
-                Forbid.move_ok(from, mv, to)
+            fn successor(&self, s: &Config, _: &(), mv: Move) -> Config {
+                let mut next = s.clone();
+                mv.apply(&mut next, self.0.problem.steps());
+                next
+            }
+            fn edge_ok(&self, from: &Config, _: &(), mv: Move) -> bool {
+                let to = self.successor(from, &(), mv);
+                Forbid.move_ok(from, mv, &to)
             }
         }
         for (init, goal) in [([0, 0, 0], [3, 1, 2]), ([1, 2, 3], [0, 0, 0]), ([2, 0, 1], [2, 3, 3])] {
             let p = Problem::from_degrees(90, &init.map(|a| a * 90), &goal.map(|a| Some(a * 90))).unwrap();
             for mode in Mode::ALL {
                 let eager = plan(&p, mode, Heuristic::Exact, &Forbid, SearchLimits::default()).map(|f| f.moves.len());
-                let lazy = astar(
+                let lazy = astar_lazy(
                     &Lazy(AngleSpace::new(&p, mode, Heuristic::Exact, &Unconstrained)),
                     p.initial.clone(),
                     SearchLimits::default(),

@@ -74,7 +74,6 @@ fn walk(space: &GeoSpace, from: &GeoState, steps: usize, rng: &mut Rng) -> GeoSt
     for _ in 0..steps {
         succ.clear();
         space.successors(&s, &mut succ);
-        succ.retain(|(mv, next)| space.edge_ok(&s, *mv, next));
         if succ.is_empty() {
             break;
         }
