@@ -25,7 +25,7 @@
 //! Pure: the shell feeds it frames and sends the stop.
 
 use artic_solver::model::{Deg, Side};
-use artic_solver::perception::{yaw_deg, Tag};
+use artic_solver::perception::Tag;
 use artic_solver::plan::Action;
 
 /// Angle in (−180, 180].
@@ -225,7 +225,7 @@ impl Monitor {
         let mut yaws = vec![None; self.before.len()];
         for t in tags {
             if let Some(slot) = yaws.get_mut(usize::from(t.link).wrapping_sub(1)) {
-                *slot = Some(yaw_deg(t.orientation));
+                *slot = Some(t.yaw_deg());
             }
         }
         let Some(yaws) = yaws.into_iter().collect::<Option<Vec<f64>>>() else {

@@ -18,7 +18,7 @@
 
 use artic_solver::geometry::ObjectModel;
 use artic_solver::model::Deg;
-use artic_solver::perception::{flat_quaternion, perceive, yaw_deg, Debouncer, MissingTags, Tag, Tolerances};
+use artic_solver::perception::{perceive, Debouncer, MissingTags, Tag, Tolerances};
 
 use super::machine::{Config, Event};
 
@@ -117,8 +117,9 @@ impl Perceiver {
                 }
                 for t in tags {
                     if let Some(s) = self.run_sum.get_mut(usize::from(t.link).wrapping_sub(1)) {
-                        let yaw = yaw_deg(t.orientation).to_radians();
-                        let add = [t.position[0], t.position[1], t.position[2], yaw.cos(), yaw.sin()];
+                        let yaw = t.yaw_deg().to_radians();
+                        let p = t.position();
+                        let add = [p[0], p[1], p[2], yaw.cos(), yaw.sin()];
                         for (a, b) in s.iter_mut().zip(add) {
                             *a += b;
                         }
@@ -134,10 +135,12 @@ impl Perceiver {
                     .run_sum
                     .iter()
                     .enumerate()
-                    .map(|(i, s)| Tag {
-                        link: i as u16 + 1,
-                        position: [s[0] / n, s[1] / n, s[2] / n],
-                        orientation: flat_quaternion(s[4].atan2(s[3]).to_degrees()),
+                    .map(|(i, s)| {
+                        Tag::flat(
+                            i as u16 + 1,
+                            [s[0] / n, s[1] / n, s[2] / n],
+                            s[4].atan2(s[3]).to_degrees(),
+                        )
                     })
                     .collect();
                 let p = &self.params;
@@ -246,9 +249,10 @@ mod tests {
         // The whole object seen 3 mm, 0 and −1.5 mm along y in three frames (tag noise).
         let shifted = |dy: f64| -> Vec<Tag> {
             tags.iter()
-                .map(|t| Tag {
-                    position: [t.position[0], t.position[1] + dy, t.position[2]],
-                    ..*t
+                .map(|t| {
+                    let mut t = *t;
+                    t.pose.translation.y += dy;
+                    t
                 })
                 .collect()
         };

@@ -17,7 +17,7 @@ use artic_protocol::protocol::{
 use artic_runtime::bus::Bus;
 use artic_runtime::settings::Loaded;
 use artic_runtime::shutdown;
-use artic_solver::perception::{flat_quaternion, yaw_deg};
+use artic_solver::perception::{flat_rotation, xyzw};
 use artic_solver::rng::Rng;
 
 use crate::scenario::{Intervention, Scenario};
@@ -226,7 +226,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
             }
             !due
         });
-        let tags = world.tags();
+        let tags = world.perception_tags();
         let now = proto::monotonic_ns();
         // Fault injection: a frozen camera repeats its last frame, timestamps and all.
         let frozen = opts
@@ -263,19 +263,20 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                 .drop_tag_every
                 .filter(|&n| n > 0 && (sequence + 1).is_multiple_of(n))
                 .map(|n| ((sequence + 1) / n) as usize % tags.len());
-            for (i, (slot, (pos, q))) in f.tags.iter_mut().zip(&tags).enumerate() {
+            for (i, (slot, tag)) in f.tags.iter_mut().zip(&tags).enumerate() {
                 slot.link = i as u16 + 1;
                 let missing = dropped == Some(i) || hidden.contains(&i) || rng.uniform() < p_missing;
                 slot.valid = if missing { TAG_MISSING } else { TAG_VALID };
                 if missing && !opts.truth {
                     continue;
                 }
+                let pos = tag.position();
                 slot.position = [
                     pos[0] + rng.gaussian(pos_sigma),
                     pos[1] + rng.gaussian(pos_sigma),
                     pos[2],
                 ];
-                slot.orientation = flat_quaternion(yaw_deg(*q) + rng.gaussian(yaw_sigma));
+                slot.orientation = xyzw(&flat_rotation(tag.yaw_deg() + rng.gaussian(yaw_sigma)));
             }
             sent = Some(*f);
         })?;

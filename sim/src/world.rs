@@ -7,7 +7,7 @@
 
 use artic_solver::geometry::{check_placed, Cell, GeometryViolation, ObjectModel, P2};
 use artic_solver::model::Side;
-use artic_solver::perception::{flat_quaternion, Tag};
+use artic_solver::perception::Tag;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct World {
@@ -30,14 +30,7 @@ impl World {
 
     /// The joint points p(0..=n).
     pub fn joints(&self) -> Vec<P2> {
-        let mut p = self.base;
-        let mut out = vec![p];
-        for (&len, &a) in self.object.lengths.iter().zip(&self.angles) {
-            let (s, c) = a.to_radians().sin_cos();
-            p = [p[0] + len * c, p[1] + len * s];
-            out.push(p);
-        }
-        out
+        artic_solver::geometry::joint_points(&self.object, self.base, &self.angles)
     }
 
     /// Rotates as the arm turning `link` on `side` by `delta_deg` would.
@@ -59,31 +52,17 @@ impl World {
         }
     }
 
-    /// The ideal tags as perception reads them (link numbers from 1).
+    /// The ideal tags, as perception reads them (link numbers from 1): each at
+    /// its link's centre, at axis height, lying flat along the link.
     pub fn perception_tags(&self) -> Vec<Tag> {
-        self.tags()
-            .into_iter()
-            .enumerate()
-            .map(|(i, (position, orientation))| Tag {
-                link: i as u16 + 1,
-                position,
-                orientation,
-            })
-            .collect()
-    }
-
-    /// The ideal tag pose of each link: (centre at axis height, flat quaternion).
-    pub fn tags(&self) -> Vec<([f64; 3], [f64; 4])> {
         let j = self.joints();
         let z = self.object.thickness / 2.0;
         self.angles
             .iter()
             .enumerate()
             .map(|(i, &a)| {
-                (
-                    [(j[i][0] + j[i + 1][0]) / 2.0, (j[i][1] + j[i + 1][1]) / 2.0, z],
-                    flat_quaternion(a),
-                )
+                let centre = [(j[i][0] + j[i + 1][0]) / 2.0, (j[i][1] + j[i + 1][1]) / 2.0, z];
+                Tag::flat(i as u16 + 1, centre, a)
             })
             .collect()
     }

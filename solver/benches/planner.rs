@@ -9,7 +9,7 @@ use std::path::Path;
 use artic_solver::geometry::{Cell, ObjectModel};
 use artic_solver::model::{Mode, Problem};
 use artic_solver::motion::{self, GeoSpace};
-use artic_solver::perception::{flat_quaternion, perceive, Tag, Tolerances};
+use artic_solver::perception::{perceive, Tag, Tolerances};
 use artic_solver::rng::Rng;
 use artic_solver::search::{self, Heuristic, SearchLimits};
 use artic_solver::{consistency, exact, parse};
@@ -95,14 +95,13 @@ fn perception(c: &mut Criterion) {
     let tags: Vec<Tag> = angles
         .iter()
         .enumerate()
-        .map(|(i, &a)| Tag {
-            link: i as u16 + 1,
-            position: [
+        .map(|(i, &a)| {
+            let centre = [
                 (pts[i][0] + pts[i + 1][0]) / 2.0,
                 (pts[i][1] + pts[i + 1][1]) / 2.0,
                 0.015,
-            ],
-            orientation: flat_quaternion(a),
+            ];
+            Tag::flat(i as u16 + 1, centre, a)
         })
         .collect();
     let tol = Tolerances::default();

@@ -19,6 +19,7 @@
 //! contact events); the property tests hold the two against each other. The
 //! tolerances live in [`tol`] and nowhere else. This module must never plan.
 
+use nalgebra::{Point2, UnitComplex, Vector2};
 use serde::{Deserialize, Serialize};
 
 /// An articulated object: per-link lengths and a common thickness (metres).
@@ -238,8 +239,8 @@ pub fn joint_points<A: Copy + Into<f64>>(object: &ObjectModel, base: P2, angles_
     let mut p = base;
     pts.push(p);
     for (&len, &a) in object.lengths.iter().zip(angles_deg) {
-        let t = a.into().to_radians();
-        p = [p[0] + len * t.cos(), p[1] + len * t.sin()];
+        let along = UnitComplex::new(a.into().to_radians()) * Vector2::new(len, 0.0);
+        p = (Point2::from(p) + along).into();
         pts.push(p);
     }
     pts
@@ -687,8 +688,8 @@ pub fn rotate_point(p: P2, pivot: P2, phi: f64) -> P2 {
 
 /// [`rotate_point`] by the angle whose (sin, cos) is given.
 pub fn rotate_by(p: P2, pivot: P2, (s, c): (f64, f64)) -> P2 {
-    let d = [p[0] - pivot[0], p[1] - pivot[1]];
-    [pivot[0] + c * d[0] - s * d[1], pivot[1] + s * d[0] + c * d[1]]
+    let pivot = Point2::from(pivot);
+    (pivot + UnitComplex::from_cos_sin_unchecked(c, s) * (Point2::from(p) - pivot)).into()
 }
 
 /// The validator's check of one rotation (rules 2 and 3 of docs/geometry.md):

@@ -24,20 +24,61 @@
 //! above the table top), its x axis along the link from its first joint to its
 //! second. The absolute link angle of the knowledge base is the tag's yaw.
 //!
-//! Pure functions on plain numbers: messages are validated (finite numbers, unit
-//! quaternions, known and distinct links) by the IPC layer before they get here.
+//! Poses are nalgebra's (`Isometry3`, `UnitQuaternion`, `Point3`); the wire's
+//! plain numbers are converted at the protocol boundary ([`Tag::from_xyzw`],
+//! [`Tag::xyzw`]), after the IPC layer has validated them (finite numbers, unit
+//! quaternions, known and distinct links).
 
 use std::fmt;
+
+use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 
 use crate::angle::Deg;
 use crate::geometry::{ObjectModel, P2};
 
-/// One observed tag: link id (1-based), centre (m) and unit quaternion x, y, z, w.
+/// One observed tag: link id (1-based) and its pose in the table frame (its
+/// centre, metres, and its orientation).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Tag {
     pub link: u16,
-    pub position: [f64; 3],
-    pub orientation: [f64; 4],
+    pub pose: Isometry3<f64>,
+}
+
+impl Tag {
+    /// A tag lying flat at `position` with its x axis at `yaw_deg` (counter-clockwise from the table's +x).
+    pub fn flat(link: u16, position: [f64; 3], yaw_deg: f64) -> Self {
+        Self {
+            link,
+            pose: Isometry3::from_parts(Translation3::from(position), flat_rotation(yaw_deg)),
+        }
+    }
+
+    /// From the wire's numbers: a position and a quaternion in (x, y, z, w)
+    /// order, normalised here (the IPC layer has checked its norm).
+    pub fn from_xyzw(link: u16, position: [f64; 3], [x, y, z, w]: [f64; 4]) -> Self {
+        Self {
+            link,
+            pose: Isometry3::from_parts(
+                Translation3::from(position),
+                UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z)),
+            ),
+        }
+    }
+
+    /// The centre, metres.
+    pub fn position(&self) -> [f64; 3] {
+        self.pose.translation.vector.into()
+    }
+
+    /// The orientation in the wire's (x, y, z, w) order.
+    pub fn xyzw(&self) -> [f64; 4] {
+        xyzw(&self.pose.rotation)
+    }
+
+    /// [`yaw_deg`] of the tag's orientation.
+    pub fn yaw_deg(&self) -> f64 {
+        yaw_deg(&self.pose.rotation)
+    }
 }
 
 /// How far a frame may be from the ideal discrete state and still count as it.
@@ -157,24 +198,26 @@ impl fmt::Display for NotDiscrete {
     }
 }
 
-/// Yaw of a unit quaternion (x, y, z, w), degrees in [0, 360).
-pub fn yaw_deg(q: [f64; 4]) -> f64 {
-    let [x, y, z, w] = q;
-    let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
-    yaw.to_degrees().rem_euclid(360.0)
+/// Yaw of an orientation: the direction of its x axis seen from above,
+/// counter-clockwise from the table's +x, degrees in [0, 360).
+pub fn yaw_deg(q: &UnitQuaternion<f64>) -> f64 {
+    let x = q * Vector3::x();
+    x.y.atan2(x.x).to_degrees().rem_euclid(360.0)
 }
 
-/// Angle between a unit quaternion's z axis and the world z axis, degrees.
-pub fn tilt_deg(q: [f64; 4]) -> f64 {
-    let [x, y, _, _] = q;
-    let zz = 1.0 - 2.0 * (x * x + y * y);
-    zz.clamp(-1.0, 1.0).acos().to_degrees()
+/// Angle between an orientation's z axis and the table's normal, degrees.
+pub fn tilt_deg(q: &UnitQuaternion<f64>) -> f64 {
+    (q * Vector3::z()).z.clamp(-1.0, 1.0).acos().to_degrees()
 }
 
-/// The quaternion of a tag lying flat with the given yaw (degrees).
-pub fn flat_quaternion(yaw_deg: f64) -> [f64; 4] {
-    let h = yaw_deg.to_radians() / 2.0;
-    [0.0, 0.0, h.sin(), h.cos()]
+/// An orientation in the wire's (x, y, z, w) order.
+pub fn xyzw(q: &UnitQuaternion<f64>) -> [f64; 4] {
+    q.coords.into()
+}
+
+/// The orientation of a tag lying flat with the given yaw (degrees).
+pub fn flat_rotation(yaw_deg: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw_deg.to_radians())
 }
 
 /// Reads one frame as a discrete state of `object` at `granularity` degrees.
@@ -197,15 +240,15 @@ pub fn perceive(
     for (i, slot) in by_link.iter().enumerate() {
         let link = i as u16 + 1;
         let t = slot.ok_or(NotDiscrete::Missing { link })?;
-        let tilt = tilt_deg(t.orientation);
+        let tilt = tilt_deg(&t.pose.rotation);
         if tilt > tol.tilt_deg {
             return Err(NotDiscrete::OutOfPlane { link, tilt_deg: tilt });
         }
-        let height = t.position[2] - object.thickness / 2.0;
+        let height = t.pose.translation.z - object.thickness / 2.0;
         if height.abs() > tol.height_m {
             return Err(NotDiscrete::OffTable { link, height_m: height });
         }
-        yaws_deg.push(yaw_deg(t.orientation));
+        yaws_deg.push(t.yaw_deg());
     }
     // The grid angle nearest to `x` degrees and the error, when within the tolerance.
     let snap = |x: f64| {
@@ -245,16 +288,21 @@ pub fn perceive(
             out
         }
     };
-    let yaws: Vec<f64> = yaws_deg.iter().map(|y| y.to_radians()).collect();
-    // Joint points from the measured poses: each link's two ends.
+    // Joint points from the measured poses: each link's two ends, half its
+    // length either side of its tag along the tag's yaw (the link lies flat: a
+    // tilt within the tolerance is the tag's noise).
     let ends: Vec<(P2, P2)> = by_link
         .iter()
-        .zip(&yaws)
+        .zip(&yaws_deg)
         .zip(&object.lengths)
         .map(|((t, &yaw), &len)| {
-            let p = t.expect("every link checked above").position;
-            let d = [yaw.cos() * len / 2.0, yaw.sin() * len / 2.0];
-            ([p[0] - d[0], p[1] - d[1]], [p[0] + d[0], p[1] + d[1]])
+            let t = t.expect("every link checked above");
+            let link = Isometry3::from_parts(t.pose.translation, flat_rotation(yaw));
+            let end = |x: f64| {
+                let p = link * Point3::new(x, 0.0, 0.0);
+                [p.x, p.y]
+            };
+            (end(-len / 2.0), end(len / 2.0))
         })
         .collect();
     for (i, w) in ends.windows(2).enumerate() {
@@ -419,13 +467,53 @@ mod tests {
             let (s, c) = y.to_radians().sin_cos();
             let q = p;
             p = [p[0] + len * c, p[1] + len * s];
-            out.push(Tag {
-                link: i as u16 + 1,
-                position: [(q[0] + p[0]) / 2.0, (q[1] + p[1]) / 2.0, obj.thickness / 2.0],
-                orientation: flat_quaternion(y),
-            });
+            // A turn of y about z, written out (x, y, z, w).
+            let h = y.to_radians() / 2.0;
+            out.push(Tag::from_xyzw(
+                i as u16 + 1,
+                [(q[0] + p[0]) / 2.0, (q[1] + p[1]) / 2.0, obj.thickness / 2.0],
+                [0.0, 0.0, h.sin(), h.cos()],
+            ));
         }
         out
+    }
+
+    #[test]
+    fn yaw_tilt_and_the_wire_order_match_the_written_out_formulas() {
+        // Oracle: the ZYX yaw and the z axis's z component of a unit quaternion
+        // (x, y, z, w), written out; random orientations, tilted ones included.
+        let mut rng = crate::rng::Rng::new(11);
+        for _ in 0..2000 {
+            let raw = [0; 4].map(|_| rng.gaussian(1.0));
+            let norm = raw.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let [x, y, z, w] = raw.map(|v| v / norm);
+            let t = Tag::from_xyzw(1, [0.1, -0.2, 0.3], raw);
+            let want_yaw = (2.0 * (w * z + x * y))
+                .atan2(1.0 - 2.0 * (y * y + z * z))
+                .to_degrees()
+                .rem_euclid(360.0);
+            let d = (t.yaw_deg() - want_yaw).abs();
+            assert!(d.min(360.0 - d) < 1e-9, "yaw {} vs {want_yaw}", t.yaw_deg());
+            let want_tilt = (1.0 - 2.0 * (x * x + y * y)).clamp(-1.0, 1.0).acos().to_degrees();
+            assert!(
+                (tilt_deg(&t.pose.rotation) - want_tilt).abs() < 1e-5,
+                "acos is steep near 0: 1e-16 in z is 1e-6°"
+            );
+            // The wire order round-trips (up to the quaternion's sign).
+            let back = t.xyzw();
+            let same = back.iter().zip([x, y, z, w]).all(|(a, b)| (a - b).abs() < 1e-12);
+            let negated = back.iter().zip([x, y, z, w]).all(|(a, b)| (a + b).abs() < 1e-12);
+            assert!(same || negated, "{back:?} vs {:?}", [x, y, z, w]);
+            assert_eq!(t.position(), [0.1, -0.2, 0.3]);
+        }
+        // A flat tag: no tilt, its yaw, and (0, 0, sin(yaw/2), cos(yaw/2)).
+        for yaw in [0.0, 37.5, 90.0, 181.0, 359.9] {
+            let t = Tag::flat(2, [0.0; 3], yaw);
+            assert!((t.yaw_deg() - yaw).abs() < 1e-9 && tilt_deg(&t.pose.rotation) < 1e-5);
+            let h = f64::to_radians(yaw) / 2.0;
+            let q = t.xyzw();
+            assert!(q[0] == 0.0 && q[1] == 0.0 && (q[2] - h.sin()).abs() < 1e-15 && (q[3] - h.cos()).abs() < 1e-15);
+        }
     }
 
     #[test]
@@ -460,21 +548,21 @@ mod tests {
 
         let mut tilted = good.clone();
         let h = 20f64.to_radians() / 2.0;
-        tilted[2].orientation = [h.sin(), 0.0, 0.0, h.cos()];
+        tilted[2] = Tag::from_xyzw(3, tilted[2].position(), [h.sin(), 0.0, 0.0, h.cos()]);
         assert!(matches!(
             perceive(&tilted, &obj, 90, &tol),
             Err(NotDiscrete::OutOfPlane { link: 3, .. })
         ));
 
         let mut lifted = good.clone();
-        lifted[1].position[2] += 0.1;
+        lifted[1].pose.translation.z += 0.1;
         assert!(matches!(
             perceive(&lifted, &obj, 90, &tol),
             Err(NotDiscrete::OffTable { link: 2, .. })
         ));
 
         let mut apart = good.clone();
-        apart[2].position[0] += 0.1;
+        apart[2].pose.translation.x += 0.1;
         assert!(matches!(
             perceive(&apart, &obj, 90, &tol),
             Err(NotDiscrete::Disconnected { link: 2, .. })

@@ -464,7 +464,7 @@ fn a_held_motion_stands_still_and_resumes_to_the_end() {
             poses.wait(Duration::from_millis(20)).unwrap();
             while let Some(f) = poses.receive().unwrap() {
                 let tags = check::frame(&f, &FrameLimits::new(5), monotonic_ns()).unwrap();
-                out.push(artic_solver::perception::yaw_deg(tags[3].orientation).rem_euclid(360.0));
+                out.push(tags[3].yaw_deg());
             }
         }
         out

@@ -236,11 +236,12 @@ pub fn frame(
         if (norm - 1.0).abs() > limits.quaternion_tolerance {
             return Err(Reject::Quaternion { index, norm });
         }
-        out.push(artic_solver::perception::Tag {
-            link: t.link,
-            position: t.position,
-            orientation: t.orientation.map(|x| x / norm),
-        });
+        // Normalised by the conversion.
+        out.push(artic_solver::perception::Tag::from_xyzw(
+            t.link,
+            t.position,
+            t.orientation,
+        ));
     }
     Ok(out)
 }
@@ -444,7 +445,7 @@ pub fn supervisor_status(s: &SupervisorStatus) -> Result<(), Reject> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use artic_solver::perception::flat_quaternion;
+    use artic_solver::perception::{flat_rotation, xyzw};
     use proptest::prelude::*;
 
     const NOW: u64 = 10_000_000_000;
@@ -462,7 +463,7 @@ mod tests {
                 link: i as u16 + 1,
                 valid: TAG_VALID,
                 position: [0.1 * i as f64, 0.0, 0.015],
-                orientation: flat_quaternion(0.0),
+                orientation: xyzw(&flat_rotation(0.0)),
                 ..Default::default()
             };
         }

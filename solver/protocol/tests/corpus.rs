@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 
 use artic_protocol::check::{frame, FrameLimits, RejectKind};
 use artic_protocol::protocol::{TagPose, TagPoseFrame, MAX_LINKS, TAG_MISSING, TAG_VALID};
-use artic_solver::perception::flat_quaternion;
+use artic_solver::perception::{flat_rotation, xyzw};
 use artic_solver::rng::Rng;
 use proptest::prelude::*;
 
@@ -37,7 +37,7 @@ fn good() -> TagPoseFrame {
             link: i as u16 + 1,
             valid: TAG_VALID,
             position: [0.6 + 0.2 * i as f64, 0.3, 0.015],
-            orientation: flat_quaternion(90.0 * i as f64),
+            orientation: xyzw(&flat_rotation(90.0 * i as f64)),
             ..Default::default()
         };
     }
@@ -81,8 +81,8 @@ fn accepted_invariants(f: &TagPoseFrame, tags: &[artic_solver::perception::Tag])
         return Err(format!("links {links:?}"));
     }
     for t in tags {
-        let norm = t.orientation.iter().map(|x| x * x).sum::<f64>().sqrt();
-        if !t.position.iter().all(|x| x.is_finite()) || (norm - 1.0).abs() > 1e-9 {
+        let norm = t.xyzw().iter().map(|x| x * x).sum::<f64>().sqrt();
+        if !t.position().iter().all(|x| x.is_finite()) || (norm - 1.0).abs() > 1e-9 {
             return Err(format!("tag {:?}", t));
         }
     }
