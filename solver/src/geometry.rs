@@ -683,13 +683,17 @@ pub fn arms_problem(
 
 /// `p` rotated by `phi` radians about `pivot`.
 pub fn rotate_point(p: P2, pivot: P2, phi: f64) -> P2 {
-    rotate_by(p, pivot, phi.sin_cos())
+    rotate_about(p, pivot, UnitComplex::new(phi))
 }
 
 /// [`rotate_point`] by the angle whose (sin, cos) is given.
 pub fn rotate_by(p: P2, pivot: P2, (s, c): (f64, f64)) -> P2 {
+    rotate_about(p, pivot, UnitComplex::from_cos_sin_unchecked(c, s))
+}
+
+fn rotate_about(p: P2, pivot: P2, r: UnitComplex<f64>) -> P2 {
     let pivot = Point2::from(pivot);
-    (pivot + UnitComplex::from_cos_sin_unchecked(c, s) * (Point2::from(p) - pivot)).into()
+    (pivot + r * (Point2::from(p) - pivot)).into()
 }
 
 /// The validator's check of one rotation (rules 2 and 3 of docs/geometry.md):

@@ -210,6 +210,11 @@ pub fn tilt_deg(q: &UnitQuaternion<f64>) -> f64 {
     (q * Vector3::z()).z.clamp(-1.0, 1.0).acos().to_degrees()
 }
 
+/// The norm of a quaternion in the wire's (x, y, z, w) order (1 for an orientation).
+pub fn norm_xyzw([x, y, z, w]: [f64; 4]) -> f64 {
+    Quaternion::new(w, x, y, z).norm()
+}
+
 /// An orientation in the wire's (x, y, z, w) order.
 pub fn xyzw(q: &UnitQuaternion<f64>) -> [f64; 4] {
     q.coords.into()

@@ -232,7 +232,7 @@ pub fn frame(
         }
         finite(|| format!("tags[{index}].position"), &t.position)?;
         finite(|| format!("tags[{index}].orientation"), &t.orientation)?;
-        let norm = t.orientation.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let norm = artic_solver::perception::norm_xyzw(t.orientation);
         if (norm - 1.0).abs() > limits.quaternion_tolerance {
             return Err(Reject::Quaternion { index, norm });
         }
