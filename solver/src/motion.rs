@@ -309,36 +309,42 @@ impl Arc {
 
 /// The smallest margin (docs/geometry.md) of the corners over their arcs.
 fn swept_margin(cell: &Cell, corners: &[P2], pivot: P2, delta: f64) -> f64 {
-    // Per corner: its x and y at both ends of the arc, or the circle's extreme
-    // where the arc passes the direction of a table side (0, π/2, π, −π/2).
-    let (sin, cos) = delta.sin_cos();
+    let trig = delta.sin_cos();
+    corners.iter().fold(f64::MAX, |m, &c| {
+        let (lo, hi) = swept_box(c, pivot, delta, trig);
+        m.min(box_margin(cell, lo, hi))
+    })
+}
+
+/// The axis-aligned box of corner `c`'s arc about `pivot` turning by `delta`
+/// (`trig` its sin and cos): the arc's ends, grown to the circle's extreme
+/// where the arc passes the direction of a table side (0, π/2, π, −π/2).
+fn swept_box(c: P2, pivot: P2, delta: f64, trig: (f64, f64)) -> (P2, P2) {
     let axes = [
         0.0,
         std::f64::consts::FRAC_PI_2,
         std::f64::consts::PI,
         -std::f64::consts::FRAC_PI_2,
     ];
-    corners.iter().fold(f64::MAX, |m, &c| {
-        let d = [c[0] - pivot[0], c[1] - pivot[1]];
-        let end = crate::geometry::rotate_by(c, pivot, (sin, cos));
-        let (mut lo, mut hi) = (
-            [c[0].min(end[0]), c[1].min(end[1])],
-            [c[0].max(end[0]), c[1].max(end[1])],
-        );
-        let r = d[0].hypot(d[1]);
-        let a0 = d[1].atan2(d[0]);
-        for (i, beta) in axes.into_iter().enumerate() {
-            if passes(a0, delta, beta) {
-                match i {
-                    0 => hi[0] = pivot[0] + r,
-                    1 => hi[1] = pivot[1] + r,
-                    2 => lo[0] = pivot[0] - r,
-                    _ => lo[1] = pivot[1] - r,
-                }
+    let d = [c[0] - pivot[0], c[1] - pivot[1]];
+    let end = crate::geometry::rotate_by(c, pivot, trig);
+    let (mut lo, mut hi) = (
+        [c[0].min(end[0]), c[1].min(end[1])],
+        [c[0].max(end[0]), c[1].max(end[1])],
+    );
+    let r = d[0].hypot(d[1]);
+    let a0 = d[1].atan2(d[0]);
+    for (i, beta) in axes.into_iter().enumerate() {
+        if passes(a0, delta, beta) {
+            match i {
+                0 => hi[0] = pivot[0] + r,
+                1 => hi[1] = pivot[1] + r,
+                2 => lo[0] = pivot[0] - r,
+                _ => lo[1] = pivot[1] - r,
             }
         }
-        m.min(box_margin(cell, lo, hi))
-    })
+    }
+    (lo, hi)
 }
 
 /// The margin of the axis-aligned box `lo`–`hi`: how far inside the table it lies.
@@ -617,18 +623,8 @@ impl<'a> GeoSpace<'a> {
         if self.ends_off_table(pl, mv, turn) {
             return None;
         }
-        // Rule 1: the fold at the turned joint must not pass through the limit.
-        let (a, b) = (mv.joint(), mv.joint() + 1);
-        if a >= 1 && b <= n {
-            let rel = pl.theta[b - 1] - pl.theta[a - 1];
-            let signed = match (turn.full, mv.side) {
-                (true, _) => f64::from(mv.joint_change()) * f64::from(self.problem.granularity).to_radians(),
-                (false, Side::Forward) => delta,
-                (false, Side::Backward) => -delta,
-            };
-            if !fold_path_ok(rel, signed, self.cell.max_fold_deg) {
-                return None;
-            }
+        if !self.fold_ok(pl, mv, turn) {
+            return None;
         }
         // Rule 2 when it is known for this shape (a hash lookup): the same shape
         // and move sweep alike anywhere.
@@ -653,16 +649,43 @@ impl<'a> GeoSpace<'a> {
         if !keeps_margin(self.cell, moving, pivot, delta, pl.required - tol::NUM) {
             return None;
         }
-        // Rule 2, computed once per shape and move.
-        let clear = cached.unwrap_or_else(|| {
+        self.sweep_clear_once(key, cached, pl, mv, pivot, delta).then_some(ex)
+    }
+
+    /// Rule 1: the fold at the turned joint does not pass through the limit.
+    fn fold_ok(&self, pl: &Placed, mv: Move, turn: Turn) -> bool {
+        let (a, b) = (mv.joint(), mv.joint() + 1);
+        if a == 0 || b > pl.theta.len() {
+            return true;
+        }
+        let rel = pl.theta[b - 1] - pl.theta[a - 1];
+        let signed = match (turn.full, mv.side) {
+            (true, _) => f64::from(mv.joint_change()) * f64::from(self.problem.granularity).to_radians(),
+            (false, Side::Forward) => turn.delta,
+            (false, Side::Backward) => -turn.delta,
+        };
+        fold_path_ok(rel, signed, self.cell.max_fold_deg)
+    }
+
+    /// Rule 2 of `mv` from `pl` (of shape `key`): `cached` when known, else
+    /// computed by [`Self::sweep_clear`] and cached (once per shape and move).
+    fn sweep_clear_once(
+        &self,
+        key: Option<u128>,
+        cached: Option<bool>,
+        pl: &Placed,
+        mv: Move,
+        pivot: P2,
+        delta: f64,
+    ) -> bool {
+        cached.unwrap_or_else(|| {
             let clear = self.sweep_clear(pl, mv, pivot, delta);
             let mut sweeps = self.sweeps.borrow_mut();
             if let Some(key) = key.filter(|_| sweeps.len() < MAX_CACHED) {
                 sweeps.insert((key, mv), clear);
             }
             clear
-        });
-        clear.then_some(ex)
+        })
     }
 
     /// Rule 5: the first assignment (hold left, turn right), then (hold right,
@@ -681,15 +704,7 @@ impl<'a> GeoSpace<'a> {
             }
             if let Some(h) = hold {
                 let a = arm(hold_arm);
-                if dist(h, a.base) > a.reach + tol::NUM || !arc.apart(h, self.cell.min_gripper_spacing - tol::NUM) {
-                    continue;
-                }
-                // The left gripper's y ≥ the right gripper's y − NUM all along the arc.
-                let crossed = match turn_arm {
-                    ArmSide::Right => !arc.below([0.0, 1.0], h[1] + tol::NUM),
-                    ArmSide::Left => !arc.below([0.0, -1.0], -h[1] + tol::NUM),
-                };
-                if crossed {
+                if dist(h, a.base) > a.reach + tol::NUM || !self.grippers_ok(&arc, h, turn_arm, tol::NUM) {
                     continue;
                 }
             }
@@ -702,6 +717,18 @@ impl<'a> GeoSpace<'a> {
             });
         }
         None
+    }
+
+    /// Rule 5 without the arms' reach: the turning grasp on `arc` stays
+    /// `min_gripper_spacing` from the holding grasp `h` and, turned by
+    /// `turn_arm`, does not cross it (the left gripper's y ≥ the right
+    /// gripper's y) — each with `slack`.
+    fn grippers_ok(&self, arc: &Arc, h: P2, turn_arm: ArmSide, slack: f64) -> bool {
+        arc.apart(h, self.cell.min_gripper_spacing - slack)
+            && match turn_arm {
+                ArmSide::Right => arc.below([0.0, 1.0], h[1] + slack),
+                ArmSide::Left => arc.below([0.0, -1.0], -h[1] + slack),
+            }
     }
 
     /// The state after `mv` (backward moves keep p(J) and move the base);
@@ -834,8 +861,24 @@ impl SearchSpace for GeoSpace<'_> {
     }
 }
 
+/// A state's identity in the search ([`LazySpace::key`]): on the grid, its
+/// packed angles and base cell; any other state, itself.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub enum GeoKey {
+    Grid(u128, [i64; 2]),
+    Any(GeoState),
+}
+
 impl LazySpace for GeoSpace<'_> {
     type Prepared = Placed;
+    type Key = GeoKey;
+
+    fn key(&self, s: &GeoState) -> GeoKey {
+        match self.angles_key(&s.angles.steps) {
+            Some(k) if s.angles.on_grid() && !s.angles.prefix => GeoKey::Grid(k, s.cell),
+            _ => GeoKey::Any(s.clone()),
+        }
+    }
 
     fn prepare(&self, s: &GeoState) -> Placed {
         self.place(&s.angles, s.base())
@@ -876,6 +919,7 @@ pub fn plan(space: &GeoSpace, base: P2, limits: SearchLimits) -> Result<Vec<(Mov
         return Err(SearchError::StartRejected);
     }
     let found = search::astar_lazy(space, start.clone(), limits)?;
+
     let executions = space
         .executions(&start, &found.moves)
         .expect("every move A* kept is executable");

@@ -48,6 +48,10 @@ pub trait LazySpace: SearchSpace {
     /// computed once by [`LazySpace::prepare`] when it is expanded and kept
     /// with it.
     type Prepared;
+    /// What duplicate detection hashes: equal exactly when the states are equal
+    /// (a compact form of the state, say).
+    type Key: Eq + Hash;
+    fn key(&self, s: &Self::State) -> Self::Key;
     fn prepare(&self, s: &Self::State) -> Self::Prepared;
     /// Appends `(move, candidate successor)` for every move the space may allow from `s`, unchecked.
     fn candidates(&self, s: &Self::State, prep: &Self::Prepared, out: &mut Vec<(Move, Self::State)>);
@@ -384,7 +388,7 @@ pub fn astar_lazy<S: LazySpace>(space: &S, start: S::State, limits: SearchLimits
         via: u32,
     }
     let mut closed: Vec<Closed<S::State, S::Prepared>> = Vec::new();
-    let mut index: FxHashMap<S::State, u32> = FxHashMap::default();
+    let mut index: FxHashMap<S::Key, u32> = FxHashMap::default();
     let mut edges: Vec<Edge> = Vec::new();
     let mut open = Open::default();
     if space.heuristic(&start).is_none() {
@@ -414,13 +418,13 @@ pub fn astar_lazy<S: LazySpace>(space: &S, start: S::State, limits: SearchLimits
         if let Some((state, via, g)) = current.take() {
             check_budget(&limits, closed.len(), edges.len())?;
             let id = closed.len() as u32;
-            index.insert(state.clone(), id);
+            index.insert(space.key(&state), id);
             let prep = space.prepare(&state);
             succ.clear();
             space.candidates(&state, &prep, &mut succ);
             closed.push(Closed { state, prep, via });
             for (mv, next) in succ.drain(..) {
-                if index.contains_key(&next) {
+                if index.contains_key(&space.key(&next)) {
                     continue;
                 }
                 let Some(h) = space.heuristic(&next) else { continue };
@@ -434,7 +438,7 @@ pub fn astar_lazy<S: LazySpace>(space: &S, start: S::State, limits: SearchLimits
         let edge = &edges[e as usize];
         let from = &closed[edge.from as usize];
         let next = space.successor(&from.state, &from.prep, edge.mv);
-        if index.contains_key(&next) || !space.edge_ok(&from.state, &from.prep, edge.mv) {
+        if index.contains_key(&space.key(&next)) || !space.edge_ok(&from.state, &from.prep, edge.mv) {
             continue;
         }
         if space.is_goal(&next) {
@@ -560,6 +564,10 @@ mod tests {
         }
         impl LazySpace for Lazy<'_> {
             type Prepared = ();
+            type Key = Config;
+            fn key(&self, s: &Config) -> Config {
+                s.clone()
+            }
             fn prepare(&self, _: &Config) {}
             fn candidates(&self, s: &Config, _: &(), out: &mut Vec<(Move, Config)>) {
                 self.0.successors(s, out);

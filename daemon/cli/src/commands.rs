@@ -81,6 +81,12 @@ pub enum Command {
         /// Write the plan here instead of standard output.
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
+        /// Also write how planning went here, as JSON: `exit` (the exit code) and
+        /// `planning_ms`, the planner's own time — from the checked problem to the
+        /// plan or the answer that there is none, without reading the KB, the
+        /// independent re-check or writing (null when it did not plan).
+        #[arg(long)]
+        stats: Option<PathBuf>,
     },
     /// Replay a plan (JSON, ASP or PDDL) on the KB and check every action and the goals.
     Validate {
@@ -153,21 +159,33 @@ pub fn run(cli: Cli) -> ExitCode {
             no_geometry,
             svg,
             output,
+            stats,
         } => {
             let geometry = if no_geometry {
                 None
             } else {
                 geometry.object.is_some().then_some(&geometry)
             };
-            plan(
-                &kb,
-                mode.into(),
-                format.into(),
-                &solve,
-                geometry,
-                output.as_deref(),
-                svg.as_deref(),
-            )
+            (|| {
+                let (code, planning) = plan(
+                    &kb,
+                    mode.into(),
+                    format.into(),
+                    &solve,
+                    geometry,
+                    output.as_deref(),
+                    svg.as_deref(),
+                )?;
+                if let Some(file) = stats {
+                    let written = serde_json::json!({
+                        "exit": code,
+                        "planning_ms": planning.map(|d: std::time::Duration| d.as_secs_f64() * 1e3),
+                    });
+                    std::fs::write(&file, format!("{written}\n"))
+                        .with_context(|| format!("cannot write {}", file.display()))?;
+                }
+                Ok(code)
+            })()
         }
         Command::Validate {
             kb,
@@ -303,13 +321,14 @@ fn plan(
     geometry: Option<&GeometryArgs>,
     output: Option<&Path>,
     svg: Option<&Path>,
-) -> Result<u8> {
+) -> Result<(u8, Option<std::time::Duration>)> {
     let kb = load(path)?;
     let problem = match problem_of(&kb) {
         Ok(p) => p,
-        Err(code) => return Ok(code),
+        Err(code) => return Ok((code, None)),
     };
     let cell_model = geometry.map(load_geometry).transpose()?;
+    let started = std::time::Instant::now();
     let planned = match &cell_model {
         None => crate::backend::plan_angles(&problem, mode, solve)?,
         Some((object, cell, base)) => {
@@ -319,6 +338,7 @@ fn plan(
             crate::backend::plan_geometric(&problem, mode, object, cell, *base, solve)?
         }
     };
+    let planning = Some(started.elapsed());
     let plan = match planned {
         Ok(plan) => plan,
         Err(e) => {
@@ -326,7 +346,7 @@ fn plan(
                 (artic_solver::planner::PlanError::Backend(_), _) | (_, Some(_)) => eprintln!("artic: {e}"),
                 (_, None) => eprintln!("artic: no plan in {mode} mode: {e}"),
             }
-            return Ok(crate::backend::exit_code(&e));
+            return Ok((crate::backend::exit_code(&e), planning));
         }
     };
     // Plans from any backend go through the independent validator before they leave.
@@ -340,7 +360,7 @@ fn plan(
             "artic: the {:?} backend produced an invalid plan, not printed: {e}",
             solve.backend
         );
-        return Ok(exit::REJECTED);
+        return Ok((exit::REJECTED, planning));
     }
     if let Some(file) = svg {
         let drawing = artic_solver::storyboard::render(
@@ -354,7 +374,7 @@ fn plan(
         Ok(t) => t,
         Err(e) => {
             eprintln!("artic: {e}");
-            return Ok(exit::UNREADABLE);
+            return Ok((exit::UNREADABLE, planning));
         }
     };
     match output {
@@ -377,7 +397,7 @@ fn plan(
         ),
         None => eprintln!("artic: {mode} plan of {} action(s), {quality}", plan.length),
     }
-    Ok(exit::OK)
+    Ok((exit::OK, planning))
 }
 
 fn validate_cmd(kb_path: &Path, plan_path: &Path, mode: Option<Mode>, geometry: &GeometryArgs) -> Result<u8> {

@@ -56,8 +56,10 @@ pub struct GeoBenchArgs {
     pub max_expansions: usize,
     /// Instead of generated objects: these presets (config/objects/NAME.toml) in the
     /// Baxter cell (or --cell), on random valid start/goal pairs, each planned by a
-    /// separate `artic plan` process at its default budget (wall time includes the
-    /// process start; peak memory is the process's maximum RSS).
+    /// separate `artic plan` process at its default budget: planning time as the
+    /// process reports it (`--stats`: the planner alone), the process's wall time
+    /// (with its start, reading the KB and the independent re-check), peak memory
+    /// the process's maximum RSS.
     #[arg(long, value_delimiter = ',')]
     pub objects: Vec<String>,
     /// Modes for --objects, comma-separated.
@@ -251,9 +253,11 @@ pub fn measure(class: &Class, cell: Option<&Cell>, baxter: &Cell, rng: &mut Rng)
     Ok(m)
 }
 
-/// One planned pair of [`presets`]: the outcome class, wall time, peak RSS.
+/// One planned pair of [`presets`]: the outcome class, the planner's own time
+/// (`artic plan --stats`), the process's wall time and peak RSS.
 struct Run {
     outcome: Outcome,
+    planning: Duration,
     wall: Duration,
     peak_kib: i64,
 }
@@ -266,13 +270,18 @@ enum Outcome {
     Budget,
 }
 
-/// `artic plan` on one KB in a child process, timed, with the child's peak RSS (wait4).
+/// `artic plan` on one KB in a child process, timed, with the child's peak RSS
+/// (wait4) and the planning time it reports (`--stats`).
 fn plan_in_child(exe: &std::path::Path, plan_args: &[String], out: &std::path::Path) -> Result<Run> {
+    let stats = out.with_extension("stats.json");
+    let _ = std::fs::remove_file(&stats);
     let t = Instant::now();
     let child = std::process::Command::new(exe)
         .args(plan_args)
         .arg("-o")
         .arg(out)
+        .arg("--stats")
+        .arg(&stats)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()?;
@@ -301,8 +310,13 @@ fn plan_in_child(exe: &std::path::Path, plan_args: &[String], out: &std::path::P
         4 => Outcome::Budget,
         code => bail!("artic plan {plan_args:?} exited {code}"),
     };
+    let reported: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats)?)?;
+    let Some(ms) = reported["planning_ms"].as_f64() else {
+        bail!("artic plan {plan_args:?} reported no planning time: {reported}");
+    };
     Ok(Run {
         outcome,
+        planning: Duration::from_secs_f64(ms / 1e3),
         wall,
         peak_kib: usage.ru_maxrss,
     })
@@ -327,8 +341,10 @@ fn presets(args: &GeoBenchArgs) -> Result<u8> {
         .unwrap_or_else(|| std::env::temp_dir().join(format!("artic-geobench-{}", std::process::id())));
     std::fs::create_dir_all(&dir)?;
     let mut rng = Rng::new(args.seed.max(1).wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
-    println!("| object | granularity | mode | pairs | optimal | proven none | budget | median ms | p99 ms | max ms | peak MiB |");
-    println!("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!(
+        "| object | granularity | mode | pairs | optimal | proven none | budget | median ms | p99 ms | max ms | process median ms | process max ms | peak MiB |"
+    );
+    println!("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for name in &args.objects {
         let object_path = root.join(format!("config/objects/{name}.toml"));
         let object = ObjectModel::load(&object_path)?;
@@ -365,9 +381,13 @@ fn presets(args: &GeoBenchArgs) -> Result<u8> {
                     .to_vec();
                     runs.push(plan_in_child(&exe, &plan_args, &dir.join("plan.json"))?);
                 }
-                let mut times: Vec<Duration> = runs.iter().map(|r| r.wall).collect();
-                times.sort();
-                let q = |p: f64| times[((p * times.len() as f64).ceil() as usize).clamp(1, times.len()) - 1];
+                let sorted = |of: fn(&Run) -> Duration| {
+                    let mut t: Vec<Duration> = runs.iter().map(of).collect();
+                    t.sort();
+                    t
+                };
+                let (times, walls) = (sorted(|r| r.planning), sorted(|r| r.wall));
+                let q = |t: &[Duration], p: f64| t[((p * t.len() as f64).ceil() as usize).clamp(1, t.len()) - 1];
                 let count = |o: Outcome| runs.iter().filter(|r| r.outcome == o).count();
                 let ms = |d: Duration| format!("{:.1}", d.as_secs_f64() * 1e3);
                 let not_proven = count(Outcome::NotProven);
@@ -375,14 +395,16 @@ fn presets(args: &GeoBenchArgs) -> Result<u8> {
                     bail!("{not_proven} plans not marked optimal (the geometric planner proves every plan it returns)");
                 }
                 println!(
-                    "| {name} | {g} | {mode} | {} | {} | {} | {} | {} | {} | {} | {:.1} |",
+                    "| {name} | {g} | {mode} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |",
                     runs.len(),
                     count(Outcome::Optimal),
                     count(Outcome::None),
                     count(Outcome::Budget),
-                    ms(q(0.5)),
-                    ms(q(0.99)),
+                    ms(q(&times, 0.5)),
+                    ms(q(&times, 0.99)),
                     ms(*times.last().expect("pairs >= 1")),
+                    ms(q(&walls, 0.5)),
+                    ms(*walls.last().expect("pairs >= 1")),
                     runs.iter().map(|r| r.peak_kib).max().unwrap_or(0) as f64 / 1024.0,
                 );
             }
