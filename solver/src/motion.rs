@@ -866,7 +866,8 @@ impl SearchSpace for GeoSpace<'_> {
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub enum GeoKey {
     Grid(u128, [i64; 2]),
-    Any(GeoState),
+    /// Boxed: the hash table's entries stay small.
+    Any(Box<GeoState>),
 }
 
 impl LazySpace for GeoSpace<'_> {
@@ -876,7 +877,7 @@ impl LazySpace for GeoSpace<'_> {
     fn key(&self, s: &GeoState) -> GeoKey {
         match self.angles_key(&s.angles.steps) {
             Some(k) if s.angles.on_grid() && !s.angles.prefix => GeoKey::Grid(k, s.cell),
-            _ => GeoKey::Any(s.clone()),
+            _ => GeoKey::Any(Box::new(s.clone())),
         }
     }
 
