@@ -230,51 +230,72 @@ fn passes(a0: f64, delta: f64, beta: f64) -> bool {
     }
 }
 
-/// max over α in the arc from `a0` turning by `delta` (radians, either sign) of cos(α − `beta`).
-pub fn max_cos(a0: f64, delta: f64, beta: f64) -> f64 {
-    if passes(a0, delta, beta) {
-        1.0
-    } else {
-        (a0 - beta).cos().max((a0 + delta - beta).cos())
+/// [`passes`] for directions given as vectors: does `w` lie on the arc that
+/// starts in direction `d` and ends in direction `e` turning by `delta`? Up to a
+/// quarter turn (every grid step of 90° or less, and every partial move)
+/// decided without an angle — `w` is on the turning side of `d`, on the other
+/// side of `e`, and within a quarter turn of both; longer turns by the angles.
+/// (At the arc's ends either answer gives the same extreme.)
+fn passes_dir(d: P2, e: P2, delta: f64, w: P2) -> bool {
+    if delta.abs() > std::f64::consts::FRAC_PI_2 {
+        return passes(d[1].atan2(d[0]), delta, w[1].atan2(w[0]));
     }
+    let cross = |a: P2, b: P2| a[0] * b[1] - a[1] * b[0];
+    let dot = |a: P2, b: P2| a[0] * b[0] + a[1] * b[1];
+    let sign = if delta >= 0.0 { 1.0 } else { -1.0 };
+    sign * cross(d, w) >= 0.0 && sign * cross(w, e) >= 0.0 && dot(d, w) >= 0.0 && dot(e, w) >= 0.0
 }
 
-/// A point's arc about a pivot: radius and start direction.
+/// A point's arc about a pivot: radius, start and end.
 #[derive(Clone, Copy)]
 struct Arc {
     pivot: P2,
     radius: f64,
     /// From the pivot to the point at the start.
     d: P2,
+    /// From the pivot to the point at the end.
+    e: P2,
     delta: f64,
 }
 
 impl Arc {
-    fn of(p: P2, pivot: P2, delta: f64) -> Self {
+    /// `p` turning about `pivot` by `delta`; `trig` its (sin, cos).
+    fn of(p: P2, pivot: P2, delta: f64, trig: (f64, f64)) -> Self {
         let d = [p[0] - pivot[0], p[1] - pivot[1]];
+        let end = crate::geometry::rotate_by(p, pivot, trig);
         Self {
             pivot,
             radius: d[0].hypot(d[1]),
             d,
+            e: [end[0] - pivot[0], end[1] - pivot[1]],
             delta,
         }
     }
 
-    /// max over the arc of cos(α − `beta`), α the point's direction.
-    fn max_cos(&self, beta: f64) -> f64 {
-        max_cos(self.d[1].atan2(self.d[0]), self.delta, beta)
+    /// max over the arc of cos(α − β), α the point's direction and β that of
+    /// the unit vector `w`.
+    fn max_cos(&self, w: P2) -> f64 {
+        if self.radius == 0.0 || passes_dir(self.d, self.e, self.delta, w) {
+            1.0
+        } else {
+            (self.d[0] * w[0] + self.d[1] * w[1]).max(self.e[0] * w[0] + self.e[1] * w[1]) / self.radius
+        }
     }
 
     /// max over the arc of u·x, for a unit vector `u`.
     fn max_along(&self, u: P2) -> f64 {
-        u[0] * self.pivot[0] + u[1] * self.pivot[1] + self.radius * self.max_cos(u[1].atan2(u[0]))
+        u[0] * self.pivot[0] + u[1] * self.pivot[1] + self.radius * self.max_cos(u)
     }
 
     /// The largest distance from `q` to a point of the arc.
     fn max_dist(&self, q: P2) -> f64 {
         let d = [self.pivot[0] - q[0], self.pivot[1] - q[1]];
         let c = d[0].hypot(d[1]);
-        let cos = if c == 0.0 { 1.0 } else { self.max_cos(d[1].atan2(d[0])) };
+        let cos = if c == 0.0 {
+            1.0
+        } else {
+            self.max_cos([d[0] / c, d[1] / c])
+        };
         (c * c + self.radius * self.radius + 2.0 * self.radius * c * cos)
             .max(0.0)
             .sqrt()
@@ -300,7 +321,11 @@ impl Arc {
     fn min_dist(&self, q: P2) -> f64 {
         let d = [q[0] - self.pivot[0], q[1] - self.pivot[1]];
         let c = d[0].hypot(d[1]);
-        let cos = if c == 0.0 { 1.0 } else { self.max_cos(d[1].atan2(d[0])) };
+        let cos = if c == 0.0 {
+            1.0
+        } else {
+            self.max_cos([d[0] / c, d[1] / c])
+        };
         (c * c + self.radius * self.radius - 2.0 * self.radius * c * cos)
             .max(0.0)
             .sqrt()
@@ -320,22 +345,17 @@ fn swept_margin(cell: &Cell, corners: &[P2], pivot: P2, delta: f64) -> f64 {
 /// (`trig` its sin and cos): the arc's ends, grown to the circle's extreme
 /// where the arc passes the direction of a table side (0, π/2, π, −π/2).
 fn swept_box(c: P2, pivot: P2, delta: f64, trig: (f64, f64)) -> (P2, P2) {
-    let axes = [
-        0.0,
-        std::f64::consts::FRAC_PI_2,
-        std::f64::consts::PI,
-        -std::f64::consts::FRAC_PI_2,
-    ];
+    let axes = [[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]];
     let d = [c[0] - pivot[0], c[1] - pivot[1]];
     let end = crate::geometry::rotate_by(c, pivot, trig);
+    let e = [end[0] - pivot[0], end[1] - pivot[1]];
     let (mut lo, mut hi) = (
         [c[0].min(end[0]), c[1].min(end[1])],
         [c[0].max(end[0]), c[1].max(end[1])],
     );
     let r = d[0].hypot(d[1]);
-    let a0 = d[1].atan2(d[0]);
-    for (i, beta) in axes.into_iter().enumerate() {
-        if passes(a0, delta, beta) {
+    for (i, w) in axes.into_iter().enumerate() {
+        if passes_dir(d, e, delta, w) {
             match i {
                 0 => hi[0] = pivot[0] + r,
                 1 => hi[1] = pivot[1] + r,
@@ -388,13 +408,19 @@ fn circle_segment(c: P2, r: f64, a: P2, b: P2) -> impl Iterator<Item = P2> {
 
 /// Is the angle from `from` to `to` (about `pivot`) within the turn by `delta`?
 fn within_turn(pivot: P2, from: P2, to: P2, delta: f64) -> bool {
-    let a = (from[1] - pivot[1]).atan2(from[0] - pivot[0]);
-    let b = (to[1] - pivot[1]).atan2(to[0] - pivot[0]);
+    let (u, v) = (
+        [from[0] - pivot[0], from[1] - pivot[1]],
+        [to[0] - pivot[0], to[1] - pivot[1]],
+    );
+    // The angle from u to v in (−π, π], then in the turning sense: [0, 2π) or (−2π, 0].
+    let angle = (u[0] * v[1] - u[1] * v[0]).atan2(u[0] * v[0] + u[1] * v[1]);
     let tau = std::f64::consts::TAU;
-    let psi = if delta >= 0.0 {
-        (b - a).rem_euclid(tau)
+    let psi = if delta >= 0.0 && angle < 0.0 {
+        angle + tau
+    } else if delta < 0.0 && angle > 0.0 {
+        angle - tau
     } else {
-        -(a - b).rem_euclid(tau)
+        angle
     };
     // Contacts a hair before the start (ψ just below 2π in the turning sense) count too.
     let wrapped = (delta >= 0.0 && psi > tau - ANGLE_SLACK) || (delta < 0.0 && psi < -tau + ANGLE_SLACK);
@@ -642,7 +668,7 @@ impl<'a> GeoSpace<'a> {
             }
         }
         // Rule 5: an arm assignment.
-        let ex = self.assign_arms(pl, mv, pivot, delta)?;
+        let ex = self.assign_arms(pl, mv, pivot, turn)?;
         // Rule 3: the moving links keep min(clearance, the state's margin).
         let w = self.object.thickness;
         let moving = turned.clone().flat_map(|i| link_corners(pl.pts[i], pl.pts[i + 1], w));
@@ -690,9 +716,9 @@ impl<'a> GeoSpace<'a> {
 
     /// Rule 5: the first assignment (hold left, turn right), then (hold right,
     /// turn left), that reaches and keeps the grippers apart and uncrossed.
-    fn assign_arms(&self, pl: &Placed, mv: Move, pivot: P2, delta: f64) -> Option<Execution> {
+    fn assign_arms(&self, pl: &Placed, mv: Move, pivot: P2, turn: Turn) -> Option<Execution> {
         let (turn0, hold) = crate::geometry::grasps(self.object, &pl.pts, mv);
-        let arc = Arc::of(turn0, pivot, delta);
+        let arc = Arc::of(turn0, pivot, turn.delta, turn.trig);
         let arm = |side: ArmSide| match side {
             ArmSide::Left => self.cell.left,
             ArmSide::Right => self.cell.right,
@@ -1021,7 +1047,7 @@ mod tests {
             let p = [rng.uniform() * 2.0 - 1.0, rng.uniform() * 2.0 - 1.0];
             let q = [rng.uniform() * 2.0 - 1.0, rng.uniform() * 2.0 - 1.0];
             let delta = (rng.uniform() * 2.0 - 1.0) * std::f64::consts::PI;
-            let arc = Arc::of(q, p, delta);
+            let arc = Arc::of(q, p, delta, delta.sin_cos());
             let b = [rng.uniform(), rng.uniform()];
             let samples: Vec<P2> = (0..=20_000)
                 .map(|k| crate::geometry::rotate_point(q, p, delta * f64::from(k) / 20_000.0))
