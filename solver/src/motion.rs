@@ -156,11 +156,58 @@ pub struct GeoSpace<'a> {
     /// Swept self-collision per (shape, move): `true` when the sweep is clear.
     sweeps: RefCell<FxHashMap<(u128, Move), bool>>,
     /// The heuristic per (packed) angles.
-    bounds: RefCell<FxHashMap<u128, Option<u32>>>,
+    bounds: RefCell<Bounds>,
     /// cos and sin of each grid angle (steps), as `place` would compute them.
     trig: Vec<(f64, f64)>,
     /// (sin, cos) of a move's turn, for `delta` −1 and +1.
     turn: [(f64, f64); 2],
+}
+
+/// The heuristic's cache, per packed angles ([`GeoSpace::angles_key`]): a
+/// flat table of bytes when every key is below 2^20 (allocated zeroed, so only
+/// the pages the search touches are ever written), else a hash map of at most
+/// [`MAX_CACHED`] entries.
+enum Bounds {
+    /// 0: not known yet; 1: no plan; 2 + h: h (values above 253 are not kept).
+    Flat(Vec<u8>),
+    Map(FxHashMap<u128, Option<u32>>),
+}
+
+impl Bounds {
+    const FLAT_BITS: u32 = 20;
+
+    fn new(problem: &Problem) -> Self {
+        let bits = 32 - (u32::from(problem.steps()) - 1).leading_zeros();
+        match bits * problem.links() as u32 {
+            b if b <= Self::FLAT_BITS => Self::Flat(vec![0; 1 << b]),
+            _ => Self::Map(FxHashMap::default()),
+        }
+    }
+
+    fn get(&self, key: u128) -> Option<Option<u32>> {
+        match self {
+            Self::Flat(t) => match t[key as usize] {
+                0 => None,
+                1 => Some(None),
+                v => Some(Some(u32::from(v) - 2)),
+            },
+            Self::Map(m) => m.get(&key).copied(),
+        }
+    }
+
+    fn insert(&mut self, key: u128, h: Option<u32>) {
+        match self {
+            Self::Flat(t) => match h {
+                None => t[key as usize] = 1,
+                Some(h) if h <= 253 => t[key as usize] = h as u8 + 2,
+                Some(_) => {}
+            },
+            Self::Map(m) if m.len() < MAX_CACHED => {
+                m.insert(key, h);
+            }
+            Self::Map(_) => {}
+        }
+    }
 }
 
 /// One move's turn from a state (see [`GeoSpace::turn_of`]).
@@ -472,7 +519,7 @@ impl<'a> GeoSpace<'a> {
             moves: Move::all(mode, problem.links()),
             turn_limits,
             sweeps: RefCell::new(FxHashMap::default()),
-            bounds: RefCell::new(FxHashMap::default()),
+            bounds: RefCell::new(Bounds::new(problem)),
             trig: (0..problem.steps())
                 .map(|k| {
                     let t = (f64::from(k) * f64::from(problem.granularity)).to_radians();
@@ -871,14 +918,11 @@ impl SearchSpace for GeoSpace<'_> {
         let Some(key) = self.angles_key(steps) else {
             return compute();
         };
-        if let Some(&h) = self.bounds.borrow().get(&key) {
+        if let Some(h) = self.bounds.borrow().get(key) {
             return h;
         }
         let h = compute();
-        let mut bounds = self.bounds.borrow_mut();
-        if bounds.len() < MAX_CACHED {
-            bounds.insert(key, h);
-        }
+        self.bounds.borrow_mut().insert(key, h);
         h
     }
 
