@@ -153,57 +153,52 @@ pub struct GeoSpace<'a> {
     /// within which the joint can be turned at all — the fold limit, and the
     /// gripper spacing, which shrinks with the fold of the turned joint alone.
     turn_limits: Vec<i32>,
-    /// Swept self-collision per (shape, move): `true` when the sweep is clear.
-    sweeps: RefCell<FxHashMap<(u128, Move), bool>>,
+    /// Swept self-collision per (shape, move) ([`GeoSpace::sweep_key`]): 1 when the sweep is clear.
+    sweeps: RefCell<Cache>,
     /// The heuristic per (packed) angles.
-    bounds: RefCell<Bounds>,
+    bounds: RefCell<Cache>,
+    /// Bits of one packed angle (steps).
+    angle_bits: u32,
     /// cos and sin of each grid angle (steps), as `place` would compute them.
     trig: Vec<(f64, f64)>,
     /// (sin, cos) of a move's turn, for `delta` −1 and +1.
     turn: [(f64, f64); 2],
 }
 
-/// The heuristic's cache, per packed angles ([`GeoSpace::angles_key`]): a
-/// flat table of bytes when every key is below 2^20 (allocated zeroed, so only
-/// the pages the search touches are ever written), else a hash map of at most
-/// [`MAX_CACHED`] entries.
-enum Bounds {
-    /// 0: not known yet; 1: no plan; 2 + h: h (values above 253 are not kept).
+/// A cache of small values (0..=254) per packed key: a flat table of bytes
+/// when every key is below 2^20 (allocated zeroed, so only the pages a search
+/// touches are ever written), else a hash map of at most [`MAX_CACHED`] entries.
+enum Cache {
+    /// 0: not known yet; 1 + the value.
     Flat(Vec<u8>),
-    Map(FxHashMap<u128, Option<u32>>),
+    Map(FxHashMap<u128, u8>),
 }
 
-impl Bounds {
+impl Cache {
     const FLAT_BITS: u32 = 20;
 
-    fn new(problem: &Problem) -> Self {
-        let bits = 32 - (u32::from(problem.steps()) - 1).leading_zeros();
-        match bits * problem.links() as u32 {
-            b if b <= Self::FLAT_BITS => Self::Flat(vec![0; 1 << b]),
-            _ => Self::Map(FxHashMap::default()),
+    /// For keys of `bits` bits.
+    fn new(bits: u32) -> Self {
+        if bits <= Self::FLAT_BITS {
+            Self::Flat(vec![0; 1 << bits])
+        } else {
+            Self::Map(FxHashMap::default())
         }
     }
 
-    fn get(&self, key: u128) -> Option<Option<u32>> {
+    fn get(&self, key: u128) -> Option<u8> {
         match self {
-            Self::Flat(t) => match t[key as usize] {
-                0 => None,
-                1 => Some(None),
-                v => Some(Some(u32::from(v) - 2)),
-            },
+            Self::Flat(t) => t[key as usize].checked_sub(1),
             Self::Map(m) => m.get(&key).copied(),
         }
     }
 
-    fn insert(&mut self, key: u128, h: Option<u32>) {
+    fn insert(&mut self, key: u128, value: u8) {
+        debug_assert!(value < u8::MAX);
         match self {
-            Self::Flat(t) => match h {
-                None => t[key as usize] = 1,
-                Some(h) if h <= 253 => t[key as usize] = h as u8 + 2,
-                Some(_) => {}
-            },
+            Self::Flat(t) => t[key as usize] = value + 1,
             Self::Map(m) if m.len() < MAX_CACHED => {
-                m.insert(key, h);
+                m.insert(key, value);
             }
             Self::Map(_) => {}
         }
@@ -510,6 +505,9 @@ fn sweep_hits(moving: &[P2; 4], fixed: &[P2; 4], pivot: P2, delta: f64) -> bool 
 impl<'a> GeoSpace<'a> {
     pub fn new(problem: &'a Problem, mode: Mode, object: &'a ObjectModel, cell: &'a Cell) -> Self {
         let turn_limits = turn_limits(problem, mode, object, cell);
+        let n = problem.links();
+        let angle_bits = 32 - (u32::from(problem.steps()) - 1).leading_zeros();
+        let slot_bits = 32 - (4 * n as u32 - 1).leading_zeros();
         Self {
             problem,
             mode,
@@ -518,8 +516,9 @@ impl<'a> GeoSpace<'a> {
             heuristic: Heuristic::Exact,
             moves: Move::all(mode, problem.links()),
             turn_limits,
-            sweeps: RefCell::new(FxHashMap::default()),
-            bounds: RefCell::new(Bounds::new(problem)),
+            sweeps: RefCell::new(Cache::new(angle_bits * (n as u32 - 1) + slot_bits)),
+            bounds: RefCell::new(Cache::new(angle_bits * n as u32)),
+            angle_bits,
             trig: (0..problem.steps())
                 .map(|k| {
                     let t = (f64::from(k) * f64::from(problem.granularity)).to_radians();
@@ -618,7 +617,7 @@ impl<'a> GeoSpace<'a> {
 
     /// `count` angles (steps) packed into 128 bits, when they fit.
     fn pack(&self, count: usize, angles: impl Iterator<Item = u16>) -> Option<u128> {
-        let bits = 32 - (u32::from(self.problem.steps()) - 1).leading_zeros();
+        let bits = self.angle_bits;
         (bits as usize * count <= 128).then(|| angles.fold(0u128, |key, a| (key << bits) | u128::from(a)))
     }
 
@@ -636,6 +635,19 @@ impl<'a> GeoSpace<'a> {
         let k = self.problem.steps();
         let rel = angles[1..].iter().map(|&a| (a + k - angles[0]) % k);
         self.pack(angles.len() - 1, rel)
+    }
+
+    /// The object's shape and `mv`, packed (on the grid only): the key of the sweep cache.
+    fn sweep_key(&self, angles: &Angles, mv: Move) -> Option<u128> {
+        let n = angles.links();
+        let slot_bits = 32 - (4 * n as u32 - 1).leading_zeros();
+        let slot = match mv.side {
+            Side::Forward => 0,
+            Side::Backward => 2 * n,
+        } + 2 * (usize::from(mv.link) - 1)
+            + usize::from(mv.delta > 0);
+        let shape = self.shape_key(angles)?;
+        (self.angle_bits * (n as u32 - 1) + slot_bits <= 128).then(|| (shape << slot_bits) | slot as u128)
     }
 
     /// Rule 2: do the cores of the moving links stay clear of the cores of the
@@ -701,8 +713,8 @@ impl<'a> GeoSpace<'a> {
         }
         // Rule 2 when it is known for this shape (a hash lookup): the same shape
         // and move sweep alike anywhere.
-        let key = self.shape_key(angles);
-        let cached = key.and_then(|key| self.sweeps.borrow().get(&(key, mv)).copied());
+        let key = self.sweep_key(angles, mv);
+        let cached = key.and_then(|key| self.sweeps.borrow().get(key)).map(|v| v == 1);
         if cached == Some(false) {
             return None;
         }
@@ -753,9 +765,8 @@ impl<'a> GeoSpace<'a> {
     ) -> bool {
         cached.unwrap_or_else(|| {
             let clear = self.sweep_clear(pl, mv, pivot, delta);
-            let mut sweeps = self.sweeps.borrow_mut();
-            if let Some(key) = key.filter(|_| sweeps.len() < MAX_CACHED) {
-                sweeps.insert((key, mv), clear);
+            if let Some(key) = key {
+                self.sweeps.borrow_mut().insert(key, u8::from(clear));
             }
             clear
         })
@@ -918,11 +929,16 @@ impl SearchSpace for GeoSpace<'_> {
         let Some(key) = self.angles_key(steps) else {
             return compute();
         };
-        if let Some(h) = self.bounds.borrow().get(key) {
-            return h;
+        // 0: no plan; 1 + h (bounds above 253 are not kept).
+        if let Some(v) = self.bounds.borrow().get(key) {
+            return v.checked_sub(1).map(u32::from);
         }
         let h = compute();
-        self.bounds.borrow_mut().insert(key, h);
+        match h {
+            None => self.bounds.borrow_mut().insert(key, 0),
+            Some(h) if h <= 253 => self.bounds.borrow_mut().insert(key, h as u8 + 1),
+            Some(_) => {}
+        }
         h
     }
 
