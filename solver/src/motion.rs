@@ -1139,6 +1139,21 @@ mod tests {
     }
 
     #[test]
+    fn caches_keep_every_value_in_both_forms() {
+        for bits in [4, Cache::FLAT_BITS, Cache::FLAT_BITS + 1, 100] {
+            let mut c = Cache::new(bits);
+            assert_eq!(matches!(c, Cache::Flat(_)), bits <= Cache::FLAT_BITS, "{bits} bits");
+            let last = (1u128 << bits) - 1;
+            for (key, value) in [(0, 0), (3, 1), (9, 254), (last, 7)] {
+                assert_eq!(c.get(key), None, "{bits} bits, key {key}: not known yet");
+                c.insert(key, value);
+                assert_eq!(c.get(key), Some(value), "{bits} bits, key {key}");
+            }
+            assert_eq!(c.get(1), None);
+        }
+    }
+
+    #[test]
     fn fold_path_limits() {
         let d = |x: f64| x.to_radians();
         assert!(fold_path_ok(d(120.0), d(30.0), 150.0));

@@ -179,6 +179,37 @@ fn plan_formats_and_exit_codes() {
 }
 
 #[test]
+fn plan_stats_give_the_exit_code_and_the_planning_time() {
+    let t = TempDir::new("stats");
+    let stats = t.0.join("stats.json");
+    let read = || -> serde_json::Value { serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap() };
+    let object = repo().join("config/objects/5-link.toml").display().to_string();
+    let last = t.file("last.lp", &BASE.replace("goal(2,0).", "goal(2,0). goal(1,0)."));
+    let bad = t.file("bad.lp", &format!("{BASE} goal(2,180)."));
+    let figure4 = figure4();
+    // (args, exit code, planned?)
+    let cases: [(Vec<&str>, u8, bool); 4] = [
+        (vec![&figure4], 0, true),
+        (vec![&figure4, "--object", &object, "--mode", "both"], 0, true),
+        (vec![&last, "--mode", "backward"], 3, true),
+        (vec![&bad], 1, false),
+    ];
+    for (args, exit, planned) in cases {
+        let _ = std::fs::remove_file(&stats);
+        let mut full = vec!["plan", "-o", "/dev/null", "--stats", stats.to_str().unwrap()];
+        full.extend(args.iter().copied());
+        let out = artic(&full);
+        assert_eq!(code(&out), i32::from(exit), "{args:?}: {}", stderr(&out));
+        let v = read();
+        assert_eq!(v["exit"], exit, "{args:?}: {v}");
+        match v["planning_ms"].as_f64() {
+            Some(ms) => assert!(planned && ms.is_finite() && ms >= 0.0, "{args:?}: {v}"),
+            None => assert!(!planned && v["planning_ms"].is_null(), "{args:?}: {v}"),
+        }
+    }
+}
+
+#[test]
 fn validate_accepts_all_formats_and_locates_errors() {
     let t = TempDir::new("validate");
     for (mode, format) in [
