@@ -157,8 +157,9 @@ pub struct GeoSpace<'a> {
     sweeps: RefCell<Cache>,
     /// The heuristic per (packed) angles.
     bounds: RefCell<Cache>,
-    /// Bits of one packed angle (steps).
+    /// Bits of one packed angle (steps), and of a move's slot in [`GeoSpace::sweep_key`].
     angle_bits: u32,
+    slot_bits: u32,
     /// cos and sin of each grid angle (steps), as `place` would compute them.
     trig: Vec<(f64, f64)>,
     /// (sin, cos) of a move's turn, for `delta` −1 and +1.
@@ -519,6 +520,7 @@ impl<'a> GeoSpace<'a> {
             sweeps: RefCell::new(Cache::new(angle_bits * (n as u32 - 1) + slot_bits)),
             bounds: RefCell::new(Cache::new(angle_bits * n as u32)),
             angle_bits,
+            slot_bits,
             trig: (0..problem.steps())
                 .map(|k| {
                     let t = (f64::from(k) * f64::from(problem.granularity)).to_radians();
@@ -637,10 +639,12 @@ impl<'a> GeoSpace<'a> {
         self.pack(angles.len() - 1, rel)
     }
 
-    /// The object's shape and `mv`, packed (on the grid only): the key of the sweep cache.
+    /// The object's shape and `mv`, packed (on the grid only): the key of the
+    /// sweep cache — the shape, then the move's slot (side, link, direction) in
+    /// `slot_bits`.
     fn sweep_key(&self, angles: &Angles, mv: Move) -> Option<u128> {
         let n = angles.links();
-        let slot_bits = 32 - (4 * n as u32 - 1).leading_zeros();
+        let slot_bits = self.slot_bits;
         let slot = match mv.side {
             Side::Forward => 0,
             Side::Backward => 2 * n,
@@ -788,7 +792,7 @@ impl<'a> GeoSpace<'a> {
             }
             if let Some(h) = hold {
                 let a = arm(hold_arm);
-                if dist(h, a.base) > a.reach + tol::NUM || !self.grippers_ok(&arc, h, turn_arm, tol::NUM) {
+                if dist(h, a.base) > a.reach + tol::NUM || !self.grippers_ok(&arc, h, turn_arm) {
                     continue;
                 }
             }
@@ -806,12 +810,12 @@ impl<'a> GeoSpace<'a> {
     /// Rule 5 without the arms' reach: the turning grasp on `arc` stays
     /// `min_gripper_spacing` from the holding grasp `h` and, turned by
     /// `turn_arm`, does not cross it (the left gripper's y ≥ the right
-    /// gripper's y) — each with `slack`.
-    fn grippers_ok(&self, arc: &Arc, h: P2, turn_arm: ArmSide, slack: f64) -> bool {
-        arc.apart(h, self.cell.min_gripper_spacing - slack)
+    /// gripper's y − NUM).
+    fn grippers_ok(&self, arc: &Arc, h: P2, turn_arm: ArmSide) -> bool {
+        arc.apart(h, self.cell.min_gripper_spacing - tol::NUM)
             && match turn_arm {
-                ArmSide::Right => arc.below([0.0, 1.0], h[1] + slack),
-                ArmSide::Left => arc.below([0.0, -1.0], -h[1] + slack),
+                ArmSide::Right => arc.below([0.0, 1.0], h[1] + tol::NUM),
+                ArmSide::Left => arc.below([0.0, -1.0], -h[1] + tol::NUM),
             }
     }
 
