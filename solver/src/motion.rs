@@ -738,7 +738,15 @@ impl<'a> GeoSpace<'a> {
         if !keeps_margin(self.cell, moving, pivot, delta, pl.required - tol::NUM) {
             return None;
         }
-        self.sweep_clear_once(key, cached, pl, mv, pivot, delta).then_some(ex)
+        // Rule 2, computed once per shape and move.
+        let clear = cached.unwrap_or_else(|| {
+            let clear = self.sweep_clear(pl, mv, pivot, delta);
+            if let Some(key) = key {
+                self.sweeps.borrow_mut().insert(key, u8::from(clear));
+            }
+            clear
+        });
+        clear.then_some(ex)
     }
 
     /// Rule 1: the fold at the turned joint does not pass through the limit.
@@ -754,26 +762,6 @@ impl<'a> GeoSpace<'a> {
             (false, Side::Backward) => -turn.delta,
         };
         fold_path_ok(rel, signed, self.cell.max_fold_deg)
-    }
-
-    /// Rule 2 of `mv` from `pl` (of shape `key`): `cached` when known, else
-    /// computed by [`Self::sweep_clear`] and cached (once per shape and move).
-    fn sweep_clear_once(
-        &self,
-        key: Option<u128>,
-        cached: Option<bool>,
-        pl: &Placed,
-        mv: Move,
-        pivot: P2,
-        delta: f64,
-    ) -> bool {
-        cached.unwrap_or_else(|| {
-            let clear = self.sweep_clear(pl, mv, pivot, delta);
-            if let Some(key) = key {
-                self.sweeps.borrow_mut().insert(key, u8::from(clear));
-            }
-            clear
-        })
     }
 
     /// Rule 5: the first assignment (hold left, turn right), then (hold right,
@@ -1010,7 +998,6 @@ pub fn plan(space: &GeoSpace, base: P2, limits: SearchLimits) -> Result<Vec<(Mov
         return Err(SearchError::StartRejected);
     }
     let found = search::astar_lazy(space, start.clone(), limits)?;
-
     let executions = space
         .executions(&start, &found.moves)
         .expect("every move A* kept is executable");
