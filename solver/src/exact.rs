@@ -252,7 +252,7 @@ pub fn distance_folded(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode, l
         }
         Mode::Both => {
             let segs: Vec<(i32, i32)> = goal.windows(2).map(|w| sum(w[0].0, w[1].0)).collect();
-            both(k, cfg, goals, |seg| segs[seg]).map(|t| t.iter().map(|t| t.amount.unsigned_abs()).sum())
+            both_distance(k, &goal, |seg| segs[seg])
         }
     }
 }
@@ -281,6 +281,47 @@ fn window_min(src: &[u32], a: i32, w: usize, out: &mut [u32], deque: &mut std::c
             out[t] = deque.front().map_or(INF, |&(_, v)| v);
         }
     }
+}
+
+/// The cost of [`both`]'s optimum alone (no turns walked back): the same
+/// dynamic programme over the goal links `goal` (from [`deltas`]).
+fn both_distance(k: u16, goal: &[(usize, i32)], bounds: impl Fn(usize) -> (i32, i32)) -> Option<u32> {
+    let Some(&(_, c)) = goal.first() else {
+        return Some(0);
+    };
+    let ku = usize::from(k);
+    let mut layer = vec![INF; ku];
+    layer[0] = 0;
+    let mut next = vec![INF; ku];
+    let mut window = vec![INF; ku];
+    let mut deque = std::collections::VecDeque::with_capacity(2 * ku);
+    for seg in 0..goal.len() - 1 {
+        let (opts, count) = options(k, residue(k, goal[seg + 1].1 - goal[seg].1), bounds(seg));
+        next.fill(INF);
+        for &x in &opts[..count] {
+            window_min(
+                &layer,
+                -x.max(0),
+                x.unsigned_abs() as usize + 1,
+                &mut window,
+                &mut deque,
+            );
+            for (n, &m) in next.iter_mut().zip(&window) {
+                *n = (*n).min(m.saturating_add(x.unsigned_abs()));
+            }
+        }
+        std::mem::swap(&mut layer, &mut next);
+    }
+    let (best, total) = (0..ku)
+        .map(|res| {
+            (
+                layer[res],
+                layer[res].saturating_add(shortest(k, c + res as i32).unsigned_abs()),
+            )
+        })
+        .min_by_key(|&(_, total)| total)
+        .expect("k >= 1");
+    (best < INF).then_some(total)
 }
 
 /// Both mode: the dynamic programme over `Σβ mod K` described in the module docs.
@@ -397,6 +438,33 @@ mod tests {
         let p = plan(10, &cfg, &goals, Mode::Both).unwrap();
         assert_eq!(p.len(), 6);
         assert_eq!(replay(10, &cfg, &p), [3, 7]);
+    }
+
+    #[test]
+    fn both_distance_is_the_cost_of_both() {
+        let mut rng = crate::rng::Rng::new(16);
+        for case in 0..3000 {
+            let k = [4u16, 8, 12, 36][case % 4];
+            let n = 1 + rng.below(5);
+            let cfg: Vec<u16> = (0..n).map(|_| rng.below(usize::from(k)) as u16).collect();
+            let goals: Vec<Option<u16>> = (0..n)
+                .map(|_| (rng.below(3) > 0).then(|| rng.below(usize::from(k)) as u16))
+                .collect();
+            let bounds: Vec<(i32, i32)> = (0..n)
+                .map(|_| {
+                    let lo = -(rng.below(usize::from(k)) as i32);
+                    (lo, lo + rng.below(usize::from(k) + 1) as i32)
+                })
+                .collect();
+            let goal: Vec<(usize, i32)> = deltas(k, &cfg, &goals).collect();
+            let full =
+                both(k, &cfg, &goals, |seg| bounds[seg]).map(|t| t.iter().map(|t| t.amount.unsigned_abs()).sum());
+            assert_eq!(
+                both_distance(k, &goal, |seg| bounds[seg]),
+                full,
+                "{cfg:?} {goals:?} {bounds:?}"
+            );
+        }
     }
 
     #[test]

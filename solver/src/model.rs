@@ -157,7 +157,8 @@ impl Move {
         let step = if self.delta > 0 { 1 } else { k - 1 };
         let range = self.turned(cfg.len());
         for a in &mut cfg[range] {
-            *a = (*a + step) % k;
+            let b = *a + step;
+            *a = if b >= k { b - k } else { b };
         }
     }
 

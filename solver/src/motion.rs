@@ -64,6 +64,8 @@ const ANGLE_SLACK: f64 = 1e-12;
 
 use crate::model::ArmSide;
 
+mod base_bound;
+
 /// How one action is executed: arms, grasp points (at the start) and pivot.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Execution {
@@ -907,7 +909,17 @@ impl SearchSpace for GeoSpace<'_> {
                 _ => Some(0),
             };
         }
-        let steps = &s.angles.steps[..];
+        self.grid_bound(&s.angles.steps)
+    }
+
+    fn is_goal(&self, s: &GeoState) -> bool {
+        s.angles.meets(&self.problem.goals)
+    }
+}
+
+impl GeoSpace<'_> {
+    /// The heuristic of a state on the grid with angles `steps` (cached).
+    fn grid_bound(&self, steps: &[u16]) -> Option<u32> {
         let compute = || match self.heuristic {
             Heuristic::Exact => crate::exact::distance_folded(
                 self.problem.steps(),
@@ -932,10 +944,6 @@ impl SearchSpace for GeoSpace<'_> {
             Some(_) => {}
         }
         h
-    }
-
-    fn is_goal(&self, s: &GeoState) -> bool {
-        s.angles.meets(&self.problem.goals)
     }
 }
 
@@ -989,15 +997,43 @@ impl LazySpace for GeoSpace<'_> {
     }
 }
 
+/// Expanded states the plain search takes (at the default [`plan`]) before
+/// the search by bounded length with [`base_bound`] takes over: most plans
+/// are found within them, faster than the bound is built.
+pub const PLAIN_FIRST: usize = 1000;
+/// Most angles the base bound is computed over: beyond, the plain search goes
+/// on with the rest of the budget.
+const BOUND_ANGLES: usize = 6000;
+/// Longest plan searched with the base bound (its slack covers far more).
+const BOUND_LENGTH: u32 = 250;
+/// Most states the searches by bounded length expand in all before the plain
+/// A* takes over (a proof that no plan exists is cheaper without them).
+const BOUNDED_EXPANSIONS: usize = 15_000;
+
 /// A shortest executable plan from the problem's initial angles with base point `base`,
 /// and how each action is executed. Shortest among executable plans: A* with an
-/// admissible, consistent heuristic.
+/// admissible, consistent heuristic ([`plan_staged`] with [`PLAIN_FIRST`]).
 pub fn plan(space: &GeoSpace, base: P2, limits: SearchLimits) -> Result<Vec<(Move, Execution, GeoState)>, SearchError> {
+    plan_staged(space, base, limits, PLAIN_FIRST)
+}
+
+/// [`plan`] with the plain A* stopped after `plain_first` expanded states
+/// (when the start is on the grid and the heuristic exact), then plans of at
+/// most U = h(start), h(start) + 1, … moves searched with the angle bound and
+/// the base bound ([`base_bound`]), until one is found, none is proven to
+/// exist, the budget is spent, or the bound would cover too many angles (then
+/// the plain A* goes on). The budget counts the expanded states of every stage.
+pub fn plan_staged(
+    space: &GeoSpace,
+    base: P2,
+    limits: SearchLimits,
+    plain_first: usize,
+) -> Result<Vec<(Move, Execution, GeoState)>, SearchError> {
     let start = GeoState::at(crate::offgrid::start_of(space.problem), base);
     if !space.valid(&start) {
         return Err(SearchError::StartRejected);
     }
-    let found = search::astar_lazy(space, start.clone(), limits)?;
+    let found = search_staged(space, &start, limits, plain_first)?;
     let executions = space
         .executions(&start, &found.moves)
         .expect("every move A* kept is executable");
@@ -1007,6 +1043,213 @@ pub fn plan(space: &GeoSpace, base: P2, limits: SearchLimits) -> Result<Vec<(Mov
         .zip(executions)
         .map(|(m, (e, s))| (m, e, s))
         .collect())
+}
+
+fn search_staged(
+    space: &GeoSpace,
+    start: &GeoState,
+    limits: SearchLimits,
+    plain_first: usize,
+) -> Result<search::Found, SearchError> {
+    // Forward moves keep the base point: one placement per angles, nothing for the bound to cut.
+    let staged = space.heuristic == Heuristic::Exact
+        && space.mode != Mode::Forward
+        && start.angles.on_grid()
+        && !start.angles.prefix;
+    if !staged || plain_first >= limits.max_expansions {
+        return search::astar_lazy(space, start.clone(), limits);
+    }
+    let mut plain = search::LazySearch::new(start.clone(), u32::MAX);
+    let first = SearchLimits {
+        max_expansions: plain_first,
+        ..limits
+    };
+    let proven = match plain.run(space, first) {
+        Err(search::Stopped {
+            error: SearchError::LimitReached { expanded, .. },
+            layer,
+            ..
+        }) if expanded >= plain_first => layer,
+        other => return other.map_err(|s| s.error),
+    };
+    let mut bounded = 0;
+    if let Some(found) = search_bounded(space, start, limits, plain_first, proven, &mut bounded)? {
+        return Ok(found);
+    }
+    // The plain search goes on with what is left of the budget.
+    let rest = SearchLimits {
+        max_expansions: limits.max_expansions - bounded,
+        ..limits
+    };
+    match plain.run(space, rest) {
+        Ok(found) => Ok(search::Found {
+            expanded: found.expanded + bounded,
+            ..found
+        }),
+        Err(s) => Err(with_expanded(s.error, bounded)),
+    }
+}
+
+/// `e` with `more` expanded states counted.
+fn with_expanded(e: SearchError, more: usize) -> SearchError {
+    match e {
+        SearchError::Exhausted { expanded } => SearchError::Exhausted {
+            expanded: expanded + more,
+        },
+        SearchError::LimitReached { expanded, generated } => SearchError::LimitReached {
+            expanded: expanded + more,
+            generated,
+        },
+        SearchError::Cancelled { expanded } => SearchError::Cancelled {
+            expanded: expanded + more,
+        },
+        e => e,
+    }
+}
+
+/// The searches by bounded length of [`plan_staged`], after `used` states of
+/// the plain stage proved that no plan is shorter than `proven`; counts the
+/// states they expand in `bounded`. `None`: the plain search is to go on.
+fn search_bounded(
+    space: &GeoSpace,
+    start: &GeoState,
+    limits: SearchLimits,
+    used: usize,
+    proven: u32,
+    bounded: &mut usize,
+) -> Result<Option<search::Found>, SearchError> {
+    let steps = &start.angles.steps;
+    let Some(key) = space.angles_key(steps) else {
+        return Ok(None);
+    };
+    let required = space.place(&start.angles, start.base()).required;
+    let Some(h) = space.heuristic(start) else {
+        return Err(SearchError::Exhausted { expanded: used });
+    };
+    let mut limit = h.max(proven);
+    let mut bound: Option<base_bound::BaseBound> = None;
+    let budget = (limits.max_expansions - used).min(BOUNDED_EXPANSIONS);
+    while limit <= BOUND_LENGTH && *bounded < budget {
+        if limits
+            .cancel
+            .is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed))
+        {
+            return Err(SearchError::Cancelled {
+                expanded: used + *bounded,
+            });
+        }
+        if bound.as_ref().is_none_or(|b| b.limit() < limit) {
+            bound = base_bound::BaseBound::build(space, steps, required, limit, BOUND_ANGLES);
+        }
+        let Some(b) = &bound else { return Ok(None) };
+        // No plan of at most the bound's limit when the start is not within it.
+        match b.bound(key, start.base()) {
+            None => {
+                limit = b.limit() + 1;
+                continue;
+            }
+            // The plain stage already proved more than the bound knows at the
+            // start: what makes the plans long (or impossible) is not where the
+            // object lies, and searches by bounded length would only repeat it.
+            Some(h) if h < proven => return Ok(None),
+            Some(h) => limit = limit.max(h),
+        }
+        let rest = SearchLimits {
+            max_expansions: budget - *bounded,
+            ..limits
+        };
+        match search::astar_lazy_within(&Bounded { space, bound: b }, start.clone(), rest, limit) {
+            Ok(found) => {
+                return Ok(Some(search::Found {
+                    expanded: used + *bounded + found.expanded,
+                    ..found
+                }))
+            }
+            // Every state was expanded or refused: no plan at all.
+            Err(search::Stopped {
+                error: SearchError::Exhausted { expanded },
+                cut: None,
+                ..
+            }) => {
+                return Err(SearchError::Exhausted {
+                    expanded: used + *bounded + expanded,
+                })
+            }
+            // None of at most `limit` moves.
+            Err(search::Stopped {
+                error: SearchError::Exhausted { expanded },
+                ..
+            }) => {
+                *bounded += expanded;
+                limit += 1;
+            }
+            // This stage's share of the budget is spent.
+            Err(search::Stopped {
+                error: SearchError::LimitReached { expanded, .. },
+                ..
+            }) => {
+                *bounded += expanded;
+                return Ok(None);
+            }
+            Err(s) => return Err(with_expanded(s.error, used + *bounded)),
+        }
+    }
+    Ok(None)
+}
+
+/// The geometric space with the base bound of plans of at most its limit's
+/// moves added to the heuristic ([`search_staged`]).
+struct Bounded<'s, 'a> {
+    space: &'s GeoSpace<'a>,
+    bound: &'s base_bound::BaseBound,
+}
+
+impl SearchSpace for Bounded<'_, '_> {
+    type State = GeoState;
+
+    fn successors(&self, s: &GeoState, out: &mut Vec<(Move, GeoState)>) {
+        self.space.successors(s, out);
+    }
+
+    /// The larger of the angle bound and the base bound; beyond the limit
+    /// when no plan of at most the limit's moves passes through `s`.
+    fn heuristic(&self, s: &GeoState) -> Option<u32> {
+        let h = self.space.heuristic(s)?;
+        let b = self
+            .space
+            .angles_key(&s.angles.steps)
+            .and_then(|key| self.bound.bound(key, s.base()));
+        Some(b.map_or(self.bound.limit() + 1, |b| b.max(h)))
+    }
+
+    fn is_goal(&self, s: &GeoState) -> bool {
+        self.space.is_goal(s)
+    }
+}
+
+impl LazySpace for Bounded<'_, '_> {
+    type Prepared = Placed;
+    type Key = GeoKey;
+
+    fn key(&self, s: &GeoState) -> GeoKey {
+        self.space.key(s)
+    }
+
+    fn prepare(&self, s: &GeoState) -> Placed {
+        self.space.prepare(s)
+    }
+
+    fn candidates(&self, s: &GeoState, pl: &Placed, out: &mut Vec<(Move, GeoState)>) {
+        self.space.candidates(s, pl, out);
+    }
+
+    fn successor(&self, s: &GeoState, pl: &Placed, mv: Move) -> GeoState {
+        self.space.successor(s, pl, mv)
+    }
+
+    fn edge_ok(&self, from: &GeoState, pl: &Placed, mv: Move) -> bool {
+        self.space.edge_ok(from, pl, mv)
+    }
 }
 
 /// The written plan of a geometric plan: angles and states as usual, plus per

@@ -245,6 +245,11 @@ impl Open {
     }
 
     fn pop(&mut self) -> Option<u32> {
+        self.pop_with_f().map(|(_, id)| id)
+    }
+
+    /// The next entry and its f.
+    fn pop_with_f(&mut self) -> Option<(u32, u32)> {
         if self.len == 0 {
             return None;
         }
@@ -254,7 +259,7 @@ impl Open {
             while *h < row.len() {
                 if let Some(id) = row[*h].pop_front() {
                     self.len -= 1;
-                    return Some(id);
+                    return Some((self.f as u32, id));
                 }
                 *h += 1;
             }
@@ -383,74 +388,164 @@ struct Edge {
 /// first edge into a state that passes [`LazySpace::edge_ok`] expands it —
 /// with a consistent heuristic, at its shortest distance.
 pub fn astar_lazy<S: LazySpace>(space: &S, start: S::State, limits: SearchLimits) -> Result<Found, SearchError> {
-    struct Closed<S, P> {
-        state: S,
-        prep: P,
-        /// The edge that reached it (u32::MAX for the start).
-        via: u32,
+    astar_lazy_within(space, start, limits, u32::MAX).map_err(|s| s.error)
+}
+
+/// Why [`astar_lazy_within`] stopped without a plan.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Stopped {
+    pub error: SearchError,
+    /// The lowest f of an edge left out for exceeding `max_f`. `None`: none
+    /// was, so `Exhausted` means that no plan exists at all; otherwise only
+    /// that none has at most `max_f` moves.
+    pub cut: Option<u32>,
+    /// Every plan has at least this many moves: the f of the last edge popped
+    /// (A* pops in increasing f, and a consistent heuristic's f never
+    /// decreases along a path, so a shorter plan would have been found).
+    pub layer: u32,
+}
+
+/// [`astar_lazy`] for plans of at most `max_f` moves: edges whose f (path
+/// length + heuristic) exceeds it are not queued.
+pub fn astar_lazy_within<S: LazySpace>(
+    space: &S,
+    start: S::State,
+    limits: SearchLimits,
+    max_f: u32,
+) -> Result<Found, Stopped> {
+    LazySearch::new(start, max_f).run(space, limits)
+}
+
+/// The state of an [`astar_lazy_within`] search, which [`LazySearch::run`]
+/// takes up again where it stopped (with a larger budget, say).
+pub struct LazySearch<S: LazySpace> {
+    closed: Vec<Closed<S::State, S::Prepared>>,
+    index: FxHashMap<S::Key, u32>,
+    edges: Vec<Edge>,
+    open: Open,
+    /// The state to expand next, reached by edge `via` (u32::MAX: the start) at path length g.
+    current: Option<(S::State, u32, u32)>,
+    started: bool,
+    max_f: u32,
+    cut: Option<u32>,
+    layer: u32,
+}
+
+struct Closed<S, P> {
+    state: S,
+    prep: P,
+    /// The edge that reached it (u32::MAX for the start).
+    via: u32,
+}
+
+impl<S: LazySpace> LazySearch<S> {
+    pub fn new(start: S::State, max_f: u32) -> Self {
+        Self {
+            closed: Vec::new(),
+            index: FxHashMap::default(),
+            edges: Vec::new(),
+            open: Open::default(),
+            current: Some((start, u32::MAX, 0)),
+            started: false,
+            max_f,
+            cut: None,
+            layer: 0,
+        }
     }
-    let mut closed: Vec<Closed<S::State, S::Prepared>> = Vec::new();
-    let mut index: FxHashMap<S::Key, u32> = FxHashMap::default();
-    let mut edges: Vec<Edge> = Vec::new();
-    let mut open = Open::default();
-    if space.heuristic(&start).is_none() {
-        return Err(SearchError::Exhausted { expanded: 0 });
+
+    /// Searches on until a plan is found, none is left (within `max_f`), or
+    /// `limits` (counted over every run) stop it; after a stop by the budget,
+    /// a later run goes on from there.
+    pub fn run(&mut self, space: &S, limits: SearchLimits) -> Result<Found, Stopped> {
+        self.search(space, limits).map_err(|error| Stopped {
+            error,
+            cut: self.cut,
+            layer: self.layer,
+        })
     }
-    let path = |closed: &[Closed<S::State, S::Prepared>], edges: &[Edge], mut edge: u32| {
+
+    fn path(&self, mut edge: u32) -> Vec<Move> {
         let mut moves = Vec::new();
         while edge != u32::MAX {
-            let e = &edges[edge as usize];
+            let e = &self.edges[edge as usize];
             moves.push(e.mv);
-            edge = closed[e.from as usize].via;
+            edge = self.closed[e.from as usize].via;
         }
         moves.reverse();
         moves
-    };
-    if space.is_goal(&start) {
-        return Ok(Found {
-            moves: Vec::new(),
-            expanded: 0,
-            generated: 1,
-        });
     }
-    let mut succ = Vec::new();
-    // The start is expanded first, reached by no edge.
-    let mut current = Some((start, u32::MAX, 0u32));
-    loop {
-        if let Some((state, via, g)) = current.take() {
-            check_budget(&limits, closed.len(), edges.len())?;
-            let id = closed.len() as u32;
-            index.insert(space.key(&state), id);
-            let prep = space.prepare(&state);
-            succ.clear();
-            space.candidates(&state, &prep, &mut succ);
-            closed.push(Closed { state, prep, via });
-            for (mv, next) in succ.drain(..) {
-                if index.contains_key(&space.key(&next)) {
-                    continue;
+
+    fn search(&mut self, space: &S, limits: SearchLimits) -> Result<Found, SearchError> {
+        if !self.started {
+            self.started = true;
+            let start = &self.current.as_ref().expect("a new search has its start").0;
+            match space.heuristic(start) {
+                None => {
+                    self.current = None;
+                    return Err(SearchError::Exhausted { expanded: 0 });
                 }
-                let Some(h) = space.heuristic(&next) else { continue };
-                open.push(g + 1 + h, h, edges.len() as u32);
-                edges.push(Edge { from: id, mv, g: g + 1 });
+                Some(h) if h > self.max_f => {
+                    self.cut = Some(h);
+                    self.layer = h;
+                    self.current = None;
+                    return Err(SearchError::Exhausted { expanded: 0 });
+                }
+                Some(h) => self.layer = h,
+            }
+            if space.is_goal(start) {
+                return Ok(Found {
+                    moves: Vec::new(),
+                    expanded: 0,
+                    generated: 1,
+                });
             }
         }
-        let Some(e) = open.pop() else {
-            return Err(SearchError::Exhausted { expanded: closed.len() });
-        };
-        let edge = &edges[e as usize];
-        let from = &closed[edge.from as usize];
-        let next = space.successor(&from.state, &from.prep, edge.mv);
-        if index.contains_key(&space.key(&next)) || !space.edge_ok(&from.state, &from.prep, edge.mv) {
-            continue;
+        let mut succ = Vec::new();
+        loop {
+            if self.current.is_some() {
+                check_budget(&limits, self.closed.len(), self.edges.len())?;
+                let (state, via, g) = self.current.take().expect("checked");
+                let id = self.closed.len() as u32;
+                self.index.insert(space.key(&state), id);
+                let prep = space.prepare(&state);
+                succ.clear();
+                space.candidates(&state, &prep, &mut succ);
+                self.closed.push(Closed { state, prep, via });
+                for (mv, next) in succ.drain(..) {
+                    if self.index.contains_key(&space.key(&next)) {
+                        continue;
+                    }
+                    let Some(h) = space.heuristic(&next) else { continue };
+                    let f = (g + 1).saturating_add(h);
+                    if f > self.max_f {
+                        self.cut = Some(self.cut.map_or(f, |c| c.min(f)));
+                        continue;
+                    }
+                    self.open.push(f, h, self.edges.len() as u32);
+                    self.edges.push(Edge { from: id, mv, g: g + 1 });
+                }
+            }
+            let Some((f, e)) = self.open.pop_with_f() else {
+                return Err(SearchError::Exhausted {
+                    expanded: self.closed.len(),
+                });
+            };
+            self.layer = f;
+            let edge = &self.edges[e as usize];
+            let from = &self.closed[edge.from as usize];
+            let next = space.successor(&from.state, &from.prep, edge.mv);
+            if self.index.contains_key(&space.key(&next)) || !space.edge_ok(&from.state, &from.prep, edge.mv) {
+                continue;
+            }
+            if space.is_goal(&next) {
+                return Ok(Found {
+                    moves: self.path(e),
+                    expanded: self.closed.len(),
+                    generated: self.edges.len() + 1,
+                });
+            }
+            self.current = Some((next, e, edge.g));
         }
-        if space.is_goal(&next) {
-            return Ok(Found {
-                moves: path(&closed, &edges, e),
-                expanded: closed.len(),
-                generated: edges.len() + 1,
-            });
-        }
-        current = Some((next, e, edge.g));
     }
 }
 

@@ -266,8 +266,10 @@ fn generate(rng: &mut Rng, object: &ObjectModel, g: u16, mode: Mode, off_grid: b
     Some(inst)
 }
 
-/// Plans one instance and holds the answer against the oracle; the outcome's name.
-fn check(inst: &Instance) -> Result<&'static str, String> {
+/// Plans one instance and holds the answer against the oracle; the outcome's
+/// name. `plain_first`: [`motion::plan_staged`]'s plain A* stage (0: the search
+/// by bounded length with the base bound from the start).
+fn check(inst: &Instance, plain_first: usize) -> Result<&'static str, String> {
     let n = inst.start.len();
     let p = Problem::from_degrees(inst.g, &vec![0; n], &inst.goals)
         .unwrap()
@@ -278,7 +280,7 @@ fn check(inst: &Instance) -> Result<&'static str, String> {
         max_expansions: 200_000,
         ..SearchLimits::default()
     };
-    match motion::plan(&space, inst.base, limits) {
+    match motion::plan_staged(&space, inst.base, limits, plain_first) {
         Ok(steps) => {
             let plan = motion::to_plan(&p, inst.mode, inst.base, &steps);
             let file = PlanFile::from(&plan);
@@ -361,6 +363,10 @@ fn merged_motions_are_one_grasp(actions: &[Action], cell: &Cell) -> Result<(), S
 
 /// `instances` per object × granularity × mode; panics with every disagreement.
 fn run(objects: &[&str], instances: usize, seed: u64, off_grid: bool) {
+    run_with(objects, instances, seed, off_grid, motion::PLAIN_FIRST);
+}
+
+fn run_with(objects: &[&str], instances: usize, seed: u64, off_grid: bool, plain_first: usize) {
     let mut rng = Rng::new(seed);
     let mut outcomes: std::collections::BTreeMap<&str, usize> = Default::default();
     let mut failures = Vec::new();
@@ -373,7 +379,7 @@ fn run(objects: &[&str], instances: usize, seed: u64, off_grid: bool) {
                         *outcomes.entry("no valid start generated").or_default() += 1;
                         continue;
                     };
-                    match check(&inst) {
+                    match check(&inst, plain_first) {
                         Ok(what) => *outcomes.entry(what).or_default() += 1,
                         Err(why) => failures.push(format!(
                             "{name} {g}° {mode}: start {:?} base {:?} goals {:?} spacing {} fold {}: {why}",
@@ -421,6 +427,28 @@ fn five_link_plans_are_shortest() {
 #[test]
 fn seven_link_plans_are_shortest() {
     run(&["7x20"], 40, 4, false);
+}
+
+/// The search by bounded length with the base bound (`motion::plan_staged`
+/// with no plain stage): the answers at the default stage are rarely its.
+#[test]
+fn bounded_three_by_forty_plans_are_shortest() {
+    run_with(&["3x40"], 40, 21, false, 0);
+}
+
+#[test]
+fn bounded_four_link_plans_are_shortest() {
+    run_with(&["4x25"], 40, 22, false, 0);
+}
+
+#[test]
+fn bounded_five_link_plans_are_shortest() {
+    run_with(&["5-link"], 40, 23, false, 0);
+}
+
+#[test]
+fn bounded_seven_link_plans_are_shortest() {
+    run_with(&["7x20"], 30, 24, false, 0);
 }
 
 /// Issue 15 §1: starts a person left off the grid, plans with partial moves.
