@@ -257,29 +257,44 @@ pub fn distance_folded(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode, l
     }
 }
 
-/// `out[t] = min_{0 ≤ i < w} src[(t + a + i) mod k]`, by a monotone deque in O(k + w).
-fn window_min(src: &[u32], a: i32, w: usize, out: &mut [u32], deque: &mut std::collections::VecDeque<(usize, u32)>) {
+/// `out[t] = min_{0 ≤ i < w} src[(t + a + i) mod k]`, in O(k + w): the
+/// rotated sequence cut into blocks of w, each window the suffix minimum of
+/// one block and the prefix minimum of the next. `scratch` is reused.
+fn window_min(src: &[u32], a: i32, w: usize, out: &mut [u32], scratch: &mut Vec<u32>) {
     let k = src.len();
     if w >= k {
         let m = src.iter().copied().min().unwrap_or(INF);
         out.fill(m);
         return;
     }
-    deque.clear();
     let base = a.rem_euclid(k as i32) as usize;
-    for j in 0..k + w - 1 {
-        let v = src[(base + j) % k];
-        while deque.back().is_some_and(|&(_, bv)| bv >= v) {
-            deque.pop_back();
+    let len = k + w - 1;
+    // ext[j] = src[(base + j) mod k]; then prefix and suffix minima per block.
+    scratch.clear();
+    while scratch.len() < len {
+        let from = (base + scratch.len()) % k;
+        let take = (k - from).min(len - scratch.len());
+        scratch.extend_from_slice(&src[from..from + take]);
+    }
+    scratch.resize(3 * len, INF);
+    let (ext, rest) = scratch.split_at_mut(len);
+    let (prefix, suffix) = rest.split_at_mut(len);
+    for (block, p) in ext.chunks(w).zip(prefix.chunks_mut(w)) {
+        let mut run = INF;
+        for (&v, p) in block.iter().zip(p) {
+            run = run.min(v);
+            *p = run;
         }
-        deque.push_back((j, v));
-        if j + 1 >= w {
-            let t = j + 1 - w;
-            while deque.front().is_some_and(|&(i, _)| i < t) {
-                deque.pop_front();
-            }
-            out[t] = deque.front().map_or(INF, |&(_, v)| v);
+    }
+    for (block, s) in ext.chunks(w).zip(suffix.chunks_mut(w)) {
+        let mut run = INF;
+        for (&v, s) in block.iter().zip(s.iter_mut()).rev() {
+            run = run.min(v);
+            *s = run;
         }
+    }
+    for (t, o) in out.iter_mut().enumerate().take(k) {
+        *o = suffix[t].min(prefix[t + w - 1]);
     }
 }
 
@@ -294,7 +309,7 @@ fn both_distance(k: u16, goal: &[(usize, i32)], bounds: impl Fn(usize) -> (i32, 
     layer[0] = 0;
     let mut next = vec![INF; ku];
     let mut window = vec![INF; ku];
-    let mut deque = std::collections::VecDeque::with_capacity(2 * ku);
+    let mut deque = Vec::with_capacity(6 * ku);
     for seg in 0..goal.len() - 1 {
         let (opts, count) = options(k, residue(k, goal[seg + 1].1 - goal[seg].1), bounds(seg));
         next.fill(INF);
@@ -340,7 +355,7 @@ fn both(k: u16, cfg: &[u16], goals: &[Option<u16>], bounds: impl Fn(usize) -> (i
     let mut first = vec![INF; ku];
     first[0] = 0;
     layers.push(first);
-    let mut deque = std::collections::VecDeque::with_capacity(2 * ku);
+    let mut deque = Vec::with_capacity(6 * ku);
     let mut window = vec![INF; ku];
     for seg in 0..segments {
         let (opts, count) = options(k, r_of(seg), bounds(seg));
@@ -438,6 +453,27 @@ mod tests {
         let p = plan(10, &cfg, &goals, Mode::Both).unwrap();
         assert_eq!(p.len(), 6);
         assert_eq!(replay(10, &cfg, &p), [3, 7]);
+    }
+
+    #[test]
+    fn window_minima_are_the_minima_of_the_windows() {
+        let mut rng = crate::rng::Rng::new(5);
+        let mut scratch = Vec::new();
+        for _ in 0..2000 {
+            let k = 1 + rng.below(40);
+            let src: Vec<u32> = (0..k).map(|_| rng.below(9) as u32).collect();
+            let a = rng.below(3 * k) as i32 - k as i32;
+            let w = 1 + rng.below(k + 2);
+            let mut out = vec![0; k];
+            window_min(&src, a, w, &mut out, &mut scratch);
+            for (t, &o) in out.iter().enumerate() {
+                let want = (0..w)
+                    .map(|i| src[(t as i32 + a + i as i32).rem_euclid(k as i32) as usize])
+                    .min()
+                    .unwrap();
+                assert_eq!(o, want, "{src:?} a {a} w {w} t {t}");
+            }
+        }
     }
 
     #[test]

@@ -997,18 +997,19 @@ impl LazySpace for GeoSpace<'_> {
     }
 }
 
-/// Expanded states the plain search takes (at the default [`plan`]) before
-/// the search by bounded length with [`base_bound`] takes over: most plans
-/// are found within them, faster than the bound is built.
-pub const PLAIN_FIRST: usize = 1000;
+/// The plain search's first quota of expanded states ([`plan_staged`]):
+/// most plans are found within it, sooner than the base bound is built.
+pub const PLAIN_FIRST: usize = 300;
+/// The searches by bounded length get this many times the plain search's
+/// quota in each round ([`plan_staged`]).
+const BOUNDED_SHARE: usize = 64;
+/// The least quota of a round (a `plain_first` of 0 gives the plain search none in the first).
+const MIN_QUOTA: usize = 16;
 /// Most angles the base bound is computed over: beyond, the plain search goes
 /// on with the rest of the budget.
 const BOUND_ANGLES: usize = 6000;
 /// Longest plan searched with the base bound (its slack covers far more).
 const BOUND_LENGTH: u32 = 250;
-/// Most states the searches by bounded length expand in all before the plain
-/// A* takes over (a proof that no plan exists is cheaper without them).
-const BOUNDED_EXPANSIONS: usize = 15_000;
 
 /// A shortest executable plan from the problem's initial angles with base point `base`,
 /// and how each action is executed. Shortest among executable plans: A* with an
@@ -1017,12 +1018,23 @@ pub fn plan(space: &GeoSpace, base: P2, limits: SearchLimits) -> Result<Vec<(Mov
     plan_staged(space, base, limits, PLAIN_FIRST)
 }
 
-/// [`plan`] with the plain A* stopped after `plain_first` expanded states
-/// (when the start is on the grid and the heuristic exact), then plans of at
-/// most U = h(start), h(start) + 1, … moves searched with the angle bound and
-/// the base bound ([`base_bound`]), until one is found, none is proven to
-/// exist, the budget is spent, or the bound would cover too many angles (then
-/// the plain A* goes on). The budget counts the expanded states of every stage.
+/// [`plan`] in two searches that take turns, in rounds (when the start is on
+/// the grid, the heuristic exact and the mode moves the base point):
+/// - the plain A*, up to `plain_first` expanded states in the first round,
+///   twice as many in each next one, taken up where it stopped;
+/// - A* for plans of at most U moves with the angle bound and the base bound
+///   for U ([`base_bound`]), from U = the larger of h(start) and what the
+///   plain search has proved, U raised by one while no plan of U moves
+///   exists, [`BOUNDED_SHARE`] times the plain quota per round (building a
+///   bound counts as expanding one state per angle it visits first). It
+///   gives up (the plain search goes on alone) when its bound at the start is
+///   below what the plain search has already proved, or would cover more
+///   than `BOUND_ANGLES` angles.
+///
+/// The first to find a plan returns it (each finds only shortest plans); an
+/// exhausted search without a cut by the limit U proves that none exists.
+/// The budget (`limits.max_expansions`) counts the states of both.
+/// `plain_first` ≥ the budget: the plain A* alone.
 pub fn plan_staged(
     space: &GeoSpace,
     base: P2,
@@ -1056,37 +1068,51 @@ fn search_staged(
         && space.mode != Mode::Forward
         && start.angles.on_grid()
         && !start.angles.prefix;
-    if !staged || plain_first >= limits.max_expansions {
+    let key = space.angles_key(&start.angles.steps);
+    let (Some(key), true) = (key, staged && plain_first < limits.max_expansions) else {
         return search::astar_lazy(space, start.clone(), limits);
-    }
+    };
+    let total = limits.max_expansions;
     let mut plain = search::LazySearch::new(start.clone(), u32::MAX);
-    let first = SearchLimits {
-        max_expansions: plain_first,
-        ..limits
-    };
-    let proven = match plain.run(space, first) {
-        Err(search::Stopped {
-            error: SearchError::LimitReached { expanded, .. },
-            layer,
-            ..
-        }) if expanded >= plain_first => layer,
-        other => return other.map_err(|s| s.error),
-    };
-    let mut bounded = 0;
-    if let Some(found) = search_bounded(space, start, limits, plain_first, proven, &mut bounded)? {
-        return Ok(found);
-    }
-    // The plain search goes on with what is left of the budget.
-    let rest = SearchLimits {
-        max_expansions: limits.max_expansions - bounded,
-        ..limits
-    };
-    match plain.run(space, rest) {
-        Ok(found) => Ok(search::Found {
-            expanded: found.expanded + bounded,
-            ..found
-        }),
-        Err(s) => Err(with_expanded(s.error, bounded)),
+    let mut stage = BoundedStage::new(space, start, key);
+    // Each search in turn, each up to `quota` states, the quota doubled every round.
+    let mut quota = plain_first;
+    loop {
+        let own = if stage.given_up { total } else { quota };
+        let left = total.saturating_sub(stage.expanded());
+        let cap = SearchLimits {
+            max_expansions: own.min(left),
+            ..limits
+        };
+        match plain.run(space, cap) {
+            Ok(found) => {
+                return Ok(search::Found {
+                    expanded: found.expanded + stage.expanded(),
+                    ..found
+                })
+            }
+            // Its quota is spent (not the budget, nor its edges).
+            Err(search::Stopped {
+                error: SearchError::LimitReached { expanded, .. },
+                ..
+            }) if expanded == cap.max_expansions && expanded < left => {}
+            Err(s) => return Err(with_expanded(s.error, stage.expanded())),
+        }
+        if !stage.given_up {
+            let share = quota
+                .max(MIN_QUOTA)
+                .saturating_mul(BOUNDED_SHARE)
+                .min(total.saturating_sub(plain.expanded()));
+            if let Some(result) = stage.advance(share, plain.layer(), limits) {
+                return result
+                    .map_err(|e| with_expanded(e, plain.expanded()))
+                    .map(|found| search::Found {
+                        expanded: found.expanded + plain.expanded(),
+                        ..found
+                    });
+            }
+        }
+        quota = quota.max(MIN_QUOTA).saturating_mul(2);
     }
 }
 
@@ -1107,101 +1133,163 @@ fn with_expanded(e: SearchError, more: usize) -> SearchError {
     }
 }
 
-/// The searches by bounded length of [`plan_staged`], after `used` states of
-/// the plain stage proved that no plan is shorter than `proven`; counts the
-/// states they expand in `bounded`. `None`: the plain search is to go on.
-fn search_bounded(
-    space: &GeoSpace,
-    start: &GeoState,
-    limits: SearchLimits,
-    used: usize,
-    proven: u32,
-    bounded: &mut usize,
-) -> Result<Option<search::Found>, SearchError> {
-    let steps = &start.angles.steps;
-    let Some(key) = space.angles_key(steps) else {
-        return Ok(None);
-    };
-    let required = space.place(&start.angles, start.base()).required;
-    let Some(h) = space.heuristic(start) else {
-        return Err(SearchError::Exhausted { expanded: used });
-    };
-    let mut limit = h.max(proven);
-    let mut bound: Option<base_bound::BaseBound> = None;
-    let budget = (limits.max_expansions - used).min(BOUNDED_EXPANSIONS);
-    while limit <= BOUND_LENGTH && *bounded < budget {
-        if limits
-            .cancel
-            .is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed))
-        {
-            return Err(SearchError::Cancelled {
-                expanded: used + *bounded,
-            });
-        }
-        if bound.as_ref().is_none_or(|b| b.limit() < limit) {
-            bound = base_bound::BaseBound::build(space, steps, required, limit, BOUND_ANGLES);
-        }
-        let Some(b) = &bound else { return Ok(None) };
-        // No plan of at most the bound's limit when the start is not within it.
-        match b.bound(key, start.base()) {
-            None => {
-                limit = b.limit() + 1;
-                continue;
-            }
-            // The plain stage already proved more than the bound knows at the
-            // start: what makes the plans long (or impossible) is not where the
-            // object lies, and searches by bounded length would only repeat it.
-            Some(h) if h < proven => return Ok(None),
-            Some(h) => limit = limit.max(h),
-        }
-        let rest = SearchLimits {
-            max_expansions: budget - *bounded,
-            ..limits
-        };
-        match search::astar_lazy_within(&Bounded { space, bound: b }, start.clone(), rest, limit) {
-            Ok(found) => {
-                return Ok(Some(search::Found {
-                    expanded: used + *bounded + found.expanded,
-                    ..found
-                }))
-            }
-            // Every state was expanded or refused: no plan at all.
-            Err(search::Stopped {
-                error: SearchError::Exhausted { expanded },
-                cut: None,
-                ..
-            }) => {
-                return Err(SearchError::Exhausted {
-                    expanded: used + *bounded + expanded,
-                })
-            }
-            // None of at most `limit` moves.
-            Err(search::Stopped {
-                error: SearchError::Exhausted { expanded },
-                ..
-            }) => {
-                *bounded += expanded;
-                limit += 1;
-            }
-            // This stage's share of the budget is spent.
-            Err(search::Stopped {
-                error: SearchError::LimitReached { expanded, .. },
-                ..
-            }) => {
-                *bounded += expanded;
-                return Ok(None);
-            }
-            Err(s) => return Err(with_expanded(s.error, used + *bounded)),
+/// The searches by bounded length of [`plan_staged`]: A* for plans of at most
+/// `limit` moves with the base bound for that limit, the limit raised while
+/// none is found; taken up again where it stopped by each [`Self::advance`].
+struct BoundedStage<'s, 'a> {
+    space: &'s GeoSpace<'a>,
+    start: GeoState,
+    key: u128,
+    /// The margin every state keeps (the start's required margin).
+    required: f64,
+    limit: u32,
+    /// The space with the bound for `limit`, and the search in it.
+    bounded: Option<Bounded<'s, 'a>>,
+    search: Option<search::LazySearch<Bounded<'s, 'a>>>,
+    /// States expanded by the searches that ended, and angles the bounds were built over.
+    spent: usize,
+    /// The bound does not help (or covers too many angles): the plain search goes on alone.
+    given_up: bool,
+}
+
+impl<'s, 'a> BoundedStage<'s, 'a> {
+    fn new(space: &'s GeoSpace<'a>, start: &GeoState, key: u128) -> Self {
+        Self {
+            space,
+            start: start.clone(),
+            key,
+            required: space.place(&start.angles, start.base()).required,
+            limit: 0,
+            bounded: None,
+            search: None,
+            spent: 0,
+            given_up: false,
         }
     }
-    Ok(None)
+
+    fn expanded(&self) -> usize {
+        self.spent + self.search.as_ref().map_or(0, search::LazySearch::expanded)
+    }
+
+    /// Searches on until `budget` states are expanded in all (`None`), a plan
+    /// is found or proven not to exist (`Some`), or the stage gives up
+    /// (`None`, `given_up`). `proven`: what the plain search has proved, no
+    /// plan has fewer moves.
+    fn advance(
+        &mut self,
+        budget: usize,
+        proven: u32,
+        limits: SearchLimits,
+    ) -> Option<Result<search::Found, SearchError>> {
+        while self.expanded() < budget {
+            if limits
+                .cancel
+                .is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed))
+            {
+                return Some(Err(SearchError::Cancelled {
+                    expanded: self.expanded(),
+                }));
+            }
+            if self.search.is_none() {
+                self.limit = self.limit.max(proven);
+                if self.limit > BOUND_LENGTH {
+                    self.given_up = true;
+                    return None;
+                }
+                if self.bounded.as_ref().is_none_or(|b| b.bound.limit() < self.limit) {
+                    let steps = &self.start.angles.steps;
+                    let Some(bound) =
+                        base_bound::BaseBound::build(self.space, steps, self.required, self.limit, BOUND_ANGLES)
+                    else {
+                        self.given_up = true;
+                        return None;
+                    };
+                    let first = self.bounded.is_none();
+                    // Building costs about as much per angle visited as an expansion:
+                    // counted as one, so that building too is limited by the share.
+                    self.spent += bound.work();
+                    self.bounded = Some(Bounded {
+                        space: self.space,
+                        bound,
+                    });
+                    let b = &self.bounded.as_ref().expect("just set").bound;
+                    match b.bound(self.key, self.start.base()) {
+                        // No plan of at most the bound's limit when the start is not within it.
+                        None => {
+                            self.limit = b.limit() + 1;
+                            continue;
+                        }
+                        // The plain search already proved more than the bound knows at
+                        // the start: what makes the plans long (or impossible) is not
+                        // where the object lies, and these searches would only repeat it.
+                        Some(h) if first && h < proven => {
+                            self.given_up = true;
+                            return None;
+                        }
+                        Some(h) => self.limit = self.limit.max(h),
+                    }
+                }
+                self.search = Some(search::LazySearch::new(self.start.clone(), self.limit));
+            }
+            // A build may have spent the share.
+            let left = budget.checked_sub(self.expanded()).filter(|&l| l > 0)?;
+            let space = self.bounded.as_ref().expect("built with the search");
+            let search = self.search.as_mut().expect("just set");
+            let cap = SearchLimits {
+                max_expansions: search.expanded() + left,
+                ..limits
+            };
+            match search.run(space, cap) {
+                Ok(found) => {
+                    return Some(Ok(search::Found {
+                        expanded: found.expanded + self.spent,
+                        ..found
+                    }))
+                }
+                // Every state was expanded or refused: no plan at all.
+                Err(search::Stopped {
+                    error: SearchError::Exhausted { expanded },
+                    cut: None,
+                    ..
+                }) => {
+                    return Some(Err(SearchError::Exhausted {
+                        expanded: expanded + self.spent,
+                    }))
+                }
+                // None of at most `limit` moves.
+                Err(search::Stopped {
+                    error: SearchError::Exhausted { expanded },
+                    ..
+                }) => {
+                    self.spent += expanded;
+                    self.search = None;
+                    self.limit += 1;
+                }
+                // This round's share is spent.
+                Err(search::Stopped {
+                    error: SearchError::LimitReached { expanded, .. },
+                    ..
+                }) if expanded == cap.max_expansions => return None,
+                // Its edges are: the plain search goes on alone.
+                Err(search::Stopped {
+                    error: SearchError::LimitReached { .. },
+                    ..
+                }) => {
+                    self.given_up = true;
+                    return None;
+                }
+                Err(s) => return Some(Err(with_expanded(s.error, self.spent))),
+            }
+        }
+        None
+    }
 }
 
 /// The geometric space with the base bound of plans of at most its limit's
 /// moves added to the heuristic ([`search_staged`]).
 struct Bounded<'s, 'a> {
     space: &'s GeoSpace<'a>,
-    bound: &'s base_bound::BaseBound,
+    bound: base_bound::BaseBound,
 }
 
 impl SearchSpace for Bounded<'_, '_> {
@@ -1394,6 +1482,34 @@ mod tests {
         assert!(!fold_path_ok(d(150.0), d(60.0), 150.0), "passes through 180");
         assert!(fold_path_ok(d(-150.0), d(60.0), 150.0));
         assert!(!fold_path_ok(d(-120.0), d(-45.0), 150.0));
+    }
+
+    #[test]
+    fn a_search_taken_up_again_finds_what_one_run_finds() {
+        // Pair 39 of `artic geobench --objects 3x40 --granularity 30 --modes both --seed 1`
+        // in the order of the docs/benchmarks.md table: a plan of many states.
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config");
+        let o = ObjectModel::load(&root.join("objects/3x40.toml")).unwrap();
+        let c = Cell::load(&root.join("cells/baxter.toml")).unwrap();
+        let p = Problem::from_degrees(30, &[240, 150, 60], &[Some(30), Some(180), Some(180)]).unwrap();
+        let space = GeoSpace::new(&p, Mode::Both, &o, &c);
+        let start = GeoState::new(p.initial.clone(), c.object_base);
+        let once = search::astar_lazy(&space, start.clone(), SearchLimits::default()).unwrap();
+        assert!(once.expanded > 200, "{} expanded", once.expanded);
+        let mut chunked = search::LazySearch::new(start, u32::MAX);
+        let mut budget = 0;
+        let found = loop {
+            budget += 7;
+            let limits = SearchLimits {
+                max_expansions: budget,
+                ..SearchLimits::default()
+            };
+            match chunked.run(&space, limits) {
+                Ok(found) => break found,
+                Err(s) => assert!(matches!(s.error, SearchError::LimitReached { .. }), "{s:?}"),
+            }
+        };
+        assert_eq!(found, once);
     }
 
     #[test]

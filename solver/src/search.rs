@@ -464,6 +464,16 @@ impl<S: LazySpace> LazySearch<S> {
         })
     }
 
+    /// States expanded so far, over every run.
+    pub fn expanded(&self) -> usize {
+        self.closed.len()
+    }
+
+    /// Every plan has at least this many moves (see [`Stopped::layer`]).
+    pub fn layer(&self) -> u32 {
+        self.layer
+    }
+
     fn path(&self, mut edge: u32) -> Vec<Move> {
         let mut moves = Vec::new();
         while edge != u32::MAX {

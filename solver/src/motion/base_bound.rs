@@ -124,6 +124,8 @@ pub(super) struct BaseBound {
     index: Index,
     /// Per angles: (k, R_k) at every k where R_k grows, in increasing k.
     changes: Vec<Vec<(u32, Bx)>>,
+    /// The work of building it, in first visits of angles.
+    work: usize,
 }
 
 impl BaseBound {
@@ -247,6 +249,7 @@ impl BaseBound {
         let mut dirty = vec![false; count];
         let mut todo: Vec<u32> = Vec::new();
         let mut updates: Vec<(u32, Bx)> = Vec::new();
+        let mut layer_visits = 0;
         for layer in 1..=limit {
             if grown.is_empty() {
                 break;
@@ -262,6 +265,7 @@ impl BaseBound {
                 }
             }
             updates.clear();
+            layer_visits += todo.len();
             for &i in &todo {
                 let i = i as usize;
                 dirty[i] = false;
@@ -286,7 +290,14 @@ impl BaseBound {
                 grown.push(i);
             }
         }
-        Some(Self { limit, index, changes })
+        Some(Self {
+            limit,
+            index,
+            changes,
+            // A layer visit meets boxes only: a tenth of a first visit (placing the
+            // angles and their angle bounds), as measured on the 3 × 40 cm object.
+            work: count + layer_visits / 10,
+        })
     }
 
     fn empty(limit: u32) -> Self {
@@ -294,6 +305,7 @@ impl BaseBound {
             limit,
             index: Index::Map(FxHashMap::default()),
             changes: Vec::new(),
+            work: 0,
         }
     }
 
@@ -305,6 +317,12 @@ impl BaseBound {
             .iter()
             .find(|(_, b)| b.contains(base))
             .map(|&(k, _)| k)
+    }
+
+    /// The work of building it, in first visits of angles (about the cost of
+    /// expanding a state).
+    pub(super) fn work(&self) -> usize {
+        self.work
     }
 
     pub(super) fn limit(&self) -> u32 {
