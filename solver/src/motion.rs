@@ -35,7 +35,9 @@
 //! every executable plan turns each joint only within the fold limit and the
 //! fold at which its grippers keep their spacing, and never through 180°, so
 //! that relaxed model's optimum is admissible and, as an exact distance of a
-//! graph containing every executable move, consistent.
+//! graph containing every executable move, consistent. In both and backward
+//! mode a second bound knows where the object lies ([`base_bound`]): the
+//! searches by bounded length of [`plan_staged`] take it as well.
 
 use std::cell::RefCell;
 
