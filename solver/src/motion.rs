@@ -1075,6 +1075,12 @@ fn search_staged(
         return search::astar_lazy(space, start.clone(), limits);
     };
     let total = limits.max_expansions;
+    // Progress is the two searches' sum, published between their turns.
+    let progress = limits.progress;
+    let limits = SearchLimits {
+        progress: None,
+        ..limits
+    };
     let mut plain = search::LazySearch::new(start.clone(), u32::MAX);
     let mut stage = BoundedStage::new(space, start, key);
     // Each search in turn, each up to `quota` states, the quota doubled every round.
@@ -1100,6 +1106,12 @@ fn search_staged(
             }) if expanded == cap.max_expansions && expanded < left => {}
             Err(s) => return Err(with_expanded(s.error, stage.expanded())),
         }
+        if let Some(p) = progress {
+            p.store(
+                plain.expanded() + stage.expanded(),
+                std::sync::atomic::Ordering::Relaxed,
+            );
+        }
         if !stage.given_up {
             let share = quota
                 .max(MIN_QUOTA)
@@ -1113,6 +1125,12 @@ fn search_staged(
                         ..found
                     });
             }
+        }
+        if let Some(p) = progress {
+            p.store(
+                plain.expanded() + stage.expanded(),
+                std::sync::atomic::Ordering::Relaxed,
+            );
         }
         quota = quota.max(MIN_QUOTA).saturating_mul(2);
     }
