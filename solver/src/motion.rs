@@ -1218,13 +1218,14 @@ impl<'s, 'a> BoundedStage<'s, 'a> {
                 }
                 if self.bounded.as_ref().is_none_or(|b| b.bound.limit() < self.limit) {
                     let steps = &self.start.angles.steps;
+                    let first = self.bounded.is_none();
+                    let reuse = self.bounded.take().map(|b| b.bound.into_index());
                     let Some(bound) =
-                        base_bound::BaseBound::build(self.space, steps, self.required, self.limit, BOUND_ANGLES)
+                        base_bound::BaseBound::build(self.space, steps, self.required, self.limit, BOUND_ANGLES, reuse)
                     else {
                         self.given_up = true;
                         return None;
                     };
-                    let first = self.bounded.is_none();
                     // Building costs about as much per angle visited as an expansion:
                     // counted as one, so that building too is limited by the share.
                     self.spent += bound.work();

@@ -84,7 +84,7 @@ impl Bx {
 
 /// Packed angles → their number: a flat table when the keys have at most
 /// [`Index::FLAT_BITS`] bits (3 links at 10°: 1 MiB), else a hash map.
-enum Index {
+pub(super) enum Index {
     Flat(Vec<u32>),
     Map(FxHashMap<u128, u32>),
 }
@@ -122,6 +122,8 @@ pub(super) struct BaseBound {
     limit: u32,
     /// Packed angles → index of the angles in `changes`.
     index: Index,
+    /// The packed angles, in that order.
+    keys: Vec<u128>,
     /// Per angles: (k, R_k) at every k where R_k grows, in increasing k.
     changes: Vec<Vec<(u32, Bx)>>,
     /// The work of building it, in first visits of angles.
@@ -132,7 +134,16 @@ impl BaseBound {
     /// The bound from `start` (angles on the grid) for plans of at most
     /// `limit` moves, states keeping margin `required`; `None` when more than
     /// `max_angles` angles would take part.
-    pub(super) fn build(space: &GeoSpace, start: &[u16], required: f64, limit: u32, max_angles: usize) -> Option<Self> {
+    /// `reuse`: the index of an earlier bound of the same query
+    /// ([`Self::into_index`]), so that a flat one is not allocated again.
+    pub(super) fn build(
+        space: &GeoSpace,
+        start: &[u16],
+        required: f64,
+        limit: u32,
+        max_angles: usize,
+        reuse: Option<Index>,
+    ) -> Option<Self> {
         let k = space.problem.steps();
         let n = start.len();
         let moves = &space.moves;
@@ -174,7 +185,8 @@ impl BaseBound {
         };
         // The angles of plans of at most `limit` moves, breadth first: those
         // that fit somewhere and whose depth + angle bound is within the limit.
-        let mut index = Index::new(space.angle_bits * n as u32);
+        let mut index = reuse.unwrap_or_else(|| Index::new(space.angle_bits * n as u32));
+        let mut keys: Vec<u128> = Vec::new();
         let mut angles: Vec<u16> = Vec::new();
         let mut depth: Vec<u32> = Vec::new();
         let mut fit: Vec<Option<Bx>> = Vec::new();
@@ -184,7 +196,9 @@ impl BaseBound {
         let Some(f0) = place(start, &mut pts) else {
             return Some(Self::empty(limit));
         };
-        index.insert(space.angles_key(start)?, 0);
+        let key0 = space.angles_key(start)?;
+        index.insert(key0, 0);
+        keys.push(key0);
         angles.extend_from_slice(start);
         depth.push(0);
         fit.push(Some(f0));
@@ -212,6 +226,7 @@ impl BaseBound {
                         return None;
                     }
                     index.insert(key, depth.len() as u32);
+                    keys.push(key);
                     angles.extend_from_slice(&next);
                     depth.push(d + 1);
                     fit.push(Some(f));
@@ -293,6 +308,7 @@ impl BaseBound {
         Some(Self {
             limit,
             index,
+            keys,
             changes,
             // A layer visit meets boxes only: a tenth of a first visit (placing the
             // angles and their angle bounds), as measured on the 3 × 40 cm object.
@@ -304,6 +320,7 @@ impl BaseBound {
         Self {
             limit,
             index: Index::Map(FxHashMap::default()),
+            keys: Vec::new(),
             changes: Vec::new(),
             work: 0,
         }
@@ -317,6 +334,22 @@ impl BaseBound {
             .iter()
             .find(|(_, b)| b.contains(base))
             .map(|&(k, _)| k)
+    }
+
+    /// Its index, emptied, for the next bound of the query.
+    pub(super) fn into_index(self) -> Index {
+        match self.index {
+            Index::Flat(mut t) => {
+                for &k in &self.keys {
+                    t[k as usize] = u32::MAX;
+                }
+                Index::Flat(t)
+            }
+            Index::Map(mut m) => {
+                m.clear();
+                Index::Map(m)
+            }
+        }
     }
 
     /// The work of building it, in first visits of angles (about the cost of
@@ -421,8 +454,10 @@ mod tests {
                 .collect();
             let first = GeoState::new(start.clone(), base);
             let required = space.place(&first.angles, base).required;
+            // The second bound reuses the first one's index, as the planner does.
+            let mut reuse = None;
             for slack in [0, 2] {
-                let bound = BaseBound::build(&space, &start, required, len + slack, usize::MAX).unwrap();
+                let bound = BaseBound::build(&space, &start, required, len + slack, usize::MAX, reuse.take()).unwrap();
                 let mut before: Option<u32> = None;
                 for (j, st) in states.iter().enumerate() {
                     let key = space.angles_key(&st.angles.steps).unwrap();
@@ -440,9 +475,10 @@ mod tests {
                     }
                     before = h;
                 }
+                reuse = Some(bound.into_index());
             }
             plans += 1;
-            let bound = BaseBound::build(&space, &start, required, len, usize::MAX).unwrap();
+            let bound = BaseBound::build(&space, &start, required, len, usize::MAX, None).unwrap();
             let key = space.angles_key(&start).unwrap();
             if bound.bound(key, base) > space.grid_bound(&start) {
                 above += 1;
