@@ -298,6 +298,18 @@ fn window_min(src: &[u32], a: i32, w: usize, out: &mut [u32], scratch: &mut Vec<
     }
 }
 
+/// One step of [`both`]'s dynamic programme: `next` (filled with INF) gets,
+/// per residue, the least cost from `layer` over the segment options `opts`.
+fn next_layer(layer: &[u32], opts: &[i32], next: &mut [u32], window: &mut [u32], scratch: &mut Vec<u32>) {
+    for &x in opts {
+        // β ∈ [min(0,x), max(0,x)]: residue t comes from g = t - β.
+        window_min(layer, -x.max(0), x.unsigned_abs() as usize + 1, window, scratch);
+        for (n, &m) in next.iter_mut().zip(window.iter()) {
+            *n = (*n).min(m.saturating_add(x.unsigned_abs()));
+        }
+    }
+}
+
 /// The cost of [`both`]'s optimum alone (no turns walked back): the same
 /// dynamic programme over the goal links `goal` (from [`deltas`]).
 fn both_distance(k: u16, goal: &[(usize, i32)], bounds: impl Fn(usize) -> (i32, i32)) -> Option<u32> {
@@ -309,22 +321,11 @@ fn both_distance(k: u16, goal: &[(usize, i32)], bounds: impl Fn(usize) -> (i32, 
     layer[0] = 0;
     let mut next = vec![INF; ku];
     let mut window = vec![INF; ku];
-    let mut deque = Vec::with_capacity(6 * ku);
+    let mut scratch = Vec::with_capacity(6 * ku);
     for seg in 0..goal.len() - 1 {
         let (opts, count) = options(k, residue(k, goal[seg + 1].1 - goal[seg].1), bounds(seg));
         next.fill(INF);
-        for &x in &opts[..count] {
-            window_min(
-                &layer,
-                -x.max(0),
-                x.unsigned_abs() as usize + 1,
-                &mut window,
-                &mut deque,
-            );
-            for (n, &m) in next.iter_mut().zip(&window) {
-                *n = (*n).min(m.saturating_add(x.unsigned_abs()));
-            }
-        }
+        next_layer(&layer, &opts[..count], &mut next, &mut window, &mut scratch);
         std::mem::swap(&mut layer, &mut next);
     }
     let (best, total) = (0..ku)
@@ -355,20 +356,12 @@ fn both(k: u16, cfg: &[u16], goals: &[Option<u16>], bounds: impl Fn(usize) -> (i
     let mut first = vec![INF; ku];
     first[0] = 0;
     layers.push(first);
-    let mut deque = Vec::with_capacity(6 * ku);
+    let mut scratch = Vec::with_capacity(6 * ku);
     let mut window = vec![INF; ku];
     for seg in 0..segments {
         let (opts, count) = options(k, r_of(seg), bounds(seg));
         let mut next = vec![INF; ku];
-        for &x in &opts[..count] {
-            // β ∈ [min(0,x), max(0,x)]: residue t comes from g = t - β.
-            let w = x.unsigned_abs() as usize + 1;
-            let a = -x.max(0);
-            window_min(&layers[seg], a, w, &mut window, &mut deque);
-            for (n, &m) in next.iter_mut().zip(&window) {
-                *n = (*n).min(m.saturating_add(x.unsigned_abs()));
-            }
-        }
+        next_layer(&layers[seg], &opts[..count], &mut next, &mut window, &mut scratch);
         layers.push(next);
     }
     let last = &layers[segments];

@@ -158,9 +158,9 @@ pub struct GeoSpace<'a> {
     /// gripper spacing, which shrinks with the fold of the turned joint alone.
     turn_limits: Vec<i32>,
     /// Swept self-collision per (shape, move) ([`GeoSpace::sweep_key`]): 1 when the sweep is clear.
-    sweeps: RefCell<Cache>,
+    sweeps: RefCell<Cache<u8>>,
     /// The heuristic per (packed) angles.
-    bounds: RefCell<Cache>,
+    bounds: RefCell<Cache<u8>>,
     /// Bits of one packed angle (steps), and of a move's slot in [`GeoSpace::sweep_key`].
     angle_bits: u32,
     slot_bits: u32,
@@ -170,42 +170,85 @@ pub struct GeoSpace<'a> {
     turn: [(f64, f64); 2],
 }
 
-/// A cache of small values (0..=254) per packed key: a flat table of bytes
-/// when every key is below 2^20 (allocated zeroed, so only the pages a search
-/// touches are ever written), else a hash map of at most [`MAX_CACHED`] entries.
-enum Cache {
+/// Small values per packed key: a flat table when every key is below 2^20
+/// (allocated zeroed, so only the pages a search touches are ever written),
+/// else a hash map — of at most [`MAX_CACHED`] entries for a cache
+/// ([`Cache::new`]: later values are not kept), of every entry otherwise
+/// ([`Cache::keeping_all`]).
+pub(super) enum Cache<T> {
     /// 0: not known yet; 1 + the value.
-    Flat(Vec<u8>),
-    Map(FxHashMap<u128, u8>),
+    Flat(Vec<T>),
+    /// The entries, and the most kept.
+    Map(FxHashMap<u128, T>, usize),
 }
 
-impl Cache {
+/// A value of a [`Cache`]: stored + 1 in its flat table.
+pub(super) trait CacheValue: Copy + Default + PartialEq {
+    fn up(self) -> Self;
+    fn down(self) -> Self;
+}
+
+impl CacheValue for u8 {
+    fn up(self) -> Self {
+        self + 1
+    }
+    fn down(self) -> Self {
+        self - 1
+    }
+}
+
+impl CacheValue for u32 {
+    fn up(self) -> Self {
+        self + 1
+    }
+    fn down(self) -> Self {
+        self - 1
+    }
+}
+
+impl<T: CacheValue> Cache<T> {
     const FLAT_BITS: u32 = 20;
 
-    /// For keys of `bits` bits.
+    /// A cache for keys of `bits` bits.
     fn new(bits: u32) -> Self {
+        Self::with_most(bits, MAX_CACHED)
+    }
+
+    /// A table that keeps every entry, for keys of `bits` bits.
+    pub(super) fn keeping_all(bits: u32) -> Self {
+        Self::with_most(bits, usize::MAX)
+    }
+
+    fn with_most(bits: u32, most: usize) -> Self {
         if bits <= Self::FLAT_BITS {
-            Self::Flat(vec![0; 1 << bits])
+            Self::Flat(vec![T::default(); 1 << bits])
         } else {
-            Self::Map(FxHashMap::default())
+            Self::Map(FxHashMap::default(), most)
         }
     }
 
-    fn get(&self, key: u128) -> Option<u8> {
+    pub(super) fn get(&self, key: u128) -> Option<T> {
         match self {
-            Self::Flat(t) => t[key as usize].checked_sub(1),
-            Self::Map(m) => m.get(&key).copied(),
+            Self::Flat(t) => Some(t[key as usize]).filter(|&v| v != T::default()).map(T::down),
+            Self::Map(m, _) => m.get(&key).copied(),
         }
     }
 
-    fn insert(&mut self, key: u128, value: u8) {
-        debug_assert!(value < u8::MAX);
+    pub(super) fn insert(&mut self, key: u128, value: T) {
         match self {
-            Self::Flat(t) => t[key as usize] = value + 1,
-            Self::Map(m) if m.len() < MAX_CACHED => {
+            Self::Flat(t) => t[key as usize] = value.up(),
+            Self::Map(m, most) if m.len() < *most => {
                 m.insert(key, value);
             }
-            Self::Map(_) => {}
+            Self::Map(..) => {}
+        }
+    }
+
+    /// Forgets `keys` (the flat table is kept for reuse).
+    pub(super) fn forget(&mut self, keys: &[u128]) {
+        match self {
+            Self::Flat(t) => keys.iter().for_each(|&k| t[k as usize] = T::default()),
+            Self::Map(m, _) => m.clear(),
         }
     }
 }
@@ -1077,6 +1120,11 @@ fn search_staged(
     let total = limits.max_expansions;
     // Progress is the two searches' sum, published between their turns.
     let progress = limits.progress;
+    let publish = |expanded: usize| {
+        if let Some(p) = progress {
+            p.store(expanded, std::sync::atomic::Ordering::Relaxed);
+        }
+    };
     let limits = SearchLimits {
         progress: None,
         ..limits
@@ -1106,12 +1154,7 @@ fn search_staged(
             }) if expanded == cap.max_expansions && expanded < left => {}
             Err(s) => return Err(with_expanded(s.error, stage.expanded())),
         }
-        if let Some(p) = progress {
-            p.store(
-                plain.expanded() + stage.expanded(),
-                std::sync::atomic::Ordering::Relaxed,
-            );
-        }
+        publish(plain.expanded() + stage.expanded());
         if !stage.given_up {
             let share = quota
                 .max(MIN_QUOTA)
@@ -1126,12 +1169,7 @@ fn search_staged(
                     });
             }
         }
-        if let Some(p) = progress {
-            p.store(
-                plain.expanded() + stage.expanded(),
-                std::sync::atomic::Ordering::Relaxed,
-            );
-        }
+        publish(plain.expanded() + stage.expanded());
         quota = quota.max(MIN_QUOTA).saturating_mul(2);
     }
 }
@@ -1483,9 +1521,10 @@ mod tests {
 
     #[test]
     fn caches_keep_every_value_in_both_forms() {
-        for bits in [4, Cache::FLAT_BITS, Cache::FLAT_BITS + 1, 100] {
-            let mut c = Cache::new(bits);
-            assert_eq!(matches!(c, Cache::Flat(_)), bits <= Cache::FLAT_BITS, "{bits} bits");
+        let flat = Cache::<u8>::FLAT_BITS;
+        for bits in [4, flat, flat + 1, 100] {
+            let mut c: Cache<u8> = Cache::new(bits);
+            assert_eq!(matches!(c, Cache::Flat(_)), bits <= flat, "{bits} bits");
             let last = (1u128 << bits) - 1;
             for (key, value) in [(0, 0), (3, 1), (9, 254), (last, 7)] {
                 assert_eq!(c.get(key), None, "{bits} bits, key {key}: not known yet");

@@ -147,7 +147,8 @@ pub fn lower_bound(problem: &Problem, mode: Mode, heuristic: Heuristic, s: &[u16
     }
 }
 
-fn circular(k: u16, a: u16, b: u16) -> u32 {
+/// The shorter way round from `a` to `b` (steps modulo `k`).
+pub(crate) fn circular(k: u16, a: u16, b: u16) -> u32 {
     let d = (i32::from(b) - i32::from(a)).rem_euclid(i32::from(k));
     d.min(i32::from(k) - d) as u32
 }

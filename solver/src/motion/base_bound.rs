@@ -33,9 +33,7 @@
 //! there), k ≤ U. Its users ([`super::plan`]) search for plans of at most U
 //! moves and raise U while none is found.
 
-use rustc_hash::FxHashMap;
-
-use super::{GeoSpace, Side};
+use super::{Cache, GeoSpace, Side};
 use crate::geometry::{link_corners, rotate_by, tol, P2};
 use crate::offgrid::Angles;
 
@@ -82,46 +80,11 @@ impl Bx {
     }
 }
 
-/// Packed angles → their number: a flat table when the keys have at most
-/// [`Index::FLAT_BITS`] bits (3 links at 10°: 1 MiB), else a hash map.
-pub(super) enum Index {
-    Flat(Vec<u32>),
-    Map(FxHashMap<u128, u32>),
-}
-
-impl Index {
-    const FLAT_BITS: u32 = 20;
-
-    fn new(bits: u32) -> Self {
-        if bits <= Self::FLAT_BITS {
-            Self::Flat(vec![u32::MAX; 1 << bits])
-        } else {
-            Self::Map(FxHashMap::default())
-        }
-    }
-
-    fn get(&self, key: u128) -> Option<u32> {
-        match self {
-            Self::Flat(t) => Some(t[key as usize]).filter(|&i| i != u32::MAX),
-            Self::Map(m) => m.get(&key).copied(),
-        }
-    }
-
-    fn insert(&mut self, key: u128, i: u32) {
-        match self {
-            Self::Flat(t) => t[key as usize] = i,
-            Self::Map(m) => {
-                m.insert(key, i);
-            }
-        }
-    }
-}
-
 /// The bound for plans of at most `limit` moves (see the module docs).
 pub(super) struct BaseBound {
     limit: u32,
     /// Packed angles → index of the angles in `changes`.
-    index: Index,
+    index: Cache<u32>,
     /// The packed angles, in that order.
     keys: Vec<u128>,
     /// Per angles: (k, R_k) at every k where R_k grows, in increasing k.
@@ -142,7 +105,7 @@ impl BaseBound {
         required: f64,
         limit: u32,
         max_angles: usize,
-        reuse: Option<Index>,
+        reuse: Option<Cache<u32>>,
     ) -> Option<Self> {
         let k = space.problem.steps();
         let n = start.len();
@@ -163,8 +126,8 @@ impl BaseBound {
                 pts.push(p);
             }
             let folds_ok = a.windows(2).all(|j| {
-                let d = if j[1] >= j[0] { j[1] - j[0] } else { j[1] + k - j[0] };
-                f64::from(d.min(k - d)) * f64::from(space.problem.granularity) <= space.cell.max_fold_deg + tol::NUM
+                f64::from(crate::search::circular(k, j[0], j[1]) * u32::from(space.problem.granularity))
+                    <= space.cell.max_fold_deg + tol::NUM
             });
             let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
             for c in pts[at..].windows(2).flat_map(|j| link_corners(j[0], j[1], w)) {
@@ -185,7 +148,7 @@ impl BaseBound {
         };
         // The angles of plans of at most `limit` moves, breadth first: those
         // that fit somewhere and whose depth + angle bound is within the limit.
-        let mut index = reuse.unwrap_or_else(|| Index::new(space.angle_bits * n as u32));
+        let mut index = reuse.unwrap_or_else(|| Cache::keeping_all(space.angle_bits * n as u32));
         let mut keys: Vec<u128> = Vec::new();
         let mut angles: Vec<u16> = Vec::new();
         let mut depth: Vec<u32> = Vec::new();
@@ -319,7 +282,8 @@ impl BaseBound {
     fn empty(limit: u32) -> Self {
         Self {
             limit,
-            index: Index::Map(FxHashMap::default()),
+            // Keys of no fixed width: an empty map.
+            index: Cache::keeping_all(u32::MAX),
             keys: Vec::new(),
             changes: Vec::new(),
             work: 0,
@@ -337,19 +301,9 @@ impl BaseBound {
     }
 
     /// Its index, emptied, for the next bound of the query.
-    pub(super) fn into_index(self) -> Index {
-        match self.index {
-            Index::Flat(mut t) => {
-                for &k in &self.keys {
-                    t[k as usize] = u32::MAX;
-                }
-                Index::Flat(t)
-            }
-            Index::Map(mut m) => {
-                m.clear();
-                Index::Map(m)
-            }
-        }
+    pub(super) fn into_index(mut self) -> Cache<u32> {
+        self.index.forget(&self.keys);
+        self.index
     }
 
     /// The work of building it, in first visits of angles (about the cost of
