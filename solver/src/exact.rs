@@ -46,6 +46,11 @@
 //! This module must stay pure arithmetic: no search, no allocation per move.
 
 use crate::model::{Mode, Move, Side};
+use smallvec::SmallVec;
+
+/// A DP row or scratch buffer: on the stack up to 10° steps (K = 36 uses
+/// at most 6 K entries), so that a heuristic call allocates nothing.
+type Buf = SmallVec<[u32; 256]>;
 
 /// A run of identical moves: turn `link` on `side` by `amount` steps (sign = direction).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -201,7 +206,7 @@ fn options(k: u16, r: i32, (lo, hi): (i32, i32)) -> ([i32; 2], usize) {
 /// Checked against breadth-first search over the bounded model in the tests.
 pub fn distance_folded(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode, limits: &[i32]) -> Option<u32> {
     // Bounds of joint i (between links i−1 and i, 0-based, i ≥ 1).
-    let mut bounds = vec![(0, 0); cfg.len()];
+    let mut bounds: SmallVec<[(i32, i32); 16]> = smallvec::smallvec![(0, 0); cfg.len()];
     for i in 1..cfg.len() {
         let r = shortest(k, i32::from(cfg[i]) - i32::from(cfg[i - 1]));
         let f = limits[i];
@@ -219,7 +224,7 @@ pub fn distance_folded(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode, l
         let (opts, count) = options(k, r, b);
         opts[..count].iter().map(|x| x.unsigned_abs()).min()
     };
-    let goal: Vec<(usize, i32)> = deltas(k, cfg, goals).collect();
+    let goal: SmallVec<[(usize, i32); 16]> = deltas(k, cfg, goals).collect();
     match mode {
         Mode::Forward => {
             let mut total = 0;
@@ -251,7 +256,7 @@ pub fn distance_folded(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode, l
             Some(total)
         }
         Mode::Both => {
-            let segs: Vec<(i32, i32)> = goal.windows(2).map(|w| sum(w[0].0, w[1].0)).collect();
+            let segs: SmallVec<[(i32, i32); 16]> = goal.windows(2).map(|w| sum(w[0].0, w[1].0)).collect();
             both_distance(k, &goal, |seg| segs[seg])
         }
     }
@@ -260,7 +265,7 @@ pub fn distance_folded(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode, l
 /// `out[t] = min_{0 ≤ i < w} src[(t + a + i) mod k]`, in O(k + w): the
 /// rotated sequence cut into blocks of w, each window the suffix minimum of
 /// one block and the prefix minimum of the next. `scratch` is reused.
-fn window_min(src: &[u32], a: i32, w: usize, out: &mut [u32], scratch: &mut Vec<u32>) {
+fn window_min(src: &[u32], a: i32, w: usize, out: &mut [u32], scratch: &mut Buf) {
     let k = src.len();
     if w >= k {
         let m = src.iter().copied().min().unwrap_or(INF);
@@ -300,7 +305,7 @@ fn window_min(src: &[u32], a: i32, w: usize, out: &mut [u32], scratch: &mut Vec<
 
 /// One step of [`both`]'s dynamic programme: `next` (filled with INF) gets,
 /// per residue, the least cost from `layer` over the segment options `opts`.
-fn next_layer(layer: &[u32], opts: &[i32], next: &mut [u32], window: &mut [u32], scratch: &mut Vec<u32>) {
+fn next_layer(layer: &[u32], opts: &[i32], next: &mut [u32], window: &mut [u32], scratch: &mut Buf) {
     for &x in opts {
         // β ∈ [min(0,x), max(0,x)]: residue t comes from g = t - β.
         window_min(layer, -x.max(0), x.unsigned_abs() as usize + 1, window, scratch);
@@ -310,22 +315,68 @@ fn next_layer(layer: &[u32], opts: &[i32], next: &mut [u32], window: &mut [u32],
     }
 }
 
+/// Up to this many segments, [`both_distance`] keeps the DP's reachable
+/// residues as at most 2^6 intervals instead of rows of K.
+const INTERVAL_SEGMENTS: usize = 6;
+
 /// The cost of [`both`]'s optimum alone (no turns walked back): the same
 /// dynamic programme over the goal links `goal` (from [`deltas`]).
+///
+/// With few segments, by intervals: after the first s segments, each choice of
+/// options so far reaches every residue g in an interval [lo, hi] (mod K) at
+/// cost v = Σ|X|, and option x of the next segment turns it into [lo +
+/// min(0, x), hi + max(0, x)] at v + |x| (β ∈ [min(0, x), max(0, x)]). The
+/// least of v + circ(c + g) over an interval is 0 when c + [lo, hi] holds a
+/// multiple of K, else at one of its ends (circ rises to K/2 and falls between
+/// multiples). A residue row is the minimum over the intervals covering it, so
+/// the two agree (tested against [`both`]).
 fn both_distance(k: u16, goal: &[(usize, i32)], bounds: impl Fn(usize) -> (i32, i32)) -> Option<u32> {
     let Some(&(_, c)) = goal.first() else {
         return Some(0);
     };
+    let segments = goal.len() - 1;
+    if segments > INTERVAL_SEGMENTS {
+        return both_distance_rows(k, goal, bounds);
+    }
+    type Pieces = SmallVec<[(i32, i32, u32); 64]>;
+    let (mut one, mut two): (Pieces, Pieces) = (smallvec::smallvec![(0, 0, 0)], Pieces::new());
+    let (mut pieces, mut grown) = (&mut one, &mut two);
+    for seg in 0..segments {
+        let (opts, count) = options(k, residue(k, goal[seg + 1].1 - goal[seg].1), bounds(seg));
+        grown.clear();
+        for &(lo, hi, v) in pieces.iter() {
+            for &x in &opts[..count] {
+                grown.push((lo + x.min(0), hi + x.max(0), v + x.unsigned_abs()));
+            }
+        }
+        std::mem::swap(&mut pieces, &mut grown);
+    }
+    let least_turn = |from: i32, len: i32| {
+        let y = residue(k, from);
+        if y == 0 || y + len >= i32::from(k) {
+            0
+        } else {
+            shortest(k, y).unsigned_abs().min(shortest(k, y + len).unsigned_abs())
+        }
+    };
+    pieces.iter().map(|&(lo, hi, v)| v + least_turn(c + lo, hi - lo)).min()
+}
+
+/// [`both_distance`] by rows of K residues, for many segments.
+fn both_distance_rows(k: u16, goal: &[(usize, i32)], bounds: impl Fn(usize) -> (i32, i32)) -> Option<u32> {
+    let Some(&(_, c)) = goal.first() else {
+        return Some(0);
+    };
     let ku = usize::from(k);
-    let mut layer = vec![INF; ku];
+    let (mut one, mut two): (Buf, Buf) = (smallvec::smallvec![INF; ku], smallvec::smallvec![INF; ku]);
+    let (mut layer, mut next) = (&mut one, &mut two);
     layer[0] = 0;
-    let mut next = vec![INF; ku];
-    let mut window = vec![INF; ku];
-    let mut scratch = Vec::with_capacity(6 * ku);
+    let mut window: Buf = smallvec::smallvec![INF; ku];
+    let mut scratch = Buf::with_capacity(6 * ku);
     for seg in 0..goal.len() - 1 {
         let (opts, count) = options(k, residue(k, goal[seg + 1].1 - goal[seg].1), bounds(seg));
         next.fill(INF);
-        next_layer(&layer, &opts[..count], &mut next, &mut window, &mut scratch);
+        next_layer(layer, &opts[..count], next, &mut window, &mut scratch);
         std::mem::swap(&mut layer, &mut next);
     }
     let (best, total) = (0..ku)
@@ -356,8 +407,8 @@ fn both(k: u16, cfg: &[u16], goals: &[Option<u16>], bounds: impl Fn(usize) -> (i
     let mut first = vec![INF; ku];
     first[0] = 0;
     layers.push(first);
-    let mut scratch = Vec::with_capacity(6 * ku);
-    let mut window = vec![INF; ku];
+    let mut scratch = Buf::with_capacity(6 * ku);
+    let mut window: Buf = smallvec::smallvec![INF; ku];
     for seg in 0..segments {
         let (opts, count) = options(k, r_of(seg), bounds(seg));
         let mut next = vec![INF; ku];
@@ -451,7 +502,7 @@ mod tests {
     #[test]
     fn window_minima_are_the_minima_of_the_windows() {
         let mut rng = crate::rng::Rng::new(5);
-        let mut scratch = Vec::new();
+        let mut scratch = Buf::new();
         for _ in 0..2000 {
             let k = 1 + rng.below(40);
             let src: Vec<u32> = (0..k).map(|_| rng.below(9) as u32).collect();
@@ -474,7 +525,8 @@ mod tests {
         let mut rng = crate::rng::Rng::new(16);
         for case in 0..3000 {
             let k = [4u16, 8, 12, 36][case % 4];
-            let n = 1 + rng.below(5);
+            // Up to 8 segments: both ways of computing it.
+            let n = 1 + rng.below(9);
             let cfg: Vec<u16> = (0..n).map(|_| rng.below(usize::from(k)) as u16).collect();
             let goals: Vec<Option<u16>> = (0..n)
                 .map(|_| (rng.below(3) > 0).then(|| rng.below(usize::from(k)) as u16))

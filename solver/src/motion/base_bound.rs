@@ -42,6 +42,10 @@ use crate::offgrid::Angles;
 /// errors of 1e-16 m; plans are far shorter than the thousand moves it covers.
 const SLACK: f64 = 1e-6;
 
+/// In the index: angles met and refused (they fit nowhere, fold beyond the
+/// limit, or lie on no plan of at most the limit's moves).
+const OUTSIDE: u32 = u32::MAX - 1;
+
 /// An axis-aligned box of base points.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Bx {
@@ -83,9 +87,9 @@ impl Bx {
 /// The bound for plans of at most `limit` moves (see the module docs).
 pub(super) struct BaseBound {
     limit: u32,
-    /// Packed angles → index of the angles in `changes`.
+    /// Packed angles → index of the angles in `changes`, or [`OUTSIDE`].
     index: Cache<u32>,
-    /// The packed angles, in that order.
+    /// The packed angles in `index`.
     keys: Vec<u128>,
     /// Per angles: (k, R_k) at every k where R_k grows, in increasing k.
     changes: Vec<Vec<(u32, Bx)>>,
@@ -177,11 +181,18 @@ impl BaseBound {
                     if index.get(key).is_some() {
                         continue;
                     }
-                    let Some(f) = place(&next, &mut pts) else { continue };
+                    // Angles are first met at their least depth: a refusal is final.
+                    let Some(f) = place(&next, &mut pts) else {
+                        index.insert(key, OUTSIDE);
+                        keys.push(key);
+                        continue;
+                    };
                     match space.grid_bound(&next) {
                         Some(h) if d + 1 + h <= limit => {}
                         _ => {
                             pts.truncate(pts.len() - (n + 1));
+                            index.insert(key, OUTSIDE);
+                            keys.push(key);
                             continue;
                         }
                     }
@@ -204,7 +215,10 @@ impl BaseBound {
             for &mv in moves {
                 next.copy_from_slice(&angles[i * n..(i + 1) * n]);
                 mv.apply(&mut next, k);
-                let j = space.angles_key(&next).and_then(|key| index.get(key));
+                let j = space
+                    .angles_key(&next)
+                    .and_then(|key| index.get(key))
+                    .filter(|&j| j != OUTSIDE);
                 let shift = match mv.side {
                     Side::Forward => [0.0, 0.0],
                     Side::Backward => rotate_by([0.0, 0.0], pts[i * (n + 1) + mv.link as usize], space.turn_trig(mv)),
@@ -293,7 +307,7 @@ impl BaseBound {
     /// The least k ≤ the limit with `base` in R_k(angles); `None`: no plan of
     /// at most the limit's moves passes through the state.
     pub(super) fn bound(&self, key: u128, base: P2) -> Option<u32> {
-        let i = self.index.get(key)?;
+        let i = self.index.get(key).filter(|&i| i != OUTSIDE)?;
         self.changes[i as usize]
             .iter()
             .find(|(_, b)| b.contains(base))
