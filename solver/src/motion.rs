@@ -243,14 +243,6 @@ impl<T: CacheValue> Cache<T> {
             Self::Map(..) => {}
         }
     }
-
-    /// Forgets `keys` (the flat table is kept for reuse).
-    pub(super) fn forget(&mut self, keys: &[u128]) {
-        match self {
-            Self::Flat(t) => keys.iter().for_each(|&k| t[k as usize] = T::default()),
-            Self::Map(m, _) => m.clear(),
-        }
-    }
 }
 
 /// One move's turn from a state (see [`GeoSpace::turn_of`]).
@@ -1257,7 +1249,7 @@ impl<'s, 'a> BoundedStage<'s, 'a> {
                 if self.bounded.as_ref().is_none_or(|b| b.bound.limit() < self.limit) {
                     let steps = &self.start.angles.steps;
                     let first = self.bounded.is_none();
-                    let reuse = self.bounded.take().map(|b| b.bound.into_index());
+                    let reuse = self.bounded.take().map(|b| b.bound.into_atlas());
                     let Some(bound) =
                         base_bound::BaseBound::build(self.space, steps, self.required, self.limit, BOUND_ANGLES, reuse)
                     else {

@@ -31,20 +31,19 @@
 //! angles A with d(start, A) + h_angle(A) ≤ U (breadth-first depth over every
 //! move, and the angle heuristic — every state of such a plan has its angles
 //! there), k ≤ U. Its users ([`super::plan`]) search for plans of at most U
-//! moves and raise U while none is found.
+//! moves and raise U while none is found. What does not depend on U — the
+//! angles met, their fit boxes, angle bounds, shifts and the angles each move
+//! leads to — an [`Atlas`] keeps across the bounds of a query.
 
 use super::{Cache, GeoSpace, Side};
 use crate::geometry::{link_corners, rotate_by, tol, P2};
 use crate::offgrid::Angles;
+use smallvec::SmallVec;
 
 /// Margin of rounding left in every fit box, metres: each move may lower the
 /// required margin by `NUM` (rule 3's comparison), and shifts add rounding
 /// errors of 1e-16 m; plans are far shorter than the thousand moves it covers.
 const SLACK: f64 = 1e-6;
-
-/// In the index: angles met and refused (they fit nowhere, fold beyond the
-/// limit, or lie on no plan of at most the limit's moves).
-const OUTSIDE: u32 = u32::MAX - 1;
 
 /// An axis-aligned box of base points.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -84,14 +83,139 @@ impl Bx {
     }
 }
 
+/// In an [`Atlas`]'s index and its moves' ends: angles that fit nowhere on the
+/// table (or fold beyond the limit).
+const NOWHERE: u32 = u32::MAX - 1;
+
+/// A move's end not looked up yet.
+const UNKNOWN: u32 = u32::MAX;
+
+/// What the bounds of one query share, whatever their limit: per angles met,
+/// their fit box, angle bound and whether they meet the goals, per move the
+/// base shift and the angles it leads to (looked up once).
+pub(super) struct Atlas {
+    /// The margin r of the fit boxes, less [`SLACK`].
+    r: f64,
+    /// Packed angles → slot, or [`NOWHERE`].
+    index: Cache<u32>,
+    /// Per slot, the angles (one row of links each).
+    angles: Vec<u16>,
+    fit: Vec<Bx>,
+    /// The angle bound; `u32::MAX`: no plan in the angle model.
+    h: Vec<u32>,
+    goal: Vec<bool>,
+    /// Per slot and move: the slot of the end, [`NOWHERE`] or [`UNKNOWN`].
+    ends: Vec<u32>,
+    /// Per slot and move: the base shift D(A, m).
+    shifts: Vec<P2>,
+}
+
+impl Atlas {
+    /// An empty atlas for states keeping margin `required`.
+    pub(super) fn new(space: &GeoSpace, required: f64) -> Self {
+        Self {
+            r: required - SLACK,
+            index: Cache::keeping_all(space.angle_bits * space.problem.links() as u32),
+            angles: Vec::new(),
+            fit: Vec::new(),
+            h: Vec::new(),
+            goal: Vec::new(),
+            ends: Vec::new(),
+            shifts: Vec::new(),
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.fit.len()
+    }
+
+    /// The slot of angles `a` (on the grid), placed when first met; `None`
+    /// when they do not pack.
+    fn slot(&mut self, space: &GeoSpace, a: &[u16]) -> Option<u32> {
+        let key = space.angles_key(a)?;
+        if let Some(s) = self.index.get(key) {
+            return Some(s);
+        }
+        let s = match self.place(space, a) {
+            Some(s) => s,
+            None => NOWHERE,
+        };
+        self.index.insert(key, s);
+        Some(s)
+    }
+
+    /// Adds angles `a` with their fit box (`None`: the shape folds beyond the
+    /// limit or fits nowhere), shifts and angle bound.
+    fn place(&mut self, space: &GeoSpace, a: &[u16]) -> Option<u32> {
+        let k = space.problem.steps();
+        let folds_ok = a.windows(2).all(|j| {
+            f64::from(crate::search::circular(k, j[0], j[1]) * u32::from(space.problem.granularity))
+                <= space.cell.max_fold_deg + tol::NUM
+        });
+        if !folds_ok {
+            return None;
+        }
+        // The joint points from base 0.
+        let mut pts: SmallVec<[P2; 9]> = SmallVec::with_capacity(a.len() + 1);
+        let mut p = [0.0, 0.0];
+        pts.push(p);
+        for (&step, &len) in a.iter().zip(&space.object.lengths) {
+            let (cos, sin) = space.trig[usize::from(step)];
+            p = [p[0] + len * cos, p[1] + len * sin];
+            pts.push(p);
+        }
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for c in pts
+            .windows(2)
+            .flat_map(|j| link_corners(j[0], j[1], space.object.thickness))
+        {
+            for x in 0..2 {
+                lo[x] = lo[x].min(c[x]);
+                hi[x] = hi[x].max(c[x]);
+            }
+        }
+        let (tmin, tmax, r) = (space.cell.table_min, space.cell.table_max, self.r);
+        let fit = Bx {
+            lo: [tmin[0] + r - lo[0], tmin[1] + r - lo[1]],
+            hi: [tmax[0] - r - hi[0], tmax[1] - r - hi[1]],
+        }
+        .nonempty()?;
+        let s = self.len() as u32;
+        self.angles.extend_from_slice(a);
+        self.fit.push(fit);
+        self.h.push(space.grid_bound(a).unwrap_or(u32::MAX));
+        self.goal.push(Angles::grid(a).meets(&space.problem.goals));
+        for &mv in &space.moves {
+            self.ends.push(UNKNOWN);
+            self.shifts.push(match mv.side {
+                Side::Forward => [0.0, 0.0],
+                Side::Backward => rotate_by([0.0, 0.0], pts[mv.link as usize], space.turn_trig(mv)),
+            });
+        }
+        Some(s)
+    }
+
+    /// The end of move `m` (index in the space's moves) from slot `s`.
+    fn end(&mut self, space: &GeoSpace, s: u32, m: usize) -> Option<u32> {
+        let at = s as usize * space.moves.len() + m;
+        if self.ends[at] != UNKNOWN {
+            return Some(self.ends[at]);
+        }
+        let n = space.problem.links();
+        let mut next: SmallVec<[u16; 8]> = SmallVec::from_slice(&self.angles[s as usize * n..(s as usize + 1) * n]);
+        space.moves[m].apply(&mut next, space.problem.steps());
+        let e = self.slot(space, &next)?;
+        self.ends[at] = e;
+        Some(e)
+    }
+}
+
 /// The bound for plans of at most `limit` moves (see the module docs).
 pub(super) struct BaseBound {
     limit: u32,
-    /// Packed angles → index of the angles in `changes`, or [`OUTSIDE`].
-    index: Cache<u32>,
-    /// The packed angles in `index`.
-    keys: Vec<u128>,
-    /// Per angles: (k, R_k) at every k where R_k grows, in increasing k.
+    atlas: Atlas,
+    /// Per slot of the atlas: (k, R_k) at every k where R_k grows, in
+    /// increasing k (empty: on no plan of at most `limit` moves).
     changes: Vec<Vec<(u32, Bx)>>,
     /// The work of building it, in first visits of angles.
     work: usize,
@@ -101,143 +225,74 @@ impl BaseBound {
     /// The bound from `start` (angles on the grid) for plans of at most
     /// `limit` moves, states keeping margin `required`; `None` when more than
     /// `max_angles` angles would take part.
-    /// `reuse`: the index of an earlier bound of the same query
-    /// ([`Self::into_index`]), so that a flat one is not allocated again.
+    /// `reuse`: the atlas of an earlier bound of the same query
+    /// ([`Self::into_atlas`]), so that angles met before are not placed again.
     pub(super) fn build(
         space: &GeoSpace,
         start: &[u16],
         required: f64,
         limit: u32,
         max_angles: usize,
-        reuse: Option<Cache<u32>>,
+        reuse: Option<Atlas>,
     ) -> Option<Self> {
-        let k = space.problem.steps();
-        let n = start.len();
-        let moves = &space.moves;
-        let w = space.object.thickness;
-        let (tmin, tmax) = (space.cell.table_min, space.cell.table_max);
-        let r = required - SLACK;
-        let mut pts: Vec<P2> = Vec::new();
-        // Appends the joint points of `a` (from base 0) to `pts`; the fit box
-        // of `a` (`None`: the shape folds beyond the limit or fits nowhere).
-        let place = |a: &[u16], pts: &mut Vec<P2>| -> Option<Bx> {
-            let at = pts.len();
-            let mut p = [0.0, 0.0];
-            pts.push(p);
-            for (&step, &len) in a.iter().zip(&space.object.lengths) {
-                let (cos, sin) = space.trig[usize::from(step)];
-                p = [p[0] + len * cos, p[1] + len * sin];
-                pts.push(p);
-            }
-            let folds_ok = a.windows(2).all(|j| {
-                f64::from(crate::search::circular(k, j[0], j[1]) * u32::from(space.problem.granularity))
-                    <= space.cell.max_fold_deg + tol::NUM
+        let m = space.moves.len();
+        let mut atlas = reuse.unwrap_or_else(|| Atlas::new(space, required));
+        debug_assert_eq!(atlas.r, required - SLACK, "an atlas serves one query");
+        let placed = atlas.len();
+        let s0 = atlas.slot(space, start)?;
+        if s0 == NOWHERE || atlas.h[s0 as usize] > limit {
+            return Some(Self {
+                limit,
+                atlas,
+                changes: Vec::new(),
+                work: 0,
             });
-            let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-            for c in pts[at..].windows(2).flat_map(|j| link_corners(j[0], j[1], w)) {
-                for x in 0..2 {
-                    lo[x] = lo[x].min(c[x]);
-                    hi[x] = hi[x].max(c[x]);
-                }
-            }
-            let b = Bx {
-                lo: [tmin[0] + r - lo[0], tmin[1] + r - lo[1]],
-                hi: [tmax[0] - r - hi[0], tmax[1] - r - hi[1]],
-            };
-            let fit = b.nonempty().filter(|_| folds_ok);
-            if fit.is_none() {
-                pts.truncate(at);
-            }
-            fit
-        };
+        }
         // The angles of plans of at most `limit` moves, breadth first: those
         // that fit somewhere and whose depth + angle bound is within the limit.
-        let mut index = reuse.unwrap_or_else(|| Cache::keeping_all(space.angle_bits * n as u32));
-        let mut keys: Vec<u128> = Vec::new();
-        let mut angles: Vec<u16> = Vec::new();
-        let mut depth: Vec<u32> = Vec::new();
-        let mut fit: Vec<Option<Bx>> = Vec::new();
-        if space.grid_bound(start).is_none_or(|h0| h0 > limit) {
-            return Some(Self::empty(limit));
-        }
-        let Some(f0) = place(start, &mut pts) else {
-            return Some(Self::empty(limit));
-        };
-        let key0 = space.angles_key(start)?;
-        index.insert(key0, 0);
-        keys.push(key0);
-        angles.extend_from_slice(start);
-        depth.push(0);
-        fit.push(Some(f0));
-        let mut next = vec![0u16; n];
+        let mut depth = vec![u32::MAX; atlas.len()];
+        depth[s0 as usize] = 0;
+        let mut order = vec![s0];
         let mut head = 0;
-        while head < depth.len() {
-            let d = depth[head];
+        while head < order.len() {
+            let i = order[head];
+            let d = depth[i as usize];
             if d < limit {
-                for &mv in moves {
-                    next.copy_from_slice(&angles[head * n..(head + 1) * n]);
-                    mv.apply(&mut next, k);
-                    let key = space.angles_key(&next)?;
-                    if index.get(key).is_some() {
+                for mv in 0..m {
+                    let j = atlas.end(space, i, mv)?;
+                    if j == NOWHERE {
                         continue;
                     }
-                    // Angles are first met at their least depth: a refusal is final.
-                    let Some(f) = place(&next, &mut pts) else {
-                        index.insert(key, OUTSIDE);
-                        keys.push(key);
-                        continue;
-                    };
-                    match space.grid_bound(&next) {
-                        Some(h) if d + 1 + h <= limit => {}
-                        _ => {
-                            pts.truncate(pts.len() - (n + 1));
-                            index.insert(key, OUTSIDE);
-                            keys.push(key);
-                            continue;
-                        }
+                    let j = j as usize;
+                    if j >= depth.len() {
+                        depth.resize(atlas.len(), u32::MAX);
                     }
-                    if depth.len() >= max_angles {
+                    if depth[j] != u32::MAX || (d + 1).saturating_add(atlas.h[j]) > limit {
+                        continue;
+                    }
+                    if order.len() >= max_angles {
                         return None;
                     }
-                    index.insert(key, depth.len() as u32);
-                    keys.push(key);
-                    angles.extend_from_slice(&next);
-                    depth.push(d + 1);
-                    fit.push(Some(f));
+                    depth[j] = d + 1;
+                    order.push(j as u32);
                 }
             }
             head += 1;
         }
+        // The layers R_0..R_limit, over the slots of `order` (depth < MAX).
         let count = depth.len();
-        let m = moves.len();
-        let mut succ: Vec<(u32, P2)> = Vec::with_capacity(count * m);
-        for i in 0..count {
-            for &mv in moves {
-                next.copy_from_slice(&angles[i * n..(i + 1) * n]);
-                mv.apply(&mut next, k);
-                let j = space
-                    .angles_key(&next)
-                    .and_then(|key| index.get(key))
-                    .filter(|&j| j != OUTSIDE);
-                let shift = match mv.side {
-                    Side::Forward => [0.0, 0.0],
-                    Side::Backward => rotate_by([0.0, 0.0], pts[i * (n + 1) + mv.link as usize], space.turn_trig(mv)),
-                };
-                succ.push((j.unwrap_or(u32::MAX), shift));
+        let within = |j: u32, depth: &[u32]| depth.get(j as usize).is_some_and(|&d| d != u32::MAX);
+        let mut cur: Vec<Option<Bx>> = vec![None; count];
+        let mut changes: Vec<Vec<(u32, Bx)>> = vec![Vec::new(); count];
+        let mut grown: Vec<u32> = Vec::new();
+        for &i in &order {
+            if atlas.goal[i as usize] {
+                let b = atlas.fit[i as usize];
+                cur[i as usize] = Some(b);
+                changes[i as usize].push((0, b));
+                grown.push(i);
             }
         }
-        // The layers R_0..R_limit.
-        let goals = &space.problem.goals;
-        let mut cur: Vec<Option<Bx>> = (0..count)
-            .map(|i| {
-                let a = &angles[i * n..(i + 1) * n];
-                fit[i].filter(|_| Angles::grid(a).meets(goals))
-            })
-            .collect();
-        let mut changes: Vec<Vec<(u32, Bx)>> = cur.iter().map(|b| b.iter().map(|&b| (0, b)).collect()).collect();
-        // The angles whose box grew at the last layer. Moves come in inverse
-        // pairs, so the angles that can reach a changed one are its successors.
-        let mut grown: Vec<u32> = (0..count as u32).filter(|&i| cur[i as usize].is_some()).collect();
         let mut dirty = vec![false; count];
         let mut todo: Vec<u32> = Vec::new();
         let mut updates: Vec<(u32, Bx)> = Vec::new();
@@ -246,11 +301,14 @@ impl BaseBound {
             if grown.is_empty() {
                 break;
             }
+            // The angles whose box grew at the last layer. Moves come in inverse
+            // pairs, so the angles that can reach a changed one are its ends.
             todo.clear();
             for &j in &grown {
-                for &(i, _) in &succ[j as usize * m..(j as usize + 1) * m] {
+                for mv in 0..m {
+                    let i = atlas.end(space, j, mv)?;
                     // R_layer of angles first reached at depth d matters only up to limit − d.
-                    if i != u32::MAX && !dirty[i as usize] && depth[i as usize] + layer <= limit {
+                    if within(i, &depth) && !dirty[i as usize] && depth[i as usize] + layer <= limit {
                         dirty[i as usize] = true;
                         todo.push(i);
                     }
@@ -261,13 +319,15 @@ impl BaseBound {
             for &i in &todo {
                 let i = i as usize;
                 dirty[i] = false;
-                let Some(f) = fit[i] else { continue };
+                let f = atlas.fit[i];
                 let mut acc = cur[i];
-                for &(j, shift) in &succ[i * m..(i + 1) * m] {
-                    let Some(rj) = cur.get(j as usize).copied().flatten() else {
+                for mv in 0..m {
+                    // Depth below the limit: its ends were looked up breadth first.
+                    let j = atlas.ends[i * m + mv];
+                    let Some(rj) = within(j, &depth).then(|| cur[j as usize]).flatten() else {
                         continue;
                     };
-                    if let Some(c) = f.meet(rj.back(shift)) {
+                    if let Some(c) = f.meet(rj.back(atlas.shifts[i * m + mv])) {
                         acc = Some(acc.map_or(c, |a| a.join(c)));
                     }
                 }
@@ -282,42 +342,32 @@ impl BaseBound {
                 grown.push(i);
             }
         }
+        // Placing new angles (and their angle bounds) costs about an expansion; a
+        // visit of angles met before or of a layer meets boxes only, a tenth of it
+        // (as measured on the 3 × 40 cm object).
+        let work = (atlas.len() - placed) + (order.len() + layer_visits) / 10;
         Some(Self {
             limit,
-            index,
-            keys,
+            atlas,
             changes,
-            // A layer visit meets boxes only: a tenth of a first visit (placing the
-            // angles and their angle bounds), as measured on the 3 × 40 cm object.
-            work: count + layer_visits / 10,
+            work,
         })
-    }
-
-    fn empty(limit: u32) -> Self {
-        Self {
-            limit,
-            // Keys of no fixed width: an empty map.
-            index: Cache::keeping_all(u32::MAX),
-            keys: Vec::new(),
-            changes: Vec::new(),
-            work: 0,
-        }
     }
 
     /// The least k ≤ the limit with `base` in R_k(angles); `None`: no plan of
     /// at most the limit's moves passes through the state.
     pub(super) fn bound(&self, key: u128, base: P2) -> Option<u32> {
-        let i = self.index.get(key).filter(|&i| i != OUTSIDE)?;
-        self.changes[i as usize]
+        let i = self.atlas.index.get(key)?;
+        self.changes
+            .get(i as usize)?
             .iter()
             .find(|(_, b)| b.contains(base))
             .map(|&(k, _)| k)
     }
 
-    /// Its index, emptied, for the next bound of the query.
-    pub(super) fn into_index(mut self) -> Cache<u32> {
-        self.index.forget(&self.keys);
-        self.index
+    /// Its atlas, for the next bound of the query.
+    pub(super) fn into_atlas(self) -> Atlas {
+        self.atlas
     }
 
     /// The work of building it, in first visits of angles (about the cost of
@@ -422,7 +472,7 @@ mod tests {
                 .collect();
             let first = GeoState::new(start.clone(), base);
             let required = space.place(&first.angles, base).required;
-            // The second bound reuses the first one's index, as the planner does.
+            // The second bound reuses the first one's atlas, as the planner does.
             let mut reuse = None;
             for slack in [0, 2] {
                 let bound = BaseBound::build(&space, &start, required, len + slack, usize::MAX, reuse.take()).unwrap();
@@ -443,7 +493,7 @@ mod tests {
                     }
                     before = h;
                 }
-                reuse = Some(bound.into_index());
+                reuse = Some(bound.into_atlas());
             }
             plans += 1;
             let bound = BaseBound::build(&space, &start, required, len, usize::MAX, None).unwrap();
