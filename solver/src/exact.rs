@@ -71,13 +71,21 @@ pub enum Infeasible {
 }
 
 fn residue(k: u16, x: i32) -> i32 {
-    x.rem_euclid(i32::from(k))
+    // Nearly always within one turn: no division then.
+    let k = i32::from(k);
+    if (0..k).contains(&x) {
+        x
+    } else if (-k..0).contains(&x) {
+        x + k
+    } else {
+        x.rem_euclid(k)
+    }
 }
 
 /// The shorter way round for a change of `r` (mod `k`) steps: in `(-k/2, k/2]`.
 fn shortest(k: u16, r: i32) -> i32 {
+    let r = residue(k, r);
     let k = i32::from(k);
-    let r = r.rem_euclid(k);
     if 2 * r <= k {
         r
     } else {
@@ -206,13 +214,12 @@ fn options(k: u16, r: i32, (lo, hi): (i32, i32)) -> ([i32; 2], usize) {
 /// Checked against breadth-first search over the bounded model in the tests.
 pub fn distance_folded(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode, limits: &[i32]) -> Option<u32> {
     // Bounds of joint i (between links i−1 and i, 0-based, i ≥ 1).
-    let mut bounds: SmallVec<[(i32, i32); 16]> = smallvec::smallvec![(0, 0); cfg.len()];
+    let mut bounds: SmallVec<[(i32, i32); 16]> = SmallVec::new();
+    bounds.push((0, 0));
     for i in 1..cfg.len() {
         let r = shortest(k, i32::from(cfg[i]) - i32::from(cfg[i - 1]));
         let f = limits[i];
-        if r.abs() <= f {
-            bounds[i] = (-f - r, f - r);
-        }
+        bounds.push(if r.abs() <= f { (-f - r, f - r) } else { (0, 0) });
     }
     // The summed bounds of joints lo+1..=hi.
     let sum = |lo: usize, hi: usize| {
@@ -224,7 +231,10 @@ pub fn distance_folded(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode, l
         let (opts, count) = options(k, r, b);
         opts[..count].iter().map(|x| x.unsigned_abs()).min()
     };
-    let goal: SmallVec<[(usize, i32); 16]> = deltas(k, cfg, goals).collect();
+    let mut goal: SmallVec<[(usize, i32); 16]> = SmallVec::new();
+    for g in deltas(k, cfg, goals) {
+        goal.push(g);
+    }
     match mode {
         Mode::Forward => {
             let mut total = 0;
@@ -256,7 +266,10 @@ pub fn distance_folded(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode, l
             Some(total)
         }
         Mode::Both => {
-            let segs: SmallVec<[(i32, i32); 16]> = goal.windows(2).map(|w| sum(w[0].0, w[1].0)).collect();
+            let mut segs: SmallVec<[(i32, i32); 16]> = SmallVec::new();
+            for w in goal.windows(2) {
+                segs.push(sum(w[0].0, w[1].0));
+            }
             both_distance(k, &goal, |seg| segs[seg])
         }
     }

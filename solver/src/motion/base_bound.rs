@@ -90,6 +90,25 @@ const NOWHERE: u32 = u32::MAX - 1;
 /// A move's end not looked up yet.
 const UNKNOWN: u32 = u32::MAX;
 
+/// `key` (packed angles of `n` links, `bits` each, link 1 highest) after `mv`
+/// ([`crate::model::Move::apply`] on the packed angles).
+fn moved_key(key: u128, bits: u32, n: usize, k: u16, mv: crate::model::Move) -> u128 {
+    let mask = (1u128 << bits) - 1;
+    let mut out = key;
+    for i in mv.turned(n) {
+        let shift = (n - 1 - i) as u32 * bits;
+        let a = ((key >> shift) & mask) as u16;
+        let b = match (mv.delta > 0, a) {
+            (true, a) if a + 1 == k => 0,
+            (true, a) => a + 1,
+            (false, 0) => k - 1,
+            (false, a) => a - 1,
+        };
+        out = (out & !(mask << shift)) | (u128::from(b) << shift);
+    }
+    out
+}
+
 /// What the bounds of one query share, whatever their limit: per angles met,
 /// their fit box, angle bound and whether they meet the goals, per move the
 /// base shift and the angles it leads to (looked up once).
@@ -98,16 +117,17 @@ pub(super) struct Atlas {
     r: f64,
     /// Packed angles → slot, or [`NOWHERE`].
     index: Cache<u32>,
-    /// Per slot, the angles (one row of links each).
+    /// Per slot, the angles (one row of links each) and their packed key.
     angles: Vec<u16>,
+    keys: Vec<u128>,
     fit: Vec<Bx>,
     /// The angle bound; `u32::MAX`: no plan in the angle model.
     h: Vec<u32>,
     goal: Vec<bool>,
     /// Per slot and move: the slot of the end, [`NOWHERE`] or [`UNKNOWN`].
     ends: Vec<u32>,
-    /// Per slot and move: the base shift D(A, m).
-    shifts: Vec<P2>,
+    /// Per slot, joint points 1..=n from base point 0 (for the shifts D(A, m)).
+    pts: Vec<P2>,
 }
 
 impl Atlas {
@@ -117,11 +137,12 @@ impl Atlas {
             r: required - SLACK,
             index: Cache::keeping_all(space.angle_bits * space.problem.links() as u32),
             angles: Vec::new(),
+            keys: Vec::new(),
             fit: Vec::new(),
             h: Vec::new(),
             goal: Vec::new(),
             ends: Vec::new(),
-            shifts: Vec::new(),
+            pts: Vec::new(),
         }
     }
 
@@ -182,31 +203,58 @@ impl Atlas {
         .nonempty()?;
         let s = self.len() as u32;
         self.angles.extend_from_slice(a);
+        self.keys.push(space.angles_key(a).expect("placed angles pack"));
         self.fit.push(fit);
         self.h.push(space.grid_bound(a).unwrap_or(u32::MAX));
         self.goal.push(Angles::grid(a).meets(&space.problem.goals));
-        for &mv in &space.moves {
-            self.ends.push(UNKNOWN);
-            self.shifts.push(match mv.side {
-                Side::Forward => [0.0, 0.0],
-                Side::Backward => rotate_by([0.0, 0.0], pts[mv.link as usize], space.turn_trig(mv)),
-            });
-        }
+        self.ends.resize(self.ends.len() + space.moves.len(), UNKNOWN);
+        self.pts.extend_from_slice(&pts[1..]);
         Some(s)
     }
 
-    /// The end of move `m` (index in the space's moves) from slot `s`.
-    fn end(&mut self, space: &GeoSpace, s: u32, m: usize) -> Option<u32> {
+    /// The base shift D(A, m) of move `m` (index in the space's moves) from slot `s`.
+    fn shift(&self, space: &GeoSpace, s: usize, m: usize) -> P2 {
+        let mv = space.moves[m];
+        match mv.side {
+            Side::Forward => [0.0, 0.0],
+            // Base point 0 turned about the pivot, joint point `link` (≥ 1).
+            Side::Backward => {
+                let n = space.problem.links();
+                let pivot = self.pts[s * n + mv.link as usize - 1];
+                rotate_by([0.0, 0.0], pivot, space.turn_trig(mv))
+            }
+        }
+    }
+
+    /// The end of move `m` (index in the space's moves) from slot `s`: its
+    /// slot or [`NOWHERE`] when its angles were met before, else (`Err`) the
+    /// angles, not placed.
+    fn end(&mut self, space: &GeoSpace, s: u32, m: usize) -> Result<u32, SmallVec<[u16; 8]>> {
         let at = s as usize * space.moves.len() + m;
         if self.ends[at] != UNKNOWN {
-            return Some(self.ends[at]);
+            return Ok(self.ends[at]);
         }
-        let n = space.problem.links();
-        let mut next: SmallVec<[u16; 8]> = SmallVec::from_slice(&self.angles[s as usize * n..(s as usize + 1) * n]);
-        space.moves[m].apply(&mut next, space.problem.steps());
-        let e = self.slot(space, &next)?;
-        self.ends[at] = e;
-        Some(e)
+        let key = moved_key(
+            self.keys[s as usize],
+            space.angle_bits,
+            space.problem.links(),
+            space.problem.steps(),
+            space.moves[m],
+        );
+        match self.index.get(key) {
+            Some(e) => {
+                self.ends[at] = e;
+                Ok(e)
+            }
+            None => {
+                let n = space.problem.links();
+                let mut next: SmallVec<[u16; 8]> =
+                    SmallVec::from_slice(&self.angles[s as usize * n..(s as usize + 1) * n]);
+                space.moves[m].apply(&mut next, space.problem.steps());
+                debug_assert_eq!(space.angles_key(&next), Some(key));
+                Err(next)
+            }
+        }
     }
 }
 
@@ -214,9 +262,11 @@ impl Atlas {
 pub(super) struct BaseBound {
     limit: u32,
     atlas: Atlas,
-    /// Per slot of the atlas: (k, R_k) at every k where R_k grows, in
-    /// increasing k (empty: on no plan of at most `limit` moves).
-    changes: Vec<Vec<(u32, Bx)>>,
+    /// Per slot of the atlas, `changes[starts[slot]..starts[slot + 1]]`:
+    /// (k, R_k) at every k where R_k grows, in increasing k (none: on no plan
+    /// of at most `limit` moves).
+    starts: Vec<u32>,
+    changes: Vec<(u32, Bx)>,
     /// The work of building it, in first visits of angles.
     work: usize,
 }
@@ -244,6 +294,7 @@ impl BaseBound {
             return Some(Self {
                 limit,
                 atlas,
+                starts: Vec::new(),
                 changes: Vec::new(),
                 work: 0,
             });
@@ -259,7 +310,18 @@ impl BaseBound {
             let d = depth[i as usize];
             if d < limit {
                 for mv in 0..m {
-                    let j = atlas.end(space, i, mv)?;
+                    let j = match atlas.end(space, i, mv) {
+                        Ok(j) => j,
+                        // Placed only when it may lie on such a plan.
+                        Err(a) => {
+                            if space.grid_bound(&a).is_none_or(|h| d + 1 + h > limit) {
+                                continue;
+                            }
+                            let j = atlas.slot(space, &a)?;
+                            atlas.ends[i as usize * m + mv] = j;
+                            j
+                        }
+                    };
                     if j == NOWHERE {
                         continue;
                     }
@@ -283,13 +345,14 @@ impl BaseBound {
         let count = depth.len();
         let within = |j: u32, depth: &[u32]| depth.get(j as usize).is_some_and(|&d| d != u32::MAX);
         let mut cur: Vec<Option<Bx>> = vec![None; count];
-        let mut changes: Vec<Vec<(u32, Bx)>> = vec![Vec::new(); count];
+        // (slot, k, R_k) in increasing k.
+        let mut log: Vec<(u32, u32, Bx)> = Vec::new();
         let mut grown: Vec<u32> = Vec::new();
         for &i in &order {
             if atlas.goal[i as usize] {
                 let b = atlas.fit[i as usize];
                 cur[i as usize] = Some(b);
-                changes[i as usize].push((0, b));
+                log.push((i, 0, b));
                 grown.push(i);
             }
         }
@@ -306,7 +369,8 @@ impl BaseBound {
             todo.clear();
             for &j in &grown {
                 for mv in 0..m {
-                    let i = atlas.end(space, j, mv)?;
+                    // Angles not placed are in no plan of at most `limit` moves.
+                    let Ok(i) = atlas.end(space, j, mv) else { continue };
                     // R_layer of angles first reached at depth d matters only up to limit − d.
                     if within(i, &depth) && !dirty[i as usize] && depth[i as usize] + layer <= limit {
                         dirty[i as usize] = true;
@@ -327,7 +391,7 @@ impl BaseBound {
                     let Some(rj) = within(j, &depth).then(|| cur[j as usize]).flatten() else {
                         continue;
                     };
-                    if let Some(c) = f.meet(rj.back(atlas.shifts[i * m + mv])) {
+                    if let Some(c) = f.meet(rj.back(atlas.shift(space, i, mv))) {
                         acc = Some(acc.map_or(c, |a| a.join(c)));
                     }
                 }
@@ -338,7 +402,7 @@ impl BaseBound {
             grown.clear();
             for &(i, b) in &updates {
                 cur[i as usize] = Some(b);
-                changes[i as usize].push((layer, b));
+                log.push((i, layer, b));
                 grown.push(i);
             }
         }
@@ -346,9 +410,33 @@ impl BaseBound {
         // visit of angles met before or of a layer meets boxes only, a tenth of it
         // (as measured on the 3 × 40 cm object).
         let work = (atlas.len() - placed) + (order.len() + layer_visits) / 10;
+        // By slot (a stable counting sort keeps k increasing).
+        let mut starts = vec![0u32; count + 1];
+        for &(i, _, _) in &log {
+            starts[i as usize + 1] += 1;
+        }
+        for i in 0..count {
+            starts[i + 1] += starts[i];
+        }
+        let mut fill = starts.clone();
+        let mut changes = vec![
+            (
+                0,
+                Bx {
+                    lo: [0.0; 2],
+                    hi: [0.0; 2]
+                }
+            );
+            log.len()
+        ];
+        for &(i, k, b) in &log {
+            changes[fill[i as usize] as usize] = (k, b);
+            fill[i as usize] += 1;
+        }
         Some(Self {
             limit,
             atlas,
+            starts,
             changes,
             work,
         })
@@ -357,9 +445,9 @@ impl BaseBound {
     /// The least k ≤ the limit with `base` in R_k(angles); `None`: no plan of
     /// at most the limit's moves passes through the state.
     pub(super) fn bound(&self, key: u128, base: P2) -> Option<u32> {
-        let i = self.atlas.index.get(key)?;
-        self.changes
-            .get(i as usize)?
+        let i = self.atlas.index.get(key)? as usize;
+        let (&from, &to) = (self.starts.get(i)?, self.starts.get(i + 1)?);
+        self.changes[from as usize..to as usize]
             .iter()
             .find(|(_, b)| b.contains(base))
             .map(|&(k, _)| k)
