@@ -415,8 +415,7 @@ impl Arc {
 }
 
 /// The smallest margin (docs/geometry.md) of the corners over their arcs.
-fn swept_margin(cell: &Cell, corners: &[P2], pivot: P2, delta: f64) -> f64 {
-    let trig = delta.sin_cos();
+fn swept_margin(cell: &Cell, corners: &[P2], pivot: P2, delta: f64, trig: (f64, f64)) -> f64 {
     corners.iter().fold(f64::MAX, |m, &c| {
         let (lo, hi) = swept_box(c, pivot, delta, trig);
         m.min(box_margin(cell, lo, hi))
@@ -459,11 +458,11 @@ fn box_margin(cell: &Cell, lo: P2, hi: P2) -> f64 {
 
 /// Do the corners keep a margin of at least `limit` over their arcs? Decided per
 /// corner by its whole circle when that suffices, else by [`swept_margin`].
-fn keeps_margin(cell: &Cell, corners: impl IntoIterator<Item = P2>, pivot: P2, delta: f64, limit: f64) -> bool {
+fn keeps_margin(cell: &Cell, corners: impl IntoIterator<Item = P2>, pivot: P2, turn: Turn, limit: f64) -> bool {
     corners.into_iter().all(|c| {
         let r = dist(c, pivot);
         let circle = box_margin(cell, [pivot[0] - r, pivot[1] - r], [pivot[0] + r, pivot[1] + r]);
-        circle >= limit || swept_margin(cell, &[c], pivot, delta) >= limit
+        circle >= limit || swept_margin(cell, &[c], pivot, turn.delta, turn.trig) >= limit
     })
 }
 
@@ -589,10 +588,17 @@ impl<'a> GeoSpace<'a> {
             pts.push(p);
         }
         let w = self.object.thickness;
-        let corners: SmallVec<[P2; 32]> = pts.windows(2).flat_map(|j| link_corners(j[0], j[1], w)).collect();
-        let margin = crate::geometry::margin(self.cell, &corners);
+        // The least over the links: the least over all corners.
+        let margin = pts
+            .windows(2)
+            .map(|j| crate::geometry::margin(self.cell, &link_corners(j[0], j[1], w)))
+            .fold(f64::MAX, f64::min);
+        let mut theta = SmallVec::new();
+        for i in 0..n {
+            theta.push(self.theta(angles, i));
+        }
         Placed {
-            theta: (0..n).map(|i| self.theta(angles, i)).collect(),
+            theta,
             pts,
             required: crate::geometry::required_margin(self.cell, margin),
         }
@@ -774,7 +780,7 @@ impl<'a> GeoSpace<'a> {
         // Rule 3: the moving links keep min(clearance, the state's margin).
         let w = self.object.thickness;
         let moving = turned.clone().flat_map(|i| link_corners(pl.pts[i], pl.pts[i + 1], w));
-        if !keeps_margin(self.cell, moving, pivot, delta, pl.required - tol::NUM) {
+        if !keeps_margin(self.cell, moving, pivot, turn, pl.required - tol::NUM) {
             return None;
         }
         // Rule 2, computed once per shape and move.
@@ -1036,15 +1042,15 @@ impl LazySpace for GeoSpace<'_> {
 
 /// The plain search's first quota of expanded states ([`plan_staged`]):
 /// most plans are found within it, sooner than the base bound is built.
-pub const PLAIN_FIRST: usize = 300;
+pub const PLAIN_FIRST: usize = 100;
 /// The searches by bounded length get this many times the plain search's
 /// quota in each round ([`plan_staged`]).
 const BOUNDED_SHARE: usize = 64;
 /// The least quota of a round (a `plain_first` of 0 gives the plain search none in the first).
 const MIN_QUOTA: usize = 16;
-/// Most angles the base bound is computed over: beyond, the plain search goes
-/// on with the rest of the budget.
-const BOUND_ANGLES: usize = 6000;
+/// Most angles the base bound is computed over (about 300 bytes each on a
+/// 7-link object): beyond, the plain search goes on with the rest of the budget.
+const BOUND_ANGLES: usize = 50_000;
 /// Longest plan searched with the base bound (its slack covers far more).
 const BOUND_LENGTH: u32 = 250;
 
@@ -1066,7 +1072,7 @@ pub fn plan(space: &GeoSpace, base: P2, limits: SearchLimits) -> Result<Vec<(Mov
 ///   bound counts as expanding one state per angle it visits first). It
 ///   gives up (the plain search goes on alone) when its bound at the start is
 ///   below what the plain search has already proved, or would cover more
-///   than `BOUND_ANGLES` angles.
+///   than `BOUND_ANGLES` angles or more than the budget has left.
 ///
 /// The first to find a plan returns it (each finds only shortest plans); an
 /// exhausted search without a cut by the limit U proves that none exists.
@@ -1152,7 +1158,8 @@ fn search_staged(
                 .max(MIN_QUOTA)
                 .saturating_mul(BOUNDED_SHARE)
                 .min(total.saturating_sub(plain.expanded()));
-            if let Some(result) = stage.advance(share, plain.layer(), limits) {
+            let room = total.saturating_sub(plain.expanded());
+            if let Some(result) = stage.advance(share, room, plain.layer(), limits) {
                 return result
                     .map_err(|e| with_expanded(e, plain.expanded()))
                     .map(|found| search::Found {
@@ -1224,10 +1231,12 @@ impl<'s, 'a> BoundedStage<'s, 'a> {
     /// Searches on until `budget` states are expanded in all (`None`), a plan
     /// is found or proven not to exist (`Some`), or the stage gives up
     /// (`None`, `given_up`). `proven`: what the plain search has proved, no
-    /// plan has fewer moves.
+    /// plan has fewer moves; `room`: the most states the stage may ever
+    /// expand (a bound larger than the budget has left is not built).
     fn advance(
         &mut self,
         budget: usize,
+        room: usize,
         proven: u32,
         limits: SearchLimits,
     ) -> Option<Result<search::Found, SearchError>> {
@@ -1250,8 +1259,9 @@ impl<'s, 'a> BoundedStage<'s, 'a> {
                     let steps = &self.start.angles.steps;
                     let first = self.bounded.is_none();
                     let reuse = self.bounded.take().map(|b| b.bound.into_atlas());
+                    let most = BOUND_ANGLES.min(room.saturating_sub(self.expanded()));
                     let Some(bound) =
-                        base_bound::BaseBound::build(self.space, steps, self.required, self.limit, BOUND_ANGLES, reuse)
+                        base_bound::BaseBound::build(self.space, steps, self.required, self.limit, most, reuse)
                     else {
                         self.given_up = true;
                         return None;
@@ -1487,7 +1497,7 @@ mod tests {
                 .collect();
             let slack = arc.radius * (1.0 - (delta / 40_000.0).cos()) + 1e-12;
             let sampled_margin = crate::geometry::margin(&c, &samples);
-            let m = swept_margin(&c, &[q], p, delta);
+            let m = swept_margin(&c, &[q], p, delta, delta.sin_cos());
             assert!(
                 m <= sampled_margin + 1e-12 && m >= sampled_margin - slack,
                 "{m} vs {sampled_margin}"

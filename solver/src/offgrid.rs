@@ -40,7 +40,7 @@ use crate::search::{SearchError, SearchLimits, SearchSpace};
 ///
 /// Canonical: a configuration on the grid has an empty `off` and `prefix`
 /// false, so grid states compare and hash as the paper's configurations.
-#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+#[derive(Debug, PartialEq, Eq, Hash)]
 pub struct Angles {
     /// Link i's absolute angle rounded down to the grid, in steps (link i at index i − 1).
     pub steps: SmallVec<[u16; 8]>,
@@ -48,6 +48,18 @@ pub struct Angles {
     pub off: SmallVec<[u32; 8]>,
     /// No full step made yet, and some joint off the grid: partial moves allowed.
     pub prefix: bool,
+}
+
+/// By copies of the slices (the derived clone goes element by element: a
+/// tenth of the geometric search's time).
+impl Clone for Angles {
+    fn clone(&self) -> Self {
+        Self {
+            steps: SmallVec::from_slice(&self.steps),
+            off: SmallVec::from_slice(&self.off),
+            prefix: self.prefix,
+        }
+    }
 }
 
 impl Angles {
