@@ -60,6 +60,16 @@ pub const BROAD_SLACK: f64 = 1e-5;
 const MAX_CACHED: usize = 1 << 20;
 /// Base points are hashed on a 10 nm grid.
 const GRID: f64 = 1e-8;
+
+/// `(x / GRID).round() as i64`, without the library call of `f64::round`
+/// (a tenth of the candidates' cost): half away from zero, exact below 2^52.
+fn grid_cell(x: f64) -> i64 {
+    let y = x / GRID;
+    let t = y as i64;
+    let r = y - t as f64;
+    t.saturating_add(i64::from(r >= 0.5))
+        .saturating_sub(i64::from(r <= -0.5))
+}
 /// Angular slack of the contact-event test, radians (a contact this close to
 /// either end of the arc counts).
 const ANGLE_SLACK: f64 = 1e-12;
@@ -134,7 +144,7 @@ impl GeoState {
     pub fn at(angles: Angles, base: P2) -> Self {
         Self {
             angles,
-            cell: [(base[0] / GRID).round() as i64, (base[1] / GRID).round() as i64],
+            cell: [grid_cell(base[0]), grid_cell(base[1])],
             base,
         }
     }
@@ -1438,6 +1448,18 @@ fn fold_path_ok(rel: f64, delta: f64, max_fold: f64) -> bool {
 mod tests {
     use super::*;
     use crate::geometry::Arm;
+
+    #[test]
+    fn grid_cells_are_rounded_base_points() {
+        let mut rng = crate::rng::Rng::new(3);
+        let halves = (-40..40).map(|i| (f64::from(i) + 0.5) * GRID);
+        let wide: Vec<f64> = (0..20_000).map(|_| (rng.uniform() - 0.5) * 4.0).collect();
+        let near: Vec<f64> = (0..20_000).map(|_| (rng.uniform() - 0.5) * 1e-6).collect();
+        let ends = [0.0, -0.0, GRID / 2.0, -GRID / 2.0, f64::NAN];
+        for x in halves.chain(wide).chain(near).chain(ends) {
+            assert_eq!(grid_cell(x), (x / GRID).round() as i64, "{x:e}");
+        }
+    }
 
     fn cell() -> Cell {
         Cell {

@@ -90,6 +90,19 @@ const NOWHERE: u32 = u32::MAX - 1;
 /// A move's end not looked up yet.
 const UNKNOWN: u32 = u32::MAX;
 
+/// A move's end looked up and not placed: `UNPLACED + h` (its angle bound,
+/// [`NO_BOUND`] when there is none). Slots are below.
+const UNPLACED: u32 = 0xFFF0_0000;
+const NO_BOUND: u32 = 0xFFFF;
+
+/// A move's end ([`Atlas::end`]).
+enum End {
+    /// Its slot, or [`NOWHERE`].
+    Met(u32),
+    /// Not placed; its angle bound ([`NO_BOUND`]: none).
+    New(u32),
+}
+
 /// `key` (packed angles of `n` links, `bits` each, link 1 highest) after `mv`
 /// ([`crate::model::Move::apply`] on the packed angles).
 fn moved_key(key: u128, bits: u32, n: usize, k: u16, mv: crate::model::Move) -> u128 {
@@ -124,7 +137,8 @@ pub(super) struct Atlas {
     /// The angle bound; `u32::MAX`: no plan in the angle model.
     h: Vec<u32>,
     goal: Vec<bool>,
-    /// Per slot and move: the slot of the end, [`NOWHERE`] or [`UNKNOWN`].
+    /// Per slot and move: the slot of the end, [`NOWHERE`], [`UNKNOWN`] or
+    /// `UNPLACED + h`.
     ends: Vec<u32>,
     /// Per slot, joint points 1..=n from base point 0 (for the shifts D(A, m)).
     pts: Vec<P2>,
@@ -226,14 +240,20 @@ impl Atlas {
         }
     }
 
-    /// The end of move `m` (index in the space's moves) from slot `s`: its
-    /// slot or [`NOWHERE`] when its angles were met before, else (`Err`) the
-    /// angles, not placed.
-    fn end(&mut self, space: &GeoSpace, s: u32, m: usize) -> Result<u32, SmallVec<[u16; 8]>> {
-        let at = s as usize * space.moves.len() + m;
-        if self.ends[at] != UNKNOWN {
-            return Ok(self.ends[at]);
+    /// The end of move `m` (index in the space's moves) from slot `s`.
+    #[inline]
+    fn end(&mut self, space: &GeoSpace, s: u32, m: usize) -> End {
+        let v = self.ends[s as usize * space.moves.len() + m];
+        if v < UNPLACED || v == NOWHERE {
+            return End::Met(v);
         }
+        self.look_up(space, s, m, v)
+    }
+
+    /// [`Self::end`] when the end was not placed (`v`: what `ends` holds).
+    #[cold]
+    fn look_up(&mut self, space: &GeoSpace, s: u32, m: usize, v: u32) -> End {
+        let at = s as usize * space.moves.len() + m;
         let key = moved_key(
             self.keys[s as usize],
             space.angle_bits,
@@ -241,20 +261,27 @@ impl Atlas {
             space.problem.steps(),
             space.moves[m],
         );
-        match self.index.get(key) {
-            Some(e) => {
-                self.ends[at] = e;
-                Ok(e)
-            }
-            None => {
-                let n = space.problem.links();
-                let mut next: SmallVec<[u16; 8]> =
-                    SmallVec::from_slice(&self.angles[s as usize * n..(s as usize + 1) * n]);
-                space.moves[m].apply(&mut next, space.problem.steps());
-                debug_assert_eq!(space.angles_key(&next), Some(key));
-                Err(next)
-            }
+        // Placed since (from another slot)?
+        if let Some(e) = self.index.get(key) {
+            self.ends[at] = e;
+            return End::Met(e);
         }
+        if v != UNKNOWN {
+            return End::New(v - UNPLACED);
+        }
+        let h = space
+            .grid_bound(&self.end_angles(space, s, m))
+            .map_or(NO_BOUND, |h| h.min(NO_BOUND - 1));
+        self.ends[at] = UNPLACED + h;
+        End::New(h)
+    }
+
+    /// The angles at the end of move `m` from slot `s`.
+    fn end_angles(&self, space: &GeoSpace, s: u32, m: usize) -> SmallVec<[u16; 8]> {
+        let n = space.problem.links();
+        let mut next: SmallVec<[u16; 8]> = SmallVec::from_slice(&self.angles[s as usize * n..(s as usize + 1) * n]);
+        space.moves[m].apply(&mut next, space.problem.steps());
+        next
     }
 }
 
@@ -310,14 +337,21 @@ impl BaseBound {
             let d = depth[i as usize];
             if d < limit {
                 for mv in 0..m {
+                    // Refused before for its angle bound: refused now, placed since or not.
+                    let v = atlas.ends[i as usize * m + mv];
+                    if (UNPLACED..UNPLACED + NO_BOUND + 1).contains(&v)
+                        && (v - UNPLACED == NO_BOUND || d + 1 + (v - UNPLACED) > limit)
+                    {
+                        continue;
+                    }
                     let j = match atlas.end(space, i, mv) {
-                        Ok(j) => j,
+                        End::Met(j) => j,
                         // Placed only when it may lie on such a plan.
-                        Err(a) => {
-                            if space.grid_bound(&a).is_none_or(|h| d + 1 + h > limit) {
+                        End::New(h) => {
+                            if h == NO_BOUND || d + 1 + h > limit {
                                 continue;
                             }
-                            let j = atlas.slot(space, &a)?;
+                            let j = atlas.slot(space, &atlas.end_angles(space, i, mv))?;
                             atlas.ends[i as usize * m + mv] = j;
                             j
                         }
@@ -368,9 +402,19 @@ impl BaseBound {
             // pairs, so the angles that can reach a changed one are its ends.
             todo.clear();
             for &j in &grown {
+                // The breadth-first pass looked up every end of the angles it
+                // expanded (depth below the limit; what it did not place is
+                // in no such plan, as breadth first they were refused at their
+                // least depth), so only the others' ends are looked up here.
+                let expanded = depth[j as usize] < limit;
                 for mv in 0..m {
-                    // Angles not placed are in no plan of at most `limit` moves.
-                    let Ok(i) = atlas.end(space, j, mv) else { continue };
+                    let i = match expanded {
+                        true => atlas.ends[j as usize * m + mv],
+                        false => match atlas.end(space, j, mv) {
+                            End::Met(i) => i,
+                            End::New(_) => continue,
+                        },
+                    };
                     // R_layer of angles first reached at depth d matters only up to limit − d.
                     if within(i, &depth) && !dirty[i as usize] && depth[i as usize] + layer <= limit {
                         dirty[i as usize] = true;
