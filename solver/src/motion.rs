@@ -759,14 +759,21 @@ impl<'a> GeoSpace<'a> {
     /// The checks of `mv` from `pl` (rules 1–5 of docs/geometry.md, the end
     /// state's reach included); `None` when not executable. `angles` are `pl`'s.
     fn motion_ok(&self, angles: &Angles, pl: &Placed, mv: Move) -> Option<Execution> {
-        let n = pl.theta.len();
-        let turned = mv.turned(n);
-        let pivot = Self::pivot(pl, mv);
         let turn = self.turn_of(angles, mv)?;
-        let delta = turn.delta;
         if self.ends_off_table(pl, mv, turn) {
             return None;
         }
+        self.motion_ok_but_ends(angles, pl, mv, turn)
+    }
+
+    /// [`Self::motion_ok`] for a move whose joint points are known to end on
+    /// the table ([`Self::ends_off_table`] false): the candidates the search
+    /// queued.
+    fn motion_ok_but_ends(&self, angles: &Angles, pl: &Placed, mv: Move, turn: Turn) -> Option<Execution> {
+        let n = pl.theta.len();
+        let turned = mv.turned(n);
+        let pivot = Self::pivot(pl, mv);
+        let delta = turn.delta;
         if !self.fold_ok(pl, mv, turn) {
             return None;
         }
@@ -1045,8 +1052,11 @@ impl LazySpace for GeoSpace<'_> {
             .expect("the move was generated from this state")
     }
 
+    /// Every queued edge passed [`Self::ends_off_table`] in [`Self::candidates`].
     fn edge_ok(&self, from: &GeoState, pl: &Placed, mv: Move) -> bool {
-        self.motion_ok(&from.angles, pl, mv).is_some()
+        self.turn_of(&from.angles, mv)
+            .and_then(|turn| self.motion_ok_but_ends(&from.angles, pl, mv, turn))
+            .is_some()
     }
 }
 
