@@ -106,7 +106,10 @@ pub fn turns(k: u16, cfg: &[u16], goals: &[Option<u16>], mode: Mode) -> Result<V
     match mode {
         Mode::Forward => Ok(forward(k, cfg, goals)),
         Mode::Backward => backward(k, cfg, goals),
-        Mode::Both => Ok(both(k, cfg, goals, |_| UNBOUNDED).expect("unbounded segments are always feasible")),
+        Mode::Both => {
+            let goal: Vec<(usize, i32)> = deltas(k, cfg, goals).collect();
+            Ok(both(k, &goal, |_| UNBOUNDED).expect("unbounded segments are always feasible"))
+        }
     }
 }
 
@@ -329,7 +332,7 @@ fn next_layer(layer: &[u32], opts: &[i32], next: &mut [u32], window: &mut [u32],
 }
 
 /// Up to this many segments, [`both_distance`] keeps the DP's reachable
-/// residues as at most 2^6 intervals instead of rows of K.
+/// residues as at most 2^6 intervals; beyond, it runs [`both`]'s rows of K.
 const INTERVAL_SEGMENTS: usize = 6;
 
 /// The cost of [`both`]'s optimum alone (no turns walked back): the same
@@ -349,7 +352,7 @@ fn both_distance(k: u16, goal: &[(usize, i32)], bounds: impl Fn(usize) -> (i32, 
     };
     let segments = goal.len() - 1;
     if segments > INTERVAL_SEGMENTS {
-        return both_distance_rows(k, goal, bounds);
+        return both(k, goal, bounds).map(|t| t.iter().map(|t| t.amount.unsigned_abs()).sum());
     }
     type Pieces = SmallVec<[(i32, i32, u32); 64]>;
     let (mut one, mut two): (Pieces, Pieces) = (smallvec::smallvec![(0, 0, 0)], Pieces::new());
@@ -375,41 +378,11 @@ fn both_distance(k: u16, goal: &[(usize, i32)], bounds: impl Fn(usize) -> (i32, 
     pieces.iter().map(|&(lo, hi, v)| v + least_turn(c + lo, hi - lo)).min()
 }
 
-/// [`both_distance`] by rows of K residues, for many segments.
-fn both_distance_rows(k: u16, goal: &[(usize, i32)], bounds: impl Fn(usize) -> (i32, i32)) -> Option<u32> {
-    let Some(&(_, c)) = goal.first() else {
-        return Some(0);
-    };
-    let ku = usize::from(k);
-    let (mut one, mut two): (Buf, Buf) = (smallvec::smallvec![INF; ku], smallvec::smallvec![INF; ku]);
-    let (mut layer, mut next) = (&mut one, &mut two);
-    layer[0] = 0;
-    let mut window: Buf = smallvec::smallvec![INF; ku];
-    let mut scratch = Buf::with_capacity(6 * ku);
-    for seg in 0..goal.len() - 1 {
-        let (opts, count) = options(k, residue(k, goal[seg + 1].1 - goal[seg].1), bounds(seg));
-        next.fill(INF);
-        next_layer(layer, &opts[..count], next, &mut window, &mut scratch);
-        std::mem::swap(&mut layer, &mut next);
-    }
-    let (best, total) = (0..ku)
-        .map(|res| {
-            (
-                layer[res],
-                layer[res].saturating_add(shortest(k, c + res as i32).unsigned_abs()),
-            )
-        })
-        .min_by_key(|&(_, total)| total)
-        .expect("k >= 1");
-    (best < INF).then_some(total)
-}
-
 /// Both mode: the dynamic programme over `Σβ mod K` described in the module docs.
 /// `layers[s][g]` is the least `Σ|X|` over the first `s` segments with `Σβ ≡ g`.
-/// `bounds(seg)`: the range allowed for segment `seg`'s joint change; `None` when
-/// no segment option is feasible.
-fn both(k: u16, cfg: &[u16], goals: &[Option<u16>], bounds: impl Fn(usize) -> (i32, i32)) -> Option<Vec<Turn>> {
-    let goal: Vec<(usize, i32)> = deltas(k, cfg, goals).collect();
+/// `goal`: the goal links (from [`deltas`]); `bounds(seg)`: the range allowed
+/// for segment `seg`'s joint change; `None` when no segment option is feasible.
+fn both(k: u16, goal: &[(usize, i32)], bounds: impl Fn(usize) -> (i32, i32)) -> Option<Vec<Turn>> {
     let Some(&(s1, c)) = goal.first() else {
         return Some(Vec::new());
     };
@@ -538,7 +511,7 @@ mod tests {
         let mut rng = crate::rng::Rng::new(16);
         for case in 0..3000 {
             let k = [4u16, 8, 12, 36][case % 4];
-            // Up to 8 segments: both ways of computing it.
+            // Up to 8 segments (beyond 6 it is `both` itself).
             let n = 1 + rng.below(9);
             let cfg: Vec<u16> = (0..n).map(|_| rng.below(usize::from(k)) as u16).collect();
             let goals: Vec<Option<u16>> = (0..n)
@@ -551,8 +524,7 @@ mod tests {
                 })
                 .collect();
             let goal: Vec<(usize, i32)> = deltas(k, &cfg, &goals).collect();
-            let full =
-                both(k, &cfg, &goals, |seg| bounds[seg]).map(|t| t.iter().map(|t| t.amount.unsigned_abs()).sum());
+            let full = both(k, &goal, |seg| bounds[seg]).map(|t| t.iter().map(|t| t.amount.unsigned_abs()).sum());
             assert_eq!(
                 both_distance(k, &goal, |seg| bounds[seg]),
                 full,
