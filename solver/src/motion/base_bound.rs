@@ -103,36 +103,17 @@ enum End {
     New(u32),
 }
 
-/// `key` (packed angles of `n` links, `bits` each, link 1 highest) after `mv`
-/// ([`crate::model::Move::apply`] on the packed angles).
-fn moved_key(key: u128, bits: u32, n: usize, k: u16, mv: crate::model::Move) -> u128 {
-    let mask = (1u128 << bits) - 1;
-    let mut out = key;
-    for i in mv.turned(n) {
-        let shift = (n - 1 - i) as u32 * bits;
-        let a = ((key >> shift) & mask) as u16;
-        let b = match (mv.delta > 0, a) {
-            (true, a) if a + 1 == k => 0,
-            (true, a) => a + 1,
-            (false, 0) => k - 1,
-            (false, a) => a - 1,
-        };
-        out = (out & !(mask << shift)) | (u128::from(b) << shift);
-    }
-    out
-}
-
 /// What the bounds of one query share, whatever their limit: per angles met,
-/// their fit box, angle bound and whether they meet the goals, per move the
-/// base shift and the angles it leads to (looked up once).
+/// their fit box, angle bound, whether they meet the goals and their joint
+/// points (for the base shifts), per move the angles it leads to (looked up
+/// once).
 pub(super) struct Atlas {
     /// The margin r of the fit boxes, less [`SLACK`].
     r: f64,
     /// Packed angles → slot, or [`NOWHERE`].
     index: Cache<u32>,
-    /// Per slot, the angles (one row of links each) and their packed key.
+    /// Per slot, the angles (one row of links each).
     angles: Vec<u16>,
-    keys: Vec<u128>,
     fit: Vec<Bx>,
     /// The angle bound; `u32::MAX`: no plan in the angle model.
     h: Vec<u32>,
@@ -151,7 +132,6 @@ impl Atlas {
             r: required - SLACK,
             index: Cache::keeping_all(space.angle_bits * space.problem.links() as u32),
             angles: Vec::new(),
-            keys: Vec::new(),
             fit: Vec::new(),
             h: Vec::new(),
             goal: Vec::new(),
@@ -180,7 +160,7 @@ impl Atlas {
     }
 
     /// Adds angles `a` with their fit box (`None`: the shape folds beyond the
-    /// limit or fits nowhere), shifts and angle bound.
+    /// limit or fits nowhere), joint points and angle bound.
     fn place(&mut self, space: &GeoSpace, a: &[u16]) -> Option<u32> {
         let k = space.problem.steps();
         let folds_ok = a.windows(2).all(|j| {
@@ -217,7 +197,6 @@ impl Atlas {
         .nonempty()?;
         let s = self.len() as u32;
         self.angles.extend_from_slice(a);
-        self.keys.push(space.angles_key(a).expect("placed angles pack"));
         self.fit.push(fit);
         self.h.push(space.grid_bound(a).unwrap_or(u32::MAX));
         self.goal.push(Angles::grid(a).meets(&space.problem.goals));
@@ -254,14 +233,9 @@ impl Atlas {
     #[cold]
     fn look_up(&mut self, space: &GeoSpace, s: u32, m: usize, v: u32) -> End {
         let at = s as usize * space.moves.len() + m;
-        let key = moved_key(
-            self.keys[s as usize],
-            space.angle_bits,
-            space.problem.links(),
-            space.problem.steps(),
-            space.moves[m],
-        );
+        let next = self.end_angles(space, s, m);
         // Placed since (from another slot)?
+        let key = space.angles_key(&next).expect("the moves of packed angles pack");
         if let Some(e) = self.index.get(key) {
             self.ends[at] = e;
             return End::Met(e);
@@ -269,9 +243,7 @@ impl Atlas {
         if v != UNKNOWN {
             return End::New(v - UNPLACED);
         }
-        let h = space
-            .grid_bound(&self.end_angles(space, s, m))
-            .map_or(NO_BOUND, |h| h.min(NO_BOUND - 1));
+        let h = space.grid_bound(&next).map_or(NO_BOUND, |h| h.min(NO_BOUND - 1));
         self.ends[at] = UNPLACED + h;
         End::New(h)
     }
@@ -294,7 +266,7 @@ pub(super) struct BaseBound {
     /// of at most `limit` moves).
     starts: Vec<u32>,
     changes: Vec<(u32, Bx)>,
-    /// The work of building it, in first visits of angles.
+    /// The work of building it ([`Self::work`]).
     work: usize,
 }
 
@@ -337,13 +309,6 @@ impl BaseBound {
             let d = depth[i as usize];
             if d < limit {
                 for mv in 0..m {
-                    // Refused before for its angle bound: refused now, placed since or not.
-                    let v = atlas.ends[i as usize * m + mv];
-                    if (UNPLACED..UNPLACED + NO_BOUND + 1).contains(&v)
-                        && (v - UNPLACED == NO_BOUND || d + 1 + (v - UNPLACED) > limit)
-                    {
-                        continue;
-                    }
                     let j = match atlas.end(space, i, mv) {
                         End::Met(j) => j,
                         // Placed only when it may lie on such a plan.
@@ -502,8 +467,9 @@ impl BaseBound {
         self.atlas
     }
 
-    /// The work of building it, in first visits of angles (about the cost of
-    /// expanding a state).
+    /// The work of building it, in expanded states: one per angle placed
+    /// (about the cost of expanding a state), a tenth per angle the build
+    /// walks and per layer visit.
     pub(super) fn work(&self) -> usize {
         self.work
     }
