@@ -70,6 +70,7 @@ fn grid_cell(x: f64) -> i64 {
     t.saturating_add(i64::from(r >= 0.5))
         .saturating_sub(i64::from(r <= -0.5))
 }
+
 /// Angular slack of the contact-event test, radians (a contact this close to
 /// either end of the arc counts).
 const ANGLE_SLACK: f64 = 1e-12;
@@ -1089,7 +1090,8 @@ pub fn plan(space: &GeoSpace, base: P2, limits: SearchLimits) -> Result<Vec<(Mov
 ///   for U ([`base_bound`]), from U = the larger of h(start) and what the
 ///   plain search has proved, U raised by one while no plan of U moves
 ///   exists, [`BOUNDED_SHARE`] times the plain quota per round (building a
-///   bound counts as expanding one state per angle it visits first). It
+///   bound counts one state per angle it places and a tenth per angle it
+///   walks and per layer visit). It
 ///   gives up (the plain search goes on alone) when its bound at the start is
 ///   below what the plain search has already proved, or would cover more
 ///   than `BOUND_ANGLES` angles or more than the budget has left.
@@ -1174,11 +1176,8 @@ fn search_staged(
         }
         publish(plain.expanded() + stage.expanded());
         if !stage.given_up {
-            let share = quota
-                .max(MIN_QUOTA)
-                .saturating_mul(BOUNDED_SHARE)
-                .min(total.saturating_sub(plain.expanded()));
             let room = total.saturating_sub(plain.expanded());
+            let share = quota.max(MIN_QUOTA).saturating_mul(BOUNDED_SHARE).min(room);
             if let Some(result) = stage.advance(share, room, plain.layer(), limits) {
                 return result
                     .map_err(|e| with_expanded(e, plain.expanded()))
@@ -1286,8 +1285,7 @@ impl<'s, 'a> BoundedStage<'s, 'a> {
                         self.given_up = true;
                         return None;
                     };
-                    // Building costs about as much per angle visited as an expansion:
-                    // counted as one, so that building too is limited by the share.
+                    // Building counts against the share too ([`base_bound::BaseBound::work`]).
                     self.spent += bound.work();
                     self.bounded = Some(Bounded {
                         space: self.space,

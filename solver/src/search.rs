@@ -171,9 +171,9 @@ pub struct SearchLimits {
 
 impl SearchLimits {
     /// The default budget: at most 30 000 expanded states and 500 000
-    /// generated edges — with geometry on the preset objects at most 300 ms
-    /// and 36 MiB, 171 ms on the 3 × 40 cm object at 10° (measured in
-    /// docs/benchmarks.md, commit d049cd4), where 74 of the table's 100
+    /// generated edges — with geometry on the preset objects at most 423 ms
+    /// and 36 MiB, 111–125 ms on the 3 × 40 cm object at 10° (measured in
+    /// docs/benchmarks.md, commit c2be915), where 81 of the table's 100
     /// both-mode pairs are proven within it.
     pub const DEFAULT_EXPANSIONS: usize = 30_000;
     pub const DEFAULT_GENERATED: usize = 500_000;
