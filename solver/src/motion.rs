@@ -1091,7 +1091,8 @@ pub fn plan(space: &GeoSpace, base: P2, limits: SearchLimits) -> Result<Vec<(Mov
 ///   plain search has proved, U raised by one while no plan of U moves
 ///   exists, [`BOUNDED_SHARE`] times the plain quota per round (building a
 ///   bound counts one state per angle it places and a tenth per angle it
-///   walks and per layer visit). It
+///   walks and per box it computes; a bound for U + 1 computes only the
+///   layers beyond those of U). It
 ///   gives up (the plain search goes on alone) when its bound at the start is
 ///   below what the plain search has already proved, or would cover more
 ///   than `BOUND_ANGLES` angles or more than the budget has left.
@@ -1277,7 +1278,7 @@ impl<'s, 'a> BoundedStage<'s, 'a> {
                 if self.bounded.as_ref().is_none_or(|b| b.bound.limit() < self.limit) {
                     let steps = &self.start.angles.steps;
                     let first = self.bounded.is_none();
-                    let reuse = self.bounded.take().map(|b| b.bound.into_atlas());
+                    let reuse = self.bounded.take().map(|b| b.bound);
                     let most = BOUND_ANGLES.min(room.saturating_sub(self.expanded()));
                     let Some(bound) =
                         base_bound::BaseBound::build(self.space, steps, self.required, self.limit, most, reuse)

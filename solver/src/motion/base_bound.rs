@@ -30,10 +30,14 @@
 //! Computed for plans of at most U moves ([`BaseBound::build`]): only over the
 //! angles A with d(start, A) + h_angle(A) ≤ U (breadth-first depth over every
 //! move, and the angle heuristic — every state of such a plan has its angles
-//! there), k ≤ U. Its users ([`super::plan`]) search for plans of at most U
-//! moves and raise U while none is found. What does not depend on U — the
-//! angles met, their fit boxes, angle bounds, shifts and the angles each move
-//! leads to — an [`Atlas`] keeps across the bounds of a query.
+//! there), k ≤ U; R_k(A) is kept empty for k < h_angle(A) and stops growing at
+//! k = U − d(start, A) (a state of such a plan with k moves left lies at
+//! least d(start, A) moves from the start). Its users ([`super::plan`])
+//! search for plans of at most U moves and raise U while none is found. What
+//! does not depend on U — the angles met, their fit boxes, angle bounds,
+//! shifts and the angles each move leads to — an [`Atlas`] keeps across the
+//! bounds of a query, and the bound for U + 1 takes the layers of U as they
+//! are up to each angles' old cap ([`layers`]).
 
 use super::{Cache, GeoSpace, Side};
 use crate::geometry::{link_corners, rotate_by, tol, P2};
@@ -45,6 +49,24 @@ use smallvec::SmallVec;
 /// errors of 1e-16 m; plans are far shorter than the thousand moves it covers.
 const SLACK: f64 = 1e-6;
 
+/// The larger of two coordinates (no NaN among them: one comparison, where
+/// `f64::max` also orders NaN).
+fn max(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+fn min(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
 /// An axis-aligned box of base points.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Bx {
@@ -53,9 +75,15 @@ struct Bx {
 }
 
 impl Bx {
+    /// The empty box (it meets nothing and joins as nothing).
+    const EMPTY: Bx = Bx {
+        lo: [f64::INFINITY; 2],
+        hi: [f64::NEG_INFINITY; 2],
+    };
+
     fn meet(self, o: Bx) -> Option<Bx> {
-        let lo = [self.lo[0].max(o.lo[0]), self.lo[1].max(o.lo[1])];
-        let hi = [self.hi[0].min(o.hi[0]), self.hi[1].min(o.hi[1])];
+        let lo = [max(self.lo[0], o.lo[0]), max(self.lo[1], o.lo[1])];
+        let hi = [min(self.hi[0], o.hi[0]), min(self.hi[1], o.hi[1])];
         (lo[0] <= hi[0] && lo[1] <= hi[1]).then_some(Bx { lo, hi })
     }
 
@@ -65,8 +93,8 @@ impl Bx {
 
     fn join(self, o: Bx) -> Bx {
         Bx {
-            lo: [self.lo[0].min(o.lo[0]), self.lo[1].min(o.lo[1])],
-            hi: [self.hi[0].max(o.hi[0]), self.hi[1].max(o.hi[1])],
+            lo: [min(self.lo[0], o.lo[0]), min(self.lo[1], o.lo[1])],
+            hi: [max(self.hi[0], o.hi[0]), max(self.hi[1], o.hi[1])],
         }
     }
 
@@ -123,6 +151,8 @@ pub(super) struct Atlas {
     ends: Vec<u32>,
     /// Per slot, joint points 1..=n from base point 0 (for the shifts D(A, m)).
     pts: Vec<P2>,
+    /// Per move (index in the space's moves), the index of its inverse.
+    inverse: Vec<usize>,
 }
 
 impl Atlas {
@@ -137,6 +167,18 @@ impl Atlas {
             goal: Vec::new(),
             ends: Vec::new(),
             pts: Vec::new(),
+            inverse: space
+                .moves
+                .iter()
+                .map(|mv| {
+                    let back = crate::model::Move::new(mv.link, mv.side, -mv.delta);
+                    space
+                        .moves
+                        .iter()
+                        .position(|&o| o == back)
+                        .expect("moves come in inverse pairs")
+                })
+                .collect(),
         }
     }
 
@@ -266,26 +308,44 @@ pub(super) struct BaseBound {
     /// of at most `limit` moves).
     starts: Vec<u32>,
     changes: Vec<(u32, Bx)>,
+    /// What the next bound of the query starts from ([`Self::build`]'s `reuse`).
+    layers: Layers,
     /// The work of building it ([`Self::work`]).
     work: usize,
+}
+
+/// (slot, k, R_k): the box of an angle tuple grew at layer k.
+type Growth = (u32, u32, Bx);
+
+/// The layers of a bound as computed: per slot its breadth-first depth
+/// (`u32::MAX`: on no plan of at most the limit's moves) and the log of
+/// (slot, k, R_k) at every k where R_k grows, in increasing k.
+#[derive(Default)]
+struct Layers {
+    limit: u32,
+    depth: Vec<u32>,
+    log: Vec<Growth>,
 }
 
 impl BaseBound {
     /// The bound from `start` (angles on the grid) for plans of at most
     /// `limit` moves, states keeping margin `required`; `None` when more than
     /// `max_angles` angles would take part.
-    /// `reuse`: the atlas of an earlier bound of the same query
-    /// ([`Self::into_atlas`]), so that angles met before are not placed again.
+    /// `reuse`: an earlier bound of the same query, so that angles met before
+    /// are not placed again, and, when its limit is below `limit`, the layers
+    /// are computed again only where they can differ from its own.
     pub(super) fn build(
         space: &GeoSpace,
         start: &[u16],
         required: f64,
         limit: u32,
         max_angles: usize,
-        reuse: Option<Atlas>,
+        reuse: Option<BaseBound>,
     ) -> Option<Self> {
-        let m = space.moves.len();
-        let mut atlas = reuse.unwrap_or_else(|| Atlas::new(space, required));
+        let (mut atlas, before) = match reuse {
+            Some(b) => (b.atlas, Some(b.layers).filter(|l| l.limit < limit)),
+            None => (Atlas::new(space, required), None),
+        };
         debug_assert_eq!(atlas.r, required - SLACK, "an atlas serves one query");
         let placed = atlas.len();
         let s0 = atlas.slot(space, start)?;
@@ -295,158 +355,23 @@ impl BaseBound {
                 atlas,
                 starts: Vec::new(),
                 changes: Vec::new(),
+                layers: Layers::default(),
                 work: 0,
             });
         }
-        // The angles of plans of at most `limit` moves, breadth first: those
-        // that fit somewhere and whose depth + angle bound is within the limit.
-        let mut depth = vec![u32::MAX; atlas.len()];
-        depth[s0 as usize] = 0;
-        let mut order = vec![s0];
-        let mut head = 0;
-        while head < order.len() {
-            let i = order[head];
-            let d = depth[i as usize];
-            if d < limit {
-                for mv in 0..m {
-                    let j = match atlas.end(space, i, mv) {
-                        End::Met(j) => j,
-                        // Placed only when it may lie on such a plan.
-                        End::New(h) => {
-                            if h == NO_BOUND || d + 1 + h > limit {
-                                continue;
-                            }
-                            let j = atlas.slot(space, &atlas.end_angles(space, i, mv))?;
-                            atlas.ends[i as usize * m + mv] = j;
-                            j
-                        }
-                    };
-                    if j == NOWHERE {
-                        continue;
-                    }
-                    let j = j as usize;
-                    if j >= depth.len() {
-                        depth.resize(atlas.len(), u32::MAX);
-                    }
-                    if depth[j] != u32::MAX || (d + 1).saturating_add(atlas.h[j]) > limit {
-                        continue;
-                    }
-                    if order.len() >= max_angles {
-                        return None;
-                    }
-                    depth[j] = d + 1;
-                    order.push(j as u32);
-                }
-            }
-            head += 1;
-        }
-        // The layers R_0..R_limit, over the slots of `order` (depth < MAX).
-        let count = depth.len();
-        let within = |j: u32, depth: &[u32]| depth.get(j as usize).is_some_and(|&d| d != u32::MAX);
-        let mut cur: Vec<Option<Bx>> = vec![None; count];
-        // (slot, k, R_k) in increasing k.
-        let mut log: Vec<(u32, u32, Bx)> = Vec::new();
-        let mut grown: Vec<u32> = Vec::new();
-        for &i in &order {
-            if atlas.goal[i as usize] {
-                let b = atlas.fit[i as usize];
-                cur[i as usize] = Some(b);
-                log.push((i, 0, b));
-                grown.push(i);
-            }
-        }
-        let mut dirty = vec![false; count];
-        let mut todo: Vec<u32> = Vec::new();
-        let mut updates: Vec<(u32, Bx)> = Vec::new();
-        let mut layer_visits = 0;
-        for layer in 1..=limit {
-            if grown.is_empty() {
-                break;
-            }
-            // The angles whose box grew at the last layer. Moves come in inverse
-            // pairs, so the angles that can reach a changed one are its ends.
-            todo.clear();
-            for &j in &grown {
-                // The breadth-first pass looked up every end of the angles it
-                // expanded (depth below the limit; what it did not place is
-                // in no such plan, as breadth first they were refused at their
-                // least depth), so only the others' ends are looked up here.
-                let expanded = depth[j as usize] < limit;
-                for mv in 0..m {
-                    let i = match expanded {
-                        true => atlas.ends[j as usize * m + mv],
-                        false => match atlas.end(space, j, mv) {
-                            End::Met(i) => i,
-                            End::New(_) => continue,
-                        },
-                    };
-                    // R_layer of angles first reached at depth d matters only up to limit − d.
-                    if within(i, &depth) && !dirty[i as usize] && depth[i as usize] + layer <= limit {
-                        dirty[i as usize] = true;
-                        todo.push(i);
-                    }
-                }
-            }
-            updates.clear();
-            layer_visits += todo.len();
-            for &i in &todo {
-                let i = i as usize;
-                dirty[i] = false;
-                let f = atlas.fit[i];
-                let mut acc = cur[i];
-                for mv in 0..m {
-                    // Depth below the limit: its ends were looked up breadth first.
-                    let j = atlas.ends[i * m + mv];
-                    let Some(rj) = within(j, &depth).then(|| cur[j as usize]).flatten() else {
-                        continue;
-                    };
-                    if let Some(c) = f.meet(rj.back(atlas.shift(space, i, mv))) {
-                        acc = Some(acc.map_or(c, |a| a.join(c)));
-                    }
-                }
-                if let Some(b) = acc.filter(|&b| Some(b) != cur[i]) {
-                    updates.push((i as u32, b));
-                }
-            }
-            grown.clear();
-            for &(i, b) in &updates {
-                cur[i as usize] = Some(b);
-                log.push((i, layer, b));
-                grown.push(i);
-            }
-        }
+        let (depth, order) = reach(space, &mut atlas, s0, limit, max_angles)?;
+        let (log, computed) = layers(space, &mut atlas, &depth, &order, limit, before.as_ref());
         // Placing new angles (and their angle bounds) costs about an expansion; a
-        // visit of angles met before or of a layer meets boxes only, a tenth of it
-        // (as measured on the 3 × 40 cm object).
-        let work = (atlas.len() - placed) + (order.len() + layer_visits) / 10;
-        // By slot (a stable counting sort keeps k increasing).
-        let mut starts = vec![0u32; count + 1];
-        for &(i, _, _) in &log {
-            starts[i as usize + 1] += 1;
-        }
-        for i in 0..count {
-            starts[i + 1] += starts[i];
-        }
-        let mut fill = starts.clone();
-        let mut changes = vec![
-            (
-                0,
-                Bx {
-                    lo: [0.0; 2],
-                    hi: [0.0; 2]
-                }
-            );
-            log.len()
-        ];
-        for &(i, k, b) in &log {
-            changes[fill[i as usize] as usize] = (k, b);
-            fill[i as usize] += 1;
-        }
+        // visit of angles met before or a box computed meets boxes only, a tenth
+        // of it (as measured on the 3 × 40 cm object).
+        let work = (atlas.len() - placed) + (order.len() + computed) / 10;
+        let (starts, changes) = by_slot(depth.len(), &log);
         Some(Self {
             limit,
             atlas,
             starts,
             changes,
+            layers: Layers { limit, depth, log },
             work,
         })
     }
@@ -462,14 +387,9 @@ impl BaseBound {
             .map(|&(k, _)| k)
     }
 
-    /// Its atlas, for the next bound of the query.
-    pub(super) fn into_atlas(self) -> Atlas {
-        self.atlas
-    }
-
     /// The work of building it, in expanded states: one per angle placed
     /// (about the cost of expanding a state), a tenth per angle the build
-    /// walks and per layer visit.
+    /// walks and per box it computes.
     pub(super) fn work(&self) -> usize {
         self.work
     }
@@ -477,6 +397,241 @@ impl BaseBound {
     pub(super) fn limit(&self) -> u32 {
         self.limit
     }
+}
+
+/// The angles of plans of at most `limit` moves from slot `s0`, breadth first:
+/// those that fit somewhere and whose depth + angle bound is within the limit.
+/// Per slot its depth (`u32::MAX`: not among them), and the slots in
+/// breadth-first order; `None` when more than `max_angles` take part (or
+/// angles do not pack).
+fn reach(space: &GeoSpace, atlas: &mut Atlas, s0: u32, limit: u32, max_angles: usize) -> Option<(Vec<u32>, Vec<u32>)> {
+    let m = space.moves.len();
+    let mut depth = vec![u32::MAX; atlas.len()];
+    depth[s0 as usize] = 0;
+    let mut order = vec![s0];
+    let mut head = 0;
+    while head < order.len() {
+        let i = order[head];
+        head += 1;
+        let d = depth[i as usize];
+        if d >= limit {
+            continue;
+        }
+        for mv in 0..m {
+            let v = atlas.ends[i as usize * m + mv];
+            // An end not placed whose angle bound refuses it: were it placed
+            // since (from another slot), its slot has that bound and is refused
+            // below; no need to look it up.
+            if (UNPLACED..UNPLACED + NO_BOUND + 1).contains(&v) {
+                let h = v - UNPLACED;
+                if h == NO_BOUND || d + 1 + h > limit {
+                    continue;
+                }
+            }
+            let j = match atlas.end(space, i, mv) {
+                End::Met(j) => j,
+                // Placed only when it may lie on such a plan.
+                End::New(h) => {
+                    if h == NO_BOUND || d + 1 + h > limit {
+                        continue;
+                    }
+                    let j = atlas.slot(space, &atlas.end_angles(space, i, mv))?;
+                    atlas.ends[i as usize * m + mv] = j;
+                    j
+                }
+            };
+            if j == NOWHERE {
+                continue;
+            }
+            let j = j as usize;
+            if j >= depth.len() {
+                depth.resize(atlas.len(), u32::MAX);
+            }
+            if (d + 1).saturating_add(atlas.h[j]) > limit {
+                continue;
+            }
+            // The way back, for the layers' walk from j to the angles that
+            // reach it (j's own look-up of it may have been skipped above).
+            atlas.ends[j * m + atlas.inverse[mv]] = i;
+            if depth[j] != u32::MAX {
+                continue;
+            }
+            if order.len() >= max_angles {
+                return None;
+            }
+            depth[j] = d + 1;
+            order.push(j as u32);
+        }
+    }
+    Some((depth, order))
+}
+
+/// The layers R_0..R_limit over the slots of `order` (those with a depth):
+/// (slot, k, R_k) at every k where R_k grows, in increasing k, and the
+/// number of boxes computed.
+///
+/// R_k(A) is empty below A's angle bound h(A) (no plan reaches a goal from A
+/// in fewer moves, so this only tightens the relaxation), and stops growing
+/// at k = limit − depth(A) (its cap).
+///
+/// `before`: the layers of a smaller limit U over the same atlas. Up to its cap
+/// of A, R_k(A) is `before`'s, so only the layers beyond are computed. By
+/// induction on k: R_k(A) depends on R_(k−1) of A and of the angles B it
+/// reaches. If R_(k−1)(B) is not empty, h(B) ≤ k − 1 ≤ U − depth(A) − 1, so the
+/// breadth-first pass of U admitted B from A: B had a depth of at most
+/// depth(A) + 1 there and a cap of at least k − 1 (and the move A → B was
+/// looked up). If it is empty, so is `before`'s (contained in it).
+fn layers(
+    space: &GeoSpace,
+    atlas: &mut Atlas,
+    depth: &[u32],
+    order: &[u32],
+    limit: u32,
+    before: Option<&Layers>,
+) -> (Vec<Growth>, usize) {
+    let m = space.moves.len();
+    let count = depth.len();
+    let (old_log, old_depth, old_limit): (&[Growth], &[u32], u32) =
+        before.map_or((&[], &[], 0), |b| (&b.log, &b.depth, b.limit));
+    // Per slot, the first and last layer computed here (last 0: never).
+    let last: Vec<u32> = depth.iter().map(|&d| limit.saturating_sub(d)).collect();
+    let first: Vec<u32> = (0..count)
+        .map(|i| {
+            let after_old = old_depth
+                .get(i)
+                .filter(|&&d| d != u32::MAX)
+                .map_or(0, |&d| old_limit - d + 1);
+            atlas.h[i].max(after_old)
+        })
+        .collect();
+    let mut cur = vec![Bx::EMPTY; count];
+    let mut log: Vec<Growth> = Vec::with_capacity(old_log.len() * 2 + order.len());
+    // The angles whose box grew at the last layer.
+    let mut grown: Vec<u32> = Vec::new();
+    for &i in order {
+        if atlas.goal[i as usize] {
+            let b = atlas.fit[i as usize];
+            cur[i as usize] = b;
+            log.push((i, 0, b));
+            grown.push(i);
+        }
+    }
+    // `before`'s changes beyond layer 0 (its goals are among these).
+    let mut next_old = old_log.iter().take_while(|e| e.1 == 0).count();
+    // Angles whose first layer is their angle bound, reached before it: computed then.
+    let mut later: Vec<Vec<u32>> = vec![Vec::new(); limit as usize + 1];
+    let mut waiting = vec![false; count];
+    let mut pending = 0;
+    let mut dirty = vec![false; count];
+    let mut todo: Vec<u32> = Vec::new();
+    let mut updates: Vec<(u32, Bx)> = Vec::new();
+    let mut computed = 0;
+    for layer in 1..=limit {
+        if grown.is_empty() && pending == 0 && next_old == old_log.len() {
+            break;
+        }
+        // Moves come in inverse pairs, so the angles that can reach a changed
+        // one are its ends.
+        todo.clear();
+        for &j in &grown {
+            // The breadth-first pass looked up the ends of the angles it
+            // expanded (depth below the limit) that may lie on a plan within
+            // it, and set the way back of each move it took; the others' ends
+            // are looked up here.
+            let expanded = depth[j as usize] < limit;
+            for mv in 0..m {
+                let i = match expanded {
+                    true => atlas.ends[j as usize * m + mv],
+                    false => match atlas.end(space, j, mv) {
+                        End::Met(i) => i,
+                        End::New(_) => continue,
+                    },
+                } as usize;
+                let Some(&end) = last.get(i) else {
+                    continue;
+                };
+                if layer > end || dirty[i] {
+                    continue;
+                }
+                if layer >= first[i] {
+                    dirty[i] = true;
+                    todo.push(i as u32);
+                } else if first[i] == atlas.h[i] && !waiting[i] {
+                    waiting[i] = true;
+                    pending += 1;
+                    later[first[i] as usize].push(i as u32);
+                }
+            }
+        }
+        for i in std::mem::take(&mut later[layer as usize]) {
+            pending -= 1;
+            if !dirty[i as usize] {
+                dirty[i as usize] = true;
+                todo.push(i);
+            }
+        }
+        updates.clear();
+        computed += todo.len();
+        for &i in &todo {
+            let i = i as usize;
+            dirty[i] = false;
+            let f = atlas.fit[i];
+            let mut acc = cur[i];
+            // At least one layer to compute: its depth is below the limit, its
+            // ends were looked up breadth first.
+            for (mv, &j) in atlas.ends[i * m..(i + 1) * m].iter().enumerate() {
+                if let Some(c) = cur
+                    .get(j as usize)
+                    .and_then(|rj| f.meet(rj.back(atlas.shift(space, i, mv))))
+                {
+                    acc = acc.join(c);
+                }
+            }
+            if acc != cur[i] {
+                updates.push((i as u32, acc));
+            }
+        }
+        // Up to their caps there, `before`'s boxes.
+        while let Some(&(i, _, b)) = old_log.get(next_old).filter(|e| e.1 == layer) {
+            updates.push((i, b));
+            next_old += 1;
+        }
+        grown.clear();
+        for &(i, b) in &updates {
+            cur[i as usize] = b;
+            log.push((i, layer, b));
+            grown.push(i);
+        }
+    }
+    (log, computed)
+}
+
+/// `log`'s changes by slot, over `count` slots: per slot `i`,
+/// `changes[starts[i]..starts[i + 1]]` (a stable counting sort keeps k increasing).
+fn by_slot(count: usize, log: &[Growth]) -> (Vec<u32>, Vec<(u32, Bx)>) {
+    let mut starts = vec![0u32; count + 1];
+    for &(i, _, _) in log {
+        starts[i as usize + 1] += 1;
+    }
+    for i in 0..count {
+        starts[i + 1] += starts[i];
+    }
+    let mut fill = starts.clone();
+    let mut changes = vec![
+        (
+            0,
+            Bx {
+                lo: [0.0; 2],
+                hi: [0.0; 2]
+            }
+        );
+        log.len()
+    ];
+    for &(i, k, b) in log {
+        changes[fill[i as usize] as usize] = (k, b);
+        fill[i as usize] += 1;
+    }
+    (starts, changes)
 }
 
 #[cfg(test)]
@@ -570,7 +725,7 @@ mod tests {
                 .collect();
             let first = GeoState::new(start.clone(), base);
             let required = space.place(&first.angles, base).required;
-            // The second bound reuses the first one's atlas, as the planner does.
+            // The second bound reuses the first one, as the planner does.
             let mut reuse = None;
             for slack in [0, 2] {
                 let bound = BaseBound::build(&space, &start, required, len + slack, usize::MAX, reuse.take()).unwrap();
@@ -591,7 +746,7 @@ mod tests {
                     }
                     before = h;
                 }
-                reuse = Some(bound.into_atlas());
+                reuse = Some(bound);
             }
             plans += 1;
             let bound = BaseBound::build(&space, &start, required, len, usize::MAX, None).unwrap();
@@ -604,6 +759,225 @@ mod tests {
         assert!(
             plans >= 200 && above * 20 >= plans,
             "{plans} plans, {above} above the angle bound"
+        );
+    }
+
+    /// Every (k, R_k) of a bound, by the packed angles of its slot.
+    fn boxes(space: &GeoSpace, b: &BaseBound) -> std::collections::BTreeMap<u128, Vec<(u32, [u64; 4])>> {
+        let n = space.problem.links();
+        (0..b.starts.len().saturating_sub(1))
+            .filter(|&i| b.starts[i] < b.starts[i + 1])
+            .map(|i| {
+                let key = space.angles_key(&b.atlas.angles[i * n..(i + 1) * n]).unwrap();
+                let changes = b.changes[b.starts[i] as usize..b.starts[i + 1] as usize]
+                    .iter()
+                    .map(|&(k, x)| {
+                        (
+                            k,
+                            [
+                                x.lo[0].to_bits(),
+                                x.lo[1].to_bits(),
+                                x.hi[0].to_bits(),
+                                x.hi[1].to_bits(),
+                            ],
+                        )
+                    })
+                    .collect();
+                (key, changes)
+            })
+            .collect()
+    }
+
+    /// A bound built from the one of a smaller limit (the layers computed
+    /// again only where they can differ) is the bound built afresh, box for
+    /// box: limits raised by one (as the planner does) and by more, from
+    /// random starts and goals of the 3 × 40 cm object at 10° and the 5-link
+    /// one at 45°, in both mode.
+    #[test]
+    fn a_bound_built_on_a_smaller_one_is_the_bound_built_afresh() {
+        let cell = Cell::load(&config("cells/baxter.toml")).unwrap();
+        let mut rng = Rng::new(11);
+        let (mut compared, mut boxes_seen) = (0, 0);
+        for case in 0..240 {
+            let (name, g) = [("3x40", 10u16), ("5-link", 45), ("7x20", 90)][case % 3];
+            let object = ObjectModel::load(&config(&format!("objects/{name}.toml"))).unwrap();
+            let n = object.lengths.len();
+            let k = 360 / g;
+            let start: Vec<u16> = (0..n).map(|_| rng.below(usize::from(k)) as u16).collect();
+            // Goals anywhere, or a few steps per link from the start (bounds of
+            // many limits within the planner's most angles on 7 links).
+            let near = rng.below(2) == 0;
+            let goal: Vec<Option<u16>> = start
+                .iter()
+                .map(|&a| {
+                    let b = match near {
+                        true => (a + k - 2 + rng.below(5) as u16) % k,
+                        false => rng.below(usize::from(k)) as u16,
+                    };
+                    Some(b * g)
+                })
+                .collect();
+            let degrees: Vec<u16> = start.iter().map(|&a| a * g).collect();
+            let p = Problem::from_degrees(g, &degrees, &goal).unwrap();
+            let space = GeoSpace::new(&p, Mode::Both, &object, &cell);
+            let Some(h) = space.grid_bound(&start) else {
+                continue;
+            };
+            let required = cell.edge_clearance * [1.0, 0.5][rng.below(2)];
+            let steps = [1, 1, 2, 1, 3][rng.below(5)];
+            let mut reuse: Option<BaseBound> = None;
+            let mut limit = h;
+            for _ in 0..4 {
+                // Beyond the planner's most angles: not compared.
+                let Some(grown) = BaseBound::build(&space, &start, required, limit, 50_000, reuse.take()) else {
+                    break;
+                };
+                let fresh = BaseBound::build(&space, &start, required, limit, 50_000, None).unwrap();
+                let (a, b) = (boxes(&space, &grown), boxes(&space, &fresh));
+                assert_eq!(
+                    a.len(),
+                    b.len(),
+                    "{name} {g}° from {start:?}, limit {limit}: angles with boxes"
+                );
+                for (key, changes) in &b {
+                    assert_eq!(
+                        a.get(key),
+                        Some(changes),
+                        "{name} {g}° from {start:?}, limit {limit}: the boxes of angles {key:#x}"
+                    );
+                }
+                compared += 1;
+                boxes_seen += b.values().map(Vec::len).sum::<usize>();
+                reuse = Some(grown);
+                limit += steps;
+            }
+        }
+        eprintln!("{compared} bounds compared, {boxes_seen} boxes");
+        assert!(
+            compared >= 150 && boxes_seen >= 20_000,
+            "{compared} bounds, {boxes_seen} boxes"
+        );
+    }
+
+    /// The recurrence of the module docs computed directly: every layer, every
+    /// angles within the limit, every move whose end is within (looked up by
+    /// its angles), R_k empty below the angle bound and kept beyond the cap.
+    /// Its (slot, k, R_k) at every growth, by slot and k.
+    fn recurrence(space: &GeoSpace, atlas: &Atlas, depth: &[u32], limit: u32) -> Vec<Growth> {
+        let count = depth.len();
+        let within = |j: usize| j < count && depth[j] != u32::MAX;
+        let ends: Vec<Vec<(usize, usize)>> = (0..count)
+            .map(|i| match within(i) {
+                false => Vec::new(),
+                true => (0..space.moves.len())
+                    .filter_map(|mv| {
+                        let key = space.angles_key(&atlas.end_angles(space, i as u32, mv))?;
+                        let j = atlas.index.get(key)? as usize;
+                        within(j).then_some((mv, j))
+                    })
+                    .collect(),
+            })
+            .collect();
+        let mut r = vec![Bx::EMPTY; count];
+        let mut log = Vec::new();
+        for i in (0..count).filter(|&i| within(i) && atlas.goal[i]) {
+            r[i] = atlas.fit[i];
+            log.push((i as u32, 0, r[i]));
+        }
+        for k in 1..=limit {
+            let prev = r.clone();
+            for i in (0..count).filter(|&i| within(i) && atlas.h[i] <= k && k <= limit - depth[i]) {
+                let mut acc = prev[i];
+                for &(mv, j) in &ends[i] {
+                    if let Some(c) = atlas.fit[i].meet(prev[j].back(atlas.shift(space, i, mv))) {
+                        acc = acc.join(c);
+                    }
+                }
+                if acc != prev[i] {
+                    r[i] = acc;
+                    log.push((i as u32, k, acc));
+                }
+            }
+        }
+        log.sort_by_key(|e| (e.0, e.1));
+        log
+    }
+
+    /// The layers, computed afresh and on those of a limit one smaller, are the
+    /// recurrence computed directly ([`recurrence`]) — also with the angle
+    /// bounds of a third of the angles raised by two: the exact bound rises by
+    /// at most one along a move, these do not, so that angles are reached
+    /// before their bound (their boxes are computed once it comes).
+    #[test]
+    fn the_layers_are_their_recurrence() {
+        let cell = Cell::load(&config("cells/baxter.toml")).unwrap();
+        let mut rng = Rng::new(5);
+        let (mut compared, mut entries, mut raised) = (0, 0, 0);
+        for case in 0..240 {
+            let (name, g) = [("3x40", 10u16), ("5-link", 45), ("3x40", 30)][case % 3];
+            let object = ObjectModel::load(&config(&format!("objects/{name}.toml"))).unwrap();
+            let n = object.lengths.len();
+            let k = 360 / g;
+            let start: Vec<u16> = (0..n).map(|_| rng.below(usize::from(k)) as u16).collect();
+            let goal: Vec<Option<u16>> = start
+                .iter()
+                .map(|&a| Some((a + k - 2 + rng.below(5) as u16) % k * g))
+                .collect();
+            let degrees: Vec<u16> = start.iter().map(|&a| a * g).collect();
+            let p = Problem::from_degrees(g, &degrees, &goal).unwrap();
+            let space = GeoSpace::new(&p, Mode::Both, &object, &cell);
+            let Some(h) = space.grid_bound(&start) else {
+                continue;
+            };
+            // An atlas with the angles of a larger limit placed.
+            let Some(b) = BaseBound::build(&space, &start, cell.edge_clearance, h + 4, 50_000, None) else {
+                continue;
+            };
+            let mut atlas = b.atlas;
+            let s0 = atlas.slot(&space, &start).unwrap();
+            if s0 == NOWHERE {
+                continue;
+            }
+            if case % 2 == 1 {
+                for i in (1..atlas.len()).step_by(3) {
+                    if !atlas.goal[i] && atlas.h[i] != u32::MAX {
+                        atlas.h[i] += 2;
+                    }
+                }
+                raised += 1;
+            }
+            let limit = atlas.h[s0 as usize] + 2;
+            let sorted = |mut log: Vec<Growth>| {
+                log.sort_by_key(|e| (e.0, e.1));
+                log
+            };
+            let (d1, o1) = reach(&space, &mut atlas, s0, limit, usize::MAX).unwrap();
+            let l1 = layers(&space, &mut atlas, &d1, &o1, limit, None).0;
+            assert_eq!(
+                sorted(l1.clone()),
+                recurrence(&space, &atlas, &d1, limit),
+                "{name} {g}° from {start:?}, limit {limit}"
+            );
+            let before = Layers {
+                limit,
+                depth: d1,
+                log: l1,
+            };
+            let (d2, o2) = reach(&space, &mut atlas, s0, limit + 1, usize::MAX).unwrap();
+            let want = recurrence(&space, &atlas, &d2, limit + 1);
+            let fresh = sorted(layers(&space, &mut atlas, &d2, &o2, limit + 1, None).0);
+            assert_eq!(fresh, want, "{name} {g}° from {start:?}, limit {limit} + 1, afresh");
+            let grown = sorted(layers(&space, &mut atlas, &d2, &o2, limit + 1, Some(&before)).0);
+            assert_eq!(
+                grown, want,
+                "{name} {g}° from {start:?}, limit {limit} + 1, on limit {limit}"
+            );
+            compared += 1;
+            entries += want.len();
+        }
+        assert!(
+            compared >= 40 && raised >= 20 && entries >= 5_000,
+            "{compared} compared ({raised} with raised bounds), {entries} boxes"
         );
     }
 }
