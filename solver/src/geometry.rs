@@ -683,17 +683,15 @@ pub fn arms_problem(
 
 /// `p` rotated by `phi` radians about `pivot`.
 pub fn rotate_point(p: P2, pivot: P2, phi: f64) -> P2 {
-    rotate_about(p, pivot, UnitComplex::new(phi))
+    rotate_by(p, pivot, phi.sin_cos())
 }
 
-/// [`rotate_point`] by the angle whose (sin, cos) is given.
+/// [`rotate_point`] by the angle whose (sin, cos) is given: the offset from
+/// the pivot times cos + i·sin (the arithmetic of nalgebra's `UnitComplex`
+/// rotation, written out: no conversions on the planner's most frequent call).
 pub fn rotate_by(p: P2, pivot: P2, (s, c): (f64, f64)) -> P2 {
-    rotate_about(p, pivot, UnitComplex::from_cos_sin_unchecked(c, s))
-}
-
-fn rotate_about(p: P2, pivot: P2, r: UnitComplex<f64>) -> P2 {
-    let pivot = Point2::from(pivot);
-    (pivot + r * (Point2::from(p) - pivot)).into()
+    let (x, y) = (p[0] - pivot[0], p[1] - pivot[1]);
+    [pivot[0] + (c * x - s * y), pivot[1] + (s * x + c * y)]
 }
 
 /// The validator's check of one rotation (rules 2 and 3 of docs/geometry.md):

@@ -684,6 +684,13 @@ impl<'a> GeoSpace<'a> {
         self.pack(angles.len(), angles.iter().copied())
     }
 
+    /// The absolute angles packed as `key` ([`Self::angles_key`]).
+    fn unpack(&self, key: u128) -> SmallVec<[u16; 8]> {
+        let (bits, n) = (self.angle_bits as usize, self.problem.links());
+        let mask = (1u128 << bits) - 1;
+        (0..n).map(|i| ((key >> (bits * (n - 1 - i))) & mask) as u16).collect()
+    }
+
     /// The object's shape (joint angles relative to link 1), packed (on the grid only).
     fn shape_key(&self, angles: &Angles) -> Option<u128> {
         if !angles.on_grid() {
@@ -751,9 +758,17 @@ impl<'a> GeoSpace<'a> {
         let turned = mv.turned(pl.theta.len());
         let pivot = Self::pivot(pl, mv);
         let limit = pl.required - 2.0 * tol::NUM;
-        (turned.start..=turned.end).any(|j| {
-            let p = crate::geometry::rotate_by(pl.pts[j], pivot, turn.trig);
-            box_margin(self.cell, p, p) < limit
+        let (lo, hi) = (self.cell.table_min, self.cell.table_max);
+        // The joint points of the turned links but the pivot (which stays).
+        let points = &pl.pts[turned.start..turned.end + 1];
+        let moving = match mv.side {
+            Side::Forward => &points[1..],
+            Side::Backward => &points[..points.len() - 1],
+        };
+        moving.iter().any(|&p| {
+            let p = crate::geometry::rotate_by(p, pivot, turn.trig);
+            // box_margin(p, p) < limit, one side at a time.
+            hi[0] - p[0] < limit || p[0] - lo[0] < limit || hi[1] - p[1] < limit || p[1] - lo[1] < limit
         })
     }
 
@@ -981,17 +996,26 @@ impl SearchSpace for GeoSpace<'_> {
 impl GeoSpace<'_> {
     /// The heuristic of a state on the grid with angles `steps` (cached).
     fn grid_bound(&self, steps: &[u16]) -> Option<u32> {
-        let compute = || match self.heuristic {
-            Heuristic::Exact => crate::exact::distance_folded(
-                self.problem.steps(),
-                steps,
-                &self.problem.goals,
-                self.mode,
-                &self.turn_limits,
-            ),
-            h => search::lower_bound(self.problem, self.mode, h, steps),
+        self.grid_bound_keyed(|| SmallVec::from_slice(steps), self.angles_key(steps))
+    }
+
+    /// [`Self::grid_bound`] of the angles packed as `key`, made by `steps`
+    /// when the bound is not cached.
+    fn grid_bound_keyed(&self, steps: impl FnOnce() -> SmallVec<[u16; 8]>, key: Option<u128>) -> Option<u32> {
+        let compute = || {
+            let steps = steps();
+            match self.heuristic {
+                Heuristic::Exact => crate::exact::distance_folded(
+                    self.problem.steps(),
+                    &steps,
+                    &self.problem.goals,
+                    self.mode,
+                    &self.turn_limits,
+                ),
+                h => search::lower_bound(self.problem, self.mode, h, &steps),
+            }
         };
-        let Some(key) = self.angles_key(steps) else {
+        let Some(key) = key else {
             return compute();
         };
         // 0: no plan; 1 + h (bounds above 253 are not kept).
@@ -1017,9 +1041,18 @@ pub enum GeoKey {
     Any(Box<GeoState>),
 }
 
+/// A candidate successor ([`LazySpace::Candidate`]): on the grid, its packed
+/// angles and base point (what its key and heuristic need); any other state,
+/// itself (boxed: candidates are moved about by the dozen per expansion).
+pub enum GeoCandidate {
+    Grid { angles: u128, base: P2 },
+    Any(Box<GeoState>),
+}
+
 impl LazySpace for GeoSpace<'_> {
     type Prepared = Placed;
     type Key = GeoKey;
+    type Candidate = GeoCandidate;
 
     fn key(&self, s: &GeoState) -> GeoKey {
         match self.angles_key(&s.angles.steps) {
@@ -1034,8 +1067,25 @@ impl LazySpace for GeoSpace<'_> {
 
     /// Every move's end state, checked only by [`Self::ends_off_table`]
     /// ([`LazySpace::edge_ok`] checks the rest).
-    fn candidates(&self, s: &GeoState, pl: &Placed, out: &mut Vec<(Move, GeoState)>) {
+    fn candidates(&self, s: &GeoState, pl: &Placed, out: &mut Vec<(Move, GeoCandidate)>) {
+        let grid = s.angles.on_grid() && !s.angles.prefix && self.angles_key(&s.angles.steps).is_some();
         for &mv in &self.moves {
+            if grid {
+                // As `apply` on the grid: the angles moved a full step, the base turned about p(J).
+                let turn = self.full_turn(mv);
+                if self.ends_off_table(pl, mv, turn) {
+                    continue;
+                }
+                let base = match mv.side {
+                    Side::Forward => s.base(),
+                    Side::Backward => crate::geometry::rotate_by(s.base(), pl.pts[mv.link as usize], turn.trig),
+                };
+                let mut next = crate::offgrid::copied(&s.angles.steps);
+                mv.apply(&mut next, self.problem.steps());
+                let angles = self.angles_key(&next).expect("moved angles pack as the angles do");
+                out.push((mv, GeoCandidate::Grid { angles, base }));
+                continue;
+            }
             if self
                 .turn_of(&s.angles, mv)
                 .is_some_and(|turn| self.ends_off_table(pl, mv, turn))
@@ -1043,8 +1093,22 @@ impl LazySpace for GeoSpace<'_> {
                 continue;
             }
             if let Some(next) = self.apply(s, || pl.pts[mv.link as usize], mv) {
-                out.push((mv, next));
+                out.push((mv, GeoCandidate::Any(Box::new(next))));
             }
+        }
+    }
+
+    fn candidate_key(&self, c: &GeoCandidate) -> GeoKey {
+        match c {
+            GeoCandidate::Grid { angles, base } => GeoKey::Grid(*angles, [grid_cell(base[0]), grid_cell(base[1])]),
+            GeoCandidate::Any(s) => self.key(s),
+        }
+    }
+
+    fn candidate_heuristic(&self, c: &GeoCandidate) -> Option<u32> {
+        match c {
+            GeoCandidate::Grid { angles, .. } => self.grid_bound_keyed(|| self.unpack(*angles), Some(*angles)),
+            GeoCandidate::Any(s) => self.heuristic(s),
         }
     }
 
@@ -1383,11 +1447,8 @@ impl SearchSpace for Bounded<'_, '_> {
     /// when no plan of at most the limit's moves passes through `s`.
     fn heuristic(&self, s: &GeoState) -> Option<u32> {
         let h = self.space.heuristic(s)?;
-        let b = self
-            .space
-            .angles_key(&s.angles.steps)
-            .and_then(|key| self.bound.bound(key, s.base()));
-        Some(b.map_or(self.bound.limit() + 1, |b| b.max(h)))
+        let key = self.space.angles_key(&s.angles.steps);
+        Some(self.with_base(h, key, s.base()))
     }
 
     fn is_goal(&self, s: &GeoState) -> bool {
@@ -1395,9 +1456,18 @@ impl SearchSpace for Bounded<'_, '_> {
     }
 }
 
+impl Bounded<'_, '_> {
+    /// The larger of the angle bound `h` and the base bound of the angles packed as `key` at `base`.
+    fn with_base(&self, h: u32, key: Option<u128>, base: P2) -> u32 {
+        let b = key.and_then(|key| self.bound.bound(key, base));
+        b.map_or(self.bound.limit() + 1, |b| b.max(h))
+    }
+}
+
 impl LazySpace for Bounded<'_, '_> {
     type Prepared = Placed;
     type Key = GeoKey;
+    type Candidate = GeoCandidate;
 
     fn key(&self, s: &GeoState) -> GeoKey {
         self.space.key(s)
@@ -1407,8 +1477,22 @@ impl LazySpace for Bounded<'_, '_> {
         self.space.prepare(s)
     }
 
-    fn candidates(&self, s: &GeoState, pl: &Placed, out: &mut Vec<(Move, GeoState)>) {
+    fn candidates(&self, s: &GeoState, pl: &Placed, out: &mut Vec<(Move, GeoCandidate)>) {
         self.space.candidates(s, pl, out);
+    }
+
+    fn candidate_key(&self, c: &GeoCandidate) -> GeoKey {
+        self.space.candidate_key(c)
+    }
+
+    fn candidate_heuristic(&self, c: &GeoCandidate) -> Option<u32> {
+        match c {
+            GeoCandidate::Grid { angles, base } => {
+                let h = self.space.candidate_heuristic(c)?;
+                Some(self.with_base(h, Some(*angles), *base))
+            }
+            GeoCandidate::Any(s) => self.heuristic(s),
+        }
     }
 
     fn successor(&self, s: &GeoState, pl: &Placed, mv: Move) -> GeoState {
@@ -1641,5 +1725,40 @@ mod tests {
         assert!(!space.executable(&s, Move::new(3, Side::Forward, 1)));
         // 180° → 90° (-1): link 3 swings up, away from link 1: fine.
         assert!(space.executable(&s, Move::new(3, Side::Forward, -1)));
+    }
+
+    /// Packed angles unpack to themselves, for the widths of 90°…1° grids and
+    /// 1…8 links (every angle value, the largest included).
+    #[test]
+    fn packed_angles_unpack_to_themselves() {
+        let c = cell();
+        let mut rng = crate::rng::Rng::new(3);
+        for g in [90u16, 45, 10, 1] {
+            let k = 360 / g;
+            for n in 1..=8 {
+                let o = ObjectModel {
+                    name: "t".into(),
+                    lengths: vec![0.1; n],
+                    thickness: 0.02,
+                };
+                let p = Problem::from_degrees(g, &vec![0; n], &vec![None; n]).unwrap();
+                let space = GeoSpace::new(&p, Mode::Both, &o, &c);
+                for case in 0..50 {
+                    let a: Vec<u16> = (0..n)
+                        .map(|_| {
+                            if case == 0 {
+                                k - 1
+                            } else {
+                                rng.below(usize::from(k)) as u16
+                            }
+                        })
+                        .collect();
+                    let Some(key) = space.angles_key(&a) else {
+                        panic!("{n} links at {g}° do not pack");
+                    };
+                    assert_eq!(space.unpack(key)[..], a[..], "{n} links at {g}°");
+                }
+            }
+        }
     }
 }

@@ -55,10 +55,35 @@ pub struct Angles {
 impl Clone for Angles {
     fn clone(&self) -> Self {
         Self {
-            steps: SmallVec::from_slice(&self.steps),
-            off: SmallVec::from_slice(&self.off),
+            steps: copied(&self.steps),
+            off: match self.off.is_empty() {
+                true => SmallVec::new(),
+                false => SmallVec::from_slice(&self.off),
+            },
             prefix: self.prefix,
         }
+    }
+}
+
+/// A copy of `s`: up to 8 steps by a copy of known length (a call of
+/// `memcpy` per clone was a twentieth of the geometric search's time).
+#[inline]
+pub(crate) fn copied(s: &[u16]) -> SmallVec<[u16; 8]> {
+    fn first<const N: usize>(s: &[u16]) -> SmallVec<[u16; 8]> {
+        let mut buf = [0u16; 8];
+        buf[..N].copy_from_slice(&s[..N]);
+        SmallVec::from_buf_and_len(buf, N)
+    }
+    match s.len() {
+        1 => first::<1>(s),
+        2 => first::<2>(s),
+        3 => first::<3>(s),
+        4 => first::<4>(s),
+        5 => first::<5>(s),
+        6 => first::<6>(s),
+        7 => first::<7>(s),
+        8 => first::<8>(s),
+        _ => SmallVec::from_slice(s),
     }
 }
 

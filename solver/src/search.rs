@@ -51,10 +51,18 @@ pub trait LazySpace: SearchSpace {
     /// What duplicate detection hashes: equal exactly when the states are equal
     /// (a compact form of the state, say).
     type Key: Eq + Hash;
+    /// A candidate successor as the search first meets it: what its key and
+    /// heuristic need (its state is made by [`LazySpace::successor`] only
+    /// when its edge is popped).
+    type Candidate;
     fn key(&self, s: &Self::State) -> Self::Key;
     fn prepare(&self, s: &Self::State) -> Self::Prepared;
     /// Appends `(move, candidate successor)` for every move the space may allow from `s`, unchecked.
-    fn candidates(&self, s: &Self::State, prep: &Self::Prepared, out: &mut Vec<(Move, Self::State)>);
+    fn candidates(&self, s: &Self::State, prep: &Self::Prepared, out: &mut Vec<(Move, Self::Candidate)>);
+    /// [`LazySpace::key`] of the candidate's state.
+    fn candidate_key(&self, c: &Self::Candidate) -> Self::Key;
+    /// [`SearchSpace::heuristic`] of the candidate's state.
+    fn candidate_heuristic(&self, c: &Self::Candidate) -> Option<u32>;
     /// The candidate successor of `s` by `mv`.
     fn successor(&self, s: &Self::State, prep: &Self::Prepared, mv: Move) -> Self::State;
     /// May `mv` be made from `from`?
@@ -522,10 +530,12 @@ impl<S: LazySpace> LazySearch<S> {
                 space.candidates(&state, &prep, &mut succ);
                 self.closed.push(Closed { state, prep, via });
                 for (mv, next) in succ.drain(..) {
-                    if self.index.contains_key(&space.key(&next)) {
+                    if self.index.contains_key(&space.candidate_key(&next)) {
                         continue;
                     }
-                    let Some(h) = space.heuristic(&next) else { continue };
+                    let Some(h) = space.candidate_heuristic(&next) else {
+                        continue;
+                    };
                     let f = (g + 1).saturating_add(h);
                     if f > self.max_f {
                         self.cut = Some(self.cut.map_or(f, |c| c.min(f)));
@@ -672,12 +682,19 @@ mod tests {
         impl LazySpace for Lazy<'_> {
             type Prepared = ();
             type Key = Config;
+            type Candidate = Config;
             fn key(&self, s: &Config) -> Config {
                 s.clone()
             }
             fn prepare(&self, _: &Config) {}
             fn candidates(&self, s: &Config, _: &(), out: &mut Vec<(Move, Config)>) {
                 self.0.successors(s, out);
+            }
+            fn candidate_key(&self, c: &Config) -> Config {
+                c.clone()
+            }
+            fn candidate_heuristic(&self, c: &Config) -> Option<u32> {
+                self.0.heuristic(c)
             }
             fn successor(&self, s: &Config, _: &(), mv: Move) -> Config {
                 let mut next = s.clone();

@@ -293,7 +293,7 @@ impl Atlas {
     /// The angles at the end of move `m` from slot `s`.
     fn end_angles(&self, space: &GeoSpace, s: u32, m: usize) -> SmallVec<[u16; 8]> {
         let n = space.problem.links();
-        let mut next: SmallVec<[u16; 8]> = SmallVec::from_slice(&self.angles[s as usize * n..(s as usize + 1) * n]);
+        let mut next = crate::offgrid::copied(&self.angles[s as usize * n..(s as usize + 1) * n]);
         space.moves[m].apply(&mut next, space.problem.steps());
         next
     }
