@@ -1155,7 +1155,7 @@ pub fn plan(space: &GeoSpace, base: P2, limits: SearchLimits) -> Result<Vec<(Mov
 ///   plain search has proved, U raised by one while no plan of U moves
 ///   exists, [`BOUNDED_SHARE`] times the plain quota per round (building a
 ///   bound counts one state per angle it places and a tenth per angle it
-///   walks and per box it computes; a bound for U + 1 computes only the
+///   walks and per growth of a box; a bound for U + 1 computes only the
 ///   layers beyond those of U). It
 ///   gives up (the plain search goes on alone) when its bound at the start is
 ///   below what the plain search has already proved, or would cover more

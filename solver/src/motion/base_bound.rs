@@ -360,11 +360,12 @@ impl BaseBound {
             });
         }
         let (depth, order) = reach(space, &mut atlas, s0, limit, max_angles)?;
-        let (log, computed) = layers(space, &mut atlas, &depth, &order, limit, before.as_ref());
+        let log = layers(space, &mut atlas, &depth, &order, limit, before.as_ref());
         // Placing new angles (and their angle bounds) costs about an expansion; a
-        // visit of angles met before or a box computed meets boxes only, a tenth
-        // of it (as measured on the 3 × 40 cm object).
-        let work = (atlas.len() - placed) + (order.len() + computed) / 10;
+        // visit of angles met before, or of the angles that reach a grown box
+        // (every growth is walked, the ones taken from the layers of a smaller
+        // limit too), a tenth of it (as measured on the 3 × 40 cm object).
+        let work = (atlas.len() - placed) + (order.len() + log.len()) / 10;
         let (starts, changes) = by_slot(depth.len(), &log);
         Some(Self {
             limit,
@@ -389,7 +390,7 @@ impl BaseBound {
 
     /// The work of building it, in expanded states: one per angle placed
     /// (about the cost of expanding a state), a tenth per angle the build
-    /// walks and per box it computes.
+    /// walks and per growth of a box.
     pub(super) fn work(&self) -> usize {
         self.work
     }
@@ -467,8 +468,7 @@ fn reach(space: &GeoSpace, atlas: &mut Atlas, s0: u32, limit: u32, max_angles: u
 }
 
 /// The layers R_0..R_limit over the slots of `order` (those with a depth):
-/// (slot, k, R_k) at every k where R_k grows, in increasing k, and the
-/// number of boxes computed.
+/// (slot, k, R_k) at every k where R_k grows, in increasing k.
 ///
 /// R_k(A) is empty below A's angle bound h(A) (no plan reaches a goal from A
 /// in fewer moves, so this only tightens the relaxation), and stops growing
@@ -488,7 +488,7 @@ fn layers(
     order: &[u32],
     limit: u32,
     before: Option<&Layers>,
-) -> (Vec<Growth>, usize) {
+) -> Vec<Growth> {
     let m = space.moves.len();
     let count = depth.len();
     let (old_log, old_depth, old_limit): (&[Growth], &[u32], u32) =
@@ -525,7 +525,6 @@ fn layers(
     let mut dirty = vec![false; count];
     let mut todo: Vec<u32> = Vec::new();
     let mut updates: Vec<(u32, Bx)> = Vec::new();
-    let mut computed = 0;
     for layer in 1..=limit {
         if grown.is_empty() && pending == 0 && next_old == old_log.len() {
             break;
@@ -571,7 +570,6 @@ fn layers(
             }
         }
         updates.clear();
-        computed += todo.len();
         for &i in &todo {
             let i = i as usize;
             dirty[i] = false;
@@ -603,7 +601,7 @@ fn layers(
             grown.push(i);
         }
     }
-    (log, computed)
+    log
 }
 
 /// `log`'s changes by slot, over `count` slots: per slot `i`,
@@ -952,7 +950,7 @@ mod tests {
                 log
             };
             let (d1, o1) = reach(&space, &mut atlas, s0, limit, usize::MAX).unwrap();
-            let l1 = layers(&space, &mut atlas, &d1, &o1, limit, None).0;
+            let l1 = layers(&space, &mut atlas, &d1, &o1, limit, None);
             assert_eq!(
                 sorted(l1.clone()),
                 recurrence(&space, &atlas, &d1, limit),
@@ -965,9 +963,9 @@ mod tests {
             };
             let (d2, o2) = reach(&space, &mut atlas, s0, limit + 1, usize::MAX).unwrap();
             let want = recurrence(&space, &atlas, &d2, limit + 1);
-            let fresh = sorted(layers(&space, &mut atlas, &d2, &o2, limit + 1, None).0);
+            let fresh = sorted(layers(&space, &mut atlas, &d2, &o2, limit + 1, None));
             assert_eq!(fresh, want, "{name} {g}° from {start:?}, limit {limit} + 1, afresh");
-            let grown = sorted(layers(&space, &mut atlas, &d2, &o2, limit + 1, Some(&before)).0);
+            let grown = sorted(layers(&space, &mut atlas, &d2, &o2, limit + 1, Some(&before)));
             assert_eq!(
                 grown, want,
                 "{name} {g}° from {start:?}, limit {limit} + 1, on limit {limit}"
