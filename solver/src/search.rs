@@ -179,10 +179,10 @@ pub struct SearchLimits {
 
 impl SearchLimits {
     /// The default budget: at most 30 000 expanded states and 500 000
-    /// generated edges — with geometry on the preset objects at most 300 ms
-    /// and 37 MiB; on the 3 × 40 cm object at 10° in both mode a p99 of
-    /// 79–80 ms and at most 108 ms (two runs, docs/benchmarks.md, commit
-    /// 760abad), 83 of the table's 100 pairs proven within it.
+    /// generated edges — with geometry on the preset objects at most 284 ms
+    /// and 36 MiB; on the 3 × 40 cm object at 10° in both mode a p99 of
+    /// 57–67 ms and at most 71 ms (two runs, docs/benchmarks.md, commit
+    /// 872c46f), 81 of the table's 100 pairs proven within it.
     pub const DEFAULT_EXPANSIONS: usize = 30_000;
     pub const DEFAULT_GENERATED: usize = 500_000;
 }
