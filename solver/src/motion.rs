@@ -183,9 +183,8 @@ pub struct GeoSpace<'a> {
 
 /// Small values per packed key: a flat table when every key is below 2^20
 /// (allocated zeroed, so only the pages a search touches are ever written),
-/// else a hash map — of at most [`MAX_CACHED`] entries for a cache
-/// ([`Cache::new`]: later values are not kept), of every entry otherwise
-/// ([`Cache::keeping_all`]).
+/// else a hash map of at most [`MAX_CACHED`] entries ([`Cache::new`]: later
+/// values are not kept); or a hash map of every entry ([`Cache::keeping_all`]).
 pub(super) enum Cache<T> {
     /// 0: not known yet; 1 + the value.
     Flat(Vec<T>),
@@ -222,20 +221,20 @@ impl<T: CacheValue> Cache<T> {
 
     /// A cache for keys of `bits` bits.
     fn new(bits: u32) -> Self {
-        Self::with_most(bits, MAX_CACHED)
-    }
-
-    /// A table that keeps every entry, for keys of `bits` bits.
-    pub(super) fn keeping_all(bits: u32) -> Self {
-        Self::with_most(bits, usize::MAX)
-    }
-
-    fn with_most(bits: u32, most: usize) -> Self {
         if bits <= Self::FLAT_BITS {
             Self::Flat(vec![T::default(); 1 << bits])
         } else {
-            Self::Map(FxHashMap::default(), most)
+            Self::Map(FxHashMap::default(), MAX_CACHED)
         }
+    }
+
+    /// A map that keeps every entry: for the few keys of one query (a few
+    /// thousand angles of the base bound's atlas) a flat table's pages cost
+    /// more than hashing — each page written the first time costs 2.7 µs on
+    /// this machine, and the 1 MiB table of 3 links at 10° took 45 more page
+    /// faults on a median 3x40 10° both pair (docs/benchmarks.md, 872c46f).
+    pub(super) fn keeping_all() -> Self {
+        Self::Map(FxHashMap::default(), usize::MAX)
     }
 
     pub(super) fn get(&self, key: u128) -> Option<T> {

@@ -160,7 +160,7 @@ impl Atlas {
     pub(super) fn new(space: &GeoSpace, required: f64) -> Self {
         Self {
             r: required - SLACK,
-            index: Cache::keeping_all(space.angle_bits * space.problem.links() as u32),
+            index: Cache::keeping_all(),
             angles: Vec::new(),
             fit: Vec::new(),
             h: Vec::new(),
@@ -361,6 +361,9 @@ impl BaseBound {
         }
         let (depth, order) = reach(space, &mut atlas, s0, limit, max_angles)?;
         let log = layers(space, &mut atlas, &depth, &order, limit, before.as_ref());
+        // Freed before the table by slot is made, which then takes its pages
+        // (already written: a page written the first time costs 2.7 µs here).
+        drop(before);
         // Placing new angles (and their angle bounds) costs about an expansion; a
         // visit of angles met before, or of the angles that reach a grown box
         // (every growth is walked, the ones taken from the layers of a smaller
