@@ -896,11 +896,16 @@ impl<'a> GeoSpace<'a> {
             let (milli, next) = s.angles.turn(mv, self.problem.granularity)?;
             (next, self.turn_by(mv, milli).trig)
         };
-        let base = match mv.side {
-            Side::Forward => s.base(),
-            Side::Backward => crate::geometry::rotate_by(s.base(), pivot(), trig),
-        };
-        Some(GeoState::at(angles, base))
+        Some(GeoState::at(angles, Self::moved_base(s.base(), pivot, mv, trig)))
+    }
+
+    /// The base point p(0) after `mv` turning by (sin, cos) `trig`: kept by a
+    /// forward move, turned about p(J) (`pivot`) by a backward one.
+    fn moved_base(base: P2, pivot: impl FnOnce() -> P2, mv: Move, trig: (f64, f64)) -> P2 {
+        match mv.side {
+            Side::Forward => base,
+            Side::Backward => crate::geometry::rotate_by(base, pivot(), trig),
+        }
     }
 
     /// Is the state executable (rules g1–g4)? Decided by the validator's own
@@ -1075,10 +1080,7 @@ impl LazySpace for GeoSpace<'_> {
                 if self.ends_off_table(pl, mv, turn) {
                     continue;
                 }
-                let base = match mv.side {
-                    Side::Forward => s.base(),
-                    Side::Backward => crate::geometry::rotate_by(s.base(), pl.pts[mv.link as usize], turn.trig),
-                };
+                let base = Self::moved_base(s.base(), || pl.pts[mv.link as usize], mv, turn.trig);
                 let mut next = crate::offgrid::copied(&s.angles.steps);
                 mv.apply(&mut next, self.problem.steps());
                 let angles = self.angles_key(&next).expect("moved angles pack as the angles do");
