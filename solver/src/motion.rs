@@ -71,6 +71,11 @@ fn grid_cell(x: f64) -> i64 {
         .saturating_sub(i64::from(r <= -0.5))
 }
 
+/// The cell of base point `base` (duplicate detection's grid).
+fn cell_of(base: P2) -> [i64; 2] {
+    [grid_cell(base[0]), grid_cell(base[1])]
+}
+
 /// Angular slack of the contact-event test, radians (a contact this close to
 /// either end of the arc counts).
 const ANGLE_SLACK: f64 = 1e-12;
@@ -145,7 +150,7 @@ impl GeoState {
     pub fn at(angles: Angles, base: P2) -> Self {
         Self {
             angles,
-            cell: [grid_cell(base[0]), grid_cell(base[1])],
+            cell: cell_of(base),
             base,
         }
     }
@@ -757,7 +762,6 @@ impl<'a> GeoSpace<'a> {
         let turned = mv.turned(pl.theta.len());
         let pivot = Self::pivot(pl, mv);
         let limit = pl.required - 2.0 * tol::NUM;
-        let (lo, hi) = (self.cell.table_min, self.cell.table_max);
         // The joint points of the turned links but the pivot (which stays).
         let points = &pl.pts[turned.start..turned.end + 1];
         let moving = match mv.side {
@@ -766,8 +770,7 @@ impl<'a> GeoSpace<'a> {
         };
         moving.iter().any(|&p| {
             let p = crate::geometry::rotate_by(p, pivot, turn.trig);
-            // box_margin(p, p) < limit, one side at a time.
-            hi[0] - p[0] < limit || p[0] - lo[0] < limit || hi[1] - p[1] < limit || p[1] - lo[1] < limit
+            box_margin(self.cell, p, p) < limit
         })
     }
 
@@ -1101,7 +1104,7 @@ impl LazySpace for GeoSpace<'_> {
 
     fn candidate_key(&self, c: &GeoCandidate) -> GeoKey {
         match c {
-            GeoCandidate::Grid { angles, base } => GeoKey::Grid(*angles, [grid_cell(base[0]), grid_cell(base[1])]),
+            GeoCandidate::Grid { angles, base } => GeoKey::Grid(*angles, cell_of(*base)),
             GeoCandidate::Any(s) => self.key(s),
         }
     }

@@ -301,14 +301,14 @@ impl Atlas {
 
 /// The bound for plans of at most `limit` moves (see the module docs).
 pub(super) struct BaseBound {
-    limit: u32,
     atlas: Atlas,
     /// Per slot of the atlas, `changes[starts[slot]..starts[slot + 1]]`:
     /// (k, R_k) at every k where R_k grows, in increasing k (none: on no plan
     /// of at most `limit` moves).
     starts: Vec<u32>,
     changes: Vec<(u32, Bx)>,
-    /// What the next bound of the query starts from ([`Self::build`]'s `reuse`).
+    /// Its limit, and what the next bound of the query starts from
+    /// ([`Self::build`]'s `reuse`).
     layers: Layers,
     /// The work of building it ([`Self::work`]).
     work: usize,
@@ -351,11 +351,13 @@ impl BaseBound {
         let s0 = atlas.slot(space, start)?;
         if s0 == NOWHERE || atlas.h[s0 as usize] > limit {
             return Some(Self {
-                limit,
                 atlas,
                 starts: Vec::new(),
                 changes: Vec::new(),
-                layers: Layers::default(),
+                layers: Layers {
+                    limit,
+                    ..Layers::default()
+                },
                 work: 0,
             });
         }
@@ -371,7 +373,6 @@ impl BaseBound {
         let work = (atlas.len() - placed) + (order.len() + log.len()) / 10;
         let (starts, changes) = by_slot(depth.len(), &log);
         Some(Self {
-            limit,
             atlas,
             starts,
             changes,
@@ -399,7 +400,7 @@ impl BaseBound {
     }
 
     pub(super) fn limit(&self) -> u32 {
-        self.limit
+        self.layers.limit
     }
 }
 
@@ -421,24 +422,19 @@ fn reach(space: &GeoSpace, atlas: &mut Atlas, s0: u32, limit: u32, max_angles: u
         if d >= limit {
             continue;
         }
+        // An end not placed is placed only when its angle bound lets it lie on such a plan.
+        let refused = |h: u32| h == NO_BOUND || d + 1 + h > limit;
         for mv in 0..m {
             let v = atlas.ends[i as usize * m + mv];
-            // An end not placed whose angle bound refuses it: were it placed
-            // since (from another slot), its slot has that bound and is refused
-            // below; no need to look it up.
-            if (UNPLACED..UNPLACED + NO_BOUND + 1).contains(&v) {
-                let h = v - UNPLACED;
-                if h == NO_BOUND || d + 1 + h > limit {
-                    continue;
-                }
+            // Not placed and refused: were it placed since (from another slot),
+            // its slot has that bound and is refused below; no need to look it up.
+            if (UNPLACED..=UNPLACED + NO_BOUND).contains(&v) && refused(v - UNPLACED) {
+                continue;
             }
             let j = match atlas.end(space, i, mv) {
                 End::Met(j) => j,
-                // Placed only when it may lie on such a plan.
-                End::New(h) => {
-                    if h == NO_BOUND || d + 1 + h > limit {
-                        continue;
-                    }
+                End::New(h) if refused(h) => continue,
+                End::New(_) => {
                     let j = atlas.slot(space, &atlas.end_angles(space, i, mv))?;
                     atlas.ends[i as usize * m + mv] = j;
                     j
@@ -618,16 +614,7 @@ fn by_slot(count: usize, log: &[Growth]) -> (Vec<u32>, Vec<(u32, Bx)>) {
         starts[i + 1] += starts[i];
     }
     let mut fill = starts.clone();
-    let mut changes = vec![
-        (
-            0,
-            Bx {
-                lo: [0.0; 2],
-                hi: [0.0; 2]
-            }
-        );
-        log.len()
-    ];
+    let mut changes = vec![(0, Bx::EMPTY); log.len()];
     for &(i, k, b) in log {
         changes[fill[i as usize] as usize] = (k, b);
         fill[i as usize] += 1;
@@ -650,6 +637,22 @@ mod tests {
             .join(path)
     }
 
+    /// Preset `name` at granularity `g` and a random start on its grid:
+    /// the object, the steps per turn and the start.
+    fn random_start(rng: &mut Rng, name: &str, g: u16) -> (ObjectModel, u16, Vec<u16>) {
+        let object = ObjectModel::load(&config(&format!("objects/{name}.toml"))).unwrap();
+        let k = 360 / g;
+        let start = (0..object.lengths.len())
+            .map(|_| rng.below(usize::from(k)) as u16)
+            .collect();
+        (object, k, start)
+    }
+
+    /// An angle −2…2 steps from `a` (of `k` per turn).
+    fn near(rng: &mut Rng, a: u16, k: u16) -> u16 {
+        (a + k - 2 + rng.below(5) as u16) % k
+    }
+
     /// Along shortest plans (found by the plain A*, which the property tests
     /// hold against breadth-first search), from starts at random places and
     /// starts moved onto the table edge or into the clearance: the bound
@@ -662,10 +665,8 @@ mod tests {
         let (mut plans, mut above) = (0, 0);
         for case in 0..3000 {
             let (name, g) = [("3x40", 10u16), ("3x40", 30), ("7x20", 90), ("5-link", 45)][case % 4];
-            let object = ObjectModel::load(&config(&format!("objects/{name}.toml"))).unwrap();
-            let n = object.lengths.len();
-            let k = 360 / g;
-            let start: Vec<u16> = (0..n).map(|_| rng.below(usize::from(k)) as u16).collect();
+            let (object, _, start) = random_start(&mut rng, name, g);
+            let n = start.len();
             let mut base = [
                 cell.table_min[0] + rng.uniform() * (cell.table_max[0] - cell.table_min[0]),
                 cell.table_min[1] + rng.uniform() * (cell.table_max[1] - cell.table_min[1]),
@@ -801,18 +802,15 @@ mod tests {
         let (mut compared, mut boxes_seen) = (0, 0);
         for case in 0..240 {
             let (name, g) = [("3x40", 10u16), ("5-link", 45), ("7x20", 90)][case % 3];
-            let object = ObjectModel::load(&config(&format!("objects/{name}.toml"))).unwrap();
-            let n = object.lengths.len();
-            let k = 360 / g;
-            let start: Vec<u16> = (0..n).map(|_| rng.below(usize::from(k)) as u16).collect();
+            let (object, k, start) = random_start(&mut rng, name, g);
             // Goals anywhere, or a few steps per link from the start (bounds of
             // many limits within the planner's most angles on 7 links).
-            let near = rng.below(2) == 0;
+            let close = rng.below(2) == 0;
             let goal: Vec<Option<u16>> = start
                 .iter()
                 .map(|&a| {
-                    let b = match near {
-                        true => (a + k - 2 + rng.below(5) as u16) % k,
+                    let b = match close {
+                        true => near(&mut rng, a, k),
                         false => rng.below(usize::from(k)) as u16,
                     };
                     Some(b * g)
@@ -916,14 +914,8 @@ mod tests {
         let (mut compared, mut entries, mut raised) = (0, 0, 0);
         for case in 0..240 {
             let (name, g) = [("3x40", 10u16), ("5-link", 45), ("3x40", 30)][case % 3];
-            let object = ObjectModel::load(&config(&format!("objects/{name}.toml"))).unwrap();
-            let n = object.lengths.len();
-            let k = 360 / g;
-            let start: Vec<u16> = (0..n).map(|_| rng.below(usize::from(k)) as u16).collect();
-            let goal: Vec<Option<u16>> = start
-                .iter()
-                .map(|&a| Some((a + k - 2 + rng.below(5) as u16) % k * g))
-                .collect();
+            let (object, k, start) = random_start(&mut rng, name, g);
+            let goal: Vec<Option<u16>> = start.iter().map(|&a| Some(near(&mut rng, a, k) * g)).collect();
             let degrees: Vec<u16> = start.iter().map(|&a| a * g).collect();
             let p = Problem::from_degrees(g, &degrees, &goal).unwrap();
             let space = GeoSpace::new(&p, Mode::Both, &object, &cell);
