@@ -15,6 +15,18 @@
 //! whose start configuration is the perceived one; a plan is used only if it was
 //! requested for the configuration perceived now (late plans are discarded by
 //! request id); nothing is sent after `ShuttingDown`.
+//!
+//! **A command's start is current.** When the arm reports the end of a motion
+//! (done, failed, stopped — in any state), what was perceived before is
+//! forgotten and the perceiver is told to count only frames captured from then
+//! on (`Command::Reperceive`): the next command leaves only from a
+//! configuration perceived after that end ([`Event::Perceived`] after it), and
+//! a newer frame that contradicts it ([`Event::Unsettled`], [`Event::NotDiscrete`])
+//! forgets it again. A camera gap or a burst of dropped frames therefore delays
+//! the next command; it never lets the last configuration seen before the
+//! motion stand for the one after it. [`Supervisor::execute`] checks the rule
+//! itself before any `Command::Execute` (a refusal is a bug, counted as a
+//! blocked command).
 
 use std::fmt;
 
@@ -138,6 +150,13 @@ pub enum Event {
         reason: String,
         at_ms: u64,
     },
+    /// A valid frame reads as a configuration other than the one last made
+    /// stable (beyond perception's angle tolerance): the object is moving or was
+    /// moved, and the stable one is no longer what perception shows, until the
+    /// new reading is stable in turn (`Perceived`).
+    Unsettled {
+        at_ms: u64,
+    },
     PlanReply {
         request: u64,
         outcome: PlanOutcome,
@@ -204,7 +223,9 @@ pub enum Command {
         action: Action,
         from: Config,
     },
-    /// Forget the last stable configuration and re-perceive (debouncer reset).
+    /// Forget the last stable configuration and re-perceive: the debounce
+    /// restarts, and only frames captured from now on count (the shell passes
+    /// the time when it carries this out).
     Reperceive,
     Exit,
 }
@@ -239,6 +260,13 @@ pub struct Params {
     /// stopped after this long (ms); the plan is then made from what perception shows.
     pub blind_stop_ms: u64,
 }
+
+/// The same plan adopted from the same perceived configuration this many times
+/// in a row, with no action confirmed in between, is `FaultKind::NoProgress`:
+/// its first motion changes nothing perception shows (a move below what the arm
+/// and the camera resolve), and commanding it again would loop. Two repeats are
+/// what an honest retry needs (a slip, a person's hand); a third is a loop.
+pub const MAX_SAME_PLAN: u32 = 3;
 
 /// The plan being executed.
 #[derive(Clone, Debug, PartialEq)]
@@ -310,6 +338,12 @@ pub struct Supervisor {
     arm_present: bool,
     /// The running motion is held (`Command::HoldArm`) since (ms).
     held_since_ms: Option<u64>,
+    /// The command whose motion the arm may still be running: sent, and its end
+    /// (SUCCEEDED or FAILED) not yet reported — whatever the state.
+    motion: Option<u64>,
+    /// The last plan adopted (its start and actions) and how many times in a row
+    /// it was adopted from that start with no action confirmed ([`MAX_SAME_PLAN`]).
+    same_plan: Option<(Config, Vec<Action>, u32)>,
     counters: Counters,
     last_replan_cause: String,
     failures_in_row: u32,
@@ -337,6 +371,8 @@ impl Supervisor {
             pending: None,
             arm_present: false,
             held_since_ms: None,
+            motion: None,
+            same_plan: None,
             counters: Counters::default(),
             last_replan_cause: String::new(),
             failures_in_row: 0,
@@ -406,6 +442,7 @@ impl Supervisor {
     pub fn handle(&mut self, event: Event) -> (Vec<Command>, Option<Transition>) {
         let from = self.state.name();
         let before = self.state.clone();
+        let id_before = self.next_id;
         let mut out = Vec::new();
         let cause = self.on(event, &mut out);
         if matches!(self.state, State::ShuttingDown) {
@@ -413,6 +450,10 @@ impl Supervisor {
         }
         if !self.arm_present {
             out.retain(|c| !matches!(c, Command::Execute { .. }));
+        }
+        // A command removed above never reaches the arm: no motion of it to wait for.
+        if self.motion.is_some_and(|c| c > id_before) && !out.iter().any(|c| matches!(c, Command::Execute { .. })) {
+            self.motion = None;
         }
         // A hold belongs to the running motion: it ends with it (a stop, a new
         // command, or a state where no motion runs).
@@ -474,10 +515,17 @@ impl Supervisor {
             State::Planning { from, .. } => Some(from),
             _ => None,
         };
-        let known = self
-            .plan
-            .iter()
-            .flat_map(|p| p.states.iter())
+        // While an action's result is awaited, the configuration it leads to
+        // comes first: a reading within `same` of it is that result, even when it
+        // is as close to the start (a partial move smaller than `same`, which the
+        // arm and the camera cannot resolve, is done once the arm says so).
+        let expected = match (&self.state, &self.plan) {
+            (State::Verifying { last, .. }, Some(p)) => p.states.get(last + 1),
+            _ => None,
+        };
+        let known = expected
+            .into_iter()
+            .chain(self.plan.iter().flat_map(|p| p.states.iter()))
             .chain(planning)
             .chain(self.pending.iter().map(|(f, _)| f))
             .chain(&self.latest)
@@ -578,7 +626,27 @@ impl Supervisor {
                 format!("{why}; the arm is not connected"),
             );
         }
+        // A command's start is current (the module docs): the arm idle, and the
+        // configuration the motion starts from perceived after its last motion
+        // ended. Every path here ensures it; this refuses rather than trusts.
+        let start = &plan.states[step];
+        if self.motion.is_some() || self.latest.as_ref() != Some(start) {
+            let why = match self.motion {
+                Some(c) => {
+                    format!("{why}; the arm has not reported the end of command {c}: no new command until it does")
+                }
+                None => format!("{why}; its start {start:?} is not what perception shows now: re-perceiving"),
+            };
+            self.counters.commands_blocked += 1;
+            self.plan = None;
+            self.pending = None;
+            if self.motion.is_none() {
+                self.reperceive(out);
+            }
+            return self.goto(State::AwaitingPerception, why);
+        }
         let command = self.id();
+        self.motion = Some(command);
         out.push(Command::Execute {
             command,
             plan: plan_id,
@@ -607,6 +675,20 @@ impl Supervisor {
         if actions.is_empty() {
             return self.check(from, out, "an empty plan");
         }
+        let repeats = match &self.same_plan {
+            Some((f, a, n)) if *f == from && *a == actions => n + 1,
+            _ => 1,
+        };
+        if repeats > MAX_SAME_PLAN {
+            self.faulted_on = Some(from.clone());
+            let first = &actions[0];
+            let cause = format!(
+                "the same plan from {from:?} was adopted {MAX_SAME_PLAN} times in a row and its first motion (link {} {}° → {}°) changed nothing perception shows",
+                first.link, first.from, first.to
+            );
+            return self.fault(FaultKind::NoProgress, cause);
+        }
+        self.same_plan = Some((from.clone(), actions.clone(), repeats));
         let g = self.params.granularity;
         // Replayed under the off-grid model (partial moves onto the grid first).
         let mut at = Angles::start(&from, g);
@@ -664,17 +746,26 @@ impl Supervisor {
         self.last_replan_cause = why.clone();
         self.plan = None;
         self.pending = None;
-        self.latest = None;
-        out.push(Command::Reperceive);
+        self.reperceive(out);
         self.goto(
             State::AwaitingPerception,
             format!("{why}: planning from what perception shows once the object is still"),
         )
     }
 
+    /// Forget what was perceived: the next configuration the machine uses is
+    /// one perceived from frames captured after this (`Command::Reperceive`).
+    fn reperceive(&mut self, out: &mut Vec<Command>) {
+        self.latest = None;
+        if !out.contains(&Command::Reperceive) {
+            out.push(Command::Reperceive);
+        }
+    }
+
     /// Actions `step..=last` (one arm motion) are confirmed by perception.
     fn step_done(&mut self, step: usize, last: usize, out: &mut Vec<Command>) -> Option<String> {
         self.counters.actions_done += (last + 1 - step) as u64;
+        self.same_plan = None;
         let plan = self.plan.as_ref().expect("a plan");
         let cfg = plan.states[last + 1].clone();
         let n = plan.actions.len();
@@ -716,6 +807,8 @@ impl Supervisor {
                     (_, true, false) => {
                         self.plan = None;
                         self.pending = None;
+                        // Whatever it was doing ended with it; on its return, re-perceive.
+                        self.motion = None;
                         self.fault(
                             FaultKind::ArmLost,
                             "the arm process disconnected: no commands until it is back".into(),
@@ -729,8 +822,7 @@ impl Supervisor {
                         false,
                         true,
                     ) => {
-                        self.latest = None;
-                        out.push(Command::Reperceive);
+                        self.reperceive(out);
                         self.goto(AwaitingPerception, "the arm process is back: re-perceiving")
                     }
                     _ => None,
@@ -769,8 +861,7 @@ impl Supervisor {
                     }
                     Starting | Faulted { .. } => None,
                     Paused { .. } if !stale => {
-                        self.latest = None;
-                        out.push(Command::Reperceive);
+                        self.reperceive(out);
                         self.goto(AwaitingPerception, "tag poses are back: re-perceiving")
                     }
                     Paused { .. } => None,
@@ -810,7 +901,10 @@ impl Supervisor {
                                     last + 1
                                 ),
                             ),
-                            None => self.goto(AwaitingPerception, "the action's result is not a valid configuration"),
+                            None => self.goto(
+                                AwaitingPerception,
+                                "perception has shown no stable valid configuration since the arm reported the action done",
+                            ),
                         }
                     }
                     AwaitingPerception
@@ -827,6 +921,13 @@ impl Supervisor {
                     }
                     _ => None,
                 }
+            }
+            Event::Unsettled { at_ms } => {
+                // No state claims a configuration perception no longer shows; what
+                // it settles at comes as `Perceived`.
+                self.latest = None;
+                self.now_ms = self.now_ms.max(at_ms);
+                None
             }
             Event::NotDiscrete { reason, at_ms } => {
                 self.latest = None;
@@ -1003,6 +1104,8 @@ impl Supervisor {
             }
             Event::CommandBlocked { command, reason } => match self.state.clone() {
                 Executing { step, command: c, .. } if c == command => {
+                    // It never left: the arm runs nothing of it.
+                    self.motion = None;
                     self.counters.commands_blocked += 1;
                     let why = format!("action {} blocked by the supervisor's safety check: {reason}", step + 1);
                     self.action_failed(why, out)
@@ -1036,69 +1139,71 @@ impl Supervisor {
                 }
                 None
             }
-            Event::Arm { command, event } => match (self.state.clone(), event) {
-                (
-                    Executing {
-                        step, last, command: c, ..
+            Event::Arm { command, event } => {
+                if !matches!(event, ArmEvent::Accepted) && self.motion == Some(command) {
+                    // The motion ended (done, failed or stopped), whatever the state:
+                    // from here on only frames captured after it count.
+                    self.motion = None;
+                    self.reperceive(out);
+                }
+                self.on_arm(command, event, out)
+            }
+        }
+    }
+
+    /// Arm feedback for `command`, after [`Self::on`] has noted a motion's end.
+    fn on_arm(&mut self, command: u64, event: ArmEvent, out: &mut Vec<Command>) -> Option<String> {
+        use State::*;
+        match (self.state.clone(), event) {
+            (
+                Executing {
+                    step, last, command: c, ..
+                },
+                ArmEvent::Succeeded,
+            ) if c == command => {
+                // Confirmed by frames captured from now on: what was seen while the
+                // arm released the link is not the configuration it left.
+                self.goto(
+                    Verifying {
+                        step,
+                        last,
+                        since_ms: self.now_ms,
                     },
-                    ArmEvent::Succeeded,
-                ) if c == command => {
-                    let expected = self.plan.as_ref().expect("a plan").states[last + 1].clone();
-                    if self.latest.as_ref() == Some(&expected) {
-                        return self.step_done(step, last, out);
-                    }
-                    self.goto(
-                        Verifying {
-                            step,
-                            last,
-                            since_ms: self.now_ms,
-                        },
-                        format!("the arm reports action {} done", last + 1),
-                    )
-                }
-                (Executing { step, command: c, .. }, ArmEvent::Failed { reason }) if c == command => {
-                    self.counters.arm_failures += 1;
-                    self.action_failed(format!("action {} failed: {reason}", step + 1), out)
-                }
-                (Planning { arm_busy: true, .. }, ArmEvent::Failed { reason }) => {
-                    // Stopped (or failed) part-way: where the object lies now is for
-                    // perception to say; the plan requested while it moved is dropped.
-                    self.action_failed(format!("the interrupted motion ended early ({reason})"), out)
-                }
-                (
-                    Planning {
-                        request,
-                        from,
-                        arm_busy: true,
-                    },
-                    ArmEvent::Succeeded,
-                ) => {
-                    // The interrupted motion has ended; use a plan that is already here.
-                    self.state = Planning {
-                        request,
-                        from: from.clone(),
-                        arm_busy: false,
-                    };
-                    match self.pending.take() {
-                        Some((f, actions)) if self.latest.as_ref() == Some(&f) => self.adopt(f, actions, out),
-                        Some(p) => match self.latest.clone() {
-                            Some(cfg) => self.replan(
-                                cfg,
-                                false,
-                                out,
-                                "the configuration changed while the arm finished".into(),
-                            ),
-                            None => {
-                                // Not settled yet: keep the plan until perception shows its start.
-                                self.pending = Some(p);
-                                Some("the interrupted motion ended; waiting for perception".into())
-                            }
-                        },
-                        None => Some("the interrupted motion ended".into()),
-                    }
-                }
-                _ => None,
-            },
+                    format!("the arm reports action {} done", last + 1),
+                )
+            }
+            (Executing { step, command: c, .. }, ArmEvent::Failed { reason }) if c == command => {
+                self.counters.arm_failures += 1;
+                self.action_failed(format!("action {} failed: {reason}", step + 1), out)
+            }
+            (Planning { arm_busy: true, .. }, ArmEvent::Failed { reason }) => {
+                // Stopped (or failed) part-way: where the object lies now is for
+                // perception to say; the plan requested while it moved is dropped.
+                self.action_failed(format!("the interrupted motion ended early ({reason})"), out)
+            }
+            (
+                Planning {
+                    request,
+                    from,
+                    arm_busy: true,
+                },
+                ArmEvent::Succeeded,
+            ) => {
+                // The interrupted motion has ended. A plan already here (or still to
+                // come) is adopted when perception, from frames captured after this
+                // end, shows its start; any other configuration is planned anew.
+                self.state = Planning {
+                    request,
+                    from,
+                    arm_busy: false,
+                };
+                Some(if self.pending.is_some() {
+                    "the interrupted motion ended; the new plan waits for perception to show its start".into()
+                } else {
+                    "the interrupted motion ended; planning goes on, perception to confirm its start".into()
+                })
+            }
+            _ => None,
         }
     }
 }

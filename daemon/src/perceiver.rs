@@ -5,10 +5,17 @@
 //! up to `missing_tag_frames` frames ([`MissingTags`]); equal discrete frames
 //! are debounced ([`Debouncer`]) into one [`Event::Perceived`] per newly stable
 //! configuration; the first frame that is not a discrete state after one that
-//! was gives one [`Event::NotDiscrete`]. A camera gap longer than the camera
-//! time-out restarts the debounce (so the same configuration is reported again
-//! after the gap), and so does [`Perceiver::reperceive`] (the machine's
-//! `Command::Reperceive`).
+//! was gives one [`Event::NotDiscrete`]; the first valid frame that reads as
+//! another configuration than the stable one (beyond `angle_deg`) gives one
+//! [`Event::Unsettled`]. A camera gap longer than the camera time-out restarts
+//! the debounce (so the same configuration is reported again after the gap),
+//! and so does [`Perceiver::reperceive`] (the machine's `Command::Reperceive`,
+//! after every arm motion's end): from then on a frame captured before that
+//! moment counts for nothing — neither the debounce nor the base point — so
+//! a configuration it reports was seen after the motion ended, however late the
+//! older frames arrive.
+//!
+//! It counts the validated frames by what they gave ([`FrameCounts`]).
 //!
 //! It also remembers what the guard and the planner need: the configuration and
 //! base point last made stable ([`Perceiver::seen`]) and when it became stable
@@ -18,7 +25,7 @@
 
 use artic_solver::geometry::ObjectModel;
 use artic_solver::model::Deg;
-use artic_solver::perception::{perceive, Debouncer, MissingTags, Tag, Tolerances};
+use artic_solver::perception::{perceive, within, Debouncer, MissingTags, Tag, Tolerances};
 
 use super::machine::{Config, Event};
 
@@ -29,6 +36,17 @@ pub struct Timing {
     pub first_ns: u64,
     pub stable_ns: u64,
     pub capture_ns: u64,
+}
+
+/// Validated frames by what they gave perception.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FrameCounts {
+    /// Read as a configuration (every tag seen, flat, links joined).
+    pub usable: u64,
+    /// No configuration: a tag missing, tilted, lifted, links apart.
+    pub unusable: u64,
+    /// Captured before the last `reperceive` (the end of an arm motion): passed over.
+    pub superseded: u64,
 }
 
 /// What [`Perceiver`] needs to know of the settings.
@@ -74,6 +92,11 @@ pub struct Perceiver {
     discrete: bool,
     last_frame_ns: Option<u64>,
     seen: Option<(Config, [f64; 2])>,
+    /// Frames captured before this (ns) count for nothing ([`Perceiver::reperceive`]).
+    counts_from_ns: u64,
+    /// `Event::Unsettled` was reported since the last stable configuration.
+    unsettled: bool,
+    counts: FrameCounts,
 }
 
 fn ms(ns: u64) -> u64 {
@@ -95,14 +118,30 @@ impl Perceiver {
             discrete: false,
             last_frame_ns: None,
             seen: None,
+            counts_from_ns: 0,
+            unsettled: false,
+            counts: FrameCounts::default(),
         }
+    }
+
+    /// The frames seen so far, by what they gave.
+    pub fn counts(&self) -> FrameCounts {
+        self.counts
     }
 
     /// One validated frame (its tags, capture time, and when it was received).
     pub fn frame(&mut self, tags: &[Tag], capture_ns: u64, received_ns: u64) -> Option<Event> {
         self.last_frame_ns = Some(received_ns);
+        if capture_ns < self.counts_from_ns {
+            self.counts.superseded += 1;
+            return None;
+        }
         let p = &self.params;
         let perceived = perceive(tags, &p.object, p.granularity, &p.tolerances);
+        match &perceived {
+            Ok(_) => self.counts.usable += 1,
+            Err(_) => self.counts.unusable += 1,
+        }
         if self.missing_tags.pass_over(&perceived) {
             // Neither a state nor motion: the debounce neither counts nor restarts.
             return None;
@@ -115,6 +154,11 @@ impl Perceiver {
                 if frames == 1 {
                     self.run_sum = vec![[0.0; 5]; tags.len()];
                 }
+                // A new run that reads as another configuration than the stable one.
+                let tol = Deg::nearest(self.params.tolerances.angle_deg);
+                let moved = frames == 1
+                    && !self.unsettled
+                    && self.seen.as_ref().is_some_and(|(c, _)| !within(c, &frame.angles, tol));
                 for t in tags {
                     if let Some(s) = self.run_sum.get_mut(usize::from(t.link).wrapping_sub(1)) {
                         let yaw = t.yaw_deg().to_radians();
@@ -125,7 +169,10 @@ impl Perceiver {
                         }
                     }
                 }
-                stable?;
+                if stable.is_none() {
+                    self.unsettled |= moved;
+                    return moved.then_some(Event::Unsettled { at_ms: ms(capture_ns) });
+                }
                 // Read from the run's mean frame (tag positions and yaws averaged over
                 // the frames that made the configuration stable): one frame's is as
                 // noisy as its tags (σ of 0.5° and 2 mm), and a joint's angle is the
@@ -159,6 +206,7 @@ impl Perceiver {
                 };
                 self.stable = Some((timing, received_ns));
                 self.seen = Some((cfg.clone(), base));
+                self.unsettled = false;
                 Some(Event::Perceived {
                     config: cfg,
                     base,
@@ -192,8 +240,10 @@ impl Perceiver {
         }
     }
 
-    /// Forget the configuration being debounced (the machine's `Reperceive`).
-    pub fn reperceive(&mut self) {
+    /// Forget the configuration being debounced (the machine's `Reperceive`),
+    /// and count only frames captured from `now_ns` on.
+    pub fn reperceive(&mut self, now_ns: u64) {
+        self.counts_from_ns = self.counts_from_ns.max(now_ns);
         self.restart_debounce();
     }
 
@@ -224,6 +274,7 @@ mod tests {
     use super::*;
     use artic_runtime::settings::Settings;
     use artic_sim::world::World;
+    use artic_solver::model::Side;
 
     fn perceiver(debounce: usize, missing: usize) -> (Perceiver, World) {
         let l = Settings::load(&artic_runtime::settings::default_path()).unwrap();
@@ -315,11 +366,84 @@ mod tests {
         p.tick(810 * MS);
         assert!((0..5u64).all(|i| p.frame(&tags, (820 + i) * MS, (820 + i) * MS).is_none()));
         // Reperceive restarts the debounce too.
-        p.reperceive();
+        p.reperceive(900 * MS);
         let after: Vec<Event> = (0..3u64)
             .filter_map(|i| p.frame(&tags, (900 + i) * MS, (900 + i) * MS))
             .collect();
         assert_eq!(after.len(), 1);
+    }
+
+    /// Issue 30: after the end of an arm motion (`reperceive(t)`) a frame
+    /// captured before `t` counts for nothing, however late it arrives: the
+    /// configuration reported next was seen in frames captured from `t` on, and
+    /// its base point too.
+    #[test]
+    fn after_reperceive_only_frames_captured_since_count() {
+        let (mut p, w) = perceiver(3, 2);
+        let before = w.perception_tags();
+        let mut moved_world = w.clone();
+        moved_world.rotate(3, Side::Forward, 90.0);
+        let moved = moved_world.perception_tags();
+        for i in 0..3u64 {
+            p.frame(&before, i * 10 * MS, i * 10 * MS);
+        }
+        assert_eq!(
+            p.seen().map(|s| s.0.clone()),
+            Some(crate::monitor::tests::deg(&w.degrees()))
+        );
+        // The motion ends at 100 ms; frames captured at 70..=99 ms arrive after it, late.
+        p.reperceive(100 * MS);
+        for cap in [70u64, 80, 90, 99] {
+            assert_eq!(
+                p.frame(&before, cap * MS, 120 * MS),
+                None,
+                "a frame captured at {cap} ms counted"
+            );
+        }
+        assert_eq!(p.counts().superseded, 4);
+        // Captured exactly at the end counts: it contradicts the stable configuration
+        // (unsettled), and the third such frame is stable.
+        let events: Vec<Event> = [100u64, 110, 120]
+            .iter()
+            .filter_map(|&t| p.frame(&moved, t * MS, (t + 30) * MS))
+            .collect();
+        assert!(
+            matches!(&events[..], [Event::Unsettled { at_ms: 100 }, Event::Perceived { config, .. }] if *config == crate::monitor::tests::deg(&moved_world.degrees())),
+            "{events:?}"
+        );
+        let counts = p.counts();
+        assert_eq!((counts.usable, counts.unusable, counts.superseded), (6, 0, 4));
+    }
+
+    #[test]
+    fn a_valid_reading_of_another_configuration_unsettles_the_stable_one_once() {
+        let (mut p, w) = perceiver(3, 2);
+        let tags = w.perception_tags();
+        let mut other = w.clone();
+        other.rotate(5, Side::Forward, 20.0);
+        let far = other.perception_tags();
+        let mut near_world = w.clone();
+        // Within perception's angle tolerance (3°): the same configuration, no event.
+        near_world.rotate(5, Side::Forward, 2.5);
+        let near = near_world.perception_tags();
+        let mut t = 0;
+        let mut feed = |p: &mut Perceiver, tags: &[Tag]| {
+            t += 10 * MS;
+            p.frame(tags, t, t)
+        };
+        let first: Vec<Event> = (0..3).filter_map(|_| feed(&mut p, &tags)).collect();
+        assert_eq!(first.len(), 1);
+        assert_eq!(feed(&mut p, &near), None);
+        assert!(matches!(feed(&mut p, &far), Some(Event::Unsettled { .. })));
+        assert_eq!(feed(&mut p, &far), None, "reported once");
+        assert!(matches!(feed(&mut p, &far), Some(Event::Perceived { .. })));
+        // Unsettled again once the new stable configuration is contradicted.
+        assert!(matches!(feed(&mut p, &tags), Some(Event::Unsettled { .. })));
+        let hidden: Vec<Tag> = tags.iter().filter(|t| t.link != 2).cloned().collect();
+        for _ in 0..3 {
+            feed(&mut p, &hidden);
+        }
+        assert_eq!(p.counts().unusable, 3);
     }
 
     #[test]

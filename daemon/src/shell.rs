@@ -171,6 +171,10 @@ struct Core<'a> {
     frame_lag: artic_runtime::latency::Histogram,
     feedback_counters: DropCounters,
     limits: check::FrameLimits,
+    /// Time on the wire per camera source (sequence and capture time run forwards).
+    streams: check::Streams,
+    /// Drops are warnings, at most one a second per reason.
+    drops: logging::Throttle,
     arm_present: Option<bool>,
     /// STOP commands get ids of their own, far above the machine's.
     stop_ids: u64,
@@ -226,6 +230,8 @@ fn core_thread(l: &Loaded, sd: &sdnotify::Notifier, shutdown: &mpsc::Receiver<()
         frame_lag: artic_runtime::latency::Histogram::default(),
         feedback_counters: DropCounters::default(),
         limits: per.frame_limits(l.problem.links()),
+        streams: check::Streams::new(l.settings.supervisor.camera_timeout_ms * 1_000_000),
+        drops: logging::Throttle::new(1_000_000_000),
         arm_present: None,
         stop_ids: 1u64 << 62,
         next_tick: now,
@@ -322,8 +328,12 @@ impl Core<'_> {
             arm_failures: c.arm_failures,
             commands_blocked: c.commands_blocked,
             commands_stopped: c.commands_stopped,
-            frames_accepted: self.frame_counters.accepted,
+            frames_accepted: self.perceiver.counts().usable,
             frames_dropped: self.frame_counters.dropped_total(),
+            frames_unusable: self.perceiver.counts().unusable,
+            frames_superseded: self.perceiver.counts().superseded,
+            feedback_dropped: self.feedback_counters.dropped_total(),
+            frames_dropped_by: self.frame_counters.by_reason(),
             time_ns: proto::monotonic_ns(),
             ..Default::default()
         };
@@ -342,7 +352,7 @@ impl Core<'_> {
     fn exec(&mut self, ports: &Ports, c: Command, events: &mut VecDeque<Event>) -> Result<()> {
         match c {
             Command::Exit => self.exit = true,
-            Command::Reperceive => self.perceiver.reperceive(),
+            Command::Reperceive => self.perceiver.reperceive(proto::monotonic_ns()),
             Command::StopArm => {
                 self.guard.stopped();
                 let id = send_kind(&ports.arm, &mut self.stop_ids, command::STOP)?;
@@ -430,10 +440,22 @@ impl Core<'_> {
         // Tag poses.
         while let Some(f) = ports.poses.receive()? {
             let now = proto::monotonic_ns();
-            let tags = match self.frame_counters.record(check::frame(&f, &self.limits, now)) {
-                Ok(t) => t,
+            let checked = check::frame(&f, &self.limits, now).and_then(|tags| Ok((tags, self.streams.admit(&f, now)?)));
+            let tags = match self.frame_counters.record(checked) {
+                Ok((tags, new_stream)) => {
+                    if new_stream {
+                        tracing::info!(
+                            source = f.source_id,
+                            sequence = f.sequence,
+                            "a camera source starts a stream of frames"
+                        );
+                    }
+                    tags
+                }
                 Err(e) => {
-                    tracing::debug!(reason = %e, "frame dropped");
+                    if let Some(n) = self.drops.hit(e.kind().name(), now) {
+                        tracing::warn!(reason = %e, kind = e.kind().name(), dropped = n, total = self.frame_counters.dropped_total(), "frame dropped");
+                    }
                     continue;
                 }
             };
@@ -475,7 +497,9 @@ impl Core<'_> {
         while let Some(f) = ports.fb.receive()? {
             let f: ArmFeedback = *f;
             if let Err(e) = self.feedback_counters.record(check::arm_feedback(&f)) {
-                tracing::warn!(reason = %e, "invalid arm feedback dropped");
+                if let Some(n) = self.drops.hit("feedback", proto::monotonic_ns()) {
+                    tracing::warn!(reason = %e, dropped = n, "invalid arm feedback dropped");
+                }
                 continue;
             }
             // Progress reports come at the arm's feedback rate: only the end of the command ends the watch.

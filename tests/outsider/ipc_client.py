@@ -154,15 +154,19 @@ class SupervisorStatus(C.Structure):
         ("fault", C.c_uint8),
         ("plan_ready", C.c_uint8),
         ("_pad3", C.c_uint8 * 6),
+        ("frames_unusable", C.c_uint64),
+        ("frames_superseded", C.c_uint64),
+        ("feedback_dropped", C.c_uint64),
+        ("frames_dropped_by", C.c_uint64 * 16),
     ]
 
     @staticmethod
     def type_name():
-        return "artic.SupervisorStatus.v3"
+        return "artic.SupervisorStatus.v4"
 
 
 for t, size in [(TagPose, 64), (TagPoseFrame, 4128), (ActionRecord, 72), (ArmCommand, 112),
-                (ArmFeedback, 168), (SimObjectMotion, 24), (SupervisorStatus, 520)]:
+                (ArmFeedback, 168), (SimObjectMotion, 24), (SupervisorStatus, 672)]:
     assert C.sizeof(t) == size, (t.__name__, C.sizeof(t), size)
     assert C.alignment(t) == 8 or t is TagPose, (t.__name__, C.alignment(t))
 

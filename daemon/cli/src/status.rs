@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
 use artic_protocol::check;
+use artic_protocol::check::RejectKind;
 use artic_protocol::protocol::{monotonic_ns, qos, read_reason, service, SupervisorStatus};
 use artic_runtime::bus::Bus;
 use artic_solver::model::Deg;
@@ -40,6 +41,12 @@ fn describe(s: &SupervisorStatus, json: bool) -> String {
     let cause = read_reason(&s.last_replan_cause, s.cause_len);
     let age_ms = monotonic_ns().saturating_sub(s.time_ns) as f64 / 1e6;
     let fault = FaultKind::from_code(s.fault).map(FaultKind::describe);
+    // Frames dropped, by reason (the names of docs/ipc.md's validation table).
+    let by_reason: Vec<(&str, u64)> = RejectKind::ALL
+        .iter()
+        .map(|k| (k.name(), s.frames_dropped_by[k.code()]))
+        .filter(|(_, n)| *n > 0)
+        .collect();
     if json {
         return serde_json::json!({
             "state": state, "fault": fault, "episode": s.episode, "plan": s.plan_id, "plan_ready": s.plan_ready == 1,
@@ -48,7 +55,10 @@ fn describe(s: &SupervisorStatus, json: bool) -> String {
             "plans": s.plans, "actions_confirmed": s.actions_confirmed, "plan_failures": s.plan_failures,
             "plans_rejected": s.plans_rejected, "commands_blocked": s.commands_blocked,
             "commands_stopped": s.commands_stopped, "arm_failures": s.arm_failures,
-            "frames_accepted": s.frames_accepted, "frames_dropped": s.frames_dropped, "age_ms": age_ms,
+            "frames_accepted": s.frames_accepted, "frames_dropped": s.frames_dropped,
+            "frames_unusable": s.frames_unusable, "frames_superseded": s.frames_superseded,
+            "frames_dropped_by": by_reason.iter().map(|(k, n)| (k.to_string(), serde_json::json!(n))).collect::<serde_json::Map<_, _>>(),
+            "feedback_dropped": s.feedback_dropped, "age_ms": age_ms,
         })
         .to_string();
     }
@@ -84,9 +94,23 @@ fn describe(s: &SupervisorStatus, json: bool) -> String {
         s.actions_confirmed, s.arm_failures, s.commands_blocked, s.commands_stopped
     );
     out += &format!(
-        "frames:        {} accepted, {} dropped\n",
-        s.frames_accepted, s.frames_dropped
+        "frames:        {} read as a configuration, {} without one, {} from before the last motion's end, {} dropped{}\n",
+        s.frames_accepted,
+        s.frames_unusable,
+        s.frames_superseded,
+        s.frames_dropped,
+        if by_reason.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " ({})",
+                by_reason.iter().map(|(k, n)| format!("{k} {n}")).collect::<Vec<_>>().join(", ")
+            )
+        }
     );
+    if s.feedback_dropped > 0 {
+        out += &format!("arm feedback:  {} dropped\n", s.feedback_dropped);
+    }
     out += &format!("updated:       {age_ms:.0} ms ago");
     out
 }

@@ -135,7 +135,8 @@ fn run_plan(s: &mut Supervisor, mut cmds: Vec<Command>, t: &mut u64) {
             command,
             event: ArmEvent::Succeeded,
         });
-        assert!(c.is_empty());
+        // The motion ended: perceive again, from frames captured from now on.
+        assert_eq!(c, vec![Command::Reperceive]);
         assert!(matches!(s.state, State::Verifying { .. }));
         *t += 10;
         cmds = s.handle(perceived(&after, *t)).0;
@@ -270,6 +271,8 @@ fn a_motion_holds_while_the_object_cannot_be_seen() {
         command,
         event: ArmEvent::Succeeded,
     });
+    assert_eq!(c, vec![Command::Reperceive]);
+    let (c, _) = s.handle(perceived(&after, 20));
     let (next, _) = only_execute(&c);
     assert_eq!(s.held_since_ms, None);
     assert_eq!(s.handle(Event::Blind { command: next }).0, vec![Command::HoldArm]);
@@ -552,13 +555,14 @@ fn an_intervention_away_from_the_grasp_lets_the_arm_finish_and_plans_for_the_res
         reason: "moving".into(),
         at_ms: 6,
     });
-    assert!(s
-        .handle(Event::Arm {
+    assert_eq!(
+        s.handle(Event::Arm {
             command,
             event: ArmEvent::Succeeded
         })
-        .0
-        .is_empty());
+        .0,
+        vec![Command::Reperceive]
+    );
     let (c, _) = s.handle(perceived(&want, 7));
     assert_eq!(only_execute(&c).1, plan_from(&want)[0]);
     assert_eq!(s.counters.replans, 1);
@@ -678,12 +682,171 @@ fn success_without_motion_is_caught_by_perception() {
         event: ArmEvent::Succeeded,
     });
     assert!(matches!(s.state, State::Verifying { .. }));
-    let (c, tr) = s.handle(Event::Tick {
-        now_ms: 2000,
-        last_frame_ms: Some(1990),
-    });
+    // Perception, from frames captured after the arm's report, still shows the start.
+    let (c, tr) = s.handle(perceived(&START, 20));
     assert_eq!(only_request(&c).1, START);
-    assert!(tr.unwrap().cause.contains("perception shows"));
+    assert_eq!(tr.unwrap().to, "Planning");
+    assert_eq!(s.counters.replans, 1);
+}
+
+/// Issue 30, seen 1: the camera sends nothing for a while after the arm's report.
+/// The configuration perceived before the report is not the one after it: the
+/// machine waits for a new perception; a verify time-out without one re-perceives.
+#[test]
+fn after_the_arm_reports_done_no_command_leaves_before_perception_shows_the_result() {
+    let mut s = running();
+    let (c, _) = s.handle(perceived(&START, 1));
+    let (r, _) = only_request(&c);
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&START)),
+    });
+    let (command, _) = only_execute(&c);
+    let after = s.plan.as_ref().unwrap().states[1].clone();
+    // The result was perceived while the arm released the link, before its report.
+    s.handle(perceived(&after, 10));
+    let (c, tr) = s.handle(Event::Arm {
+        command,
+        event: ArmEvent::Succeeded,
+    });
+    assert_eq!(c, vec![Command::Reperceive]);
+    assert_eq!(tr.unwrap().to, "Verifying");
+    assert_eq!(s.latest, None);
+    // A camera gap: ticks only, no command.
+    for t in [100, 200, 300, 400] {
+        let (c, _) = s.handle(Event::Tick {
+            now_ms: t,
+            last_frame_ms: Some(10),
+        });
+        assert!(c.iter().all(|c| !matches!(c, Command::Execute { .. })), "{c:?}");
+    }
+    // Frames back: the configuration after the action, perceived now, starts the next one.
+    let (c, _) = s.handle(perceived(&after, 450));
+    let (_, next) = only_execute(&c);
+    assert_eq!(next.from, after[usize::from(next.link) - 1]);
+}
+
+/// Issue 30, seen 1 exactly: a person's flick away from the grasp while the arm
+/// turns; the arm finishes; then a camera gap. No plan made for the configuration
+/// seen before the motion's end is executed, and no plan is requested for it.
+#[test]
+fn a_camera_gap_after_an_interrupted_motion_never_commands_from_before_its_end() {
+    let (mut s, command) = executing();
+    let plan = s.plan.as_ref().unwrap().clone();
+    let (before, after) = (plan.states[0].clone(), plan.states[1].clone());
+    let a = plan.actions[0];
+    // Link 5 flicked by +90° before the arm turned (away from the grasp).
+    let far = 4;
+    assert!(usize::from(a.link) + 1 < far + 1, "{a:?}");
+    let mut seen = before.clone();
+    seen[far] = Deg::from_milli(i64::from(seen[far].milli()) + 90_000);
+    let (c, _) = s.handle(perceived(&seen, 5));
+    let (r, predicted) = only_request(&c);
+    assert!(matches!(s.state, State::Planning { arm_busy: true, .. }));
+    // The arm finishes; no frame since the flick.
+    let (c, tr) = s.handle(Event::Arm {
+        command,
+        event: ArmEvent::Succeeded,
+    });
+    assert_eq!(c, vec![Command::Reperceive], "{tr:?}");
+    // The plan for the predicted configuration arrives during the gap: not executed.
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&predicted)),
+    });
+    assert!(
+        c.iter()
+            .all(|c| !matches!(c, Command::Execute { .. } | Command::RequestPlan { .. })),
+        "{c:?}"
+    );
+    // Frames again: what is perceived now (the predicted result) is planned and run.
+    let (c, _) = s.handle(perceived(&predicted, 600));
+    let (r, from) = only_request(&c);
+    assert_eq!(from, predicted);
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(plan_from(&predicted)),
+    });
+    let (_, first) = only_execute(&c);
+    assert_eq!(first.from, predicted[usize::from(first.link) - 1]);
+    let _ = after;
+}
+
+/// Issue 30, seen 7: a move the arm and the camera cannot resolve — the arm
+/// reports it done, perception shows the same configuration — is confirmed
+/// when the reading is within `same` of its end; and a plan adopted again and
+/// again from one configuration with nothing confirmed faults (no loop).
+#[test]
+fn the_same_plan_from_the_same_configuration_again_and_again_faults() {
+    let mut s = running();
+    let start = off_grid(0.0);
+    let mut t = 1;
+    let (c, _) = s.handle(perceived(&start, t));
+    let (mut r, _) = only_request(&c);
+    let actions = plan_from(&start);
+    for round in 1..=MAX_SAME_PLAN {
+        let (c, tr) = s.handle(Event::PlanReply {
+            request: r,
+            outcome: PlanOutcome::Plan(actions.clone()),
+        });
+        let (command, _) = only_execute(&c);
+        assert_eq!(s.same_plan.as_ref().map(|p| p.2), Some(round), "{tr:?}");
+        s.handle(Event::Arm {
+            command,
+            event: ArmEvent::Succeeded,
+        });
+        // Perception shows the start again (the arm slipped, or did nothing).
+        t += 100;
+        let (c, _) = s.handle(perceived(&start, t));
+        r = only_request(&c).0;
+    }
+    let (c, tr) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(actions.clone()),
+    });
+    assert!(c.is_empty(), "{c:?}");
+    assert!(
+        matches!(
+            s.state,
+            State::Faulted {
+                kind: FaultKind::NoProgress,
+                ..
+            }
+        ),
+        "{tr:?}"
+    );
+    assert_eq!(s.state.fault_code(), artic_protocol::protocol::fault::NO_PROGRESS);
+}
+
+#[test]
+fn a_reading_within_same_of_an_actions_end_confirms_it_even_when_as_close_to_its_start() {
+    // A partial move of 0.5° (below `same`, 1.5°): link 3 from 180.5° to 180°.
+    let mut s = running();
+    let start = c(&[
+        Deg::from(90u16),
+        Deg::from(180u16),
+        Deg::nearest(180.5),
+        Deg::from(270u16),
+        Deg::from(270u16),
+    ]);
+    let (c, _) = s.handle(perceived(&start, 1));
+    let (r, _) = only_request(&c);
+    let actions = plan_from(&start);
+    assert_eq!(actions[0].from, Deg::nearest(180.5), "{actions:?}");
+    assert_eq!(actions[0].to, Deg::from(180u16), "{actions:?}");
+    let (c, _) = s.handle(Event::PlanReply {
+        request: r,
+        outcome: PlanOutcome::Plan(actions.clone()),
+    });
+    let (command, _) = only_execute(&c);
+    s.handle(Event::Arm {
+        command,
+        event: ArmEvent::Succeeded,
+    });
+    // The reading is the start to the millidegree: within `same` of the end, so the end.
+    let (c, tr) = s.handle(perceived(&start, 50));
+    assert!(c.iter().any(|c| matches!(c, Command::Execute { .. })), "{c:?} {tr:?}");
+    assert_eq!(s.counters.actions_done, 1);
 }
 
 #[test]
@@ -907,6 +1070,7 @@ fn arb_event() -> impl Strategy<Value = Event> {
         1 => Just(Event::Started),
         4 => (any_cfg, 0u64..10_000).prop_map(|(c, t)| Event::Perceived { config: c, base: [0.7, 0.3], at_ms: t }),
         1 => (0u64..10_000).prop_map(|t| Event::NotDiscrete { reason: "moving".into(), at_ms: t }),
+        1 => (0u64..10_000).prop_map(|t| Event::Unsettled { at_ms: t }),
         3 => (prop::sample::select(vec![0u64, 0, 0, 1, 5, 9]), cfgs.clone(), prop::sample::select(vec![0u8, 0, 0, 0, 1, 2, 3])).prop_map(|(r, c, k)| Event::PlanReply {
             request: r,
             outcome: match k {
@@ -984,12 +1148,10 @@ fn resolve(s: &Supervisor, e: Event) -> Event {
             State::Executing { command, .. } => Event::Seen { command: *command },
             _ => Event::Seen { command: 0 },
         },
-        Event::Arm { command: 0, event } => match &s.state {
-            State::Executing { command, .. } => Event::Arm {
-                command: *command,
-                event,
-            },
-            _ => Event::Arm { command: 0, event },
+        // The motion the arm may still run, whatever the state (it ends in Paused too).
+        Event::Arm { command: 0, event } => Event::Arm {
+            command: s.motion.unwrap_or(0),
+            event,
         },
         Event::Perceived { config, base, at_ms } if config.is_empty() => {
             let next = match (&s.state, &s.plan) {
@@ -1017,8 +1179,30 @@ proptest! {
         let mut s = Supervisor::new(params());
         let mut perceived_since_stop = true;
         let mut held = false;
+        // The oracle of "a command's start is current" (issue 30), kept from the
+        // events alone: the command whose motion runs (sent, its end not yet
+        // reported), and the configuration perceived since the last motion's end
+        // that no newer frame contradicted.
+        let mut motion: Option<u64> = None;
+        let mut fresh: Option<Config> = None;
         for e in events {
             let e = resolve(&s, e);
+            match &e {
+                Event::Arm { command, event: ArmEvent::Succeeded | ArmEvent::Failed { .. } } if motion == Some(*command) => {
+                    motion = None;
+                    fresh = None;
+                }
+                // Held back by the guard: it never reached the arm.
+                Event::CommandBlocked { command, .. } if motion == Some(*command) => motion = None,
+                // The arm process lost: whatever it ran ended with it.
+                Event::ArmPresence(false) if s.arm_present => {
+                    motion = None;
+                    fresh = None;
+                }
+                Event::Perceived { config, .. } if !config.is_empty() => fresh = Some(config.clone()),
+                Event::NotDiscrete { .. } | Event::Unsettled { .. } => fresh = None,
+                _ => {}
+            }
             let blind_running = matches!((&e, &s.state), (Event::Blind { command }, State::Executing { command: c, .. }) if command == c);
             match (&e, &s.state) {
                 (Event::Arm { command, event: ArmEvent::Failed { .. } }, State::Executing { command: c, .. }) if command == c => perceived_since_stop = false,
@@ -1070,12 +1254,130 @@ proptest! {
                     // perceived after the last stop of the arm.
                     prop_assert_eq!(s.latest.as_ref(), Some(before));
                     prop_assert!(perceived_since_stop, "a command before the object was perceived after a stop");
+                    // Issue 30: never two motions at once, and the start was perceived
+                    // after the last motion ended, uncontradicted since.
+                    prop_assert_eq!(motion, None, "a command while command {:?} still runs", motion);
+                    prop_assert!(
+                        fresh.as_ref().is_some_and(|f| within(f, before, s.params.same)),
+                        "command {} from {:?}, but perceived since the last motion's end: {:?}", command, before, fresh
+                    );
+                    motion = Some(*command);
                 }
             }
             // No state names a configuration perception does not show.
+            // (None: a newer frame read otherwise and is not stable yet — `Unsettled`.)
             if s.state == State::GoalReached {
-                prop_assert!(s.latest.as_ref().is_some_and(|c| goal::goals_met(&s.params.goals, c)), "GoalReached while perceiving {:?}", s.latest);
+                prop_assert!(s.latest.as_ref().is_none_or(|c| goal::goals_met(&s.params.goals, c)), "GoalReached while perceiving {:?}", s.latest);
             }
+        }
+    }
+}
+
+/// One step of [`commands_start_from_what_was_perceived_after_the_last_motion`]'s world.
+#[derive(Clone, Copy, Debug)]
+enum Step {
+    /// The camera shows the world (a newly stable configuration).
+    Camera,
+    /// The arm reports the end of its motion: done (the world turned) or stopped.
+    ArmDone,
+    ArmStopped,
+    /// The worker answers the request in flight.
+    Reply,
+    /// A person turns link `0` by +90°: the camera shows it only at a later `Camera`.
+    Person(usize),
+    /// A frame that is no configuration, or reads as another than the stable one.
+    NotDiscrete,
+    Unsettled,
+    /// Time passes without frames (a camera gap shorter than the time-out).
+    Gap,
+}
+
+fn arb_step() -> impl Strategy<Value = Step> {
+    prop_oneof![
+        4 => Just(Step::Camera),
+        3 => Just(Step::ArmDone),
+        1 => Just(Step::ArmStopped),
+        3 => Just(Step::Reply),
+        2 => (0usize..5).prop_map(Step::Person),
+        1 => Just(Step::NotDiscrete),
+        1 => Just(Step::Unsettled),
+        2 => Just(Step::Gap),
+    ]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+    /// Issue 30, model-based: a world the arm turns and people move, a camera
+    /// that shows it when it likes (gaps, late, contradicted). Every arm command
+    /// starts from the world as it is, and from a configuration the camera showed
+    /// after the last motion ended; never two motions at once.
+    #[test]
+    fn commands_start_from_what_was_perceived_after_the_last_motion(steps in prop::collection::vec(arb_step(), 1..80)) {
+        let mut s = running();
+        let mut world = c(&START);
+        let mut t = 1u64;
+        // The command the arm runs (its action), and what the camera showed since its end.
+        let mut motion: Option<(u64, Action)> = None;
+        let mut fresh: Option<Config> = Some(world.clone());
+        let mut moved_since_seen = false;
+        let mut out = s.handle(perceived(&world, t)).0;
+        for step in steps {
+            for cmd in &std::mem::take(&mut out) {
+                if let Command::Execute { command, action, .. } = cmd {
+                    prop_assert!(motion.is_none(), "command {} while {:?} runs", command, motion);
+                    let State::Executing { step, .. } = s.state else { panic!("{:?}", s.state) };
+                    let start = &s.plan.as_ref().unwrap().states[step];
+                    prop_assert_eq!(fresh.as_ref(), Some(start), "command {} not from what was perceived since the last motion", command);
+                    if !moved_since_seen {
+                        prop_assert_eq!(start, &world, "command {} from a configuration that is gone", command);
+                    }
+                    motion = Some((*command, *action));
+                }
+            }
+            t += 40;
+            let event = match step {
+                Step::Camera => {
+                    fresh = Some(world.clone());
+                    moved_since_seen = false;
+                    perceived(&world, t)
+                }
+                Step::ArmDone | Step::ArmStopped => {
+                    let Some((command, action)) = motion.take() else { continue };
+                    fresh = None;
+                    if matches!(step, Step::ArmDone) {
+                        let mut a = Angles::start(&world, 90);
+                        let m = action.to_move(90);
+                        if let Some((_, next)) = a.turn(m, 90) {
+                            a = next;
+                            world = a.degrees(90);
+                        }
+                        Event::Arm { command, event: ArmEvent::Succeeded }
+                    } else {
+                        Event::Arm { command, event: ArmEvent::Failed { reason: "stopped".into() } }
+                    }
+                }
+                Step::Reply => match &s.state {
+                    State::Planning { request, from, .. } => Event::PlanReply { request: *request, outcome: PlanOutcome::Plan(plan_from(from)) },
+                    _ => continue,
+                },
+                Step::Person(link) => {
+                    for a in &mut world[link..] {
+                        *a = Deg::from_milli(i64::from(a.milli()) + 90_000);
+                    }
+                    moved_since_seen = true;
+                    continue;
+                }
+                Step::NotDiscrete => {
+                    fresh = None;
+                    Event::NotDiscrete { reason: "a tag missing".into(), at_ms: t }
+                }
+                Step::Unsettled => {
+                    fresh = None;
+                    Event::Unsettled { at_ms: t }
+                }
+                Step::Gap => Event::Tick { now_ms: t, last_frame_ms: Some(t.saturating_sub(200)) },
+            };
+            out = s.handle(event).0;
         }
     }
 }

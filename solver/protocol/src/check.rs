@@ -30,6 +30,13 @@ pub enum Reject {
     Future { ahead_ms: f64 },
     #[error("{field}: {problem}")]
     Field { field: &'static str, problem: String },
+    #[error("source {source_id}: {what} runs backwards ({got} after {last})")]
+    Backwards {
+        source_id: u64,
+        what: &'static str,
+        got: u64,
+        last: u64,
+    },
 }
 
 /// Counter index of each kind of [`Reject`].
@@ -44,10 +51,11 @@ pub enum RejectKind {
     Stale,
     Future,
     Field,
+    Backwards,
 }
 
 impl RejectKind {
-    pub const ALL: [RejectKind; 9] = [
+    pub const ALL: [RejectKind; 10] = [
         RejectKind::Version,
         RejectKind::Count,
         RejectKind::NonFinite,
@@ -57,7 +65,24 @@ impl RejectKind {
         RejectKind::Stale,
         RejectKind::Future,
         RejectKind::Field,
+        RejectKind::Backwards,
     ];
+
+    /// Its index in `SupervisorStatus::frames_dropped_by` ([`drop_reason`]).
+    pub fn code(self) -> usize {
+        match self {
+            RejectKind::Version => drop_reason::VERSION,
+            RejectKind::Count => drop_reason::COUNT,
+            RejectKind::NonFinite => drop_reason::NON_FINITE,
+            RejectKind::Quaternion => drop_reason::QUATERNION,
+            RejectKind::UnknownLink => drop_reason::UNKNOWN_LINK,
+            RejectKind::DuplicateLink => drop_reason::DUPLICATE_LINK,
+            RejectKind::Stale => drop_reason::STALE,
+            RejectKind::Future => drop_reason::FUTURE,
+            RejectKind::Field => drop_reason::FIELD,
+            RejectKind::Backwards => drop_reason::BACKWARDS,
+        }
+    }
 
     pub fn name(self) -> &'static str {
         match self {
@@ -70,6 +95,7 @@ impl RejectKind {
             RejectKind::Stale => "stale",
             RejectKind::Future => "future",
             RejectKind::Field => "field",
+            RejectKind::Backwards => "backwards",
         }
     }
 }
@@ -86,6 +112,7 @@ impl Reject {
             Reject::Stale { .. } => RejectKind::Stale,
             Reject::Future { .. } => RejectKind::Future,
             Reject::Field { .. } => RejectKind::Field,
+            Reject::Backwards { .. } => RejectKind::Backwards,
         }
     }
 }
@@ -113,6 +140,15 @@ impl DropCounters {
 
     pub fn dropped_total(&self) -> u64 {
         self.dropped.iter().sum()
+    }
+
+    /// The drops by reason as `SupervisorStatus::frames_dropped_by` carries them.
+    pub fn by_reason(&self) -> [u64; DROP_REASONS] {
+        let mut out = [0; DROP_REASONS];
+        for k in RejectKind::ALL {
+            out[k.code()] = self.dropped(k);
+        }
+        out
     }
 }
 
@@ -244,6 +280,61 @@ pub fn frame(
         ));
     }
     Ok(out)
+}
+
+/// Time on the wire, per camera source (docs/ipc.md, "Time on the wire").
+///
+/// A source (`source_id`) publishes a stream of frames whose `sequence` and
+/// `capture_time_ns` both strictly increase; a frame that runs backwards in
+/// either is dropped ([`Reject::Backwards`]) — the clock of a frame is never
+/// trusted to say that it is newer. A stream starts anew (the node restarted:
+/// every publisher starts `sequence` at 0) with a frame of `sequence` 0 whose
+/// capture time still does not run backwards, or with the first frame after
+/// `restart_after_ns` with no frame of that source admitted (the receiver's own
+/// clock: a source silent for longer than the camera time-out may come back
+/// with any sequence).
+#[derive(Clone, Debug)]
+pub struct Streams {
+    restart_after_ns: u64,
+    /// Per source: the last admitted frame's sequence, capture time, and when it was received.
+    last: std::collections::HashMap<u64, (u64, u64, u64)>,
+}
+
+impl Streams {
+    pub fn new(restart_after_ns: u64) -> Self {
+        Self {
+            restart_after_ns,
+            last: std::collections::HashMap::new(),
+        }
+    }
+
+    /// Admits `f` (already checked by [`frame`]), received at `received_ns`, or
+    /// says why it runs backwards. Returns whether it starts a new stream of its
+    /// source (the first frame of a source, or a restart).
+    pub fn admit(&mut self, f: &TagPoseFrame, received_ns: u64) -> Result<bool, Reject> {
+        let (seq, cap) = (f.sequence, f.capture_time_ns);
+        let new = match self.last.get(&f.source_id) {
+            None => true,
+            Some(&(_, _, at)) if received_ns.saturating_sub(at) > self.restart_after_ns => true,
+            Some(&(last_seq, last_cap, _)) => {
+                let back = |what, got, last| Reject::Backwards {
+                    source_id: f.source_id,
+                    what,
+                    got,
+                    last,
+                };
+                if cap <= last_cap {
+                    return Err(back("capture_time_ns", cap, last_cap));
+                }
+                if seq <= last_seq && seq != 0 {
+                    return Err(back("sequence", seq, last_seq));
+                }
+                seq == 0
+            }
+        };
+        self.last.insert(f.source_id, (seq, cap, received_ns));
+        Ok(new)
+    }
 }
 
 fn angle(field_name: &'static str, i: usize, deg: u16, g: u16) -> Result<(), Reject> {
@@ -474,6 +565,70 @@ mod tests {
         frame(f, &FrameLimits::new(5), NOW).err().map(|e| e.kind())
     }
 
+    /// A frame of `source` with `sequence`, captured at `cap` ms.
+    fn stamped(source: u64, sequence: u64, cap: u64) -> TagPoseFrame {
+        TagPoseFrame {
+            source_id: source,
+            sequence,
+            capture_time_ns: cap * 1_000_000,
+            ..good_frame(1)
+        }
+    }
+
+    #[test]
+    fn time_on_the_wire_runs_forwards_per_source() {
+        const MS: u64 = 1_000_000;
+        let mut s = Streams::new(1000 * MS);
+        let admit = |s: &mut Streams, f: TagPoseFrame, at_ms: u64| s.admit(&f, at_ms * MS);
+        assert_eq!(
+            admit(&mut s, stamped(1, 5, 100), 100),
+            Ok(true),
+            "a source's first frame starts its stream"
+        );
+        assert_eq!(admit(&mut s, stamped(1, 6, 133), 133), Ok(false));
+        // A gap in sequence numbers is fine (frames not published); equal is not.
+        assert_eq!(admit(&mut s, stamped(1, 9, 166), 166), Ok(false));
+        let kind = |r: Result<bool, Reject>| r.map_err(|e| e.kind());
+        assert_eq!(
+            kind(admit(&mut s, stamped(1, 9, 200), 200)),
+            Err(RejectKind::Backwards),
+            "equal sequence"
+        );
+        assert_eq!(
+            kind(admit(&mut s, stamped(1, 10, 166), 200)),
+            Err(RejectKind::Backwards),
+            "equal capture time"
+        );
+        assert_eq!(
+            kind(admit(&mut s, stamped(1, 11, 120), 200)),
+            Err(RejectKind::Backwards),
+            "capture time backwards"
+        );
+        assert_eq!(
+            kind(admit(&mut s, stamped(1, 8, 210), 210)),
+            Err(RejectKind::Backwards),
+            "sequence backwards"
+        );
+        // Dropped frames change nothing: the stream goes on from the last admitted one.
+        assert_eq!(admit(&mut s, stamped(1, 10, 167), 215), Ok(false));
+        // Another source has a stream of its own.
+        assert_eq!(admit(&mut s, stamped(2, 0, 50), 216), Ok(true));
+        // A restart (sequence 0) is a new stream, but still not back in time.
+        assert_eq!(kind(admit(&mut s, stamped(1, 0, 160), 220)), Err(RejectKind::Backwards));
+        assert_eq!(admit(&mut s, stamped(1, 0, 230), 230), Ok(true));
+        assert_eq!(admit(&mut s, stamped(1, 1, 240), 240), Ok(false));
+        // Silent for exactly the restart time: the same stream; one ns longer: a new one.
+        assert_eq!(
+            kind(admit(&mut s, stamped(1, 1, 250), 1240)),
+            Err(RejectKind::Backwards)
+        );
+        let mut t = Streams::new(1000 * MS);
+        t.admit(&stamped(3, 7, 500), 500 * MS).unwrap();
+        assert_eq!(t.admit(&stamped(3, 2, 400), 1500 * MS + 1), Ok(true));
+        let e = s.admit(&stamped(1, 1, 100), 300 * MS).unwrap_err();
+        assert!(e.to_string().contains("capture_time_ns"), "{e}");
+    }
+
     #[test]
     fn each_malformed_frame_is_named() {
         assert_eq!(frame(&good_frame(5), &FrameLimits::new(5), NOW).unwrap().len(), 5);
@@ -532,6 +687,15 @@ mod tests {
             (1, 1, 1)
         );
         assert_eq!(c.to_string(), "accepted 1, version 1");
+        let by = c.by_reason();
+        assert_eq!((by[drop_reason::VERSION], by.iter().sum::<u64>()), (1, 1));
+    }
+
+    #[test]
+    fn every_reject_kind_has_its_own_status_slot() {
+        let codes: std::collections::BTreeSet<usize> = RejectKind::ALL.iter().map(|k| k.code()).collect();
+        assert_eq!(codes.len(), RejectKind::ALL.len());
+        assert!(codes.iter().all(|&c| c < DROP_REASONS));
     }
 
     fn good_request() -> PlanRequest {

@@ -507,9 +507,11 @@ pub struct SimObjectMotion {
 /// The supervisor's state for operators (`artic status`) and for programs that
 /// report on runs (the demo, the soak): state, plan progress and counters. v2
 /// appended the counters and the fault kind to v1's fields; v3 (protocol 2)
-/// carries the configuration in millidegrees.
+/// carries the configuration in millidegrees; v4 counts the frames by what
+/// became of them (usable, unusable, superseded, dropped by reason) and the
+/// dropped arm feedback.
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("artic.SupervisorStatus.v3")]
+#[type_name("artic.SupervisorStatus.v4")]
 #[repr(C)]
 pub struct SupervisorStatus {
     pub version: u32,
@@ -556,6 +558,32 @@ pub struct SupervisorStatus {
     /// is still the interrupted plan's until it is adopted. 0 otherwise.
     pub plan_ready: u8,
     pub _pad3: [u8; 6],
+    /// Valid frames that gave no configuration (a tag missing, tilted, lifted, links apart).
+    pub frames_unusable: u64,
+    /// Valid frames captured before the last arm motion ended, passed over.
+    pub frames_superseded: u64,
+    /// Arm feedback messages dropped by the checks.
+    pub feedback_dropped: u64,
+    /// Frames dropped per reason, indexed by [`drop_reason`] codes (the sum is `frames_dropped`).
+    pub frames_dropped_by: [u64; DROP_REASONS],
+}
+
+/// Slots of `SupervisorStatus::frames_dropped_by`.
+pub const DROP_REASONS: usize = 16;
+
+/// Indices of `SupervisorStatus::frames_dropped_by`: one per reason a frame is
+/// dropped (docs/ipc.md, "Validation on receipt"); unused slots stay 0.
+pub mod drop_reason {
+    pub const VERSION: usize = 0;
+    pub const COUNT: usize = 1;
+    pub const NON_FINITE: usize = 2;
+    pub const QUATERNION: usize = 3;
+    pub const UNKNOWN_LINK: usize = 4;
+    pub const DUPLICATE_LINK: usize = 5;
+    pub const STALE: usize = 6;
+    pub const FUTURE: usize = 7;
+    pub const FIELD: usize = 8;
+    pub const BACKWARDS: usize = 9;
 }
 
 /// `SupervisorStatus::fault` codes.
@@ -567,6 +595,8 @@ pub mod fault {
     pub const NO_PLAN: u8 = 3;
     pub const PLAN_REQUESTS_FAILED: u8 = 4;
     pub const PLAN_MISMATCH: u8 = 5;
+    /// The same plan adopted from the same configuration again and again (no progress).
+    pub const NO_PROGRESS: u8 = 6;
 }
 
 /// Payloads whose fields are all zero except `version`.
@@ -708,7 +738,11 @@ mod layout {
         assert_eq!(offset_of!(SupervisorStatus, commands_stopped), 496);
         assert_eq!(offset_of!(SupervisorStatus, arm_failures), 504);
         assert_eq!(offset_of!(SupervisorStatus, fault), 512);
-        assert_eq!(size_of::<SupervisorStatus>(), 520);
+        assert_eq!(offset_of!(SupervisorStatus, frames_unusable), 520);
+        assert_eq!(offset_of!(SupervisorStatus, frames_superseded), 528);
+        assert_eq!(offset_of!(SupervisorStatus, feedback_dropped), 536);
+        assert_eq!(offset_of!(SupervisorStatus, frames_dropped_by), 544);
+        assert_eq!(size_of::<SupervisorStatus>(), 544 + 8 * DROP_REASONS);
         assert_eq!(offset_of!(ArmCommand, issued_ns), 24);
         assert_eq!(offset_of!(ArmFeedback, achieved_deg), 32);
         assert_eq!(offset_of!(WorkerStatus, request_id), 16);

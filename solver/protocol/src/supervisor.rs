@@ -41,16 +41,21 @@ pub enum FaultKind {
     PlanRequestsFailed,
     /// Plans did not start from the perceived configuration too often in a row.
     PlanMismatch,
+    /// The same plan was adopted from the same perceived configuration again and
+    /// again: its first motion does not change what perception shows (a move the
+    /// arm or the camera cannot resolve), so commanding it once more would loop.
+    NoProgress,
 }
 
 impl FaultKind {
     /// Every kind.
-    pub const ALL: [FaultKind; 5] = [
+    pub const ALL: [FaultKind; 6] = [
         FaultKind::ArmLost,
         FaultKind::NotValid,
         FaultKind::NoPlan,
         FaultKind::PlanRequestsFailed,
         FaultKind::PlanMismatch,
+        FaultKind::NoProgress,
     ];
 
     /// The code published in `SupervisorStatus::fault`.
@@ -61,6 +66,7 @@ impl FaultKind {
             FaultKind::NoPlan => fault::NO_PLAN,
             FaultKind::PlanRequestsFailed => fault::PLAN_REQUESTS_FAILED,
             FaultKind::PlanMismatch => fault::PLAN_MISMATCH,
+            FaultKind::NoProgress => fault::NO_PROGRESS,
         }
     }
 
@@ -77,6 +83,7 @@ impl FaultKind {
             FaultKind::NoPlan => "no executable plan from the perceived configuration",
             FaultKind::PlanRequestsFailed => "plan requests failed",
             FaultKind::PlanMismatch => "plans did not start from the perceived configuration",
+            FaultKind::NoProgress => "the same plan from the same configuration again and again: its first motion changes nothing perception shows",
         }
     }
 }

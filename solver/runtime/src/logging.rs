@@ -54,3 +54,62 @@ pub fn init(format: LogFormat) {
         },
     };
 }
+
+/// Rate-limits a warning per reason: the first occurrence of a reason is
+/// reported at once, later ones at most once per `every_ns` with how many were
+/// passed over since (a burst of bad frames is one line a second, not 30).
+/// Pure: the time is an argument.
+#[derive(Clone, Debug)]
+pub struct Throttle {
+    every_ns: u64,
+    /// Per reason: when it was last reported, and how many since.
+    reasons: std::collections::HashMap<&'static str, (u64, u64)>,
+}
+
+impl Throttle {
+    pub fn new(every_ns: u64) -> Self {
+        Self {
+            every_ns,
+            reasons: std::collections::HashMap::new(),
+        }
+    }
+
+    /// One occurrence of `reason` at `now_ns`: `Some(n)` when it is to be
+    /// reported now, `n` counting it and those passed over since the last report.
+    pub fn hit(&mut self, reason: &'static str, now_ns: u64) -> Option<u64> {
+        match self.reasons.get_mut(reason) {
+            None => {
+                self.reasons.insert(reason, (now_ns, 0));
+                Some(1)
+            }
+            Some((last, n)) => {
+                *n += 1;
+                if now_ns.saturating_sub(*last) < self.every_ns {
+                    return None;
+                }
+                let count = *n;
+                *last = now_ns;
+                *n = 0;
+                Some(count)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Throttle;
+
+    #[test]
+    fn a_burst_is_reported_once_per_interval_with_its_count() {
+        let mut t = Throttle::new(1000);
+        assert_eq!(t.hit("stale", 0), Some(1));
+        assert_eq!(t.hit("stale", 10), None);
+        assert_eq!(t.hit("version", 20), Some(1), "reasons are limited apart");
+        assert_eq!(t.hit("stale", 999), None);
+        // Exactly one interval after the last report: reported, with the two passed over.
+        assert_eq!(t.hit("stale", 1000), Some(3));
+        assert_eq!(t.hit("stale", 1500), None);
+        assert_eq!(t.hit("stale", 2000), Some(2));
+    }
+}
