@@ -12,7 +12,8 @@ use anyhow::{Context, Result};
 use artic_protocol::check::{self, DropCounters};
 use artic_protocol::convert::side_of;
 use artic_protocol::protocol::{
-    self as proto, qos, service, SimObjectMotion, SupervisorStatus, TagPoseFrame, TAG_MISSING, TAG_VALID,
+    self as proto, command, feedback, qos, service, ArmCommand, ArmFeedback, SimObjectMotion, SupervisorStatus,
+    TagPoseFrame, TAG_MISSING, TAG_VALID,
 };
 use artic_runtime::bus::Bus;
 use artic_runtime::settings::Loaded;
@@ -121,6 +122,17 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
     let motions = bus.receiver::<SimObjectMotion>(service::SIM_OBJECT_MOTION, qos::SIM_OBJECT_MOTION)?;
     // articd's published state, for interventions due `in_state`.
     let status = bus.receiver::<SupervisorStatus>(service::SUPERVISOR_STATUS, qos::SUPERVISOR_STATUS)?;
+    // articd's commands and the arm's feedback: is every command's start the world
+    // as it is (issue 30), and when does the arm end a command (`after_action`)?
+    let commands = bus.receiver::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)?;
+    let feedback = bus.receiver::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK)?;
+    let mut ended: Vec<u64> = Vec::new();
+    let mut checks = CommandChecks::default();
+    // The world as it was before the arm's last command (the decoy of `backwards_frames`).
+    let mut before_last = world.clone();
+    // Camera faults in force: no frame until then; bad frames and decoys left to send.
+    let mut gap_until: Option<Instant> = None;
+    let (mut bad_left, mut decoys_left) = (0u64, 0u64);
     let mut state: Option<&'static str> = None;
     // What each arm command turned (command, link, side, degrees), for `undo`.
     let mut turned: Vec<(u64, u16, artic_solver::model::Side, f64)> = Vec::new();
@@ -144,6 +156,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
             if let Ok(()) = counters.record(check::sim_object_motion(&m, world.angles.len())) {
                 if !commands_seen.contains(&m.command_id) {
                     commands_seen.push(m.command_id);
+                    before_last = world.clone();
                 }
                 match turned.last_mut() {
                     Some(t) if t.0 == m.command_id => t.3 += m.delta_deg,
@@ -169,13 +182,38 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
         while let Some(st) = status.receive()? {
             state = artic_protocol::supervisor::state_name(st.state);
         }
+        while let Some(c) = commands.receive()? {
+            if c.kind == command::EXECUTE {
+                // Its motion may have begun before the command was read here: then
+                // the world as it was before that motion is where it started.
+                let at_start = if commands_seen.last() == Some(&c.command_id) { &before_last } else { &world };
+                checks.command(&c, at_start, started.elapsed());
+            }
+        }
+        while let Some(f) = feedback.receive()? {
+            if matches!(f.state, feedback::SUCCEEDED | feedback::FAILED) && !ended.contains(&f.command_id) {
+                ended.push(f.command_id);
+            }
+        }
         // What the human does.
         let t = started.elapsed().as_secs_f64();
         let actions = commands_seen.len() as u64;
         pending.retain(|iv| {
             let due = iv.at_s.is_some_and(|at| t >= at)
                 || iv.during_action.is_some_and(|n| actions >= n)
+                || iv.after_action.is_some_and(|n| ended.len() as u64 >= n)
                 || iv.in_state.as_deref().is_some_and(|s| state == Some(s));
+            if due && iv.camera_fault() {
+                if iv.gap_ms > 0 {
+                    gap_until = Some(Instant::now() + Duration::from_millis(iv.gap_ms));
+                }
+                bad_left += iv.bad_frames;
+                decoys_left += iv.backwards_frames;
+                tracing::info!(gap_ms = iv.gap_ms, bad_frames = iv.bad_frames, backwards_frames = iv.backwards_frames, "camera fault");
+            }
+            if due && !iv.moves() {
+                return false;
+            }
             if due {
                 // Undo: the arm's last finished command turned back (during action N:
                 // command N − 1; otherwise the last one).
@@ -220,6 +258,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                             .iter()
                             .map(|&a| artic_solver::model::Deg::nearest(a).milli())
                             .collect();
+                        checks.person_moved(started.elapsed());
                         tracing::info!(link = iv.link, side = ?iv.side, delta_deg = iv.delta_deg, undo = iv.undo, hide_frames = iv.hide_frames, now = ?world.degrees(), now_mdeg = ?now_mdeg, base = ?world.base, "human intervention");
                     }
                 }
@@ -252,6 +291,29 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
         if sequence >= hidden_until {
             hidden.clear();
         }
+        if gap_until.is_some_and(|t| Instant::now() < t) {
+            // A camera gap: nothing published, the sequence goes on.
+            sequence += 1;
+            next += period;
+            motions.wait(next.saturating_duration_since(Instant::now()))?;
+            continue;
+        }
+        if bad_left > 0 {
+            bad_left -= 1;
+            let kind = bad_left;
+            let good = last.unwrap_or_default();
+            tx.send_with(|f| {
+                *f = good;
+                f.sequence = sequence;
+                f.capture_time_ns = now.saturating_sub(latency_ns);
+                f.source_id = opts.source_id;
+                malformed(f, kind, world.angles.len());
+            })?;
+            sequence += 1;
+            next += period;
+            motions.wait(next.saturating_duration_since(Instant::now()))?;
+            continue;
+        }
         let mut sent = None;
         tx.send_with(|f| {
             f.sequence = sequence;
@@ -282,6 +344,26 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
         })?;
         last = sent;
         sequence += 1;
+        if decoys_left > 0 {
+            // A decoy from the past: captured 100 ms before the frame just sent, with
+            // the object as it was before the arm's last command.
+            decoys_left -= 1;
+            let old = before_last.perception_tags();
+            let capture = sent.map_or(0, |f| f.capture_time_ns).saturating_sub(100_000_000);
+            tx.send_with(|f| {
+                f.sequence = sequence;
+                f.capture_time_ns = capture;
+                f.source_id = opts.source_id;
+                f.count = old.len() as u32;
+                for (i, (slot, tag)) in f.tags.iter_mut().zip(&old).enumerate() {
+                    slot.link = i as u16 + 1;
+                    slot.valid = TAG_VALID;
+                    slot.position = tag.position();
+                    slot.orientation = xyzw(&flat_rotation(tag.yaw_deg()));
+                }
+            })?;
+            sequence += 1;
+        }
         next += period;
         let now = Instant::now();
         if next > now {
@@ -299,6 +381,67 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
             next = now;
         }
     }
-    tracing::info!(frames = sequence, motions = %counters, final_config = ?world.degrees(), unsafe_motions = unsafe_commands.len(), "camera simulator stopped");
+    tracing::info!(frames = sequence, motions = %counters, final_config = ?world.degrees(), unsafe_motions = unsafe_commands.len(), stale_commands = checks.stale, raced_commands = checks.raced, commands_checked = checks.checked, "camera simulator stopped");
     Ok(())
+}
+
+/// A person's move this recent (or more recent) may not have reached articd's
+/// perception when a command left (camera latency, the debounce): a command
+/// whose start differs from the world then is a race the motion monitor
+/// answers, counted apart (`raced_commands`), not a stale start.
+const RACE_WINDOW: Duration = Duration::from_millis(300);
+
+/// The world's check of articd's commands: each EXECUTE's turned link must be at
+/// the command's start angle (within perception's 3° tolerance) when it is sent.
+#[derive(Default)]
+struct CommandChecks {
+    checked: u64,
+    stale: u64,
+    raced: u64,
+    last_person: Option<Duration>,
+}
+
+impl CommandChecks {
+    fn person_moved(&mut self, at: Duration) {
+        self.last_person = Some(at);
+    }
+
+    fn command(&mut self, c: &ArmCommand, world: &World, at: Duration) {
+        self.checked += 1;
+        let link = usize::from(c.action.link);
+        let Some(&now) = world.angles.get(link.wrapping_sub(1)) else { return };
+        let from = f64::from(c.action.from_mdeg) / 1000.0;
+        let off = (now - from + 540.0).rem_euclid(360.0) - 180.0;
+        if off.abs() <= 3.0 {
+            return;
+        }
+        if self.last_person.is_some_and(|p| at.saturating_sub(p) <= RACE_WINDOW) {
+            self.raced += 1;
+            tracing::warn!(command = c.command_id, link, from, world = now, "command raced a person's move: its start was perceived before the move");
+            return;
+        }
+        self.stale += 1;
+        tracing::error!(
+            command = c.command_id,
+            link,
+            from,
+            world = now,
+            stale_commands = self.stale,
+            "stale command: its start is not the world's configuration"
+        );
+    }
+}
+
+/// Makes `f` malformed in the way `kind` picks (each of the checks' rejections in turn).
+fn malformed(f: &mut TagPoseFrame, kind: u64, links: usize) {
+    match kind % 8 {
+        0 => f.version = 0,
+        1 => f.tags[0].position[0] = f64::NAN,
+        2 => f.tags[0].position[1] = f64::INFINITY,
+        3 => f.tags[0].orientation = [0.0, 0.0, 0.0, 0.5],
+        4 => f.tags[1].link = f.tags[0].link,
+        5 => f.tags[0].link = links as u16 + 1,
+        6 => f.count = proto::MAX_LINKS as u32 + 1,
+        _ => *f = TagPoseFrame::default(),
+    }
 }

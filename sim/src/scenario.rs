@@ -4,6 +4,7 @@
 //! [[intervention]]
 //! at_s = 2.5            # seconds after the camera starts, or:
 //! # during_action = 2   # when the arm starts moving for its 2nd command, or:
+//! # after_action = 2    # when the arm reports the end of its 2nd command, or:
 //! # in_state = "GoalReached"   # when articd's published state is this one
 //! link = 3
 //! side = "forward"      # forward (links 3..=n turn about joint 2) or backward
@@ -11,6 +12,11 @@
 //! # undo = true         # instead of link/side/delta_deg: the person turns back
 //! #                     # what the arm's last finished command turned
 //! hide_frames = 2       # optional: the hand covers the turned links' tags this many frames
+//! # Camera faults, with a move or alone (then no link, side or delta_deg):
+//! # gap_ms = 500         # the camera publishes nothing for this long
+//! # bad_frames = 12      # this many malformed frames instead of real ones
+//! # backwards_frames = 30  # beside each real frame, one captured earlier than the
+//! #                        # last, showing the object as it was before the arm's last command
 //! ```
 //!
 //! Interventions due at the same frame are made together (several links
@@ -28,6 +34,9 @@ pub struct Intervention {
     pub at_s: Option<f64>,
     #[serde(default)]
     pub during_action: Option<u64>,
+    /// Due when the arm reports the end (SUCCEEDED or FAILED) of its n-th command.
+    #[serde(default)]
+    pub after_action: Option<u64>,
     /// Due when articd publishes this state (docs/supervisor.md names).
     #[serde(default)]
     pub in_state: Option<String>,
@@ -44,6 +53,29 @@ pub struct Intervention {
     /// missing (the person's hand over them), 0 by default.
     #[serde(default)]
     pub hide_frames: u64,
+    /// The camera publishes nothing for this long (ms) from the intervention on.
+    #[serde(default)]
+    pub gap_ms: u64,
+    /// The next frames are malformed (each kind of rejection in turn) instead of real.
+    #[serde(default)]
+    pub bad_frames: u64,
+    /// Beside each of the next real frames, a decoy captured before the last
+    /// frame sent (its clock runs backwards), showing the object as it was
+    /// before the arm's last command.
+    #[serde(default)]
+    pub backwards_frames: u64,
+}
+
+impl Intervention {
+    /// Does it inject a camera fault?
+    pub fn camera_fault(&self) -> bool {
+        self.gap_ms > 0 || self.bad_frames > 0 || self.backwards_frames > 0
+    }
+
+    /// Does it move the object (or only disturb the camera)?
+    pub fn moves(&self) -> bool {
+        self.undo || self.link != 0
+    }
 }
 
 fn forward() -> Side {
@@ -64,7 +96,12 @@ impl Scenario {
         let s: Scenario = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
         for (i, iv) in s.intervention.iter().enumerate() {
             let at = format!("{}: intervention {}", path.display(), i + 1);
-            match (iv.at_s, iv.during_action, iv.in_state.as_deref()) {
+            match (iv.at_s, iv.during_action.or(iv.after_action), iv.in_state.as_deref()) {
+                _ if iv.during_action.is_some() && iv.after_action.is_some() => {
+                    return Err(format!(
+                        "{at}: give exactly one of at_s (seconds ≥ 0), during_action (≥ 1), after_action (≥ 1) or in_state"
+                    ))
+                }
                 (Some(t), None, None) if t.is_finite() && t >= 0.0 => {}
                 (None, Some(n), None) if n >= 1 => {}
                 (None, None, Some(s)) if artic_protocol::supervisor::STATE_NAMES.contains(&s) => {}
@@ -76,7 +113,7 @@ impl Scenario {
                 }
                 _ => {
                     return Err(format!(
-                        "{at}: give exactly one of at_s (seconds ≥ 0), during_action (≥ 1) or in_state"
+                        "{at}: give exactly one of at_s (seconds ≥ 0), during_action (≥ 1), after_action (≥ 1) or in_state"
                     ))
                 }
             }
@@ -88,6 +125,14 @@ impl Scenario {
                 }
                 if iv.during_action == Some(1) {
                     return Err(format!("{at}: during action 1 there is no finished command to undo"));
+                }
+                continue;
+            }
+            if iv.link == 0 && iv.camera_fault() {
+                if iv.delta_deg != 0.0 || iv.side != Side::Forward || iv.hide_frames != 0 {
+                    return Err(format!(
+                        "{at}: a camera fault without a move takes no side, delta_deg or hide_frames"
+                    ));
                 }
                 continue;
             }
@@ -135,6 +180,17 @@ mod tests {
             (2, -37.5)
         );
         assert_eq!(ok.intervention[0].hide_frames, 0);
+        // Camera faults, alone or with a move; a trigger on the end of a command.
+        let gap = load("[[intervention]]\nafter_action = 4\ngap_ms = 500\n").unwrap();
+        assert!(gap.intervention[0].camera_fault() && !gap.intervention[0].moves());
+        let both = load("[[intervention]]\nduring_action = 1\nlink = 2\ndelta_deg = 90\nbad_frames = 8\n").unwrap();
+        assert!(both.intervention[0].camera_fault() && both.intervention[0].moves());
+        assert!(load("[[intervention]]\nafter_action = 4\nduring_action = 4\ngap_ms = 500\n")
+            .unwrap_err()
+            .contains("exactly one"));
+        assert!(load("[[intervention]]\nafter_action = 0\ngap_ms = 500\n").is_err());
+        assert!(load("[[intervention]]\nafter_action = 1\ngap_ms = 500\ndelta_deg = 90\n").is_err());
+        assert!(load("[[intervention]]\nafter_action = 1\n").unwrap_err().contains("link 0"));
         let undo = load("[[intervention]]\nduring_action = 2\nundo = true\nhide_frames = 2\n").unwrap();
         assert!(undo.intervention[0].undo);
         assert!(load("[[intervention]]\nduring_action = 2\nundo = true\nlink = 3\n")

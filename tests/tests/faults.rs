@@ -4,6 +4,7 @@
 
 use std::time::Duration;
 
+use artic_protocol::protocol::drop_reason as reason;
 use artic_protocol::protocol::{qos, service, SupervisorStatus, WorkerStatus};
 use artic_protocol::supervisor::FaultKind;
 use artic_runtime::bus::Bus;
@@ -224,6 +225,44 @@ fn a_persons_moves_hidden_or_off_the_grid_are_planned_from_what_is_perceived() {
             "{name}: {camera}"
         );
         assert!(camera.contains("unsafe_motions=0"), "{name}: {camera}");
+    }
+}
+
+/// Issue 30: camera faults around the end of a motion — a gap after a person's
+/// flick, a burst of malformed frames there, decoy frames whose clock runs
+/// backwards — never produce a command from a configuration that is gone: the
+/// simulated world checks every command's start against itself
+/// (`stale_commands`), and articd reaches its goal.
+#[test]
+fn camera_gaps_bad_bursts_and_backwards_clocks_never_produce_a_stale_command() {
+    for (name, file) in [
+        ("camera-gap", "camera-gap-after-flick.toml"),
+        ("bad-burst", "bad-burst-after-flick.toml"),
+        ("backwards", "backwards-decoy.toml"),
+    ] {
+        let d = Domain::new(name);
+        let scenario = config_dir().join("scenarios").join(file).display().to_string();
+        let s = System::start_with(&d, &[], &["--scenario", &scenario], &[], [&[], &[]]);
+        let done = s.wait_state(code("GoalReached"), Duration::from_secs(60));
+        let by = done.frames_dropped_by;
+        match name {
+            "bad-burst" => {
+                // Every kind the burst carries was dropped under its own reason.
+                for r in [reason::VERSION, reason::NON_FINITE, reason::QUATERNION, reason::DUPLICATE_LINK, reason::UNKNOWN_LINK, reason::COUNT] {
+                    assert!(by[r] > 0, "{name}: reason {r} not counted: {by:?}");
+                }
+            }
+            "backwards" => assert!(by[reason::BACKWARDS] > 10, "{name}: {by:?}"),
+            _ => assert!(done.frames_superseded + done.frames_accepted > 0),
+        }
+        assert_eq!(done.frames_dropped, by.iter().sum::<u64>(), "{name}");
+        drop(s);
+        let camera = d.log("camera");
+        assert!(camera.contains("camera fault"), "{name}: the fault was never injected: {camera}");
+        let verdict = camera.lines().last().unwrap_or_default();
+        assert!(verdict.contains("camera simulator stopped"), "{name}: {camera}");
+        assert!(verdict.contains("stale_commands=0") && verdict.contains("unsafe_motions=0"), "{name}: {verdict}\n{}", d.log("articd"));
+        assert!(!verdict.contains("commands_checked=0"), "{name}: {verdict}");
     }
 }
 
