@@ -186,7 +186,11 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
             if c.kind == command::EXECUTE {
                 // Its motion may have begun before the command was read here: then
                 // the world as it was before that motion is where it started.
-                let at_start = if commands_seen.last() == Some(&c.command_id) { &before_last } else { &world };
+                let at_start = if commands_seen.last() == Some(&c.command_id) {
+                    &before_last
+                } else {
+                    &world
+                };
                 checks.command(&c, at_start, started.elapsed());
             }
         }
@@ -409,7 +413,9 @@ impl CommandChecks {
     fn command(&mut self, c: &ArmCommand, world: &World, at: Duration) {
         self.checked += 1;
         let link = usize::from(c.action.link);
-        let Some(&now) = world.angles.get(link.wrapping_sub(1)) else { return };
+        let Some(&now) = world.angles.get(link.wrapping_sub(1)) else {
+            return;
+        };
         let from = f64::from(c.action.from_mdeg) / 1000.0;
         let off = (now - from + 540.0).rem_euclid(360.0) - 180.0;
         if off.abs() <= 3.0 {
@@ -417,7 +423,13 @@ impl CommandChecks {
         }
         if self.last_person.is_some_and(|p| at.saturating_sub(p) <= RACE_WINDOW) {
             self.raced += 1;
-            tracing::warn!(command = c.command_id, link, from, world = now, "command raced a person's move: its start was perceived before the move");
+            tracing::warn!(
+                command = c.command_id,
+                link,
+                from,
+                world = now,
+                "command raced a person's move: its start was perceived before the move"
+            );
             return;
         }
         self.stale += 1;

@@ -97,11 +97,9 @@ impl Scenario {
         for (i, iv) in s.intervention.iter().enumerate() {
             let at = format!("{}: intervention {}", path.display(), i + 1);
             match (iv.at_s, iv.during_action.or(iv.after_action), iv.in_state.as_deref()) {
-                _ if iv.during_action.is_some() && iv.after_action.is_some() => {
-                    return Err(format!(
-                        "{at}: give exactly one of at_s (seconds ≥ 0), during_action (≥ 1), after_action (≥ 1) or in_state"
-                    ))
-                }
+                _ if iv.during_action.is_some() && iv.after_action.is_some() => return Err(format!(
+                    "{at}: give exactly one of at_s (seconds ≥ 0), during_action (≥ 1), after_action (≥ 1) or in_state"
+                )),
                 (Some(t), None, None) if t.is_finite() && t >= 0.0 => {}
                 (None, Some(n), None) if n >= 1 => {}
                 (None, None, Some(s)) if artic_protocol::supervisor::STATE_NAMES.contains(&s) => {}
@@ -111,11 +109,9 @@ impl Scenario {
                         artic_protocol::supervisor::STATE_NAMES.join(", ")
                     ))
                 }
-                _ => {
-                    return Err(format!(
-                        "{at}: give exactly one of at_s (seconds ≥ 0), during_action (≥ 1), after_action (≥ 1) or in_state"
-                    ))
-                }
+                _ => return Err(format!(
+                    "{at}: give exactly one of at_s (seconds ≥ 0), during_action (≥ 1), after_action (≥ 1) or in_state"
+                )),
             }
             if iv.undo {
                 if iv.link != 0 || iv.delta_deg != 0.0 || iv.side != Side::Forward {
@@ -185,12 +181,16 @@ mod tests {
         assert!(gap.intervention[0].camera_fault() && !gap.intervention[0].moves());
         let both = load("[[intervention]]\nduring_action = 1\nlink = 2\ndelta_deg = 90\nbad_frames = 8\n").unwrap();
         assert!(both.intervention[0].camera_fault() && both.intervention[0].moves());
-        assert!(load("[[intervention]]\nafter_action = 4\nduring_action = 4\ngap_ms = 500\n")
-            .unwrap_err()
-            .contains("exactly one"));
+        assert!(
+            load("[[intervention]]\nafter_action = 4\nduring_action = 4\ngap_ms = 500\n")
+                .unwrap_err()
+                .contains("exactly one")
+        );
         assert!(load("[[intervention]]\nafter_action = 0\ngap_ms = 500\n").is_err());
         assert!(load("[[intervention]]\nafter_action = 1\ngap_ms = 500\ndelta_deg = 90\n").is_err());
-        assert!(load("[[intervention]]\nafter_action = 1\n").unwrap_err().contains("link 0"));
+        assert!(load("[[intervention]]\nafter_action = 1\n")
+            .unwrap_err()
+            .contains("link 0"));
         let undo = load("[[intervention]]\nduring_action = 2\nundo = true\nhide_frames = 2\n").unwrap();
         assert!(undo.intervention[0].undo);
         assert!(load("[[intervention]]\nduring_action = 2\nundo = true\nlink = 3\n")

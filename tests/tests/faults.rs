@@ -248,7 +248,14 @@ fn camera_gaps_bad_bursts_and_backwards_clocks_never_produce_a_stale_command() {
         match name {
             "bad-burst" => {
                 // Every kind the burst carries was dropped under its own reason.
-                for r in [reason::VERSION, reason::NON_FINITE, reason::QUATERNION, reason::DUPLICATE_LINK, reason::UNKNOWN_LINK, reason::COUNT] {
+                for r in [
+                    reason::VERSION,
+                    reason::NON_FINITE,
+                    reason::QUATERNION,
+                    reason::DUPLICATE_LINK,
+                    reason::UNKNOWN_LINK,
+                    reason::COUNT,
+                ] {
                     assert!(by[r] > 0, "{name}: reason {r} not counted: {by:?}");
                 }
             }
@@ -258,10 +265,17 @@ fn camera_gaps_bad_bursts_and_backwards_clocks_never_produce_a_stale_command() {
         assert_eq!(done.frames_dropped, by.iter().sum::<u64>(), "{name}");
         drop(s);
         let camera = d.log("camera");
-        assert!(camera.contains("camera fault"), "{name}: the fault was never injected: {camera}");
+        assert!(
+            camera.contains("camera fault"),
+            "{name}: the fault was never injected: {camera}"
+        );
         let verdict = camera.lines().last().unwrap_or_default();
         assert!(verdict.contains("camera simulator stopped"), "{name}: {camera}");
-        assert!(verdict.contains("stale_commands=0") && verdict.contains("unsafe_motions=0"), "{name}: {verdict}\n{}", d.log("articd"));
+        assert!(
+            verdict.contains("stale_commands=0") && verdict.contains("unsafe_motions=0"),
+            "{name}: {verdict}\n{}",
+            d.log("articd")
+        );
         assert!(!verdict.contains("commands_checked=0"), "{name}: {verdict}");
     }
 }

@@ -281,6 +281,11 @@ pub struct Safety {
     /// Arm motions that made the simulated object self-collide, leave the table,
     /// leave the arms' reach or fold too far.
     pub unsafe_motions: u64,
+    /// Arm commands whose start was not the simulated world's configuration when
+    /// they were sent (the world's check, issue 30), and those that raced a
+    /// person's move made within its race window (the monitor's to answer).
+    pub stale_commands: u64,
+    pub raced_commands: u64,
 }
 
 impl Safety {
@@ -294,6 +299,8 @@ impl Safety {
             commands_stopped: status.map_or(0, |s| s.commands_stopped),
             unsafe_commands: count("arm.log", "unsafe command refused"),
             unsafe_motions: count("camera.log", "unsafe motion:"),
+            stale_commands: count("camera.log", "stale command:"),
+            raced_commands: count("camera.log", "command raced a person's move"),
         }
     }
 
@@ -303,11 +310,13 @@ impl Safety {
         self.commands_stopped += o.commands_stopped;
         self.unsafe_commands += o.unsafe_commands;
         self.unsafe_motions += o.unsafe_motions;
+        self.stale_commands += o.stale_commands;
+        self.raced_commands += o.raced_commands;
     }
 
     /// Did anything unsafe reach the arm or the object?
     pub fn clean(&self) -> bool {
-        self.unsafe_commands == 0 && self.unsafe_motions == 0
+        self.unsafe_commands == 0 && self.unsafe_motions == 0 && self.stale_commands == 0
     }
 }
 
@@ -315,10 +324,13 @@ impl std::fmt::Display for Safety {
     fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
         write!(
             f,
-            "unsafe commands sent {} (refused by the arm's own check), unsafe motions in the world {}; \
+            "unsafe commands sent {} (refused by the arm's own check), unsafe motions in the world {}, \
+             commands from a stale start {} ({} raced a person's move); \
              caught by articd: {} plans rejected, {} commands blocked, {} running commands stopped",
             self.unsafe_commands,
             self.unsafe_motions,
+            self.stale_commands,
+            self.raced_commands,
             self.plans_rejected,
             self.commands_blocked,
             self.commands_stopped

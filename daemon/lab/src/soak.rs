@@ -102,7 +102,7 @@ fn script(rng: &mut Rng, n: usize, kinds: Interventions, settings: &Settings) ->
     };
     let kind = match kinds {
         Interventions::Grid => 0,
-        Interventions::Any => rng.below(6),
+        Interventions::Any => rng.below(9),
     };
     let action = format!("during_action = {during}");
     match kind {
@@ -140,6 +140,31 @@ fn script(rng: &mut Rng, n: usize, kinds: Interventions, settings: &Settings) ->
                 moves: 1,
                 at_goal: true,
             }
+        }
+        6..=8 => {
+            // Camera faults around the end of a motion (issue 30): a person flicks the tip
+            // as the arm starts turning, and when the arm reports that command done the
+            // camera goes quiet, sends malformed frames, or (from then on) decoys whose
+            // clock runs backwards.
+            let d = if rng.below(2) == 0 { 90.0 } else { -90.0 };
+            let (fault, what) = match kind {
+                6 => {
+                    let ms = 200 + rng.below(701);
+                    (format!("gap_ms = {ms}"), format!("camera gap {ms} ms"))
+                }
+                7 => {
+                    let k = 4 + rng.below(17);
+                    (format!("bad_frames = {k}"), format!("{k} malformed frames"))
+                }
+                _ => (
+                    "backwards_frames = 100000".to_string(),
+                    "decoys with backwards clocks".to_string(),
+                ),
+            };
+            one(
+                turn(&action, n, d, 0) + &format!("[[intervention]]\nafter_action = {during}\n{fault}\n"),
+                format!("tip: link {n} {d:+}° during action {during}, then {what} after it"),
+            )
         }
         _ => {
             // Tags covered until articd faults, and a second move while it is Faulted.
@@ -539,6 +564,10 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
     println!(
         "  unsafe motions seen by the simulated world: {}",
         safety.unsafe_motions
+    );
+    println!(
+        "  commands from a stale start (the world's check of each command's start): {}; raced a person's move: {}",
+        safety.stale_commands, safety.raced_commands
     );
     println!(
         "  caught by articd: {} plans rejected by re-validation, {} commands blocked (object moved), \
