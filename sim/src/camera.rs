@@ -239,33 +239,47 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                     iv.clone()
                 };
                 // A person cannot push one link through another or bend a joint past its
-                // limit, and does not put the object off the table: such a scripted move is
-                // not made.
-                let mut moved = world.clone();
-                moved.rotate(iv.link, iv.side, iv.delta_deg);
-                match moved.violations(&loaded.cell).first() {
-                    Some(v) if world.violations(&loaded.cell).is_empty() => {
-                        tracing::warn!(link = iv.link, delta_deg = iv.delta_deg, rule = %v.rule, "human intervention not made: {}", v.message);
+                // limit, and does not put the object off the table: where the scripted
+                // move would, the person turns the link as far as it goes the other way or
+                // by less ([`person_move`]); a move with no valid variant is not made.
+                let valid_before = world.violations(&loaded.cell).is_empty();
+                let (moved, delta) = match person_move(&world, iv, &loaded.cell) {
+                    Some(m) => m,
+                    None if !valid_before => {
+                        let mut m = world.clone();
+                        m.rotate(iv.link, iv.side, iv.delta_deg);
+                        (m, iv.delta_deg)
                     }
-                    _ => {
-                        world = moved;
-                        if iv.hide_frames > 0 {
-                            let n = world.angles.len();
-                            let k = usize::from(iv.link);
-                            let turned = if iv.side == artic_solver::model::Side::Forward { k - 1..n } else { 0..k };
-                            hidden.extend(turned);
-                            hidden_until = hidden_until.max(sequence + iv.hide_frames);
-                        }
-                        // The exact configuration and base point, for the soak's reachability check.
-                        let now_mdeg: Vec<u32> = world
-                            .angles
-                            .iter()
-                            .map(|&a| artic_solver::model::Deg::nearest(a).milli())
-                            .collect();
-                        checks.person_moved(started.elapsed());
-                        tracing::info!(link = iv.link, side = ?iv.side, delta_deg = iv.delta_deg, undo = iv.undo, hide_frames = iv.hide_frames, now = ?world.degrees(), now_mdeg = ?now_mdeg, base = ?world.base, "human intervention");
+                    None => {
+                        let mut m = world.clone();
+                        m.rotate(iv.link, iv.side, iv.delta_deg);
+                        let why = m.violations(&loaded.cell).first().map(|v| (v.rule.to_string(), v.message.clone()));
+                        let (rule, message) = why.unwrap_or_default();
+                        tracing::warn!(link = iv.link, delta_deg = iv.delta_deg, rule = %rule, "human intervention not made: {message}");
+                        return false;
                     }
+                };
+                let scripted_delta_deg = iv.delta_deg;
+                let iv = &Intervention {
+                    delta_deg: delta,
+                    ..iv.clone()
+                };
+                world = moved;
+                if iv.hide_frames > 0 {
+                    let n = world.angles.len();
+                    let k = usize::from(iv.link);
+                    let turned = if iv.side == artic_solver::model::Side::Forward { k - 1..n } else { 0..k };
+                    hidden.extend(turned);
+                    hidden_until = hidden_until.max(sequence + iv.hide_frames);
                 }
+                // The exact configuration and base point, for the soak's reachability check.
+                let now_mdeg: Vec<u32> = world
+                    .angles
+                    .iter()
+                    .map(|&a| artic_solver::model::Deg::nearest(a).milli())
+                    .collect();
+                checks.person_moved(started.elapsed());
+                tracing::info!(link = iv.link, side = ?iv.side, delta_deg = iv.delta_deg, scripted_delta_deg, undo = iv.undo, hide_frames = iv.hide_frames, now = ?world.degrees(), now_mdeg = ?now_mdeg, base = ?world.base, "human intervention");
             }
             !due
         });
@@ -387,6 +401,21 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
     }
     tracing::info!(frames = sequence, motions = %counters, final_config = ?world.degrees(), unsafe_motions = unsafe_commands.len(), stale_commands = checks.stale, raced_commands = checks.raced, commands_checked = checks.checked, "camera simulator stopped");
     Ok(())
+}
+
+/// The move a person makes for a scripted one: the scripted turn if it leaves
+/// the object valid, else the first valid of the opposite turn, half of it
+/// either way, a quarter either way (a person turns a link as far as it goes,
+/// not through another one). `None` when none is valid.
+fn person_move(world: &World, iv: &Intervention, cell: &artic_solver::geometry::Cell) -> Option<(World, f64)> {
+    let d = iv.delta_deg;
+    [d, -d, d / 2.0, -d / 2.0, d / 4.0, -d / 4.0]
+        .into_iter()
+        .find_map(|delta| {
+            let mut m = world.clone();
+            m.rotate(iv.link, iv.side, delta);
+            m.violations(cell).is_empty().then_some((m, delta))
+        })
 }
 
 /// A person's move this recent (or more recent) may not have reached articd's

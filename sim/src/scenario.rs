@@ -97,9 +97,11 @@ impl Scenario {
         for (i, iv) in s.intervention.iter().enumerate() {
             let at = format!("{}: intervention {}", path.display(), i + 1);
             match (iv.at_s, iv.during_action.or(iv.after_action), iv.in_state.as_deref()) {
-                _ if iv.during_action.is_some() && iv.after_action.is_some() => return Err(format!(
+                _ if iv.during_action.is_some() && iv.after_action.is_some() => {
+                    return Err(format!(
                     "{at}: give exactly one of at_s (seconds ≥ 0), during_action (≥ 1), after_action (≥ 1) or in_state"
-                )),
+                ))
+                }
                 (Some(t), None, None) if t.is_finite() && t >= 0.0 => {}
                 (None, Some(n), None) if n >= 1 => {}
                 (None, None, Some(s)) if artic_protocol::supervisor::STATE_NAMES.contains(&s) => {}
@@ -109,9 +111,11 @@ impl Scenario {
                         artic_protocol::supervisor::STATE_NAMES.join(", ")
                     ))
                 }
-                _ => return Err(format!(
+                _ => {
+                    return Err(format!(
                     "{at}: give exactly one of at_s (seconds ≥ 0), during_action (≥ 1), after_action (≥ 1) or in_state"
-                )),
+                ))
+                }
             }
             if iv.undo {
                 if iv.link != 0 || iv.delta_deg != 0.0 || iv.side != Side::Forward {

@@ -79,9 +79,11 @@ fn long_hide(settings: &Settings) -> u64 {
     (ms / 1000.0 * settings.camera.rate_hz).ceil() as u64
 }
 
-/// The person's moves for one episode of an `n`-link object (see [`SoakArgs::interventions`]).
-fn script(rng: &mut Rng, n: usize, kinds: Interventions, settings: &Settings) -> Script {
-    let during = 1 + rng.below(2);
+/// The person's moves for one episode of an `n`-link object (see [`SoakArgs::interventions`])
+/// whose drawn plan makes `motions` arm motions: a move due during an action is
+/// drawn among the plan's first two motions, so that it is due at all.
+fn script(rng: &mut Rng, n: usize, motions: usize, kinds: Interventions, settings: &Settings) -> Script {
+    let during = (1 + rng.below(2)).min(motions.max(1));
     // ±(5°..175°) to a tenth of a degree: off the grid for any granularity ≥ 1° almost surely.
     let any_angle = |rng: &mut Rng| {
         let a = 5.0 + (rng.below(1701) as f64) / 10.0;
@@ -102,7 +104,11 @@ fn script(rng: &mut Rng, n: usize, kinds: Interventions, settings: &Settings) ->
     };
     let kind = match kinds {
         Interventions::Grid => 0,
-        Interventions::Any => rng.below(9),
+        // Undoing action 1 during action 2 needs a second motion.
+        Interventions::Any => match rng.below(9) {
+            3 if motions < 2 => 0,
+            k => k,
+        },
     };
     let action = format!("during_action = {during}");
     match kind {
@@ -381,7 +387,13 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
         let intervene = rng.below(2) == 1;
         let scenario = dir.join("scenario.toml");
         let person = if intervene {
-            script(&mut rng, n, args.interventions, &base.settings)
+            script(
+                &mut rng,
+                n,
+                plan::merge(&first_plan.actions).len(),
+                args.interventions,
+                &base.settings,
+            )
         } else {
             Script {
                 toml: String::new(),
