@@ -562,7 +562,10 @@ impl Core<'_> {
         if now >= self.next_presence {
             self.next_presence = now + Duration::from_millis(250);
             ports.bus.cleanup_dead_nodes();
-            let present = ports.arm.receivers() > 0;
+            // The arm process receives the commands and publishes the feedback: a
+            // process that only watches the commands (the simulated world, a logger)
+            // must not stand in for a lost arm.
+            let present = ports.arm.receivers() > 0 && ports.fb.senders() > 0;
             if self.arm_present != Some(present) {
                 self.arm_present = Some(present);
                 tracing::info!(present, "arm process presence");

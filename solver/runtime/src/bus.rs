@@ -389,14 +389,15 @@ impl Bus {
         name: &str,
         q: PubSubQos,
     ) -> Result<Receiver<T>, BusError> {
-        let subscriber = self
-            .topic::<T>(name, q)?
+        let service = self.topic::<T>(name, q)?;
+        let subscriber = service
             .subscriber_builder()
             .buffer_size(q.buffer)
             .create()
             .map_err(err(format!("subscriber on {name}")))?;
         Ok(Receiver {
             subscriber,
+            service,
             listener: self.listener(name)?,
             name: name.to_owned(),
         })
@@ -536,11 +537,18 @@ impl<T: Debug + ZeroCopySend + Default + 'static> Sender<T> {
 /// Receives on one topic.
 pub struct Receiver<T: Debug + ZeroCopySend + 'static> {
     subscriber: Subscriber<ipc::Service, T, ()>,
+    service: iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>,
     listener: Listener<ipc::Service>,
     name: String,
 }
 
 impl<T: Debug + ZeroCopySend + 'static> Receiver<T> {
+    /// Senders connected to the topic now (a killed process counts until its
+    /// node is cleaned up: see [`Bus::cleanup_dead_nodes`]).
+    pub fn senders(&self) -> usize {
+        self.service.dynamic_config().number_of_publishers()
+    }
+
     /// The next sample, if any (zero-copy: it points into shared memory).
     pub fn receive(&self) -> Result<Option<Sample<ipc::Service, T, ()>>, BusError> {
         self.subscriber
