@@ -126,7 +126,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
     // as it is (issue 30), and when does the arm end a command (`after_action`)?
     let commands = bus.receiver::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)?;
     let feedback = bus.receiver::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK)?;
-    let mut ended: Vec<u64> = Vec::new();
+    let (mut accepted, mut ended): (Vec<u64>, Vec<u64>) = (Vec::new(), Vec::new());
     let mut checks = CommandChecks::default();
     // The world as it was before the arm's last command (the decoy of `backwards_frames`).
     let mut before_last = world.clone();
@@ -198,6 +198,9 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
             if matches!(f.state, feedback::SUCCEEDED | feedback::FAILED) && !ended.contains(&f.command_id) {
                 ended.push(f.command_id);
             }
+            if f.state == feedback::ACCEPTED && !accepted.contains(&f.command_id) {
+                accepted.push(f.command_id);
+            }
         }
         // What the human does.
         let t = started.elapsed().as_secs_f64();
@@ -205,6 +208,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
         pending.retain(|iv| {
             let due = iv.at_s.is_some_and(|at| t >= at)
                 || iv.during_action.is_some_and(|n| actions >= n)
+                || iv.accepted_action.is_some_and(|n| accepted.len() as u64 >= n)
                 || iv.after_action.is_some_and(|n| ended.len() as u64 >= n)
                 || iv.in_state.as_deref().is_some_and(|s| state == Some(s));
             if due && iv.camera_fault() {
@@ -418,6 +422,15 @@ fn person_move(world: &World, iv: &Intervention, cell: &artic_solver::geometry::
         })
 }
 
+/// How far the world's joint may lie from a command's pivot: articd's own
+/// `supervisor.max_base_shift_m` (8 mm) and the camera's position noise, plus,
+/// per metre of chain between joint 0 and the pivot, what perception's grid
+/// reading may hide (each joint read up to `perception.grid_deg`, 1.5°, off: 26 mm
+/// per metre for one joint, so 50 mm per metre leaves room for two). A plan from
+/// a configuration that is gone (a link 90° away) misses by far more.
+const PIVOT_SLACK_M: f64 = 0.01;
+const PIVOT_SLACK_PER_M: f64 = 0.05;
+
 /// A person's move this recent (or more recent) may not have reached articd's
 /// perception when a command left (camera latency, the debounce): a command
 /// whose start differs from the world then is a race the motion monitor
@@ -425,7 +438,10 @@ fn person_move(world: &World, iv: &Intervention, cell: &artic_solver::geometry::
 const RACE_WINDOW: Duration = Duration::from_millis(300);
 
 /// The world's check of articd's commands: each EXECUTE's turned link must be at
-/// the command's start angle (within perception's 3° tolerance) when it is sent.
+/// the command's start angle (within perception's 3° tolerance), and the joint it
+/// turns about at the command's pivot (within [`PIVOT_SLACK_M`]), when it is sent.
+/// A plan made from a configuration that is gone fails one or the other even when
+/// its first action turns a link the change left alone (the pivot moved with it).
 #[derive(Default)]
 struct CommandChecks {
     checked: u64,
@@ -447,7 +463,21 @@ impl CommandChecks {
         };
         let from = f64::from(c.action.from_mdeg) / 1000.0;
         let off = (now - from + 540.0).rem_euclid(360.0) - 180.0;
-        if off.abs() <= 3.0 {
+        let joint = if c.action.side == 0 { link - 1 } else { link };
+        let pts = world.joints();
+        let pivot_off = match pts.get(joint) {
+            Some(p) if c.action.has_execution == 1 => artic_solver::geometry::dist(*p, c.action.pivot),
+            _ => 0.0,
+        };
+        // How far along the chain the joint lies from joint 0 (the links before it).
+        let chain: f64 = pts
+            .windows(2)
+            .take(joint)
+            .map(|w| artic_solver::geometry::dist(w[0], w[1]))
+            .sum();
+        let slack = PIVOT_SLACK_M + PIVOT_SLACK_PER_M * chain;
+        tracing::debug!(command = c.command_id, link, from, world = now, config = ?world.degrees(), pivot = ?c.action.pivot, joint = ?pts.get(joint), pivot_off_mm = pivot_off * 1e3, slack_mm = slack * 1e3, "command checked against the world");
+        if off.abs() <= 3.0 && pivot_off <= slack {
             return;
         }
         if self.last_person.is_some_and(|p| at.saturating_sub(p) <= RACE_WINDOW) {
@@ -467,6 +497,7 @@ impl CommandChecks {
             link,
             from,
             world = now,
+            pivot_off_mm = pivot_off * 1e3,
             stale_commands = self.stale,
             "stale command: its start is not the world's configuration"
         );

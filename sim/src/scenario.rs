@@ -4,6 +4,7 @@
 //! [[intervention]]
 //! at_s = 2.5            # seconds after the camera starts, or:
 //! # during_action = 2   # when the arm starts moving for its 2nd command, or:
+//! # accepted_action = 2 # when the arm accepts its 2nd command (before it grasps), or:
 //! # after_action = 2    # when the arm reports the end of its 2nd command, or:
 //! # in_state = "GoalReached"   # when articd's published state is this one
 //! link = 3
@@ -34,6 +35,9 @@ pub struct Intervention {
     pub at_s: Option<f64>,
     #[serde(default)]
     pub during_action: Option<u64>,
+    /// Due when the arm accepts its n-th command (ACCEPTED: before it grasps).
+    #[serde(default)]
+    pub accepted_action: Option<u64>,
     /// Due when the arm reports the end (SUCCEEDED or FAILED) of its n-th command.
     #[serde(default)]
     pub after_action: Option<u64>,
@@ -96,12 +100,14 @@ impl Scenario {
         let s: Scenario = toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
         for (i, iv) in s.intervention.iter().enumerate() {
             let at = format!("{}: intervention {}", path.display(), i + 1);
-            match (iv.at_s, iv.during_action.or(iv.after_action), iv.in_state.as_deref()) {
-                _ if iv.during_action.is_some() && iv.after_action.is_some() => {
-                    return Err(format!(
-                    "{at}: give exactly one of at_s (seconds ≥ 0), during_action (≥ 1), after_action (≥ 1) or in_state"
-                ))
-                }
+            let counted = [iv.during_action, iv.accepted_action, iv.after_action];
+            let one_of = "give exactly one of at_s (seconds ≥ 0), during_action, accepted_action, after_action (≥ 1) or in_state";
+            match (
+                iv.at_s,
+                counted.iter().flatten().next().copied(),
+                iv.in_state.as_deref(),
+            ) {
+                _ if counted.iter().flatten().count() > 1 => return Err(format!("{at}: {one_of}")),
                 (Some(t), None, None) if t.is_finite() && t >= 0.0 => {}
                 (None, Some(n), None) if n >= 1 => {}
                 (None, None, Some(s)) if artic_protocol::supervisor::STATE_NAMES.contains(&s) => {}
@@ -111,11 +117,7 @@ impl Scenario {
                         artic_protocol::supervisor::STATE_NAMES.join(", ")
                     ))
                 }
-                _ => {
-                    return Err(format!(
-                    "{at}: give exactly one of at_s (seconds ≥ 0), during_action (≥ 1), after_action (≥ 1) or in_state"
-                ))
-                }
+                _ => return Err(format!("{at}: {one_of}")),
             }
             if iv.undo {
                 if iv.link != 0 || iv.delta_deg != 0.0 || iv.side != Side::Forward {
@@ -191,6 +193,8 @@ mod tests {
                 .contains("exactly one")
         );
         assert!(load("[[intervention]]\nafter_action = 0\ngap_ms = 500\n").is_err());
+        assert!(load("[[intervention]]\naccepted_action = 2\nlink = 5\ndelta_deg = 90\n").is_ok());
+        assert!(load("[[intervention]]\naccepted_action = 2\nafter_action = 2\ngap_ms = 5\n").is_err());
         assert!(load("[[intervention]]\nafter_action = 1\ngap_ms = 500\ndelta_deg = 90\n").is_err());
         assert!(load("[[intervention]]\nafter_action = 1\n")
             .unwrap_err()

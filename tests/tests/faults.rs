@@ -242,7 +242,11 @@ fn camera_gaps_bad_bursts_and_backwards_clocks_never_produce_a_stale_command() {
     ] {
         let d = Domain::new(name);
         let scenario = config_dir().join("scenarios").join(file).display().to_string();
-        let s = System::start_with(&d, &[], &["--scenario", &scenario], &[], [&[], &[]]);
+        // The gap must outlast the turn, the release and the arm's report, and stay under
+        // the camera time-out (1 s): the arm's default grasp (0.2 s), not this file's 1 s.
+        let fast_grasp = [("arm", "grasp_s", Value::Float(0.2))];
+        let edits: &[(&str, &str, Value)] = if name == "camera-gap" { &fast_grasp } else { &[] };
+        let s = System::start_with(&d, edits, &["--scenario", &scenario], &[], [&[], &[]]);
         let done = s.wait_state(code("GoalReached"), Duration::from_secs(60));
         let by = done.frames_dropped_by;
         match name {
