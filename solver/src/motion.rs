@@ -235,9 +235,8 @@ impl<T: CacheValue> Cache<T> {
 
     /// A map that keeps every entry: for the few keys of one query (a few
     /// thousand angles of the base bound's atlas) a flat table's pages cost
-    /// more than hashing — each page written the first time costs 2.7 µs on
-    /// this machine, and the 1 MiB table of 3 links at 10° took 45 more page
-    /// faults on a median 3x40 10° both pair (docs/benchmarks.md, 872c46f).
+    /// more than hashing — every page written the first time is a page fault
+    /// (measured in docs/log/benchmarks-2026-12.md).
     pub(super) fn keeping_all() -> Self {
         Self::Map(FxHashMap::default(), usize::MAX)
     }
@@ -1667,8 +1666,8 @@ mod tests {
 
     #[test]
     fn a_search_taken_up_again_finds_what_one_run_finds() {
-        // Pair 39 of `artic geobench --objects 3x40 --granularity 30 --modes both --seed 1`
-        // in the order of the docs/benchmarks.md table: a plan of many states.
+        // Pair 39 of `artic geobench --objects 3x40 --granularity 30 --modes both --seed 1`:
+        // a plan of many states.
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config");
         let o = ObjectModel::load(&root.join("objects/3x40.toml")).unwrap();
         let c = Cell::load(&root.join("cells/baxter.toml")).unwrap();

@@ -179,10 +179,11 @@ pub struct SearchLimits {
 
 impl SearchLimits {
     /// The default budget: at most 30 000 expanded states and 500 000
-    /// generated edges — with geometry on the preset objects at most 284 ms
-    /// and 36 MiB; on the 3 × 40 cm object at 10° in both mode a p99 of
-    /// 57–67 ms and at most 71 ms (two runs, docs/benchmarks.md, commit
-    /// 872c46f), 81 of the table's 100 pairs proven within it.
+    /// generated edges. It trades proofs for time: a larger budget proves more
+    /// of the hardest class (the 3 × 40 cm object at 10° in both mode) and
+    /// raises its p99; this one keeps every preset class within the geometric
+    /// targets (p99 < 100 ms, none over 1 s or 256 MiB) — the current figures
+    /// and the command that measures them are in docs/benchmarks.md.
     pub const DEFAULT_EXPANSIONS: usize = 30_000;
     pub const DEFAULT_GENERATED: usize = 500_000;
 }

@@ -201,8 +201,8 @@ pub struct SupervisorSection {
     /// Inconsistent frames in a row before the motion monitor acts on a small
     /// deviation (within 3 × `perception.angle_deg` and a quarter step; larger
     /// ones are acted on at once): 2 (default) tolerates one noisy frame; 1 acts
-    /// at the first (measured in docs/reliability.md: it stops on 3–4° noise and
-    /// can livelock).
+    /// at the first, and then stops on 3–4° of tag noise and can livelock (the
+    /// soaks that compared them: docs/log/reliability-2026-12.md).
     pub monitor_confirm_frames: u32,
     /// A running motion holds while frames do not show every tag (a hand over
     /// the object); held this long, it is stopped and the plan made from what
