@@ -387,3 +387,110 @@ fs.release()
     assert_eq!(ros.as_object().unwrap().len(), 5, "{ros}");
     assert_eq!(ros, ocv);
 }
+
+/// Issue 34 §3–6: an image whose size is not the calibration's is refused (a
+/// folder at start, exit 2, before the node says it publishes; a stream's image
+/// dropped and counted as `image_size`), an unknown key in either intrinsics
+/// format exits 2, and `--log-format json` writes JSON lines only, OpenCV's own
+/// warnings included.
+#[test]
+#[ignore = "needs the camera node's Python packages and Mesa EGL (.ci/run installs them)"]
+fn images_of_another_size_and_unknown_calibration_keys_are_refused_and_json_logs_are_json() {
+    let d = Domain::new("camera-refuse");
+    let make = r#"
+import sys, numpy as np, cv2
+w, h = int(sys.argv[2]), int(sys.argv[3])
+cv2.imwrite(sys.argv[1], np.zeros((h, w, 3), np.uint8))
+"#;
+    let (big, ok) = (d.dir.join("big"), d.dir.join("ok"));
+    for (dir, w, h) in [(&big, "1280", "960"), (&ok, "640", "480")] {
+        std::fs::create_dir_all(dir).unwrap();
+        let o = run(py(&d, "make").args(["-c", make, dir.join("0.png").to_str().unwrap(), w, h]));
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    // A corrupt image beside the good one: OpenCV may warn in its own format.
+    std::fs::write(ok.join("1.png"), b"not a PNG").unwrap();
+    let intr = cfg("camera/sim-head-640x480.yaml");
+    let folder = |dir: &Path| format!("images:{}", dir.display());
+    let out = run(camera(&d, "big").args(["run", "--source", &folder(&big), "--intrinsics", &intr, "--frames", "1"]));
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(
+        text(&out).contains("images of 1280×960") && text(&out).contains("calibrated for 640×480"),
+        "{}",
+        text(&out)
+    );
+    assert!(!text(&out).contains("camera node publishing"), "{}", text(&out));
+    // The calibration's size: published.
+    let out = run(camera(&d, "ok").args([
+        "run",
+        "--source",
+        &folder(&ok),
+        "--intrinsics",
+        &intr,
+        "--frames",
+        "2",
+        "--log-format",
+        "json",
+    ]));
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.lines().count() >= 2, "{stderr}");
+    for line in stderr.lines() {
+        assert!(
+            serde_json::from_str::<serde_json::Value>(line).is_ok(),
+            "not a JSON line: {line}"
+        );
+    }
+    // A stream's image of another size: dropped and counted, never read.
+    let stream = r#"
+import sys, numpy as np
+from artic_camera import calib, detect, node, sources
+intr = calib.load_intrinsics(sys.argv[1])
+tags = calib.load_tag_map(sys.argv[2])
+ext = calib.load_table_from_camera(sys.argv[3])
+caps = [sources.Capture(np.zeros((h, w, 3), np.uint8), 1, f"frame {i}") for i, (w, h) in enumerate([(640, 480), (320, 240), (640, 480)])]
+sent = []
+stats = node.run(caps, detect.Detector(intr, tags.family), tags, ext, lambda *a: sent.append(a), 2.0, size=(intr.width, intr.height))
+print(stats.drops["image_size"], len(sent))
+"#;
+    let o = run(py(&d, "stream").args([
+        "-c",
+        stream,
+        &intr,
+        &cfg("objects/5-link.tags.toml"),
+        &cfg("camera/sim-head-table.yaml"),
+    ]));
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), "1 2", "{}", text(&o));
+    // Unknown keys: ROS camera_info and OpenCV's format.
+    let info = std::fs::read_to_string(&intr).unwrap();
+    let extra = d.dir.join("extra.yaml");
+    std::fs::write(&extra, format!("{info}\nlens: wide\n")).unwrap();
+    let out = run(camera(&d, "extra").args(["run", "--source", &folder(&ok), "--intrinsics", extra.to_str().unwrap()]));
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(text(&out).contains("unknown key(s) lens"), "{}", text(&out));
+    let opencv = d.dir.join("opencv.yaml");
+    let write = r#"
+import sys, cv2
+from artic_camera import calib
+i = calib.load_intrinsics(sys.argv[1])
+fs = cv2.FileStorage(sys.argv[2], cv2.FILE_STORAGE_WRITE)
+fs.write("image_width", i.width)
+fs.write("image_height", i.height)
+fs.write("camera_matrix", i.matrix)
+fs.write("distortion_coefficients", i.distortion.reshape(1, -1))
+fs.write("lens_model", "wide")
+fs.release()
+"#;
+    let o = run(py(&d, "write").args(["-c", write, &intr, opencv.to_str().unwrap()]));
+    assert!(o.status.success(), "{}", text(&o));
+    let out = run(camera(&d, "opencv").args([
+        "run",
+        "--source",
+        &folder(&ok),
+        "--intrinsics",
+        opencv.to_str().unwrap(),
+    ]));
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out));
+    assert!(text(&out).contains("unknown key(s) lens_model"), "{}", text(&out));
+}

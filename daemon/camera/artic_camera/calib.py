@@ -78,6 +78,25 @@ def _check_intrinsics(k, dist, width, height, path):
         raise CalibrationError(f"{path}: distortion must be 4, 5, 8, 12 or 14 finite OpenCV coefficients, got {dist.tolist()}")
 
 
+# The keys a ROS camera_info YAML has (camera_calibration writes them all).
+ROS_KEYS = {"image_width", "image_height", "camera_name", "camera_matrix", "distortion_model",
+            "distortion_coefficients", "rectification_matrix", "projection_matrix"}
+# The keys of an OpenCV calibration file: the matrices under either spelling, and what
+# OpenCV's calibration sample writes beside them (read, not used).
+OPENCV_KEYS = {"camera_matrix", "cameraMatrix", "distortion_coefficients", "dist_coeffs", "distCoeffs",
+               "image_width", "image_height", "calibration_time", "calibration_Time", "nr_of_frames", "nframes",
+               "board_width", "board_height", "board_Width", "board_Height", "square_size", "square_Size",
+               "fix_aspect_ratio", "aspectRatio", "flags", "flagValue", "avg_reprojection_error",
+               "per_view_reprojection_errors", "extrinsic_parameters", "image_points", "grid_points"}
+
+
+def _unknown(keys, allowed, path):
+    unknown = set(keys) - allowed
+    if unknown:
+        raise CalibrationError(f"{path}: unknown key(s) {', '.join(sorted(unknown))} "
+                               f"(accepted: {', '.join(sorted(allowed))})")
+
+
 def load_intrinsics(path):
     """Camera intrinsics from a ROS camera_info YAML or an OpenCV calibration YAML."""
     path = Path(path)
@@ -85,6 +104,8 @@ def load_intrinsics(path):
     if text.lstrip().startswith("%YAML"):
         return _load_opencv(path)
     d = _read(path, yaml.safe_load, "YAML")
+    if isinstance(d, dict):
+        _unknown(d, ROS_KEYS, path)
     width = _need(d, "image_width", path, int)
     height = _need(d, "image_height", path, int)
     k = _matrix(d, "camera_matrix", path, 3, 3)
@@ -103,6 +124,7 @@ def _load_opencv(path):
     fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
     if not fs.isOpened():
         raise CalibrationError(f"{path}: OpenCV cannot read it as a calibration file")
+    _unknown(fs.root().keys(), OPENCV_KEYS, path)
 
     def first(*names):
         for n in names:

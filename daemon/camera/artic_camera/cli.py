@@ -15,6 +15,7 @@ before any frame.
 import argparse
 import json
 import logging
+import os
 import signal
 import sys
 import time
@@ -39,6 +40,10 @@ class _JsonFormatter(logging.Formatter):
 def _logging(fmt):
     h = logging.StreamHandler(sys.stderr)
     if fmt == "json":
+        # OpenCV writes its own `[ WARN:0@…]` lines to stderr: JSON logs are JSON lines
+        # only, so its logging is silenced (its errors still raise, and are logged here).
+        # Read when cv2 is first imported, which is after this.
+        os.environ["OPENCV_LOG_LEVEL"] = "SILENT"
         h.setFormatter(_JsonFormatter())
     else:
         h.setFormatter(logging.Formatter("%(asctime)s.%(msecs)03dZ %(levelname)5s %(name)s: %(message)s", "%Y-%m-%dT%H:%M:%S"))
@@ -184,6 +189,19 @@ def cmd_run(args, stop):
             log.error("no %d subscriber(s) on %s within 20 s", args.wait_subscribers, "artic/v1/tag_poses")
             return 1
         time.sleep(0.01)  # polling a count iceoryx2 offers no event for
+    # A file or folder has one size: checked on its first image, before anything is
+    # published (exit 2); a live stream's images are checked one by one (dropped, counted).
+    # The source is opened (its first capture read) before the node says it publishes.
+    size = (intr.width, intr.height)
+    if kind != "synthetic":
+        first = next(iter(captures), None)
+        if first is None:
+            raise sources.SourceError(f"{args.source}: no image")
+        if kind in ("video", "images") and first.image is not None and node.image_size(first.image) != size:
+            w, h = node.image_size(first.image)
+            raise sources.SourceError(f"{args.source}: images of {w}×{h}, but {intr.source} is calibrated for "
+                                      f"{size[0]}×{size[1]}: give the calibration of this camera and resolution")
+        captures = _chain(first, captures)
     record = open(args.record, "w") if args.record else None
 
     def on_frame(cap, result):
@@ -200,12 +218,17 @@ def cmd_run(args, stop):
     log.info("camera node publishing: source %s, %s, intrinsics %s, tags %s (%d links), camera → table %s",
              args.source, f"{intr.width}×{intr.height}", intr.source, tags.source, tags.links, args.extrinsics)
     stats = node.run(captures, _detector(args, intr, tags), tags, ext, publish, args.max_reprojection_px,
-                     args.stats_every, args.frames, stop, on_frame, args.position)
+                     args.stats_every, args.frames, stop, on_frame, args.position, size)
     if record is not None:
         record.close()
     if scene is not None:
         scene.close()
     return 0 if stats.published or not stop() else 130
+
+
+def _chain(first, rest):
+    yield first
+    yield from rest
 
 
 def _yaw(t):

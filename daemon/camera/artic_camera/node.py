@@ -71,10 +71,17 @@ def fill_frame(frame, sequence, capture_time_ns, source_id, links, n_links):
             tag.orientation[i] = float(q[i])
 
 
+def image_size(image):
+    """(width, height) of an image array."""
+    return int(image.shape[1]), int(image.shape[0])
+
+
 def run(captures, detector, tag_map, t_table_camera, publish, max_reprojection_px, stats_every_s=5.0,
-        frames=None, stop=lambda: False, on_frame=None, position="plane"):
+        frames=None, stop=lambda: False, on_frame=None, position="plane", size=None):
     """Publishes one frame per readable capture until the source ends, `frames` were
-    published, or `stop()`. `publish(sequence, capture_time_ns, links)` sends one frame."""
+    published, or `stop()`. `publish(sequence, capture_time_ns, links)` sends one frame.
+    An image whose size is not `size` (width, height: the calibration's) is dropped
+    and counted (`image_size`), never read with the wrong intrinsics."""
     stats = Stats()
     sequence = 0
     last_stats = time.monotonic()
@@ -86,6 +93,14 @@ def run(captures, detector, tag_map, t_table_camera, publish, max_reprojection_p
         if cap.image is None:
             stats.drops["unreadable_image"] += 1
             log.warning("dropped an image: %s", cap.error)
+            continue
+        if size is not None and image_size(cap.image) != tuple(size):
+            stats.drops["image_size"] += 1
+            got = image_size(cap.image)
+            if ("size", got) not in warned:
+                warned.add(("size", got))
+                log.warning("%s: image of %d×%d, calibrated for %d×%d: dropped (counted as image_size)",
+                            cap.label, got[0], got[1], size[0], size[1])
             continue
         t0 = time.perf_counter()
         result = link_poses(detector, cap.image, tag_map, t_table_camera, max_reprojection_px, position)
