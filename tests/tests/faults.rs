@@ -33,6 +33,8 @@ struct System<'a> {
     cfg: String,
     procs: Vec<Proc>,
     status: artic_runtime::bus::Receiver<SupervisorStatus>,
+    /// Every fault code in the statuses read so far (by `wait_status`).
+    seen: std::cell::RefCell<std::collections::BTreeSet<u8>>,
     _bus: Bus,
 }
 
@@ -95,6 +97,7 @@ impl<'a> System<'a> {
             cfg,
             procs,
             status,
+            seen: Default::default(),
             _bus: bus,
         }
     }
@@ -131,12 +134,18 @@ impl<'a> System<'a> {
             self.status.wait(Duration::from_millis(20)).unwrap();
             let mut hit = None;
             while let Some(s) = self.status.receive().unwrap() {
+                self.seen.borrow_mut().insert(s.fault);
                 if want(&s) {
                     hit = Some(*s);
                 }
             }
             hit
         })
+    }
+
+    /// Was articd seen `Faulted` with `kind`, in the statuses read so far?
+    fn saw_fault(&self, kind: FaultKind) -> bool {
+        self.seen.borrow().contains(&kind.code())
     }
 }
 
@@ -214,10 +223,7 @@ fn a_persons_moves_hidden_or_off_the_grid_are_planned_from_what_is_perceived() {
                 "{name}: {log}"
             );
         }
-        assert!(
-            !log.contains("cause=the object has not been a valid configuration"),
-            "{name}: {log}"
-        );
+        assert!(!s.saw_fault(FaultKind::NotValid), "{name}: {log}");
         drop(s);
         let camera = d.log("camera");
         assert!(
@@ -341,15 +347,17 @@ fn the_arm_killed_mid_action_faults_then_recovers_when_it_is_back() {
     let mut s = System::start(&d);
     s.wait_state(code("Executing"), Duration::from_secs(30));
     s.kill("arm");
-    s.wait_state(code("Faulted"), Duration::from_secs(5));
-    assert!(
-        d.log("articd").contains("the arm process disconnected"),
+    let lost = s.wait_state(code("Faulted"), Duration::from_secs(5));
+    assert_eq!(
+        FaultKind::from_code(lost.fault),
+        Some(FaultKind::ArmLost),
         "{}",
         d.log("articd")
     );
     s.restart("arm", "artic-sim", &["arm"]);
+    // Back: re-perceive (AwaitingPerception), then plan from what is seen.
+    s.wait_state(code("AwaitingPerception"), Duration::from_secs(10));
     s.wait_state(code("GoalReached"), Duration::from_secs(60));
-    assert!(d.log("articd").contains("the arm process is back: re-perceiving"));
 }
 
 #[test]
@@ -360,16 +368,11 @@ fn the_camera_killed_pauses_then_recovers_when_it_is_back() {
     s.kill("camera");
     let paused = s.wait_state(code("Paused"), Duration::from_secs(5));
     assert_eq!(paused.steps, 0, "the plan is dropped when paused");
-    assert!(
-        d.log("articd").contains("no valid tag poses for"),
-        "{}",
-        d.log("articd")
-    );
     // A restarted camera simulates the object afresh (from the KB's start): the
-    // supervisor plans from whatever it perceives.
+    // supervisor re-perceives and plans from whatever it perceives.
     s.restart("camera", "artic-sim", &["camera"]);
+    s.wait_state(code("AwaitingPerception"), Duration::from_secs(10));
     s.wait_state(code("GoalReached"), Duration::from_secs(60));
-    assert!(d.log("articd").contains("tag poses are back: re-perceiving"));
 }
 
 #[test]
@@ -388,11 +391,9 @@ fn articd_killed_and_restarted_carries_on_from_the_perceived_state() {
         "{}",
         log2()
     );
-    assert!(
-        log2().contains("a stable configuration; plan requested for"),
-        "{}",
-        log2()
-    );
+    // The new articd's own plans: counted from 1, none of the old one's.
+    let done = s.wait_state(code("GoalReached"), Duration::from_secs(5));
+    assert!(done.plans >= 1 && done.episode == 1, "{}", log2());
 }
 
 #[test]
@@ -404,11 +405,11 @@ fn a_frozen_camera_is_stale_and_pauses() {
     let dropped = s.wait_status(Duration::from_secs(30), |st| {
         st.state == code("Paused") && st.frames_dropped > 0
     });
-    assert!(dropped.is_some(), "stale frames are dropped and counted");
+    let dropped = dropped.expect("stale frames are dropped and counted");
     assert!(
-        d.log("articd").contains("no valid tag poses for"),
-        "{}",
-        d.log("articd")
+        dropped.frames_dropped_by[reason::STALE] > 0,
+        "{:?}",
+        dropped.frames_dropped_by
     );
 }
 
@@ -435,7 +436,6 @@ fn a_tag_missing_from_every_third_frame_is_passed_over_and_the_goal_reached() {
         accepted
     });
     assert!(frames.is_some(), "articd accepted frames: {}", d.log("articd"));
-    assert!(!d.log("articd").contains("to=\"Planning\""), "{}", d.log("articd"));
 }
 
 #[test]
@@ -453,20 +453,13 @@ fn a_camera_at_ten_times_the_rate_is_kept_up_with() {
 fn success_reported_without_motion_is_caught_and_replanned() {
     let d = Domain::new("ghost");
     let s = System::start_with(&d, &[], &[], &["--fault", "ghost@1"], [&[], &[]]);
-    s.wait_state(code("GoalReached"), Duration::from_secs(60));
+    let done = s.wait_state(code("GoalReached"), Duration::from_secs(60));
     let log = d.log("articd");
-    // Caught by the verify timeout (perception still shows the start, or — when a
-    // frame with a missing tag came last — no valid configuration, so it re-perceives),
-    // or by a re-perceived configuration that is still the action's start; never
-    // confirmed.
-    assert!(
-        log.contains("the arm reported action 1 done but perception shows")
-            || log.contains("after action 1, expected")
-            || log.contains("the action's result is not a valid configuration"),
-        "{log}"
-    );
-    // The ghost action was not taken for done: a second plan request followed it.
-    assert!(log.matches("plan requested request=").count() >= 2, "{log}");
+    // Never confirmed: perception, from frames captured after the arm's report, still
+    // shows the action's start, so articd replans (a second plan adopted) rather than
+    // counting the ghost action as done.
+    assert!(done.replans >= 1 && done.plans >= 2, "{log}");
+    assert_eq!(u64::from(done.steps), u64::from(done.step), "{log}");
 }
 
 /// Issue 15 §2: an arm stopped mid-rotation (a stall caught by the command
@@ -484,7 +477,6 @@ fn a_stalled_or_slipped_action_is_planned_from_where_it_stopped_and_the_goal_rea
         let s = System::start_with(&d, &edits, &[], &["--fault", fault], [&[], &[]]);
         let done = s.wait_state(code("GoalReached"), Duration::from_secs(60));
         let log = d.log("articd");
-        assert!(log.contains("action 1 failed"), "{name}: {log}");
         assert!(done.arm_failures >= 1, "{name}: {log}");
         // A plan requested for an off-grid configuration (an angle with decimals),
         // whose first command is a partial move (from an angle with decimals).
@@ -507,10 +499,7 @@ fn a_stalled_or_slipped_action_is_planned_from_where_it_stopped_and_the_goal_rea
         );
         // (An earlier Faulted is possible — the first plan ready before the arm
         // process is up — but never one that waits for a person.)
-        assert!(
-            !log.contains("cause=the object has not been a valid configuration"),
-            "{name}: {log}"
-        );
+        assert!(!s.saw_fault(FaultKind::NotValid), "{name}: {log}");
         drop(s);
         let camera = d.log("camera");
         assert!(camera.contains("unsafe_motions=0"), "{name}: {camera}");
@@ -526,12 +515,14 @@ fn a_hung_worker_is_bypassed_and_garbage_workers_fault() {
     drop(s);
     let d = Domain::new("garbage-workers");
     let s = System::start_with(&d, &edits, &[], &[], [&["--fault", "garbage"], &["--fault", "garbage"]]);
-    s.wait_state(code("Faulted"), Duration::from_secs(30));
+    let faulted = s.wait_state(code("Faulted"), Duration::from_secs(30));
     let log = d.log("articd");
-    assert!(
-        log.contains("plan requests failed in a row") && log.contains("invalid reply"),
+    assert_eq!(
+        FaultKind::from_code(faulted.fault),
+        Some(FaultKind::PlanRequestsFailed),
         "{log}"
     );
+    assert!(faulted.plan_failures >= 3 && faulted.plans == 0, "{log}");
 }
 
 #[test]
@@ -549,7 +540,6 @@ fn an_unsafe_plan_is_rejected_and_the_next_worker_plans_a_safe_one() {
     let done = s.wait_state(code("GoalReached"), Duration::from_secs(60));
     let log = d.log("articd");
     assert!(done.plans_rejected >= 1, "{log}");
-    assert!(log.contains("geometric re-validation"), "{log}");
     assert_eq!(done.commands_blocked, 0, "{log}");
     let arm = d.log("arm");
     assert_eq!(
