@@ -347,13 +347,9 @@ fn a_hand_over_a_tag_publishes_its_link_as_missing() {
 /// The same intrinsics as an OpenCV calibration file (`cv::FileStorage` YAML, as
 /// `calibrateCamera`'s samples write) give the same link poses as the ROS
 /// `camera_info` file.
-#[test]
-#[ignore = "needs the camera node's Python packages and Mesa EGL (.ci/run installs them)"]
-fn an_opencv_calibration_file_reads_as_the_ros_camera_info() {
-    let d = Domain::new("camera-opencv");
-    let frames = d.dir.join("frames");
-    render_figure4(&d, &frames, 1, &[]);
-    let opencv = d.dir.join("opencv.yaml");
+/// An OpenCV calibration file (`cv::FileStorage`) at `out` with the ROS camera_info
+/// `ros`'s intrinsics, and `extra` written beside them (`key value` pairs).
+fn write_opencv(d: &Domain, ros: &str, out: &Path, extra: &[(&str, &str)]) {
     let write = r#"
 import sys, cv2
 from artic_camera import calib
@@ -363,16 +359,27 @@ fs.write("image_width", i.width)
 fs.write("image_height", i.height)
 fs.write("camera_matrix", i.matrix)
 fs.write("distortion_coefficients", i.distortion.reshape(1, -1))
+for k, v in zip(sys.argv[3::2], sys.argv[4::2]):
+    fs.write(k, v)
 fs.release()
 "#;
-    let o = run(py(&d, "write").args([
-        "-c",
-        write,
-        &cfg("camera/sim-head-1280x720.yaml"),
-        opencv.to_str().unwrap(),
-    ]));
+    let mut args = vec!["-c", write, ros, out.to_str().unwrap()];
+    for (k, v) in extra {
+        args.extend([*k, *v]);
+    }
+    let o = run(py(d, "write").args(args));
     assert!(o.status.success(), "{}", text(&o));
-    assert!(std::fs::read_to_string(&opencv).unwrap().starts_with("%YAML"));
+    assert!(std::fs::read_to_string(out).unwrap().starts_with("%YAML"));
+}
+
+#[test]
+#[ignore = "needs the camera node's Python packages and Mesa EGL (.ci/run installs them)"]
+fn an_opencv_calibration_file_reads_as_the_ros_camera_info() {
+    let d = Domain::new("camera-opencv");
+    let frames = d.dir.join("frames");
+    render_figure4(&d, &frames, 1, &[]);
+    let opencv = d.dir.join("opencv.yaml");
+    write_opencv(&d, &cfg("camera/sim-head-1280x720.yaml"), &opencv, &[]);
     let poses = |intrinsics: &str, name: &str| -> serde_json::Value {
         let (out, lines) = run_on_folder(&d, name, &frames, &["--intrinsics", intrinsics]);
         assert!(out.contains(if name == "opencv" {
@@ -470,20 +477,7 @@ print(stats.drops["image_size"], len(sent))
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
     assert!(text(&out).contains("unknown key(s) lens"), "{}", text(&out));
     let opencv = d.dir.join("opencv.yaml");
-    let write = r#"
-import sys, cv2
-from artic_camera import calib
-i = calib.load_intrinsics(sys.argv[1])
-fs = cv2.FileStorage(sys.argv[2], cv2.FILE_STORAGE_WRITE)
-fs.write("image_width", i.width)
-fs.write("image_height", i.height)
-fs.write("camera_matrix", i.matrix)
-fs.write("distortion_coefficients", i.distortion.reshape(1, -1))
-fs.write("lens_model", "wide")
-fs.release()
-"#;
-    let o = run(py(&d, "write").args(["-c", write, &intr, opencv.to_str().unwrap()]));
-    assert!(o.status.success(), "{}", text(&o));
+    write_opencv(&d, &intr, &opencv, &[("lens_model", "wide")]);
     let out = run(camera(&d, "opencv").args([
         "run",
         "--source",

@@ -669,14 +669,7 @@ fn a_refused_action_is_replanned_from_the_perceived_state() {
 
 #[test]
 fn success_without_motion_is_caught_by_perception() {
-    let mut s = running();
-    let (c, _) = s.handle(perceived(&START, 1));
-    let (r, _) = only_request(&c);
-    let (c, _) = s.handle(Event::PlanReply {
-        request: r,
-        outcome: PlanOutcome::Plan(plan_from(&START)),
-    });
-    let (command, _) = only_execute(&c);
+    let (mut s, command) = executing();
     s.handle(Event::Arm {
         command,
         event: ArmEvent::Succeeded,
@@ -694,14 +687,7 @@ fn success_without_motion_is_caught_by_perception() {
 /// machine waits for a new perception; a verify time-out without one re-perceives.
 #[test]
 fn after_the_arm_reports_done_no_command_leaves_before_perception_shows_the_result() {
-    let mut s = running();
-    let (c, _) = s.handle(perceived(&START, 1));
-    let (r, _) = only_request(&c);
-    let (c, _) = s.handle(Event::PlanReply {
-        request: r,
-        outcome: PlanOutcome::Plan(plan_from(&START)),
-    });
-    let (command, _) = only_execute(&c);
+    let (mut s, command) = executing();
     let after = s.plan.as_ref().unwrap().states[1].clone();
     // The result was perceived while the arm released the link, before its report.
     s.handle(perceived(&after, 10));
