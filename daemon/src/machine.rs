@@ -1140,19 +1140,21 @@ impl Supervisor {
                 None
             }
             Event::Arm { command, event } => {
-                if !matches!(event, ArmEvent::Accepted) && self.motion == Some(command) {
+                let ended = !matches!(event, ArmEvent::Accepted) && self.motion == Some(command);
+                if ended {
                     // The motion ended (done, failed or stopped), whatever the state:
                     // from here on only frames captured after it count.
                     self.motion = None;
                     self.reperceive(out);
                 }
-                self.on_arm(command, event, out)
+                self.on_arm(command, event, ended, out)
             }
         }
     }
 
-    /// Arm feedback for `command`, after [`Self::on`] has noted a motion's end.
-    fn on_arm(&mut self, command: u64, event: ArmEvent, out: &mut Vec<Command>) -> Option<String> {
+    /// Arm feedback for `command`, after [`Self::on`] has noted a motion's end
+    /// (`ended`: it is the end of the motion the arm was running).
+    fn on_arm(&mut self, command: u64, event: ArmEvent, ended: bool, out: &mut Vec<Command>) -> Option<String> {
         use State::*;
         match (self.state.clone(), event) {
             (
@@ -1176,7 +1178,7 @@ impl Supervisor {
                 self.counters.arm_failures += 1;
                 self.action_failed(format!("action {} failed: {reason}", step + 1), out)
             }
-            (Planning { arm_busy: true, .. }, ArmEvent::Failed { reason }) => {
+            (Planning { arm_busy: true, .. }, ArmEvent::Failed { reason }) if ended => {
                 // Stopped (or failed) part-way: where the object lies now is for
                 // perception to say; the plan requested while it moved is dropped.
                 self.action_failed(format!("the interrupted motion ended early ({reason})"), out)
@@ -1188,7 +1190,7 @@ impl Supervisor {
                     arm_busy: true,
                 },
                 ArmEvent::Succeeded,
-            ) => {
+            ) if ended => {
                 // The interrupted motion has ended. A plan already here (or still to
                 // come) is adopted when perception, from frames captured after this
                 // end, shows its start; any other configuration is planned anew.
