@@ -29,10 +29,6 @@ impl Notifier {
         })
     }
 
-    pub fn enabled(&self) -> bool {
-        self.socket.is_some()
-    }
-
     /// Sends one notification (lines `KEY=value`).
     pub fn notify(&self, state: &str) -> std::io::Result<()> {
         match &self.socket {

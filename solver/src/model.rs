@@ -413,11 +413,6 @@ impl Strategy {
             Strategy::Choice => "choice",
         }
     }
-
-    /// Are plans of this strategy shortest by construction (when it completes)?
-    pub fn guarantees_shortest(self) -> bool {
-        !matches!(self, Strategy::Choice)
-    }
 }
 
 #[cfg(test)]
