@@ -41,11 +41,25 @@ fn c<A: Copy + Into<Deg>>(a: &[A]) -> Config {
 /// A shortest plan from `from` (independent of the machine: the closed form on
 /// the grid, the off-grid planner from anywhere else).
 fn plan_from<A: Copy + Into<Deg>>(from: &[A]) -> Vec<Action> {
-    let goals: Vec<Option<u16>> = GOAL.iter().map(|&g| Some(g)).collect();
+    // The property tests ask for the plans of a handful of configurations tens of
+    // thousands of times: each is planned once per thread.
+    thread_local! {
+        static PLANS: std::cell::RefCell<std::collections::HashMap<Config, Vec<Action>>> = Default::default();
+    }
     let from = c(from);
+    if let Some(p) = PLANS.with(|m| m.borrow().get(&from).cloned()) {
+        return p;
+    }
+    let plan = plan_uncached(&from);
+    PLANS.with(|m| m.borrow_mut().insert(from, plan.clone()));
+    plan
+}
+
+fn plan_uncached(from: &[Deg]) -> Vec<Action> {
+    let goals: Vec<Option<u16>> = GOAL.iter().map(|&g| Some(g)).collect();
     let p = Problem::from_degrees(90, &vec![0; from.len()], &goals)
         .unwrap()
-        .with_start(&from)
+        .with_start(from)
         .unwrap();
     if p.off_grid.is_some() {
         return planner::plan(&planner::Request::exact(&p, Mode::Both)).unwrap().actions;
