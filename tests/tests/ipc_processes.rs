@@ -322,9 +322,12 @@ fn arm_ports(
 }
 
 /// Until the arm process subscribes (a zero-id probe, which it drops as invalid, reaches it).
-fn wait_for_arm(tx: &artic_runtime::bus::Sender<ArmCommand>) {
+/// Waits for the arm process: it subscribes to the commands, then publishes its
+/// feedback — a feedback publisher means its command subscriber is there (the
+/// camera simulator subscribes to the commands too, so a subscriber alone does not).
+fn wait_for_arm(tx: &artic_runtime::bus::Sender<ArmCommand>, fb: &artic_runtime::bus::Receiver<ArmFeedback>) {
     eventually(Duration::from_secs(20), || {
-        (tx.send_with(|c| c.command_id = 0).unwrap() > 0).then_some(())
+        (tx.send_with(|c| c.command_id = 0).unwrap() > 0 && fb.senders() > 0).then_some(())
     })
     .expect("the arm subscribes");
 }
@@ -392,7 +395,7 @@ fn the_arm_moves_the_simulated_object_and_malformed_commands_are_dropped() {
     };
     seen(FIG4_START).expect("the start configuration");
     // Wait until the arm is connected, then send malformed commands of each kind.
-    wait_for_arm(&tx);
+    wait_for_arm(&tx, &fb);
     let malformed: Vec<Edit<ArmCommand>> = vec![
         Box::new(|c| {
             command(51, 270, 0)(c);
@@ -468,7 +471,7 @@ fn a_held_motion_stands_still_and_resumes_to_the_end() {
         }
         out
     };
-    wait_for_arm(&tx);
+    wait_for_arm(&tx, &fb);
     // 0.9 s of motion (grasp, 90° at 180°/s, release) with a 1.2 s timeout.
     tx.send_with(|c| {
         command(1, 270, 0)(c);
@@ -635,7 +638,7 @@ fn the_arm_refuses_a_command_its_arms_cannot_reach_by_its_own_check() {
     let _arm = d.spawn("artic-sim", "arm", &["arm"]);
     let bus = client(&d);
     let (tx, fb) = arm_ports(&bus);
-    wait_for_arm(&tx);
+    wait_for_arm(&tx, &fb);
     let with_execution = |id: u64, grasp_turn: [f64; 2], arm_hold: u8, hold_at: [f64; 2]| {
         move |c: &mut ArmCommand| {
             command(id, 270, 0)(c);
