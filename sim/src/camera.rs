@@ -462,7 +462,10 @@ impl CommandChecks {
             return;
         };
         let from = f64::from(c.action.from_mdeg) / 1000.0;
-        let off = (now - from + 540.0).rem_euclid(360.0) - 180.0;
+        let off_mdeg = artic_solver::angle::short_way(
+            i64::from(artic_solver::model::Deg::nearest(now).milli()) - i64::from(c.action.from_mdeg),
+        );
+        let off = off_mdeg as f64 / 1000.0;
         let joint = if c.action.side == 0 { link - 1 } else { link };
         let pts = world.joints();
         let pivot_off = match pts.get(joint) {
