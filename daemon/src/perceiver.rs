@@ -23,7 +23,7 @@
 //!
 //! It never decides what to do about what it sees: that is the machine's job.
 
-use artic_solver::geometry::ObjectModel;
+use artic_solver::geometry::{onto_table, Cell, ObjectModel};
 use artic_solver::model::Deg;
 use artic_solver::perception::{perceive, within, Debouncer, MissingTags, Tag, Tolerances};
 
@@ -61,6 +61,10 @@ pub struct PerceiverParams {
     pub missing_tag_frames: usize,
     /// No frame for longer than this restarts the debounce, ms.
     pub camera_timeout_ms: u64,
+    /// The table, for a configuration perceived just beyond its edge.
+    pub cell: Cell,
+    /// How far beyond the edge a stable configuration is read as lying on it, metres.
+    pub edge_m: f64,
 }
 
 impl PerceiverParams {
@@ -74,6 +78,8 @@ impl PerceiverParams {
             still_ms: per.still_ms,
             missing_tag_frames: per.missing_tag_frames,
             camera_timeout_ms: l.settings.supervisor.camera_timeout_ms,
+            cell: l.cell.clone(),
+            edge_m: per.edge_m,
         }
     }
 }
@@ -191,7 +197,7 @@ impl Perceiver {
                     })
                     .collect();
                 let p = &self.params;
-                let (cfg, base) = match perceive(&mean, &p.object, p.granularity, &p.tolerances) {
+                let (cfg, mut base) = match perceive(&mean, &p.object, p.granularity, &p.tolerances) {
                     Ok(m) => (m.angles, m.base),
                     Err(why) => {
                         // Every frame of the run was valid; its mean is too, up to rounding.
@@ -199,6 +205,15 @@ impl Perceiver {
                         (frame.angles, frame.base)
                     }
                 };
+                if let Some((moved, beyond)) = onto_table(&p.object, &p.cell, base, &cfg, p.edge_m) {
+                    tracing::info!(
+                        beyond_mm = beyond * 1e3,
+                        base_x = moved[0],
+                        base_y = moved[1],
+                        "perceived just beyond the table's edge (within perception.edge_m): read as lying on it, base point moved"
+                    );
+                    base = moved;
+                }
                 let timing = Timing {
                     first_ns,
                     stable_ns: received_ns,
@@ -321,6 +336,44 @@ mod tests {
             "{base:?} vs {want:?}"
         );
         assert_eq!(p.seen().map(|s| s.1), Some(*base));
+    }
+
+    /// The shipped object seen beyond the table's far edge (x max) by 0.5 mm, by
+    /// exactly `edge_m` and by 1 mm more: the first two are perceived lying on the
+    /// edge (base moved back by the overhang, g2 holds), the last as it is.
+    #[test]
+    fn a_configuration_seen_just_beyond_the_edge_is_read_as_lying_on_it() {
+        let (p0, w) = perceiver(1, 0);
+        let (o, c) = (&p0.params.object, &p0.params.cell);
+        let pts = artic_solver::geometry::joint_points(o, w.base, &w.angles);
+        let corners: Vec<[f64; 2]> = pts
+            .windows(2)
+            .flat_map(|s| artic_solver::geometry::link_corners(s[0], s[1], o.thickness))
+            .collect();
+        let far = corners.iter().map(|q| q[0]).fold(f64::MIN, f64::max);
+        let edge = p0.params.edge_m;
+        for (out, moved) in [(0.0005, true), (edge, true), (edge + 0.001, false)] {
+            let (mut p, _) = perceiver(1, 0);
+            let dx = c.table_max[0] - far + out;
+            let tags: Vec<Tag> = w
+                .perception_tags()
+                .iter()
+                .map(|t| {
+                    let mut t = *t;
+                    t.pose.translation.x += dx;
+                    t
+                })
+                .collect();
+            let Some(Event::Perceived { base, config, .. }) = p.frame(&tags, 0, 0) else {
+                panic!("not perceived at {out} m beyond")
+            };
+            let want = w.base[0] + dx - if moved { out } else { 0.0 };
+            assert!((base[0] - want).abs() < 1e-9, "{out} m beyond: base x {} vs {want}", base[0]);
+            let g2 = artic_solver::geometry::check_configuration(o, c, base, &config)
+                .iter()
+                .any(|v| v.rule == "g2");
+            assert_eq!(g2, !moved, "{out} m beyond");
+        }
     }
 
     #[test]

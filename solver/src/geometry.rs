@@ -391,6 +391,43 @@ pub fn state_margin(object: &ObjectModel, cell: &Cell, pts: &[P2]) -> f64 {
     margin(cell, rects.iter().flatten())
 }
 
+/// A perceived configuration (base point `base`, absolute angles `angles_deg`)
+/// that lies beyond the table's edge (rule g2 fails) by at most `within` metres,
+/// moved onto the table: the base point translated by the least amount, along x
+/// and y, that brings every corner inside the edge (margin ≥ 0). `None` when it
+/// is on the table already (margin ≥ −`TABLE`), lies further out than `within`,
+/// or is wider than the table. Returns the new base point and how far out it lay.
+/// docs/geometry.md, "A start at the table's edge".
+pub fn onto_table<A: Copy + Into<f64>>(
+    object: &ObjectModel,
+    cell: &Cell,
+    base: P2,
+    angles_deg: &[A],
+    within: f64,
+) -> Option<(P2, f64)> {
+    let pts = joint_points(object, base, angles_deg);
+    let corners: Vec<P2> = pts
+        .windows(2)
+        .flat_map(|w| link_corners(w[0], w[1], object.thickness))
+        .collect();
+    let beyond = -margin(cell, &corners);
+    if beyond <= tol::TABLE + tol::NUM || beyond > within + tol::NUM {
+        return None;
+    }
+    let mut moved = base;
+    for axis in 0..2 {
+        let lo = corners.iter().map(|c| c[axis]).fold(f64::MAX, f64::min);
+        let hi = corners.iter().map(|c| c[axis]).fold(f64::MIN, f64::max);
+        let under = (cell.table_min[axis] - lo).max(0.0);
+        let over = (hi - cell.table_max[axis]).max(0.0);
+        if under > 0.0 && over > 0.0 {
+            return None;
+        }
+        moved[axis] += under - over;
+    }
+    Some((moved, beyond))
+}
+
 /// A geometric violation of one configuration.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GeometryViolation {
@@ -872,6 +909,65 @@ mod tests {
         };
         let v = check_configuration(&o, &far, [3.0, 0.0], &[0, 0, 0, 0, 0]);
         assert!(v.iter().all(|x| x.rule == "g3") && v.len() == 5, "{v:?}");
+    }
+
+    proptest::proptest! {
+        /// A configuration placed so that it lies `out` beyond one or two edges
+        /// (the generator aims at the boundaries: exactly `TABLE`, exactly the
+        /// tolerance, just over each): moved exactly onto the edge (margin 0, g2
+        /// holds, angles untouched, each axis moved by its own overhang) when the
+        /// overhang is within the tolerance and over `TABLE`; else left alone.
+        #[test]
+        fn a_configuration_just_beyond_the_edge_is_moved_exactly_onto_it(
+            angles in proptest::collection::vec(0u32..360_000, 5),
+            corner in 0usize..4,
+            two_edges in proptest::bool::ANY,
+            out_kind in 0usize..6,
+            out_any in 0.0f64..0.02,
+        ) {
+            let (o, c) = (object(), cell());
+            let within = 0.008;
+            let out = [tol::TABLE, tol::TABLE * 1.01, within, within + 1e-6, 0.0, out_any][out_kind];
+            let angles: Vec<f64> = angles.iter().map(|&m| f64::from(m) / 1000.0).collect();
+            // Place it in the table's middle, then push it out over the edge(s) of `corner`.
+            let pts = joint_points(&o, [0.0, 0.0], &angles);
+            let corners: Vec<P2> = pts.windows(2).flat_map(|w| link_corners(w[0], w[1], o.thickness)).collect();
+            let lo = |k: usize| corners.iter().map(|p| p[k]).fold(f64::MAX, f64::min);
+            let hi = |k: usize| corners.iter().map(|p| p[k]).fold(f64::MIN, f64::max);
+            let mid = |k: usize| (c.table_min[k] + c.table_max[k]) / 2.0 - (lo(k) + hi(k)) / 2.0;
+            let mut base = [mid(0), mid(1)];
+            let sides = [(corner & 1, corner & 2 != 0), ((corner & 1) ^ 1, corner & 2 != 0)];
+            for &(axis, high) in &sides[..1 + usize::from(two_edges)] {
+                base[axis] = if high { c.table_max[axis] - hi(axis) + out } else { c.table_min[axis] - lo(axis) - out };
+            }
+            let before = -margin(&c, &corners.iter().map(|p| [p[0] + base[0], p[1] + base[1]]).collect::<Vec<_>>());
+            let got = onto_table(&o, &c, base, &angles, within);
+            let g2 = |b: P2| check_configuration(&o, &c, b, &angles).iter().any(|v| v.rule == "g2");
+            if before > tol::TABLE + tol::NUM && before <= within + tol::NUM {
+                let (moved, beyond) = got.expect("moved onto the table");
+                proptest::prop_assert!((beyond - before).abs() < 1e-12);
+                let m = state_margin(&o, &c, &joint_points(&o, moved, &angles));
+                proptest::prop_assert!(m.abs() < 1e-9, "margin {m} after the move");
+                proptest::prop_assert!(!g2(moved));
+                for (axis, _) in &sides[..1 + usize::from(two_edges)] {
+                    let d = (moved[*axis] - base[*axis]).abs();
+                    proptest::prop_assert!((d - out).abs() < 1e-9, "axis {axis} moved {d}, out {out}");
+                }
+            } else {
+                proptest::prop_assert!(got.is_none(), "{got:?} for {before} beyond");
+                proptest::prop_assert_eq!(g2(base), before > tol::TABLE + tol::NUM);
+            }
+        }
+    }
+
+    #[test]
+    fn an_object_wider_than_the_table_is_not_moved() {
+        let (o, mut c) = (object(), cell());
+        c.table_max[0] = 0.9995;
+        c.table_min[0] = 0.0005;
+        // Straight along x: 1 m long on a 0.999 m table, 0.5 mm out at either end.
+        assert_eq!(onto_table(&o, &c, [0.0, 0.0], &[0, 0, 0, 0, 0], 0.008), None);
+        assert!(onto_table(&o, &c, [0.0, 0.0], &[90, 90, 90, 90, 90], 0.008).is_none());
     }
 
     #[test]

@@ -59,6 +59,13 @@ pub struct PerceptionSection {
     pub missing_tag_frames: usize,
     /// Frames older than this are stale, ms.
     pub max_frame_age_ms: u64,
+    /// A stable configuration perceived at most this far beyond the table's edge
+    /// is read as lying on the edge: its base point is moved onto the table by
+    /// the least translation before anything is planned from it (perception's
+    /// error at the tip of a long object is millimetres; the object rests on the
+    /// table top). Metres, at most the cell's `edge_clearance`; 0: never.
+    /// docs/geometry.md, "A start at the table's edge".
+    pub edge_m: f64,
 }
 
 impl Default for PerceptionSection {
@@ -74,6 +81,7 @@ impl Default for PerceptionSection {
             still_ms: 60,
             missing_tag_frames: 2,
             max_frame_age_ms: 500,
+            edge_m: 0.008,
         }
     }
 }
@@ -421,6 +429,15 @@ impl Settings {
                 format!(
                     "{} m exceeds the cell's edge_clearance ({} m): a shifted object could leave the table",
                     sup.max_base_shift_m, cell.edge_clearance
+                ),
+            ));
+        }
+        if !(per.edge_m.is_finite() && per.edge_m >= 0.0 && per.edge_m <= cell.edge_clearance) {
+            return Err(value(
+                "perception.edge_m",
+                format!(
+                    "must be 0 to the cell's edge_clearance ({} m: the error planned states keep clear of the edge for), got {}",
+                    cell.edge_clearance, per.edge_m
                 ),
             ));
         }
