@@ -368,7 +368,11 @@ mod tests {
                 panic!("not perceived at {out} m beyond")
             };
             let want = w.base[0] + dx - if moved { out } else { 0.0 };
-            assert!((base[0] - want).abs() < 1e-9, "{out} m beyond: base x {} vs {want}", base[0]);
+            assert!(
+                (base[0] - want).abs() < 1e-9,
+                "{out} m beyond: base x {} vs {want}",
+                base[0]
+            );
             let g2 = artic_solver::geometry::check_configuration(o, c, base, &config)
                 .iter()
                 .any(|v| v.rule == "g2");

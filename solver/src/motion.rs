@@ -177,6 +177,8 @@ pub struct GeoSpace<'a> {
     sweeps: RefCell<Cache<u8>>,
     /// The heuristic per (packed) angles.
     bounds: RefCell<Cache<u8>>,
+    /// The heuristic per angles off the grid ([`crate::offgrid::bound`]).
+    off_bounds: RefCell<FxHashMap<Angles, Option<u32>>>,
     /// Bits of one packed angle (steps), and of a move's slot in [`GeoSpace::sweep_key`].
     angle_bits: u32,
     slot_bits: u32,
@@ -571,6 +573,7 @@ impl<'a> GeoSpace<'a> {
             turn_limits,
             sweeps: RefCell::new(Cache::new(angle_bits * (n as u32 - 1) + slot_bits)),
             bounds: RefCell::new(Cache::new(angle_bits * n as u32)),
+            off_bounds: RefCell::new(FxHashMap::default()),
             angle_bits,
             slot_bits,
             trig: (0..problem.steps())
@@ -959,39 +962,25 @@ impl SearchSpace for GeoSpace<'_> {
 
     /// The heuristic depends on the angles alone: cached per (packed) angles on
     /// the grid, since both-mode search meets the same angles at many base
-    /// points. Off the grid: 0 in the prefix of partial moves (a handful of
-    /// states), after it the same bound with the joints left off the grid
-    /// frozen (they never turn again) and no plan when a goal link is off the
-    /// grid (its offset never changes again) — see [`crate::offgrid`].
+    /// points. Off the grid: [`crate::offgrid::bound`] (the fewest moves over
+    /// the partial moves made first, then the same bound with the joints still
+    /// off the grid frozen, and no plan while a goal link is off the grid),
+    /// cached per angles.
     fn heuristic(&self, s: &GeoState) -> Option<u32> {
-        if !s.angles.on_grid() {
-            if s.angles.prefix {
-                return Some(0);
-            }
-            if !s.angles.goals_possible(&self.problem.goals) {
-                return None;
-            }
-            return match self.heuristic {
-                Heuristic::Exact => {
-                    let mut limits = self.turn_limits.clone();
-                    for j in s.angles.off_grid_joints(self.problem.granularity) {
-                        // Joint 0 stays circular in the bound: a relaxation.
-                        if j >= 1 {
-                            limits[j] = -1;
-                        }
-                    }
-                    crate::exact::distance_folded(
-                        self.problem.steps(),
-                        &s.angles.steps,
-                        &self.problem.goals,
-                        self.mode,
-                        &limits,
-                    )
-                }
-                _ => Some(0),
-            };
+        if s.angles.on_grid() {
+            return self.grid_bound(&s.angles.steps);
         }
-        self.grid_bound(&s.angles.steps)
+        if self.heuristic != Heuristic::Exact {
+            return Some(0);
+        }
+        if let Some(&h) = self.off_bounds.borrow().get(&s.angles) {
+            return h;
+        }
+        let h = crate::offgrid::bound(&s.angles, &self.moves, self.problem.granularity, |t| {
+            self.frozen_bound(t)
+        });
+        self.off_bounds.borrow_mut().insert(s.angles.clone(), h);
+        h
     }
 
     fn is_goal(&self, s: &GeoState) -> bool {
@@ -1000,6 +989,26 @@ impl SearchSpace for GeoSpace<'_> {
 }
 
 impl GeoSpace<'_> {
+    /// The bound of [`crate::offgrid::bound`] at `t` with no partial move: on
+    /// the grid the grid bound; off it, none while a goal link is off the grid
+    /// (full steps never change an offset), else the turn-limited optimum with
+    /// the joints off the grid frozen (joint 0 stays circular: a relaxation).
+    fn frozen_bound(&self, t: &Angles) -> Option<u32> {
+        if t.on_grid() {
+            return self.grid_bound(&t.steps);
+        }
+        if !t.goal_links_on_grid(&self.problem.goals) {
+            return None;
+        }
+        let mut limits = self.turn_limits.clone();
+        for j in t.off_grid_joints(self.problem.granularity) {
+            if j >= 1 {
+                limits[j] = -1;
+            }
+        }
+        crate::exact::distance_folded(self.problem.steps(), &t.steps, &self.problem.goals, self.mode, &limits)
+    }
+
     /// The heuristic of a state on the grid with angles `steps` (cached).
     fn grid_bound(&self, steps: &[u16]) -> Option<u32> {
         self.grid_bound_keyed(|| SmallVec::from_slice(steps), self.angles_key(steps))
@@ -1062,7 +1071,7 @@ impl LazySpace for GeoSpace<'_> {
 
     fn key(&self, s: &GeoState) -> GeoKey {
         match self.angles_key(&s.angles.steps) {
-            Some(k) if s.angles.on_grid() && !s.angles.prefix => GeoKey::Grid(k, s.cell),
+            Some(k) if s.angles.on_grid() => GeoKey::Grid(k, s.cell),
             _ => GeoKey::Any(Box::new(s.clone())),
         }
     }
@@ -1074,7 +1083,7 @@ impl LazySpace for GeoSpace<'_> {
     /// Every move's end state, checked only by [`Self::ends_off_table`]
     /// ([`LazySpace::edge_ok`] checks the rest).
     fn candidates(&self, s: &GeoState, pl: &Placed, out: &mut Vec<(Move, GeoCandidate)>) {
-        let grid = s.angles.on_grid() && !s.angles.prefix && self.angles_key(&s.angles.steps).is_some();
+        let grid = s.angles.on_grid() && self.angles_key(&s.angles.steps).is_some();
         for &mv in &self.moves {
             if grid {
                 // As `apply` on the grid: the angles moved a full step, the base turned about p(J).
@@ -1197,10 +1206,7 @@ fn search_staged(
     plain_first: usize,
 ) -> Result<search::Found, SearchError> {
     // Forward moves keep the base point: one placement per angles, nothing for the bound to cut.
-    let staged = space.heuristic == Heuristic::Exact
-        && space.mode != Mode::Forward
-        && start.angles.on_grid()
-        && !start.angles.prefix;
+    let staged = space.heuristic == Heuristic::Exact && space.mode != Mode::Forward && start.angles.on_grid();
     let key = space.angles_key(&start.angles.steps);
     let (Some(key), true) = (key, staged && plain_first < limits.max_expansions) else {
         return search::astar_lazy(space, start.clone(), limits);

@@ -9,24 +9,33 @@
 //! does the same to the turned joint.
 //!
 //! The model (the planners and the validator's replay follow it):
-//! 1. **Partial moves first.** Until the first full step (the *prefix*), a
-//!    move whose joint is off the grid turns it to the adjacent grid angle in
-//!    the move's direction — less than one step, one arm motion. Forward and
-//!    backward moves turn the same links as on the grid (J..n, or 1..J about
-//!    p(J)); a backward partial move therefore turns link 1, and can put joint 0
-//!    off the grid, which a later partial move of link 1 (forward) may mend.
-//! 2. **Then the paper's steps.** Every other move is the paper's one-step
-//!    turn, made only about a joint on the grid; the first one ends the prefix.
-//!    A joint still off the grid then is never turned again: the links beyond
-//!    it keep their offsets, and a goal on such a link is out of reach.
+//! 1. **About a joint off the grid, a partial move.** A move whose joint is off
+//!    the grid turns it to the adjacent grid angle in the move's direction —
+//!    less than one step, one arm motion. Forward and backward moves turn the
+//!    same links as on the grid (J..n, or 1..J about p(J)); a backward partial
+//!    move therefore turns link 1, and can put joint 0 off the grid, which a
+//!    partial move of link 1 (forward) may mend.
+//! 2. **About a joint on the grid, the paper's step** (±g), whatever the other
+//!    joints are. So partial and full moves interleave: a plan may first move
+//!    a link away from the table's edge or out of the arms' way and only then
+//!    bring a joint onto the grid.
 //!
-//! So every plan from an off-grid start is a few partial moves (at most one per
-//! joint 1..n−1, plus link-1 turns) followed by a plan on the grid with the
-//! offsets fixed. A start on the grid has no partial move: the model is the
-//! paper's exactly, and the closed form of [`crate::exact`] still plans it.
+//! Full steps never change an offset (they turn by multiples of g), so the
+//! partial moves of a plan, in their order, have the same amounts wherever
+//! the full steps fall between them. A start on the grid has no partial move:
+//! the model is the paper's exactly, and the closed form of [`crate::exact`]
+//! still plans it.
+//!
+//! The heuristic of a state off the grid is [`bound`]: the fewest moves over
+//! every sequence of partial moves made first, then the relaxed grid distance
+//! with the joints still off the grid frozen — admissible and consistent
+//! because any plan can be reordered, in the angle model, into its partial
+//! moves followed by its full steps (see [`bound`]).
 //!
 //! This module is pure arithmetic on integers (no rounding anywhere): a
 //! partial move lands exactly on the grid.
+
+use std::collections::{HashSet, VecDeque};
 
 use smallvec::SmallVec;
 
@@ -36,18 +45,16 @@ use crate::search::{SearchError, SearchLimits, SearchSpace};
 
 /// The configuration of the off-grid model: each link's absolute angle as grid
 /// steps (`steps`, rounded down) plus an offset below one step (`off`,
-/// millidegrees), and whether partial moves are still allowed.
+/// millidegrees).
 ///
-/// Canonical: a configuration on the grid has an empty `off` and `prefix`
-/// false, so grid states compare and hash as the paper's configurations.
+/// Canonical: a configuration on the grid has an empty `off`, so grid states
+/// compare and hash as the paper's configurations.
 #[derive(Debug, PartialEq, Eq, Hash)]
 pub struct Angles {
     /// Link i's absolute angle rounded down to the grid, in steps (link i at index i − 1).
     pub steps: SmallVec<[u16; 8]>,
     /// Link i's offset above `steps`, millidegrees in `0..g`; empty when every offset is 0.
     pub off: SmallVec<[u32; 8]>,
-    /// No full step made yet, and some joint off the grid: partial moves allowed.
-    pub prefix: bool,
 }
 
 /// By copies of the slices (the derived clone goes element by element: a
@@ -60,7 +67,6 @@ impl Clone for Angles {
                 true => SmallVec::new(),
                 false => SmallVec::from_slice(&self.off),
             },
-            prefix: self.prefix,
         }
     }
 }
@@ -93,16 +99,15 @@ impl Angles {
         Self {
             steps: steps.into(),
             off: SmallVec::new(),
-            prefix: false,
         }
     }
 
     /// The configuration of absolute angles `deg` at granularity `g`, as a start.
     pub fn start(deg: &[Deg], g: u16) -> Self {
-        Self::from_milli(deg.iter().map(|d| d.milli()), g, true)
+        Self::from_milli(deg.iter().map(|d| d.milli()), g)
     }
 
-    fn from_milli(milli: impl Iterator<Item = u32>, g: u16, prefix: bool) -> Self {
+    fn from_milli(milli: impl Iterator<Item = u32>, g: u16) -> Self {
         let gm = grid_milli(g);
         let mut steps = SmallVec::new();
         let mut off: SmallVec<[u32; 8]> = SmallVec::new();
@@ -113,8 +118,7 @@ impl Angles {
         if off.iter().all(|&o| o == 0) {
             off.clear();
         }
-        let prefix = prefix && !off.is_empty();
-        Self { steps, off, prefix }
+        Self { steps, off }
     }
 
     pub fn links(&self) -> usize {
@@ -162,15 +166,14 @@ impl Angles {
 
     /// The move `mv` under the model: how far the turned links rotate
     /// (millidegrees, signed as `mv.delta`) and the configuration after it;
-    /// `None` when the model does not allow it (a full step about an off-grid
-    /// joint, or a partial move after the prefix).
+    /// about a joint on the grid one step, about one off it the partial move
+    /// onto the grid in the move's direction (so every move is allowed; the
+    /// `Option` is kept for the search's successor function).
     pub fn turn(&self, mv: Move, g: u16) -> Option<(i32, Angles)> {
         let gm = grid_milli(g) as i32;
         let rho = self.joint_offset(mv.joint(), g) as i32;
         let amount = if rho == 0 {
             i32::from(mv.delta) * gm
-        } else if !self.prefix {
-            return None;
         } else {
             // The joint changes by amount (forward) or −amount (backward): to
             // the grid angle above when that change is positive, else below.
@@ -186,8 +189,12 @@ impl Angles {
             let a = if turned.contains(&i) { a + i64::from(amount) } else { a };
             a.rem_euclid(turn) as u32
         });
-        let partial = rho != 0;
-        Some((amount, Self::from_milli(milli, g, self.prefix && partial)))
+        Some((amount, Self::from_milli(milli, g)))
+    }
+
+    /// Is `mv` a partial move here (its joint off the grid)?
+    pub fn is_partial(&self, mv: Move, g: u16) -> bool {
+        self.joint_offset(mv.joint(), g) != 0
     }
 
     /// Do the goals (steps) hold? A goal link must lie exactly on its grid angle.
@@ -198,15 +205,62 @@ impl Angles {
             .all(|(i, goal)| goal.is_none_or(|goal| self.offset(i) == 0 && self.steps[i] == goal))
     }
 
-    /// Can the goals still hold, given that offsets never change after the
-    /// prefix? (`false` only outside the prefix, for a goal link off the grid.)
-    pub fn goals_possible(&self, goals: &[Option<u16>]) -> bool {
-        self.prefix
-            || goals
-                .iter()
-                .enumerate()
-                .all(|(i, goal)| goal.is_none() || self.offset(i) == 0)
+    /// Is every goal link's angle on the grid? Without partial moves offsets
+    /// never change, so otherwise full steps alone never meet the goals.
+    pub fn goal_links_on_grid(&self, goals: &[Option<u16>]) -> bool {
+        goals
+            .iter()
+            .enumerate()
+            .all(|(i, goal)| goal.is_none() || self.offset(i) == 0)
     }
+}
+
+/// The heuristic of the off-grid model at `s`: the least, over every sequence
+/// of partial moves made from `s` (the moves `moves`, each about a joint off
+/// the grid, the empty sequence included), of its length plus `frozen` of the
+/// state it ends in — where `frozen(t)` is a lower bound on the full steps from
+/// `t` that is an exact distance of a graph in which the joints off the grid
+/// at `t` never turn and every other joint (joint 0 always) turns by steps
+/// ([`crate::exact`]'s relaxations are), or `None` when it proves no plan.
+///
+/// **Admissible.** In the angle model a full step changes no offset, so a
+/// plan's partial moves, taken in their order, have the same amounts wherever
+/// its full steps fall; moving them all to the front gives a sequence of
+/// partial moves π, then the full steps, which turn only joints on the grid
+/// after π (a joint j ≥ 1 on the grid stays there: only its own partial move
+/// changes its offset) or joint 0 (free in `frozen`'s graph). So the plan is at
+/// least |π| + `frozen`(π(s)). Geometry only removes moves.
+///
+/// **Consistent.** For a full step s → s′ every sequence π′ from s′ applies
+/// from s with the same amounts, and π′(s) and π′(s′) differ by that step, an
+/// edge of `frozen`'s graph: h(s) ≤ 1 + h(s′). For a partial move p, p·π′ is a
+/// sequence from s: h(s) ≤ 1 + h(s′).
+///
+/// Finite: a partial move puts its joint on the grid; only joint 0 leaves it
+/// (by a backward partial move), so a sequence has at most 2n moves.
+pub fn bound(s: &Angles, moves: &[Move], g: u16, mut frozen: impl FnMut(&Angles) -> Option<u32>) -> Option<u32> {
+    let mut best: Option<u32> = None;
+    let mut seen: HashSet<Angles> = HashSet::from([s.clone()]);
+    let mut queue: VecDeque<(Angles, u32)> = VecDeque::from([(s.clone(), 0)]);
+    while let Some((t, d)) = queue.pop_front() {
+        if best.is_some_and(|b| d >= b) {
+            // Breadth first: every later state is at least d moves away.
+            break;
+        }
+        if let Some(f) = frozen(&t) {
+            best = Some(best.map_or(d + f, |b| b.min(d + f)));
+        }
+        for &mv in moves {
+            if t.is_partial(mv, g) {
+                if let Some((_, next)) = t.turn(mv, g) {
+                    if seen.insert(next.clone()) {
+                        queue.push_back((next, d + 1));
+                    }
+                }
+            }
+        }
+    }
+    best
 }
 
 /// The start of `problem` in the off-grid model: its off-grid angles, or its grid start.
@@ -219,12 +273,12 @@ pub fn start_of(problem: &Problem) -> Angles {
 
 /// The angle-only model from an off-grid start, for A*.
 ///
-/// Heuristic: 0 in the prefix (a handful of states: each partial move puts one
-/// joint on the grid); after it, 0 moves when a goal link is off the grid (no
-/// plan), else the closed-form optimum of the grid model on the steps — a
-/// relaxation (it may turn joints left off the grid, and offsets of non-goal
-/// links do not matter to it), so admissible, and as an exact distance of a
-/// graph containing every move made after the prefix, consistent.
+/// Heuristic: on the grid the closed-form optimum; off it [`bound`] with, as
+/// the frozen distance, "no plan" when a goal link is off the grid (its offset
+/// never changes by full steps) and else the closed-form optimum of the grid
+/// model on the steps — a relaxation (it may turn joints left off the grid,
+/// and offsets of non-goal links do not matter to it) and an exact distance of
+/// the grid model's graph.
 pub struct AngleSpace<'a> {
     pub problem: &'a Problem,
     pub mode: Mode,
@@ -253,13 +307,16 @@ impl SearchSpace for AngleSpace<'_> {
     }
 
     fn heuristic(&self, s: &Angles) -> Option<u32> {
-        if s.prefix {
-            return Some(0);
+        let frozen = |t: &Angles| {
+            if !t.goal_links_on_grid(&self.problem.goals) {
+                return None;
+            }
+            crate::exact::distance(self.problem.steps(), &t.steps, &self.problem.goals, self.mode).ok()
+        };
+        if s.on_grid() {
+            return frozen(s);
         }
-        if !s.goals_possible(&self.problem.goals) {
-            return None;
-        }
-        crate::exact::distance(self.problem.steps(), &s.steps, &self.problem.goals, self.mode).ok()
+        bound(s, &self.moves, self.problem.granularity, frozen)
     }
 
     fn is_goal(&self, s: &Angles) -> bool {
@@ -301,7 +358,6 @@ mod tests {
         // 90° grid, link 2 turned from 0 to 37.5 about joint 1: links 2 and 3 move.
         let s = Angles::start(&deg(&[0.0, 37.5, 37.5]), 90);
         assert_eq!(s.off_grid_joints(90), [1]);
-        assert!(s.prefix);
         // One partial move back (link 2 forward, −1) brings links 2 and 3 back.
         let (amount, back) = s.turn(Move::new(2, Side::Forward, -1), 90).unwrap();
         assert_eq!(amount, -37_500);
@@ -310,13 +366,14 @@ mod tests {
         let (amount, on) = s.turn(Move::new(2, Side::Forward, 1), 90).unwrap();
         assert_eq!(amount, 52_500);
         assert_eq!(on, Angles::grid(&[0, 1, 1]));
-        // A full step about joint 2 (on the grid) keeps the offsets and ends the prefix.
+        // A full step about joint 2 (on the grid) keeps the offsets.
         let (amount, after) = s.turn(Move::new(3, Side::Forward, 1), 90).unwrap();
         assert_eq!(amount, 90_000);
-        assert!(!after.prefix);
         assert_eq!(after.degrees(90), deg(&[0.0, 37.5, 127.5]));
-        // Joint 1 is then frozen.
-        assert_eq!(after.turn(Move::new(2, Side::Forward, 1), 90), None);
+        // Joint 1 can still be brought onto the grid after it, by the same amount.
+        let (amount, later) = after.turn(Move::new(2, Side::Forward, 1), 90).unwrap();
+        assert_eq!(amount, 52_500);
+        assert_eq!(later, Angles::grid(&[0, 1, 2]));
     }
 
     #[test]
@@ -327,7 +384,6 @@ mod tests {
         assert_eq!(amount, 30_000);
         assert_eq!(b.degrees(90), deg(&[30.0, 30.0, 30.0]));
         assert_eq!(b.off_grid_joints(90), [0]);
-        assert!(b.prefix);
         let (amount, f) = b.turn(Move::new(1, Side::Forward, -1), 90).unwrap();
         assert_eq!(amount, -30_000);
         assert_eq!(f, Angles::grid(&[0, 0, 0]));
@@ -343,8 +399,8 @@ mod tests {
         assert!(!s.meets(&[None, Some(0)]));
         assert!(s.meets(&[Some(0), None]));
         let (_, full) = s.turn(Move::new(1, Side::Forward, 1), 90).unwrap();
-        assert!(!full.goals_possible(&[None, Some(1)]));
-        assert!(full.goals_possible(&[Some(1), None]));
+        assert!(!full.goal_links_on_grid(&[None, Some(1)]));
+        assert!(full.goal_links_on_grid(&[Some(1), None]));
     }
 
     #[test]

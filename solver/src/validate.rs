@@ -50,7 +50,6 @@ pub fn validate(problem: &Problem, mode: Mode, plan: &PlanFile) -> Result<Vec<Ve
     let mut replay = Replay {
         g: i64::from(g) * i64::from(Deg::MILLI),
         cfg: problem.start_deg().iter().map(|d| i64::from(d.milli())).collect(),
-        prefix: true,
     };
     let mut visited = vec![replay.state()];
     for (i, a) in plan.actions.iter().enumerate() {
@@ -103,14 +102,12 @@ fn written(state: &[Deg]) -> String {
 }
 
 /// The validator's own replay (millidegrees, exact), written from
-/// docs/geometry.md's off-grid model: partial moves onto the grid while no full
-/// step has been made, full steps about joints on the grid.
+/// docs/geometry.md's off-grid model: about a joint off the grid a partial move
+/// onto the grid, about a joint on the grid a full step, in any order.
 struct Replay {
     /// One step, millidegrees.
     g: i64,
     cfg: Vec<i64>,
-    /// No full step yet.
-    prefix: bool,
 }
 
 impl Replay {
@@ -361,20 +358,17 @@ fn check_action(step: usize, a: &Action, n: usize, mode: Mode, r: &mut Replay) -
                 ),
             ));
         }
-        r.prefix = false;
     } else {
         let whole_step = deg(g);
-        if on_grid || !r.prefix || amount == 0 || amount.abs() > g {
+        if on_grid || amount == 0 || amount.abs() > g {
             let why = if amount == 0 || amount.abs() > g {
                 format!("which is not one step of {whole_step}°")
-            } else if on_grid {
+            } else {
                 format!(
                     "less than one step of {whole_step}°, but links {} and {} meet on the grid",
                     link.min(hold),
                     link.max(hold)
                 )
-            } else {
-                "a partial move after a full step: partial moves come first".to_string()
             };
             return Err(at(
                 step,

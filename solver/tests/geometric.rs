@@ -58,15 +58,15 @@ struct Instance {
     goals: Vec<Option<u16>>,
 }
 
-/// A state of the search: base point, angles, and "a full step has been made".
-type State = (P2, Vec<Deg>, bool);
+/// A state of the search: base point and angles.
+type State = (P2, Vec<Deg>);
 
 /// One move as a written action — a step, or a partial move onto the grid
 /// (common::turn) — checked and applied by the validator.
-fn step(inst: &Instance, (base, angles, stepped): &State, (link, hold, dir): (usize, usize, i64)) -> Option<State> {
+fn step(inst: &Instance, (base, angles): &State, (link, hold, dir): (usize, usize, i64)) -> Option<State> {
     let milli: Vec<i64> = angles.iter().map(|a| i64::from(a.milli())).collect();
     let g = i64::from(inst.g) * 1000;
-    let (amount, full) = common::turn(g, &milli, link, hold, dir, *stepped)?;
+    let (amount, _) = common::turn(g, &milli, link, hold, dir);
     let from = angles[link - 1];
     let action = Action {
         step: 1,
@@ -77,11 +77,11 @@ fn step(inst: &Instance, (base, angles, stepped): &State, (link, hold, dir): (us
         ..Action::default()
     };
     let (base, after) = geometric_step(inst.g, &inst.object, &inst.cell, *base, angles, &action).ok()?;
-    Some((base, after, *stepped || full))
+    Some((base, after))
 }
 
-fn key((base, angles, stepped): &State) -> (Vec<Deg>, bool, [i64; 2]) {
-    (angles.clone(), *stepped, base.map(|x| (x * 1e7).round() as i64))
+fn key((base, angles): &State) -> (Vec<Deg>, [i64; 2]) {
+    (angles.clone(), base.map(|x| (x * 1e7).round() as i64))
 }
 
 fn goal_met(goals: &[Option<u16>], angles: &[Deg]) -> bool {
@@ -101,7 +101,7 @@ fn bfs(inst: &Instance, max_depth: usize, budget: usize) -> Oracle {
     let moves = common::actions(inst.mode, inst.start.len());
     let mut seen = HashSet::new();
     let mut queue = VecDeque::new();
-    let first: State = (inst.base, inst.start.clone(), false);
+    let first: State = (inst.base, inst.start.clone());
     seen.insert(key(&first));
     queue.push_back((first, 0usize));
     let mut cut = false;
@@ -215,7 +215,7 @@ fn generate(rng: &mut Rng, object: &ObjectModel, g: u16, mode: Mode, off_grid: b
     // The goal: a short random walk of moves the validator accepts.
     let length = 1 + rng.below(if n >= 7 { 2 } else { 3 });
     let moves = common::actions(mode, n);
-    let mut s: State = (base, start.clone(), false);
+    let mut s: State = (base, start.clone());
     for i in 0..length {
         let next: Vec<_> = moves
             .iter()
@@ -465,4 +465,38 @@ fn off_grid_four_link_plans_are_shortest() {
 #[test]
 fn off_grid_five_link_plans_are_shortest() {
     run(&["5-link"], 40, 13, true);
+}
+
+/// Issue 30's soak, episode 385 (seed 30), as articd perceived it: the 5-link
+/// object off the grid at joints 0 and 2, link 5's tip at the table's edge. Its
+/// goal needs a whole-object partial turn (joint 0), which from here pushes link
+/// 5 over the edge: only after link 5 has turned away may it come. The planner
+/// finds the plan breadth-first search finds, the validators accept it, and a
+/// partial move in it follows a full step.
+#[test]
+fn an_off_grid_start_at_the_edge_makes_its_partial_move_after_turning_away_from_it() {
+    let object = preset("5-link");
+    let inst = Instance {
+        object,
+        cell: baxter(),
+        g: 90,
+        mode: Mode::Both,
+        start: [185.45, 185.45, 271.086, 271.086, 181.086].map(Deg::nearest).to_vec(),
+        base: [0.6988499550260955, 0.33346034711863454],
+        goals: [270, 270, 0, 270, 270].map(Some).to_vec(),
+    };
+    assert_eq!(check(&inst, motion::PLAIN_FIRST), Ok("same length"));
+    let p = Problem::from_degrees(90, &[0; 5], &inst.goals)
+        .unwrap()
+        .with_start(&inst.start)
+        .unwrap();
+    let space = GeoSpace::new(&p, inst.mode, &inst.object, &inst.cell);
+    let steps = motion::plan_staged(&space, inst.base, SearchLimits::default(), motion::PLAIN_FIRST).unwrap();
+    let plan = motion::to_plan(&p, inst.mode, inst.base, &steps);
+    let partial: Vec<bool> = plan.actions.iter().map(|a| a.is_partial(90)).collect();
+    assert!(
+        partial.windows(2).any(|w| !w[0] && w[1]),
+        "no partial move after a full step: {:?}",
+        plan.actions
+    );
 }

@@ -7,9 +7,9 @@
 //!   (backward, links 1..J turn);
 //! - when the turned link's angle relative to the held link (the table, 0°,
 //!   for link 1 forward) is a multiple of the step g, it turns by one step;
-//! - otherwise, only while no full step has been made, it turns by the least
-//!   amount in the move's direction that makes that relative angle a multiple
-//!   of g (a partial move); after a full step such a move does not exist;
+//! - otherwise (before or after full steps) it turns by the least amount in
+//!   the move's direction that makes that relative angle a multiple of g (a
+//!   partial move);
 //! - a goal link must be exactly at its goal angle.
 //!
 //! Per instance: the planner's length equals the breadth-first length, "no
@@ -34,17 +34,17 @@ use artic_solver::validate::validate;
 
 const TURN: i64 = 360_000;
 
-/// A state: absolute angles (millidegrees) and "a full step has been made".
-type State = (Vec<i64>, bool);
+/// A state: absolute angles (millidegrees).
+type State = Vec<i64>;
 
-fn act(g: i64, (angles, stepped): &State, (link, hold, dir): (usize, usize, i64)) -> Option<State> {
-    let (amount, full) = common::turn(g, angles, link, hold, dir, *stepped)?;
+fn act(g: i64, angles: &State, (link, hold, dir): (usize, usize, i64)) -> State {
+    let (amount, _) = common::turn(g, angles, link, hold, dir);
     let turned = if hold < link { link..=angles.len() } else { 1..=link };
     let mut next = angles.clone();
     for i in turned {
         next[i - 1] = (next[i - 1] + amount).rem_euclid(TURN);
     }
-    Some((next, *stepped || full))
+    next
 }
 
 enum Oracle {
@@ -55,18 +55,17 @@ enum Oracle {
 fn bfs(g: i64, start: &[i64], goals: &[Option<i64>], mode: Mode) -> Oracle {
     let moves = common::actions(mode, start.len());
     let is_goal = |a: &[i64]| goals.iter().zip(a).all(|(goal, a)| goal.is_none_or(|goal| goal == *a));
-    let first: State = (start.to_vec(), false);
+    let first: State = start.to_vec();
     let mut seen: HashSet<State> = HashSet::from([first.clone()]);
     let mut queue = VecDeque::from([(first, 0)]);
     while let Some((s, d)) = queue.pop_front() {
-        if is_goal(&s.0) {
+        if is_goal(&s) {
             return Oracle::Length(d);
         }
         for &m in &moves {
-            if let Some(next) = act(g, &s, m) {
-                if seen.insert(next.clone()) {
-                    queue.push_back((next, d + 1));
-                }
+            let next = act(g, &s, m);
+            if seen.insert(next.clone()) {
+                queue.push_back((next, d + 1));
             }
         }
     }

@@ -21,25 +21,22 @@ pub fn actions(mode: Mode, n: usize) -> Vec<(usize, usize, i64)> {
 }
 
 /// How far an action turns its links, millidegrees, and whether it is a full
-/// step; `None` when the model has no such action.
+/// step.
 ///
 /// The action turns link `link` holding `hold` (0: the table, at 0°) in
 /// direction `dir` (±1) from the absolute angles `angles` (millidegrees, link
 /// i at index i − 1), one step being `g` millidegrees. When the turned link's
 /// angle relative to the held one is a multiple of `g`, it turns one step;
-/// otherwise — only while no full step has been made (`stepped` false) — by
-/// the least amount in direction `dir` that makes that relative angle a
-/// multiple of `g`.
-pub fn turn(g: i64, angles: &[i64], link: usize, hold: usize, dir: i64, stepped: bool) -> Option<(i64, bool)> {
+/// otherwise (at any point of a plan) by the least amount in direction `dir`
+/// that makes that relative angle a multiple of `g`.
+pub fn turn(g: i64, angles: &[i64], link: usize, hold: usize, dir: i64) -> (i64, bool) {
     let abs = |i: usize| if i == 0 { 0 } else { angles[i - 1] };
     let rel = (abs(link) - abs(hold)).rem_euclid(g);
     if rel == 0 {
-        Some((dir * g, true))
-    } else if stepped {
-        None
+        (dir * g, true)
     } else if dir > 0 {
-        Some((g - rel, false))
+        (g - rel, false)
     } else {
-        Some((-rel, false))
+        (-rel, false)
     }
 }
