@@ -1,7 +1,7 @@
 % Consistency checking of a knowledge base (paper §4.2), rules c1a..c14.
 % Instead of failing, each rule derives violation(Rule, Atom) naming the
 % offending atom, so that a checker can report every violation with its rule
-% id (the native checker in solver/src/consistency.rs reports the same pairs).
+% id (the native checker in solver/core/src/consistency.rs reports the same pairs).
 % Rules the paper's encoding leaves out (k1..k6) are checked natively only.
 
 violation(c1a, isLinked(J1,J2)) :- isLinked(J1,J2), not joint(J1).

@@ -2,7 +2,9 @@
 //! README and `docs/` names a file or directory of the repository, every
 //! "`item` in `file.rs`" names an item that the file (or a file of that name)
 //! holds, and every backticked test path (`faults::a_test_name`) names a
-//! function that exists. Renames that leave the docs behind fail here.
+//! function that exists. Renames that leave the docs behind fail here. The
+//! dated log (`docs/log/`) is history, kept verbatim: it names the tree as it
+//! was at each run's commit, and is not checked.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -11,7 +13,7 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-/// The pages checked: the README and every Markdown page under `docs/`.
+/// The pages checked: the README and every Markdown page under `docs/` but the log.
 fn pages() -> Vec<PathBuf> {
     let mut out = vec![root().join("README.md")];
     let mut dirs = vec![root().join("docs")];
@@ -19,7 +21,9 @@ fn pages() -> Vec<PathBuf> {
         for e in std::fs::read_dir(&d).unwrap() {
             let p = e.unwrap().path();
             if p.is_dir() {
-                dirs.push(p);
+                if p.file_name().is_some_and(|n| n != "log") {
+                    dirs.push(p);
+                }
             } else if p.extension().is_some_and(|x| x == "md") {
                 out.push(p);
             }
@@ -92,9 +96,20 @@ fn exists(path: &str) -> bool {
     let r = root();
     r.join(path).exists()
         || r.join("docs").join(path).exists()
-        || ["daemon", "solver", "sim", "tests"]
-            .iter()
-            .any(|d| r.join(d).join(path).exists())
+        || [
+            "solver/core",
+            "solver/worker",
+            "ipc/protocol",
+            "ipc/runtime",
+            "daemon/articd",
+            "daemon/arm",
+            "tools/cli",
+            "tools/lab",
+            "sim",
+            "tests",
+        ]
+        .iter()
+        .any(|d| r.join(d).join(path).exists())
 }
 
 #[test]

@@ -1,6 +1,8 @@
-//! The layering of docs/architecture.md, checked on the sources: no module of
-//! any crate imports another in a circle, and each product crate depends only
-//! on the layers below it (articd on neither the simulators nor the lab).
+//! The layering and the tree of docs/architecture.md, checked on the sources:
+//! no module of any crate imports another in a circle, each product crate
+//! depends only on the layers below it (articd on neither the simulators nor
+//! the lab), every crate has a directory of its own that holds no other crate,
+//! and nothing under `solver/` but the worker reaches iceoryx2.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -123,15 +125,15 @@ fn normal_dependencies(manifest: &str) -> BTreeSet<String> {
 fn each_crate_depends_only_on_the_layers_below_it() {
     let set = |xs: &[&str]| xs.iter().map(|s| s.to_string()).collect::<BTreeSet<_>>();
     let below = [
-        ("solver/Cargo.toml", set(&[])),
-        ("solver/protocol/Cargo.toml", set(&["artic-solver"])),
-        ("solver/runtime/Cargo.toml", set(&["artic-solver", "artic-protocol"])),
+        ("solver/core/Cargo.toml", set(&[])),
+        ("ipc/protocol/Cargo.toml", set(&["artic-solver"])),
+        ("ipc/runtime/Cargo.toml", set(&["artic-solver", "artic-protocol"])),
         (
             "solver/worker/Cargo.toml",
             set(&["artic-solver", "artic-protocol", "artic-runtime"]),
         ),
         (
-            "daemon/Cargo.toml",
+            "daemon/articd/Cargo.toml",
             set(&["artic-solver", "artic-protocol", "artic-runtime"]),
         ),
         (
@@ -139,7 +141,7 @@ fn each_crate_depends_only_on_the_layers_below_it() {
             set(&["artic-solver", "artic-protocol", "artic-runtime"]),
         ),
         (
-            "daemon/cli/Cargo.toml",
+            "tools/cli/Cargo.toml",
             set(&["artic-solver", "artic-protocol", "artic-runtime"]),
         ),
         (
@@ -154,11 +156,111 @@ fn each_crate_depends_only_on_the_layers_below_it() {
     }
     // The lab is the top: nothing but its own binary depends on it.
     for manifest in [
-        "daemon/Cargo.toml",
-        "daemon/cli/Cargo.toml",
+        "daemon/articd/Cargo.toml",
+        "tools/cli/Cargo.toml",
         "sim/Cargo.toml",
         "solver/worker/Cargo.toml",
     ] {
         assert!(!normal_dependencies(manifest).contains("artic-lab"), "{manifest}");
+    }
+}
+
+/// The workspace members (directories relative to the root), from the manifest.
+fn members() -> Vec<String> {
+    let text = std::fs::read_to_string(root().join("Cargo.toml")).unwrap();
+    let v: toml::Value = toml::from_str(&text).unwrap();
+    v["workspace"]["members"]
+        .as_array()
+        .expect("workspace members")
+        .iter()
+        .map(|m| m.as_str().unwrap().trim_end_matches('/').to_string())
+        .collect()
+}
+
+/// Every directory holding a `Cargo.toml` under the root (not the root, `target/`
+/// or hidden directories), relative to the root.
+fn crate_dirs() -> Vec<String> {
+    let mut out = Vec::new();
+    let mut dirs = vec![root()];
+    while let Some(d) = dirs.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            let name = p.file_name().unwrap().to_string_lossy().to_string();
+            if p.is_dir() && !name.starts_with('.') && name != "target" {
+                if p.join("Cargo.toml").is_file() {
+                    let rel = p.strip_prefix(root()).unwrap().to_string_lossy().replace('\\', "/");
+                    out.push(rel);
+                }
+                dirs.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// No crate directory lies inside another's, and every crate is a member.
+fn tree_problems(members: &[String], crates: &[String]) -> Vec<String> {
+    let mut problems = Vec::new();
+    for a in crates {
+        if !members.contains(a) {
+            problems.push(format!("{a}/Cargo.toml is not a workspace member"));
+        }
+        for b in crates {
+            if a != b && a.starts_with(&format!("{b}/")) {
+                problems.push(format!("crate {a} lies inside crate {b}"));
+            }
+        }
+    }
+    problems
+}
+
+#[test]
+fn every_crate_has_a_directory_of_its_own() {
+    let (members, crates) = (members(), crate_dirs());
+    assert!(crates.len() >= members.len() && members.len() > 5, "{crates:?}");
+    for m in &members {
+        assert!(crates.contains(m), "member {m} has no Cargo.toml");
+    }
+    let problems = tree_problems(&members, &crates);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    // And the check sees a crate inside another.
+    let nested = ["daemon".to_string(), "daemon/arm".to_string()];
+    assert_eq!(
+        tree_problems(&nested, &nested),
+        ["crate daemon/arm lies inside crate daemon"]
+    );
+}
+
+/// Does the crate of `manifest` reach iceoryx2 through its `[dependencies]`
+/// (directly, or through a workspace crate that does)?
+fn reaches_iceoryx2(manifest: &str, by_name: &BTreeMap<String, String>) -> bool {
+    let text = std::fs::read_to_string(root().join(manifest)).unwrap();
+    let v: toml::Value = toml::from_str(&text).unwrap();
+    let deps: Vec<String> = v
+        .get("dependencies")
+        .and_then(|d| d.as_table())
+        .map(|t| t.keys().cloned().collect())
+        .unwrap_or_default();
+    deps.iter()
+        .any(|d| d.starts_with("iceoryx2") || by_name.get(d).is_some_and(|m| reaches_iceoryx2(m, by_name)))
+}
+
+#[test]
+fn nothing_under_solver_reaches_iceoryx2_but_the_worker() {
+    let by_name: BTreeMap<String, String> = members()
+        .iter()
+        .map(|m| {
+            let manifest = format!("{m}/Cargo.toml");
+            let text = std::fs::read_to_string(root().join(&manifest)).unwrap();
+            let v: toml::Value = toml::from_str(&text).unwrap();
+            (v["package"]["name"].as_str().unwrap().to_string(), manifest)
+        })
+        .collect();
+    let under_solver: Vec<&String> = by_name.values().filter(|m| m.starts_with("solver/")).collect();
+    assert!(under_solver.len() >= 2, "{under_solver:?}");
+    for manifest in under_solver {
+        let worker = manifest == "solver/worker/Cargo.toml";
+        assert_eq!(reaches_iceoryx2(manifest, &by_name), worker, "{manifest}");
     }
 }

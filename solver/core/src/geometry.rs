@@ -994,7 +994,7 @@ mod tests {
 
     #[test]
     fn shipped_presets_load() {
-        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config");
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config");
         for (name, links) in [("3x40", 3), ("7x20", 7), ("5-link", 5)] {
             let o = ObjectModel::load(&dir.join(format!("objects/{name}.toml"))).unwrap();
             assert_eq!(o.links(), links);

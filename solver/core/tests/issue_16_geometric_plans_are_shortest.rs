@@ -15,7 +15,7 @@ use artic_solver::search::SearchLimits;
 use artic_solver::validate::{validate, validate_geometry};
 
 fn root() -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 fn preset(name: &str) -> ObjectModel {

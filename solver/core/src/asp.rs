@@ -56,7 +56,7 @@ impl Default for Encodings {
     fn default() -> Self {
         let dir = std::env::var_os("ARTIC_ENCODINGS")
             .map(PathBuf::from)
-            .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/encodings"));
+            .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/encodings"));
         Self { dir }
     }
 }

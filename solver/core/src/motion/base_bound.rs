@@ -633,7 +633,7 @@ mod tests {
 
     fn config(path: &str) -> std::path::PathBuf {
         std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../config")
+            .join("../../config")
             .join(path)
     }
 

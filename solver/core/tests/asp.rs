@@ -172,7 +172,7 @@ fn consistency_encoding_matches_native_rule_by_rule() {
     ] {
         assert!(rules_seen.contains(rule), "no case violates {rule}");
     }
-    let fig = KnowledgeBase::from_asp("fig4", include_str!("../../config/kb/figure4.lp")).unwrap();
+    let fig = KnowledgeBase::from_asp("fig4", include_str!("../../../config/kb/figure4.lp")).unwrap();
     assert!(asp::check(&fig, &opts()).unwrap().consistent);
 }
 

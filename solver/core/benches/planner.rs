@@ -16,7 +16,7 @@ use artic_solver::{consistency, exact, parse};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
 fn config(rel: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../config").join(rel)
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config").join(rel)
 }
 
 fn figure4() -> Problem {

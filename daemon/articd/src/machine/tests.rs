@@ -1026,7 +1026,7 @@ fn shutdown_stops_the_arm_and_then_nothing_is_sent() {
 
 /// The edges of docs/supervisor.md's diagram.
 pub(super) fn documented_edges() -> BTreeSet<(String, String)> {
-    let doc = include_str!("../../../docs/supervisor.md");
+    let doc = include_str!("../../../../docs/supervisor.md");
     let start = doc.find("```mermaid").expect("a mermaid block");
     doc[start..]
         .lines()

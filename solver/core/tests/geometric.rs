@@ -40,11 +40,11 @@ fn preset(name: &str) -> ObjectModel {
     if name == "4x25" {
         return ObjectModel::uniform("4x25", 4, 0.25, 0.03);
     }
-    ObjectModel::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../config/objects/{name}.toml"))).unwrap()
+    ObjectModel::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../config/objects/{name}.toml"))).unwrap()
 }
 
 fn baxter() -> Cell {
-    Cell::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/cells/baxter.toml")).unwrap()
+    Cell::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/cells/baxter.toml")).unwrap()
 }
 
 struct Instance {

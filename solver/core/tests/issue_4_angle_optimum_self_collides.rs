@@ -14,7 +14,7 @@ use artic_solver::validate::validate_moves;
 
 #[test]
 fn angle_optimum_self_collides_and_the_geometric_plan_does_not() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let kb = KnowledgeBase::load(&root.join("config/kb/self-collision.lp")).unwrap();
     let p = Problem::from_kb(&kb).unwrap();
     let o = ObjectModel::load(&root.join("config/objects/5-link.toml")).unwrap();

@@ -1,6 +1,6 @@
 //! The `artic` binary as an operator runs it: every exit code and every format.
-//! (The lab's commands are tested in daemon/lab/tests, articd's start-up checks
-//! in daemon/tests.)
+//! (The lab's commands are tested in tools/lab/tests, articd's start-up checks
+//! in daemon/articd/tests.)
 
 use std::process::Output;
 

@@ -1674,7 +1674,7 @@ mod tests {
     fn a_search_taken_up_again_finds_what_one_run_finds() {
         // Pair 39 of `artic geobench --objects 3x40 --granularity 30 --modes both --seed 1`:
         // a plan of many states.
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config");
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config");
         let o = ObjectModel::load(&root.join("objects/3x40.toml")).unwrap();
         let c = Cell::load(&root.join("cells/baxter.toml")).unwrap();
         let p = Problem::from_degrees(30, &[240, 150, 60], &[Some(30), Some(180), Some(180)]).unwrap();

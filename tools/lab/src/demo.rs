@@ -354,7 +354,7 @@ fn camera_node(
         "{}: no tag map for the camera node (daemon/camera, docs/camera.md)",
         tags.display()
     );
-    let package = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../camera");
+    let package = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../daemon/camera");
     let f = std::fs::File::create(logs.join("camera-node.log"))?;
     LabChild::spawn(
         "camera-node",
