@@ -2,7 +2,7 @@
 //! one action (grasp, rotate about the pivot, release) on real or simulated
 //! arms; [`process::run`] is the arm process around any driver — arm commands
 //! in, feedback out, its own safety check, time-outs, HOLD/RESUME and STOP — exactly as
-//! docs/ipc.md specifies it. A real-robot driver implements the trait and
+//! docs/ipc.md specifies it; its decisions are the pure [`core::ArmCore`]'s. A real-robot driver implements the trait and
 //! calls `process::run`; `artic-sim arm` does the same with the simulated arm.
 //!
 //! The driver sees domain types ([`Action`], [`Side`], [`Failure`]); the wire
@@ -12,6 +12,7 @@ use artic_protocol::protocol::failure;
 use artic_solver::model::Side;
 pub use artic_solver::plan::Action;
 
+pub mod core;
 pub mod process;
 
 /// Why a motion ended without finishing.
