@@ -10,7 +10,8 @@
 //! - [`guard`]: may an arm command start, must the running one stop (verdicts go to the machine as events);
 //! - [`planning`]: plan requests and what a reply means (re-validation, clingo → native fallback);
 //! - [`monitor`]: while a command runs, the object may move only as it moves it (the guard's frame check);
-//! - [`shell`]: I/O only — the core thread (ports, the parts above, the machine) and tokio for signals;
+//! - [`wiring`]: the parts above and the machine joined, pure: frames, feedback, plan outcomes and the time in, arm commands, plan requests and the status out;
+//! - [`shell`]: I/O only — the ports, the WaitSet, the worker pool, signals and the watchdog around [`wiring`];
 //! - [`sdnotify`]: systemd readiness, watchdog and status notifications.
 
 pub mod guard;
@@ -20,3 +21,4 @@ pub mod perceiver;
 pub mod planning;
 pub mod sdnotify;
 pub mod shell;
+pub mod wiring;

@@ -230,13 +230,16 @@ pub enum Command {
     Exit,
 }
 
-/// Timing and planning parameters.
+/// Timing and planning parameters: the settings' (`[supervisor]`, the
+/// perception tolerances, the planning mode and the KB's goals), documented
+/// there (`artic_runtime::settings`, config/artic.toml); made only by
+/// [`Params::from_settings`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Params {
     pub granularity: u16,
-    /// Perception's angle tolerance (motion: the arc test, a person's change).
+    /// `perception.angle_deg` (motion: the arc test, a person's change).
     pub tolerance: Deg,
-    /// Perception's grid tolerance: a perceived configuration this close to one
+    /// `perception.grid_deg`: a perceived configuration this close to one
     /// articd knows (a plan state, the one planned from) is that one — no closer
     /// than perception reads the grid, so it never hides a real offset that
     /// perception shows.
@@ -245,20 +248,34 @@ pub struct Params {
     pub goals: Vec<Option<u16>>,
     pub mode: Mode,
     pub command_timeout_ms: u64,
-    /// How long after SUCCEEDED perception may take to show the expected configuration.
     pub verify_timeout_ms: u64,
-    /// No valid frame for this long: Paused.
     pub camera_timeout_ms: u64,
-    /// Not a discrete state for this long after a failure: Faulted.
     pub recovery_timeout_ms: u64,
-    /// Failed plan requests in a row before Faulted.
     pub max_plan_failures: u32,
-    /// While Faulted with the arm present, the still configuration is planned
-    /// again this often (ms): articd leaves Faulted by itself once a plan exists.
     pub fault_retry_ms: u64,
-    /// A motion held because the object cannot be seen (`Event::Blind`) is
-    /// stopped after this long (ms); the plan is then made from what perception shows.
     pub blind_stop_ms: u64,
+}
+
+impl Params {
+    /// The one conversion from the settings.
+    pub fn from_settings(l: &artic_runtime::settings::Loaded) -> Self {
+        let s = &l.settings.supervisor;
+        let t = l.settings.perception.tolerances();
+        Self {
+            granularity: l.problem.granularity,
+            tolerance: Deg::nearest(t.angle_deg),
+            same: Deg::nearest(t.grid_deg),
+            goals: l.problem.goal_degrees(),
+            mode: l.settings.planning.mode,
+            command_timeout_ms: s.command_timeout_ms,
+            verify_timeout_ms: s.verify_timeout_ms,
+            camera_timeout_ms: s.camera_timeout_ms,
+            recovery_timeout_ms: s.recovery_timeout_ms,
+            max_plan_failures: s.max_plan_failures,
+            fault_retry_ms: s.fault_retry_ms,
+            blind_stop_ms: s.blind_stop_ms,
+        }
+    }
 }
 
 /// The same plan adopted from the same perceived configuration this many times
