@@ -1,6 +1,6 @@
 //! The command guard: may this arm command start, and must the running one stop?
 //!
-//! Pure (no I/O): the shell asks it before an arm command leaves
+//! Pure (no I/O): the wiring asks it before an arm command leaves
 //! ([`Guard::start`]), hands it every validated frame while a command runs
 //! ([`Guard::frame`], through the [`Monitor`]) and the machine's
 //! `Command::CheckMotion` ([`Guard::check_motion`]). Its verdicts go to the

@@ -5,7 +5,7 @@
 //! state (and the memory it keeps: the plan, the last perceived configuration),
 //! one [`Event`] gives the next state and the [`Command`]s to carry out. No I/O,
 //! no clock (time arrives in events), no threads: it is tested exhaustively
-//! without processes (`tests` below). The shell's core thread (`super::shell`)
+//! without processes (`tests` below); its types are in `types`. The wiring (`super::wiring`)
 //! feeds it the events of the perceiver, the guard, planning, the arm and the
 //! timers, and carries its commands out; the perceiver, guard and planning
 //! decide only what they see, the machine what happens next.
@@ -28,255 +28,16 @@
 //! itself before any `Command::Execute` (a refusal is a bug, counted as a
 //! blocked command).
 
-use std::fmt;
-
-use artic_protocol::supervisor::{state_code, FaultKind};
+use artic_protocol::supervisor::FaultKind;
 use artic_solver::consistency;
 use artic_solver::goal;
-use artic_solver::model::{Deg, Mode, Problem, Side};
+use artic_solver::model::{Deg, Problem, Side};
 use artic_solver::offgrid::Angles;
 use artic_solver::perception::within;
 use artic_solver::plan::{self, Action};
 
-/// Absolute link angles, exact: grid angles, or off the grid (docs/geometry.md).
-pub type Config = Vec<Deg>;
-
-#[derive(Clone, Debug, PartialEq)]
-pub enum State {
-    /// The daemon is starting its services.
-    Starting,
-    /// Waiting for a stable, valid, consistent configuration.
-    AwaitingPerception,
-    /// A plan was requested for `from`; when `arm_busy`, the arm is still finishing
-    /// (or stopping) the motion that was interrupted — this is replanning.
-    Planning {
-        request: u64,
-        from: Config,
-        arm_busy: bool,
-    },
-    /// Actions `step..=last` (0-based) of the plan are being executed as one arm
-    /// motion ([`plan::merge`]) by command `command`; perception has shown the
-    /// first `seen` of them done (for the operator: the arm is on its way).
-    Executing {
-        step: usize,
-        last: usize,
-        seen: usize,
-        command: u64,
-        since_ms: u64,
-    },
-    /// The arm reported actions `step..=last` done; waiting for perception to
-    /// confirm the configuration after `last`.
-    Verifying {
-        step: usize,
-        last: usize,
-        since_ms: u64,
-    },
-    /// The goals hold; monitoring.
-    GoalReached,
-    /// No usable tag poses (camera lost or stale); no arm commands.
-    Paused {
-        cause: String,
-    },
-    /// Needs the arm back or a human; no arm commands.
-    Faulted {
-        kind: FaultKind,
-        cause: String,
-    },
-    ShuttingDown,
-}
-
-impl State {
-    /// The fault code published in `SupervisorStatus::fault` (0 unless `Faulted`).
-    pub fn fault_code(&self) -> u8 {
-        match self {
-            State::Faulted { kind, .. } => kind.code(),
-            _ => artic_protocol::protocol::fault::NONE,
-        }
-    }
-
-    /// The state's name, as in docs/supervisor.md.
-    pub fn name(&self) -> &'static str {
-        match self {
-            State::Starting => "Starting",
-            State::AwaitingPerception => "AwaitingPerception",
-            State::Planning { arm_busy: false, .. } => "Planning",
-            State::Planning { arm_busy: true, .. } => "Replanning",
-            State::Executing { .. } => "Executing",
-            State::Verifying { .. } => "Verifying",
-            State::GoalReached => "GoalReached",
-            State::Paused { .. } => "Paused",
-            State::Faulted { .. } => "Faulted",
-            State::ShuttingDown => "ShuttingDown",
-        }
-    }
-
-    /// The code published in `SupervisorStatus::state`.
-    pub fn code(&self) -> u8 {
-        state_code(self.name()).unwrap_or(0)
-    }
-}
-
-/// What became of a plan request.
-#[derive(Clone, Debug, PartialEq)]
-pub enum PlanOutcome {
-    /// A plan (its actions; empty when the goals already held).
-    Plan(Vec<Action>),
-    /// No plan exists from this configuration.
-    NoPlan(String),
-    /// No worker answered in time, or the reply was unusable.
-    Failed(String),
-}
-
-/// Arm feedback, as far as the machine cares.
-#[derive(Clone, Debug, PartialEq)]
-pub enum ArmEvent {
-    Accepted,
-    Succeeded,
-    Failed { reason: String },
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub enum Event {
-    /// The services are up.
-    Started,
-    /// A newly stable configuration (debounced), with the frame time it became stable.
-    Perceived {
-        config: Config,
-        base: [f64; 2],
-        at_ms: u64,
-    },
-    /// A valid frame that is not a discrete state (a link moving, a tag missing).
-    NotDiscrete {
-        reason: String,
-        at_ms: u64,
-    },
-    /// A valid frame reads as a configuration other than the one last made
-    /// stable (beyond perception's angle tolerance): the object is moving or was
-    /// moved, and the stable one is no longer what perception shows, until the
-    /// new reading is stable in turn (`Perceived`).
-    Unsettled {
-        at_ms: u64,
-    },
-    PlanReply {
-        request: u64,
-        outcome: PlanOutcome,
-    },
-    Arm {
-        command: u64,
-        event: ArmEvent,
-    },
-    /// The command guard held `command` back (it never reached the arm): the
-    /// object is not where the command's plan put it.
-    CommandBlocked {
-        command: u64,
-        reason: String,
-    },
-    /// The command guard found that the running `command` must stop: the object
-    /// does not move as it moves it, or finishing it from where a person put the
-    /// object is not safe.
-    MotionUnsafe {
-        command: u64,
-        reason: String,
-    },
-    /// The command guard cannot watch the running `command`: a frame misses a
-    /// tag (a hand over the object, or a detection dropped). The motion holds.
-    Blind {
-        command: u64,
-    },
-    /// The first complete frame after `Blind` shows the object as the command
-    /// moves it: the held motion resumes.
-    Seen {
-        command: u64,
-    },
-    /// Whether the arm process is connected.
-    ArmPresence(bool),
-    /// Time passes; `last_frame_ms` is when the last valid frame arrived.
-    Tick {
-        now_ms: u64,
-        last_frame_ms: Option<u64>,
-    },
-    Shutdown,
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub enum Command {
-    RequestPlan {
-        request: u64,
-        from: Config,
-        base: [f64; 2],
-    },
-    Execute {
-        command: u64,
-        plan: u64,
-        action: Action,
-        timeout_ms: u64,
-    },
-    StopArm,
-    /// Hold the running motion where it is (grasps kept) until `ResumeArm` or `StopArm`.
-    HoldArm,
-    ResumeArm,
-    /// Someone moved links away from the running action before it turned: have the
-    /// command guard check that finishing it from `from` (the perceived
-    /// configuration) is still geometrically safe (`Event::MotionUnsafe` if not).
-    CheckMotion {
-        command: u64,
-        action: Action,
-        from: Config,
-    },
-    /// Forget the last stable configuration and re-perceive: the debounce
-    /// restarts, and only frames captured from now on count (the shell passes
-    /// the time when it carries this out).
-    Reperceive,
-    Exit,
-}
-
-/// Timing and planning parameters: the settings' (`[supervisor]`, the
-/// perception tolerances, the planning mode and the KB's goals), documented
-/// there (`artic_runtime::settings`, config/artic.toml); made only by
-/// [`Params::from_settings`].
-#[derive(Clone, Debug, PartialEq)]
-pub struct Params {
-    pub granularity: u16,
-    /// `perception.angle_deg` (motion: the arc test, a person's change).
-    pub tolerance: Deg,
-    /// `perception.grid_deg`: a perceived configuration this close to one
-    /// articd knows (a plan state, the one planned from) is that one — no closer
-    /// than perception reads the grid, so it never hides a real offset that
-    /// perception shows.
-    pub same: Deg,
-    /// Goal per link, degrees.
-    pub goals: Vec<Option<u16>>,
-    pub mode: Mode,
-    pub command_timeout_ms: u64,
-    pub verify_timeout_ms: u64,
-    pub camera_timeout_ms: u64,
-    pub recovery_timeout_ms: u64,
-    pub max_plan_failures: u32,
-    pub fault_retry_ms: u64,
-    pub blind_stop_ms: u64,
-}
-
-impl Params {
-    /// The one conversion from the settings.
-    pub fn from_settings(l: &artic_runtime::settings::Loaded) -> Self {
-        let s = &l.settings.supervisor;
-        let t = l.settings.perception.tolerances();
-        Self {
-            granularity: l.problem.granularity,
-            tolerance: Deg::nearest(t.angle_deg),
-            same: Deg::nearest(t.grid_deg),
-            goals: l.problem.goal_degrees(),
-            mode: l.settings.planning.mode,
-            command_timeout_ms: s.command_timeout_ms,
-            verify_timeout_ms: s.verify_timeout_ms,
-            camera_timeout_ms: s.camera_timeout_ms,
-            recovery_timeout_ms: s.recovery_timeout_ms,
-            max_plan_failures: s.max_plan_failures,
-            fault_retry_ms: s.fault_retry_ms,
-            blind_stop_ms: s.blind_stop_ms,
-        }
-    }
-}
+mod types;
+pub use types::*;
 
 /// The same plan adopted from the same perceived configuration this many times
 /// in a row, with no action confirmed in between, is `FaultKind::NoProgress`:
@@ -284,61 +45,6 @@ impl Params {
 /// and the camera resolve), and commanding it again would loop. Two repeats are
 /// what an honest retry needs (a slip, a person's hand); a third is a loop.
 pub const MAX_SAME_PLAN: u32 = 3;
-
-/// The plan being executed.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ActivePlan {
-    pub id: u64,
-    pub actions: Vec<Action>,
-    /// Configuration before action i is `states[i]`; `states[len]` is the end.
-    pub states: Vec<Config>,
-}
-
-/// What the supervisor has done, published in `SupervisorStatus` (docs/ipc.md
-/// gives the same definitions). An *episode* starts when articd is started, when
-/// the perceived object leaves the goal, and when articd leaves `Faulted` on a
-/// new configuration ([`Supervisor::episode`]).
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Counters {
-    /// Plans adopted (valid for the perceived configuration; each starts executing).
-    pub plans: u64,
-    /// Plan requests made within an episode because the plan in hand no longer
-    /// fits: the object was moved during an action or after it, an action failed
-    /// or timed out, or the configuration changed while planning.
-    pub replans: u64,
-    /// Actions the arm reported done and perception confirmed.
-    pub actions_done: u64,
-    /// Arm commands that failed or timed out.
-    pub arm_failures: u64,
-    /// Plan replies that arrived for a request no longer wanted.
-    pub late_plans: u64,
-    /// Perceived configurations the paper's consistency check rejected.
-    pub inconsistent: u64,
-    /// Plan requests that failed (no worker answered, time-out, budget, error) or
-    /// plans that did not start from the perceived configuration.
-    pub plan_failures: u64,
-    /// Arm commands the guard held back (`Event::CommandBlocked`).
-    pub commands_blocked: u64,
-    /// Running commands stopped on the guard's word (`Event::MotionUnsafe`), or
-    /// held blind for longer than `blind_stop_ms`.
-    pub commands_stopped: u64,
-    /// Running motions held because a frame did not show every tag (`Event::Blind`).
-    pub holds: u64,
-}
-
-/// One logged transition.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Transition {
-    pub from: &'static str,
-    pub to: &'static str,
-    pub cause: String,
-}
-
-impl fmt::Display for Transition {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} → {}: {}", self.from, self.to, self.cause)
-    }
-}
 
 #[derive(Clone, Debug)]
 pub struct Supervisor {
@@ -799,376 +505,423 @@ impl Supervisor {
         self.check(cfg, out, "the plan ended without the goals")
     }
 
+    /// One event: its handler below (none once shutting down).
     fn on(&mut self, event: Event, out: &mut Vec<Command>) -> Option<String> {
-        use State::*;
-        if matches!(self.state, ShuttingDown) {
+        if matches!(self.state, State::ShuttingDown) {
             return None;
         }
         match event {
-            Event::Shutdown => {
+            Event::Shutdown => self.on_shutdown(out),
+            Event::Started => self.on_started(),
+            Event::ArmPresence(present) => self.on_arm_presence(present, out),
+            Event::Tick { now_ms, last_frame_ms } => self.on_tick(now_ms, last_frame_ms, out),
+            Event::Unsettled { at_ms } => self.on_unsettled(at_ms),
+            Event::NotDiscrete { reason, at_ms } => self.on_not_discrete(reason, at_ms),
+            Event::Perceived { config, base, at_ms } => self.on_perceived(config, base, at_ms, out),
+            Event::PlanReply { request, outcome } => self.on_plan_reply(request, outcome, out),
+            Event::CommandBlocked { command, reason } => self.on_command_blocked(command, reason, out),
+            Event::MotionUnsafe { command, .. } => self.on_motion_unsafe(command, out),
+            Event::Blind { command } => self.on_blind(command, out),
+            Event::Seen { command } => self.on_seen(command, out),
+            Event::Arm { command, event } => self.on_arm_feedback(command, event, out),
+        }
+    }
+
+    /// A shutdown: the arm stopped if it may run, then the exit.
+    fn on_shutdown(&mut self, out: &mut Vec<Command>) -> Option<String> {
+        use State::*;
+        if matches!(self.state, Executing { .. } | Planning { arm_busy: true, .. }) {
+            out.push(Command::StopArm);
+        }
+        out.push(Command::Exit);
+        self.goto(ShuttingDown, "shutdown requested")
+    }
+
+    /// The services are up.
+    fn on_started(&mut self) -> Option<String> {
+        use State::*;
+        match self.state {
+            Starting => self.goto(AwaitingPerception, "services up"),
+            _ => None,
+        }
+    }
+
+    /// The arm process came or went.
+    fn on_arm_presence(&mut self, present: bool, out: &mut Vec<Command>) -> Option<String> {
+        use State::*;
+        let was = self.arm_present;
+        self.arm_present = present;
+        match (&self.state, was, present) {
+            (Starting, ..) => None,
+            (_, true, false) => {
+                self.plan = None;
+                self.pending = None;
+                // Whatever it was doing ended with it; on its return, re-perceive.
+                self.motion = None;
+                self.fault(
+                    FaultKind::ArmLost,
+                    "the arm process disconnected: no commands until it is back".into(),
+                )
+            }
+            (
+                Faulted {
+                    kind: FaultKind::ArmLost,
+                    ..
+                },
+                false,
+                true,
+            ) => {
+                self.reperceive(out);
+                self.goto(AwaitingPerception, "the arm process is back: re-perceiving")
+            }
+            _ => None,
+        }
+    }
+
+    /// Time passes: holds, camera time-outs, fault retries, command and verify time-outs, recovery.
+    fn on_tick(&mut self, now_ms: u64, last_frame_ms: Option<u64>, out: &mut Vec<Command>) -> Option<String> {
+        use State::*;
+        self.now_ms = now_ms;
+        if self
+            .held_since_ms
+            .is_some_and(|t| now_ms.saturating_sub(t) > self.params.blind_stop_ms)
+        {
+            // Blind for too long: the motion ends where it is held, and the plan
+            // is made from what perception shows once it sees the object again.
+            self.held_since_ms = None;
+            self.counters.commands_stopped += 1;
+            out.push(Command::StopArm);
+            return None;
+        }
+        let stale = last_frame_ms.is_none_or(|t| now_ms.saturating_sub(t) > self.params.camera_timeout_ms);
+        match &self.state {
+            Faulted { kind, .. }
+                if *kind != FaultKind::ArmLost
+                    && now_ms.saturating_sub(self.faulted_at_ms) >= self.params.fault_retry_ms =>
+            {
+                // Re-evaluated periodically, not only when the configuration
+                // changes: a plan may exist now (a person moved the object
+                // and put it back, a worker recovered).
+                self.faulted_at_ms = now_ms;
+                match self.latest.clone() {
+                    Some(cfg) => {
+                        self.faulted_on = None;
+                        self.check(cfg, out, "re-evaluating the still configuration")
+                    }
+                    None => None,
+                }
+            }
+            Starting | Faulted { .. } => None,
+            Paused { .. } if !stale => {
+                self.reperceive(out);
+                self.goto(AwaitingPerception, "tag poses are back: re-perceiving")
+            }
+            Paused { .. } => None,
+            _ if stale => {
                 if matches!(self.state, Executing { .. } | Planning { arm_busy: true, .. }) {
                     out.push(Command::StopArm);
                 }
-                out.push(Command::Exit);
-                self.goto(ShuttingDown, "shutdown requested")
-            }
-            Event::Started => match self.state {
-                Starting => self.goto(AwaitingPerception, "services up"),
-                _ => None,
-            },
-            Event::ArmPresence(present) => {
-                let was = self.arm_present;
-                self.arm_present = present;
-                match (&self.state, was, present) {
-                    (Starting, ..) => None,
-                    (_, true, false) => {
-                        self.plan = None;
-                        self.pending = None;
-                        // Whatever it was doing ended with it; on its return, re-perceive.
-                        self.motion = None;
-                        self.fault(
-                            FaultKind::ArmLost,
-                            "the arm process disconnected: no commands until it is back".into(),
-                        )
-                    }
-                    (
-                        Faulted {
-                            kind: FaultKind::ArmLost,
-                            ..
-                        },
-                        false,
-                        true,
-                    ) => {
-                        self.reperceive(out);
-                        self.goto(AwaitingPerception, "the arm process is back: re-perceiving")
-                    }
-                    _ => None,
-                }
-            }
-            Event::Tick { now_ms, last_frame_ms } => {
-                self.now_ms = now_ms;
-                if self
-                    .held_since_ms
-                    .is_some_and(|t| now_ms.saturating_sub(t) > self.params.blind_stop_ms)
-                {
-                    // Blind for too long: the motion ends where it is held, and the plan
-                    // is made from what perception shows once it sees the object again.
-                    self.held_since_ms = None;
-                    self.counters.commands_stopped += 1;
-                    out.push(Command::StopArm);
-                    return None;
-                }
-                let stale = last_frame_ms.is_none_or(|t| now_ms.saturating_sub(t) > self.params.camera_timeout_ms);
-                match &self.state {
-                    Faulted { kind, .. }
-                        if *kind != FaultKind::ArmLost
-                            && now_ms.saturating_sub(self.faulted_at_ms) >= self.params.fault_retry_ms =>
-                    {
-                        // Re-evaluated periodically, not only when the configuration
-                        // changes: a plan may exist now (a person moved the object
-                        // and put it back, a worker recovered).
-                        self.faulted_at_ms = now_ms;
-                        match self.latest.clone() {
-                            Some(cfg) => {
-                                self.faulted_on = None;
-                                self.check(cfg, out, "re-evaluating the still configuration")
-                            }
-                            None => None,
-                        }
-                    }
-                    Starting | Faulted { .. } => None,
-                    Paused { .. } if !stale => {
-                        self.reperceive(out);
-                        self.goto(AwaitingPerception, "tag poses are back: re-perceiving")
-                    }
-                    Paused { .. } => None,
-                    _ if stale => {
-                        if matches!(self.state, Executing { .. } | Planning { arm_busy: true, .. }) {
-                            out.push(Command::StopArm);
-                        }
-                        self.plan = None;
-                        self.pending = None;
-                        self.latest = None;
-                        let cause = match last_frame_ms {
-                            Some(t) => format!("no valid tag poses for {} ms", now_ms.saturating_sub(t)),
-                            None => "no valid tag poses yet".into(),
-                        };
-                        self.goto(Paused { cause: cause.clone() }, cause)
-                    }
-                    Executing { since_ms, .. }
-                        if now_ms.saturating_sub(*since_ms) > self.params.command_timeout_ms + 1000 =>
-                    {
-                        out.push(Command::StopArm);
-                        self.counters.arm_failures += 1;
-                        self.action_failed("the arm did not report the end of the action in time".into(), out)
-                    }
-                    Verifying { step, last, since_ms }
-                        if now_ms.saturating_sub(*since_ms) > self.params.verify_timeout_ms =>
-                    {
-                        let (step, last) = (*step, *last);
-                        let expected = self.plan.as_ref().expect("a plan").states[last + 1].clone();
-                        match self.latest.clone() {
-                            Some(cfg) if cfg == expected => self.step_done(step, last, out),
-                            Some(cfg) => self.replan(
-                                cfg.clone(),
-                                false,
-                                out,
-                                format!(
-                                    "the arm reported action {} done but perception shows {cfg:?}, not {expected:?}",
-                                    last + 1
-                                ),
-                            ),
-                            None => self.goto(
-                                AwaitingPerception,
-                                "perception has shown no stable valid configuration since the arm reported the action done",
-                            ),
-                        }
-                    }
-                    AwaitingPerception
-                        if self
-                            .not_discrete_since_ms
-                            .is_some_and(|t| now_ms.saturating_sub(t) > self.params.recovery_timeout_ms) =>
-                    {
-                        let cause = format!(
-                            "the object has not been a valid configuration for {} ms: a person must put it back on the table with every tag in view (last frame: {})",
-                            self.params.recovery_timeout_ms,
-                            self.not_discrete_reason.as_deref().unwrap_or("not a valid configuration")
-                        );
-                        self.fault(FaultKind::NotValid, cause)
-                    }
-                    _ => None,
-                }
-            }
-            Event::Unsettled { at_ms } => {
-                // No state claims a configuration perception no longer shows; what
-                // it settles at comes as `Perceived`.
+                self.plan = None;
+                self.pending = None;
                 self.latest = None;
-                self.now_ms = self.now_ms.max(at_ms);
-                None
-            }
-            Event::NotDiscrete { reason, at_ms } => {
-                self.latest = None;
-                self.not_discrete_since_ms.get_or_insert(at_ms);
-                self.not_discrete_reason = Some(reason.clone());
-                match self.state {
-                    // No state claims a configuration perception does not show.
-                    GoalReached => {
-                        self.episode += 1;
-                        self.goto(
-                            AwaitingPerception,
-                            format!("the object left its goal configuration ({reason})"),
-                        )
-                    }
-                    _ => None,
-                }
-            }
-            Event::Perceived { config, base, at_ms } => {
-                let config = self.canonical(config);
-                self.latest = Some(config.clone());
-                self.last_seen = Some(config.clone());
-                self.base = base;
-                self.not_discrete_since_ms = None;
-                self.not_discrete_reason = None;
-                self.now_ms = self.now_ms.max(at_ms);
-                match self.state.clone() {
-                    Starting | Paused { .. } => None,
-                    AwaitingPerception => self.check(config, out, "a stable configuration"),
-                    Faulted { kind, .. } if kind != FaultKind::ArmLost && self.faulted_on.as_ref() != Some(&config) => {
-                        self.faulted_on = None;
-                        self.episode += 1;
-                        self.check(config, out, "the object is a valid configuration again")
-                    }
-                    Faulted { .. } => None,
-                    GoalReached => {
-                        if goal::goals_met(&self.params.goals, &config) {
-                            None
-                        } else {
-                            self.episode += 1;
-                            self.check(
-                                config.clone(),
-                                out,
-                                &format!("the goals no longer hold: perceived {config:?}"),
-                            )
-                        }
-                    }
-                    Planning { from, arm_busy, .. } => {
-                        if config == from {
-                            // A plan kept while the arm finished, now confirmed by perception.
-                            match self.pending.take() {
-                                Some((f, actions)) if !arm_busy && f == config => self.adopt(f, actions, out),
-                                p => {
-                                    self.pending = p;
-                                    None
-                                }
-                            }
-                        } else {
-                            self.replan(
-                                config.clone(),
-                                arm_busy,
-                                out,
-                                format!("perceived {config:?} while planning for {from:?}"),
-                            )
-                        }
-                    }
-                    Executing { step, last, .. } => {
-                        let (action, _) = self.motion(step);
-                        let plan = self.plan.as_ref().expect("a plan");
-                        let (before, after) = (&plan.states[step], &plan.states[last + 1]);
-                        let (g, tol) = (self.params.granularity, self.params.tolerance);
-                        if config == *before || config == *after || on_arc(&action, before, &config, g, tol) {
-                            // Still, or on the way: the motion monitor watches the motion
-                            // itself. A plan state on the way is progress for the operator.
-                            if let Some(k) = (step + 1..=last).find(|&k| plan.states[k] == config) {
-                                if let Executing { seen, .. } = &mut self.state {
-                                    *seen = (*seen).max(k - step);
-                                }
-                            }
-                            None
-                        } else {
-                            let seen = format!(
-                                "perceived {config:?} during action {} (expected {before:?} or {after:?}): the object was moved",
-                                step + 1
-                            );
-                            match intervention(&action, before, after, &config, g, tol) {
-                                Intervention::Manipulated(joints) => {
-                                    out.push(Command::StopArm);
-                                    let why = format!("{seen} at joint(s) {joints:?}, next to the links being manipulated: arm stopped");
-                                    self.replan(config, true, out, why)
-                                }
-                                Intervention::Elsewhere(predicted) => {
-                                    if predicted != config {
-                                        if let Executing { command, .. } = self.state {
-                                            out.push(Command::CheckMotion {
-                                                command,
-                                                action,
-                                                from: config.clone(),
-                                            });
-                                        }
-                                    }
-                                    let why = format!("{seen} away from the links being manipulated: the arm finishes, planning for {predicted:?}");
-                                    self.replan(predicted, true, out, why)
-                                }
-                            }
-                        }
-                    }
-                    Verifying { step, last, .. } => {
-                        let expected = self.plan.as_ref().expect("a plan").states[last + 1].clone();
-                        if config == expected {
-                            self.step_done(step, last, out)
-                        } else {
-                            let why = format!("perceived {config:?} after action {}, expected {expected:?}", last + 1);
-                            self.replan(config, false, out, why)
-                        }
-                    }
-                    ShuttingDown => None,
-                }
-            }
-            Event::PlanReply { request, outcome } => {
-                let Planning {
-                    request: want,
-                    from,
-                    arm_busy,
-                } = self.state.clone()
-                else {
-                    self.counters.late_plans += 1;
-                    return None;
+                let cause = match last_frame_ms {
+                    Some(t) => format!("no valid tag poses for {} ms", now_ms.saturating_sub(t)),
+                    None => "no valid tag poses yet".into(),
                 };
-                if request != want {
-                    self.counters.late_plans += 1;
-                    return None;
+                self.goto(Paused { cause: cause.clone() }, cause)
+            }
+            Executing { since_ms, .. } if now_ms.saturating_sub(*since_ms) > self.params.command_timeout_ms + 1000 => {
+                out.push(Command::StopArm);
+                self.counters.arm_failures += 1;
+                self.action_failed("the arm did not report the end of the action in time".into(), out)
+            }
+            Verifying { step, last, since_ms } if now_ms.saturating_sub(*since_ms) > self.params.verify_timeout_ms => {
+                let (step, last) = (*step, *last);
+                let expected = self.plan.as_ref().expect("a plan").states[last + 1].clone();
+                match self.latest.clone() {
+                    Some(cfg) if cfg == expected => self.step_done(step, last, out),
+                    Some(cfg) => self.replan(
+                        cfg.clone(),
+                        false,
+                        out,
+                        format!(
+                            "the arm reported action {} done but perception shows {cfg:?}, not {expected:?}",
+                            last + 1
+                        ),
+                    ),
+                    None => self.goto(
+                        AwaitingPerception,
+                        "perception has shown no stable valid configuration since the arm reported the action done",
+                    ),
                 }
-                match outcome {
-                    PlanOutcome::Plan(actions) if arm_busy => {
-                        self.pending = Some((from, actions));
-                        None
-                    }
-                    PlanOutcome::Plan(actions) => {
-                        if self.latest.as_ref() != Some(&from) {
-                            return match self.latest.clone() {
-                                Some(cfg) => {
-                                    self.replan(cfg, false, out, "the configuration changed while planning".into())
-                                }
-                                None => self.goto(AwaitingPerception, "the plan arrived while the object was moving"),
-                            };
+            }
+            AwaitingPerception
+                if self
+                    .not_discrete_since_ms
+                    .is_some_and(|t| now_ms.saturating_sub(t) > self.params.recovery_timeout_ms) =>
+            {
+                let cause = format!(
+                    "the object has not been a valid configuration for {} ms: a person must put it back on the table with every tag in view (last frame: {})",
+                    self.params.recovery_timeout_ms,
+                    self.not_discrete_reason.as_deref().unwrap_or("not a valid configuration")
+                );
+                self.fault(FaultKind::NotValid, cause)
+            }
+            _ => None,
+        }
+    }
+
+    /// Perception no longer shows the stable configuration.
+    fn on_unsettled(&mut self, at_ms: u64) -> Option<String> {
+        // No state claims a configuration perception no longer shows; what
+        // it settles at comes as `Perceived`.
+        self.latest = None;
+        self.now_ms = self.now_ms.max(at_ms);
+        None
+    }
+
+    /// A valid frame that is not a discrete state.
+    fn on_not_discrete(&mut self, reason: String, at_ms: u64) -> Option<String> {
+        use State::*;
+        self.latest = None;
+        self.not_discrete_since_ms.get_or_insert(at_ms);
+        self.not_discrete_reason = Some(reason.clone());
+        match self.state {
+            // No state claims a configuration perception does not show.
+            GoalReached => {
+                self.episode += 1;
+                self.goto(
+                    AwaitingPerception,
+                    format!("the object left its goal configuration ({reason})"),
+                )
+            }
+            _ => None,
+        }
+    }
+
+    /// A newly stable configuration, in whatever state.
+    fn on_perceived(&mut self, config: Config, base: [f64; 2], at_ms: u64, out: &mut Vec<Command>) -> Option<String> {
+        use State::*;
+        let config = self.canonical(config);
+        self.latest = Some(config.clone());
+        self.last_seen = Some(config.clone());
+        self.base = base;
+        self.not_discrete_since_ms = None;
+        self.not_discrete_reason = None;
+        self.now_ms = self.now_ms.max(at_ms);
+        match self.state.clone() {
+            Starting | Paused { .. } => None,
+            AwaitingPerception => self.check(config, out, "a stable configuration"),
+            Faulted { kind, .. } if kind != FaultKind::ArmLost && self.faulted_on.as_ref() != Some(&config) => {
+                self.faulted_on = None;
+                self.episode += 1;
+                self.check(config, out, "the object is a valid configuration again")
+            }
+            Faulted { .. } => None,
+            GoalReached => {
+                if goal::goals_met(&self.params.goals, &config) {
+                    None
+                } else {
+                    self.episode += 1;
+                    self.check(
+                        config.clone(),
+                        out,
+                        &format!("the goals no longer hold: perceived {config:?}"),
+                    )
+                }
+            }
+            Planning { from, arm_busy, .. } => {
+                if config == from {
+                    // A plan kept while the arm finished, now confirmed by perception.
+                    match self.pending.take() {
+                        Some((f, actions)) if !arm_busy && f == config => self.adopt(f, actions, out),
+                        p => {
+                            self.pending = p;
+                            None
                         }
-                        self.adopt(from, actions, out)
                     }
-                    PlanOutcome::NoPlan(why) => {
-                        self.faulted_on = Some(from.clone());
-                        self.goto(
-                            Faulted {
-                                kind: FaultKind::NoPlan,
-                                cause: format!("no plan from {from:?}: {why}"),
-                            },
-                            format!("no plan: {why}"),
-                        )
+                } else {
+                    self.replan(
+                        config.clone(),
+                        arm_busy,
+                        out,
+                        format!("perceived {config:?} while planning for {from:?}"),
+                    )
+                }
+            }
+            Executing { step, last, .. } => {
+                let (action, _) = self.motion(step);
+                let plan = self.plan.as_ref().expect("a plan");
+                let (before, after) = (&plan.states[step], &plan.states[last + 1]);
+                let (g, tol) = (self.params.granularity, self.params.tolerance);
+                if config == *before || config == *after || on_arc(&action, before, &config, g, tol) {
+                    // Still, or on the way: the motion monitor watches the motion
+                    // itself. A plan state on the way is progress for the operator.
+                    if let Some(k) = (step + 1..=last).find(|&k| plan.states[k] == config) {
+                        if let Executing { seen, .. } = &mut self.state {
+                            *seen = (*seen).max(k - step);
+                        }
                     }
-                    PlanOutcome::Failed(why) => {
-                        self.counters.plan_failures += 1;
-                        self.failures_in_row += 1;
-                        if self.failures_in_row >= self.params.max_plan_failures {
-                            self.faulted_on = Some(from.clone());
-                            let cause = format!(
-                                "{} plan requests failed in a row, the last: {why}",
-                                self.failures_in_row
+                    None
+                } else {
+                    let seen = format!(
+                        "perceived {config:?} during action {} (expected {before:?} or {after:?}): the object was moved",
+                        step + 1
+                    );
+                    match intervention(&action, before, after, &config, g, tol) {
+                        Intervention::Manipulated(joints) => {
+                            out.push(Command::StopArm);
+                            let why = format!(
+                                "{seen} at joint(s) {joints:?}, next to the links being manipulated: arm stopped"
                             );
-                            self.fault(FaultKind::PlanRequestsFailed, cause)
-                        } else {
-                            self.request(from, arm_busy, out, &format!("plan request failed ({why}): retrying"))
+                            self.replan(config, true, out, why)
+                        }
+                        Intervention::Elsewhere(predicted) => {
+                            if predicted != config {
+                                if let Executing { command, .. } = self.state {
+                                    out.push(Command::CheckMotion {
+                                        command,
+                                        action,
+                                        from: config.clone(),
+                                    });
+                                }
+                            }
+                            let why = format!("{seen} away from the links being manipulated: the arm finishes, planning for {predicted:?}");
+                            self.replan(predicted, true, out, why)
                         }
                     }
                 }
             }
-            Event::CommandBlocked { command, reason } => match self.state.clone() {
-                Executing { step, command: c, .. } if c == command => {
-                    // It never left: the arm runs nothing of it.
-                    self.motion = None;
-                    self.counters.commands_blocked += 1;
-                    let why = format!("action {} blocked by the supervisor's safety check: {reason}", step + 1);
-                    self.action_failed(why, out)
+            Verifying { step, last, .. } => {
+                let expected = self.plan.as_ref().expect("a plan").states[last + 1].clone();
+                if config == expected {
+                    self.step_done(step, last, out)
+                } else {
+                    let why = format!("perceived {config:?} after action {}, expected {expected:?}", last + 1);
+                    self.replan(config, false, out, why)
                 }
-                _ => None,
-            },
-            Event::MotionUnsafe { command, .. } => {
-                // The arm reports the stop, which ends the wait.
-                if self.running(command) {
-                    self.counters.commands_stopped += 1;
-                    out.push(Command::StopArm);
-                }
+            }
+            ShuttingDown => None,
+        }
+    }
+
+    /// A worker's answer to the request in flight (or a late one).
+    fn on_plan_reply(&mut self, request: u64, outcome: PlanOutcome, out: &mut Vec<Command>) -> Option<String> {
+        use State::*;
+        let Planning {
+            request: want,
+            from,
+            arm_busy,
+        } = self.state.clone()
+        else {
+            self.counters.late_plans += 1;
+            return None;
+        };
+        if request != want {
+            self.counters.late_plans += 1;
+            return None;
+        }
+        match outcome {
+            PlanOutcome::Plan(actions) if arm_busy => {
+                self.pending = Some((from, actions));
                 None
             }
-            Event::Blind { command } => {
-                if self.running(command) && self.held_since_ms.is_none() {
-                    self.held_since_ms = Some(self.now_ms);
-                    self.counters.holds += 1;
-                    out.push(Command::HoldArm);
+            PlanOutcome::Plan(actions) => {
+                if self.latest.as_ref() != Some(&from) {
+                    return match self.latest.clone() {
+                        Some(cfg) => self.replan(cfg, false, out, "the configuration changed while planning".into()),
+                        None => self.goto(AwaitingPerception, "the plan arrived while the object was moving"),
+                    };
                 }
-                None
+                self.adopt(from, actions, out)
             }
-            Event::Seen { command } => {
-                if let Some(t) = self.held_since_ms.filter(|_| self.running(command)) {
-                    self.held_since_ms = None;
-                    // The held time does not count against the command (the arm pauses its timeout too).
-                    if let Executing { since_ms, .. } = &mut self.state {
-                        *since_ms += self.now_ms.saturating_sub(t);
-                    }
-                    out.push(Command::ResumeArm);
-                }
-                None
+            PlanOutcome::NoPlan(why) => {
+                self.faulted_on = Some(from.clone());
+                self.goto(
+                    Faulted {
+                        kind: FaultKind::NoPlan,
+                        cause: format!("no plan from {from:?}: {why}"),
+                    },
+                    format!("no plan: {why}"),
+                )
             }
-            Event::Arm { command, event } => {
-                let ended = !matches!(event, ArmEvent::Accepted) && self.motion == Some(command);
-                if ended {
-                    // The motion ended (done, failed or stopped), whatever the state:
-                    // from here on only frames captured after it count.
-                    self.motion = None;
-                    self.reperceive(out);
+            PlanOutcome::Failed(why) => {
+                self.counters.plan_failures += 1;
+                self.failures_in_row += 1;
+                if self.failures_in_row >= self.params.max_plan_failures {
+                    self.faulted_on = Some(from.clone());
+                    let cause = format!(
+                        "{} plan requests failed in a row, the last: {why}",
+                        self.failures_in_row
+                    );
+                    self.fault(FaultKind::PlanRequestsFailed, cause)
+                } else {
+                    self.request(from, arm_busy, out, &format!("plan request failed ({why}): retrying"))
                 }
-                self.on_arm(command, event, ended, out)
             }
         }
     }
 
+    /// The guard held the command back.
+    fn on_command_blocked(&mut self, command: u64, reason: String, out: &mut Vec<Command>) -> Option<String> {
+        use State::*;
+        match self.state.clone() {
+            Executing { step, command: c, .. } if c == command => {
+                // It never left: the arm runs nothing of it.
+                self.motion = None;
+                self.counters.commands_blocked += 1;
+                let why = format!("action {} blocked by the supervisor's safety check: {reason}", step + 1);
+                self.action_failed(why, out)
+            }
+            _ => None,
+        }
+    }
+
+    /// The guard found the running motion must stop.
+    fn on_motion_unsafe(&mut self, command: u64, out: &mut Vec<Command>) -> Option<String> {
+        // The arm reports the stop, which ends the wait.
+        if self.running(command) {
+            self.counters.commands_stopped += 1;
+            out.push(Command::StopArm);
+        }
+        None
+    }
+
+    /// The guard cannot watch the running motion: hold it.
+    fn on_blind(&mut self, command: u64, out: &mut Vec<Command>) -> Option<String> {
+        if self.running(command) && self.held_since_ms.is_none() {
+            self.held_since_ms = Some(self.now_ms);
+            self.counters.holds += 1;
+            out.push(Command::HoldArm);
+        }
+        None
+    }
+
+    /// The guard sees the held motion as commanded again: resume it.
+    fn on_seen(&mut self, command: u64, out: &mut Vec<Command>) -> Option<String> {
+        use State::*;
+        if let Some(t) = self.held_since_ms.filter(|_| self.running(command)) {
+            self.held_since_ms = None;
+            // The held time does not count against the command (the arm pauses its timeout too).
+            if let Executing { since_ms, .. } = &mut self.state {
+                *since_ms += self.now_ms.saturating_sub(t);
+            }
+            out.push(Command::ResumeArm);
+        }
+        None
+    }
+
+    /// Arm feedback: a motion's end re-perceives, whatever the state; then [`Self::on_arm`].
+    fn on_arm_feedback(&mut self, command: u64, event: ArmEvent, out: &mut Vec<Command>) -> Option<String> {
+        let ended = !matches!(event, ArmEvent::Accepted) && self.motion == Some(command);
+        if ended {
+            // The motion ended (done, failed or stopped), whatever the state:
+            // from here on only frames captured after it count.
+            self.motion = None;
+            self.reperceive(out);
+        }
+        self.on_arm(command, event, ended, out)
+    }
     /// Arm feedback for `command`, after [`Self::on`] has noted a motion's end
     /// (`ended`: it is the end of the motion the arm was running).
     fn on_arm(&mut self, command: u64, event: ArmEvent, ended: bool, out: &mut Vec<Command>) -> Option<String> {

@@ -22,7 +22,7 @@
 //! [`Verdict::Blind`], and the arm holds until a frame shows the object again
 //! (a hand over the tags may be moving links; a person's change behind it is
 //! then judged at the first complete frame, before the arm has moved on).
-//! Pure: the shell feeds it frames and sends the stop.
+//! Pure: the wiring feeds it frames (through the guard) and turns its verdict into a stop.
 
 use artic_solver::model::{Deg, Side};
 use artic_solver::perception::Tag;

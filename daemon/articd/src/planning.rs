@@ -1,7 +1,7 @@
 //! Plan requests as the supervisor makes them: what to ask, and what a reply means.
 //!
-//! Pure (no I/O, no clock): the shell hands the [`Send`] it returns to the worker
-//! pool and the pool's outcomes back to [`Planning::reply`], which decides:
+//! Pure (no I/O, no clock): the wiring has the shell hand the [`Send`] it returns
+//! to the worker pool, and the pool's outcomes come back to [`Planning::reply`], which decides:
 //! - a plan is re-validated first (its moves, and with geometry collisions,
 //!   table and reach, by the independent validator): one that fails is never
 //!   executed, and the next worker is asked within the same deadline

@@ -12,7 +12,6 @@
 //! becomes `Event::Shutdown` (through a channel and the wake-up event), a
 //! second exits at once.
 
-use std::path::PathBuf;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
@@ -20,10 +19,8 @@ use anyhow::{Context, Result};
 use artic_protocol::convert;
 use artic_protocol::protocol::{self as proto, qos, service, ArmCommand, ArmFeedback, SupervisorStatus, TagPoseFrame};
 use artic_runtime::bus::Bus;
-use artic_runtime::logging::{self, LogFormat};
 use artic_runtime::pool::{InFlight, Pool};
-use artic_runtime::settings::{Loaded, Settings};
-use clap::Parser;
+use artic_runtime::settings::Loaded;
 use iceoryx2::prelude::*;
 
 use super::machine::Event;
@@ -31,53 +28,11 @@ use super::planning::Send;
 use super::sdnotify;
 use super::wiring::{Output, PoolStep, Wiring};
 
-#[derive(Parser, Debug)]
-#[command(
-    name = "articd",
-    version,
-    about = "The artic supervisor daemon: perceive → check → plan → execute → replan"
-)]
-pub struct Cli {
-    /// Settings file.
-    #[arg(long, default_value_os_t = artic_runtime::settings::default_config())]
-    pub config: PathBuf,
-    /// Check the settings (and the models and KB they name), print a summary, exit.
-    #[arg(long)]
-    pub check_config: bool,
-    #[arg(long, value_enum, default_value_t = LogFormat::Human)]
-    pub log_format: LogFormat,
-}
-
-/// Exit codes: 0 clean stop, 2 bad settings or a start-up failure.
-pub fn main(cli: Cli) -> Result<()> {
-    let loaded = Settings::load(&cli.config)?;
-    if cli.check_config {
-        let s = &loaded.settings;
-        println!(
-            "{}: ok — {} links, granularity {}°, mode {}, backend {:?}, geometry {}, {} workers",
-            cli.config.display(),
-            loaded.problem.links(),
-            loaded.problem.granularity,
-            s.planning.mode,
-            s.planning.backend,
-            s.planning.geometry,
-            s.planning.workers
-        );
-        return Ok(());
-    }
-    logging::init(cli.log_format);
-    tracing::info!(
-        config = %cli.config.display(),
-        from = artic_runtime::settings::config_origin(&cli.config),
-        "settings loaded"
-    );
-    run(loaded)
-}
-
 fn wake_name() -> String {
     format!("artic/v1/supervisor/{}/wake", std::process::id())
 }
 
+/// Runs articd with `loaded` settings until a shutdown (logging already set up).
 pub fn run(loaded: Loaded) -> Result<()> {
     let sd = sdnotify::Notifier::from_env().context("NOTIFY_SOCKET")?;
     let rt = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
