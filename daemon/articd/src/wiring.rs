@@ -633,7 +633,7 @@ mod tests {
         let [first] = &sent[..] else { panic!("{out:?}") };
         let first = first.clone();
         assert_eq!(first.kind, command::EXECUTE);
-        let a = first.action.clone().unwrap();
+        let a = first.action.unwrap();
         assert!(first.command_id < FIRST_CONTROL_ID);
         assert_eq!(w.angles[usize::from(a.link) - 1], f64::from(a.from));
         // The arm turns it; a frame captured before the end arrives late.
