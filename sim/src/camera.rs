@@ -48,6 +48,42 @@ pub struct CameraOptions {
     /// synthetic camera to render: no noise and no random misses (`ideal`), and a link
     /// whose tag a person's hand covers keeps its pose with `valid` 0 (the hand is drawn over it).
     pub truth: bool,
+    /// Write the world's [`Verdict`] here (JSON) when the simulator stops.
+    pub verdict: Option<std::path::PathBuf>,
+}
+
+/// The simulated world's verdict on a run, written when the camera simulator
+/// stops (`--verdict FILE`, JSON): what tests and the lab assert on, instead of
+/// the wording of its log.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Verdict {
+    /// Frames published.
+    pub frames: u64,
+    /// The world's configuration at the end, millidegrees per link.
+    pub final_mdeg: Vec<u32>,
+    /// Arm motions that made a valid object invalid (self-collision, off the
+    /// table, out of reach, over-folded).
+    pub unsafe_motions: u64,
+    /// Arm commands whose start was not the world's configuration when sent;
+    /// those that raced a person's move within the race window; all checked.
+    pub stale_commands: u64,
+    pub raced_commands: u64,
+    pub commands_checked: u64,
+    /// Scripted human interventions made, and not made (they would have made the
+    /// object invalid, or had nothing to undo).
+    pub interventions_made: u64,
+    pub interventions_not_made: u64,
+    /// Camera faults injected (gaps, bad frames, backwards clocks).
+    pub camera_faults: u64,
+}
+
+impl Verdict {
+    /// The verdict written at `path`.
+    pub fn read(path: &std::path::Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
 }
 
 /// A jump of the camera's clock (see [`CameraOptions::clock_jump`]).
@@ -148,6 +184,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
     // Links whose tags a person's hand covers, until the frame with this sequence number.
     let mut hidden: Vec<usize> = Vec::new();
     let mut hidden_until = 0u64;
+    let mut verdict = Verdict::default();
     tracing::info!(rate_hz = rate, links = world.angles.len(), start = ?world.degrees(), interventions = pending.len(), "camera simulator publishing");
 
     while !shutdown::requested() && opts.frames.is_none_or(|n| sequence < n) {
@@ -217,6 +254,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                 }
                 bad_left += iv.bad_frames;
                 decoys_left += iv.backwards_frames;
+                verdict.camera_faults += 1;
                 tracing::info!(gap_ms = iv.gap_ms, bad_frames = iv.bad_frames, backwards_frames = iv.backwards_frames, "camera fault");
             }
             if due && !iv.moves() {
@@ -235,6 +273,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                             ..iv.clone()
                         },
                         None => {
+                            verdict.interventions_not_made += 1;
                             tracing::warn!("human intervention not made: no finished arm command to undo");
                             return false;
                         }
@@ -259,6 +298,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                         m.rotate(iv.link, iv.side, iv.delta_deg);
                         let why = m.violations(&loaded.cell).first().map(|v| (v.rule.to_string(), v.message.clone()));
                         let (rule, message) = why.unwrap_or_default();
+                        verdict.interventions_not_made += 1;
                         tracing::warn!(link = iv.link, delta_deg = iv.delta_deg, rule = %rule, "human intervention not made: {message}");
                         return false;
                     }
@@ -283,6 +323,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                     .map(|&a| artic_solver::model::Deg::nearest(a).milli())
                     .collect();
                 checks.person_moved(started.elapsed());
+                verdict.interventions_made += 1;
                 tracing::info!(link = iv.link, side = ?iv.side, delta_deg = iv.delta_deg, scripted_delta_deg, undo = iv.undo, hide_frames = iv.hide_frames, now = ?world.degrees(), now_mdeg = ?now_mdeg, base = ?world.base, "human intervention");
             }
             !due
@@ -404,6 +445,23 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
         }
     }
     tracing::info!(frames = sequence, motions = %counters, final_config = ?world.degrees(), unsafe_motions = unsafe_commands.len(), stale_commands = checks.stale, raced_commands = checks.raced, commands_checked = checks.checked, "camera simulator stopped");
+    if let Some(path) = &opts.verdict {
+        let v = Verdict {
+            frames: sequence,
+            final_mdeg: world
+                .angles
+                .iter()
+                .map(|&a| artic_solver::model::Deg::nearest(a).milli())
+                .collect(),
+            unsafe_motions: unsafe_commands.len() as u64,
+            stale_commands: checks.stale,
+            raced_commands: checks.raced,
+            commands_checked: checks.checked,
+            ..verdict
+        };
+        let text = serde_json::to_string_pretty(&v)?;
+        std::fs::write(path, text + "\n").with_context(|| format!("writing the verdict to {}", path.display()))?;
+    }
     Ok(())
 }
 

@@ -2,6 +2,7 @@
 //! articd itself killed with SIGKILL mid-episode. Each test names the state the
 //! supervisor must be in, and the goal is still reached after recovery.
 
+use artic_sim::camera::Verdict;
 use std::time::Duration;
 
 use artic_protocol::protocol::drop_reason as reason;
@@ -64,7 +65,11 @@ impl<'a> System<'a> {
             .receiver::<WorkerStatus>(service::WORKER_STATUS, qos::WORKER_STATUS)
             .unwrap();
         let mut procs = vec![
-            spawn("artic-sim", "camera", with(&["--config", &cfg, "camera"], cam)),
+            spawn(
+                "artic-sim",
+                "camera",
+                with(&["--config", &cfg, "camera", "--verdict", &verdict_path(d)], cam),
+            ),
             spawn("artic-sim", "arm", with(&["--config", &cfg, "arm"], arm)),
             spawn(
                 "artic-solver",
@@ -149,6 +154,17 @@ impl<'a> System<'a> {
     }
 }
 
+/// Where the camera simulator writes the world's verdict when it stops.
+fn verdict_path(d: &Domain) -> String {
+    d.dir.join("camera.verdict.json").display().to_string()
+}
+
+/// The world's verdict, once the camera simulator has stopped (after `drop(System)`).
+fn verdict(d: &Domain) -> Verdict {
+    Verdict::read(std::path::Path::new(&verdict_path(d)))
+        .unwrap_or_else(|e| panic!("no verdict: {e}\n{}", d.log("camera")))
+}
+
 /// A state's code in `SupervisorStatus::state`, by its name in docs/supervisor.md.
 fn code(name: &str) -> u8 {
     artic_protocol::supervisor::state_code(name).expect("a state name")
@@ -190,13 +206,10 @@ fn a_person_moving_the_turned_link_mid_rotation_stops_the_arm() {
         .frames_accepted;
     let later = s.wait_status(Duration::from_secs(30), |st| st.frames_accepted >= seen + 3);
     assert!(later.is_some(), "the camera stopped publishing");
-    let camera = d.log("camera");
-    assert!(
-        camera.contains("human intervention") && !camera.contains("not made"),
-        "{camera}"
-    );
-    assert!(!camera.contains("unsafe motion"), "{camera}");
     drop(s);
+    let v = verdict(&d);
+    assert_eq!((v.interventions_made, v.interventions_not_made), (1, 0), "{v:?}");
+    assert_eq!(v.unsafe_motions, 0, "{}", d.log("camera"));
 }
 
 /// Issue 15 §2–3 on the real processes: a person undoing action 1 while a hand
@@ -225,12 +238,12 @@ fn a_persons_moves_hidden_or_off_the_grid_are_planned_from_what_is_perceived() {
         }
         assert!(!s.saw_fault(FaultKind::NotValid), "{name}: {log}");
         drop(s);
-        let camera = d.log("camera");
+        let v = verdict(&d);
         assert!(
-            camera.contains("human intervention") && !camera.contains("not made"),
-            "{name}: {camera}"
+            v.interventions_made >= 1 && v.interventions_not_made == 0,
+            "{name}: {v:?}"
         );
-        assert!(camera.contains("unsafe_motions=0"), "{name}: {camera}");
+        assert_eq!(v.unsafe_motions, 0, "{name}: {}", d.log("camera"));
     }
 }
 
@@ -274,19 +287,15 @@ fn camera_gaps_bad_bursts_and_backwards_clocks_never_produce_a_stale_command() {
         }
         assert_eq!(done.frames_dropped, by.iter().sum::<u64>(), "{name}");
         drop(s);
-        let camera = d.log("camera");
-        assert!(
-            camera.contains("camera fault"),
-            "{name}: the fault was never injected: {camera}"
-        );
-        let verdict = camera.lines().last().unwrap_or_default();
-        assert!(verdict.contains("camera simulator stopped"), "{name}: {camera}");
-        assert!(
-            verdict.contains("stale_commands=0") && verdict.contains("unsafe_motions=0"),
-            "{name}: {verdict}\n{}",
+        let v = verdict(&d);
+        assert_eq!(v.camera_faults, 1, "{name}: the fault was never injected: {v:?}");
+        assert_eq!(
+            (v.stale_commands, v.unsafe_motions),
+            (0, 0),
+            "{name}: {v:?}\n{}",
             d.log("articd")
         );
-        assert!(!verdict.contains("commands_checked=0"), "{name}: {verdict}");
+        assert!(v.commands_checked > 0, "{name}: {v:?}");
     }
 }
 
@@ -327,17 +336,14 @@ fn undo_at_the_goal_and_while_faulted_are_planned_from_what_is_perceived() {
             assert!(done.replans >= 1, "{name}: {}", d.log("articd"));
         }
         drop(s);
-        let camera = d.log("camera");
-        let made = camera
-            .lines()
-            .filter(|l| l.contains("human intervention") && !l.contains("not made"))
-            .count();
+        let v = verdict(&d);
         let scripted = if name == "while-faulted" { 2 } else { 1 };
-        assert_eq!(made, scripted, "{name}: {camera}");
-        if name == "undo-last-action" {
-            assert!(camera.contains("undo=true"), "{camera}");
-        }
-        assert!(camera.contains("unsafe_motions=0"), "{name}: {camera}");
+        assert_eq!(
+            (v.interventions_made, v.interventions_not_made),
+            (scripted, 0),
+            "{name}: {v:?}"
+        );
+        assert_eq!(v.unsafe_motions, 0, "{name}: {}", d.log("camera"));
     }
 }
 
@@ -501,8 +507,7 @@ fn a_stalled_or_slipped_action_is_planned_from_where_it_stopped_and_the_goal_rea
         // process is up — but never one that waits for a person.)
         assert!(!s.saw_fault(FaultKind::NotValid), "{name}: {log}");
         drop(s);
-        let camera = d.log("camera");
-        assert!(camera.contains("unsafe_motions=0"), "{name}: {camera}");
+        assert_eq!(verdict(&d).unsafe_motions, 0, "{name}: {}", d.log("camera"));
     }
 }
 
@@ -541,16 +546,16 @@ fn an_unsafe_plan_is_rejected_and_the_next_worker_plans_a_safe_one() {
     let log = d.log("articd");
     assert!(done.plans_rejected >= 1, "{log}");
     assert_eq!(done.commands_blocked, 0, "{log}");
-    let arm = d.log("arm");
-    assert_eq!(
-        arm.matches("executing").count(),
-        8,
-        "the 8-action safe plan ran:\n{arm}"
-    );
     drop(s);
-    let camera = d.log("camera");
-    assert!(camera.contains("unsafe_motions=0"), "{camera}");
-    assert!(!camera.contains("unsafe motion:"), "{camera}");
+    // The world saw (and checked) every command sent: the 8 of the safe plan.
+    let v = verdict(&d);
+    assert_eq!(
+        v.commands_checked,
+        8,
+        "the 8-action safe plan ran: {v:?}\n{}",
+        d.log("arm")
+    );
+    assert_eq!((v.unsafe_motions, v.stale_commands), (0, 0), "{}", d.log("camera"));
 }
 
 #[test]
@@ -571,10 +576,8 @@ fn a_camera_clock_jump_drops_its_frames_pauses_then_recovers() {
             st.state == paused && st.frames_dropped > 0
         });
         assert!(dropped.is_some(), "{name}");
+        // Back from Paused (the status shows it) to the goal.
         s.wait_state(code("GoalReached"), Duration::from_secs(60));
-        let log = d.log("articd");
-        assert!(log.contains("no valid tag poses"), "{name}: {log}");
-        assert!(log.contains("tag poses are back"), "{name}: {log}");
     }
 }
 

@@ -60,6 +60,9 @@ enum Command {
         /// (artic-camera --source synthetic) instead of tag poses; a hidden tag keeps its pose, valid 0.
         #[arg(long)]
         truth: bool,
+        /// Write the world's verdict (unsafe motions, stale commands, interventions…) here as JSON on stopping.
+        #[arg(long)]
+        verdict: Option<std::path::PathBuf>,
     },
     /// Execute arm commands on the simulated object until SIGINT/SIGTERM.
     Arm {
@@ -91,6 +94,7 @@ fn run(cli: Cli) -> Result<()> {
             drop_tag_every,
             scenario,
             truth,
+            verdict,
         } => {
             if scenario.is_some() {
                 loaded.settings.camera.scenario = scenario;
@@ -108,6 +112,7 @@ fn run(cli: Cli) -> Result<()> {
                     clock_jump,
                     drop_tag_every,
                     truth,
+                    verdict,
                 },
             )
         }

@@ -7,6 +7,7 @@
 //! the intervention it stops everything, writes the storyboard of the perceived
 //! configurations as SVG and prints a summary. Ctrl-C stops every child too.
 
+use artic_sim::camera::Verdict;
 use std::io::BufRead;
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
@@ -265,9 +266,9 @@ pub struct EpisodeResult {
 }
 
 /// The safety record of one run: what the supervisor caught (its
-/// `SupervisorStatus` counters), what the arm refused by its own check and what
-/// the simulated world saw happen (the independent count: must be 0), from the
-/// arm's and the camera simulator's logs.
+/// `SupervisorStatus` counters), what the arm refused by its own check (from
+/// its log) and what the simulated world saw happen (the independent count:
+/// must be 0), from the world's verdict.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Safety {
     /// Plans that failed articd's re-validation (never executed).
@@ -289,7 +290,7 @@ pub struct Safety {
 }
 
 impl Safety {
-    fn of(status: Option<&SupervisorStatus>, dir: &std::path::Path) -> Self {
+    fn of(status: Option<&SupervisorStatus>, dir: &std::path::Path, world: &Verdict) -> Self {
         let count = |file: &str, what: &str| {
             std::fs::read_to_string(dir.join(file)).map_or(0, |t| t.matches(what).count() as u64)
         };
@@ -298,9 +299,9 @@ impl Safety {
             commands_blocked: status.map_or(0, |s| s.commands_blocked),
             commands_stopped: status.map_or(0, |s| s.commands_stopped),
             unsafe_commands: count("arm.log", "unsafe command refused"),
-            unsafe_motions: count("camera.log", "unsafe motion:"),
-            stale_commands: count("camera.log", "stale command:"),
-            raced_commands: count("camera.log", "command raced a person's move"),
+            unsafe_motions: world.unsafe_motions,
+            stale_commands: world.stale_commands,
+            raced_commands: world.raced_commands,
         }
     }
 
@@ -394,10 +395,21 @@ pub fn episode(spec: &Episode, loaded: &artic_runtime::settings::Loaded) -> Resu
     let mut children = Vec::new();
     let scenario = spec.scenario.to_string_lossy().into_owned();
     let truth: &[&str] = if spec.camera_node.is_some() { &["--truth"] } else { &[] };
+    let verdict_path = logs.join("camera.verdict.json");
+    let _ = std::fs::remove_file(&verdict_path);
+    let verdict_arg = verdict_path.to_string_lossy().into_owned();
     children.push(LabChild::spawn(
         "camera",
         cmd("artic-sim", "camera")?
-            .args(["--config", &config, "camera", "--scenario", &scenario])
+            .args([
+                "--config",
+                &config,
+                "camera",
+                "--scenario",
+                &scenario,
+                "--verdict",
+                &verdict_arg,
+            ])
             .args(truth),
     )?);
     if let Some(python) = spec.camera_node {
@@ -525,12 +537,11 @@ pub fn episode(spec: &Episode, loaded: &artic_runtime::settings::Loaded) -> Resu
         .collect();
     remove_domain_files(prefix);
     let last = s.transitions.last().map(|t| (t.2.clone(), t.3.clone()));
-    let safety = Safety::of(s.status.as_ref(), logs);
-    let interventions_made = std::fs::read_to_string(logs.join("camera.log")).map_or(0, |t| {
-        t.lines()
-            .filter(|l| l.contains("human intervention") && !l.contains("not made"))
-            .count() as u64
-    });
+    // The world's verdict: written by the camera simulator when it stopped; none is an error.
+    let verdict =
+        Verdict::read(&verdict_path).map_err(|e| anyhow::anyhow!("the simulated world gave no verdict: {e}"))?;
+    let safety = Safety::of(s.status.as_ref(), logs, &verdict);
+    let interventions_made = verdict.interventions_made;
     Ok(EpisodeResult {
         summary: s,
         outcome,
