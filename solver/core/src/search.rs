@@ -365,14 +365,22 @@ pub fn astar<S: SearchSpace>(space: &S, start: S::State, limits: SearchLimits) -
     Err(SearchError::Exhausted { expanded })
 }
 
+impl SearchLimits {
+    /// Was the search cancelled (its deadline passed)? `Err` says after how many expansions.
+    pub fn check_cancel(&self, expanded: usize) -> Result<(), SearchError> {
+        match self.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            true => Err(SearchError::Cancelled { expanded }),
+            false => Ok(()),
+        }
+    }
+}
+
 /// The budget and the cancel flag, checked before each expansion.
 fn check_budget(limits: &SearchLimits, expanded: usize, generated: usize) -> Result<(), SearchError> {
     if expanded >= limits.max_expansions || generated >= limits.max_generated {
         return Err(SearchError::LimitReached { expanded, generated });
     }
-    if limits.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-        return Err(SearchError::Cancelled { expanded });
-    }
+    limits.check_cancel(expanded)?;
     if expanded.is_multiple_of(256) {
         if let Some(p) = limits.progress {
             p.store(expanded, Ordering::Relaxed);

@@ -201,13 +201,8 @@ impl<'s, 'a> BoundedStage<'s, 'a> {
         limits: SearchLimits,
     ) -> Option<Result<search::Found, SearchError>> {
         while self.expanded() < budget {
-            if limits
-                .cancel
-                .is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed))
-            {
-                return Some(Err(SearchError::Cancelled {
-                    expanded: self.expanded(),
-                }));
+            if let Err(e) = limits.check_cancel(self.expanded()) {
+                return Some(Err(e));
             }
             if self.search.is_none() {
                 self.limit = self.limit.max(proven);
