@@ -278,3 +278,24 @@ pub fn python_with_iceoryx2() -> PathBuf {
     }
     py
 }
+
+/// Every path below `dir` (files and directories, not under `target/` or hidden
+/// directories) that `keep` accepts, sorted.
+pub fn walk(dir: &Path, keep: impl Fn(&Path) -> bool) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut dirs = vec![dir.to_path_buf()];
+    while let Some(d) = dirs.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            let name = p.file_name().unwrap().to_string_lossy().to_string();
+            if p.is_dir() && !name.starts_with('.') && name != "target" {
+                dirs.push(p.clone());
+            }
+            if keep(&p) {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}

@@ -57,22 +57,7 @@ fn spans(text: &str) -> Vec<(usize, String)> {
 
 /// Every `.rs` file of the repository (not `target/`), once.
 fn rust_files() -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut dirs = vec![root()];
-    while let Some(d) = dirs.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            let name = p.file_name().unwrap().to_string_lossy().to_string();
-            if p.is_dir() {
-                if !name.starts_with('.') && name != "target" {
-                    dirs.push(p);
-                }
-            } else if name.ends_with(".rs") {
-                out.push(p);
-            }
-        }
-    }
-    out
+    artic_tests::walk(&root(), |p| p.is_file() && p.extension().is_some_and(|e| e == "rs"))
 }
 
 const EXTENSIONS: [&str; 12] = [

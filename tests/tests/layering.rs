@@ -180,23 +180,10 @@ fn members() -> Vec<String> {
 /// Every directory holding a `Cargo.toml` under the root (not the root, `target/`
 /// or hidden directories), relative to the root.
 fn crate_dirs() -> Vec<String> {
-    let mut out = Vec::new();
-    let mut dirs = vec![root()];
-    while let Some(d) = dirs.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            let name = p.file_name().unwrap().to_string_lossy().to_string();
-            if p.is_dir() && !name.starts_with('.') && name != "target" {
-                if p.join("Cargo.toml").is_file() {
-                    let rel = p.strip_prefix(root()).unwrap().to_string_lossy().replace('\\', "/");
-                    out.push(rel);
-                }
-                dirs.push(p);
-            }
-        }
-    }
-    out.sort();
-    out
+    artic_tests::walk(&root(), |p| p.is_dir() && p.join("Cargo.toml").is_file())
+        .iter()
+        .map(|p| p.strip_prefix(root()).unwrap().to_string_lossy().replace('\\', "/"))
+        .collect()
 }
 
 /// No crate directory lies inside another's, and every crate is a member.

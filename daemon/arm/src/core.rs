@@ -312,7 +312,6 @@ pub fn safety_problem(cell: &Cell, a: &Action) -> Option<String> {
 mod tests {
     use super::*;
     use artic_protocol::protocol::ActionRecord;
-    use artic_solver::geometry::Arm;
     use artic_solver::model::ArmSide;
 
     /// A driver that turns at `speed` °/s and records what it was asked.
@@ -375,23 +374,9 @@ mod tests {
         }
     }
 
+    /// The shipped Baxter cell.
     fn cell() -> Cell {
-        Cell {
-            table_min: [0.1, -0.8],
-            table_max: [1.1, 0.8],
-            left: Arm {
-                base: [0.025, 0.22],
-                reach: 1.21,
-            },
-            right: Arm {
-                base: [0.025, -0.22],
-                reach: 1.21,
-            },
-            min_gripper_spacing: 0.1,
-            max_fold_deg: 150.0,
-            object_base: [0.7, 0.3],
-            edge_clearance: 0.01,
-        }
+        Cell::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/cells/baxter.toml")).unwrap()
     }
 
     /// Link 2 turned −90° about (0.7, 0.1), held by the left arm on link 1, turned

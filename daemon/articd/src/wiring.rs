@@ -378,15 +378,17 @@ impl Wiring {
         st
     }
 
-    fn control(&mut self, kind: u8) -> ArmOut {
+    /// STOP, HOLD or RESUME (`kind`, about the running motion) under a fresh control id, logged as `why`.
+    fn control(&mut self, kind: u8, why: &str) -> Output {
         self.control_ids += 1;
-        ArmOut {
+        tracing::info!(command = self.control_ids, "{why}");
+        Output::Arm(ArmOut {
             kind,
             command_id: self.control_ids,
             plan_id: 0,
             timeout_ms: 0,
             action: None,
-        }
+        })
     }
 
     /// Carries out one of the machine's commands.
@@ -402,26 +404,15 @@ impl Wiring {
             Command::Reperceive => self.perceiver.reperceive(now_ns),
             Command::StopArm => {
                 self.guard.stopped();
-                let o = self.control(command::STOP);
-                tracing::info!(command = o.command_id, "stop sent to the arm");
-                out.push(Output::Arm(o));
+                out.push(self.control(command::STOP, "stop sent to the arm"));
             }
             Command::HoldArm => {
-                let o = self.control(command::HOLD);
-                tracing::info!(
-                    command = o.command_id,
-                    "hold sent to the arm: a frame does not show every tag"
-                );
-                out.push(Output::Arm(o));
+                out.push(self.control(command::HOLD, "hold sent to the arm: a frame does not show every tag"))
             }
-            Command::ResumeArm => {
-                let o = self.control(command::RESUME);
-                tracing::info!(
-                    command = o.command_id,
-                    "resume sent to the arm: the object is in view and moves as commanded"
-                );
-                out.push(Output::Arm(o));
-            }
+            Command::ResumeArm => out.push(self.control(
+                command::RESUME,
+                "resume sent to the arm: the object is in view and moves as commanded",
+            )),
             Command::Execute {
                 command: id,
                 plan,
