@@ -690,7 +690,7 @@ impl Supervisor {
         }
         self.same_plan = Some((from.clone(), actions.clone(), repeats));
         let g = self.params.granularity;
-        // Replayed under the off-grid model (partial moves onto the grid first).
+        // Replayed under the off-grid model (partial moves onto the grid among the steps).
         let mut at = Angles::start(&from, g);
         let mut states = vec![from.clone()];
         for (i, m) in plan::moves_of(&actions, g).into_iter().enumerate() {

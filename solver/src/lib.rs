@@ -9,7 +9,7 @@
 //! - [`search`]: A* with admissible heuristics, budgets and pluggable constraints;
 //! - [`geometry`] and [`motion`]: object and cell models, the one definition of an
 //!   executable state and move (docs/geometry.md), the geometric planner's space;
-//! - [`offgrid`]: the action model for a start anywhere (partial moves onto the grid first);
+//! - [`offgrid`]: the action model for a start anywhere (partial moves onto the grid, among the steps);
 //! - [`goal`]: the Goal Checker (§4.4);
 //! - [`plan`] and [`validate`]: plans in JSON/ASP/PDDL and an independent validator;
 //! - [`planner`]: the one planning API, `plan(request) -> Result<Plan, PlanError>`, over every planner above;
