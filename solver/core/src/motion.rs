@@ -27,8 +27,9 @@
 //!
 //! One module per concern: `parry` (that boundary), `arc` (the closed forms over
 //! a rotation), `cache` (the per-key caches), this module (the search space,
-//! [`GeoSpace`]), `staged` (the searches: [`plan`], [`plan_staged`]) and
-//! `base_bound` (the base-point bound).
+//! [`GeoSpace`]), `staged` (the searches: [`plan`], [`plan_staged`]),
+//! `base_bound` (the base-point bound) and `relaxed` (the proof that no plan
+//! exists where the search runs out of budget: [`unreachable_anywhere`]).
 //!
 //! The self-collision part of a sweep depends only on the object's shape (its
 //! joint angles) and the move, not on where the object lies: it is cached per
@@ -85,11 +86,13 @@ mod arc;
 mod base_bound;
 mod cache;
 mod parry;
+mod relaxed;
 mod staged;
 
 use arc::*;
 use cache::*;
 pub use parry::{cuboid, pose, BROAD_SLACK};
+pub use relaxed::{relaxed_cell, unreachable_anywhere};
 pub use staged::{plan, plan_staged, PLAIN_FIRST};
 
 /// How one action is executed: arms, grasp points (at the start) and pivot.
@@ -159,6 +162,10 @@ pub struct GeoSpace<'a> {
     pub cell: &'a Cell,
     /// `Exact` (the turn-limited angle optimum) for planning; `Zero` gives breadth-first search.
     pub heuristic: Heuristic,
+    /// States are told apart by their angles alone (the base point is left out
+    /// of [`LazySpace::key`]): exact only when no check depends on where the
+    /// object lies, as with [`relaxed_cell`]'s cell ([`unreachable_anywhere`]).
+    base_free: bool,
     moves: Vec<Move>,
     /// Per joint (between links i and i+1, index i; 0 unused): the fold, in steps,
     /// within which the joint can be turned at all — the fold limit, and the
@@ -247,6 +254,7 @@ impl<'a> GeoSpace<'a> {
             object,
             cell,
             heuristic: Heuristic::Exact,
+            base_free: false,
             moves: Move::all(mode, problem.links()),
             turn_limits,
             sweeps: RefCell::new(Cache::new(angle_bits * (n as u32 - 1) + slot_bits)),
@@ -364,6 +372,16 @@ impl<'a> GeoSpace<'a> {
     }
 
     /// The absolute angles, packed.
+    /// The base point's part of a state's key: its cell, or nothing when
+    /// states are told apart by their angles alone ([`relaxed`]).
+    fn cell_key(&self, base: P2) -> [i64; 2] {
+        if self.base_free {
+            [0; 2]
+        } else {
+            cell_of(base)
+        }
+    }
+
     fn angles_key(&self, angles: &[u16]) -> Option<u128> {
         self.pack(angles.len(), angles.iter().copied())
     }
@@ -749,7 +767,8 @@ impl LazySpace for GeoSpace<'_> {
 
     fn key(&self, s: &GeoState) -> GeoKey {
         match self.angles_key(&s.angles.steps) {
-            Some(k) if s.angles.on_grid() => GeoKey::Grid(k, s.cell),
+            Some(k) if s.angles.on_grid() => GeoKey::Grid(k, self.cell_key(s.base)),
+            _ if self.base_free => GeoKey::Any(Box::new(GeoState::at(s.angles.clone(), [0.0; 2]))),
             _ => GeoKey::Any(Box::new(s.clone())),
         }
     }
@@ -790,7 +809,7 @@ impl LazySpace for GeoSpace<'_> {
 
     fn candidate_key(&self, c: &GeoCandidate) -> GeoKey {
         match c {
-            GeoCandidate::Grid { angles, base } => GeoKey::Grid(*angles, cell_of(*base)),
+            GeoCandidate::Grid { angles, base } => GeoKey::Grid(*angles, self.cell_key(*base)),
             GeoCandidate::Any(s) => self.key(s),
         }
     }

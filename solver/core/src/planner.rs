@@ -256,10 +256,20 @@ fn geometric(problem: &Problem, mode: Mode, g: &Geometry, limits: SearchLimits) 
         SearchError::Exhausted { expanded } => PlanError::NoPlan(format!(
             "no executable plan in {mode} mode: all {expanded} reachable executable configurations were searched"
         )),
-        SearchError::LimitReached { expanded, generated } => PlanError::Budget(format!(
-            "no executable plan found in {mode} mode within the search budget ({expanded} states expanded, \
-             {generated} edges generated); one may still exist"
-        )),
+        SearchError::LimitReached { expanded, generated } => {
+            match motion::unreachable_anywhere(problem, mode, object, cell, base, limits) {
+                Some(relaxed) => PlanError::NoPlan(format!(
+                    "no executable plan in {mode} mode: the search budget ran out ({expanded} states \
+                     expanded), but none exists even on a table and with arms' reach that never limit a \
+                     move: all {relaxed} configurations reachable there were searched (docs/geometry.md, \
+                     \"When the budget runs out\")"
+                )),
+                None => PlanError::Budget(format!(
+                    "no executable plan found in {mode} mode within the search budget ({expanded} states \
+                     expanded, {generated} edges generated); one may still exist"
+                )),
+            }
+        }
         SearchError::Cancelled { expanded } => PlanError::Stopped(format!(
             "no executable plan found in {mode} mode before the deadline ({expanded} states expanded); one may still exist"
         )),

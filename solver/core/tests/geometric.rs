@@ -280,7 +280,11 @@ fn check(inst: &Instance, plain_first: usize) -> Result<&'static str, String> {
         max_expansions: 200_000,
         ..SearchLimits::default()
     };
+    // The relaxation's proof that no plan exists (motion::unreachable_anywhere)
+    // must never meet a plan, the planner's or breadth-first search's.
+    let relaxed = motion::unreachable_anywhere(&p, inst.mode, &inst.object, &inst.cell, inst.base, limits);
     match motion::plan_staged(&space, inst.base, limits, plain_first) {
+        Ok(_) if relaxed.is_some() => Err("the relaxation proves no plan, the planner found one".into()),
         Ok(steps) => {
             let plan = motion::to_plan(&p, inst.mode, inst.base, &steps);
             let file = PlanFile::from(&plan);
@@ -309,7 +313,9 @@ fn check(inst: &Instance, plain_first: usize) -> Result<&'static str, String> {
             }
         }
         Err(SearchError::Exhausted { .. }) => match bfs(inst, usize::MAX, 60_000) {
+            Oracle::None if relaxed.is_some() => Ok("no plan, confirmed, the relaxation too"),
             Oracle::None => Ok("no plan, confirmed"),
+            Oracle::Undecided if relaxed.is_some() => Ok("no plan, oracle undecided, the relaxation proves none"),
             Oracle::Undecided => Ok("no plan, oracle undecided"),
             Oracle::Length(l) => Err(format!("planner: no plan; breadth-first search: {l} actions")),
         },
@@ -320,6 +326,13 @@ fn check(inst: &Instance, plain_first: usize) -> Result<&'static str, String> {
                 Ok("start rejected by both")
             }
         }
+        Err(SearchError::LimitReached { .. }) if relaxed.is_some() => match bfs(inst, usize::MAX, 60_000) {
+            Oracle::Length(l) => Err(format!(
+                "the relaxation proves no plan; breadth-first search: {l} actions"
+            )),
+            Oracle::None => Ok("budget reached, relaxation proves no plan, confirmed"),
+            Oracle::Undecided => Ok("budget reached, relaxation proves no plan, oracle undecided"),
+        },
         Err(SearchError::LimitReached { .. }) => Ok("budget reached"),
         Err(e) => Err(format!("planner: {e}")),
     }
@@ -401,7 +414,11 @@ fn run_with(objects: &[&str], instances: usize, seed: u64, off_grid: bool, plain
     let total: usize = outcomes.values().sum();
     // Off the grid, goals of walks that end off the grid are often out of reach:
     // fewer lengths to compare, but each "no plan" confirmed by the oracle.
-    let confirmed = outcomes.get("no plan, confirmed").copied().unwrap_or(0);
+    let confirmed: usize = outcomes
+        .iter()
+        .filter(|(k, _)| k.starts_with("no plan, confirmed"))
+        .map(|(_, v)| v)
+        .sum();
     let (share, decided) = if off_grid { (5, 9) } else { (7, 0) };
     assert!(
         compared * 10 >= total * share && (compared + confirmed) * 10 >= total * decided,
@@ -499,4 +516,43 @@ fn an_off_grid_start_at_the_edge_makes_its_partial_move_after_turning_away_from_
         "no partial move after a full step: {:?}",
         plan.actions
     );
+}
+
+/// Issue 30's soak (seed 30, episode 2): the 7 × 20 cm object at its goal, a
+/// person turned link 6 by +49.3°. In both mode the full search meets millions
+/// of base points and runs out of budget; the relaxation (a table and reach
+/// that never limit a move, `motion::unreachable_anywhere`) proves that no plan
+/// exists, and the planner says so.
+#[test]
+fn a_goal_out_of_reach_off_the_grid_is_proven_so_when_the_budget_runs_out() {
+    use artic_solver::planner::{self, Geometry, PlanError, Request};
+    let object = preset("7x20");
+    let cell = baxter();
+    let start = [270.0, 180.0, 180.0, 90.0, 0.0, 139.3, 229.3].map(Deg::nearest);
+    let goals = [270, 180, 180, 90, 0, 90, 180].map(Some);
+    let p = Problem::from_degrees(90, &[0; 7], &goals)
+        .unwrap()
+        .with_start(&start)
+        .unwrap();
+    let base = [0.7, 0.3];
+    let limits = SearchLimits::default();
+    let space = GeoSpace::new(&p, Mode::Both, &object, &cell);
+    assert!(
+        matches!(
+            motion::plan(&space, base, limits),
+            Err(SearchError::LimitReached { .. })
+        ),
+        "the full search alone no longer runs out of budget here: the test must find another instance"
+    );
+    let proven = motion::unreachable_anywhere(&p, Mode::Both, &object, &cell, base, limits);
+    assert!(proven.is_some(), "the relaxation did not prove it");
+    let geometry = Geometry {
+        object: &object,
+        cell: &cell,
+        base,
+    };
+    match planner::plan(&Request::geometric(&p, Mode::Both, geometry)) {
+        Err(PlanError::NoPlan(why)) => assert!(why.contains("never limit"), "{why}"),
+        other => panic!("expected a proven no-plan, got {other:?}"),
+    }
 }
