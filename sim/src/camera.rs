@@ -70,12 +70,26 @@ pub struct Verdict {
     pub stale_commands: u64,
     pub raced_commands: u64,
     pub commands_checked: u64,
+    /// Arm commands that were partial moves (from or to an angle off the grid).
+    pub partial_commands: u64,
     /// Scripted human interventions made, and not made (they would have made the
     /// object invalid, or had nothing to undo).
     pub interventions_made: u64,
     pub interventions_not_made: u64,
     /// Camera faults injected (gaps, bad frames, backwards clocks).
     pub camera_faults: u64,
+    /// The world right after the last human intervention made (none: no person
+    /// moved the object), for the soak's check whether the goal stayed reachable.
+    pub after_person: Option<AfterPerson>,
+}
+
+/// The simulated world's exact configuration after a person's move.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct AfterPerson {
+    /// Millidegrees per link (the nearest).
+    pub mdeg: Vec<u32>,
+    /// The base point p(0), metres.
+    pub base: [f64; 2],
 }
 
 impl Verdict {
@@ -163,7 +177,10 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
     let commands = bus.receiver::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)?;
     let feedback = bus.receiver::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK)?;
     let (mut accepted, mut ended): (Vec<u64>, Vec<u64>) = (Vec::new(), Vec::new());
-    let mut checks = CommandChecks::default();
+    let mut checks = CommandChecks {
+        grid_mdeg: u32::from(loaded.problem.granularity) * 1000,
+        ..CommandChecks::default()
+    };
     // The world as it was before the arm's last command (the decoy of `backwards_frames`).
     let mut before_last = world.clone();
     // Camera faults in force: no frame until then; bad frames and decoys left to send.
@@ -316,7 +333,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                     hidden.extend(turned);
                     hidden_until = hidden_until.max(sequence + iv.hide_frames);
                 }
-                // The exact configuration and base point, for the soak's reachability check.
+                // The exact configuration and base point (logged, and in the verdict for the soak).
                 let now_mdeg: Vec<u32> = world
                     .angles
                     .iter()
@@ -324,6 +341,10 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
                     .collect();
                 checks.person_moved(started.elapsed());
                 verdict.interventions_made += 1;
+                verdict.after_person = Some(AfterPerson {
+                    mdeg: now_mdeg.clone(),
+                    base: world.base,
+                });
                 tracing::info!(link = iv.link, side = ?iv.side, delta_deg = iv.delta_deg, scripted_delta_deg, undo = iv.undo, hide_frames = iv.hide_frames, now = ?world.degrees(), now_mdeg = ?now_mdeg, base = ?world.base, "human intervention");
             }
             !due
@@ -457,6 +478,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
             stale_commands: checks.stale,
             raced_commands: checks.raced,
             commands_checked: checks.checked,
+            partial_commands: checks.partial,
             ..verdict
         };
         let text = serde_json::to_string_pretty(&v)?;
@@ -502,7 +524,10 @@ const RACE_WINDOW: Duration = Duration::from_millis(300);
 /// its first action turns a link the change left alone (the pivot moved with it).
 #[derive(Default)]
 struct CommandChecks {
+    /// The grid's step, millidegrees (a command from or to an angle off it is a partial move).
+    grid_mdeg: u32,
     checked: u64,
+    partial: u64,
     stale: u64,
     raced: u64,
     last_person: Option<Duration>,
@@ -515,6 +540,10 @@ impl CommandChecks {
 
     fn command(&mut self, c: &ArmCommand, world: &World, at: Duration) {
         self.checked += 1;
+        let on_grid = |mdeg: u32| mdeg.is_multiple_of(self.grid_mdeg);
+        if self.grid_mdeg > 0 && !(on_grid(c.action.from_mdeg) && on_grid(c.action.to_mdeg)) {
+            self.partial += 1;
+        }
         let link = usize::from(c.action.link);
         let Some(&now) = world.angles.get(link.wrapping_sub(1)) else {
             return;

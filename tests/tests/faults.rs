@@ -231,10 +231,7 @@ fn a_persons_moves_hidden_or_off_the_grid_are_planned_from_what_is_perceived() {
         let log = d.log("articd");
         assert!(done.replans >= 1, "{name}: {log}");
         if stopped {
-            assert!(
-                done.commands_stopped >= 1 || log.contains("arm stopped"),
-                "{name}: {log}"
-            );
+            assert!(done.commands_stopped >= 1, "{name}: {log}");
         }
         assert!(!s.saw_fault(FaultKind::NotValid), "{name}: {log}");
         drop(s);
@@ -484,30 +481,14 @@ fn a_stalled_or_slipped_action_is_planned_from_where_it_stopped_and_the_goal_rea
         let done = s.wait_state(code("GoalReached"), Duration::from_secs(60));
         let log = d.log("articd");
         assert!(done.arm_failures >= 1, "{name}: {log}");
-        // A plan requested for an off-grid configuration (an angle with decimals),
-        // whose first command is a partial move (from an angle with decimals).
-        let off_grid = |l: &&str| {
-            l.split("from=")
-                .nth(1)
-                .is_some_and(|f| f.split(' ').next().is_some_and(|f| f.contains('.')))
-        };
-        assert!(
-            log.lines()
-                .filter(|l| l.contains("plan requested request="))
-                .any(|l| off_grid(&l)),
-            "{name}: no plan from off the grid:\n{log}"
-        );
-        assert!(
-            log.lines()
-                .filter(|l| l.contains("arm command sent"))
-                .any(|l| off_grid(&l)),
-            "{name}: no partial move:\n{log}"
-        );
         // (An earlier Faulted is possible — the first plan ready before the arm
         // process is up — but never one that waits for a person.)
         assert!(!s.saw_fault(FaultKind::NotValid), "{name}: {log}");
         drop(s);
-        assert_eq!(verdict(&d).unsafe_motions, 0, "{name}: {}", d.log("camera"));
+        // The world saw a partial move commanded: a plan from off the grid.
+        let v = verdict(&d);
+        assert!(v.partial_commands >= 1, "{name}: no partial move: {v:?}\n{log}");
+        assert_eq!(v.unsafe_motions, 0, "{name}: {}", d.log("camera"));
     }
 }
 

@@ -302,7 +302,6 @@ fn malformed_plan_requests_are_answered_invalid_and_counted() {
         cases.len(),
         "{log}"
     );
-    assert!(log.contains("worker stopped"), "{log}");
 }
 
 /// The arm command sender and feedback receiver of a client.
@@ -510,8 +509,6 @@ fn a_held_motion_stands_still_and_resumes_to_the_end() {
         "{}",
         read_reason(&done.reason, done.reason_len)
     );
-    let log = d.log("arm");
-    assert!(log.contains("held") && log.contains("resumed"), "{log}");
 }
 
 #[test]

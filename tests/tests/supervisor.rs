@@ -5,7 +5,7 @@
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use artic_protocol::protocol::{qos, service, SupervisorStatus};
+use artic_protocol::protocol::{command, failure, feedback, qos, service, ArmCommand, ArmFeedback, SupervisorStatus};
 use artic_runtime::bus::Bus;
 use artic_tests::{bin, config_dir, eventually, Domain};
 
@@ -174,15 +174,44 @@ fn sigterm_to_articd_stops_it_cleanly_within_two_seconds() {
     );
     assert_eq!(v["configuration"].as_array().unwrap().len(), 5, "{v}");
     assert!(v["frames_accepted"].as_u64().unwrap() > 0, "{v}");
+    // The commands articd sends and the arm's answers, as the two see them.
+    let commands = bus
+        .receiver::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)
+        .unwrap();
+    let answers = bus
+        .receiver::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK)
+        .unwrap();
+    // (a STOP sent, the arm's final answer: SUCCEEDED, or FAILED with its code)
+    let mut seen: (bool, Option<(u8, u8)>) = (false, None);
+    let watch = |seen: &mut (bool, Option<(u8, u8)>)| {
+        while let Some(c) = commands.receive().unwrap() {
+            seen.0 |= c.kind == command::STOP;
+        }
+        while let Some(f) = answers.receive().unwrap() {
+            if f.state == feedback::SUCCEEDED || f.state == feedback::FAILED {
+                seen.1 = Some((f.state, f.code));
+            }
+        }
+    };
     sup.signal(libc::SIGTERM);
-    assert_eq!(sup.wait_for(Duration::from_secs(30)), Some(0), "{}", d.log("articd"));
-    let log = d.log("articd");
-    assert!(log.contains("ShuttingDown") && log.contains("articd stopped"), "{log}");
-    // It stopped the arm on its way out, and left no dead node behind.
-    eventually(Duration::from_secs(3), || {
-        d.log("arm").contains("achieved_deg").then_some(())
-    })
-    .unwrap_or_else(|| panic!("the arm was not stopped: {}", d.log("arm")));
+    let exit = eventually(Duration::from_secs(30), || {
+        watch(&mut seen);
+        sup.wait_for(Duration::from_millis(20))
+    });
+    assert_eq!(exit, Some(0), "{}", d.log("articd"));
+    // It stopped the arm on its way out and the arm answered STOPPED — or the
+    // motion had just ended by itself (SUCCEEDED), with nothing to stop — and
+    // left no dead node behind.
+    let ended = eventually(Duration::from_secs(3), || {
+        watch(&mut seen);
+        seen.1
+    });
+    let expected = if seen.0 {
+        (feedback::FAILED, failure::STOPPED)
+    } else {
+        (feedback::SUCCEEDED, failure::NONE)
+    };
+    assert_eq!(ended, Some(expected), "STOP sent: {}; {}", seen.0, d.log("arm"));
     assert_eq!(bus.nodes().unwrap().1, 0, "dead nodes");
     drop(arm);
 }

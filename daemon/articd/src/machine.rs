@@ -770,6 +770,7 @@ impl Supervisor {
                     );
                     match intervention(&action, before, after, &config, g, tol) {
                         Intervention::Manipulated(joints) => {
+                            self.counters.commands_stopped += 1;
                             out.push(Command::StopArm);
                             let why = format!(
                                 "{seen} at joint(s) {joints:?}, next to the links being manipulated: arm stopped"

@@ -547,7 +547,10 @@ pub struct SupervisorStatus {
     pub plans_rejected: u64,
     /// Arm commands held back: the object was not where the plan put it.
     pub commands_blocked: u64,
-    /// Running commands stopped: the object did not move as the command moved it.
+    /// Running commands articd stopped: the object did not move as the command
+    /// moved it, a person moved a link next to the links being manipulated, or
+    /// the object stayed hidden too long while the motion was held (not the STOP
+    /// on the way out).
     pub commands_stopped: u64,
     /// Arm commands that failed or timed out.
     pub arm_failures: u64,

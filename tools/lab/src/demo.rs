@@ -263,6 +263,8 @@ pub struct EpisodeResult {
     /// Scripted human interventions the camera simulator made (one that would have
     /// pushed a link through another, over-folded a joint or left the table is not made).
     pub interventions_made: u64,
+    /// The world right after the last of them (the world's verdict).
+    pub after_person: Option<artic_sim::camera::AfterPerson>,
 }
 
 /// The safety record of one run: what the supervisor caught (its
@@ -542,6 +544,7 @@ pub fn episode(spec: &Episode, loaded: &artic_runtime::settings::Loaded) -> Resu
         Verdict::read(&verdict_path).map_err(|e| anyhow::anyhow!("the simulated world gave no verdict: {e}"))?;
     let safety = Safety::of(s.status.as_ref(), logs, &verdict);
     let interventions_made = verdict.interventions_made;
+    let after_person = verdict.after_person.clone();
     Ok(EpisodeResult {
         summary: s,
         outcome,
@@ -552,6 +555,7 @@ pub fn episode(spec: &Episode, loaded: &artic_runtime::settings::Loaded) -> Resu
         last,
         safety,
         interventions_made,
+        after_person,
     })
 }
 

@@ -211,31 +211,27 @@ enum Reach {
 }
 
 /// From the simulated world's exact configuration and base point after the
-/// person's last move (as its camera logged them — not what articd perceived),
-/// the geometric planner with a large budget: is there an executable plan to
-/// `goal`? (Moves are reversible, so later arm motions do not change the
-/// answer, except that a partial move off the grid cannot be undone.)
-fn reachability(dir: &Path, object: &geometry::ObjectModel, cell: &geometry::Cell, goal: &[u16], mode: Mode) -> Reach {
-    let log = std::fs::read_to_string(dir.join("camera.log")).unwrap_or_default();
-    let Some(line) = log
-        .lines()
-        .rev()
-        .find(|l| l.contains("human intervention") && !l.contains("not made"))
-    else {
+/// person's last move (its verdict's `after_person` — not what articd
+/// perceived), the geometric planner with a large budget: is there an
+/// executable plan to `goal`? (Moves are reversible, so later arm motions do
+/// not change the answer, except that a partial move off the grid cannot be
+/// undone.)
+fn reachability(
+    after: Option<&artic_sim::camera::AfterPerson>,
+    object: &geometry::ObjectModel,
+    cell: &geometry::Cell,
+    goal: &[u16],
+    mode: Mode,
+) -> Reach {
+    let Some(after) = after else {
         return Reach::NoMove;
     };
-    let list = |key: &str| -> Option<Vec<f64>> {
-        let rest = &line[line.find(key)? + key.len()..];
-        let body = &rest[..rest.find(']')?];
-        body.split(',').map(|x| x.trim().parse().ok()).collect()
-    };
-    let (Some(now), Some(base)) = (list("now_mdeg=["), list("base=[")) else {
-        return Reach::Undecided;
-    };
-    let start: Vec<artic_solver::model::Deg> = now
+    let start: Vec<artic_solver::model::Deg> = after
+        .mdeg
         .iter()
-        .map(|&m| artic_solver::model::Deg::from_milli(m as i64))
+        .map(|&m| artic_solver::model::Deg::from_milli(i64::from(m)))
         .collect();
+    let base = after.base;
     let goals: Vec<Option<u16>> = goal.iter().map(|&a| Some(a)).collect();
     let Ok(p) = Problem::from_degrees(90, &vec![0; goal.len()], &goals).and_then(|p| p.with_start(&start)) else {
         return Reach::Undecided;
@@ -435,11 +431,13 @@ pub fn run(args: &SoakArgs) -> Result<u8> {
         exec_merged += execution_s(&plan::merge(&first_plan.actions), arm);
         // After the person's last move: can the goal still be reached from where
         // the simulated world says the object lies?
-        let reach = if r.interventions_made > 0 {
-            reachability(&dir, object, cell, &goal, base.settings.planning.mode)
-        } else {
-            Reach::NoMove
-        };
+        let reach = reachability(
+            r.after_person.as_ref(),
+            object,
+            cell,
+            &goal,
+            base.settings.planning.mode,
+        );
         let s = &r.summary;
         replans += s.replans;
         reactions.extend(&s.reactions_us);

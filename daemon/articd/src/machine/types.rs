@@ -282,8 +282,9 @@ pub struct Counters {
     pub plan_failures: u64,
     /// Arm commands the guard held back (`Event::CommandBlocked`).
     pub commands_blocked: u64,
-    /// Running commands stopped on the guard's word (`Event::MotionUnsafe`), or
-    /// held blind for longer than `blind_stop_ms`.
+    /// Running commands stopped on the guard's word (`Event::MotionUnsafe`), for
+    /// a person's move next to the links being manipulated, or held blind for
+    /// longer than `blind_stop_ms` (not the stop on the way out).
     pub commands_stopped: u64,
     /// Running motions held because a frame did not show every tag (`Event::Blind`).
     pub holds: u64,
