@@ -160,15 +160,21 @@ impl ArmDriver for SimArm {
 
 /// `artic-sim arm`: the arm process of `artic-arm` with the simulated arm; each
 /// rotation increment is published on `artic/v1/sim/object_motion`, where the
-/// camera simulator applies it to the simulated object.
-pub fn serve(loaded: &artic_runtime::settings::Loaded, faults: Vec<Fault>) -> anyhow::Result<()> {
+/// camera simulator applies it to the simulated object. With `verdict`, the
+/// arm's verdict ([`artic_arm::process::ArmVerdict`]) is written there as JSON
+/// when it stops.
+pub fn serve(
+    loaded: &artic_runtime::settings::Loaded,
+    faults: Vec<Fault>,
+    verdict: Option<&std::path::Path>,
+) -> anyhow::Result<()> {
     use anyhow::Context;
     use artic_protocol::protocol::{qos, service, SimObjectMotion};
     let a = &loaded.settings.arm;
     let mut arm = SimArm::new(a.speed_deg_s, a.grasp_s, faults);
     let bus = artic_runtime::Bus::new("artic-arm-sim").context("starting the arm's iceoryx2 node")?;
     let motion = bus.sender::<SimObjectMotion>(service::SIM_OBJECT_MOTION, qos::SIM_OBJECT_MOTION)?;
-    artic_arm::process::run(loaded, &bus, &mut arm, &mut |id, link, side, deg| {
+    let v = artic_arm::process::run(loaded, &bus, &mut arm, &mut |id, link, side, deg| {
         motion.send_with(|m| {
             m.command_id = id;
             m.link = link;
@@ -176,7 +182,13 @@ pub fn serve(loaded: &artic_runtime::settings::Loaded, faults: Vec<Fault>) -> an
             m.delta_deg = deg;
         })?;
         Ok(())
-    })
+    })?;
+    if let Some(path) = verdict {
+        let text = serde_json::to_string_pretty(&v)?;
+        std::fs::write(path, text + "\n")
+            .with_context(|| format!("writing the arm's verdict to {}", path.display()))?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

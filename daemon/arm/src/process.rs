@@ -57,12 +57,28 @@ fn emit(
 /// every rotation increment also goes to `rotated(command_id, link, side, degrees)`
 /// (an error there ends the process). The decisions are [`ArmCore`]'s; this
 /// loop only waits, receives, passes the time and sends.
+/// What the arm process did, returned when it stops (`artic-sim arm --verdict`
+/// writes it as JSON for the lab's safety record).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct ArmVerdict {
+    /// Commands its own safety check refused ([`crate::core::safety_problem`]).
+    pub unsafe_refused: u64,
+}
+
+impl ArmVerdict {
+    /// The verdict written at `path`.
+    pub fn read(path: &std::path::Path) -> std::result::Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+}
+
 pub fn run(
     loaded: &Loaded,
     bus: &Bus,
     driver: &mut dyn ArmDriver,
     rotated: &mut dyn FnMut(u64, u16, Side, f64) -> Result<()>,
-) -> Result<()> {
+) -> Result<ArmVerdict> {
     let links = loaded.problem.links();
     let commands = bus.receiver::<ArmCommand>(service::ARM_COMMAND, qos::ARM_COMMAND)?;
     let fb = bus.sender::<ArmFeedback>(service::ARM_FEEDBACK, qos::ARM_FEEDBACK)?;
@@ -93,5 +109,7 @@ pub fn run(
     core.shutdown(driver, &mut out);
     emit(&fb, &mut out, rotated)?;
     tracing::info!(commands = %core.counters, unsafe_refused = core.unsafe_refused, "arm process stopped");
-    Ok(())
+    Ok(ArmVerdict {
+        unsafe_refused: core.unsafe_refused,
+    })
 }

@@ -69,6 +69,9 @@ enum Command {
         /// Inject a fault: KIND@N with KIND slip, refuse, stall or ghost, N the command number.
         #[arg(long = "fault")]
         faults: Vec<Fault>,
+        /// Write the arm's verdict (commands its own safety check refused) here as JSON on stopping.
+        #[arg(long)]
+        verdict: Option<std::path::PathBuf>,
     },
 }
 
@@ -116,7 +119,7 @@ fn run(cli: Cli) -> Result<()> {
                 },
             )
         }
-        Command::Arm { faults } => artic_sim::arm::serve(&loaded, faults),
+        Command::Arm { faults, verdict } => artic_sim::arm::serve(&loaded, faults, verdict.as_deref()),
     }
 }
 

@@ -268,8 +268,8 @@ pub struct EpisodeResult {
 }
 
 /// The safety record of one run: what the supervisor caught (its
-/// `SupervisorStatus` counters), what the arm refused by its own check (from
-/// its log) and what the simulated world saw happen (the independent count:
+/// `SupervisorStatus` counters), what the arm refused by its own check (its
+/// verdict) and what the simulated world saw happen (the independent count:
 /// must be 0), from the world's verdict.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Safety {
@@ -292,15 +292,12 @@ pub struct Safety {
 }
 
 impl Safety {
-    fn of(status: Option<&SupervisorStatus>, dir: &std::path::Path, world: &Verdict) -> Self {
-        let count = |file: &str, what: &str| {
-            std::fs::read_to_string(dir.join(file)).map_or(0, |t| t.matches(what).count() as u64)
-        };
+    fn of(status: Option<&SupervisorStatus>, arm: &artic_arm::process::ArmVerdict, world: &Verdict) -> Self {
         Self {
             plans_rejected: status.map_or(0, |s| s.plans_rejected),
             commands_blocked: status.map_or(0, |s| s.commands_blocked),
             commands_stopped: status.map_or(0, |s| s.commands_stopped),
-            unsafe_commands: count("arm.log", "unsafe command refused"),
+            unsafe_commands: arm.unsafe_refused,
             unsafe_motions: world.unsafe_motions,
             stale_commands: world.stale_commands,
             raced_commands: world.raced_commands,
@@ -417,10 +414,13 @@ pub fn episode(spec: &Episode, loaded: &artic_runtime::settings::Loaded) -> Resu
     if let Some(python) = spec.camera_node {
         children.push(camera_node(python, loaded, logs, prefix)?);
     }
+    let arm_verdict_path = logs.join("arm.verdict.json");
+    let _ = std::fs::remove_file(&arm_verdict_path);
+    let arm_verdict_arg = arm_verdict_path.to_string_lossy().into_owned();
     children.push(LabChild::spawn(
         "arm",
         cmd("artic-sim", "arm")?
-            .args(["--config", &config, "arm"])
+            .args(["--config", &config, "arm", "--verdict", &arm_verdict_arg])
             .args(spec.arm_args),
     )?);
     for w in 0..loaded.settings.planning.workers {
@@ -542,7 +542,9 @@ pub fn episode(spec: &Episode, loaded: &artic_runtime::settings::Loaded) -> Resu
     // The world's verdict: written by the camera simulator when it stopped; none is an error.
     let verdict =
         Verdict::read(&verdict_path).map_err(|e| anyhow::anyhow!("the simulated world gave no verdict: {e}"))?;
-    let safety = Safety::of(s.status.as_ref(), logs, &verdict);
+    let arm_verdict = artic_arm::process::ArmVerdict::read(&arm_verdict_path)
+        .map_err(|e| anyhow::anyhow!("the arm process gave no verdict: {e}"))?;
+    let safety = Safety::of(s.status.as_ref(), &arm_verdict, &verdict);
     let interventions_made = verdict.interventions_made;
     let after_person = verdict.after_person.clone();
     Ok(EpisodeResult {
