@@ -160,9 +160,12 @@ fn rendered_images_bring_figure4_to_its_goal_after_a_persons_move() {
 }
 
 /// Detection accuracy against the renderer's ground truth, 1280×720, 6 cm tags
-/// 1.15–1.75 m from the camera, flat and tilted up to 10°: every tag found, the
-/// link's position within 2 mm, its yaw within 0.75° and its tilt within 5° at the
-/// 95th percentile (docs/camera.md has the measured table).
+/// 1.15–1.75 m from the camera, flat and tilted up to 10°: every tag found, its tilt
+/// within 5° at the 95th percentile; a flat link's position within 2 mm and its yaw
+/// within 0.75°. A tilted link is read as a flat one with PnP's tilt kept as the
+/// check (docs/camera.md, "From a marker to a link pose"): its tilt is what is
+/// measured, its position and yaw are the flat model's, the yaw off by up to half
+/// the tilt (docs/camera.md has the measured table).
 #[test]
 #[ignore = "needs the camera node's Python packages and Mesa EGL (.ci/run installs them)"]
 fn poses_from_rendered_images_match_the_ground_truth() {
@@ -173,9 +176,104 @@ fn poses_from_rendered_images_match_the_ground_truth() {
     assert_eq!(rows.len(), 9, "3 distances × 3 tilts");
     for r in &rows {
         assert_eq!(r["detected"], 1.0, "{r}");
-        assert!(r["pos_p95_mm"].as_f64().unwrap() < 2.0, "{r}");
-        assert!(r["yaw_p95_deg"].as_f64().unwrap() < 0.75, "{r}");
         assert!(r["tilt_p95_deg"].as_f64().unwrap() < 5.0, "{r}");
+        let tilt = r["tilt"].as_f64().unwrap();
+        if tilt < 1e-9 {
+            assert!(r["pos_p95_mm"].as_f64().unwrap() < 2.0, "{r}");
+        }
+        // The flat model's yaw of a link tilted by τ, seen at θ from straight above, is off
+        // by about τ · tan θ / 2 at most; tan θ ≤ 1.03 for these tags under the head camera.
+        assert!(r["yaw_p95_deg"].as_f64().unwrap() < 0.75 + tilt / 2.0, "{r}");
+    }
+}
+
+/// Issue 34 §1–2: links lying on grid angles (their markers' edges along the image's
+/// axes) read as well as any other. On clean 640×480 renders of the three presets at
+/// grid, near-grid and off-grid configurations (`artic-camera configurations`):
+/// every marker detected, flat links' tilt ≤ 3° at the 99th percentile, their position
+/// within 2 mm and yaw within 0.5° at the 95th, and every joint within
+/// `perception.grid_deg` of the truth in ≥ 99 % of the frames. And the tilt, kept as
+/// the check of the flat model, still shows: a link tilted 15° or 25° reads tilted
+/// beyond `perception.tilt_deg` (articd rejects it) wherever it lies, its yaw on the
+/// grid or not.
+#[test]
+#[ignore = "needs the camera node's Python packages and Mesa EGL (.ci/run installs them)"]
+fn links_on_grid_angles_read_as_well_as_any_other_and_tilted_links_stay_tilted() {
+    let d = Domain::new("camera-grid");
+    let settings: toml::Value = toml::from_str(&std::fs::read_to_string(cfg("artic.toml")).unwrap()).unwrap();
+    let grid_deg = settings["perception"]["grid_deg"]
+        .as_float()
+        .expect("perception.grid_deg");
+    let tilt_deg = settings["perception"]["tilt_deg"]
+        .as_float()
+        .expect("perception.tilt_deg");
+    let intr = cfg("camera/sim-head-640x480.yaml");
+    for object in ["5-link", "7x20", "3x40"] {
+        let tags = cfg(&format!("objects/{object}.tags.toml"));
+        let out = run(camera(&d, object).args([
+            "configurations",
+            "--frames",
+            "100",
+            "--noise",
+            "0",
+            "--blur",
+            "0",
+            "--json",
+            "--tags",
+            &tags,
+            "--intrinsics",
+            &intr,
+        ]));
+        assert!(out.status.success(), "{}", text(&out));
+        let rows: Vec<serde_json::Value> = serde_json::from_slice(&out.stdout).expect("JSON rows");
+        let kinds: Vec<&str> = rows.iter().map(|r| r["kind"].as_str().unwrap()).collect();
+        assert_eq!(kinds, ["grid", "near-grid", "off-grid"], "{object}");
+        for r in &rows {
+            let f = |key: &str| r[key].as_f64().unwrap_or(f64::INFINITY);
+            assert!(
+                (f("grid_deg") - grid_deg).abs() < 1e-9,
+                "{object}: the node read config/artic.toml: {r}"
+            );
+            assert!(f("detected") >= 1.0, "{object}: every marker detected: {r}");
+            assert!(f("tilt_p99_deg") <= 3.0, "{object}: flat links read flat: {r}");
+            assert!(f("pos_p95_mm") <= 2.0, "{object}: {r}");
+            assert!(f("yaw_p95_deg") <= 0.5, "{object}: {r}");
+            assert!(
+                f("frames_joints_within_grid") >= 0.99,
+                "{object}: joints within grid_deg: {r}"
+            );
+        }
+    }
+    for yaws in ["grid", "uniform"] {
+        let out = run(camera(&d, &format!("tilted-{yaws}")).args([
+            "accuracy",
+            "--samples",
+            "30",
+            "--tilts",
+            "15,25",
+            "--yaws",
+            yaws,
+            "--noise",
+            "0",
+            "--blur",
+            "0",
+            "--json",
+            "--intrinsics",
+            &intr,
+        ]));
+        assert!(out.status.success(), "{}", text(&out));
+        let rows: Vec<serde_json::Value> = serde_json::from_slice(&out.stdout).expect("JSON rows");
+        assert_eq!(rows.len(), 6, "3 distances × 2 tilts");
+        for r in &rows {
+            let tilt = r["tilt"].as_f64().unwrap();
+            assert!(r["detected"].as_f64().unwrap() >= 0.9, "{r}");
+            // Every reading within this of the truth is above articd's limit.
+            let max_err = r["tilt_max_deg"].as_f64().unwrap_or(f64::INFINITY);
+            assert!(
+                max_err < tilt - tilt_deg,
+                "a link tilted {tilt}° read under {tilt_deg}°: {r}"
+            );
+        }
     }
 }
 

@@ -150,6 +150,21 @@ def _load_opencv(path):
     return Intrinsics(width, height, k.astype(float), dist, f"{path} (OpenCV calibration)")
 
 
+def scaled(intrinsics, width, height):
+    """The same camera at another image size (`--image-size`: 320×240 from a 640×480
+    calibration): focal lengths and principal point scaled with the pixel grid (the
+    principal point in pixel-centre coordinates, cx' = (cx + ½)·s − ½); distortion, in
+    normalised coordinates, unchanged."""
+    sx, sy = width / intrinsics.width, height / intrinsics.height
+    k = intrinsics.matrix.copy()
+    k[0, 0] *= sx
+    k[0, 1] *= sx
+    k[1, 1] *= sy
+    k[0, 2] = (k[0, 2] + 0.5) * sx - 0.5
+    k[1, 2] = (k[1, 2] + 0.5) * sy - 0.5
+    return Intrinsics(width, height, k, intrinsics.distortion.copy(), f"{intrinsics.source} scaled to {width}×{height}")
+
+
 def load_table_from_camera(path):
     """T_table_camera: the pose of the camera's optical frame in the table frame."""
     path = Path(path)

@@ -5,6 +5,7 @@
     artic-camera calibrate-table IMAGE...             # camera → table from the reference tags
     artic-camera render --angles 90,180,180,270,270 --out DIR   # synthetic images of a configuration
     artic-camera accuracy                             # detection error on rendered images, per distance and tilt
+    artic-camera configurations --frames 100          # link and joint errors on rendered whole objects, grid and off-grid
     artic-camera bench --frames 300                   # detection + pose time per frame
 
 Exit codes: 0 done, 1 a check failed (accuracy limits, no reference tag seen),
@@ -15,6 +16,7 @@ before any frame.
 import argparse
 import json
 import logging
+import math
 import os
 import signal
 import sys
@@ -61,13 +63,32 @@ def _common(p):
     p.add_argument("--blur", type=float, default=0.6, help="synthetic camera: Gaussian blur σ, pixels")
     from .detect import POSITION_MODES
 
-    p.add_argument("--position", choices=POSITION_MODES, default="plane",
-                   help="a tag's position: its centre's ray on the plane of a flat link's top face (default), or PnP's")
-    p.add_argument("--corners", choices=["contour", "apriltag", "subpix"], default="contour",
-                   help="OpenCV's corner refinement (docs/camera.md compares them)")
+    p.add_argument("--position", choices=POSITION_MODES, default="flat",
+                   help="a link's pose: flat on the plane of its top face, yaw and position solved there, PnP's tilt kept (default); "
+                        "plane: the tag centre's ray on that plane, PnP's rotation; pnp: PnP's whole pose")
+    p.add_argument("--corners", choices=["ecc", "contour", "apriltag", "subpix"], default="ecc",
+                   help="corner refinement: contour's corners then the marker's pattern fitted to the image (ecc, default), "
+                        "or one of OpenCV's alone (docs/camera.md compares them)")
     p.add_argument("--ambiguity", choices=["table", "off"], default="table",
                    help="a square's two PnP poses, when the image cannot tell them apart: the one facing the table's normal (default), or the better reprojection")
     p.add_argument("--log-format", choices=["human", "json"], default="human")
+
+
+def _measuring(p):
+    """Options of the commands that measure on rendered images."""
+    p.add_argument("--image-size", type=_size, help="WxH: the intrinsics scaled to this image size (the same camera and view, "
+                                                    "another resolution)")
+    p.add_argument("--json", action="store_true")
+
+
+def _size(text):
+    try:
+        w, h = (int(x) for x in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT, got {text!r}") from None
+    if w <= 0 or h <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive size, got {text!r}")
+    return w, h
 
 
 def _angles(text):
@@ -105,18 +126,37 @@ def parser():
     g.add_argument("--hide", type=int, action="append", default=[], help="a hand over this link's tag")
     g.add_argument("--references", help="also draw these reference tags (config/camera/reference-tags.toml)")
     g.add_argument("--out", required=True, help="directory for PNG files, or a .avi/.mp4 file")
+    from .accuracy import KINDS, TILTS, YAWS
+
     a = sub.add_parser("accuracy", help="pose error on rendered images against ground truth")
     _common(a)
+    _measuring(a)
     a.add_argument("--samples", type=int, default=40, help="poses per distance and tilt class")
-    a.add_argument("--json", action="store_true")
+    a.add_argument("--yaws", choices=YAWS, default="uniform",
+                   help="link 1's yaw: uniform, a multiple of 90° (grid), or at least 10° off every multiple of 90°")
+    a.add_argument("--tilts", type=_angles, default=TILTS, help="tilt classes, degrees (the link rolled about its axis)")
     a.add_argument("--max-position-mm", type=float, help="fail (exit 1) if any class's p95 position error exceeds this")
     a.add_argument("--max-yaw-deg", type=float, help="fail (exit 1) if any class's p95 yaw error exceeds this")
+    a.add_argument("--max-tilt-deg", type=float, help="fail (exit 1) if any class's p99 tilt error exceeds this")
     a.add_argument("--min-detected", type=float, help="fail (exit 1) if any class detects fewer than this share of tags")
+    k = sub.add_parser("configurations", help="link and joint errors on rendered whole objects at grid and off-grid configurations")
+    _common(k)
+    _measuring(k)
+    k.add_argument("--frames", type=int, default=100, help="configurations per kind, each rendered once")
+    k.add_argument("--kinds", type=lambda t: t.split(","), default=list(KINDS),
+                   help=f"comma-separated, of {', '.join(KINDS)} (default: all)")
+    k.add_argument("--config", default=_default("artic.toml"), help="artic settings: perception.grid_deg, the joints' tolerance")
+    k.add_argument("--max-position-mm", type=float, help="fail (exit 1) if any kind's p95 link position error exceeds this")
+    k.add_argument("--max-yaw-deg", type=float, help="fail (exit 1) if any kind's p95 link yaw error exceeds this")
+    k.add_argument("--max-tilt-deg", type=float, help="fail (exit 1) if any kind's p99 link tilt exceeds this (the links lie flat)")
+    k.add_argument("--min-detected", type=float, help="fail (exit 1) if any kind detects fewer than this share of tags")
+    k.add_argument("--min-joints-read", type=float,
+                   help="fail (exit 1) if any kind has fewer than this share of frames with every joint within grid_deg")
     b = sub.add_parser("bench", help="detection + pose time per frame on rendered images of one configuration")
     _common(b)
+    _measuring(b)
     b.add_argument("--frames", type=int, default=300)
     b.add_argument("--angles", type=_angles, default=[90.0, 180.0, 180.0, 270.0, 270.0], help="default: Figure 4's start")
-    b.add_argument("--json", action="store_true")
     return ap
 
 
@@ -124,6 +164,8 @@ def _load(args):
     from . import calib
 
     intr = calib.load_intrinsics(args.intrinsics)
+    if getattr(args, "image_size", None):
+        intr = calib.scaled(intr, *args.image_size)
     ext = calib.load_table_from_camera(args.extrinsics) if getattr(args, "extrinsics", None) else None
     tags = calib.load_tag_map(args.tags)
     return intr, ext, tags
@@ -331,32 +373,96 @@ def cmd_render(args):
     return 0
 
 
+def _limits(args, rows, name):
+    """The limits given on the command line that a row breaks, as messages (`name(row)` names the row)."""
+    checks = [("max_position_mm", "pos_p95_mm", "position p95", "mm", 1), ("max_yaw_deg", "yaw_p95_deg", "yaw p95", "°", 1),
+              ("max_tilt_deg", "tilt_p99_deg", "tilt p99", "°", 1), ("min_detected", "detected", "detected", "", -1),
+              ("min_joints_read", "frames_joints_within_grid", "frames with every joint within grid_deg", "", -1)]
+    bad = []
+    for r in rows:
+        for opt, key, what, unit, sign in checks:
+            limit = getattr(args, opt, None)
+            if limit is not None and sign * (r[key] - limit) > 0:
+                bad.append(f"{name(r)}: {what} {r[key]:.3f}{unit} {'>' if sign > 0 else '<'} {limit}")
+    return bad
+
+
+def _json(rows):
+    """`rows` as JSON, a number that is not finite (a class where nothing was detected) as null:
+    JSON has no infinity."""
+    def clean(v):
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {k: clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        return v
+
+    return json.dumps(clean(rows), indent=1, allow_nan=False)
+
+
+def _report(bad, command):
+    for b in bad:
+        print(f"artic-camera {command}: {b}", file=sys.stderr)
+    return 1 if bad else 0
+
+
 def cmd_accuracy(args):
     from .accuracy import run as accuracy_run
 
     intr, ext, tags = _load(args)
     tmin, tmax, _ = _cell(args.cell)
-    rows = accuracy_run(tags, intr, ext, tmin, tmax, args.samples, args.seed, args.noise, args.blur, args.position, _detector(args, intr, tags))
+    rows = accuracy_run(tags, intr, ext, tmin, tmax, args.samples, args.seed, args.noise, args.blur, args.position,
+                        _detector(args, intr, tags), args.yaws, args.tilts)
     if args.json:
-        print(json.dumps(rows, indent=1))
+        print(_json(rows))
     else:
-        print("| distance to camera m | tilt ° | tags | detected | position mm median | p95 | max | yaw ° median | p95 | max | tilt ° median | p95 | max |")
-        print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+        print("| distance to camera m | tilt ° | tags | detected | position mm median | p95 | max | yaw ° median | p95 | max | tilt ° median | p95 | p99 | max |")
+        print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
         for r in rows:
             print(f"| {r['distance']} | {r['tilt']} | {r['tags']} | {100 * r['detected']:.1f} % | {r['pos_median_mm']:.2f} | "
                   f"{r['pos_p95_mm']:.2f} | {r['pos_max_mm']:.2f} | {r['yaw_median_deg']:.3f} | {r['yaw_p95_deg']:.3f} | {r['yaw_max_deg']:.3f} | "
-                  f"{r['tilt_median_deg']:.2f} | {r['tilt_p95_deg']:.2f} | {r['tilt_max_deg']:.2f} |")
-    bad = []
-    for r in rows:
-        if args.max_position_mm is not None and r["pos_p95_mm"] > args.max_position_mm:
-            bad.append(f"{r['distance']} m, tilt {r['tilt']}°: position p95 {r['pos_p95_mm']:.2f} mm > {args.max_position_mm}")
-        if args.max_yaw_deg is not None and r["yaw_p95_deg"] > args.max_yaw_deg:
-            bad.append(f"{r['distance']} m, tilt {r['tilt']}°: yaw p95 {r['yaw_p95_deg']:.3f}° > {args.max_yaw_deg}")
-        if args.min_detected is not None and r["detected"] < args.min_detected:
-            bad.append(f"{r['distance']} m, tilt {r['tilt']}°: detected {r['detected']:.3f} < {args.min_detected}")
-    for b in bad:
-        print(f"artic-camera accuracy: {b}", file=sys.stderr)
-    return 1 if bad else 0
+                  f"{r['tilt_median_deg']:.2f} | {r['tilt_p95_deg']:.2f} | {r['tilt_p99_deg']:.2f} | {r['tilt_max_deg']:.2f} |")
+    return _report(_limits(args, rows, lambda r: f"{r['distance']} m, tilt {r['tilt']}°"), "accuracy")
+
+
+def cmd_configurations(args):
+    from .accuracy import KINDS, configurations
+
+    bad_kinds = [k for k in args.kinds if k not in KINDS]
+    if bad_kinds:
+        raise SystemExit(f"artic-camera: --kinds {','.join(bad_kinds)}: not of {', '.join(KINDS)}")
+    intr, ext, tags = _load(args)
+    tmin, tmax, _ = _cell(args.cell)
+    grid_deg, max_fold = _settings(args.config, args.cell)
+    rows = configurations(tags, intr, ext, tmin, tmax, args.frames, args.seed, args.noise, args.blur, grid_deg, max_fold,
+                          args.position, _detector(args, intr, tags), args.kinds)
+    if args.json:
+        print(_json(rows))
+    else:
+        print(f"| configurations | links | detected | position mm median | p95 | max | yaw ° median | p95 | max | "
+              f"tilt ° median | p95 | p99 | max | joint ° p99 | max | frames, every joint within {grid_deg}° |")
+        print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+        for r in rows:
+            print(f"| {r['kind']} | {r['links']} | {100 * r['detected']:.1f} % | {r['pos_median_mm']:.2f} | {r['pos_p95_mm']:.2f} | "
+                  f"{r['pos_max_mm']:.2f} | {r['yaw_median_deg']:.3f} | {r['yaw_p95_deg']:.3f} | {r['yaw_max_deg']:.3f} | "
+                  f"{r['tilt_median_deg']:.2f} | {r['tilt_p95_deg']:.2f} | {r['tilt_p99_deg']:.2f} | {r['tilt_max_deg']:.2f} | "
+                  f"{r['joint_p99_deg']:.3f} | {r['joint_max_deg']:.3f} | {100 * r['frames_joints_within_grid']:.1f} % |")
+    return _report(_limits(args, rows, lambda r: r["kind"]), "configurations")
+
+
+def _settings(config, cell):
+    """perception.grid_deg of the artic settings (1.5 when absent, as articd's default) and the
+    cell's max_fold_deg (150 when absent)."""
+    from .calib import CalibrationError
+
+    try:
+        grid = tomllib.loads(Path(config).read_text()).get("perception", {}).get("grid_deg", 1.5)
+        fold = tomllib.loads(Path(cell).read_text()).get("max_fold_deg", 150.0)
+        return float(grid), float(fold)
+    except (OSError, tomllib.TOMLDecodeError, TypeError, ValueError, AttributeError) as e:
+        raise CalibrationError(f"{config} or {cell}: cannot read perception.grid_deg / max_fold_deg ({e})") from None
 
 
 def cmd_bench(args):
@@ -367,7 +473,7 @@ def cmd_bench(args):
     r = latency(tags, intr, ext, tmin, tmax, base, args.angles, args.frames, args.seed, args.noise, args.blur, args.position,
                 _detector(args, intr, tags))
     if args.json:
-        print(json.dumps(r))
+        print(_json(r))
     else:
         d, g = r["detect_ms"], r["render_ms"]
         print(f"{r['width']}×{r['height']}, {r['frames']} frames, {r['links']} tags: detection + pose ms median {d[0]:.2f} / p99 {d[1]:.2f} / max {d[2]:.2f}; "
@@ -397,6 +503,8 @@ def main(argv=None):
             return cmd_render(args)
         if args.command == "bench":
             return cmd_bench(args)
+        if args.command == "configurations":
+            return cmd_configurations(args)
         return cmd_accuracy(args)
     except (CalibrationError, SourceError) as e:
         print(f"artic-camera: {e}", file=sys.stderr)

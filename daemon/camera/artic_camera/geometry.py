@@ -34,6 +34,28 @@ def rot_z(deg):
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def rot_x(deg):
+    a = math.radians(deg)
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def rot_y(deg):
+    a = math.radians(deg)
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def with_yaw(r, yaw):
+    """The rotation with `r`'s tilt and the yaw `yaw` (degrees): r = Rz(ψ)·Ry(pitch)·Rx(roll)
+    becomes Rz(yaw)·Ry(pitch)·Rx(roll). Its x axis then points at `yaw` seen from above
+    (`yaw_deg` gives `yaw` back) and its z axis keeps r's angle to the table's +z
+    (`tilt_deg` is unchanged): the yaw of one estimate and the tilt of another."""
+    pitch = math.degrees(math.asin(max(-1.0, min(1.0, -float(r[2, 0])))))
+    roll = math.degrees(math.atan2(float(r[2, 1]), float(r[2, 2])))
+    return rot_z(yaw) @ rot_y(pitch) @ rot_x(roll)
+
+
 def quaternion_to_matrix(q):
     """Unit quaternion x, y, z, w (Hamilton) → 3×3 rotation."""
     x, y, z, w = np.asarray(q, dtype=float) / np.linalg.norm(q)

@@ -33,6 +33,7 @@ class Stats:
         self.render_ms = []
         self.latency_ms = []  # capture → published
         self.drops = Counter()
+        self.unfitted = 0  # markers whose pattern fit failed: read on contour's corners (detect.fit_pattern)
 
     def line(self):
         n = max(self.frames, 1)
@@ -45,7 +46,7 @@ class Stats:
                 f"reprojection_px_mean={rep.mean():.3f} reprojection_px_max={rep.max():.3f} "
                 f"detect_ms_mean={ms.mean():.2f} detect_ms_p99={np.percentile(ms, 99):.2f} {render}"
                 f"capture_to_publish_ms_p50={np.percentile(lat, 50):.2f} capture_to_publish_ms_p99={np.percentile(lat, 99):.2f} "
-                f"drops=[{drops}]")
+                f"pattern_unfitted={self.unfitted} drops=[{drops}]")
 
 
 def fill_frame(frame, sequence, capture_time_ns, source_id, links, n_links):
@@ -77,7 +78,7 @@ def image_size(image):
 
 
 def run(captures, detector, tag_map, t_table_camera, publish, max_reprojection_px, stats_every_s=5.0,
-        frames=None, stop=lambda: False, on_frame=None, position="plane", size=None):
+        frames=None, stop=lambda: False, on_frame=None, position="flat", size=None):
     """Publishes one frame per readable capture until the source ends, `frames` were
     published, or `stop()`. `publish(sequence, capture_time_ns, links)` sends one frame.
     An image whose size is not `size` (width, height: the calibration's) is dropped
@@ -108,6 +109,7 @@ def run(captures, detector, tag_map, t_table_camera, publish, max_reprojection_p
         stats.detections += len(result.observations)
         stats.reprojection.extend(o.reprojection_px for o in result.observations)
         stats.drops.update(result.drops)
+        stats.unfitted = detector.unfitted
         for tid in set(result.unknown_ids) - warned:
             warned.add(tid)
             log.warning("tag id %d is not in the tag map %s: ignored (counted as unknown_tag)", tid, tag_map.source)
