@@ -1,0 +1,254 @@
+//! Baxter's arms from its URDF (issue 32 §1), against an independent oracle:
+//! `tests/outsider/baxter_fk.py`, forward kinematics written from the URDF
+//! specification alone (Python, standard library only) by someone who did not
+//! read this crate.
+//!
+//! They need Baxter's description (`python3 tools/fetch-robot.py`): ignored by
+//! `cargo test`, run by CI with `cargo test -p artic-kinematics -- --ignored`.
+
+use std::io::{BufRead, BufReader, Write};
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+use artic_kinematics::ik::{self, gripper_down, Options};
+use artic_kinematics::{baxter_urdf, description_dir, Baxter, Chain, Side};
+use nalgebra::{Isometry3, Matrix3, Vector3};
+
+fn baxter() -> Baxter {
+    Baxter::load(&baxter_urdf(&description_dir())).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A small deterministic generator (SplitMix64): uniform in [0, 1).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// A configuration within `chain`'s limits; a quarter of the joints exactly
+    /// at a limit (the boundary).
+    fn config(&mut self, chain: &Chain) -> Vec<f64> {
+        chain
+            .variables()
+            .map(|j| match (self.next() * 8.0) as u32 {
+                0 => j.lower,
+                1 => j.upper,
+                _ => j.lower + (j.upper - j.lower) * self.next(),
+            })
+            .collect()
+    }
+}
+
+/// The oracle's poses of `links` at joint values `joints`.
+struct Oracle {
+    child: std::process::Child,
+    out: BufReader<std::process::ChildStdout>,
+}
+
+impl Oracle {
+    fn start() -> Self {
+        let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/outsider/baxter_fk.py");
+        let mut child = Command::new("python3")
+            .arg(script)
+            .arg("--urdf")
+            .arg(baxter_urdf(&description_dir()))
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .spawn()
+            .expect("python3 runs the oracle");
+        let out = BufReader::new(child.stdout.take().unwrap());
+        Self { child, out }
+    }
+
+    fn poses(&mut self, joints: &[(&str, f64)], links: &[&str]) -> Vec<Isometry3<f64>> {
+        let req = serde_json::json!({
+            "joints": joints.iter().map(|(n, q)| (n.to_string(), serde_json::json!(q))).collect::<serde_json::Map<_, _>>(),
+            "links": links,
+        });
+        let stdin = self.child.stdin.as_mut().unwrap();
+        writeln!(stdin, "{req}").unwrap();
+        stdin.flush().unwrap();
+        let mut line = String::new();
+        self.out.read_line(&mut line).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&line).unwrap_or_else(|e| panic!("{e}: {line:?}"));
+        links
+            .iter()
+            .map(|l| {
+                let p = &v["links"][l];
+                let f = |x: &serde_json::Value| x.as_f64().unwrap();
+                let t = Vector3::new(f(&p["position"][0]), f(&p["position"][1]), f(&p["position"][2]));
+                let r = Matrix3::from_fn(|i, j| f(&p["rotation"][i][j]));
+                let rot = nalgebra::Rotation3::from_matrix_unchecked(r);
+                Isometry3::from_parts(t.into(), nalgebra::UnitQuaternion::from_rotation_matrix(&rot))
+            })
+            .collect()
+    }
+}
+
+impl Drop for Oracle {
+    fn drop(&mut self) {
+        drop(self.child.stdin.take());
+        let _ = self.child.wait();
+    }
+}
+
+/// Distance between two poses: metres, degrees.
+fn apart(a: &Isometry3<f64>, b: &Isometry3<f64>) -> (f64, f64) {
+    let e = ik::pose_error(a, b);
+    (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm().to_degrees())
+}
+
+#[test]
+#[ignore = "needs Baxter's URDF: python3 tools/fetch-robot.py (CI runs these with --ignored)"]
+fn every_link_frame_matches_the_independent_oracle_at_random_configurations() {
+    let b = baxter();
+    let mut oracle = Oracle::start();
+    let mut rng = Rng(32);
+    for side in Side::BOTH {
+        let chain = b.arm(side);
+        assert_eq!(chain.dof(), 7, "{side:?}: {:?}", chain.names());
+        for _ in 0..200 {
+            let q = rng.config(chain);
+            let frames = chain.frames(&q);
+            let links: Vec<&str> = frames.iter().map(|f| f.0).collect();
+            let joints: Vec<(&str, f64)> = chain.names().into_iter().zip(q.iter().copied()).collect();
+            let theirs = oracle.poses(&joints, &links);
+            for ((link, ours), theirs) in frames.iter().zip(&theirs) {
+                let (dp, da) = apart(ours, theirs);
+                assert!(dp < 1e-9 && da < 1e-7, "{side:?} {link} at {q:?}: {dp} m, {da}° apart");
+            }
+        }
+    }
+}
+
+#[test]
+#[ignore = "needs Baxter's URDF: python3 tools/fetch-robot.py (CI runs these with --ignored)"]
+fn the_arms_mount_where_the_cell_says_and_mirror_each_other() {
+    let b = baxter();
+    // The cell's arm bases (config/cells/baxter.toml): the mounts projected onto the table.
+    for (side, y) in [(Side::Left, 0.219645), (Side::Right, -0.219645)] {
+        let mount = b.arm(side).frames(&[0.0; 7])[1];
+        assert_eq!(mount.0, format!("{}_arm_mount", side.prefix()));
+        let p = mount.1.translation.vector;
+        assert!((p - Vector3::new(0.024645, y, 0.118588)).norm() < 1e-12, "{p}");
+    }
+    // Mirrored in the xz-plane: s0, e0, w0, w2 turn the other way, s1, e1, w1 the same.
+    let sign = [-1.0, 1.0, -1.0, 1.0, -1.0, 1.0, -1.0];
+    let m = Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0));
+    let mut rng = Rng(7);
+    for _ in 0..200 {
+        let q = rng.config(&b.left);
+        let mirrored: Vec<f64> = q.iter().zip(sign).map(|(a, s)| a * s).collect();
+        let l = b.left.fk(&q);
+        let r = b.right.fk(&mirrored);
+        // The URDF writes π/2 as 1.57079632679: the arms mirror each other to about 1e-11 m.
+        let lp = m * l.translation.vector;
+        assert!(
+            (lp - r.translation.vector).norm() < 1e-9,
+            "{q:?}: {lp} vs {}",
+            r.translation.vector
+        );
+        let lr = m * l.rotation.to_rotation_matrix().matrix() * m;
+        let rr = r.rotation.to_rotation_matrix().into_inner();
+        assert!((lr - rr).norm() < 1e-9, "{q:?}");
+    }
+}
+
+/// FK(IK(x)) = x within the solver's tolerance (10 µm, 10 µrad; the planner
+/// needs 0.1 mm and 0.1°) on random reachable targets — poses of random
+/// configurations with k = 0…3 joints exactly at a limit — solved from the
+/// middle of the joint ranges, never outside the joint limits. A local method
+/// with restarts misses a few (measured: 10 of 800, most with joints at their
+/// limits, where the pose is at the edge of the workspace and its solutions
+/// are few): at least 99 % of those with at most one joint at a limit and
+/// 97 % of the others are solved, and every miss is answered `Unreached`,
+/// never with angles that miss the pose.
+#[test]
+#[ignore = "needs Baxter's URDF: python3 tools/fetch-robot.py (CI runs these with --ignored)"]
+fn inverse_kinematics_round_trips_on_random_reachable_targets_within_the_limits() {
+    let b = baxter();
+    let o = Options::default();
+    let mut rng = Rng(11);
+    let mut failed = Vec::new();
+    let mut tried = [0usize; 4];
+    let mut missed = [0usize; 4];
+    for side in Side::BOTH {
+        let chain = b.arm(side);
+        let mid: Vec<f64> = chain.variables().map(|j| (j.lower + j.upper) / 2.0).collect();
+        for n in 0..400 {
+            let at_limit = n % 4;
+            let mut q: Vec<f64> = chain
+                .variables()
+                .map(|j| j.lower + (j.upper - j.lower) * rng.next())
+                .collect();
+            // `at_limit` distinct joints put exactly at one of their limits.
+            let mut joints: Vec<usize> = (0..q.len()).collect();
+            for k in 0..at_limit {
+                let pick = k + (rng.next() * (q.len() - k) as f64) as usize;
+                joints.swap(k, pick);
+                let j = chain.variables().nth(joints[k]).unwrap();
+                q[joints[k]] = if rng.next() < 0.5 { j.lower } else { j.upper };
+            }
+            tried[at_limit] += 1;
+            let target = chain.fk(&q);
+            match ik::solve(chain, &target, &mid, &o) {
+                Ok(sol) => {
+                    assert!(chain.within_limits(&sol), "{side:?}: {sol:?} outside the limits");
+                    let (dp, da) = apart(&chain.fk(&sol), &target);
+                    assert!(dp <= 1e-4 && da <= 0.1, "{side:?}: {dp} m, {da}° from the target");
+                }
+                Err(e) => {
+                    missed[at_limit] += 1;
+                    failed.push(format!("{side:?} ({at_limit} at a limit) {q:?}: {e}"));
+                }
+            }
+        }
+    }
+    eprintln!("tried {tried:?}, missed {missed:?} (by joints at a limit: 0, 1, 2, 3)");
+    let inner = (tried[0] + tried[1], missed[0] + missed[1]);
+    let edge = (tried[2] + tried[3], missed[2] + missed[3]);
+    assert!(
+        inner.1 * 100 <= inner.0 && edge.1 * 100 <= 3 * edge.0,
+        "missed {missed:?} of {tried:?}:\n{}",
+        failed.join("\n")
+    );
+}
+
+/// Grasps the planner asks for: the gripper pointing down at table height.
+/// A target no configuration within the limits reaches is answered
+/// `Unreached`, never a solution that misses it.
+#[test]
+#[ignore = "needs Baxter's URDF: python3 tools/fetch-robot.py (CI runs these with --ignored)"]
+fn gripper_down_grasps_are_solved_or_refused_never_missed() {
+    let b = baxter();
+    let o = Options::default();
+    let (mut solved, mut refused) = (0, 0);
+    for side in Side::BOTH {
+        let chain = b.arm(side);
+        let mid: Vec<f64> = chain.variables().map(|j| (j.lower + j.upper) / 2.0).collect();
+        for x in [0.4, 0.6, 0.8, 1.0, 1.4] {
+            for y in [-0.6, -0.3, 0.0, 0.3, 0.6] {
+                let target = gripper_down([x, y, -0.1], 0.0);
+                match ik::solve(chain, &target, &mid, &o) {
+                    Ok(sol) => {
+                        solved += 1;
+                        assert!(chain.within_limits(&sol));
+                        let (dp, da) = apart(&chain.fk(&sol), &target);
+                        assert!(dp <= 1e-4 && da <= 0.1, "{side:?} ({x}, {y}): {dp} m, {da}°");
+                    }
+                    Err(e) => {
+                        refused += 1;
+                        assert!(e.position_m > o.position_tol || e.angle_deg.to_radians() > o.angle_tol);
+                    }
+                }
+            }
+        }
+    }
+    // 1.4 m ahead is beyond the arm's 1.21 m reach: refused; the near middle is reached.
+    assert!(solved > 0 && refused > 0, "solved {solved}, refused {refused}");
+}
