@@ -1,7 +1,9 @@
 //! How much of the table Baxter's grippers reach pointing down (issue 32):
 //! for table heights z, the share of grasp points of the cell's table on a
 //! 5 cm grid that inverse kinematics reaches with the gripper down, over
-//! gripper yaws every 30°, per arm, and the time per solve.
+//! gripper yaws every 30°, per arm, and the time per solve; then the
+//! reachability map of each arm (`reach::ReachMap`: 2 cm, 6 yaws) with its
+//! build time and size.
 //!
 //!     cargo run --release -p artic-kinematics --example reach -- [Z ...]
 //!
@@ -68,6 +70,31 @@ fn main() {
                 n * 6,
                 t_ok / n_ok.max(1) as f64,
                 t_no / n_no.max(1) as f64
+            );
+        }
+    }
+    println!();
+    println!("| z (m) | arm | map cells (2 cm × 6 yaws) | IK solves (the rest beyond the reach bound) | reachable at some yaw | build (s) |");
+    println!("|---|---|---|---|---|---|");
+    for &z in &heights {
+        for side in Side::BOTH {
+            let t = Instant::now();
+            let map = artic_kinematics::reach::ReachMap::build(
+                b.arm(side),
+                [0.10, -0.80],
+                [1.10, 0.80],
+                z,
+                0.02,
+                6,
+                &artic_kinematics::reach::MAP_OPTIONS,
+            );
+            let (some, _) = map.shares();
+            println!(
+                "| {z:.2} | {side:?} | {} | {} | {:.0} % | {:.1} |",
+                map.reachable.len(),
+                map.solves,
+                100.0 * some,
+                t.elapsed().as_secs_f64()
             );
         }
     }

@@ -47,6 +47,14 @@ impl Default for Options {
     }
 }
 
+/// A descent that has not cut its residual by STALL_GAIN (relative) in
+/// STALL_ITERATIONS iterations is stuck and gives way to the next seed: a
+/// descent that converges gains far more per iteration, even in its slow
+/// last steps (measured: with it the round-trip test misses the same poses,
+/// and the reachability-map test, mostly refusals, ran in 30 s instead of 245).
+const STALL_GAIN: f64 = 1e-3;
+const STALL_ITERATIONS: usize = 25;
+
 /// No solution within the limits from any seed.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
 #[error("no joint angles within the limits reach the pose: closest {position_m:.4} m and {angle_deg:.2}° away")]
@@ -86,7 +94,9 @@ fn descend(chain: &Chain, target: &Isometry3<f64>, seed: &[f64], o: &Options) ->
     chain.clamp(&mut q);
     let limits: Vec<(f64, f64)> = chain.variables().map(|j| (j.lower, j.upper)).collect();
     let mut best = (q.clone(), f64::INFINITY, f64::INFINITY);
-    for _ in 0..=o.max_iterations {
+    // The iteration of the last real gain (the best residual down by STALL_GAIN).
+    let (mut gained_at, mut gained) = (0, f64::INFINITY);
+    for it in 0..=o.max_iterations {
         let (tip, mut j) = chain.jacobian(&q);
         let e = pose_error(&tip, target);
         let (pe, ae) = (e.fixed_rows::<3>(0).norm(), e.fixed_rows::<3>(3).norm());
@@ -94,6 +104,12 @@ fn descend(chain: &Chain, target: &Isometry3<f64>, seed: &[f64], o: &Options) ->
             best = (q.clone(), pe, ae);
         }
         if pe <= o.position_tol && ae <= o.angle_tol {
+            break;
+        }
+        if pe + ae < gained * (1.0 - STALL_GAIN) {
+            (gained_at, gained) = (it, pe + ae);
+        } else if it - gained_at >= STALL_ITERATIONS {
+            // Stuck in a local minimum (or against the limits): the next seed.
             break;
         }
         // 1 while the pose is a centimetre or more away, toward 0 as it converges.

@@ -24,6 +24,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Isometry3, Matrix6xX, Translation3, Unit, UnitQuaternion, Vector3};
 
 pub mod ik;
+pub mod reach;
 
 /// Where the robot descriptions are: `ARTIC_ROBOTS`, else `target/robots` of
 /// this repository (where `tools/fetch-robot.py` puts them).
@@ -207,6 +208,23 @@ impl Chain {
             out.push((j.child.as_str(), t));
         }
         out
+    }
+
+    /// A sphere no configuration's tip leaves: the first revolute joint's
+    /// origin (which no joint moves) and the sum of the lengths of the joint
+    /// origins beyond it (the triangle inequality along the chain).
+    pub fn reach_bound(&self) -> (Vector3<f64>, f64) {
+        let first = self.revolute.first().copied().unwrap_or(self.joints.len());
+        let centre = self.joints[..=first.min(self.joints.len() - 1)]
+            .iter()
+            .fold(Isometry3::identity(), |t, j| t * j.origin)
+            .translation
+            .vector;
+        let radius = self.joints[first + 1..]
+            .iter()
+            .map(|j| j.origin.translation.vector.norm())
+            .sum();
+        (centre, radius)
     }
 
     /// The tip's pose in the root's frame at `q`.

@@ -252,3 +252,82 @@ fn gripper_down_grasps_are_solved_or_refused_never_missed() {
     // 1.4 m ahead is beyond the arm's 1.21 m reach: refused; the near middle is reached.
     assert!(solved > 0 && refused > 0, "solved {solved}, refused {refused}");
 }
+
+/// The reach bound holds: no configuration's gripper leaves its sphere.
+#[test]
+#[ignore = "needs Baxter's URDF: python3 tools/fetch-robot.py (CI runs these with --ignored)"]
+fn no_configuration_reaches_beyond_the_reach_bound() {
+    let b = baxter();
+    let mut rng = Rng(5);
+    for side in Side::BOTH {
+        let chain = b.arm(side);
+        let (centre, radius) = chain.reach_bound();
+        let mut farthest = 0.0f64;
+        for _ in 0..20_000 {
+            let q = rng.config(chain);
+            farthest = farthest.max((chain.fk(&q).translation.vector - centre).norm());
+        }
+        assert!(farthest <= radius, "{side:?}: {farthest} > {radius}");
+        // Not vacuous: stretched-out configurations come within 5 % of it.
+        assert!(farthest > 0.95 * radius, "{side:?}: {farthest} of {radius}");
+    }
+}
+
+/// The reachability map against exact IK: at random cells (points of the
+/// table and yaws on the map's grid), a cell the map calls reachable is solved
+/// by exact IK from the middle of the ranges; one it calls unreachable may be
+/// reached by exact IK (the map is conservative) in at most 1 in 20 cells.
+#[test]
+#[ignore = "needs Baxter's URDF: python3 tools/fetch-robot.py (CI runs these with --ignored)"]
+fn the_reachability_map_agrees_with_exact_inverse_kinematics() {
+    use artic_kinematics::reach::ReachMap;
+    let b = baxter();
+    let o = Options::default();
+    let chain = &b.left;
+    // A coarse map of the cell's table at z = -0.1 m (10 cm, 3 yaws) to keep the test short.
+    let map = ReachMap::build(
+        chain,
+        [0.1, -0.8],
+        [1.1, 0.8],
+        -0.1,
+        0.1,
+        3,
+        &artic_kinematics::reach::MAP_OPTIONS,
+    );
+    let (some, all) = map.shares();
+    assert!(some > 0.2 && some < 0.9, "reachable somewhere at some yaw: {some}");
+    assert!(all <= some);
+    assert!(
+        map.solves < map.nx * map.ny * map.yaws,
+        "the reach bound decided no point"
+    );
+    let mid: Vec<f64> = chain.variables().map(|j| (j.lower + j.upper) / 2.0).collect();
+    let mut rng = Rng(3);
+    let (mut disagree, mut missed) = (Vec::new(), Vec::new());
+    for _ in 0..200 {
+        let (ix, iy, k) = (
+            (rng.next() * map.nx as f64) as usize,
+            (rng.next() * map.ny as f64) as usize,
+            (rng.next() * map.yaws as f64) as usize,
+        );
+        let p = [
+            map.origin[0] + ix as f64 * map.step,
+            map.origin[1] + iy as f64 * map.step,
+            map.z,
+        ];
+        let yaw = k as f64 * std::f64::consts::PI / map.yaws as f64;
+        let exact = ik::solve(chain, &gripper_down(p, yaw), &mid, &o).is_ok();
+        match (map.at(ix, iy, k), exact) {
+            (true, false) => disagree.push(format!("{p:?} yaw {yaw:.2}: the map reaches it, exact IK does not")),
+            (false, true) => missed.push(format!("{p:?} yaw {yaw:.2}")),
+            _ => {}
+        }
+    }
+    assert!(disagree.is_empty(), "{}", disagree.join("\n"));
+    assert!(
+        missed.len() * 20 <= 200,
+        "the map misses {} of 200: {missed:?}",
+        missed.len()
+    );
+    eprintln!("the map missed {} of 200 random cells exact IK reaches", missed.len());
+}
