@@ -188,3 +188,88 @@ pub fn solve(chain: &Chain, target: &Isometry3<f64>, seed: &[f64], o: &Options) 
     }
     Err(closest)
 }
+
+/// A joint path that follows `poses` continuously: each pose solved from the
+/// previous pose's solution alone (no restart — a restart could land on
+/// another IK branch), and no joint turning more than `max_jump` radians
+/// between consecutive poses. Poses should be close (a turn's arc sampled
+/// every degree or so).
+///
+/// The first pose has many solutions (the arm is redundant, and its wrist can
+/// be anywhere in its range): one that leaves a joint too little room for the
+/// turn breaks the path where that joint meets its limit. So the first pose is
+/// solved from `seed` and then from each fixed seed, and the path is followed
+/// from each distinct start in turn: the first path that holds is the answer;
+/// when none does, the break that came farthest.
+pub fn follow(
+    chain: &Chain,
+    poses: &[Isometry3<f64>],
+    seed: &[f64],
+    max_jump: f64,
+    o: &Options,
+) -> Result<Vec<Vec<f64>>, Broken> {
+    let Some(first) = poses.first() else {
+        return Ok(Vec::new());
+    };
+    let mut farthest: Option<Broken> = None;
+    for s in std::iter::once(seed.to_vec()).chain(seeds(chain, o.restarts)) {
+        let (q0, pe, ae) = descend(chain, first, &s, o);
+        if pe > o.position_tol || ae > o.angle_tol {
+            continue;
+        }
+        match follow_from(chain, poses, q0, max_jump, o) {
+            Ok(path) => return Ok(path),
+            Err(b) => {
+                if farthest.as_ref().is_none_or(|f| b.at > f.at) {
+                    farthest = Some(b);
+                }
+            }
+        }
+    }
+    Err(farthest.unwrap_or_else(|| Broken {
+        at: 0,
+        why: solve(chain, first, seed, o)
+            .err()
+            .map_or_else(|| "no start".into(), |e| e.to_string()),
+    }))
+}
+
+/// [`follow`] from the first pose's solution `q0`.
+fn follow_from(
+    chain: &Chain,
+    poses: &[Isometry3<f64>],
+    q0: Vec<f64>,
+    max_jump: f64,
+    o: &Options,
+) -> Result<Vec<Vec<f64>>, Broken> {
+    let alone = Options { restarts: 0, ..*o };
+    let mut path = Vec::with_capacity(poses.len());
+    path.push(q0);
+    for (i, pose) in poses.iter().enumerate().skip(1) {
+        let prev = path.last().expect("the first pose's solution");
+        let q = solve(chain, pose, prev, &alone).map_err(|e| Broken {
+            at: i,
+            why: e.to_string(),
+        })?;
+        let jump = prev.iter().zip(&q).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        if jump > max_jump {
+            return Err(Broken {
+                at: i,
+                why: format!(
+                    "a joint turns {jump:.3} rad between poses {} and {i} (limit {max_jump})",
+                    i - 1
+                ),
+            });
+        }
+        path.push(q);
+    }
+    Ok(path)
+}
+
+/// Where a path stopped being continuous, and why.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("the joint path breaks at pose {at}: {why}")]
+pub struct Broken {
+    pub at: usize,
+    pub why: String,
+}

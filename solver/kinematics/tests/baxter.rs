@@ -331,3 +331,52 @@ fn the_reachability_map_agrees_with_exact_inverse_kinematics() {
     );
     eprintln!("the map missed {} of 200 random cells exact IK reaches", missed.len());
 }
+
+/// A turn's arc: the gripper pointing down, carried 90° about a pivot on the
+/// table with its yaw turning along, sampled every degree: solved as one
+/// continuous joint path (each pose from the previous one), every pose within
+/// 0.1 mm and 0.1°; an arc that leaves the arm's reach breaks, at the pose
+/// where it does.
+#[test]
+#[ignore = "needs Baxter's URDF: python3 tools/fetch-robot.py (CI runs these with --ignored)"]
+fn a_turn_is_followed_by_a_continuous_joint_path_or_broken_where_it_leaves_reach() {
+    let b = baxter();
+    let o = Options::default();
+    let chain = &b.left;
+    let mid: Vec<f64> = chain.variables().map(|j| (j.lower + j.upper) / 2.0).collect();
+    let arc = |pivot: [f64; 2], r: f64, from_deg: f64, z: f64| -> Vec<Isometry3<f64>> {
+        (0..=90)
+            .map(|d| {
+                let a = (from_deg + f64::from(d)).to_radians();
+                gripper_down([pivot[0] + r * a.cos(), pivot[1] + r * a.sin(), z], a)
+            })
+            .collect()
+    };
+    // In front of the left arm, a 10 cm radius: reachable all along.
+    let poses = arc([0.7, 0.3], 0.1, 0.0, -0.1);
+    let path = ik::follow(chain, &poses, &mid, 0.2, &o).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(path.len(), poses.len());
+    for (q, pose) in path.iter().zip(&poses) {
+        assert!(chain.within_limits(q));
+        let (dp, da) = apart(&chain.fk(q), pose);
+        assert!(dp <= 1e-4 && da <= 0.1, "{dp} m, {da}°");
+    }
+    // An arc from the same start (0.7, 0.3) about a pivot 0.8 m to the right,
+    // out to (1.5, -0.5): beyond the reach bound at its end, so it breaks — not
+    // at its start, and before it leaves the bound.
+    let (centre, radius) = chain.reach_bound();
+    let far: Vec<Isometry3<f64>> = (0..=90)
+        .map(|d| {
+            let a = f64::from(90 - d).to_radians();
+            gripper_down([0.7 + 0.8 * a.cos(), -0.5 + 0.8 * a.sin(), -0.1], a)
+        })
+        .collect();
+    assert!((far[90].translation.vector - centre).norm() > radius);
+    match ik::follow(chain, &far, &mid, 0.2, &o) {
+        Ok(_) => panic!("an arc to {:?} was followed", far[90].translation.vector),
+        Err(e) => {
+            assert!(e.at > 0, "{e}");
+            assert!((far[e.at - 1].translation.vector - centre).norm() <= radius, "{e}");
+        }
+    }
+}
