@@ -23,6 +23,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Matrix6xX, Translation3, Unit, UnitQuaternion, Vector3};
 
+pub mod bodies;
 pub mod ik;
 pub mod reach;
 
@@ -251,11 +252,14 @@ impl Chain {
     }
 }
 
-/// Baxter's two arms, each from `base` to its gripper frame.
+/// Baxter's two arms, each from `base` to its gripper frame, with their
+/// collision bodies.
 #[derive(Clone, Debug)]
 pub struct Baxter {
     pub left: Chain,
     pub right: Chain,
+    pub left_bodies: bodies::ArmBodies,
+    pub right_bodies: bodies::ArmBodies,
 }
 
 impl Baxter {
@@ -273,10 +277,20 @@ impl Baxter {
     pub fn parse(text: &str) -> Result<Self, String> {
         let robot = urdf_rs::read_from_string(text).map_err(|e| e.to_string())?;
         let arm = |side: Side| Chain::from_urdf(&robot, "base", &format!("{}_gripper", side.prefix()));
+        let (left, right) = (arm(Side::Left)?, arm(Side::Right)?);
         Ok(Self {
-            left: arm(Side::Left)?,
-            right: arm(Side::Right)?,
+            left_bodies: bodies::ArmBodies::from_urdf(&robot, &left)?,
+            right_bodies: bodies::ArmBodies::from_urdf(&robot, &right)?,
+            left,
+            right,
         })
+    }
+
+    pub fn bodies(&self, side: Side) -> &bodies::ArmBodies {
+        match side {
+            Side::Left => &self.left_bodies,
+            Side::Right => &self.right_bodies,
+        }
     }
 
     pub fn arm(&self, side: Side) -> &Chain {

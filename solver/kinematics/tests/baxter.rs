@@ -380,3 +380,157 @@ fn a_turn_is_followed_by_a_continuous_joint_path_or_broken_where_it_leaves_reach
         }
     }
 }
+
+fn srdf_pairs() -> std::collections::HashSet<(String, String)> {
+    let path = description_dir().join("baxter_description/srdf/baxter_manipulation.srdf");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    artic_kinematics::bodies::disabled_pairs(&text)
+}
+
+/// The arms' bodies: every arm link of the chain has its capsule; at random
+/// configurations each capsule pair's distance is that of an independent
+/// search (a ternary search along one axis, the exact point–segment distance
+/// to the other) less the radii, and the arms' least distance is at most the
+/// least over the capsule pairs the SRDF does not skip.
+#[test]
+#[ignore = "needs Baxter's URDF: python3 tools/fetch-robot.py (CI runs these with --ignored)"]
+fn arm_bodies_are_the_urdf_primitives_and_their_distance_is_the_closed_form() {
+    use artic_kinematics::bodies::{arms_apart, Primitive};
+    let b = baxter();
+    let skip = srdf_pairs();
+    assert!(skip.len() >= 2 * 398 - 10, "{} pairs", skip.len());
+    for side in Side::BOTH {
+        let links: std::collections::HashSet<&str> = b.bodies(side).bodies.iter().map(|x| x.link.as_str()).collect();
+        for l in [
+            "upper_shoulder",
+            "lower_shoulder",
+            "upper_elbow",
+            "lower_elbow",
+            "upper_forearm",
+            "lower_forearm",
+            "wrist",
+            "hand_link",
+        ] {
+            assert!(
+                links.contains(format!("{}_{l}", side.prefix()).as_str()),
+                "{side:?} {l}: {links:?}"
+            );
+        }
+    }
+    let mut rng = Rng(21);
+    let (mut pairs_checked, mut worst) = (0, 0.0f64);
+    for _ in 0..100 {
+        let (ql, qr) = (rng.config(&b.left), rng.config(&b.right));
+        let (pl, pr) = (b.left_bodies.placed(&b.left, &ql), b.right_bodies.placed(&b.right, &qr));
+        let mut least = f64::INFINITY;
+        for (tl, bl) in &pl {
+            for (tr, br) in &pr {
+                let (
+                    Primitive::Capsule {
+                        half_length: hl,
+                        radius: rl,
+                    },
+                    Primitive::Capsule {
+                        half_length: hr,
+                        radius: rr,
+                    },
+                ) = (&bl.shape, &br.shape)
+                else {
+                    continue;
+                };
+                let ends = |t: &Isometry3<f64>, h: f64| {
+                    (
+                        t * nalgebra::Point3::new(0.0, 0.0, -h),
+                        t * nalgebra::Point3::new(0.0, 0.0, h),
+                    )
+                };
+                let (a0, a1) = ends(tl, *hl);
+                let (b0, b1) = ends(tr, *hr);
+                let axes = artic_kinematics::bodies::segment_distance(a0.coords, a1.coords, b0.coords, b1.coords);
+                // The closed form against a search: the distance from a point moving
+                // along one segment to the other segment is convex in its parameter, so
+                // a ternary search finds the least (point-to-segment distance exact).
+                let to_b = |u: f64| {
+                    let p = a0.coords + (a1.coords - a0.coords) * u;
+                    let d = b1.coords - b0.coords;
+                    let t = ((p - b0.coords).dot(&d) / d.dot(&d)).clamp(0.0, 1.0);
+                    (p - (b0.coords + d * t)).norm()
+                };
+                let (mut lo, mut hi) = (0.0f64, 1.0f64);
+                for _ in 0..200 {
+                    let (m1, m2) = (lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0);
+                    if to_b(m1) <= to_b(m2) {
+                        hi = m2;
+                    } else {
+                        lo = m1;
+                    }
+                }
+                let searched = to_b((lo + hi) / 2.0);
+                assert!((searched - axes).abs() < 1e-9, "search {searched}, closed form {axes}");
+                let want = (axes - rl - rr).max(0.0);
+                let (got, _) = arms_apart(
+                    (
+                        &b.left,
+                        &artic_kinematics::bodies::ArmBodies {
+                            bodies: vec![(*bl).clone()],
+                        },
+                        &ql,
+                    ),
+                    (
+                        &b.right,
+                        &artic_kinematics::bodies::ArmBodies {
+                            bodies: vec![(*br).clone()],
+                        },
+                        &qr,
+                    ),
+                    &Default::default(),
+                );
+                assert!(
+                    (got - want).abs() < 1e-9,
+                    "{} – {}: {got}, searched {want}",
+                    bl.link,
+                    br.link
+                );
+                // parry's own answer for the same pair, for the record (docs/arm-model.md).
+                let p = artic_kinematics::bodies::parry_distance((tl, &bl.shape), (tr, &br.shape));
+                worst = worst.max((p - want).abs());
+                pairs_checked += 1;
+                if !skip.contains(&(bl.link.clone(), br.link.clone())) {
+                    least = least.min(want);
+                }
+            }
+        }
+        let (d, _) = arms_apart((&b.left, &b.left_bodies, &ql), (&b.right, &b.right_bodies, &qr), &skip);
+        // The least over all primitives (boxes of the fingers too) is at most the capsules' least.
+        assert!(d <= least + 1e-9, "{d} > {least}");
+    }
+    assert!(pairs_checked > 1000, "{pairs_checked}");
+    eprintln!("{pairs_checked} capsule pairs: parry3d's distance up to {worst:.2e} m from the searched one");
+}
+
+/// Both grippers sent down to the same point collide (distance 0); grippers
+/// 40 cm apart in front of the robot, solved from Rethink's neutral pose
+/// (elbows out), do not — solved from the middle of the joint ranges, the
+/// elbows meet (which solution IK picks decides whether the arms collide).
+#[test]
+#[ignore = "needs Baxter's URDF: python3 tools/fetch-robot.py (CI runs these with --ignored)"]
+fn grippers_at_one_point_collide_and_apart_they_do_not() {
+    use artic_kinematics::bodies::arms_apart;
+    let b = baxter();
+    let skip = srdf_pairs();
+    let o = Options::default();
+    let mid = |c: &Chain| -> Vec<f64> { c.variables().map(|j| (j.lower + j.upper) / 2.0).collect() };
+    let solve = |c: &Chain, p: [f64; 3]| ik::solve(c, &gripper_down(p, 0.0), &mid(c), &o).unwrap();
+    let (ql, qr) = (solve(&b.left, [0.7, 0.0, -0.1]), solve(&b.right, [0.7, 0.0, -0.1]));
+    let (d, pair) = arms_apart((&b.left, &b.left_bodies, &ql), (&b.right, &b.right_bodies, &qr), &skip);
+    assert_eq!(d, 0.0, "{pair:?}");
+    let (ql, qr) = (solve(&b.left, [0.7, 0.2, -0.1]), solve(&b.right, [0.7, -0.2, -0.1]));
+    let (d, pair) = arms_apart((&b.left, &b.left_bodies, &ql), (&b.right, &b.right_bodies, &qr), &skip);
+    eprintln!("from the middle of the ranges: {d} m between {pair:?}");
+    // Rethink's neutral pose (s0 0, s1 −0.55, e0 0, e1 0.75, w0 0, w1 1.26, w2 0), both arms.
+    let neutral = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
+    let from = |c: &Chain, p: [f64; 3]| ik::solve(c, &gripper_down(p, 0.0), &neutral, &o).unwrap();
+    let (ql, qr) = (from(&b.left, [0.7, 0.2, -0.1]), from(&b.right, [0.7, -0.2, -0.1]));
+    let (d, pair) = arms_apart((&b.left, &b.left_bodies, &ql), (&b.right, &b.right_bodies, &qr), &skip);
+    assert!(d > 0.05, "{d} between {pair:?}");
+}
