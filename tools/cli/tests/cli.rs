@@ -167,6 +167,19 @@ fn plan_formats_and_exit_codes() {
         "never prints a plan that does not reach the goals"
     );
 
+    // No plan, proven by the relaxation where the budget ran out (docs/geometry.md,
+    // "When the budget runs out"): exit 3, not 4.
+    let kb = repo().join("config/kb/7x20-off-grid-at-goal.lp").display().to_string();
+    let object = repo().join("config/objects/7x20.toml").display().to_string();
+    let out = artic(&["plan", &kb, "--mode", "both", "--object", &object, "--base", "0.7,0.3"]);
+    assert_eq!(code(&out), 3, "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("budget ran out") && stderr(&out).contains("never limit"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(stdout(&out).is_empty());
+
     // Inconsistent KB: the check report, exit 1, no plan.
     let kb = t.file("bad.lp", &format!("{BASE} goal(2,180)."));
     let out = artic(&["plan", &kb]);
