@@ -480,6 +480,25 @@ fn count_nodes(config: &Config) -> Result<(usize, usize), BusError> {
 
 /// A wait that a signal interrupted is a normal wake-up: the caller checks
 /// [`crate::shutdown::requested`] and goes on or stops.
+/// Waits on `listener` for at most `timeout`: the one way this crate waits on
+/// an event.
+///
+/// iceoryx2's IPC events (0.10: a unix datagram socket) wait with
+/// `SO_RCVTIMEO` set to the timeout in whole microseconds, and a zero
+/// `SO_RCVTIMEO` means *no* timeout: a wait of less than a microsecond would
+/// block until the next notification. Callers compute their timeout as the
+/// time left to a deadline, which is zero as soon as they run late (a loaded
+/// machine): the arm process froze mid-motion, the camera simulator stopped
+/// publishing. So a timeout under a microsecond only takes the pending
+/// notifications, without blocking.
+fn wait_on(listener: &Listener<ipc::Service>, timeout: Duration) -> Result<u64, ListenerWaitError> {
+    if timeout < Duration::from_micros(1) {
+        listener.try_wait(|_| {})
+    } else {
+        listener.timed_wait(|_| {}, timeout)
+    }
+}
+
 fn woke(r: Result<u64, ListenerWaitError>, what: impl FnOnce() -> String) -> Result<(), BusError> {
     match r {
         Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
@@ -569,9 +588,7 @@ impl<T: Debug + ZeroCopySend + 'static> Receiver<T> {
     /// Blocks until a sender notifies or `timeout` passes (then the caller drains
     /// [`Receiver::receive`]; a spurious or missed wake-up only costs one timeout).
     pub fn wait(&self, timeout: Duration) -> Result<(), BusError> {
-        woke(self.listener.timed_wait(|_| {}, timeout), || {
-            format!("waiting on {}", self.name)
-        })
+        woke(wait_on(&self.listener, timeout), || format!("waiting on {}", self.name))
     }
 }
 
@@ -646,9 +663,7 @@ impl PlanClient {
 
     /// Blocks until the worker signals a reply or `timeout` passes.
     pub fn wait(&self, timeout: Duration) -> Result<(), BusError> {
-        woke(self.replies.timed_wait(|_| {}, timeout), || {
-            "waiting for a plan reply".into()
-        })
+        woke(wait_on(&self.replies, timeout), || "waiting for a plan reply".into())
     }
 }
 
@@ -669,9 +684,7 @@ impl PlanServer {
     }
 
     pub fn wait(&self, timeout: Duration) -> Result<(), BusError> {
-        woke(self.requests.timed_wait(|_| {}, timeout), || {
-            "waiting for plan requests".into()
-        })
+        woke(wait_on(&self.requests, timeout), || "waiting for plan requests".into())
     }
 
     /// Answers `request` with a reply written in place by `fill`, and wakes the client.

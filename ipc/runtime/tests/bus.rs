@@ -294,3 +294,28 @@ fn a_service_its_creator_never_finished_is_removed_and_made_again() {
         assert_eq!(sequence.unwrap_or_else(|e| panic!("{case}: {e}")), Some(9), "{case}");
     }
 }
+
+/// A wait whose time is already up returns at once: iceoryx2's IPC events take
+/// a timeout under a microsecond as none at all (a zero `SO_RCVTIMEO`), and a
+/// process that ran late (its deadline passed, the time left zero) blocked
+/// until the next notification — the arm froze mid-motion, the camera
+/// simulator stopped publishing. Nobody notifies here: without the bus's own
+/// guard these waits never return.
+#[test]
+fn a_wait_with_no_time_left_does_not_block() {
+    let p = prefix("zero-wait");
+    let _c = Cleanup(p.clone());
+    within(Duration::from_secs(30), move || {
+        let bus = Bus::with_prefix("late", Some(&p)).unwrap();
+        let _tx = bus.sender::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES).unwrap();
+        let rx = bus
+            .receiver::<TagPoseFrame>(service::TAG_POSES, qos::TAG_POSES)
+            .unwrap();
+        for t in [Duration::ZERO, Duration::from_nanos(1), Duration::from_nanos(999)] {
+            rx.wait(t).unwrap();
+        }
+        // A microsecond is a real timeout: it passes with nothing received.
+        rx.wait(Duration::from_micros(1)).unwrap();
+        assert!(rx.receive().unwrap().is_none());
+    });
+}
