@@ -165,7 +165,7 @@ fn within<T: Send + 'static>(limit: Duration, f: impl FnOnce() -> T + Send + 'st
         let _ = tx.send(f());
     });
     rx.recv_timeout(limit)
-        .unwrap_or_else(|_| panic!("still waiting after {limit:?} on a segment nobody will finish"))
+        .unwrap_or_else(|_| panic!("still waiting after {limit:?}: it hangs"))
 }
 
 /// Leaves `path` as a creator killed after making it (`empty`) or after sizing it
