@@ -442,8 +442,14 @@ fn the_arm_moves_the_simulated_object_and_malformed_commands_are_dropped() {
     assert_eq!((stalled.state, stalled.code), (feedback::FAILED, failure::TIMEOUT));
     assert!(read_reason(&stalled.reason, stalled.reason_len).contains("400 ms"));
     let log = d.log("arm");
-    // The zero-id probe plus four malformed commands.
-    assert_eq!(log.matches("invalid arm command dropped").count(), 5, "{log}");
+    // The four malformed commands, each dropped with its reason (the arm answers
+    // nothing for them: its log is where they show). The zero-id probes of
+    // `wait_for_arm` are dropped too, as many as reached the arm before it was seen.
+    let dropped = log
+        .lines()
+        .filter(|l| l.contains("invalid arm command dropped") && !l.contains("command_id: 0 is reserved"))
+        .count();
+    assert_eq!(dropped, 4, "{log}");
 }
 
 /// HOLD pauses a running motion where it is (the simulated object stops turning,
