@@ -184,9 +184,7 @@ pub fn serve(
         Ok(())
     })?;
     if let Some(path) = verdict {
-        let text = serde_json::to_string_pretty(&v)?;
-        std::fs::write(path, text + "\n")
-            .with_context(|| format!("writing the arm's verdict to {}", path.display()))?;
+        crate::write_verdict(path, &v, "the arm's")?;
     }
     Ok(())
 }

@@ -92,14 +92,6 @@ pub struct AfterPerson {
     pub base: [f64; 2],
 }
 
-impl Verdict {
-    /// The verdict written at `path`.
-    pub fn read(path: &std::path::Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
-    }
-}
-
 /// A jump of the camera's clock (see [`CameraOptions::clock_jump`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClockJump {
@@ -481,8 +473,7 @@ pub fn run(loaded: &Loaded, opts: &CameraOptions) -> Result<()> {
             partial_commands: checks.partial,
             ..verdict
         };
-        let text = serde_json::to_string_pretty(&v)?;
-        std::fs::write(path, text + "\n").with_context(|| format!("writing the verdict to {}", path.display()))?;
+        crate::write_verdict(path, &v, "the world's")?;
     }
     Ok(())
 }

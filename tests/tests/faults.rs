@@ -161,7 +161,7 @@ fn verdict_path(d: &Domain) -> String {
 
 /// The world's verdict, once the camera simulator has stopped (after `drop(System)`).
 fn verdict(d: &Domain) -> Verdict {
-    Verdict::read(std::path::Path::new(&verdict_path(d)))
+    artic_sim::read_verdict::<Verdict>(std::path::Path::new(&verdict_path(d)))
         .unwrap_or_else(|e| panic!("no verdict: {e}\n{}", d.log("camera")))
 }
 

@@ -65,14 +65,6 @@ pub struct ArmVerdict {
     pub unsafe_refused: u64,
 }
 
-impl ArmVerdict {
-    /// The verdict written at `path`.
-    pub fn read(path: &std::path::Path) -> std::result::Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
-    }
-}
-
 pub fn run(
     loaded: &Loaded,
     bus: &Bus,

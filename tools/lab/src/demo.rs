@@ -8,6 +8,7 @@
 //! configurations as SVG and prints a summary. Ctrl-C stops every child too.
 
 use artic_sim::camera::Verdict;
+use artic_sim::read_verdict;
 use std::io::BufRead;
 use std::path::PathBuf;
 use std::process::{Command, Stdio};
@@ -394,8 +395,7 @@ pub fn episode(spec: &Episode, loaded: &artic_runtime::settings::Loaded) -> Resu
     let mut children = Vec::new();
     let scenario = spec.scenario.to_string_lossy().into_owned();
     let truth: &[&str] = if spec.camera_node.is_some() { &["--truth"] } else { &[] };
-    let verdict_path = logs.join("camera.verdict.json");
-    let _ = std::fs::remove_file(&verdict_path);
+    let verdict_path = verdict_file(logs, "camera");
     let verdict_arg = verdict_path.to_string_lossy().into_owned();
     children.push(LabChild::spawn(
         "camera",
@@ -414,8 +414,7 @@ pub fn episode(spec: &Episode, loaded: &artic_runtime::settings::Loaded) -> Resu
     if let Some(python) = spec.camera_node {
         children.push(camera_node(python, loaded, logs, prefix)?);
     }
-    let arm_verdict_path = logs.join("arm.verdict.json");
-    let _ = std::fs::remove_file(&arm_verdict_path);
+    let arm_verdict_path = verdict_file(logs, "arm");
     let arm_verdict_arg = arm_verdict_path.to_string_lossy().into_owned();
     children.push(LabChild::spawn(
         "arm",
@@ -540,9 +539,9 @@ pub fn episode(spec: &Episode, loaded: &artic_runtime::settings::Loaded) -> Resu
     remove_domain_files(prefix);
     let last = s.transitions.last().map(|t| (t.2.clone(), t.3.clone()));
     // The world's verdict: written by the camera simulator when it stopped; none is an error.
-    let verdict =
-        Verdict::read(&verdict_path).map_err(|e| anyhow::anyhow!("the simulated world gave no verdict: {e}"))?;
-    let arm_verdict = artic_arm::process::ArmVerdict::read(&arm_verdict_path)
+    let verdict = read_verdict::<Verdict>(&verdict_path)
+        .map_err(|e| anyhow::anyhow!("the simulated world gave no verdict: {e}"))?;
+    let arm_verdict = read_verdict::<artic_arm::process::ArmVerdict>(&arm_verdict_path)
         .map_err(|e| anyhow::anyhow!("the arm process gave no verdict: {e}"))?;
     let safety = Safety::of(s.status.as_ref(), &arm_verdict, &verdict);
     let interventions_made = verdict.interventions_made;
@@ -559,6 +558,14 @@ pub fn episode(spec: &Episode, loaded: &artic_runtime::settings::Loaded) -> Resu
         interventions_made,
         after_person,
     })
+}
+
+/// Where simulator process `process` writes its verdict in `logs`, any verdict
+/// of an earlier run removed (so a missing one is this run's error).
+fn verdict_file(logs: &std::path::Path, process: &str) -> std::path::PathBuf {
+    let path = logs.join(format!("{process}.verdict.json"));
+    let _ = std::fs::remove_file(&path);
+    path
 }
 
 /// One line of articd's JSON log, for the narrative: transitions, perceived

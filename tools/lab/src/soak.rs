@@ -231,7 +231,6 @@ fn reachability(
         .iter()
         .map(|&m| artic_solver::model::Deg::from_milli(i64::from(m)))
         .collect();
-    let base = after.base;
     let goals: Vec<Option<u16>> = goal.iter().map(|&a| Some(a)).collect();
     let Ok(p) = Problem::from_degrees(90, &vec![0; goal.len()], &goals).and_then(|p| p.with_start(&start)) else {
         return Reach::Undecided;
@@ -239,7 +238,7 @@ fn reachability(
     let geometry = Geometry {
         object,
         cell,
-        base: [base[0], base[1]],
+        base: after.base,
     };
     let limits = SearchLimits {
         max_expansions: 200_000,
