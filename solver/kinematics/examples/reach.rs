@@ -38,7 +38,7 @@ fn main() {
     for &z in &heights {
         for side in Side::BOTH {
             let chain = b.arm(side);
-            let mid: Vec<f64> = chain.variables().map(|j| (j.lower + j.upper) / 2.0).collect();
+            let mid = chain.middle();
             let (mut all, mut some, mut n) = (0, 0, 0);
             let (mut t_ok, mut n_ok, mut t_no, mut n_no) = (0.0, 0, 0.0, 0);
             for &x in &xs {

@@ -116,7 +116,7 @@ fn axis(t: &Isometry3<f64>, half_length: f64) -> (Vector3<f64>, Vector3<f64>) {
 /// two capsules in closed form (f64; parry3d 0.31's capsule–capsule distance
 /// differed from an independent search by up to 9.6 mm on the arms' capsules),
 /// any other pair by parry3d.
-fn distance(a: (&Isometry3<f64>, &Primitive), b: (&Isometry3<f64>, &Primitive)) -> f64 {
+pub fn distance(a: (&Isometry3<f64>, &Primitive), b: (&Isometry3<f64>, &Primitive)) -> f64 {
     if let (
         Primitive::Capsule {
             half_length: ha,

@@ -34,16 +34,21 @@ pub struct Options {
     pub restarts: usize,
 }
 
+impl Options {
+    /// The defaults (also [`Options::default`]), usable in constants.
+    pub const DEFAULT: Options = Options {
+        max_iterations: 300,
+        position_tol: 1e-5,
+        angle_tol: 1e-5,
+        damping: 0.05,
+        max_step: 0.3,
+        restarts: 128,
+    };
+}
+
 impl Default for Options {
     fn default() -> Self {
-        Self {
-            max_iterations: 300,
-            position_tol: 1e-5,
-            angle_tol: 1e-5,
-            damping: 0.05,
-            max_step: 0.3,
-            restarts: 128,
-        }
+        Self::DEFAULT
     }
 }
 

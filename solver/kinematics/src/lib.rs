@@ -186,6 +186,11 @@ impl Chain {
         q.len() == self.dof() && self.variables().zip(q).all(|(j, &a)| j.lower <= a && a <= j.upper)
     }
 
+    /// Every joint at the middle of its range (the seed with no other to go by).
+    pub fn middle(&self) -> Vec<f64> {
+        self.variables().map(|j| (j.lower + j.upper) / 2.0).collect()
+    }
+
     /// `q` clamped into the joints' limits.
     pub fn clamp(&self, q: &mut [f64]) {
         for (j, a) in self.variables().zip(q.iter_mut()) {

@@ -26,12 +26,8 @@ use crate::Chain;
 
 /// The IK options a map is built with: the default ones with 16 restarts.
 pub const MAP_OPTIONS: Options = Options {
-    max_iterations: 300,
-    position_tol: 1e-5,
-    angle_tol: 1e-5,
-    damping: 0.05,
-    max_step: 0.3,
     restarts: 16,
+    ..Options::DEFAULT
 };
 
 /// One arm's map (see the module docs).
@@ -58,7 +54,7 @@ impl ReachMap {
         let nx = ((max[0] - min[0]) / step + 1e-9).floor() as usize + 1;
         let ny = ((max[1] - min[1]) / step + 1e-9).floor() as usize + 1;
         let (centre, radius) = chain.reach_bound();
-        let mid: Vec<f64> = chain.variables().map(|j| (j.lower + j.upper) / 2.0).collect();
+        let mid = chain.middle();
         let mut reachable = vec![false; nx * ny * yaws];
         let mut solves = 0;
         for k in 0..yaws {

@@ -179,7 +179,7 @@ fn inverse_kinematics_round_trips_on_random_reachable_targets_within_the_limits(
     let mut missed = [0usize; 4];
     for side in Side::BOTH {
         let chain = b.arm(side);
-        let mid: Vec<f64> = chain.variables().map(|j| (j.lower + j.upper) / 2.0).collect();
+        let mid = chain.middle();
         for n in 0..400 {
             let at_limit = n % 4;
             let mut q: Vec<f64> = chain
@@ -230,7 +230,7 @@ fn gripper_down_grasps_are_solved_or_refused_never_missed() {
     let (mut solved, mut refused) = (0, 0);
     for side in Side::BOTH {
         let chain = b.arm(side);
-        let mid: Vec<f64> = chain.variables().map(|j| (j.lower + j.upper) / 2.0).collect();
+        let mid = chain.middle();
         for x in [0.4, 0.6, 0.8, 1.0, 1.4] {
             for y in [-0.6, -0.3, 0.0, 0.3, 0.6] {
                 let target = gripper_down([x, y, -0.1], 0.0);
@@ -301,7 +301,7 @@ fn the_reachability_map_agrees_with_exact_inverse_kinematics() {
         map.solves < map.nx * map.ny * map.yaws,
         "the reach bound decided no point"
     );
-    let mid: Vec<f64> = chain.variables().map(|j| (j.lower + j.upper) / 2.0).collect();
+    let mid = chain.middle();
     let mut rng = Rng(3);
     let (mut disagree, mut missed) = (Vec::new(), Vec::new());
     for _ in 0..200 {
@@ -343,7 +343,7 @@ fn a_turn_is_followed_by_a_continuous_joint_path_or_broken_where_it_leaves_reach
     let b = baxter();
     let o = Options::default();
     let chain = &b.left;
-    let mid: Vec<f64> = chain.variables().map(|j| (j.lower + j.upper) / 2.0).collect();
+    let mid = chain.middle();
     let arc = |pivot: [f64; 2], r: f64, from_deg: f64, z: f64| -> Vec<Isometry3<f64>> {
         (0..=90)
             .map(|d| {
@@ -468,23 +468,7 @@ fn arm_bodies_are_the_urdf_primitives_and_their_distance_is_the_closed_form() {
                 let searched = to_b((lo + hi) / 2.0);
                 assert!((searched - axes).abs() < 1e-9, "search {searched}, closed form {axes}");
                 let want = (axes - rl - rr).max(0.0);
-                let (got, _) = arms_apart(
-                    (
-                        &b.left,
-                        &artic_kinematics::bodies::ArmBodies {
-                            bodies: vec![(*bl).clone()],
-                        },
-                        &ql,
-                    ),
-                    (
-                        &b.right,
-                        &artic_kinematics::bodies::ArmBodies {
-                            bodies: vec![(*br).clone()],
-                        },
-                        &qr,
-                    ),
-                    &Default::default(),
-                );
+                let got = artic_kinematics::bodies::distance((tl, &bl.shape), (tr, &br.shape));
                 assert!(
                     (got - want).abs() < 1e-9,
                     "{} – {}: {got}, searched {want}",
@@ -519,8 +503,7 @@ fn grippers_at_one_point_collide_and_apart_they_do_not() {
     let b = baxter();
     let skip = srdf_pairs();
     let o = Options::default();
-    let mid = |c: &Chain| -> Vec<f64> { c.variables().map(|j| (j.lower + j.upper) / 2.0).collect() };
-    let solve = |c: &Chain, p: [f64; 3]| ik::solve(c, &gripper_down(p, 0.0), &mid(c), &o).unwrap();
+    let solve = |c: &Chain, p: [f64; 3]| ik::solve(c, &gripper_down(p, 0.0), &c.middle(), &o).unwrap();
     let (ql, qr) = (solve(&b.left, [0.7, 0.0, -0.1]), solve(&b.right, [0.7, 0.0, -0.1]));
     let (d, pair) = arms_apart((&b.left, &b.left_bodies, &ql), (&b.right, &b.right_bodies, &qr), &skip);
     assert_eq!(d, 0.0, "{pair:?}");
