@@ -6,7 +6,7 @@ README, the model files and the KB examples -- no Rust source was read.  Plain
 Python 3 (standard library only).
 
     python3 tests/outsider/geometry_check.py --instances N --seed S \
-        [--artic PATH] [--budget STATES] [--regressions] [--save DIR]
+        [--artic PATH] [--budget STATES] [--regressions] [--save DIR] [--link-clearance M]
 
 See README.md next to this file.
 """
@@ -263,6 +263,118 @@ def swept_collide(A, angA, B, angB, c, delta):
 
 
 # --------------------------------------------------------------------------
+# Link clearance (rule 2 with q > NUM): "distance <= q somewhere along the arc"
+# --------------------------------------------------------------------------
+def _separated(P, Q):
+    """Is there a separating axis (edge normal of P or Q) with a positive gap?
+    (No early exit on a small overlap: a later axis may still separate.)"""
+    for poly in (P, Q):
+        k = len(poly)
+        for i in range(k):
+            a, b = poly[i], poly[(i + 1) % k]
+            nx, ny = a[1] - b[1], b[0] - a[0]
+            pa = [x * nx + y * ny for x, y in P]
+            qa = [x * nx + y * ny for x, y in Q]
+            if max(pa) < min(qa) or max(qa) < min(pa):
+                return True
+    return False
+
+
+def core_dist(P, Q):
+    """Euclidean distance between the convex polygons P and Q (0 when they touch
+    or overlap).  For disjoint convex polygons the distance is attained at a
+    vertex of one of them, so it is the least vertex-to-polygon distance."""
+    if not _separated(P, Q):
+        return 0.0
+    return min(min(_dist_point_poly(v, Q) for v in P), min(_dist_point_poly(v, P) for v in Q))
+
+
+def _closer_event(V, E, c, delta, sign, q):
+    """The first-found phi in [0, delta] at which a vertex of V, turning by
+    sign*phi about c, lies on the boundary of E's q-neighbourhood -- on an edge
+    of E moved by q along its normal (either side; the point then lies within q
+    of that edge, hence of E) or on the circle of radius q about a vertex of E
+    (the point lies q from that vertex).  Every such point is within q of E, so
+    any event is a violation of "more than q"; None if there is none."""
+    k = len(E)
+    for v in V:
+        rho = dist(v, c)
+        if rho < 1e-15:
+            continue        # on the pivot: does not move, its distance is the start's
+        al = atan2d(v[1] - c[1], v[0] - c[0])
+        for i in range(k):
+            a, b = E[i], E[(i + 1) % k]
+            ex, ey = b[0] - a[0], b[1] - a[1]
+            L = math.hypot(ex, ey)
+            nx, ny = -ey / L, ex / L
+            g = atan2d(ny, nx)
+            s0 = nx * (a[0] - c[0]) + ny * (a[1] - c[1])
+            # edge a..b moved by +q and -q along n: n.(p - a) = +-q
+            for off in (q, -q):
+                s = (s0 + off) / rho
+                if s > 1.0 + 1e-12 or s < -1.0 - 1e-12:
+                    continue
+                s = max(-1.0, min(1.0, s))
+                ac = math.degrees(math.acos(s))
+                for beta in (g + ac, g - ac):
+                    px = c[0] + rho * math.cos(math.radians(beta))
+                    py = c[1] + rho * math.sin(math.radians(beta))
+                    t = ((px - a[0]) * ex + (py - a[1]) * ey) / (L * L)
+                    # the moved edge has the edge's extent; beyond it the circles
+                    # about the vertices take over, so no extension is needed
+                    if t < -1e-12 or t > 1 + 1e-12:
+                        continue
+                    ph = _norm_phi(sign * (beta - al), delta)
+                    if ph is not None:
+                        return ph
+            # circle of radius q about vertex a (each vertex once: a = E[i])
+            d = dist(a, c)
+            if d < 1e-15:
+                continue    # concentric: |v(phi) - a| = rho for every phi, no crossing
+            ca = (rho * rho + d * d - q * q) / (2.0 * rho * d)
+            if ca > 1.0 + 1e-12 or ca < -1.0 - 1e-12:
+                continue
+            ca = max(-1.0, min(1.0, ca))
+            gam = atan2d(a[1] - c[1], a[0] - c[0])
+            ac = math.degrees(math.acos(ca))
+            for beta in (gam + ac, gam - ac):
+                ph = _norm_phi(sign * (beta - al), delta)
+                if ph is not None:
+                    return ph
+    return None
+
+
+def swept_closer(A, B, c, delta, q):
+    """Exact test for rule 2 with a link clearance: does core B, turning about
+    c by some phi in [0, delta], come within q (distance <= q) of the static core
+    A?  Returns such a phi, or None when B stays more than q from A all the way.
+
+    Why events suffice: f(phi) = dist(A, B(phi)) is continuous.  If f(0) <= q,
+    phi = 0 is returned.  Otherwise, if f <= q anywhere, there is a first phi*
+    with f(phi*) = q > 0; there A and B(phi*) are disjoint, so the distance is
+    attained at a vertex: a vertex of B lies on the boundary of A's
+    q-neighbourhood (A's edges moved out by q, and circles of radius q about
+    A's vertices), or a vertex of A lies on the boundary of B's one -- in B's
+    frame, that vertex turning by -phi.  Conversely each such event point is
+    itself within q of the other core (see _closer_event).  So "f <= q
+    somewhere" <=> f(0) <= q or an event exists in [0, delta]: no status needs
+    testing between events (unlike swept_collide, whose events are only
+    candidates).  Unlike swept_collide this is a true distance (SAT without
+    the NUM slack, then vertex-polygon distances), as rule 2 now states."""
+    # broad phase: annuli about the pivot more than q apart
+    dminA, dmaxA = _dist_point_poly(c, A), max(dist(v, c) for v in A)
+    dminB, dmaxB = _dist_point_poly(c, B), max(dist(v, c) for v in B)
+    if dmaxA + q < dminB - 1e-9 or dmaxB + q < dminA - 1e-9:
+        return None
+    if core_dist(A, B) <= q:
+        return 0.0
+    ph = _closer_event(B, A, c, delta, 1.0, q)
+    if ph is None:
+        ph = _closer_event(A, B, c, delta, -1.0, q)
+    return ph
+
+
+# --------------------------------------------------------------------------
 # Models
 # --------------------------------------------------------------------------
 def load_toml(path):
@@ -282,6 +394,8 @@ class Model:
         self.max_fold = float(cell.get("max_fold_deg", 150.0))
         self.object_base = tuple(float(x) for x in cell["object_base"])
         self.clearance = float(cell.get("edge_clearance", 0.0))
+        self.link_clearance = float(cell.get("link_clearance", 0.0))   # rule 2 (0: cores only apart)
+        self._dcache = {}
         self.arms = {side: (tuple(float(x) for x in cell[side]["base"]), float(cell[side]["reach"]))
                      for side in ("left", "right")}
 
@@ -335,6 +449,28 @@ class Model:
             if abs(f) > self.max_fold + NUM_DEG:
                 v.append("g4 fold %d-%d of %g deg" % (i + 1, i + 2, f))
         return v
+
+    def least_core_distance(self, base, ang):
+        """d(s): the least distance between the cores of two non-adjacent links."""
+        key = (tuple(base), tuple(ang))
+        d = self._dcache.get(key)
+        if d is None:
+            pts = self.joints(base, ang)
+            C = self.rects(pts, ang, TOUCH)
+            d = min((core_dist(C[i], C[j]) for i in range(self.n) for j in range(i + 2, self.n)),
+                    default=float("inf"))
+            if len(self._dcache) > 500000:
+                self._dcache.clear()
+            self._dcache[key] = d
+        return d
+
+    def sweep_q(self, base, ang):
+        """q of rule 2 for a move from state s = (base, ang):
+        max(min(link_clearance, d(s)) - 2 tau, NUM); NUM (the old rule, d(s) not
+        even computed) when link_clearance is 0."""
+        if self.link_clearance <= 0.0:
+            return NUM
+        return max(min(self.link_clearance, self.least_core_distance(base, ang)) - NUM, NUM)
 
     # ---- moves ----------------------------------------------------------
     def apply(self, base, ang, move, g):
@@ -413,11 +549,24 @@ class Model:
                 m = min(lox - x0, x1 - hix, loy - y0, y1 - hiy)
                 if m < r - NUM:
                     return "sweep margin %.9g < r=%.9g (link %d)" % (m, r, i + 1)
-        # 2. swept self-collision
+        # 2. swept self-collision and link clearance: moving cores stay more
+        # than q from static non-adjacent cores.  q = NUM (no clearance, or a
+        # state within 2 tau + NUM of touching) is the old rule "cores stay
+        # apart", decided by the old exact test (swept_collide, unchanged, so
+        # with link_clearance = 0 nothing differs from before); q > NUM by the
+        # exact distance sweep swept_closer.  Pairs of two moving or two static
+        # links keep their distance, >= d(s) > q, so they need no test.
         C = self.rects(pts, ang, TOUCH)
+        q = self.sweep_q(base, ang)
         for i in moving:
             for j in static:
                 if abs(i - j) < 2:
+                    continue
+                if q > NUM:
+                    phi = swept_closer(C[j], C[i], c, delta, q)
+                    if phi is not None:
+                        return ("sweep clearance links %d,%d within q=%.9g at phi=%.6g"
+                                % (i + 1, j + 1, q, phi))
                     continue
                 phi = swept_collide(C[j], ang[j], C[i], ang[i], c, delta)
                 if phi is not None:
@@ -753,6 +902,9 @@ def judge(inst, rc, out, err, bfsres):
             "none": "proven no plan", "undecided": "BFS undecided (depth %s fully explored)" % bfsres[1],
             "rejected": "start rejected: " + "; ".join(start_v)}[bfsres[0]]
     mine += " [start margin %.9g m]" % m.margin(inst.base, inst.start)
+    if m.link_clearance > 0 and not start_v:
+        mine += " [link_clearance %r, start d(s) %.9g m, q %.9g m]" % (
+            m.link_clearance, m.least_core_distance(inst.base, inst.start), m.sweep_q(inst.base, inst.start))
     if goal_v:
         mine += " | goal at p(0) violates: " + "; ".join(goal_v)
     problems = []
@@ -976,7 +1128,54 @@ def reach_cell(tmp, cell, reach=1.0):
     return path, c
 
 
-def gen_instance(rng, tmp, cell, models, objname, g, mode, kinds=None):
+def link_clearance_cell(tmp, cellpath, cell, lc):
+    """A copy of the cell file `cellpath` (None: config/cells/baxter.toml) with
+    `link_clearance = lc` (replacing such a line, else inserted before the first
+    [table]: it is a top-level key), passed to artic with --cell like the fold
+    and reach cells; lc is written with repr, so artic reads the same double.
+    Returns (path, cell dict)."""
+    src = cellpath or os.path.join(REPO, "config/cells/baxter.toml")
+    base = os.path.basename(src)[:-len(".toml")]
+    path = os.path.join(tmp, "%s-lc%r.toml" % (base, lc))
+    if not os.path.exists(path):
+        with open(src) as f:
+            lines = f.read().splitlines()
+        line = "link_clearance = %r" % lc
+        if any(l.startswith("link_clearance") for l in lines):
+            lines = [line if l.startswith("link_clearance") else l for l in lines]
+        else:
+            at = next((i for i, l in enumerate(lines) if l.lstrip().startswith("[")), len(lines))
+            while at > 0 and not lines[at - 1].strip():
+                at -= 1
+            lines[at:at] = ["# rule 2 (docs/geometry.md): written by geometry_check.py", line]
+        with open(path, "w") as f:
+            f.write("\n".join(lines) + "\n")
+    c = json.loads(json.dumps(cell))
+    c["link_clearance"] = lc
+    return path, c
+
+
+# link_clearance of the random instances when --link-clearance is not given:
+# the cell's own value, or (a quarter of the instances) one aimed at the
+# boundary of q = max(min(link_clearance, d(s)) - 2 tau, NUM) at the start.
+LC_AIMS = ["d", "d+", "d-", 0.005, 0.01]
+
+
+def aimed_link_clearance(aim, d):
+    """The link clearance for aim (LC_AIMS) and the start's d(s); None if none."""
+    if aim == "d":
+        return d
+    if aim == "d+":
+        return d + 1e-5
+    if aim == "d-":
+        return d - 1e-5 if d - 1e-5 > 0 else None
+    return float(aim)
+
+
+def gen_instance(rng, tmp, cell, models, objname, g, mode, kinds=None, lc=None, lrng=None):
+    """lc: link_clearance for this instance (None: the cell's, or one aimed at
+    the start's d(s) for a quarter of the instances, drawn from lrng, a stream of
+    its own so that the instances are those of the main stream otherwise)."""
     objpath, obj = models[objname]
     kind = rng.choice(kinds or BOUNDARY)
     cellpath, c = None, cell
@@ -984,8 +1183,17 @@ def gen_instance(rng, tmp, cell, models, objname, g, mode, kinds=None):
         cellpath, c = fold_cell(tmp, cell, g)
     if kind == "reach":
         cellpath, c = reach_cell(tmp, cell)
+    cell_lc = float(cell.get("link_clearance", 0.0))
+    aim = None
+    if lc is None and lrng is not None and lrng.random() < 0.25:
+        aim = lrng.choice(LC_AIMS)
+    if lc is not None and lc != cell_lc:
+        cellpath, c = link_clearance_cell(tmp, cellpath, c, lc)
     model = Model(obj, c)
+    cellpath0, c0 = cellpath, c
     for _ in range(200):
+        cellpath, c = cellpath0, c0
+        model.link_clearance = float(c.get("link_clearance", 0.0))
         ang = random_angles(model, g, rng, fold_limit=(kind == "foldlimit"))
         if ang is None:
             continue
@@ -1002,12 +1210,18 @@ def gen_instance(rng, tmp, cell, models, objname, g, mode, kinds=None):
         v = model.violations(base, ang)
         if v and kind != "tableout2":
             continue
+        if aim is not None:
+            alc = aimed_link_clearance(aim, model.least_core_distance(base, ang))
+            if alc is not None and alc != float("inf") and alc != cell_lc:
+                cellpath, c = link_clearance_cell(tmp, cellpath0, c0, alc)
+                model.link_clearance = alc
         if kind == "tableout2":
             if not (len(v) == 1 and v[0].startswith("g2")):
                 continue
             goal = {j + 1: ang[j] for j in range(model.n)}
             goal[model.n] = (goal[model.n] + g) % 360
-            return Instance(objname, model, objpath, cellpath, g, mode, ang, base, goal, kind)
+            return Instance(objname, model, objpath, cellpath, g, mode, ang, base, goal, kind,
+                            lc_note(model, base, ang, aim))
         if kind == "randgoal":
             K = 360 // g
             ks = rng.sample(range(1, model.n + 1), rng.randint(1, min(2, model.n)))
@@ -1025,8 +1239,17 @@ def gen_instance(rng, tmp, cell, models, objname, g, mode, kinds=None):
                 goal = {j + 1: ga[j] for j in range(model.n)}
         if goal_ok(ang, goal):
             continue
-        return Instance(objname, model, objpath, cellpath, g, mode, ang, base, goal, kind)
+        return Instance(objname, model, objpath, cellpath, g, mode, ang, base, goal, kind,
+                        lc_note(model, base, ang, aim))
     return None
+
+
+def lc_note(model, base, ang, aim):
+    if model.link_clearance <= 0.0:
+        return ""
+    return "link_clearance %r%s (start d(s) %r, q %r)" % (
+        model.link_clearance, "" if aim is None else " aimed %s" % aim,
+        model.least_core_distance(base, ang), model.sweep_q(base, ang))
 
 
 def regressions(cell, models):
@@ -1118,6 +1341,100 @@ def selftest(seed, count):
             bad += 1
             print("selftest: sweep reported a non-collision", exact)
     print("selftest: %d cases, %d failures (sweep collisions: exact %d, sampled %d)" % (count, bad, hits[0], hits[1]))
+    return bad + selftest_clearance(seed, count)
+
+
+def _refine_min(f, lo, hi, iters=60):
+    """Golden-section search for a local minimum of f on [lo, hi]: (phi, f(phi))."""
+    gr = (math.sqrt(5) - 1) / 2
+    a, b = lo, hi
+    x1, x2 = b - gr * (b - a), a + gr * (b - a)
+    f1, f2 = f(x1), f(x2)
+    for _ in range(iters):
+        if f1 <= f2:
+            b, x2, f2 = x2, x1, f1
+            x1 = b - gr * (b - a)
+            f1 = f(x1)
+        else:
+            a, x1, f1 = x1, x2, f2
+            x2 = a + gr * (b - a)
+            f2 = f(x2)
+    return (x1, f1) if f1 <= f2 else (x2, f2)
+
+
+def selftest_clearance(seed, count):
+    """swept_closer (rule 2 with q > NUM) against dense sampling of
+    f(phi) = core_dist(A, B(phi)), the sampled minima refined by golden-section
+    search.  Fails when the exact test says "more than q all the way" while a
+    sampled or refined f is <= q - 1e-9, or reports a phi where f > q + 1e-9;
+    also when swept_collide finds an overlap that swept_closer misses (a q > 0
+    neighbourhood contains every overlap).  q is random (0.1 mm .. 3 cm), the
+    Baxter-like 4.9 / 9.9 mm, or boundary-aimed: the refined minimum of f over
+    the arc +- 1e-7 and exactly, and f(0) itself (so phi = 0 must be reported).
+    Its own random stream: the cases of the sweep self-test above are as before."""
+    rng = random.Random(seed * 1000003 + 17)
+    bad = 0
+    hits = [0, 0]
+    kinds = collections.Counter()
+    khits = collections.defaultdict(lambda: [0, 0])
+    N = 1500
+    for k in range(count):
+        c = (rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3))
+        delta = rng.choice([-1, 1]) * rng.choice([10, 30, 45, 90, rng.uniform(0.5, 120)])
+        angA, angB = rng.uniform(0, 360), rng.uniform(0, 360)
+        # cores of links of 3 cm; B sometimes hinged at the pivot like a moving link
+        A = rect((rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3)), angA, rng.uniform(0.05, 0.4), 0.03, TOUCH)
+        pB = c if rng.random() < 0.3 else (rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3))
+        B = rect(pB, angB, rng.uniform(0.05, 0.4), 0.03, TOUCH)
+
+        def f(phi):
+            return core_dist(A, [rot(v, c, phi) for v in B])
+        samp = [(delta * i / N, None) for i in range(N + 1)]
+        samp = [(phi, f(phi)) for phi, _ in samp]
+        # refine around every sampled local minimum (the three lowest)
+        locs = [i for i in range(N + 1)
+                if (i == 0 or samp[i][1] <= samp[i - 1][1]) and (i == N or samp[i][1] <= samp[i + 1][1])]
+        locs = sorted(locs, key=lambda i: samp[i][1])[:3]
+        refined = [_refine_min(f, samp[max(i - 1, 0)][0], samp[min(i + 1, N)][0]) for i in locs]
+        fmin = min([v for _, v in samp] + [v for _, v in refined])
+        r = rng.random()
+        if r < 0.3:
+            q, qk = rng.uniform(1e-4, 0.03), "random"
+        elif r < 0.4:
+            q, qk = rng.choice([0.005, 0.01]) - NUM, "5/10mm"
+        elif r < 0.9:
+            if fmin <= 1e-6:
+                q, qk = rng.uniform(1e-4, 0.03), "random"
+            else:
+                q, qk = fmin + rng.choice([-1e-7, 0.0, 1e-7]), "boundary"
+        else:
+            q, qk = core_dist(A, B), "start"    # B itself: rot(., 0) may round differently
+        if q <= NUM:
+            continue
+        kinds[qk] += 1
+        exact = swept_closer(A, B, c, delta, q)
+        low = [(phi, v) for phi, v in samp + refined if v <= q - 1e-9]
+        hits[0] += exact is not None
+        hits[1] += bool(low)
+        khits[qk][0] += exact is not None
+        khits[qk][1] += bool(low)
+        if exact is None and low:
+            bad += 1
+            print("selftest clearance: missed f=%.12g <= q=%.12g at phi=%r (%s)" % (low[0][1], q, low[0][0], qk),
+                  A, B, c, delta)
+        if exact is not None and f(exact) > q + 1e-9:
+            bad += 1
+            print("selftest clearance: reported phi=%r with f=%.12g > q=%.12g (%s)" % (exact, f(exact), q, qk),
+                  A, B, c, delta)
+        if qk == "start" and exact != 0.0:
+            bad += 1
+            print("selftest clearance: f(0) = q but phi=0 not reported:", exact, A, B, c, delta)
+        if exact is None and swept_collide(A, angA, B, angB, c, delta) is not None:
+            bad += 1
+            print("selftest clearance: swept_collide finds an overlap, swept_closer(q=%g) none" % q, A, B, c, delta)
+    print("selftest clearance: %d cases, %d failures (within q: exact %d, sampled %d; per q kind: cases exact/sampled %s)"
+          % (sum(kinds.values()), bad, hits[0], hits[1],
+             ", ".join("%s %d %d/%d" % (k, v, khits[k][0], khits[k][1]) for k, v in sorted(kinds.items()))))
     return bad
 
 # --------------------------------------------------------------------------
@@ -1139,6 +1456,10 @@ def main():
     ap.add_argument("--keep", action="store_true", help="keep the temporary directory (KBs, object/cell files)")
     ap.add_argument("-v", "--verbose", action="store_true")
     ap.add_argument("--selftest", type=int, metavar="N", help="check the exact sweep primitives on N random cases")
+    ap.add_argument("--link-clearance", type=float, metavar="M", dest="link_clearance",
+                    help="link_clearance (m, rule 2) of every random instance, passed to artic in a copy of the "
+                         "cell (--cell); default: the cell file's value, and for a quarter of the instances one "
+                         "aimed at the start's least non-adjacent core distance d(s) (exactly, +-1e-5) or 5 mm / 1 cm")
     args = ap.parse_args()
     if args.selftest:
         sys.exit(1 if selftest(args.seed, args.selftest) else 0)
@@ -1157,10 +1478,14 @@ def main():
         combos = [(o, g, md) for o in objs for g in grans for md in modes]
         insts = []
         k = 0
+        if args.link_clearance is not None and args.link_clearance < 0:
+            sys.exit("--link-clearance must be >= 0")
+        lrng = random.Random(args.seed * 7919 + 1) if args.link_clearance is None else None
         while len(insts) < args.instances:
             o, g, md = combos[k % len(combos)]
             k += 1
-            inst = gen_instance(rng, tmp, cell, models, o, g, md, args.kinds.split(",") if args.kinds else None)
+            inst = gen_instance(rng, tmp, cell, models, o, g, md, args.kinds.split(",") if args.kinds else None,
+                                lc=args.link_clearance, lrng=lrng)
             if inst is not None:
                 insts.append(inst)
     table = collections.OrderedDict()
@@ -1198,6 +1523,7 @@ def main():
                      inst.base[0], inst.base[1], mine, theirs, t1 - t0, t2 - t1), flush=True)
         if verdict == "disagree":
             d = {"index": idx, "kind": inst.kind, "object": inst.objname, "objpath": inst.objpath, "cell": inst.cellpath,
+                 "link_clearance": inst.model.link_clearance,
                  "g": inst.g, "mode": inst.mode, "base": inst.base, "kb": kb, "mine": mine,
                  "artic": theirs, "stderr": err, "problems": problems, "command": " ".join(cmd)}
             disagreements.append(d)
@@ -1211,10 +1537,17 @@ def main():
             if args.save:
                 os.makedirs(args.save, exist_ok=True)
                 name = "disagree-%d-%s-%d-%s" % (idx, inst.objname, inst.g, inst.mode)
+                cellnote = inst.cellpath or "baxter"
+                if inst.cellpath and inst.cellpath.startswith(tmp):
+                    # the temporary cell (fold, reach, link_clearance) is deleted with tmp: keep a copy
+                    import shutil
+                    shutil.copyfile(inst.cellpath, os.path.join(args.save, name + ".cell.toml"))
+                    cellnote = name + ".cell.toml"
                 with open(os.path.join(args.save, name + ".lp"), "w") as f:
-                    f.write(kb + "%% base %r,%r  object %s  cell %s  mode %s\n%% mine: %s\n%% artic: %s\n"
-                            % (inst.base[0], inst.base[1], inst.objpath, inst.cellpath or "baxter",
-                               inst.mode, mine, theirs)
+                    f.write(kb + "%% base %r,%r  object %s  cell %s  mode %s  link_clearance %r\n"
+                                 "%% mine: %s\n%% artic: %s\n"
+                            % (inst.base[0], inst.base[1], inst.objpath, cellnote,
+                               inst.mode, inst.model.link_clearance, mine, theirs)
                             + "".join("%% %s\n" % p for p in problems))
     # summary
     cols = ["instances", "agree", "disagree", "undecided", "artic-budget", "artic-timeout", "ambiguous"]

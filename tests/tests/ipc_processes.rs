@@ -158,17 +158,32 @@ fn a_worker_killed_mid_request_yields_the_other_workers_reply() {
     let mut pool = Pool::new(&bus, 2).unwrap();
     wait_idle(&mut pool, 2);
     // Make worker 0 the first choice: it looks idle and is first in order. It is
-    // killed once it has the request (its log says so), while it works on it.
+    // killed once it has the request (its status says BUSY with request 7),
+    // while it works on it.
     let pid = slow.pid();
+    let prefix = &d.prefix;
     let out = std::thread::scope(|scope| {
-        let killer = scope.spawn(|| {
+        let (ready, watching) = std::sync::mpsc::channel();
+        let killer = scope.spawn(move || {
+            // Its own subscriber (ports stay on their thread), open before the request is sent.
+            let bus = Bus::with_prefix("test-killer", Some(prefix.as_str())).unwrap();
+            let status = bus
+                .receiver::<WorkerStatus>(service::WORKER_STATUS, qos::WORKER_STATUS)
+                .unwrap();
+            ready.send(()).unwrap();
             let got = eventually(Duration::from_secs(20), || {
-                d.log("worker0").contains("request received").then_some(())
+                while let Some(s) = status.receive().unwrap() {
+                    if s.worker_id == 0 && s.state == worker::BUSY && s.request_id == 7 {
+                        return Some(());
+                    }
+                }
+                None
             });
             // SAFETY: kill(2) on the pid of our own child process.
             unsafe { libc::kill(pid as i32, libc::SIGKILL) };
             got
         });
+        watching.recv().unwrap();
         let out = request_figure4(&mut pool, 7, Duration::from_secs(1), Duration::from_secs(5));
         assert!(killer.join().unwrap().is_some(), "worker 0 never got the request");
         out

@@ -12,10 +12,9 @@
 use std::ffi::CString;
 use std::os::unix::fs::{MetadataExt, PermissionsExt};
 use std::os::unix::process::CommandExt;
-use std::time::Duration;
 
 use artic_runtime::bus::{domain_files, remove_domain_files, DOMAIN_SEGMENT_SUFFIX, ROOT_ENV};
-use artic_tests::{eventually, Domain, Proc};
+use artic_tests::{Domain, Proc};
 
 fn user(name: &str) -> Option<(u32, u32)> {
     let c = CString::new(name).ok()?;
@@ -50,12 +49,10 @@ fn another_user_can_neither_subscribe_to_nor_publish_on_the_systems_services() {
     let run = |mut c: std::process::Command| c.status().unwrap().code();
     let mut camera = as_user(owner, "artic-sim", "camera", &["camera", "--rate-hz", "50"]);
     let _camera = Proc::from_child(camera.spawn().unwrap(), "camera");
-    let publishing = eventually(Duration::from_secs(20), || {
-        d.log("camera").contains("camera simulator publishing").then_some(())
-    });
-    assert!(publishing.is_some(), "{}", d.log("camera"));
 
-    // The owner's own user reads the stream.
+    // The owner's own user reads the stream: `artic poses` exits 0 only when
+    // frames arrived (it waits up to 10 s for them), so this also shows that the
+    // camera publishes before another user tries.
     let same = as_user(
         owner,
         "artic",

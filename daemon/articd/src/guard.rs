@@ -201,9 +201,10 @@ impl Guard {
 /// The last check before an arm command leaves: the object is where the
 /// action's plan put it — the turned link at the action's start angle and, for
 /// plans made with geometry, the pivot joint of the perceived configuration
-/// within `max_base_shift_m` of the plan's pivot. The plan itself (sweeps, table
-/// with edge clearance, reach) was re-validated when it arrived; within this
-/// shift it still holds for the object as it lies.
+/// within `max_base_shift_m` of the plan's pivot. The plan itself (sweeps with
+/// the link clearance, table with the edge clearance, reach) was re-validated
+/// when it arrived; the clearances are what let it hold for the object as it
+/// lies, within this shift and perception's noise.
 fn command_check(p: &GuardParams, seen: Option<&(Config, [f64; 2])>, a: &Action) -> Result<(), String> {
     let Some((angles, base)) = seen else {
         return Err("no configuration perceived yet".into());

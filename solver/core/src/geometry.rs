@@ -63,6 +63,16 @@ pub struct Cell {
     /// noisy perception of a planned state does not find its start off the table.
     #[serde(default)]
     pub edge_clearance: f64,
+    /// Distance the planner keeps between the cores of non-adjacent links in
+    /// every motion it creates, metres (default 0): perception reads a joint
+    /// off the grid to within about a degree (tag yaw noise), so the object in
+    /// the world can lie millimetres from where a plan from that reading
+    /// places it, and a plan that passes two links closer than that can fold
+    /// the real object through itself. From a state already tighter (a
+    /// perceived start), a motion may not bring links closer than that
+    /// state's own least distance (rule 2 of docs/geometry.md).
+    #[serde(default)]
+    pub link_clearance: f64,
 }
 
 /// A model file that cannot be used, naming the key.
@@ -212,6 +222,15 @@ impl Cell {
                 format!(
                     "must be a non-negative number of metres below half the table's width ({half}), got {}",
                     self.edge_clearance
+                ),
+            );
+        }
+        if !(self.link_clearance.is_finite() && self.link_clearance >= 0.0 && self.link_clearance < half) {
+            return bad(
+                "link_clearance",
+                format!(
+                    "must be a non-negative number of metres below half the table's width ({half}), got {}",
+                    self.link_clearance
                 ),
             );
         }
@@ -381,6 +400,48 @@ pub fn margin<'a>(cell: &Cell, corners: impl IntoIterator<Item = &'a P2>) -> f64
 /// cannot creep past the table tolerance by NUM per move.
 pub fn required_margin(cell: &Cell, m: f64) -> f64 {
     cell.edge_clearance.min(m.max(-tol::TABLE))
+}
+
+/// The least distance between the cores of two non-adjacent links of a placed
+/// configuration (joint points `pts`), or `limit` when every such pair is at
+/// least `limit` apart (pairs whose bounding discs are that far apart are not
+/// measured); `f64::INFINITY` as `limit` measures every pair.
+pub fn link_distance(object: &ObjectModel, pts: &[P2], limit: f64) -> f64 {
+    let n = pts.len() - 1;
+    let w = object.thickness;
+    let mut best = limit;
+    for i in 0..n {
+        for j in i + 2..n {
+            // Each core lies within the disc about its link's middle of radius its half diagonal.
+            let r = |k: usize| (object.lengths[k] / 2.0).hypot(w / 2.0);
+            if dist(midpoint(pts[i], pts[i + 1]), midpoint(pts[j], pts[j + 1])) - r(i) - r(j) >= best {
+                continue;
+            }
+            let d = polygon_distance(
+                &core_corners(pts[i], pts[i + 1], w),
+                &core_corners(pts[j], pts[j + 1], w),
+            );
+            best = best.min(d);
+        }
+    }
+    best
+}
+
+/// The distance the moving links' cores must stay more than from the cores of
+/// the non-adjacent static links in a move from a state whose own least such
+/// distance is `own` (rule 2 of docs/geometry.md): min(link clearance, own)
+/// less `NUM`, and never less than `NUM` (rule g1) — so with no clearance, the
+/// cores only have to stay apart.
+pub fn required_link_distance(cell: &Cell, own: f64) -> f64 {
+    (cell.link_clearance.min(own) - tol::NUM).max(tol::NUM)
+}
+
+/// [`required_link_distance`] of a placed configuration (joint points `pts`).
+pub fn state_link_distance(object: &ObjectModel, cell: &Cell, pts: &[P2]) -> f64 {
+    if cell.link_clearance <= 2.0 * tol::NUM {
+        return tol::NUM;
+    }
+    required_link_distance(cell, link_distance(object, pts, cell.link_clearance))
 }
 
 /// The margin of a placed configuration (joint points `pts`).
@@ -735,8 +796,10 @@ pub fn rotate_by(p: P2, pivot: P2, (s, c): (f64, f64)) -> P2 {
 /// links `turned` (0-based) of the configuration with joint points `pts` rotate
 /// by `delta` radians about `pivot`. Over the whole arc, the moving links keep a
 /// margin of at least `required − NUM` (the caller passes min(edge clearance,
-/// margin of the state)) and their cores stay clear of the cores of the
-/// non-adjacent static links. Returns the first problem.
+/// margin of the state)) and their cores stay more than `link_required` (the
+/// caller passes [`state_link_distance`]) from the cores of the non-adjacent
+/// static links. Returns the first problem.
+#[allow(clippy::too_many_arguments)]
 pub fn swept_problem(
     object: &ObjectModel,
     cell: &Cell,
@@ -745,6 +808,7 @@ pub fn swept_problem(
     pivot: P2,
     delta: f64,
     required: f64,
+    link_required: f64,
 ) -> Option<String> {
     let n = pts.len() - 1;
     let w = object.thickness;
@@ -784,15 +848,28 @@ pub fn swept_problem(
             let fixed = core_corners(pts[s], pts[s + 1], w);
             let apart = |phi: f64| {
                 let (a, b) = moving(phi, m);
-                polygon_distance(&core_corners(a, b, w), &fixed) - tol::NUM
+                polygon_distance(&core_corners(a, b, w), &fixed) - link_required
             };
             if let Err(phi) = advance(delta, speed(m), apart) {
-                return Some(format!(
-                    "link {} sweeps through link {} {:.1}° into the turn",
-                    m + 1,
-                    s + 1,
-                    phi.to_degrees()
-                ));
+                let (a, b) = moving(phi, m);
+                let d = polygon_distance(&core_corners(a, b, w), &fixed);
+                return Some(if link_required <= tol::NUM || d <= tol::NUM {
+                    format!(
+                        "link {} sweeps through link {} {:.1}° into the turn",
+                        m + 1,
+                        s + 1,
+                        phi.to_degrees()
+                    )
+                } else {
+                    format!(
+                        "link {} comes {:.2} mm close to link {} {:.1}° into the turn (the link clearance asks for more than {:.2} mm)",
+                        m + 1,
+                        d * 1e3,
+                        s + 1,
+                        phi.to_degrees(),
+                        link_required * 1e3
+                    )
+                });
             }
         }
     }
@@ -823,6 +900,7 @@ mod tests {
             max_fold_deg: 150.0,
             object_base: [0.5, 0.0],
             edge_clearance: 0.0,
+            link_clearance: 0.0,
         }
     }
 

@@ -206,6 +206,9 @@ pub struct Placed {
     theta: SmallVec<[f64; 8]>,
     /// The margin the moving links must keep (rule 3): min(clearance, the state's own margin).
     required: f64,
+    /// The distance the moving links' cores must stay more than from the
+    /// static ones (rule 2): [`crate::geometry::state_link_distance`].
+    link_required: f64,
 }
 
 /// The joints' turn limits of [`GeoSpace::turn_limits`]: the largest fold k
@@ -300,10 +303,12 @@ impl<'a> GeoSpace<'a> {
         for i in 0..n {
             theta.push(self.theta(angles, i));
         }
+        let link_required = crate::geometry::state_link_distance(self.object, self.cell, &pts);
         Placed {
             theta,
             pts,
             required: crate::geometry::required_margin(self.cell, margin),
+            link_required,
         }
     }
 
@@ -419,14 +424,20 @@ impl<'a> GeoSpace<'a> {
         (self.angle_bits * (n as u32 - 1) + slot_bits <= 128).then(|| (shape << slot_bits) | slot as u128)
     }
 
-    /// Rule 2: do the cores of the moving links stay clear of the cores of the
+    /// Rule 2: do the cores of the moving links stay more than the state's
+    /// required distance ([`Placed::link_required`]) from the cores of the
     /// non-adjacent static links over the whole turn? (Depends on the shape only.)
     fn sweep_clear(&self, pl: &Placed, mv: Move, pivot: P2, delta: f64) -> bool {
         let n = pl.theta.len();
         let turned = mv.turned(n);
         let w = self.object.thickness;
-        // Cores grown by NUM/2: cores closer than NUM collide (rule g1).
-        let core = |i: usize| shrunk_corners(pl.pts[i], pl.pts[i + 1], w, tol::TOUCH - tol::NUM / 2.0);
+        // No clearance: cores grown by NUM/2, so cores closer than NUM collide
+        // (rule g1). A clearance q: the cores themselves, closer than q somewhere.
+        let q = pl.link_required;
+        let touch = q <= tol::NUM;
+        let grow = if touch { tol::NUM / 2.0 } else { 0.0 };
+        let core = |i: usize| shrunk_corners(pl.pts[i], pl.pts[i + 1], w, tol::TOUCH - grow);
+        let broad = if touch { BROAD_SLACK } else { BROAD_SLACK + q };
         for m in turned.clone() {
             let moving = core(m);
             let reach = moving
@@ -439,10 +450,15 @@ impl<'a> GeoSpace<'a> {
                 let at = pose(midpoint(pl.pts[s], pl.pts[s + 1]), pl.theta[s]);
                 let shape = cuboid(self.object.lengths[s], w, -tol::TOUCH);
                 let apart = distance(&pose(pivot, 0.0), &ball, &at, &shape).map_or(0.0, |d| f64::from(d.distance));
-                if apart > BROAD_SLACK {
+                if apart > broad {
                     continue;
                 }
-                if sweep_hits(&moving, &core(s), pivot, delta) {
+                let hit = if touch {
+                    sweep_hits(&moving, &core(s), pivot, delta)
+                } else {
+                    sweep_closer(&moving, &core(s), pivot, delta, q)
+                };
+                if hit {
                     return false;
                 }
             }
@@ -891,6 +907,7 @@ mod tests {
             max_fold_deg: 150.0,
             object_base: [0.0, 0.0],
             edge_clearance: 0.0,
+            link_clearance: 0.0,
         }
     }
 

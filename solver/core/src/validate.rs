@@ -196,7 +196,9 @@ pub fn geometric_step(
     angles: &[Deg],
     a: &Action,
 ) -> Result<([f64; 2], Vec<Deg>), String> {
-    use crate::geometry::{check_configuration, joint_points, state_margin, swept_problem, tol, HOLD_OFFSET};
+    use crate::geometry::{
+        check_configuration, joint_points, state_link_distance, state_margin, swept_problem, tol, HOLD_OFFSET,
+    };
     use crate::model::ArmSide;
     let pts = joint_points(object, base, angles);
     let n = angles.len();
@@ -224,9 +226,20 @@ pub fn geometric_step(
             ));
         }
     }
-    // Rules 2 and 3: the sweep keeps min(edge clearance, the state's own margin).
+    // Rules 2 and 3: the sweep keeps min(edge clearance, the state's own margin)
+    // and min(link clearance, the state's own least link distance).
     let required = crate::geometry::required_margin(cell, state_margin(object, cell, &pts));
-    if let Some(problem) = swept_problem(object, cell, &pts, turned.clone(), pivot, delta, required) {
+    let link_required = state_link_distance(object, cell, &pts);
+    if let Some(problem) = swept_problem(
+        object,
+        cell,
+        &pts,
+        turned.clone(),
+        pivot,
+        delta,
+        required,
+        link_required,
+    ) {
         return Err(problem);
     }
     // Rule 5: the definition's grasps — the turned link's middle, the held link

@@ -9,7 +9,8 @@
 //! length must equal the breadth-first length, "no plan" must be confirmed by
 //! an exhausted breadth-first search, and a rejected start must be rejected by
 //! the validator's state check. Every planned state keeps min(edge clearance,
-//! the margin of the state before it).
+//! the margin of the state before it), and its links min(link clearance, the
+//! state before it's least link distance) − NUM apart.
 //!
 //! Generator: presets 3x40, 5-link, 7x20 and a 4-link object, 90°/45°/30°,
 //! forward/backward/both; starts anywhere on the table and, for half of them,
@@ -18,7 +19,9 @@
 //! random walk of moves the validator accepts (full or partial goals); for a
 //! quarter of them the cell's gripper spacing is set to exactly the spacing the
 //! walk's first move ends with, or its fold limit to exactly a fold the start
-//! has. Grippers at equal y and folds at the limit come with grid angles.
+//! has; for a quarter, the link clearance to exactly the start's own least
+//! distance between non-adjacent links, a hair either side of it, or 5 mm or
+//! 1 cm. Grippers at equal y and folds at the limit come with grid angles.
 
 mod common;
 
@@ -26,8 +29,8 @@ use std::collections::{HashSet, VecDeque};
 use std::path::Path;
 
 use artic_solver::geometry::{
-    check_configuration, dist, hold_grasp, joint_points, link_corners, margin, midpoint, required_margin, Cell,
-    ObjectModel, P2,
+    check_configuration, dist, hold_grasp, joint_points, link_corners, link_distance, margin, midpoint,
+    required_link_distance, required_margin, Cell, ObjectModel, P2,
 };
 use artic_solver::model::{Deg, Mode, Problem};
 use artic_solver::motion::{self, GeoSpace};
@@ -203,6 +206,15 @@ fn generate(rng: &mut Rng, object: &ObjectModel, g: u16, mode: Mode, off_grid: b
             return None;
         }
     }
+    if rng.below(4) == 0 {
+        // A link clearance (rule 2): exactly the start's own least distance
+        // between non-adjacent cores, a hair either side of it, or 5 mm / 1 cm.
+        let own = link_distance(object, &joint_points(object, base, &start), f64::INFINITY);
+        let c = [0.005, 0.01, own, own + 1e-5, own - 1e-5][rng.below(5)];
+        if c.is_finite() && c >= 0.0 && c < 0.5 {
+            cell.link_clearance = c;
+        }
+    }
     let mut inst = Instance {
         object: object.clone(),
         cell: cell.clone(),
@@ -303,6 +315,21 @@ fn check(inst: &Instance, plain_first: usize) -> Result<&'static str, String> {
                     return Err(format!("state {} has margin {m}, below {required}", i + 1));
                 }
                 required = required_margin(&inst.cell, m);
+            }
+            // And more than min(link clearance, the state before it's own least link distance) − NUM.
+            let own = |base: P2, angles: &[Deg]| {
+                link_distance(&inst.object, &joint_points(&inst.object, base, angles), f64::INFINITY)
+            };
+            let mut link_required = required_link_distance(&inst.cell, own(inst.base, &inst.start));
+            for (i, (_, _, s)) in steps.iter().enumerate() {
+                let d = own(s.base(), &s.angles.degrees(inst.g));
+                if d <= link_required {
+                    return Err(format!(
+                        "state {} has links {d} m apart, not more than {link_required}",
+                        i + 1
+                    ));
+                }
+                link_required = required_link_distance(&inst.cell, d);
             }
             match bfs(inst, steps.len(), 400_000) {
                 Oracle::Length(l) if l == steps.len() => Ok("same length"),

@@ -220,6 +220,48 @@ impl ArmBodies {
     }
 }
 
+/// The lowest point (base frame z) of a primitive placed at `t`: a capsule's
+/// lower axis end less its radius, a cuboid's centre less its half extents
+/// projected on z, a ball's centre less its radius.
+pub fn lowest(t: &Isometry3<f64>, shape: &Primitive) -> f64 {
+    match shape {
+        Primitive::Capsule { half_length, radius } => {
+            let (a, b) = axis(t, *half_length);
+            a.z.min(b.z) - radius
+        }
+        Primitive::Cuboid { half } => {
+            let r = t.rotation.to_rotation_matrix();
+            let m = r.matrix();
+            t.translation.vector.z - (0..3).map(|i| m[(2, i)].abs() * half[i]).sum::<f64>()
+        }
+        Primitive::Ball { radius } => t.translation.vector.z - radius,
+    }
+}
+
+impl ArmBodies {
+    /// The lowest point of the bodies at `q` and the link it is on, the links
+    /// for which `except` holds left out (`f64::INFINITY`, `None` when none is left).
+    pub fn lowest(&self, chain: &Chain, q: &[f64], except: impl Fn(&str) -> bool) -> (f64, Option<String>) {
+        let mut best = (f64::INFINITY, None);
+        for (t, b) in self.placed(chain, q) {
+            if except(&b.link) {
+                continue;
+            }
+            let z = lowest(&t, &b.shape);
+            if z < best.0 {
+                best = (z, Some(b.link.clone()));
+            }
+        }
+        best
+    }
+}
+
+/// Is `link` part of a gripper (its base or a finger)? Those touch the object
+/// at a grasp; the table check leaves them out there.
+pub fn is_gripper(link: &str) -> bool {
+    link.contains("gripper") || link.contains("finger")
+}
+
 /// The link pairs an SRDF says never need a check (`<disable_collisions>`),
 /// each pair in both orders.
 pub fn disabled_pairs(srdf: &str) -> HashSet<(String, String)> {
@@ -258,4 +300,54 @@ pub fn arms_apart(
         }
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Point3, UnitQuaternion};
+
+    /// A cuboid's lowest point is its lowest corner, at any orientation
+    /// (including axis-aligned and edge-down ones).
+    #[test]
+    fn a_cuboid_lowest_point_is_its_lowest_corner() {
+        let half = [0.05, 0.02, 0.1];
+        let shape = Primitive::Cuboid { half };
+        let turns = [
+            (0.0, 0.0, 0.0),
+            (std::f64::consts::FRAC_PI_2, 0.0, 0.0),
+            (std::f64::consts::FRAC_PI_4, 0.0, 0.0),
+            (0.3, -1.1, 2.0),
+            (-2.5, 0.7, 0.1),
+        ];
+        for (r, p, y) in turns {
+            let t = Isometry3::from_parts(
+                Vector3::new(0.3, -0.2, 0.5).into(),
+                UnitQuaternion::from_euler_angles(r, p, y),
+            );
+            let mut corner = f64::INFINITY;
+            for sx in [-1.0, 1.0] {
+                for sy in [-1.0, 1.0] {
+                    for sz in [-1.0, 1.0] {
+                        let c = t * Point3::new(sx * half[0], sy * half[1], sz * half[2]);
+                        corner = corner.min(c.z);
+                    }
+                }
+            }
+            assert!((lowest(&t, &shape) - corner).abs() < 1e-12, "{r} {p} {y}");
+        }
+        // A capsule lying flat: its axis height less the radius; standing: its lower end less the radius.
+        let cap = Primitive::Capsule {
+            half_length: 0.1,
+            radius: 0.03,
+        };
+        let flat = Isometry3::from_parts(
+            Vector3::new(0.0, 0.0, 0.2).into(),
+            UnitQuaternion::from_euler_angles(std::f64::consts::FRAC_PI_2, 0.0, 0.0),
+        );
+        assert!((lowest(&flat, &cap) - 0.17).abs() < 1e-12);
+        let standing = Isometry3::translation(0.0, 0.0, 0.2);
+        assert!((lowest(&standing, &cap) - 0.07).abs() < 1e-12);
+        assert!((lowest(&standing, &Primitive::Ball { radius: 0.05 }) - 0.15).abs() < 1e-12);
+    }
 }

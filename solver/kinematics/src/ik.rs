@@ -18,7 +18,7 @@ use nalgebra::{Isometry3, Matrix6, UnitQuaternion, Vector3, Vector6};
 use crate::Chain;
 
 /// How a solve runs.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Options {
     /// Iterations per seed.
     pub max_iterations: usize,
@@ -239,8 +239,9 @@ pub fn follow(
     }))
 }
 
-/// [`follow`] from the first pose's solution `q0`.
-fn follow_from(
+/// [`follow`] from `q0`, a solution of the first pose (the joint path then
+/// starts exactly where the caller's previous motion ended).
+pub fn follow_from(
     chain: &Chain,
     poses: &[Isometry3<f64>],
     q0: Vec<f64>,

@@ -25,7 +25,9 @@ use nalgebra::{Isometry3, Matrix6xX, Translation3, Unit, UnitQuaternion, Vector3
 
 pub mod bodies;
 pub mod ik;
+pub mod motion;
 pub mod reach;
+pub mod trajectory;
 
 /// Where the robot descriptions are: `ARTIC_ROBOTS`, else `target/robots` of
 /// this repository (where `tools/fetch-robot.py` puts them).
@@ -261,6 +263,8 @@ impl Chain {
 /// collision bodies.
 #[derive(Clone, Debug)]
 pub struct Baxter {
+    /// FNV-1a digest of the URDF's text (the reachability maps' cache key).
+    pub digest: u64,
     pub left: Chain,
     pub right: Chain,
     pub left_bodies: bodies::ArmBodies,
@@ -284,6 +288,7 @@ impl Baxter {
         let arm = |side: Side| Chain::from_urdf(&robot, "base", &format!("{}_gripper", side.prefix()));
         let (left, right) = (arm(Side::Left)?, arm(Side::Right)?);
         Ok(Self {
+            digest: reach::fnv1a(text.as_bytes(), reach::FNV_START),
             left_bodies: bodies::ArmBodies::from_urdf(&robot, &left)?,
             right_bodies: bodies::ArmBodies::from_urdf(&robot, &right)?,
             left,

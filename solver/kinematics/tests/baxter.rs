@@ -11,6 +11,7 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 
 use artic_kinematics::ik::{self, gripper_down, Options};
+use artic_kinematics::motion::NEUTRAL;
 use artic_kinematics::{baxter_urdf, description_dir, Baxter, Chain, Side};
 use nalgebra::{Isometry3, Matrix3, Vector3};
 
@@ -510,10 +511,303 @@ fn grippers_at_one_point_collide_and_apart_they_do_not() {
     let (ql, qr) = (solve(&b.left, [0.7, 0.2, -0.1]), solve(&b.right, [0.7, -0.2, -0.1]));
     let (d, pair) = arms_apart((&b.left, &b.left_bodies, &ql), (&b.right, &b.right_bodies, &qr), &skip);
     eprintln!("from the middle of the ranges: {d} m between {pair:?}");
-    // Rethink's neutral pose (s0 0, s1 −0.55, e0 0, e1 0.75, w0 0, w1 1.26, w2 0), both arms.
-    let neutral = [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0];
-    let from = |c: &Chain, p: [f64; 3]| ik::solve(c, &gripper_down(p, 0.0), &neutral, &o).unwrap();
+    // Rethink's neutral pose, both arms.
+    let from = |c: &Chain, p: [f64; 3]| ik::solve(c, &gripper_down(p, 0.0), &NEUTRAL, &o).unwrap();
     let (ql, qr) = (from(&b.left, [0.7, 0.2, -0.1]), from(&b.right, [0.7, -0.2, -0.1]));
     let (d, pair) = arms_apart((&b.left, &b.left_bodies, &ql), (&b.right, &b.right_bodies, &qr), &skip);
     assert!(d > 0.05, "{d} between {pair:?}");
+}
+
+/// The action of the validation scenario's shape: a link of `length` along +y
+/// from the joint at (0.7, 0.1) turned by +90° about it by the left arm, the
+/// link on the other side (along −y) held by the right arm; grasps where
+/// docs/geometry.md puts them (the turned link's middle, the held link 5 cm
+/// from the joint), the grippers' yaws along the links.
+fn turn_about(length: f64) -> artic_kinematics::motion::Turn {
+    use artic_kinematics::motion::{Grasp, Turn};
+    let pivot = [0.7, 0.1];
+    Turn {
+        turn: Grasp {
+            side: Side::Left,
+            point: [pivot[0], pivot[1] + length / 2.0],
+            yaw: std::f64::consts::FRAC_PI_2,
+        },
+        hold: Some(Grasp {
+            side: Side::Right,
+            point: [pivot[0], pivot[1] - 0.05_f64.min(length / 2.0)],
+            yaw: std::f64::consts::FRAC_PI_2,
+        }),
+        pivot,
+        delta: std::f64::consts::FRAC_PI_2,
+    }
+}
+
+#[test]
+#[ignore = "needs Baxter's URDF: python3 tools/fetch-robot.py (CI runs these with --ignored)"]
+fn an_action_becomes_continuous_joint_trajectories_within_the_limits() {
+    use artic_kinematics::motion::{self, ArmStep, Phase, Settings};
+    let b = baxter();
+    let s = Settings::at(-0.1);
+    let t = turn_about(0.2);
+    let m = motion::plan(&b, &t, [&NEUTRAL, &NEUTRAL], &s).unwrap_or_else(|e| panic!("{e}"));
+    let phases: Vec<Phase> = m.phases.iter().map(|p| p.phase).collect();
+    assert_eq!(
+        phases,
+        [
+            Phase::Approach,
+            Phase::Descend,
+            Phase::Close,
+            Phase::Turn,
+            Phase::Open,
+            Phase::Retreat
+        ]
+    );
+    for side in Side::BOTH {
+        let chain = b.arm(side);
+        let limits = s.limits(chain);
+        // The arm's joint path phase by phase: continuous, within the limits.
+        let mut at = NEUTRAL.to_vec();
+        for p in &m.phases {
+            match (p.arm(side), p.phase) {
+                (ArmStep::Gripper { close }, ph) => assert_eq!(*close, ph == Phase::Close, "{side:?} {ph:?}"),
+                (ArmStep::Still, ph) => assert!(side == Side::Right && ph == Phase::Turn, "{side:?} still in {ph:?}"),
+                (ArmStep::Move { path, trajectory }, ph) => {
+                    assert_eq!(path[0], at, "{side:?} {ph:?} starts where the arm is");
+                    for w in path.windows(2) {
+                        let jump = w[0].iter().zip(&w[1]).map(|(a, c)| (a - c).abs()).fold(0.0, f64::max);
+                        let bound = if ph == Phase::Approach { s.free_step } else { s.max_jump };
+                        assert!(jump <= bound + 1e-12, "{side:?} {ph:?}: a joint turns {jump} rad");
+                    }
+                    assert!(path.iter().all(|q| chain.within_limits(q)), "{side:?} {ph:?}");
+                    // The trajectory: from the path's start to its end, within the scaled limits.
+                    let steps = 400;
+                    for i in 0..=steps {
+                        let (q, qd) = trajectory.sample(trajectory.duration() * f64::from(i) / f64::from(steps));
+                        assert!(chain.within_limits(&q), "{side:?} {ph:?}: {q:?}");
+                        for (v, lim) in qd.iter().zip(&limits.velocity) {
+                            assert!(v.abs() <= lim * (1.0 + 1e-9), "{side:?} {ph:?}: {v} rad/s over {lim}");
+                        }
+                    }
+                    assert_eq!(&trajectory.sample(trajectory.duration()).0, path.last().unwrap());
+                    at = path.last().unwrap().clone();
+                }
+            }
+        }
+        assert_eq!(
+            m.end[match side {
+                Side::Left => 0,
+                Side::Right => 1,
+            }],
+            at
+        );
+    }
+    // The poses: the grasps at the bottom of the descents, the arc's end
+    // turned by the action (position, and yaw modulo the gripper's half turn).
+    let descend = |side: Side| match m.phases[1].arm(side) {
+        ArmStep::Move { path, .. } => path.last().unwrap().clone(),
+        other => panic!("{other:?}"),
+    };
+    let grasp = |chain: &Chain, q: &[f64], p: [f64; 2], yaw: f64| {
+        let f = chain.fk(q);
+        let yaws = [yaw, yaw + std::f64::consts::PI];
+        let best = yaws
+            .iter()
+            .map(|&y| apart(&f, &gripper_down([p[0], p[1], s.grasp_z], y)))
+            .fold((f64::INFINITY, f64::INFINITY), |a, c| {
+                if c.0 + c.1 < a.0 + a.1 {
+                    c
+                } else {
+                    a
+                }
+            });
+        assert!(best.0 <= 1e-4 && best.1 <= 0.1, "{:?}: {best:?}", f.translation.vector);
+    };
+    let h = t.hold.unwrap();
+    grasp(&b.left, &descend(Side::Left), t.turn.point, t.turn.yaw);
+    grasp(&b.right, &descend(Side::Right), h.point, h.yaw);
+    let turned = match m.phases[3].arm(Side::Left) {
+        ArmStep::Move { path, .. } => path.last().unwrap().clone(),
+        other => panic!("{other:?}"),
+    };
+    // (0.7, 0.2) a quarter turn about (0.7, 0.1): (0.6, 0.1).
+    grasp(&b.left, &turned, [0.6, 0.1], t.turn.yaw + t.delta);
+    // The retreat ends the clearance above.
+    let top = b.left.fk(&m.end[0]).translation.vector;
+    assert!(
+        (top - Vector3::new(0.6, 0.1, s.grasp_z + s.clearance)).norm() <= 1e-4,
+        "{top}"
+    );
+    // As the controllers take it (JSON, FollowJointTrajectory's field names):
+    // the left arm's four moves and two gripper commands, the right arm's three
+    // and two, each starting where the phases before it end.
+    for (side, moves) in [(Side::Left, 4), (Side::Right, 3)] {
+        let c = serde_json::to_value(m.commands(&b, side)).unwrap();
+        let names: Vec<&str> = c["joint_names"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|n| n.as_str().unwrap())
+            .collect();
+        assert_eq!(names, b.arm(side).names());
+        let kinds: Vec<&str> = c["commands"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|k| k["kind"].as_str().unwrap())
+            .collect();
+        assert_eq!(
+            kinds.iter().filter(|k| **k == "trajectory").count(),
+            moves,
+            "{side:?}: {kinds:?}"
+        );
+        assert_eq!(
+            kinds.iter().filter(|k| **k == "gripper").count(),
+            2,
+            "{side:?}: {kinds:?}"
+        );
+        let mut start = 0.0;
+        for k in c["commands"].as_array().unwrap() {
+            let phase = k["phase"].as_str().unwrap();
+            let at = k["start"].as_f64().unwrap();
+            let before: f64 = m
+                .phases
+                .iter()
+                .take_while(|p| format!("{:?}", p.phase).to_lowercase() != phase)
+                .map(|p| p.duration)
+                .sum();
+            assert!(
+                (at - before).abs() < 1e-12 && at >= start,
+                "{side:?} {phase}: {at} vs {before}"
+            );
+            start = at;
+            if let Some(points) = k["points"].as_array() {
+                let t: Vec<f64> = points.iter().map(|p| p["time_from_start"].as_f64().unwrap()).collect();
+                assert!(t[0] == 0.0 && t.windows(2).all(|w| w[0] < w[1]), "{side:?} {phase}");
+                assert!(points.iter().all(|p| p["positions"].as_array().unwrap().len() == 7));
+            }
+        }
+    }
+}
+
+/// The case the physics trial found (issue 32): turning 10 cm links put
+/// Baxter's forearms into each other. The arm model's check of that action
+/// refuses it (the arms' bodies closer than the clearance), and a grasp
+/// beyond the arm's reach has no motion. (20 cm links, which worked in the
+/// physics trial, are refused too for now: the first IK solutions this
+/// motion layer takes put the forearms together — docs/arm-model.md.)
+#[test]
+#[ignore = "needs Baxter's URDF: python3 tools/fetch-robot.py (CI runs these with --ignored)"]
+fn the_arm_model_refuses_turning_10_cm_links_and_grasps_out_of_reach() {
+    use artic_kinematics::motion::{ArmProblem, Model, MotionError, Settings};
+    let b = baxter();
+    let model = Model {
+        baxter: &b,
+        skip: srdf_pairs(),
+        settings: Settings::at(-0.1),
+        table_z: -0.115,
+        arm_clearance: 0.01,
+        table_clearance: 0.0,
+        dt: 0.02,
+    };
+    match model.check(&turn_about(0.1), [&NEUTRAL, &NEUTRAL]) {
+        Err(ArmProblem::ArmsClose(c, _)) => {
+            eprintln!("10 cm links: {c:?}");
+            assert!(c.distance < 0.01, "{c:?}");
+        }
+        other => panic!("10 cm links: {other:?}"),
+    }
+    eprintln!(
+        "20 cm links: {:?}",
+        model.check(&turn_about(0.2), [&NEUTRAL, &NEUTRAL]).err()
+    );
+    // The turned link's middle 1.6 m in front of the robot: no IK reaches it.
+    let mut far = turn_about(0.2);
+    far.turn.point = [1.6, 0.2];
+    far.pivot = [1.6, 0.1];
+    far.hold = None;
+    match model.check(&far, [&NEUTRAL, &NEUTRAL]) {
+        Err(ArmProblem::NoMotion(MotionError::Broken { side: Side::Left, .. })) => {}
+        other => panic!("a grasp 1.6 m away: {other:?}"),
+    }
+}
+
+/// The validation turn's arms stay over a table just below the grasp (the
+/// grippers, at the object, left out from the descent on); a table 10 cm
+/// above the grasps is found.
+#[test]
+#[ignore = "needs Baxter's URDF: python3 tools/fetch-robot.py (CI runs these with --ignored)"]
+fn the_arm_bodies_stay_over_the_table_and_a_table_too_high_is_found() {
+    use artic_kinematics::bodies::is_gripper;
+    use artic_kinematics::motion::{self, Settings};
+    let b = baxter();
+    let s = Settings::at(-0.1);
+    let m = motion::plan(&b, &turn_about(0.2), [&NEUTRAL, &NEUTRAL], &s).unwrap_or_else(|e| panic!("{e}"));
+    // The fingertips' centre at the link's mid-height: a 3 cm link's top 1.5 cm above it.
+    let table = s.grasp_z - 0.015;
+    let low = m.lowest(&b, table, 0.02);
+    eprintln!("table at {table} m: {low:?}");
+    assert!(low.clearance > 0.0, "{low:?}");
+    let high = m.lowest(&b, s.grasp_z + 0.1, 0.02);
+    assert!(high.clearance < 0.0, "{high:?}");
+    assert!(high.link.is_some(), "{high:?}");
+    // From the descent on, the grippers are left out: what is lowest then is an arm link.
+    assert!(
+        !low.phase.at_grasp() || !is_gripper(low.link.as_deref().unwrap()),
+        "{low:?}"
+    );
+}
+
+#[test]
+#[ignore = "needs Baxter's URDF: python3 tools/fetch-robot.py (CI runs these with --ignored)"]
+fn a_reachability_map_is_built_once_and_read_back_under_its_key() {
+    use artic_kinematics::reach::{Cache, MapSpec, ReachMap, MAP_OPTIONS};
+    let b = baxter();
+    let dir = std::env::temp_dir().join(format!("artic-reach-cache-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    // A coarse map (10 cm, 2 yaws) of the front of the table: quick to build.
+    let spec = MapSpec {
+        side: Side::Left,
+        min: [0.4, -0.2],
+        max: [0.9, 0.6],
+        z: -0.1,
+        step: 0.1,
+        yaws: 2,
+    };
+    let (built, how) = ReachMap::cached(&dir, &b, &spec, &MAP_OPTIONS).unwrap();
+    let Cache::Built(path) = how else { panic!("{how:?}") };
+    assert_eq!(built, ReachMap::of(&b, &spec, &MAP_OPTIONS));
+    assert!(built.reachable.iter().any(|&r| r) && !built.reachable.iter().all(|&r| r));
+    let (read, how) = ReachMap::cached(&dir, &b, &spec, &MAP_OPTIONS).unwrap();
+    assert_eq!(how, Cache::Read(path.clone()));
+    assert_eq!(read, built);
+    // Another height is another map, in another file.
+    let lower = MapSpec { z: -0.2, ..spec };
+    let (_, how) = ReachMap::cached(&dir, &b, &lower, &MAP_OPTIONS).unwrap();
+    assert!(matches!(&how, Cache::Built(p) if *p != path), "{how:?}");
+    // A damaged file is an error naming it, not silently rebuilt.
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(&path, &text[..text.len() - 3]).unwrap();
+    let e = ReachMap::cached(&dir, &b, &spec, &MAP_OPTIONS).unwrap_err().to_string();
+    assert!(
+        e.contains(&path.display().to_string()) && e.contains("delete it"),
+        "{e}"
+    );
+    // Every grid point's lookup is its cell, and it agrees with exact IK where it says reachable.
+    for iy in 0..read.ny {
+        for ix in 0..read.nx {
+            for k in 0..read.yaws {
+                let p = [spec.min[0] + ix as f64 * spec.step, spec.min[1] + iy as f64 * spec.step];
+                let yaw = k as f64 * std::f64::consts::PI / read.yaws as f64;
+                assert_eq!(read.lookup(p, yaw), read.at(ix, iy, k));
+                if read.at(ix, iy, k) {
+                    let pose = gripper_down([p[0], p[1], spec.z], yaw);
+                    assert!(
+                        ik::solve(&b.left, &pose, &b.left.middle(), &Options::default()).is_ok(),
+                        "{p:?} {yaw}"
+                    );
+                }
+            }
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -1,7 +1,8 @@
 //! Closed forms over a rotation: where a point turning about a pivot passes a
 //! direction, the swept margin and box of a turning link, where a circle meets
-//! a segment, and whether two turning cores touch ([`sweep_hits`]) — every
-//! check decided over the whole arc, not on samples (docs/geometry.md).
+//! a segment, and whether two turning cores touch ([`sweep_hits`]) or come
+//! closer than a clearance ([`sweep_closer`]) — every check decided over the
+//! whole arc, not on samples (docs/geometry.md).
 
 use crate::geometry::{dist, tol, Cell, P2};
 
@@ -260,4 +261,73 @@ pub(super) fn fold_path_ok(rel: f64, delta: f64, max_fold: f64) -> bool {
     let end = r + delta.to_degrees();
     let (lo, hi) = (r.min(end), r.max(end));
     lo >= -max_fold - tol::NUM && hi <= max_fold + tol::NUM
+}
+
+/// The points where the circle about `c1` of radius `r1` meets the circle
+/// about `c2` of radius `r2` (none for concentric circles).
+pub(super) fn circle_circle(c1: P2, r1: f64, c2: P2, r2: f64) -> impl Iterator<Item = P2> {
+    let d = dist(c1, c2);
+    let points = if d == 0.0 || d > r1 + r2 || d < (r1 - r2).abs() {
+        [None, None]
+    } else {
+        // Along the centres' line to the chord, then across it.
+        let a = (r1 * r1 - r2 * r2 + d * d) / (2.0 * d);
+        let h = (r1 * r1 - a * a).max(0.0).sqrt();
+        let u = [(c2[0] - c1[0]) / d, (c2[1] - c1[1]) / d];
+        let m = [c1[0] + a * u[0], c1[1] + a * u[1]];
+        [
+            Some([m[0] - h * u[1], m[1] + h * u[0]]),
+            Some([m[0] + h * u[1], m[1] - h * u[0]]),
+        ]
+    };
+    points.into_iter().flatten()
+}
+
+/// The edges of a convex quad moved out and in by `r` along their normals.
+fn offset_edges(q: &[P2; 4], r: f64) -> impl Iterator<Item = (P2, P2)> + '_ {
+    (0..4).flat_map(move |i| {
+        let (a, b) = (q[i], q[(i + 1) % 4]);
+        let len = dist(a, b).max(f64::MIN_POSITIVE);
+        let n = [-(b[1] - a[1]) / len * r, (b[0] - a[0]) / len * r];
+        [1.0, -1.0].map(|s| ([a[0] + s * n[0], a[1] + s * n[1]], [b[0] + s * n[0], b[1] + s * n[1]]))
+    })
+}
+
+/// Do the convex quads `moving` (turning by `delta` about `pivot`) and
+/// `fixed` come within `r` (> 0) of each other at some angle of the turn?
+/// Exact, as [`sweep_hits`]: the distance of two convex polygons is attained
+/// between a vertex of one and an edge or a vertex of the other, so, more than
+/// `r` apart at the start, they first come within `r` where a vertex of one
+/// crosses an edge of the other moved out by `r` (its parallel at that
+/// distance, either side), or the circle of radius `r` about a vertex of the
+/// other.
+pub(super) fn sweep_closer(moving: &[P2; 4], fixed: &[P2; 4], pivot: P2, delta: f64, r: f64) -> bool {
+    if crate::geometry::polygon_distance(moving, fixed) <= r {
+        return true;
+    }
+    // A moving vertex's arc reaches a fixed edge's parallel or a fixed vertex's circle.
+    for &v in moving {
+        let rho = dist(v, pivot);
+        for (a, b) in offset_edges(fixed, r) {
+            if circle_segment(pivot, rho, a, b).any(|q| within_turn(pivot, v, q, delta)) {
+                return true;
+            }
+        }
+        for &u in fixed {
+            if circle_circle(pivot, rho, u, r).any(|q| within_turn(pivot, v, q, delta)) {
+                return true;
+            }
+        }
+    }
+    // A fixed vertex, seen from the moving quad, turns by −delta: it reaches a
+    // moving edge's parallel at q when turning q by φ ∈ [0, delta] reaches the vertex.
+    for &u in fixed {
+        let rho = dist(u, pivot);
+        for (a, b) in offset_edges(moving, r) {
+            if circle_segment(pivot, rho, a, b).any(|q| within_turn(pivot, q, u, delta)) {
+                return true;
+            }
+        }
+    }
+    false
 }
