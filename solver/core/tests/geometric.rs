@@ -211,7 +211,7 @@ fn generate(rng: &mut Rng, object: &ObjectModel, g: u16, mode: Mode, off_grid: b
         // between non-adjacent cores, a hair either side of it, or 5 mm / 1 cm.
         let own = link_distance(object, &joint_points(object, base, &start), f64::INFINITY);
         let c = [0.005, 0.01, own, own + 1e-5, own - 1e-5][rng.below(5)];
-        if c.is_finite() && c >= 0.0 && c < 0.5 {
+        if (0.0..0.5).contains(&c) {
             cell.link_clearance = c;
         }
     }

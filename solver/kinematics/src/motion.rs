@@ -245,6 +245,9 @@ fn joint_line(a: &[f64], b: &[f64], step: f64) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// A joint path: configurations in order.
+type Path = Vec<Vec<f64>>;
+
 /// One grasping arm's joint paths: approach, descend, turn (empty for the
 /// holding arm), retreat.
 struct ArmPaths {
@@ -264,7 +267,7 @@ fn descent(
     yaw: f64,
     grasp: Vec<f64>,
     s: &Settings,
-) -> Result<(Vec<Vec<f64>>, Vec<Vec<f64>>), MotionError> {
+) -> Result<(Path, Path), MotionError> {
     let up = vertical(point, yaw, s.grasp_z, s.grasp_z + s.clearance, s.line_step);
     let mut descend = ik::follow_from(chain, &up, grasp, s.max_jump, &s.ik).map_err(|why| MotionError::Broken {
         side,
