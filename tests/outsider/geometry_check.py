@@ -466,7 +466,7 @@ class Model:
 
     def sweep_q(self, base, ang):
         """q of rule 2 for a move from state s = (base, ang):
-        max(min(link_clearance, d(s)) - 2 tau, NUM); NUM (the old rule, d(s) not
+        max(min(link_clearance, d(s)) - NUM, NUM); NUM (the old rule, d(s) not
         even computed) when link_clearance is 0."""
         if self.link_clearance <= 0.0:
             return NUM
@@ -551,7 +551,7 @@ class Model:
                     return "sweep margin %.9g < r=%.9g (link %d)" % (m, r, i + 1)
         # 2. swept self-collision and link clearance: moving cores stay more
         # than q from static non-adjacent cores.  q = NUM (no clearance, or a
-        # state within 2 tau + NUM of touching) is the old rule "cores stay
+        # state within 2 NUM of touching) is the old rule "cores stay
         # apart", decided by the old exact test (swept_collide, unchanged, so
         # with link_clearance = 0 nothing differs from before); q > NUM by the
         # exact distance sweep swept_closer.  Pairs of two moving or two static
@@ -1157,7 +1157,7 @@ def link_clearance_cell(tmp, cellpath, cell, lc):
 
 # link_clearance of the random instances when --link-clearance is not given:
 # the cell's own value, or (a quarter of the instances) one aimed at the
-# boundary of q = max(min(link_clearance, d(s)) - 2 tau, NUM) at the start.
+# boundary of q = max(min(link_clearance, d(s)) - NUM, NUM) at the start.
 LC_AIMS = ["d", "d+", "d-", 0.005, 0.01]
 
 
