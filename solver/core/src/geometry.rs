@@ -216,23 +216,16 @@ impl Cell {
             );
         }
         let half = (self.table_max[0] - self.table_min[0]).min(self.table_max[1] - self.table_min[1]) / 2.0;
-        if !(self.edge_clearance.is_finite() && self.edge_clearance >= 0.0 && self.edge_clearance < half) {
-            return bad(
-                "edge_clearance",
-                format!(
-                    "must be a non-negative number of metres below half the table's width ({half}), got {}",
-                    self.edge_clearance
-                ),
-            );
-        }
-        if !(self.link_clearance.is_finite() && self.link_clearance >= 0.0 && self.link_clearance < half) {
-            return bad(
-                "link_clearance",
-                format!(
-                    "must be a non-negative number of metres below half the table's width ({half}), got {}",
-                    self.link_clearance
-                ),
-            );
+        for (key, v) in [
+            ("edge_clearance", self.edge_clearance),
+            ("link_clearance", self.link_clearance),
+        ] {
+            if !(v.is_finite() && v >= 0.0 && v < half) {
+                return bad(
+                    key,
+                    format!("must be a non-negative number of metres below half the table's width ({half}), got {v}"),
+                );
+            }
         }
         if !(self.max_fold_deg.is_finite() && self.max_fold_deg > 0.0 && self.max_fold_deg < 180.0) {
             return bad(
@@ -410,10 +403,10 @@ pub fn link_distance(object: &ObjectModel, pts: &[P2], limit: f64) -> f64 {
     let n = pts.len() - 1;
     let w = object.thickness;
     let mut best = limit;
+    // Each core lies within the disc about its link's middle of radius its half diagonal.
+    let r = |k: usize| (object.lengths[k] / 2.0).hypot(w / 2.0);
     for i in 0..n {
         for j in i + 2..n {
-            // Each core lies within the disc about its link's middle of radius its half diagonal.
-            let r = |k: usize| (object.lengths[k] / 2.0).hypot(w / 2.0);
             if dist(midpoint(pts[i], pts[i + 1]), midpoint(pts[j], pts[j + 1])) - r(i) - r(j) >= best {
                 continue;
             }

@@ -218,6 +218,22 @@ impl ArmBodies {
         let frames = chain.frames(q);
         self.bodies.iter().map(|b| (frames[b.on].1 * b.offset, b)).collect()
     }
+
+    /// The lowest point of the bodies at `q` and the link it is on, the links
+    /// for which `except` holds left out (`f64::INFINITY`, `None` when none is left).
+    pub fn lowest(&self, chain: &Chain, q: &[f64], except: impl Fn(&str) -> bool) -> (f64, Option<String>) {
+        let mut best = (f64::INFINITY, None);
+        for (t, b) in self.placed(chain, q) {
+            if except(&b.link) {
+                continue;
+            }
+            let z = lowest(&t, &b.shape);
+            if z < best.0 {
+                best = (z, Some(b.link.clone()));
+            }
+        }
+        best
+    }
 }
 
 /// The lowest point (base frame z) of a primitive placed at `t`: a capsule's
@@ -235,24 +251,6 @@ pub fn lowest(t: &Isometry3<f64>, shape: &Primitive) -> f64 {
             t.translation.vector.z - (0..3).map(|i| m[(2, i)].abs() * half[i]).sum::<f64>()
         }
         Primitive::Ball { radius } => t.translation.vector.z - radius,
-    }
-}
-
-impl ArmBodies {
-    /// The lowest point of the bodies at `q` and the link it is on, the links
-    /// for which `except` holds left out (`f64::INFINITY`, `None` when none is left).
-    pub fn lowest(&self, chain: &Chain, q: &[f64], except: impl Fn(&str) -> bool) -> (f64, Option<String>) {
-        let mut best = (f64::INFINITY, None);
-        for (t, b) in self.placed(chain, q) {
-            if except(&b.link) {
-                continue;
-            }
-            let z = lowest(&t, &b.shape);
-            if z < best.0 {
-                best = (z, Some(b.link.clone()));
-            }
-        }
-        best
     }
 }
 

@@ -145,12 +145,9 @@ pub enum Phase {
 /// One arm's part of a phase.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ArmStep {
-    /// The joints follow `path` (the poses' IK solutions, or the approach's
-    /// samples), timed as `trajectory`.
-    Move {
-        path: Vec<Vec<f64>>,
-        trajectory: Trajectory,
-    },
+    /// The joints follow the trajectory's waypoints (the poses' IK solutions,
+    /// or the approach's samples).
+    Move { trajectory: Trajectory },
     /// The gripper closes (`true`) or opens.
     Gripper { close: bool },
     /// The arm stays where it is.
@@ -251,10 +248,10 @@ type Path = Vec<Vec<f64>>;
 /// One grasping arm's joint paths: approach, descend, turn (empty for the
 /// holding arm), retreat.
 struct ArmPaths {
-    approach: Vec<Vec<f64>>,
-    descend: Vec<Vec<f64>>,
-    turn: Vec<Vec<f64>>,
-    retreat: Vec<Vec<f64>>,
+    approach: Path,
+    descend: Path,
+    turn: Path,
+    retreat: Path,
 }
 
 /// The descent onto `grasp` (a configuration at the grasp pose over `point`
@@ -401,15 +398,12 @@ pub fn plan(baxter: &Baxter, t: &Turn, start: [&[f64]; 2], s: &Settings) -> Resu
                     } else {
                         let trajectory = Trajectory::new(path, &s.limits(baxter.arm(side)))
                             .map_err(|why| MotionError::Timing { side, phase, why })?;
-                        ArmStep::Move {
-                            path: path.clone(),
-                            trajectory,
-                        }
+                        ArmStep::Move { trajectory }
                     }
                 }
             };
             duration = duration.max(match &step {
-                ArmStep::Move { trajectory, .. } => trajectory.duration(),
+                ArmStep::Move { trajectory } => trajectory.duration(),
                 ArmStep::Gripper { .. } => s.gripper_time,
                 ArmStep::Still => 0.0,
             });
@@ -503,7 +497,7 @@ impl Motion {
         let mut commands = Vec::new();
         for p in &self.phases {
             match p.arm(side) {
-                ArmStep::Move { trajectory, .. } => commands.push(ArmCommand::Trajectory {
+                ArmStep::Move { trajectory } => commands.push(ArmCommand::Trajectory {
                     phase: p.phase,
                     start,
                     points: trajectory.points(),
@@ -535,46 +529,53 @@ impl Motion {
             // Where this arm was when phase k began: the end of its last move before.
             let mut q = self.start[index(side)].clone();
             for p in &self.phases[..k] {
-                if let ArmStep::Move { path, .. } = p.arm(side) {
-                    q = path.last().expect("a path has poses").clone();
+                if let ArmStep::Move { trajectory } = p.arm(side) {
+                    q = trajectory.waypoints().last().expect("a path has poses").clone();
                 }
             }
             match self.phases[k].arm(side) {
-                ArmStep::Move { trajectory, .. } => trajectory.sample(tau).0,
+                ArmStep::Move { trajectory } => trajectory.sample(tau).0,
                 _ => q,
             }
         };
         [at(Side::Left), at(Side::Right)]
     }
 
+    /// Both arms' configurations every `dt` seconds of every phase and at each
+    /// phase's end: (phase, seconds into it, [left, right]).
+    fn samples(&self, dt: f64) -> impl Iterator<Item = (Phase, f64, [Vec<f64>; 2])> + '_ {
+        assert!(dt > 0.0, "a positive sampling interval");
+        self.phases.iter().enumerate().flat_map(move |(k, p)| {
+            let n = ((p.duration / dt).ceil() as usize).max(1);
+            (0..=n).map(move |i| {
+                let tau = p.duration * i as f64 / n as f64;
+                (p.phase, tau, self.configuration(k, tau))
+            })
+        })
+    }
+
     /// The least distance between the arms' bodies (pairs in `skip` left out),
     /// sampled every `dt` seconds of every phase and at each phase's end.
     pub fn closest(&self, baxter: &Baxter, skip: &HashSet<(String, String)>, dt: f64) -> Closest {
-        assert!(dt > 0.0, "a positive sampling interval");
         let mut best = Closest {
             distance: f64::INFINITY,
             phase: Phase::Approach,
             at: 0.0,
             links: None,
         };
-        for (k, p) in self.phases.iter().enumerate() {
-            let n = ((p.duration / dt).ceil() as usize).max(1);
-            for i in 0..=n {
-                let tau = p.duration * i as f64 / n as f64;
-                let [ql, qr] = self.configuration(k, tau);
-                let (d, links) = arms_apart(
-                    (&baxter.left, &baxter.left_bodies, &ql),
-                    (&baxter.right, &baxter.right_bodies, &qr),
-                    skip,
-                );
-                if d < best.distance {
-                    best = Closest {
-                        distance: d,
-                        phase: p.phase,
-                        at: tau,
-                        links,
-                    };
-                }
+        for (phase, tau, [ql, qr]) in self.samples(dt) {
+            let (d, links) = arms_apart(
+                (&baxter.left, &baxter.left_bodies, &ql),
+                (&baxter.right, &baxter.right_bodies, &qr),
+                skip,
+            );
+            if d < best.distance {
+                best = Closest {
+                    distance: d,
+                    phase,
+                    at: tau,
+                    links,
+                };
             }
         }
         best
@@ -585,7 +586,6 @@ impl Motion {
     /// ([`is_gripper`]) are left out from the descent to the retreat, where
     /// the gripper is at or over its grasp.
     pub fn lowest(&self, baxter: &Baxter, table_z: f64, dt: f64) -> Lowest {
-        assert!(dt > 0.0, "a positive sampling interval");
         let mut best = Lowest {
             clearance: f64::INFINITY,
             phase: Phase::Approach,
@@ -593,23 +593,18 @@ impl Motion {
             side: Side::Left,
             link: None,
         };
-        for (k, p) in self.phases.iter().enumerate() {
-            let n = ((p.duration / dt).ceil() as usize).max(1);
-            for i in 0..=n {
-                let tau = p.duration * i as f64 / n as f64;
-                let qs = self.configuration(k, tau);
-                for side in Side::BOTH {
-                    let except = |link: &str| p.phase.at_grasp() && is_gripper(link);
-                    let (z, link) = baxter.bodies(side).lowest(baxter.arm(side), &qs[index(side)], except);
-                    if z - table_z < best.clearance {
-                        best = Lowest {
-                            clearance: z - table_z,
-                            phase: p.phase,
-                            at: tau,
-                            side,
-                            link,
-                        };
-                    }
+        for (phase, tau, qs) in self.samples(dt) {
+            for side in Side::BOTH {
+                let except = |link: &str| phase.at_grasp() && is_gripper(link);
+                let (z, link) = baxter.bodies(side).lowest(baxter.arm(side), &qs[index(side)], except);
+                if z - table_z < best.clearance {
+                    best = Lowest {
+                        clearance: z - table_z,
+                        phase,
+                        at: tau,
+                        side,
+                        link,
+                    };
                 }
             }
         }

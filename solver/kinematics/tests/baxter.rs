@@ -571,7 +571,8 @@ fn an_action_becomes_continuous_joint_trajectories_within_the_limits() {
             match (p.arm(side), p.phase) {
                 (ArmStep::Gripper { close }, ph) => assert_eq!(*close, ph == Phase::Close, "{side:?} {ph:?}"),
                 (ArmStep::Still, ph) => assert!(side == Side::Right && ph == Phase::Turn, "{side:?} still in {ph:?}"),
-                (ArmStep::Move { path, trajectory }, ph) => {
+                (ArmStep::Move { trajectory }, ph) => {
+                    let path = trajectory.waypoints();
                     assert_eq!(path[0], at, "{side:?} {ph:?} starts where the arm is");
                     for w in path.windows(2) {
                         let jump = w[0].iter().zip(&w[1]).map(|(a, c)| (a - c).abs()).fold(0.0, f64::max);
@@ -604,7 +605,7 @@ fn an_action_becomes_continuous_joint_trajectories_within_the_limits() {
     // The poses: the grasps at the bottom of the descents, the arc's end
     // turned by the action (position, and yaw modulo the gripper's half turn).
     let descend = |side: Side| match m.phases[1].arm(side) {
-        ArmStep::Move { path, .. } => path.last().unwrap().clone(),
+        ArmStep::Move { trajectory } => trajectory.waypoints().last().unwrap().clone(),
         other => panic!("{other:?}"),
     };
     let grasp = |chain: &Chain, q: &[f64], p: [f64; 2], yaw: f64| {
@@ -626,7 +627,7 @@ fn an_action_becomes_continuous_joint_trajectories_within_the_limits() {
     grasp(&b.left, &descend(Side::Left), t.turn.point, t.turn.yaw);
     grasp(&b.right, &descend(Side::Right), h.point, h.yaw);
     let turned = match m.phases[3].arm(Side::Left) {
-        ArmStep::Move { path, .. } => path.last().unwrap().clone(),
+        ArmStep::Move { trajectory } => trajectory.waypoints().last().unwrap().clone(),
         other => panic!("{other:?}"),
     };
     // (0.7, 0.2) a quarter turn about (0.7, 0.1): (0.6, 0.1).

@@ -229,29 +229,38 @@ pub(super) fn sweep_hits(moving: &[P2; 4], fixed: &[P2; 4], pivot: P2, delta: f6
     if crate::geometry::intersect(moving, fixed) {
         return true;
     }
-    pub(super) fn edges(q: &[P2; 4]) -> impl Iterator<Item = (P2, P2)> + '_ {
-        (0..4).map(move |i| (q[i], q[(i + 1) % 4]))
-    }
-    // A moving vertex's arc crosses a fixed edge.
-    for &v in moving {
-        let r = ((v[0] - pivot[0]).powi(2) + (v[1] - pivot[1]).powi(2)).sqrt();
-        for (a, b) in edges(fixed) {
-            if circle_segment(pivot, r, a, b).any(|q| within_turn(pivot, v, q, delta)) {
-                return true;
-            }
-        }
-    }
-    // A fixed vertex, seen from the moving link, turns by −delta: it crosses a
-    // moving edge at q when turning q by φ ∈ [0, delta] reaches the vertex.
-    for &u in fixed {
-        let r = ((u[0] - pivot[0]).powi(2) + (u[1] - pivot[1]).powi(2)).sqrt();
-        for (a, b) in edges(moving) {
-            if circle_segment(pivot, r, a, b).any(|q| within_turn(pivot, q, u, delta)) {
-                return true;
-            }
-        }
-    }
-    false
+    arcs_cross(moving, edges(fixed), pivot, delta, true) || arcs_cross(fixed, edges(moving), pivot, delta, false)
+}
+
+/// A quad's edges.
+fn edges(q: &[P2; 4]) -> impl Iterator<Item = (P2, P2)> + Clone + '_ {
+    (0..4).map(move |i| (q[i], q[(i + 1) % 4]))
+}
+
+/// Does the arc of one of `vertices` about `pivot` cross one of the segments
+/// `segments` within the turn? `moving`: the vertices turn by `delta` and the
+/// segments stay; else the segments belong to the turning quad and the fixed
+/// vertices, seen from it, turn by −`delta` — the vertex is reached at q when
+/// turning q by φ ∈ [0, delta] reaches it.
+fn arcs_cross(
+    vertices: &[P2; 4],
+    segments: impl Iterator<Item = (P2, P2)> + Clone,
+    pivot: P2,
+    delta: f64,
+    moving: bool,
+) -> bool {
+    vertices.iter().any(|&v| {
+        let r = dist(v, pivot);
+        segments.clone().any(|(a, b)| {
+            circle_segment(pivot, r, a, b).any(|q| {
+                if moving {
+                    within_turn(pivot, v, q, delta)
+                } else {
+                    within_turn(pivot, q, v, delta)
+                }
+            })
+        })
+    })
 }
 
 /// Does the relative angle `rel` changing by `delta` (radians) stay within `max_fold` all the way?
@@ -284,9 +293,8 @@ pub(super) fn circle_circle(c1: P2, r1: f64, c2: P2, r2: f64) -> impl Iterator<I
 }
 
 /// The edges of a convex quad moved out and in by `r` along their normals.
-fn offset_edges(q: &[P2; 4], r: f64) -> impl Iterator<Item = (P2, P2)> + '_ {
-    (0..4).flat_map(move |i| {
-        let (a, b) = (q[i], q[(i + 1) % 4]);
+fn offset_edges(q: &[P2; 4], r: f64) -> impl Iterator<Item = (P2, P2)> + Clone + '_ {
+    edges(q).flat_map(move |(a, b)| {
         let len = dist(a, b).max(f64::MIN_POSITIVE);
         let n = [-(b[1] - a[1]) / len * r, (b[0] - a[0]) / len * r];
         [1.0, -1.0].map(|s| ([a[0] + s * n[0], a[1] + s * n[1]], [b[0] + s * n[0], b[1] + s * n[1]]))
@@ -305,29 +313,14 @@ pub(super) fn sweep_closer(moving: &[P2; 4], fixed: &[P2; 4], pivot: P2, delta: 
     if crate::geometry::polygon_distance(moving, fixed) <= r {
         return true;
     }
-    // A moving vertex's arc reaches a fixed edge's parallel or a fixed vertex's circle.
-    for &v in moving {
+    // A moving vertex's arc reaches a fixed vertex's circle (the same in either frame).
+    let circles = moving.iter().any(|&v| {
         let rho = dist(v, pivot);
-        for (a, b) in offset_edges(fixed, r) {
-            if circle_segment(pivot, rho, a, b).any(|q| within_turn(pivot, v, q, delta)) {
-                return true;
-            }
-        }
-        for &u in fixed {
-            if circle_circle(pivot, rho, u, r).any(|q| within_turn(pivot, v, q, delta)) {
-                return true;
-            }
-        }
-    }
-    // A fixed vertex, seen from the moving quad, turns by −delta: it reaches a
-    // moving edge's parallel at q when turning q by φ ∈ [0, delta] reaches the vertex.
-    for &u in fixed {
-        let rho = dist(u, pivot);
-        for (a, b) in offset_edges(moving, r) {
-            if circle_segment(pivot, rho, a, b).any(|q| within_turn(pivot, q, u, delta)) {
-                return true;
-            }
-        }
-    }
-    false
+        fixed
+            .iter()
+            .any(|&u| circle_circle(pivot, rho, u, r).any(|q| within_turn(pivot, v, q, delta)))
+    });
+    circles
+        || arcs_cross(moving, offset_edges(fixed, r), pivot, delta, true)
+        || arcs_cross(fixed, offset_edges(moving, r), pivot, delta, false)
 }
